@@ -1,0 +1,92 @@
+cmake_minimum_required(VERSION 3.20)
+project(cgrid VERSION 0.2.0 LANGUAGES C)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(CGRID_WERROR "Treat warnings as errors" ON)
+option(CGRID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CGRID_BUILD_TESTS "Build the ctest suites" ON)
+option(CGRID_BUILD_BENCH "Build the benchmarks" ON)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+find_package(OpenCL REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+find_library(MATH_LIB m)
+
+set(warn -Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
+if(CGRID_WERROR)
+  list(APPEND warn -Werror)
+endif()
+add_compile_definitions(_POSIX_C_SOURCE=200809L _DEFAULT_SOURCE)
+if(CGRID_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Kernels: real .cl files, embedded into the library at build time.
+file(GLOB CGRID_KERNELS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
+set(EMBED_C ${CMAKE_BINARY_DIR}/kernels_embedded.c)
+add_custom_command(OUTPUT ${EMBED_C}
+  COMMAND ${CMAKE_COMMAND} "-DSOURCES=${CGRID_KERNELS}" -DOUT=${EMBED_C}
+          -P ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
+  DEPENDS ${CGRID_KERNELS} ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
+  COMMENT "Embedding OpenCL kernels")
+
+file(GLOB CGRID_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.c)
+list(APPEND CGRID_LIB_SOURCES ${EMBED_C})
+
+add_library(cgrid_obj OBJECT ${CGRID_LIB_SOURCES})
+target_include_directories(cgrid_obj PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/host>)
+target_compile_options(cgrid_obj PRIVATE ${warn})
+target_link_libraries(cgrid_obj PUBLIC OpenCL::OpenCL)
+set_target_properties(cgrid_obj PROPERTIES C_VISIBILITY_PRESET default)
+
+add_library(cgrid SHARED $<TARGET_OBJECTS:cgrid_obj>)
+add_library(cgrid_static STATIC $<TARGET_OBJECTS:cgrid_obj>)
+set_target_properties(cgrid_static PROPERTIES OUTPUT_NAME cgrid)
+set_target_properties(cgrid PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+foreach(t cgrid cgrid_static)
+  target_include_directories(${t} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(${t} PUBLIC OpenCL::OpenCL ${MATH_LIB})
+endforeach()
+
+# Command-line tool (front end: public API only, plus cairo for pictures).
+file(GLOB CGRID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.c)
+add_executable(cgrid_cli ${CGRID_CLI_SOURCES})
+set_target_properties(cgrid_cli PROPERTIES OUTPUT_NAME cgrid)
+target_compile_options(cgrid_cli PRIVATE ${warn})
+target_link_libraries(cgrid_cli PRIVATE cgrid_static PkgConfig::CAIRO ${MATH_LIB})
+
+install(TARGETS cgrid cgrid_static cgrid_cli EXPORT cgridTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES include/cgrid.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT cgridTargets NAMESPACE cgrid:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgrid)
+configure_package_config_file(cmake/cgridConfig.cmake.in ${CMAKE_BINARY_DIR}/cgridConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgrid)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/cgridConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/cgridConfig.cmake ${CMAKE_BINARY_DIR}/cgridConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgrid)
+configure_file(cmake/cgrid.pc.in ${CMAKE_BINARY_DIR}/cgrid.pc @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/cgrid.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+if(CGRID_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CGRID_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,7 @@
+# Benchmarks print JSON lines; run them by hand or with `make bench`.
+foreach(b bench_smooth)
+  add_executable(${b} ${b}.c)
+  target_link_libraries(${b} PRIVATE cgrid_static ${MATH_LIB})
+  target_include_directories(${b} PRIVATE ${CMAKE_SOURCE_DIR}/host)
+  target_compile_options(${b} PRIVATE ${warn})
+endforeach()

@@ -1,0 +1,189 @@
+/* The OpenCL backend: device buffers and launches for the operations in
+ * cgrid_backend. Data stays on the device between launches. */
+#include "cl_impl.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define NCHUNK 64 /* residual partial sums per rhs */
+
+typedef struct {
+  cl_mem mask, w, u, v, part, part0;
+  size_t cap; /* doubles in u and v */
+  int pcap;   /* rhs capacity of part/part0 */
+  cl_kernel jacobi, residual;
+} cl_smoother;
+
+static int pack_ends(const struct cgrid_smoother_s *s) {
+  int e = 0;
+  for (int i = 0; i < 2 * CGRID_MAX_DIM; i++) e |= (int)s->ends[i] << (2 * i);
+  return e;
+}
+
+static cgrid_status make_buffer(cgrid_context ctx, size_t bytes, const void *host, cl_mem *m,
+                                const char *what) {
+  cl_int err;
+  *m = clCreateBuffer(ctx->cl->context, host ? CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR
+                                             : CL_MEM_READ_WRITE,
+                      bytes, (void *)host, &err);
+  CGRID_CL_CHECK(err, "clCreateBuffer", what);
+  return CGRID_SUCCESS;
+}
+
+static void release(cl_mem *m) {
+  if (*m) clReleaseMemObject(*m);
+  *m = NULL;
+}
+
+static void cl_smoother_free(struct cgrid_smoother_s *s) {
+  cl_smoother *c = s->impl;
+  release(&c->mask);
+  release(&c->w);
+  release(&c->u);
+  release(&c->v);
+  release(&c->part);
+  release(&c->part0);
+  if (c->jacobi) clReleaseKernel(c->jacobi);
+  if (c->residual) clReleaseKernel(c->residual);
+  free(c);
+  s->impl = NULL;
+}
+
+static cgrid_status cl_smoother_setup(struct cgrid_smoother_s *s) {
+  cl_smoother *c;
+  CGRID_CALL(cgrid_calloc(1, sizeof *c, &c));
+  s->impl = c; /* freed by the caller's destroy on failure */
+  CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "jacobi", &c->jacobi));
+  CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "residual", &c->residual));
+  CGRID_CALL(make_buffer(s->ctx, s->nnodes, s->mask, &c->mask, "smoother mask"));
+  CGRID_CALL(make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->w, &c->w,
+                         "smoother weights"));
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status cl_smoother_load(struct cgrid_smoother_s *s, int nrhs, const double *u,
+                                     cgrid_layout layout) {
+  cl_smoother *c = s->impl;
+  size_t n = s->nnodes * (size_t)nrhs;
+  CGRID_CHECK(n < 4294967296ull, CGRID_ERR_INVALID_ARG,
+              "%zu nodes x %d rhs exceed the kernels' 32-bit indexing; solve fewer rhs at once",
+              s->nnodes, nrhs);
+  if (n > c->cap) {
+    release(&c->u);
+    release(&c->v);
+    c->cap = 0;
+    CGRID_CALL(make_buffer(s->ctx, n * sizeof(double), NULL, &c->u, "smoother state"));
+    CGRID_CALL(make_buffer(s->ctx, n * sizeof(double), NULL, &c->v, "smoother scratch"));
+    c->cap = n;
+  }
+  if (nrhs > c->pcap) {
+    release(&c->part);
+    release(&c->part0);
+    c->pcap = 0;
+    CGRID_CALL(make_buffer(s->ctx, (size_t)nrhs * NCHUNK * sizeof(double), NULL, &c->part,
+                           "residual partials"));
+    CGRID_CALL(make_buffer(s->ctx, (size_t)nrhs * NCHUNK * sizeof(double), NULL, &c->part0,
+                           "residual partials"));
+    c->pcap = nrhs;
+  }
+  CGRID_CL_CHECK(clEnqueueWriteBuffer(s->ctx->cl->queue, c->u, CL_TRUE, 0, n * sizeof(double), u,
+                                      0, NULL, NULL),
+                 "clEnqueueWriteBuffer", "smoother state");
+  s->nrhs = nrhs;
+  s->layout = layout;
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status cl_smoother_store(struct cgrid_smoother_s *s, double *u) {
+  cl_smoother *c = s->impl;
+  CGRID_CL_CHECK(clEnqueueReadBuffer(s->ctx->cl->queue, c->u, CL_TRUE, 0,
+                                     s->nnodes * (size_t)s->nrhs * sizeof(double), u, 0, NULL,
+                                     NULL),
+                 "clEnqueueReadBuffer", "smoother state");
+  return CGRID_SUCCESS;
+}
+
+/* The arguments jacobi and residual share, in their common order. */
+static cgrid_status set_grid_args(cl_kernel k, const struct cgrid_smoother_s *s, const char *what) {
+  cl_int dim = s->dim, n0 = s->n[0], n1 = s->n[1], n2 = s->n[2], ends = pack_ends(s),
+         nrhs = s->nrhs, nm = s->layout == CGRID_LAYOUT_NODE_RHS;
+  cl_int err = clSetKernelArg(k, 0, sizeof dim, &dim);
+  err |= clSetKernelArg(k, 1, sizeof n0, &n0);
+  err |= clSetKernelArg(k, 2, sizeof n1, &n1);
+  err |= clSetKernelArg(k, 3, sizeof n2, &n2);
+  err |= clSetKernelArg(k, 4, sizeof ends, &ends);
+  err |= clSetKernelArg(k, 5, sizeof nrhs, &nrhs);
+  err |= clSetKernelArg(k, 6, sizeof nm, &nm);
+  CGRID_CL_CHECK(err, "clSetKernelArg", what);
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters) {
+  cl_smoother *c = s->impl;
+  cl_command_queue q = s->ctx->cl->queue;
+  CGRID_CALL(set_grid_args(c->jacobi, s, "jacobi"));
+  cl_int err = clSetKernelArg(c->jacobi, 7, sizeof(cl_mem), &c->mask);
+  err |= clSetKernelArg(c->jacobi, 8, sizeof(cl_mem), &c->w);
+  CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
+  size_t global = s->nnodes;
+  for (int it = 0; it < iters; it++) {
+    err = clSetKernelArg(c->jacobi, 9, sizeof(cl_mem), &c->u);
+    err |= clSetKernelArg(c->jacobi, 10, sizeof(cl_mem), &c->v);
+    CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
+    CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->jacobi, 1, NULL, &global, NULL, 0, NULL, NULL),
+                   "clEnqueueNDRangeKernel", "jacobi");
+    cl_mem t = c->u;
+    c->u = c->v;
+    c->v = t;
+  }
+  CGRID_CL_CHECK(clFinish(q), "clFinish", "jacobi");
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn, double *r0) {
+  cl_smoother *c = s->impl;
+  cl_command_queue q = s->ctx->cl->queue;
+  cl_int nchunk = NCHUNK;
+  CGRID_CALL(set_grid_args(c->residual, s, "residual"));
+  cl_int err = clSetKernelArg(c->residual, 7, sizeof nchunk, &nchunk);
+  err |= clSetKernelArg(c->residual, 8, sizeof(cl_mem), &c->mask);
+  err |= clSetKernelArg(c->residual, 9, sizeof(cl_mem), &c->w);
+  err |= clSetKernelArg(c->residual, 10, sizeof(cl_mem), &c->u);
+  err |= clSetKernelArg(c->residual, 11, sizeof(cl_mem), &c->part);
+  err |= clSetKernelArg(c->residual, 12, sizeof(cl_mem), &c->part0);
+  CGRID_CL_CHECK(err, "clSetKernelArg", "residual");
+  size_t global = (size_t)s->nrhs * NCHUNK, n = global;
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->residual, 1, NULL, &global, NULL, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel", "residual");
+  double *p;
+  CGRID_CALL(cgrid_calloc(2 * n, sizeof(double), &p));
+  err = clEnqueueReadBuffer(q, c->part, CL_FALSE, 0, n * sizeof(double), p, 0, NULL, NULL);
+  err |= clEnqueueReadBuffer(q, c->part0, CL_TRUE, 0, n * sizeof(double), p + n, 0, NULL, NULL);
+  if (err != CL_SUCCESS) {
+    free(p);
+    return CGRID_ERR(CGRID_ERR_OPENCL, "%s in clEnqueueReadBuffer(residual partials)",
+                     cgrid_cl_error_name(err));
+  }
+  for (int r = 0; r < s->nrhs; r++) {
+    double a = 0, b = 0;
+    for (int k = 0; k < NCHUNK; k++) {
+      a += p[r * NCHUNK + k];
+      b += p[n + r * NCHUNK + k];
+    }
+    rn[r] = sqrt(a);
+    r0[r] = sqrt(b);
+  }
+  free(p);
+  return CGRID_SUCCESS;
+}
+
+const cgrid_backend cgrid_backend_opencl = {
+    .name = "opencl",
+    .smoother_setup = cl_smoother_setup,
+    .smoother_free = cl_smoother_free,
+    .smoother_load = cl_smoother_load,
+    .smoother_sweep = cl_smoother_sweep,
+    .smoother_residual = cl_smoother_residual,
+    .smoother_store = cl_smoother_store,
+};

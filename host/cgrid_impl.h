@@ -1,0 +1,122 @@
+/* Internals shared by the host layer. Never installed. The model layer
+ * includes this header only; OpenCL types stay in backend_cl*.c. */
+#ifndef CGRID_IMPL_H
+#define CGRID_IMPL_H
+
+#include "cgrid.h"
+
+#include <stdarg.h>
+#include <stddef.h>
+
+/* ---- errors ------------------------------------------------------------ */
+cgrid_status cgrid_error_set(cgrid_status code, const char *file, int line,
+                             const char *func, const char *fmt, ...)
+    __attribute__((format(printf, 5, 6)));
+/** Prefix the current error message with more context ("while ..."). */
+cgrid_status cgrid_error_push(cgrid_status code, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+void cgrid_error_clear(void);
+
+#define CGRID_ERR(code, ...) \
+  cgrid_error_set((code), __FILE__, __LINE__, __func__, __VA_ARGS__)
+#define CGRID_CHECK(cond, code, ...) \
+  do {                               \
+    if (!(cond)) return CGRID_ERR((code), __VA_ARGS__); \
+  } while (0)
+#define CGRID_CALL(expr)                 \
+  do {                                   \
+    cgrid_status cgrid_s_ = (expr);      \
+    if (cgrid_s_ != CGRID_SUCCESS) return cgrid_s_; \
+  } while (0)
+/* For functions that must release resources: st is set, then goto label. */
+#define CGRID_TRY(st, expr, label)                         \
+  do {                                                     \
+    if (((st) = (expr)) != CGRID_SUCCESS) goto label;      \
+  } while (0)
+
+/* Allocation that reports, never aborts. */
+cgrid_status cgrid_alloc_(size_t n, size_t size, void *out, const char *file,
+                          int line, const char *func);
+#define cgrid_calloc(n, size, out) \
+  cgrid_alloc_((n), (size), (out), __FILE__, __LINE__, __func__)
+
+/* ---- hashing (cache keys, checksums) ---------------------------------- */
+typedef struct { uint64_t h; } cgrid_hash;
+void cgrid_hash_init(cgrid_hash *h);
+void cgrid_hash_bytes(cgrid_hash *h, const void *p, size_t n);
+void cgrid_hash_str(cgrid_hash *h, const char *s);
+
+/* ---- backend: one table of operations per implementation -------------- */
+struct cgrid_smoother_s;
+
+typedef struct cgrid_backend {
+  const char *name;
+  /* Smoother: device copies of weights and mask (already on s). */
+  cgrid_status (*smoother_setup)(struct cgrid_smoother_s *s);
+  void (*smoother_free)(struct cgrid_smoother_s *s);
+  /* Copy nrhs right-hand sides in the given layout into working storage. */
+  cgrid_status (*smoother_load)(struct cgrid_smoother_s *s, int nrhs,
+                                const double *u, cgrid_layout layout);
+  /* `iters` point-Jacobi sweeps on the working storage. */
+  cgrid_status (*smoother_sweep)(struct cgrid_smoother_s *s, int iters);
+  /* rnorm[r], r0norm[r]: 2-norms of the residual of the working state and
+   * of the residual at a zero interior start, for every rhs. */
+  cgrid_status (*smoother_residual)(struct cgrid_smoother_s *s, double *rnorm,
+                                    double *r0norm);
+  /* Copy the working storage back to u (layout as loaded). */
+  cgrid_status (*smoother_store)(struct cgrid_smoother_s *s, double *u);
+} cgrid_backend;
+
+extern const cgrid_backend cgrid_backend_ref;
+extern const cgrid_backend cgrid_backend_opencl;
+
+struct cgrid_cl_state; /* backend_cl.c */
+
+struct cgrid_context_s {
+  const cgrid_backend *backend;
+  char device_name[160];
+  struct cgrid_cl_state *cl;      /* NULL for ref */
+  int kernel_cache;               /* 1 enabled */
+  cgrid_kernel_cache_stats cache_stats;
+  int debug;
+};
+
+/* ---- device layer (device_cl.c), free of OpenCL types ----------------- */
+/* All devices (malloc'd array, caller frees); on 0 *reason says why. */
+int cgrid_devices_list(cgrid_device_info **infos, const char **reason);
+cgrid_status cgrid_cl_open(cgrid_context ctx, int device_index);
+void cgrid_cl_close(cgrid_context ctx);
+/* CGRID_ERR_NO_FP64 unless the device info says fp64 (a separate function
+ * so that the check is testable on any machine). */
+cgrid_status cgrid_require_fp64(const cgrid_device_info *info);
+
+/* ---- smoother ---------------------------------------------------------- */
+#define CGRID_MAX_DIM 3
+struct cgrid_smoother_s {
+  cgrid_context ctx;
+  int dim;
+  int n[CGRID_MAX_DIM];           /* unused axes are 1 */
+  size_t nnodes;
+  size_t ndirichlet;
+  cgrid_end ends[2 * CGRID_MAX_DIM];
+  cgrid_weight weight;
+  unsigned char *mask;            /* nnodes, 1 = Dirichlet */
+  double *w;                      /* nnodes * 2*dim normalized weights */
+  /* working state of the last load: */
+  int nrhs;
+  cgrid_layout layout;
+  void *impl;                     /* backend data */
+};
+
+/* Neighbour of node (i[]) in direction dir (0..2*dim-1: -i,+i,-j,+j,-k,+k)
+ * with wrapping/mirroring; -1 where the node has none (Dirichlet end). Used
+ * by the reference path and to build weights; the kernel mirrors it. */
+long cgrid_smoother_neighbor(const struct cgrid_smoother_s *s, const int *ijk,
+                             int dir);
+
+/* ---- small utilities --------------------------------------------------- */
+int cgrid_debug_enabled(void);
+void cgrid_debug(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+int cgrid_all_finite(const double *x, size_t n, size_t *bad);
+
+#endif /* CGRID_IMPL_H */

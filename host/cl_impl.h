@@ -1,0 +1,57 @@
+/* OpenCL internals: only the device layer and the OpenCL backend include
+ * this header (and so the OpenCL headers). */
+#ifndef CGRID_CL_IMPL_H
+#define CGRID_CL_IMPL_H
+
+#define CL_TARGET_OPENCL_VERSION 120
+#include <CL/cl.h>
+
+#include "cgrid_impl.h"
+
+typedef struct {
+  cl_platform_id platform;
+  cl_device_id device;
+  cgrid_device_info info;
+} cgrid_cl_device;
+
+/* Enumerate every device of every platform. *devs is malloc'd (caller
+ * frees); on failure *reason says why OpenCL is unavailable. */
+int cgrid_cl_enumerate(cgrid_cl_device **devs, const char **reason);
+
+/* Programs are built once per context and kept by name. */
+#define CGRID_CL_MAX_PROGRAMS 8
+typedef struct {
+  char name[32];
+  cl_program program;
+} cgrid_cl_program_slot;
+
+struct cgrid_cl_state {
+  cgrid_cl_device dev;
+  cl_context context;
+  cl_command_queue queue;
+  cgrid_cl_program_slot programs[CGRID_CL_MAX_PROGRAMS];
+  int nprograms;
+};
+
+const char *cgrid_cl_error_name(cl_int err);
+
+/* CL_* error → cgrid status with "CL_X in call(what): detail". */
+#define CGRID_CL_CHECK(err, call, what)                                                   \
+  do {                                                                                  \
+    cl_int cgrid_e_ = (err);                                                            \
+    if (cgrid_e_ != CL_SUCCESS)                                                         \
+      return CGRID_ERR(CGRID_ERR_OPENCL, "%s in %s(%s)", cgrid_cl_error_name(cgrid_e_), \
+                       call, what);                                                     \
+  } while (0)
+
+
+/* Program `name` (a kernels/<name>.cl file): from the context, from the
+ * on-disk binary cache, or built from source. */
+cgrid_status cgrid_cl_program(cgrid_context ctx, const char *name, cl_program *prog);
+cgrid_status cgrid_cl_kernel(cgrid_context ctx, const char *prog, const char *kernel,
+                             cl_kernel *k);
+
+/* Embedded kernel sources (generated at build time). */
+const char *cgrid_embedded_kernel(const char *name);
+
+#endif

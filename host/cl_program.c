@@ -1,0 +1,243 @@
+/* OpenCL programs: embedded (or overridden) sources, built once per
+ * context, with compiled binaries cached on disk by a hash of everything
+ * the binary depends on. Entry layout (little-endian host):
+ *   "CGRIDKB1" | key u64 | size u64 | checksum u64 | binary[size]
+ * An entry is trusted only if all four match; else it is rebuilt. */
+#include "cl_impl.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static const char build_options[] = "-cl-std=CL1.2";
+static const char magic[8] = {'C', 'G', 'R', 'I', 'D', 'K', 'B', '1'};
+
+static char *read_file(const char *path, size_t *len) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  char *buf = NULL;
+  if (fseek(f, 0, SEEK_END) == 0) {
+    long n = ftell(f);
+    if (n >= 0 && fseek(f, 0, SEEK_SET) == 0 && (buf = malloc((size_t)n + 1))) {
+      if (fread(buf, 1, (size_t)n, f) != (size_t)n) {
+        free(buf);
+        buf = NULL;
+      } else {
+        buf[n] = '\0';
+        *len = (size_t)n;
+      }
+    }
+  }
+  fclose(f);
+  return buf;
+}
+
+/* Source text of kernels/<name>.cl: $CGRID_KERNEL_DIR first, then the
+ * copy embedded at build time. *owned says whether to free it. */
+static cgrid_status kernel_source(const char *name, const char **src, int *owned) {
+  const char *dir = getenv("CGRID_KERNEL_DIR");
+  *owned = 0;
+  if (dir && *dir) {
+    char path[4096];
+    size_t len;
+    snprintf(path, sizeof path, "%s/%s.cl", dir, name);
+    char *s = read_file(path, &len);
+    CGRID_CHECK(s != NULL, CGRID_ERR_IO, "cannot read kernel source '%s' (CGRID_KERNEL_DIR): %s",
+                path, strerror(errno));
+    cgrid_debug("kernel source %s from %s", name, path);
+    *src = s;
+    *owned = 1;
+    return CGRID_SUCCESS;
+  }
+  *src = cgrid_embedded_kernel(name);
+  CGRID_CHECK(*src != NULL, CGRID_ERR_NOT_FOUND, "no embedded kernel source named '%s'", name);
+  return CGRID_SUCCESS;
+}
+
+static int cache_dir(char *buf, size_t n) {
+  const char *x = getenv("XDG_CACHE_HOME"), *home = getenv("HOME");
+  if (x && *x) snprintf(buf, n, "%s/cgrid", x);
+  else if (home && *home) snprintf(buf, n, "%s/.cache/cgrid", home);
+  else return 0;
+  /* mkdir -p */
+  for (char *p = buf + 1; *p; p++)
+    if (*p == '/') {
+      *p = '\0';
+      mkdir(buf, 0755);
+      *p = '/';
+    }
+  return mkdir(buf, 0755) == 0 || errno == EEXIST;
+}
+
+static uint64_t cache_key(const struct cgrid_cl_state *cl, const char *name, const char *src) {
+  cgrid_hash h;
+  cgrid_hash_init(&h);
+  cgrid_hash_str(&h, CGRID_VERSION_STRING);
+  cgrid_hash_str(&h, name);
+  cgrid_hash_str(&h, src);
+  cgrid_hash_str(&h, build_options);
+  cgrid_hash_str(&h, cl->dev.info.platform);
+  cgrid_hash_str(&h, cl->dev.info.name);
+  cgrid_hash_str(&h, cl->dev.info.version);
+  cgrid_hash_str(&h, cl->dev.info.driver);
+  return h.h;
+}
+
+static uint64_t checksum(const void *p, size_t n) {
+  cgrid_hash h;
+  cgrid_hash_init(&h);
+  cgrid_hash_bytes(&h, p, n);
+  return h.h;
+}
+
+/* A program from a cache entry, or NULL (and rejected++) if it is absent,
+ * torn, corrupt or refused by the driver. */
+static cl_program cache_load(cgrid_context ctx, const char *path, uint64_t key) {
+  struct cgrid_cl_state *cl = ctx->cl;
+  size_t len;
+  char *buf = read_file(path, &len);
+  if (!buf) return NULL; /* no entry: a plain miss */
+  cl_program prog = NULL;
+  uint64_t hdr[3];
+  const char *why = NULL;
+  if (len < 32 || memcmp(buf, magic, 8) != 0) why = "bad magic or short header";
+  else {
+    memcpy(hdr, buf + 8, sizeof hdr);
+    if (hdr[0] != key) why = "key mismatch";
+    else if (hdr[1] != len - 32) why = "truncated or overlong";
+    else if (hdr[2] != checksum(buf + 32, len - 32)) why = "checksum mismatch";
+  }
+  if (!why) {
+    const unsigned char *bin = (const unsigned char *)buf + 32;
+    size_t bl = len - 32;
+    cl_int err, bst;
+    prog = clCreateProgramWithBinary(cl->context, 1, &cl->dev.device, &bl, &bin, &bst, &err);
+    if (err != CL_SUCCESS || bst != CL_SUCCESS) why = "driver refused the binary";
+    else if (clBuildProgram(prog, 1, &cl->dev.device, build_options, NULL, NULL) != CL_SUCCESS)
+      why = "binary failed to build";
+    if (why && prog) {
+      clReleaseProgram(prog);
+      prog = NULL;
+    }
+  }
+  free(buf);
+  if (why) {
+    ctx->cache_stats.rejected++;
+    cgrid_debug("kernel cache: rejected %s (%s); rebuilding", path, why);
+    return NULL;
+  }
+  ctx->cache_stats.hits++;
+  cgrid_debug("kernel cache: loaded %s", path);
+  return prog;
+}
+
+/* Write-to-temp, fsync, rename: readers never see a partial entry. A
+ * failure to cache is logged, not fatal. */
+static void cache_store(cgrid_context ctx, const char *path, uint64_t key, cl_program prog) {
+  struct cgrid_cl_state *cl = ctx->cl;
+  size_t bl = 0;
+  if (clGetProgramInfo(prog, CL_PROGRAM_BINARY_SIZES, sizeof bl, &bl, NULL) != CL_SUCCESS || !bl)
+    return;
+  unsigned char *bin = malloc(bl);
+  if (!bin) return;
+  if (clGetProgramInfo(prog, CL_PROGRAM_BINARIES, sizeof bin, &bin, NULL) != CL_SUCCESS) {
+    free(bin);
+    return;
+  }
+  (void)cl;
+  char tmp[4200];
+  snprintf(tmp, sizeof tmp, "%s.tmpXXXXXX", path);
+  int fd = mkstemp(tmp);
+  if (fd < 0) {
+    free(bin);
+    cgrid_debug("kernel cache: cannot create %s: %s", tmp, strerror(errno));
+    return;
+  }
+  uint64_t hdr[3] = {key, bl, checksum(bin, bl)};
+  int ok = write(fd, magic, 8) == 8 && write(fd, hdr, sizeof hdr) == (ssize_t)sizeof hdr &&
+           write(fd, bin, bl) == (ssize_t)bl && fsync(fd) == 0;
+  ok = (close(fd) == 0) && ok;
+  if (ok && rename(tmp, path) == 0) {
+    ctx->cache_stats.written++;
+    cgrid_debug("kernel cache: wrote %s", path);
+  } else {
+    unlink(tmp);
+    cgrid_debug("kernel cache: cannot write %s", path);
+  }
+  free(bin);
+}
+
+static cgrid_status build_from_source(cgrid_context ctx, const char *name, const char *src,
+                                      cl_program *out) {
+  struct cgrid_cl_state *cl = ctx->cl;
+  cl_int err;
+  cl_program prog = clCreateProgramWithSource(cl->context, 1, &src, NULL, &err);
+  CGRID_CL_CHECK(err, "clCreateProgramWithSource", name);
+  err = clBuildProgram(prog, 1, &cl->dev.device, build_options, NULL, NULL);
+  if (err != CL_SUCCESS) {
+    size_t n = 0;
+    clGetProgramBuildInfo(prog, cl->dev.device, CL_PROGRAM_BUILD_LOG, 0, NULL, &n);
+    char *log = malloc(n + 1);
+    if (log) {
+      clGetProgramBuildInfo(prog, cl->dev.device, CL_PROGRAM_BUILD_LOG, n, log, NULL);
+      log[n] = '\0';
+    }
+    cgrid_status st = CGRID_ERR(CGRID_ERR_BUILD, "%s in clBuildProgram(%s) on '%s'; build log:\n%s",
+                                cgrid_cl_error_name(err), name, cl->dev.info.name,
+                                log ? log : "(unavailable)");
+    free(log);
+    clReleaseProgram(prog);
+    return st;
+  }
+  *out = prog;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_cl_program(cgrid_context ctx, const char *name, cl_program *out) {
+  struct cgrid_cl_state *cl = ctx->cl;
+  CGRID_CHECK(cl != NULL, CGRID_ERR_STATE, "context has no OpenCL device");
+  for (int i = 0; i < cl->nprograms; i++)
+    if (!strcmp(cl->programs[i].name, name)) {
+      *out = cl->programs[i].program;
+      return CGRID_SUCCESS;
+    }
+  CGRID_CHECK(cl->nprograms < CGRID_CL_MAX_PROGRAMS, CGRID_ERR_STATE, "too many programs");
+  CGRID_CALL(cgrid_require_fp64(&cl->dev.info));
+  const char *src;
+  int owned;
+  CGRID_CALL(kernel_source(name, &src, &owned));
+  uint64_t key = cache_key(cl, name, src);
+  char dir[4000], path[4100];
+  int use_cache = ctx->kernel_cache && cache_dir(dir, sizeof dir);
+  cl_program prog = NULL;
+  if (use_cache) {
+    snprintf(path, sizeof path, "%s/%016llx.clbin", dir, (unsigned long long)key);
+    prog = cache_load(ctx, path, key);
+  }
+  cgrid_status st = CGRID_SUCCESS;
+  if (!prog) {
+    ctx->cache_stats.misses++;
+    st = build_from_source(ctx, name, src, &prog);
+    if (!st && use_cache) cache_store(ctx, path, key, prog);
+  }
+  if (owned) free((void *)src);
+  if (st) return st;
+  snprintf(cl->programs[cl->nprograms].name, sizeof cl->programs[0].name, "%s", name);
+  cl->programs[cl->nprograms++].program = prog;
+  *out = prog;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_cl_kernel(cgrid_context ctx, const char *pname, const char *kname,
+                             cl_kernel *k) {
+  cl_program prog;
+  CGRID_CALL(cgrid_cl_program(ctx, pname, &prog));
+  cl_int err;
+  *k = clCreateKernel(prog, kname, &err);
+  CGRID_CL_CHECK(err, "clCreateKernel", kname);
+  return CGRID_SUCCESS;
+}

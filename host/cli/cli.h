@@ -1,0 +1,22 @@
+/* The cgrid command: subcommands share these helpers. Front end: uses the
+ * public API only. Exit codes: 0 success, 1 runtime failure, 2 bad usage or
+ * bad input, 77 not available here. */
+#ifndef CGRID_CLI_H
+#define CGRID_CLI_H
+
+#include "cgrid.h"
+
+#define CLI_OK 0
+#define CLI_FAIL 1
+#define CLI_USAGE 2
+
+int cli_info(int argc, char **argv);
+int cli_demo(int argc, char **argv);
+
+/* Print "cgrid <cmd>: <what>: <last error>" and map the status to an exit
+ * code (2 for bad input, 1 otherwise). */
+int cli_fail(const char *cmd, const char *what, cgrid_status st);
+/* Value of "--name VALUE" / "--name=VALUE" at argv[*i]; advances *i. */
+const char *cli_opt(int argc, char **argv, int *i, const char *name);
+
+#endif

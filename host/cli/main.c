@@ -1,0 +1,64 @@
+/* cgrid: command-line front end. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+static void usage(FILE *f) {
+  fprintf(f,
+          "usage: cgrid <command> [options]\n"
+          "\n"
+          "commands:\n"
+          "  demo [NAME] [-o DIR] [--device D]  run a built-in demo (default: naca0012)\n"
+          "  info                               list OpenCL devices and the default\n"
+          "  version                            print the version\n"
+          "  help                               this text\n"
+          "\n"
+          "Each command takes --help. Device: --device or $CGRID_DEVICE (index, cpu, gpu,\n"
+          "ref, or part of a device name). Exit codes: 0 ok, 1 failure, 2 bad input.\n");
+}
+
+int cli_fail(const char *cmd, const char *what, cgrid_status st) {
+  fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
+  switch (st) {
+    case CGRID_ERR_INVALID_ARG:
+    case CGRID_ERR_NOT_FINITE:
+    case CGRID_ERR_NO_DEVICE:
+    case CGRID_ERR_DEGENERATE:
+    case CGRID_ERR_NO_POINTS:
+    case CGRID_ERR_DUPLICATE:
+    case CGRID_ERR_NOT_FOUND:
+    case CGRID_ERR_IO:
+      return CLI_USAGE;
+    default:
+      return CLI_FAIL;
+  }
+}
+
+const char *cli_opt(int argc, char **argv, int *i, const char *name) {
+  size_t n = strlen(name);
+  if (!strncmp(argv[*i], name, n)) {
+    if (argv[*i][n] == '=') return argv[*i] + n + 1;
+    if (argv[*i][n] == '\0' && *i + 1 < argc) return argv[++*i];
+  }
+  return NULL;
+}
+
+int main(int argc, char **argv) {
+  const char *cmd = argc > 1 ? argv[1] : "demo"; /* the main job is the default */
+  if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {
+    usage(stdout);
+    return CLI_OK;
+  }
+  if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
+    printf("cgrid %s\n", cgrid_version());
+    return CLI_OK;
+  }
+  int sub_argc = argc > 1 ? argc - 1 : 1;
+  char **sub_argv = argc > 1 ? argv + 1 : argv;
+  if (!strcmp(cmd, "info")) return cli_info(sub_argc, sub_argv);
+  if (!strcmp(cmd, "demo")) return cli_demo(sub_argc, sub_argv);
+  fprintf(stderr, "cgrid: unknown command '%s'\n", cmd);
+  usage(stderr);
+  return CLI_USAGE;
+}

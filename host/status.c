@@ -1,0 +1,122 @@
+/* Status codes, the per-thread last-error message, checked allocation. */
+#include "cgrid_impl.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *const status_names[] = {
+#define CGRID_STATUS_NAME(code, msg) #code,
+    CGRID_STATUS_LIST(CGRID_STATUS_NAME)
+#undef CGRID_STATUS_NAME
+};
+static const char *const status_msgs[] = {
+#define CGRID_STATUS_MSG(code, msg) msg,
+    CGRID_STATUS_LIST(CGRID_STATUS_MSG)
+#undef CGRID_STATUS_MSG
+};
+
+/* One message per thread: callers on different threads do not clobber
+ * each other's diagnostics. */
+static _Thread_local char last_error[4096];
+
+const char *cgrid_status_name(cgrid_status s) {
+  return (s >= 0 && s < CGRID_STATUS_COUNT) ? status_names[s] : "CGRID_UNKNOWN";
+}
+
+const char *cgrid_status_string(cgrid_status s) {
+  return (s >= 0 && s < CGRID_STATUS_COUNT) ? status_msgs[s] : "unknown status";
+}
+
+const char *cgrid_last_error(void) { return last_error; }
+
+const char *cgrid_version(void) { return CGRID_VERSION_STRING; }
+
+void cgrid_error_clear(void) { last_error[0] = '\0'; }
+
+static const char *short_path(const char *file) {
+  const char *p = strstr(file, "host/");
+  return p ? p : file;
+}
+
+cgrid_status cgrid_error_set(cgrid_status code, const char *file, int line,
+                             const char *func, const char *fmt, ...) {
+  char msg[3072];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  snprintf(last_error, sizeof last_error, "%.40s: %.3071s [%.60s; %.200s:%d in %.100s]", cgrid_status_name(code),
+           msg, cgrid_status_string(code), short_path(file), line, func);
+  if (cgrid_debug_enabled()) fprintf(stderr, "cgrid: error: %s\n", last_error);
+  return code;
+}
+
+cgrid_status cgrid_error_push(cgrid_status code, const char *fmt, ...) {
+  char prefix[1024], old[sizeof last_error];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(prefix, sizeof prefix, fmt, ap);
+  va_end(ap);
+  memcpy(old, last_error, sizeof old);
+  snprintf(last_error, sizeof last_error, "%.1000s: %.3000s", prefix, old);
+  return code;
+}
+
+cgrid_status cgrid_alloc_(size_t n, size_t size, void *out, const char *file, int line,
+                          const char *func) {
+  void **p = (void **)out;
+  *p = NULL;
+  if (n == 0 || size == 0) n = size = 1; /* a valid, freeable pointer */
+  if (n > SIZE_MAX / size)
+    return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func,
+                           "allocation of %zu x %zu bytes overflows", n, size);
+  *p = calloc(n, size);
+  if (!*p)
+    return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func,
+                           "cannot allocate %zu bytes", n * size);
+  return CGRID_SUCCESS;
+}
+
+/* FNV-1a, 64 bit: a cache key and a checksum against torn or flipped
+ * bytes, not a defence against adversaries. */
+void cgrid_hash_init(cgrid_hash *h) { h->h = 14695981039346656037ULL; }
+
+void cgrid_hash_bytes(cgrid_hash *h, const void *p, size_t n) {
+  const unsigned char *b = p;
+  for (size_t i = 0; i < n; i++) {
+    h->h ^= b[i];
+    h->h *= 1099511628211ULL;
+  }
+}
+
+void cgrid_hash_str(cgrid_hash *h, const char *s) {
+  size_t n = s ? strlen(s) : 0;
+  cgrid_hash_bytes(h, &n, sizeof n); /* length first: "ab"+"c" != "a"+"bc" */
+  if (n) cgrid_hash_bytes(h, s, n);
+}
+
+int cgrid_debug_enabled(void) {
+  const char *e = getenv("CGRID_DEBUG");
+  return e && *e && strcmp(e, "0") != 0;
+}
+
+void cgrid_debug(const char *fmt, ...) {
+  if (!cgrid_debug_enabled()) return;
+  va_list ap;
+  va_start(ap, fmt);
+  fputs("cgrid: ", stderr);
+  vfprintf(stderr, fmt, ap);
+  fputc('\n', stderr);
+  va_end(ap);
+}
+
+int cgrid_all_finite(const double *x, size_t n, size_t *bad) {
+  for (size_t i = 0; i < n; i++)
+    if (!isfinite(x[i])) {
+      if (bad) *bad = i;
+      return 0;
+    }
+  return 1;
+}

@@ -1,0 +1,90 @@
+/* Smoothing kernels (DESIGN.md section 4): the same arithmetic, in the
+ * same order, as host/backend_ref.c. Indices are 32-bit: buffers are
+ * limited to 2^32 values (checked on the host). */
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+#pragma OPENCL FP_CONTRACT OFF
+
+/* Axis-end kinds, two bits per end in face order (imin, imax, jmin, ...):
+ * 0 Dirichlet, 1 Neumann (mirror), 2 periodic (wrap). */
+inline int end_kind(int ends, int e) { return (ends >> (2 * e)) & 3; }
+
+/* Index of the neighbour along axis a of coordinate x in [0, n). Only
+ * called for unknown nodes, which never sit on a Dirichlet end. */
+inline int step(int x, int n, int side, int ends, int a) {
+  if (side == 0) {
+    if (x > 0) return x - 1;
+    return end_kind(ends, 2 * a) == 2 ? n - 1 : 1;
+  }
+  if (x < n - 1) return x + 1;
+  return end_kind(ends, 2 * a + 1) == 2 ? 0 : n - 2;
+}
+
+inline size_t neighbor(int d, int i, int j, int k, int n0, int n1, int n2, int ends) {
+  int a = d >> 1, side = d & 1;
+  if (a == 0) i = step(i, n0, side, ends, 0);
+  else if (a == 1) j = step(j, n1, side, ends, 1);
+  else k = step(k, n2, side, ends, 2);
+  return (size_t)i + (size_t)n0 * ((size_t)j + (size_t)n1 * (size_t)k);
+}
+
+/* One work-item per node, looping over the right-hand sides: the stencil
+ * (neighbour indices, weights) is found once per node and reused for every
+ * rhs, and with node_major the inner loop reads contiguous memory.
+ * node_major != 0: u[node*nrhs + q]; else u[q*nnodes + node]. */
+__kernel void jacobi(const int dim, const int n0, const int n1, const int n2, const int ends,
+                     const int nrhs, const int node_major, __global const uchar *mask,
+                     __global const double *w, __global const double *u, __global double *v) {
+  uint node = get_global_id(0), nn = (uint)n0 * n1 * n2;
+  if (node >= nn) return;
+  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  if (mask[node]) {
+    for (int q = 0; q < nrhs; q++) v[node * sn + q * sr] = u[node * sn + q * sr];
+    return;
+  }
+  int i = node % n0, j = (node / n0) % n1, k = node / ((uint)n0 * n1), nd = 2 * dim;
+  uint nb[6];
+  double wn[6];
+  for (int d = 0; d < nd; d++) {
+    nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends) * sn;
+    wn[d] = w[node * nd + d];
+  }
+  for (int q = 0; q < nrhs; q++) {
+    uint off = q * sr;
+    double acc = 0.0;
+    for (int d = 0; d < nd; d++) acc += wn[d] * u[nb[d] + off];
+    v[node * sn + off] = acc;
+  }
+}
+
+/* Partial sums of squared residuals for rhs q over the nodes
+ * chunk, chunk+nchunk, ...: part[q*nchunk + chunk] (residual) and
+ * part0[...] (residual at a zero interior start). Fixed order: the same
+ * bits on every run. */
+__kernel void residual(const int dim, const int n0, const int n1, const int n2, const int ends,
+                       const int nrhs, const int node_major, const int nchunk,
+                       __global const uchar *mask, __global const double *w,
+                       __global const double *u, __global double *part,
+                       __global double *part0) {
+  size_t gid = get_global_id(0);
+  if (gid >= (size_t)nrhs * nchunk) return;
+  size_t q = gid / nchunk, chunk = gid % nchunk, nn = (size_t)n0 * n1 * n2;
+  size_t sn = node_major ? (size_t)nrhs : 1, sr = node_major ? 1 : nn;
+  int nd = 2 * dim;
+  double s = 0.0, s0 = 0.0;
+  for (size_t node = chunk; node < nn; node += nchunk) {
+    if (mask[node]) continue;
+    int i = node % n0, j = (node / n0) % n1, k = node / ((size_t)n0 * n1);
+    double acc = 0.0, acc0 = 0.0;
+    for (int d = 0; d < nd; d++) {
+      size_t nb = neighbor(d, i, j, k, n0, n1, n2, ends);
+      double un = u[nb * sn + q * sr];
+      acc += w[node * nd + d] * un;
+      if (mask[nb]) acc0 += w[node * nd + d] * un;
+    }
+    double r = acc - u[node * sn + q * sr];
+    s += r * r;
+    s0 += acc0 * acc0;
+  }
+  part[gid] = s;
+  part0[gid] = s0;
+}

@@ -1,0 +1,34 @@
+# Each numerical test runs twice: on the reference path (CGRID_DEVICE=ref)
+# and on the OpenCL device (PoCL in CI). Exit 77 is a skip, never a pass.
+set(CGRID_TEST_DEVICE "cpu" CACHE STRING "OpenCL device the *_opencl tests use")
+set(CGRID_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Reference data folder")
+
+function(cgrid_test name)
+  cmake_parse_arguments(T "BOTH;SERIAL" "" "LABELS" ${ARGN})
+  add_executable(${name} ${name}.c)
+  target_link_libraries(${name} PRIVATE cgrid_static ${MATH_LIB})
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(${name} PRIVATE ${warn})
+  target_compile_definitions(${name} PRIVATE CGRID_DATA_DIR="${CGRID_DATA_DIR}"
+                                             CGRID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  set(cache_env "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
+  if(T_BOTH)
+    add_test(NAME ${name}_ref COMMAND ${name})
+    set_tests_properties(${name}_ref PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;${cache_env}"
+                         SKIP_RETURN_CODE 77 LABELS "ref")
+    add_test(NAME ${name}_opencl COMMAND ${name})
+    set_tests_properties(${name}_opencl PROPERTIES
+                         ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};${cache_env}"
+                         SKIP_RETURN_CODE 77 LABELS "opencl")
+  else()
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES
+                         ENVIRONMENT "CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE};${cache_env}"
+                         SKIP_RETURN_CODE 77 LABELS "opencl")
+  endif()
+endfunction()
+
+cgrid_test(test_smooth BOTH)
+cgrid_test(test_smooth_parity)
+cgrid_test(test_kernel_cache)
+cgrid_test(test_errors BOTH)

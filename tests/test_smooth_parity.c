@@ -1,0 +1,86 @@
+/* OpenCL and the reference path agree to 1e-12 (relative to the largest
+ * value) after the same number of Jacobi sweeps, on every combination of
+ * dimension, weight rule, axis ends, internal nodes and layout. */
+#include "test_util.h"
+
+typedef struct {
+  int dim, n[3];
+  cgrid_end ends[6];
+} config;
+
+static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_weight w,
+                cgrid_layout layout, int nrhs, int iters, unsigned long long *seed) {
+  size_t nn = (size_t)c->n[0] * c->n[1] * (c->dim == 3 ? c->n[2] : 1);
+  double *x = calloc(nn * c->dim, sizeof(double));
+  unsigned char *mask = calloc(nn, 1);
+  double *u0 = calloc(nn * nrhs, sizeof(double)), *ur = calloc(nn * nrhs, sizeof(double)),
+         *uo = calloc(nn * nrhs, sizeof(double));
+  for (size_t n = 0; n < nn; n++) {
+    int i = n % c->n[0], j = (n / c->n[0]) % c->n[1], k = n / ((size_t)c->n[0] * c->n[1]);
+    /* a twisted, stretched grid: fd/idw weights vary node to node */
+    x[n * c->dim] = i * (1.0 + 0.05 * j) + 0.1 * t_rand(seed);
+    x[n * c->dim + 1] = j * 0.7 + 0.2 * sin(0.4 * i) + 0.1 * t_rand(seed);
+    if (c->dim == 3) x[n * c->dim + 2] = k * 1.3 + 0.1 * i * 0.1 + 0.1 * t_rand(seed);
+    mask[n] = t_rand(seed) < 0.03;
+  }
+  for (size_t q = 0; q < nn * nrhs; q++) u0[q] = 2.0 * t_rand(seed) - 1.0;
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 0;
+  o.max_iters = iters;
+  o.layout = layout;
+  cgrid_smoother sr, so;
+  T_OK(cgrid_smoother_create(ref, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &sr));
+  T_OK(cgrid_smoother_create(ocl, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &so));
+  memcpy(ur, u0, nn * nrhs * sizeof(double));
+  memcpy(uo, u0, nn * nrhs * sizeof(double));
+  cgrid_solve_info ir, io;
+  T_OK(cgrid_smoother_solve(sr, nrhs, ur, nn * nrhs, &o, &ir));
+  T_OK(cgrid_smoother_solve(so, nrhs, uo, nn * nrhs, &o, &io));
+  double d = t_max_rel_diff(uo, ur, nn * nrhs), moved = t_max_rel_diff(ur, u0, nn * nrhs);
+  T_CHECK(d <= 1e-12, "dim %d weight %d layout %d ends %d%d%d%d%d%d: OpenCL vs ref %.3e", c->dim,
+          (int)w, (int)layout, c->ends[0], c->ends[1], c->ends[2], c->ends[3], c->ends[4],
+          c->ends[5], d);
+  T_CHECK(moved > 1e-3, "the sweeps changed nothing (%.3e): the comparison would be empty", moved);
+  T_CHECK(t_close(ir.rel_residual, io.rel_residual, 1e-10, 1e-300),
+          "residuals differ: ref %.17g OpenCL %.17g", ir.rel_residual, io.rel_residual);
+  /* tolerance mode stops at the same iteration on both */
+  o.rtol = 1e-6;
+  o.max_iters = 100000;
+  o.check_every = 10;
+  memcpy(ur, u0, nn * nrhs * sizeof(double));
+  memcpy(uo, u0, nn * nrhs * sizeof(double));
+  T_OK(cgrid_smoother_solve(sr, nrhs, ur, nn * nrhs, &o, &ir));
+  T_OK(cgrid_smoother_solve(so, nrhs, uo, nn * nrhs, &o, &io));
+  T_CHECK(ir.iterations == io.iterations, "tolerance mode: ref %d vs OpenCL %d iterations",
+          ir.iterations, io.iterations);
+  T_CHECK(ir.rel_residual <= 1e-6, "ref did not converge: %.3e", ir.rel_residual);
+  cgrid_smoother_destroy(&sr);
+  cgrid_smoother_destroy(&so);
+  free(x);
+  free(mask);
+  free(u0);
+  free(ur);
+  free(uo);
+}
+
+int main(void) {
+  cgrid_context ocl = t_opencl_context(), ref;
+  T_OK(cgrid_context_create("ref", &ref));
+  unsigned long long seed = 2024;
+  const config cfg[] = {
+      {2, {13, 9, 1}, {0, 0, 0, 0, 0, 0}},
+      {2, {13, 9, 1}, {CGRID_END_PERIODIC, CGRID_END_PERIODIC, 0, CGRID_END_NEUMANN, 0, 0}},
+      {2, {7, 11, 1}, {CGRID_END_NEUMANN, CGRID_END_NEUMANN, CGRID_END_PERIODIC,
+                       CGRID_END_PERIODIC, 0, 0}},
+      {3, {7, 6, 5}, {0, 0, 0, 0, 0, 0}},
+      {3, {7, 6, 5}, {CGRID_END_NEUMANN, 0, CGRID_END_PERIODIC, CGRID_END_PERIODIC, 0,
+                      CGRID_END_NEUMANN}},
+  };
+  for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++)
+    for (int w = 0; w < 3; w++)
+      for (int l = 0; l < 2; l++) run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, 3, 137, &seed);
+  cgrid_context_destroy(&ocl);
+  cgrid_context_destroy(&ref);
+  return t_finish("test_smooth_parity");
+}
