@@ -35,11 +35,12 @@ endif()
 # Kernels: real .cl files, embedded into the library at build time.
 file(GLOB CGRID_KERNELS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
 set(EMBED_C ${CMAKE_BINARY_DIR}/kernels_embedded.c)
+string(REPLACE ";" "|" CGRID_KERNELS_ARG "${CGRID_KERNELS}")
 add_custom_command(OUTPUT ${EMBED_C}
-  COMMAND ${CMAKE_COMMAND} "-DSOURCES=${CGRID_KERNELS}" -DOUT=${EMBED_C}
+  COMMAND ${CMAKE_COMMAND} "-DSOURCES=${CGRID_KERNELS_ARG}" -DOUT=${EMBED_C}
           -P ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
   DEPENDS ${CGRID_KERNELS} ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
-  COMMENT "Embedding OpenCL kernels")
+  COMMENT "Embedding OpenCL kernels" VERBATIM)
 
 file(GLOB CGRID_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.c)
 list(APPEND CGRID_LIB_SOURCES ${EMBED_C})

@@ -186,4 +186,12 @@ const cgrid_backend cgrid_backend_opencl = {
     .smoother_sweep = cl_smoother_sweep,
     .smoother_residual = cl_smoother_residual,
     .smoother_store = cl_smoother_store,
+    .buf_alloc = cgrid_cl_buf_alloc,
+    .buf_free = cgrid_cl_buf_free,
+    .buf_write = cgrid_cl_buf_write,
+    .buf_read = cgrid_cl_buf_read,
+    .field = cgrid_cl_field,
+    .field_t = cgrid_cl_field_t,
+    .interp = cgrid_cl_interp,
+    .interp_t = cgrid_cl_interp_t,
 };

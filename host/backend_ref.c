@@ -132,6 +132,110 @@ static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double 
   return CGRID_SUCCESS;
 }
 
+
+/* ---- buffers and the deformation operations --------------------------- */
+static cgrid_status ref_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes,
+                                  const void *init) {
+  (void)ctx;
+  CGRID_CALL(cgrid_calloc(bytes, 1, &b->p));
+  b->bytes = bytes;
+  if (init) memcpy(b->p, init, bytes);
+  return CGRID_SUCCESS;
+}
+
+static void ref_buf_free(cgrid_context ctx, cgrid_buf *b) {
+  (void)ctx;
+  free(b->p);
+  b->p = NULL;
+  b->bytes = 0;
+}
+
+static cgrid_status ref_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src) {
+  (void)ctx;
+  memcpy(b->p, src, b->bytes);
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status ref_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst) {
+  (void)ctx;
+  memcpy(dst, b->p, b->bytes);
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status ref_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
+                              const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field) {
+  const double *t = T->p, *vv = v->p;
+  double *f = field->p;
+  for (size_t node = 0; node < nnodes; node++)
+    for (int c = 0; c < dim; c++) {
+      double acc = 0.0;
+      for (int p = 0; p < ncol; p++) acc += t[(node * ncol + p) * dim + c] * vv[p];
+      f[node * dim + c] = acc;
+    }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status ref_field_t(cgrid_context ctx, size_t nnodes, int ncol, int dim,
+                                const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *gcol) {
+  const double *t = T->p, *gg = g->p;
+  double *out = gcol->p;
+  for (int p = 0; p < ncol; p++) {
+    double acc = 0.0;
+    for (size_t node = 0; node < nnodes; node++)
+      for (int c = 0; c < dim; c++) acc += t[(node * ncol + p) * dim + c] * gg[node * dim + c];
+    out[p] = acc;
+  }
+  return CGRID_SUCCESS;
+}
+
+static size_t corner_node(const cgrid_interp *ip, int k, size_t cell) {
+  int n0 = ip->n[0], n1 = ip->n[1], n2 = ip->n[2];
+  int nc0 = (ip->periodic & 1) ? n0 : n0 - 1, nc1 = (ip->periodic & 2) ? n1 : n1 - 1;
+  int ci = cell % nc0, cj = (cell / nc0) % nc1, ck = cell / ((size_t)nc0 * nc1);
+  int i = ci + (k & 1), j = cj + ((k >> 1) & 1), kk = ip->dim == 3 ? ck + ((k >> 2) & 1) : 0;
+  if (i == n0) i = 0;
+  if (j == n1) j = 0;
+  if (kk == n2) kk = 0;
+  return (size_t)i + (size_t)n0 * ((size_t)j + (size_t)n1 * kk);
+}
+
+static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
+                               const cgrid_buf *x_in, cgrid_buf *x_out) {
+  const int dim = ip->dim;
+  const int32_t *cell = ip->cell.p;
+  const double *xi = ip->xi.p, *f = field->p, *xin = x_in->p;
+  double *xout = x_out->p;
+  for (size_t p = 0; p < ip->npts; p++) {
+    double acc[3] = {0.0, 0.0, 0.0};
+    if (cell[p] >= 0) {
+      double t[3] = {xi[p * dim], xi[p * dim + 1], dim == 3 ? xi[p * dim + 2] : 0.0};
+      for (int k = 0; k < (1 << dim); k++) {
+        double w = 1.0;
+        for (int a = 0; a < dim; a++) w *= ((k >> a) & 1) ? t[a] : 1.0 - t[a];
+        size_t node = corner_node(ip, k, (size_t)cell[p]);
+        for (int d = 0; d < dim; d++) acc[d] += w * f[node * dim + d];
+      }
+    }
+    for (int d = 0; d < dim; d++) xout[p * dim + d] = xin[p * dim + d] + acc[d];
+  }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status ref_interp_t(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
+                                 cgrid_buf *g) {
+  const int dim = ip->dim;
+  const uint32_t *ptr = ip->tptr.p, *pt = ip->tpt.p;
+  const double *tw = ip->tw.p, *uu = u->p;
+  double *out = g->p;
+  for (size_t node = 0; node < ip->nnodes; node++) {
+    double acc[3] = {0.0, 0.0, 0.0};
+    for (uint32_t e = ptr[node]; e < ptr[node + 1]; e++)
+      for (int d = 0; d < dim; d++) acc[d] += tw[e] * uu[(size_t)pt[e] * dim + d];
+    for (int d = 0; d < dim; d++) out[node * dim + d] = acc[d];
+  }
+  return CGRID_SUCCESS;
+}
+
 const cgrid_backend cgrid_backend_ref = {
     .name = "ref",
     .smoother_setup = ref_setup,
@@ -140,4 +244,12 @@ const cgrid_backend cgrid_backend_ref = {
     .smoother_sweep = ref_sweep,
     .smoother_residual = ref_residual,
     .smoother_store = ref_store,
+    .buf_alloc = ref_buf_alloc,
+    .buf_free = ref_buf_free,
+    .buf_write = ref_buf_write,
+    .buf_read = ref_buf_read,
+    .field = ref_field,
+    .field_t = ref_field_t,
+    .interp = ref_interp,
+    .interp_t = ref_interp_t,
 };

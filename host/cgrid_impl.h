@@ -49,6 +49,24 @@ void cgrid_hash_str(cgrid_hash *h, const char *s);
 /* ---- backend: one table of operations per implementation -------------- */
 struct cgrid_smoother_s;
 
+/* Device memory: a host pointer on the reference path, a cl_mem on
+ * OpenCL. The model sees only this handle. */
+typedef struct {
+  size_t bytes;
+  void *p;
+} cgrid_buf;
+
+/* Interpolation of a grid field to located points and its transpose. */
+typedef struct {
+  int dim, n[3], periodic;  /* periodic: bit a set for a periodic axis */
+  size_t npts, nnodes;
+  cgrid_buf cell;           /* int32 per point: linear cell index, -1 outside */
+  cgrid_buf xi;             /* double, dim per point */
+  cgrid_buf tptr;           /* uint32, nnodes+1: node -> (point, weight) CSR */
+  cgrid_buf tpt;            /* uint32 point indices, ascending per node */
+  cgrid_buf tw;             /* double corner weights */
+} cgrid_interp;
+
 typedef struct cgrid_backend {
   const char *name;
   /* Smoother: device copies of weights and mask (already on s). */
@@ -65,6 +83,23 @@ typedef struct cgrid_backend {
                                     double *r0norm);
   /* Copy the working storage back to u (layout as loaded). */
   cgrid_status (*smoother_store)(struct cgrid_smoother_s *s, double *u);
+
+  cgrid_status (*buf_alloc)(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init);
+  void (*buf_free)(cgrid_context ctx, cgrid_buf *b);
+  cgrid_status (*buf_write)(cgrid_context ctx, cgrid_buf *b, const void *src);
+  cgrid_status (*buf_read)(cgrid_context ctx, const cgrid_buf *b, void *dst);
+  /* field[node*dim+c] = sum_p T[(node*ncol+p)*dim+c] v[p] */
+  cgrid_status (*field)(cgrid_context ctx, size_t nnodes, int ncol, int dim, const cgrid_buf *T,
+                        const cgrid_buf *v, cgrid_buf *field);
+  /* gcol[p] = sum_node sum_c T[(node*ncol+p)*dim+c] g[node*dim+c] */
+  cgrid_status (*field_t)(cgrid_context ctx, size_t nnodes, int ncol, int dim, const cgrid_buf *T,
+                          const cgrid_buf *g, cgrid_buf *gcol);
+  /* x_out = x_in + W field (x_out may be x_in) */
+  cgrid_status (*interp)(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
+                         const cgrid_buf *x_in, cgrid_buf *x_out);
+  /* g = W^T u, by node, summing in ascending point order */
+  cgrid_status (*interp_t)(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
+                           cgrid_buf *g);
 } cgrid_backend;
 
 extern const cgrid_backend cgrid_backend_ref;

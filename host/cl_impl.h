@@ -25,12 +25,20 @@ typedef struct {
   cl_program program;
 } cgrid_cl_program_slot;
 
+#define CGRID_CL_MAX_KERNELS 16
+typedef struct {
+  char name[32];
+  cl_kernel kernel;
+} cgrid_cl_kernel_slot;
+
 struct cgrid_cl_state {
   cgrid_cl_device dev;
   cl_context context;
   cl_command_queue queue;
   cgrid_cl_program_slot programs[CGRID_CL_MAX_PROGRAMS];
   int nprograms;
+  cgrid_cl_kernel_slot kernels[CGRID_CL_MAX_KERNELS]; /* shared, context-owned */
+  int nkernels;
 };
 
 const char *cgrid_cl_error_name(cl_int err);
@@ -50,6 +58,24 @@ const char *cgrid_cl_error_name(cl_int err);
 cgrid_status cgrid_cl_program(cgrid_context ctx, const char *name, cl_program *prog);
 cgrid_status cgrid_cl_kernel(cgrid_context ctx, const char *prog, const char *kernel,
                              cl_kernel *k);
+
+/* A context-owned kernel, created once (do not release). */
+cgrid_status cgrid_cl_shared_kernel(cgrid_context ctx, const char *prog, const char *kernel,
+                                    cl_kernel *k);
+
+/* Model operations of the OpenCL backend (backend_cl_interp.c). */
+cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init);
+void cgrid_cl_buf_free(cgrid_context ctx, cgrid_buf *b);
+cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src);
+cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst);
+cgrid_status cgrid_cl_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
+                            const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field);
+cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int dim,
+                              const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *gcol);
+cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
+                             const cgrid_buf *x_in, cgrid_buf *x_out);
+cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
+                               cgrid_buf *g);
 
 /* Embedded kernel sources (generated at build time). */
 const char *cgrid_embedded_kernel(const char *name);

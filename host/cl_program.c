@@ -241,3 +241,18 @@ cgrid_status cgrid_cl_kernel(cgrid_context ctx, const char *pname, const char *k
   CGRID_CL_CHECK(err, "clCreateKernel", kname);
   return CGRID_SUCCESS;
 }
+
+cgrid_status cgrid_cl_shared_kernel(cgrid_context ctx, const char *pname, const char *kname,
+                                    cl_kernel *k) {
+  struct cgrid_cl_state *cl = ctx->cl;
+  for (int i = 0; i < cl->nkernels; i++)
+    if (!strcmp(cl->kernels[i].name, kname)) {
+      *k = cl->kernels[i].kernel;
+      return CGRID_SUCCESS;
+    }
+  CGRID_CHECK(cl->nkernels < CGRID_CL_MAX_KERNELS, CGRID_ERR_STATE, "too many kernels");
+  CGRID_CALL(cgrid_cl_kernel(ctx, pname, kname, k));
+  snprintf(cl->kernels[cl->nkernels].name, sizeof cl->kernels[0].name, "%s", kname);
+  cl->kernels[cl->nkernels++].kernel = *k;
+  return CGRID_SUCCESS;
+}

@@ -191,6 +191,7 @@ cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
 void cgrid_cl_close(cgrid_context ctx) {
   struct cgrid_cl_state *cl = ctx->cl;
   if (!cl) return;
+  for (int i = 0; i < cl->nkernels; i++) clReleaseKernel(cl->kernels[i].kernel);
   for (int i = 0; i < cl->nprograms; i++) clReleaseProgram(cl->programs[i].program);
   if (cl->queue) clReleaseCommandQueue(cl->queue);
   if (cl->context) clReleaseContext(cl->context);

@@ -190,6 +190,166 @@ cgrid_status cgrid_smoother_residual(cgrid_smoother s, int nrhs,
 cgrid_status cgrid_smoother_size(cgrid_smoother s, size_t *nnodes,
                                  size_t *ndirichlet);
 
+
+/* ---- control-grid model (DESIGN.md sections 2, 3, 5, 6) --------------- */
+typedef struct cgrid_model_s *cgrid_model;
+/* Grids and geometries are made inside a model and owned by it: their
+ * handles are valid until the model is destroyed (no destroy of their own). */
+typedef struct cgrid_grid_s *cgrid_grid;
+typedef struct cgrid_geometry_s *cgrid_geometry;
+
+typedef enum {
+  CGRID_FACE_FIXED = 0,  /* zero perturbation (the default) */
+  CGRID_FACE_DESIGN = 1, /* carries design points */
+  CGRID_FACE_NEUMANN = 2 /* zero normal derivative */
+} cgrid_face_type;
+
+typedef enum {
+  CGRID_DIR_VECTOR = 0,         /* prescribed vector, normalized */
+  CGRID_DIR_NORMAL = 1,         /* outward unit normal of the grid face */
+  CGRID_DIR_TANGENT_A = 2,      /* unit tangent along the first tangential axis */
+  CGRID_DIR_TANGENT_B = 3,      /* ... along the second (3-D) */
+  CGRID_DIR_GEOMETRY_NORMAL = 4 /* unit normal at the nearest point of a geometry */
+} cgrid_direction;
+
+/** Model: control grids, geometries, design variables. */
+cgrid_status cgrid_model_create(cgrid_context ctx, cgrid_model *model);
+cgrid_status cgrid_model_destroy(cgrid_model *model);
+
+/** Box grid [lo,hi] with n[a] nodes per axis. stretch (NULL: uniform): per
+ *  axis ratio of the last to the first cell size (geometric spacing; 1 is
+ *  uniform). Faces start fixed, weights 'average'. Names must be unique. */
+cgrid_status cgrid_grid_create_box(cgrid_model m, const char *name, int dim,
+                                   const int *n, const double *lo,
+                                   const double *hi, const double *stretch,
+                                   cgrid_grid *grid);
+/** Grid from node coordinates (ncoords = nnodes*dim, copied). */
+cgrid_status cgrid_grid_create_coords(cgrid_model m, const char *name, int dim,
+                                      const int *n, const double *coords,
+                                      size_t ncoords, cgrid_grid *grid);
+/** 3-D grid by sweeping a 2-D grid (n2[0] x n2[1] nodes, xy coordinates)
+ *  along `sweep` (x,y,z) with nk nodes, twisting by twist_deg about the z
+ *  axis through `center` (x,y), ramped linearly from 0 at k=0. */
+cgrid_status cgrid_grid_create_extrude(cgrid_model m, const char *name,
+                                       const int *n2, const double *coords2,
+                                       size_t ncoords2, int nk,
+                                       const double *sweep, double twist_deg,
+                                       const double *center, cgrid_grid *grid);
+/** Make axis periodic: node n-1 neighbours node 0 (the seam is not
+ *  duplicated); the axis then has no faces. */
+cgrid_status cgrid_grid_set_periodic(cgrid_grid g, int axis);
+cgrid_status cgrid_grid_set_weight(cgrid_grid g, cgrid_weight w);
+cgrid_status cgrid_grid_set_face(cgrid_grid g, cgrid_face f, cgrid_face_type t);
+/** 2-D: station parameters s in [0,1] (periodic axes [0,1)) of the design
+ *  points on face f, strictly increasing. */
+cgrid_status cgrid_grid_set_face_stations(cgrid_grid g, cgrid_face f, int n,
+                                          const double *s);
+/** 3-D: station list of index axis `axis`, shared by every face. */
+cgrid_status cgrid_grid_set_axis_stations(cgrid_grid g, int axis, int n,
+                                          const double *s);
+/** Helper: face f becomes a design face with nvars design variables evenly
+ *  spaced, ends held by the neighbouring faces (stations l/(n+1)). In 3-D
+ *  it sets the station lists of both tangential axes of f. */
+cgrid_status cgrid_grid_set_face_even(cgrid_grid g, cgrid_face f, int nvars);
+/** Direction of face f's design variables. vec: 3 numbers for
+ *  CGRID_DIR_VECTOR (else NULL); geometry: a geometry name for
+ *  CGRID_DIR_GEOMETRY_NORMAL (else NULL). Default: outward normal. */
+cgrid_status cgrid_grid_set_direction(cgrid_grid g, cgrid_face f,
+                                      cgrid_direction d, const double *vec,
+                                      const char *geometry);
+typedef struct {
+  int dim, n[3], periodic[3];
+  size_t nnodes;
+  int ndesign;    /* design points (table columns) of this grid */
+  const char *name;
+} cgrid_grid_info;
+cgrid_status cgrid_grid_get_info(cgrid_grid g, cgrid_grid_info *info);
+/** Node coordinates (borrowed, nnodes*dim). */
+cgrid_status cgrid_grid_coords(cgrid_grid g, const double **x);
+cgrid_status cgrid_model_find_grid(cgrid_model m, const char *name, cgrid_grid *g);
+
+/** Geometry: npts points of dimension dim (ncoords = npts*dim, copied). */
+cgrid_status cgrid_geometry_create(cgrid_model m, const char *name, int dim,
+                                   size_t npts, const double *coords,
+                                   size_t ncoords, cgrid_geometry *geom);
+/** Optional connectivity: ncells cells of nper point indices (2: curve
+ *  segments, 3: triangles, 4: quads). Used for normals and output. */
+cgrid_status cgrid_geometry_set_cells(cgrid_geometry g, int nper, size_t ncells,
+                                      const int64_t *conn);
+cgrid_status cgrid_geometry_get_cells(cgrid_geometry g, int *nper,
+                                      size_t *ncells, const int64_t **conn);
+cgrid_status cgrid_model_find_geometry(cgrid_model m, const char *name,
+                                       cgrid_geometry *g);
+/** Original (deformed = 0) or last deformed (1) coordinates, borrowed. */
+cgrid_status cgrid_geometry_coords(cgrid_geometry g, int deformed,
+                                   const double **x, size_t *npts);
+/** Unit normals at the points (2-D curves from neighbours, 3-D surfaces
+ *  from connectivity), nnodes*dim, borrowed. */
+cgrid_status cgrid_geometry_normals(cgrid_geometry g, const double **nrm);
+
+/** Associate geometry with grid. moves = 0: located (and usable for fixed
+ *  points and reports) but not moved by this grid (paper Fig. 6a). */
+cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g,
+                                   cgrid_geometry geom, int moves);
+/** Internal boundary conditions: the given points of geom (indices) are
+ *  held; every corner of every cell holding one becomes Dirichlet zero in
+ *  every associated grid, so they move by exactly zero. */
+cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom,
+                                    size_t n, const int64_t *idx);
+/** Solver settings for the tables (default: Jacobi to rtol 1e-10). */
+cgrid_status cgrid_model_set_solve_opts(cgrid_model m,
+                                        const cgrid_solve_opts *opts);
+
+/** Build: number the design variables, locate every geometry point,
+ *  assemble boundary data and solve the tables. */
+cgrid_status cgrid_model_build(cgrid_model m);
+cgrid_status cgrid_model_num_dvs(cgrid_model m, int *ndv);
+/** Name of design variable k, e.g. "box.jmin.3" (borrowed). */
+cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name);
+cgrid_status cgrid_model_find_dv(cgrid_model m, const char *name, int *k);
+
+/** Deform every geometry: x = x_orig + sum_g W_g T_g L D, from the
+ *  original coordinates, on the context's device. */
+cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv);
+/** Perturbation field of grid g from the last deform (nnodes*dim). */
+cgrid_status cgrid_grid_perturbation(cgrid_grid g, const double **field);
+/** Table of grid g: T[(node*ncol + p)*dim + c] for its ncol design points
+ *  (borrowed). Column p of the grid maps to global DVs by the linking. */
+cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes,
+                              int *ncol);
+/** Forward product: out = J v for geometry geom (npts*dim). */
+cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom,
+                             const double *v, size_t ndv, double *out,
+                             size_t nout);
+/** Reverse product: out = J^T u summed over the geometries given, seeds
+ *  u[i] has npts*dim values per geometry geoms[i]. Deterministic. */
+cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom,
+                             const cgrid_geometry *geoms,
+                             const double *const *u, double *out, size_t ndv);
+
+typedef struct {
+  size_t inside;    /* located strictly inside the grid */
+  size_t on_face;   /* located on the grid's outer boundary */
+  size_t outside;   /* in no cell: not moved by this grid */
+  size_t fixed_nodes; /* Dirichlet nodes made by fixed points */
+} cgrid_location_report;
+cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g,
+                                         cgrid_geometry geom,
+                                         cgrid_location_report *r);
+
+/** Locate points in a grid without a model: cell (linear cell index,
+ *  -1 outside) and local coordinates xi (npts*dim) per point. */
+cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x,
+                               int64_t *cell, double *xi);
+/** Map local coordinates back: x = X_cell(xi). */
+cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
+                            const double *xi, double *x);
+
+/** Airfoil generator: NACA 4-digit (e.g. "0012"), closed trailing edge,
+ *  npts points (odd), trailing edge -> upper -> leading edge -> lower ->
+ *  trailing edge, cosine spacing, chord 1. out: 2*npts. */
+cgrid_status cgrid_naca4(const char *digits, int npts, double *out);
+
 #ifdef __cplusplus
 }
 #endif

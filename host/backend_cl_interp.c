@@ -1,0 +1,94 @@
+/* OpenCL backend, part 2: buffers, the perturbation field, interpolation
+ * and the transposes (kernels/interp.cl). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "cl_impl.h"
+
+cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init) {
+  cl_int err;
+  if (!bytes) bytes = 8;
+  b->p = clCreateBuffer(ctx->cl->context,
+                        init ? CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR : CL_MEM_READ_WRITE, bytes,
+                        (void *)init, &err);
+  CGRID_CL_CHECK(err, "clCreateBuffer", "model buffer");
+  b->bytes = bytes;
+  return CGRID_SUCCESS;
+}
+
+void cgrid_cl_buf_free(cgrid_context ctx, cgrid_buf *b) {
+  (void)ctx;
+  if (b->p) clReleaseMemObject((cl_mem)b->p);
+  b->p = NULL;
+  b->bytes = 0;
+}
+
+cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src) {
+  CGRID_CL_CHECK(clEnqueueWriteBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE, 0, b->bytes, src, 0,
+                                      NULL, NULL),
+                 "clEnqueueWriteBuffer", "model buffer");
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst) {
+  CGRID_CL_CHECK(clEnqueueReadBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE, 0, b->bytes, dst, 0,
+                                     NULL, NULL),
+                 "clEnqueueReadBuffer", "model buffer");
+  return CGRID_SUCCESS;
+}
+
+/* Set arguments from a list of (size, pointer) pairs, then launch. */
+typedef struct {
+  size_t size;
+  const void *ptr;
+} karg;
+
+static cgrid_status launch(cgrid_context ctx, const char *name, size_t global, const karg *args,
+                           int nargs) {
+  cl_kernel k;
+  CGRID_CALL(cgrid_cl_shared_kernel(ctx, "interp", name, &k));
+  for (int i = 0; i < nargs; i++)
+    CGRID_CL_CHECK(clSetKernelArg(k, i, args[i].size, args[i].ptr), "clSetKernelArg", name);
+  if (!global) return CGRID_SUCCESS;
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 1, NULL, &global, NULL, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel", name);
+  return CGRID_SUCCESS;
+}
+
+#define MEM(b) {sizeof(cl_mem), &(b)->p}
+
+cgrid_status cgrid_cl_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
+                             const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field) {
+  cl_uint nn = (cl_uint)nnodes;
+  cl_int nc = ncol, d = dim;
+  karg a[] = {{sizeof nn, &nn}, {sizeof nc, &nc}, {sizeof d, &d}, MEM(T), MEM(v), MEM(field)};
+  return launch(ctx, "field", nnodes, a, 6);
+}
+
+cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int dim,
+                               const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *gcol) {
+  cl_uint nn = (cl_uint)nnodes;
+  cl_int nc = ncol, d = dim;
+  karg a[] = {{sizeof nn, &nn}, {sizeof nc, &nc}, {sizeof d, &d}, MEM(T), MEM(g), MEM(gcol)};
+  return launch(ctx, "field_t", (size_t)ncol, a, 6);
+}
+
+cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
+                              const cgrid_buf *x_in, cgrid_buf *x_out) {
+  cl_uint np = (cl_uint)ip->npts;
+  cl_int d = ip->dim, n0 = ip->n[0], n1 = ip->n[1], n2 = ip->n[2], per = ip->periodic;
+  karg a[] = {{sizeof np, &np}, {sizeof d, &d},   {sizeof n0, &n0}, {sizeof n1, &n1},
+              {sizeof n2, &n2}, {sizeof per, &per}, MEM(&ip->cell),  MEM(&ip->xi),
+              MEM(field),       MEM(x_in),          MEM(x_out)};
+  return launch(ctx, "interp", ip->npts, a, 11);
+}
+
+cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
+                                cgrid_buf *g) {
+  cl_uint nn = (cl_uint)ip->nnodes;
+  cl_int d = ip->dim;
+  karg a[] = {{sizeof nn, &nn}, {sizeof d, &d}, MEM(&ip->tptr), MEM(&ip->tpt),
+              MEM(&ip->tw),     MEM(u),         MEM(g)};
+  return launch(ctx, "interp_t", ip->nnodes, a, 7);
+}
+

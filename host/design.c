@@ -1,0 +1,267 @@
+/* Design grids and boundary assembly (DESIGN.md sections 2 and 3):
+ * numbering of design points, interpolation of their magnitudes to the
+ * boundary nodes, directions, and the shared-node rule. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model_impl.h"
+
+static int face_tangents(const struct cgrid_grid_s *g, int f, int *t) {
+  int nt = 0;
+  for (int a = 0; a < g->dim; a++)
+    if (a != f / 2) t[nt++] = a;
+  return nt;
+}
+
+static void face_list(const struct cgrid_grid_s *g, int f, int ti, int axis, int *n,
+                      const double **s) {
+  if (g->dim == 2) {
+    *n = g->nst_face[f];
+    *s = g->st_face[f];
+  } else {
+    *n = g->nst_axis[axis];
+    *s = g->st_axis[axis];
+  }
+  (void)ti;
+}
+
+/* Does the point with parameters s lie on a fixed face? */
+static int on_fixed_face(const struct cgrid_grid_s *g, const double *s) {
+  for (int a = 0; a < g->dim; a++) {
+    if (g->periodic[a]) continue;
+    if (s[a] == 0.0 && g->face[2 * a] == CGRID_FACE_FIXED) return 1;
+    if (s[a] == 1.0 && g->face[2 * a + 1] == CGRID_FACE_FIXED) return 1;
+  }
+  return 0;
+}
+
+cgrid_status cgrid_design_number(struct cgrid_grid_s *g) {
+  free(g->dp);
+  g->dp = NULL;
+  g->ndp = 0;
+  int cap = 0;
+  for (int f = 0; f < 2 * g->dim; f++) {
+    free(g->face_dp[f]);
+    g->face_dp[f] = NULL;
+    if (g->periodic[f / 2] || g->face[f] != CGRID_FACE_DESIGN) continue;
+    int t[2], nt = face_tangents(g, f, t), m[2] = {1, 1};
+    const double *L[2] = {NULL, NULL};
+    for (int i = 0; i < nt; i++) {
+      face_list(g, f, i, t[i], &m[i], &L[i]);
+      CGRID_CHECK(m[i] > 0, CGRID_ERR_INVALID_ARG,
+                  "control grid '%s': design face %s has zero stations%s%c", g->name,
+                  cgrid_face_name(f), g->dim == 3 ? " along axis " : "",
+                  g->dim == 3 ? "ijk"[t[i]] : ' ');
+    }
+    CGRID_CALL(cgrid_calloc((size_t)m[0] * m[1], sizeof(int), &g->face_dp[f]));
+    for (int ib = 0; ib < m[1]; ib++)
+      for (int ia = 0; ia < m[0]; ia++) {
+        double s[3] = {0, 0, 0};
+        s[f / 2] = (f % 2) ? 1.0 : 0.0;
+        s[t[0]] = L[0][ia];
+        if (nt == 2) s[t[1]] = L[1][ib];
+        int id = -1;
+        if (!on_fixed_face(g, s)) {
+          for (int q = 0; q < g->ndp && id < 0; q++)
+            if (!memcmp(g->dp[q].s, s, sizeof s)) id = q; /* shared: keeps its first number */
+          if (id < 0) {
+            if (g->ndp == cap) {
+              cap = cap ? 2 * cap : 16;
+              cgrid_dpoint *nw = realloc(g->dp, cap * sizeof *nw);
+              CGRID_CHECK(nw != NULL, CGRID_ERR_OUT_OF_MEMORY, "growing design points");
+              g->dp = nw;
+            }
+            cgrid_dpoint *d = &g->dp[g->ndp];
+            memcpy(d->s, s, sizeof s);
+            d->face = f;
+            d->st[0] = ia;
+            d->st[1] = ib;
+            id = g->ndp++;
+          }
+        }
+        g->face_dp[f][ia + m[0] * ib] = id;
+      }
+  }
+  return CGRID_SUCCESS;
+}
+
+/* Bracketing stations of parameter s in a station list with virtual zero
+ * ends (non-periodic) or cyclic wrap (periodic): up to two (station, weight)
+ * pairs; station -1 is a virtual end carrying magnitude 0. */
+static int bracket(int m, const double *L, int periodic, double s, int *st, double *w) {
+  if (periodic) {
+    if (m == 1) {
+      st[0] = 0;
+      w[0] = 1;
+      return 1;
+    }
+    int hi = 0;
+    while (hi < m && L[hi] <= s) hi++;
+    int lo = hi - 1;
+    double slo, shi;
+    if (lo < 0) { /* before the first station: from the last, wrapped */
+      lo = m - 1;
+      slo = L[lo] - 1.0;
+    } else slo = L[lo];
+    if (hi == m) {
+      hi = 0;
+      shi = L[0] + 1.0;
+    } else shi = L[hi];
+    double t = (s - slo) / (shi - slo);
+    st[0] = lo;
+    w[0] = 1 - t;
+    st[1] = hi;
+    w[1] = t;
+    return 2;
+  }
+  /* exact hit on a station */
+  for (int i = 0; i < m; i++)
+    if (L[i] == s) {
+      st[0] = i;
+      w[0] = 1;
+      return 1;
+    }
+  int hi = 0;
+  while (hi < m && L[hi] < s) hi++;
+  double slo = hi > 0 ? L[hi - 1] : 0.0, shi = hi < m ? L[hi] : 1.0;
+  double t = shi > slo ? (s - slo) / (shi - slo) : 0.0;
+  st[0] = hi > 0 ? hi - 1 : -1;
+  w[0] = 1 - t;
+  st[1] = hi < m ? hi : -1;
+  w[1] = t;
+  return 2;
+}
+
+static size_t node_of(const struct cgrid_grid_s *g, const int *ijk) {
+  return ijk[0] + (size_t)g->n[0] * (ijk[1] + (size_t)g->n[1] * ijk[2]);
+}
+
+/* Central difference of the coordinates along axis a (one-sided at
+ * non-periodic ends). */
+static void tangent(const struct cgrid_grid_s *g, const int *ijk, int a, double *t) {
+  int p[3] = {ijk[0], ijk[1], ijk[2]}, q[3] = {ijk[0], ijk[1], ijk[2]};
+  if (g->periodic[a]) {
+    p[a] = (ijk[a] + 1) % g->n[a];
+    q[a] = (ijk[a] - 1 + g->n[a]) % g->n[a];
+  } else {
+    p[a] = ijk[a] + 1 < g->n[a] ? ijk[a] + 1 : ijk[a];
+    q[a] = ijk[a] > 0 ? ijk[a] - 1 : ijk[a];
+  }
+  const double *xp = g->x + node_of(g, p) * g->dim, *xq = g->x + node_of(g, q) * g->dim;
+  for (int c = 0; c < 3; c++) t[c] = c < g->dim ? xp[c] - xq[c] : 0;
+}
+
+static int normalize(double *v) {
+  double n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  if (!(n > 0) || !isfinite(n)) return 0;
+  for (int c = 0; c < 3; c++) v[c] /= n;
+  return 1;
+}
+
+static cgrid_status geometry_normal_at(const struct cgrid_grid_s *g, int f, const double *x,
+                                       double *dir) {
+  cgrid_geometry geom;
+  CGRID_CALL(cgrid_model_find_geometry(g->model, g->dirgeom[f], &geom));
+  CGRID_CHECK(geom->dim == g->dim && geom->npts > 0, CGRID_ERR_INVALID_ARG,
+              "control grid '%s': face %s: geometry_normal geometry '%s' is %d-D with %zu points",
+              g->name, cgrid_face_name(f), geom->name, geom->dim, geom->npts);
+  if (!geom->normals) CGRID_CALL(cgrid_geometry_compute_normals(geom));
+  size_t best = 0;
+  double bd = INFINITY;
+  for (size_t p = 0; p < geom->npts; p++) {
+    double d = 0;
+    for (int c = 0; c < g->dim; c++) d += pow(geom->x0[p * g->dim + c] - x[c], 2);
+    if (d < bd) {
+      bd = d;
+      best = p;
+    }
+  }
+  for (int c = 0; c < 3; c++) dir[c] = c < g->dim ? geom->normals[best * g->dim + c] : 0;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_design_direction(const struct cgrid_grid_s *g, int f, const int *ijk,
+                                    double *dir) {
+  int t[2], nt = face_tangents(g, f, t);
+  const double *x = g->x + node_of(g, ijk) * g->dim;
+  switch (g->dir[f]) {
+    case CGRID_DIR_VECTOR:
+      memcpy(dir, g->dirvec[f], 3 * sizeof(double));
+      return CGRID_SUCCESS;
+    case CGRID_DIR_TANGENT_A:
+    case CGRID_DIR_TANGENT_B:
+      tangent(g, ijk, t[g->dir[f] == CGRID_DIR_TANGENT_B && nt == 2 ? 1 : 0], dir);
+      break;
+    case CGRID_DIR_GEOMETRY_NORMAL:
+      CGRID_CALL(geometry_normal_at(g, f, x, dir));
+      break;
+    case CGRID_DIR_NORMAL: {
+      double ta[3], tb[3] = {0, 0, 1};
+      tangent(g, ijk, t[0], ta);
+      if (nt == 2) tangent(g, ijk, t[1], tb);
+      dir[0] = ta[1] * tb[2] - ta[2] * tb[1]; /* 2-D: (ty, -tx) */
+      dir[1] = ta[2] * tb[0] - ta[0] * tb[2];
+      dir[2] = ta[0] * tb[1] - ta[1] * tb[0];
+      int in[3] = {ijk[0], ijk[1], ijk[2]}, a = f / 2;
+      in[a] += (f % 2) ? -1 : 1;
+      const double *xin = g->x + node_of(g, in) * g->dim;
+      double dot = 0;
+      for (int c = 0; c < g->dim; c++) dot += dir[c] * (xin[c] - x[c]);
+      if (dot > 0)
+        for (int c = 0; c < 3; c++) dir[c] = -dir[c]; /* outward */
+      break;
+    }
+  }
+  CGRID_CHECK(normalize(dir), CGRID_ERR_DEGENERATE,
+              "control grid '%s': face %s: direction at node (%d,%d,%d) has zero length", g->name,
+              cgrid_face_name(f), ijk[0], ijk[1], ijk[2]);
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned char *held,
+                                   double *u) {
+  const int dim = g->dim;
+  const size_t ncol = (size_t)g->ndp * dim;
+  for (size_t node = 0; node < g->nnodes; node++) {
+    if (held && held[node]) continue;
+    int ijk[3] = {(int)(node % g->n[0]), (int)((node / g->n[0]) % g->n[1]),
+                  (int)(node / ((size_t)g->n[0] * g->n[1]))};
+    int faces[6], nf = 0, fixed = 0, ndesign = 0;
+    for (int a = 0; a < dim; a++) {
+      if (g->periodic[a]) continue;
+      if (ijk[a] == 0) faces[nf++] = 2 * a;
+      if (ijk[a] == g->n[a] - 1) faces[nf++] = 2 * a + 1;
+    }
+    for (int q = 0; q < nf; q++) {
+      fixed |= g->face[faces[q]] == CGRID_FACE_FIXED;
+      ndesign += g->face[faces[q]] == CGRID_FACE_DESIGN;
+    }
+    if (fixed || !ndesign) continue; /* fixed wins; Neumann faces carry no data */
+    for (int q = 0; q < nf; q++) {
+      int f = faces[q];
+      if (g->face[f] != CGRID_FACE_DESIGN) continue;
+      int t[2], nt = face_tangents(g, f, t), m[2] = {1, 1}, st[2][2] = {{0, -1}, {0, -1}}, nb[2] = {1, 1};
+      double w[2][2] = {{1, 0}, {1, 0}};
+      for (int i = 0; i < nt; i++) {
+        const double *L;
+        face_list(g, f, i, t[i], &m[i], &L);
+        int a = t[i];
+        double s = g->periodic[a] ? (double)ijk[a] / g->n[a] : (double)ijk[a] / (g->n[a] - 1);
+        nb[i] = bracket(m[i], L, g->periodic[a], s, st[i], w[i]);
+      }
+      double dir[3];
+      CGRID_CALL(cgrid_design_direction(g, f, ijk, dir));
+      for (int ib = 0; ib < nb[1]; ib++)
+        for (int ia = 0; ia < nb[0]; ia++) {
+          if (st[0][ia] < 0 || (nt == 2 && st[1][ib] < 0)) continue; /* virtual zero end */
+          int p = g->face_dp[f][st[0][ia] + m[0] * (nt == 2 ? st[1][ib] : 0)];
+          double wt = w[0][ia] * (nt == 2 ? w[1][ib] : 1.0) / ndesign; /* mean of design faces */
+          if (p < 0 || wt == 0) continue;
+          for (int c = 0; c < dim; c++) u[node * ncol + (size_t)p * dim + c] += wt * dir[c];
+        }
+    }
+  }
+  return CGRID_SUCCESS;
+}

@@ -1,0 +1,263 @@
+/* Point location: which cell holds a point and where (inverse of the
+ * bi/trilinear cell map by Newton), with a bin structure over the cells'
+ * bounding boxes so that each point tries only a few cells. A trilinear
+ * cell lies in the convex hull of its corners, so its corner box holds it. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model_impl.h"
+
+#define XI_TOL 1e-10
+
+void cgrid_cell_weights(int dim, const double *xi, double *w) {
+  for (int k = 0; k < (1 << dim); k++) {
+    double p = 1;
+    for (int a = 0; a < dim; a++) p *= ((k >> a) & 1) ? xi[a] : 1.0 - xi[a];
+    w[k] = p;
+  }
+}
+
+void cgrid_cell_map(int dim, const double *cx, const double *xi, double *x, double *J) {
+  int nk = 1 << dim;
+  for (int r = 0; r < dim; r++) {
+    x[r] = 0;
+    for (int s = 0; s < dim; s++) J[r * dim + s] = 0;
+  }
+  for (int k = 0; k < nk; k++) {
+    double f[3], df[3];
+    for (int a = 0; a < dim; a++) {
+      int bit = (k >> a) & 1;
+      f[a] = bit ? xi[a] : 1.0 - xi[a];
+      df[a] = bit ? 1.0 : -1.0;
+    }
+    double N = 1;
+    for (int a = 0; a < dim; a++) N *= f[a];
+    for (int s = 0; s < dim; s++) {
+      double dN = df[s];
+      for (int a = 0; a < dim; a++)
+        if (a != s) dN *= f[a];
+      for (int r = 0; r < dim; r++) J[r * dim + s] += dN * cx[k * dim + r];
+    }
+    for (int r = 0; r < dim; r++) x[r] += N * cx[k * dim + r];
+  }
+}
+
+double cgrid_det(int dim, const double *J) {
+  if (dim == 2) return J[0] * J[3] - J[1] * J[2];
+  return J[0] * (J[4] * J[8] - J[5] * J[7]) - J[1] * (J[3] * J[8] - J[5] * J[6]) +
+         J[2] * (J[3] * J[7] - J[4] * J[6]);
+}
+
+/* Solve J d = r by Cramer's rule; 0 if singular. */
+static int solve_small(int dim, const double *J, const double *r, double *d) {
+  double det = cgrid_det(dim, J);
+  if (det == 0 || !isfinite(det)) return 0;
+  for (int s = 0; s < dim; s++) {
+    double M[9];
+    memcpy(M, J, sizeof(double) * dim * dim);
+    for (int q = 0; q < dim; q++) M[q * dim + s] = r[q];
+    d[s] = cgrid_det(dim, M) / det;
+  }
+  return 1;
+}
+
+/* Newton from one start; 1 if it converged to a point inside the cell. */
+static int newton(int dim, const double *cx, const double *x, double scale, const double *start,
+                  double *xi) {
+  double X[3], J[9], r[3], d[3];
+  for (int a = 0; a < dim; a++) xi[a] = start[a];
+  for (int it = 0; it < 60; it++) {
+    cgrid_cell_map(dim, cx, xi, X, J);
+    double rn = 0, dn = 0;
+    for (int a = 0; a < dim; a++) {
+      r[a] = x[a] - X[a];
+      rn = fmax(rn, fabs(r[a]));
+    }
+    if (rn <= 1e-15 * scale) break;
+    if (!solve_small(dim, J, r, d)) return 0;
+    for (int a = 0; a < dim; a++) {
+      xi[a] = fmin(fmax(xi[a] + d[a], -1.0), 2.0); /* keep divergent starts bounded */
+      dn = fmax(dn, fabs(d[a]));
+    }
+    if (dn <= 1e-15) break;
+  }
+  cgrid_cell_map(dim, cx, xi, X, J);
+  double rn = 0;
+  for (int a = 0; a < dim; a++) rn = fmax(rn, fabs(x[a] - X[a]));
+  if (rn > 1e-11 * scale) return 0;
+  for (int a = 0; a < dim; a++)
+    if (xi[a] < -XI_TOL || xi[a] > 1 + XI_TOL) return 0;
+  for (int a = 0; a < dim; a++) xi[a] = fmin(fmax(xi[a], 0.0), 1.0);
+  return 1;
+}
+
+static int in_cell(int dim, const double *cx, const double *x, double scale, double *xi) {
+  static const double starts[9][3] = {{.5, .5, .5},    {.15, .15, .15}, {.85, .15, .15},
+                                      {.15, .85, .15}, {.85, .85, .15}, {.15, .15, .85},
+                                      {.85, .15, .85}, {.15, .85, .85}, {.85, .85, .85}};
+  int ns = dim == 2 ? 5 : 9;
+  for (int s = 0; s < ns; s++)
+    if (newton(dim, cx, x, scale, starts[s], xi)) return 1;
+  return 0;
+}
+
+typedef struct {
+  int dim, nb[3];
+  double lo[3], h[3];
+  size_t *start; /* nbins+1 */
+  size_t *cells; /* ascending cell indices per bin */
+} bins;
+
+static void bin_range(const bins *b, const double *lo, const double *hi, int *b0, int *b1) {
+  for (int a = 0; a < b->dim; a++) {
+    b0[a] = (int)floor((lo[a] - b->lo[a]) / b->h[a]);
+    b1[a] = (int)floor((hi[a] - b->lo[a]) / b->h[a]);
+    b0[a] = b0[a] < 0 ? 0 : b0[a] >= b->nb[a] ? b->nb[a] - 1 : b0[a];
+    b1[a] = b1[a] < 0 ? 0 : b1[a] >= b->nb[a] ? b->nb[a] - 1 : b1[a];
+  }
+  for (int a = b->dim; a < 3; a++) b0[a] = b1[a] = 0;
+}
+
+static cgrid_status bins_build(const struct cgrid_grid_s *g, bins *b, double *scale) {
+  int nc[3], dim = g->dim, nk = 1 << dim;
+  size_t ncell = cgrid_grid_ncells(g, nc);
+  memset(b, 0, sizeof *b);
+  b->dim = dim;
+  double hi[3];
+  for (int a = 0; a < dim; a++) b->lo[a] = hi[a] = g->x[a];
+  for (size_t n = 0; n < g->nnodes; n++)
+    for (int a = 0; a < dim; a++) {
+      b->lo[a] = fmin(b->lo[a], g->x[n * dim + a]);
+      hi[a] = fmax(hi[a], g->x[n * dim + a]);
+    }
+  double diag = 0;
+  for (int a = 0; a < dim; a++) diag += (hi[a] - b->lo[a]) * (hi[a] - b->lo[a]);
+  *scale = sqrt(diag);
+  size_t nbins = 1;
+  for (int a = 0; a < 3; a++) {
+    b->nb[a] = a < dim ? (nc[a] < 1 ? 1 : nc[a]) : 1;
+    b->h[a] = a < dim ? fmax((hi[a] - b->lo[a]) / b->nb[a], 1e-300) : 1;
+    nbins *= (size_t)b->nb[a];
+  }
+  CGRID_CALL(cgrid_calloc(nbins + 1, sizeof(size_t), &b->start));
+  double eps = 1e-9 * *scale;
+  for (int pass = 0; pass < 2; pass++) {
+    if (pass == 1) {
+      for (size_t i = 0; i < nbins; i++) b->start[i + 1] += b->start[i];
+      cgrid_status st = cgrid_calloc(b->start[nbins] + 1, sizeof(size_t), &b->cells);
+      if (st) {
+        free(b->start);
+        return st;
+      }
+    }
+    size_t *fill = NULL;
+    if (pass == 1) {
+      cgrid_status st = cgrid_calloc(nbins, sizeof(size_t), &fill);
+      if (st) return st;
+    }
+    for (size_t c = 0; c < ncell; c++) {
+      double cx[24], clo[3], chi[3];
+      cgrid_cell_coords(g, c, cx);
+      for (int a = 0; a < dim; a++) {
+        clo[a] = chi[a] = cx[a];
+        for (int k = 1; k < nk; k++) {
+          clo[a] = fmin(clo[a], cx[k * dim + a]);
+          chi[a] = fmax(chi[a], cx[k * dim + a]);
+        }
+        clo[a] -= eps;
+        chi[a] += eps;
+      }
+      int b0[3], b1[3];
+      bin_range(b, clo, chi, b0, b1);
+      for (int k = b0[2]; k <= b1[2]; k++)
+        for (int j = b0[1]; j <= b1[1]; j++)
+          for (int i = b0[0]; i <= b1[0]; i++) {
+            size_t bi = i + (size_t)b->nb[0] * (j + (size_t)b->nb[1] * k);
+            if (pass == 0) b->start[bi + 1]++;
+            else b->cells[b->start[bi] + fill[bi]++] = c;
+          }
+    }
+    free(fill);
+  }
+  return CGRID_SUCCESS;
+}
+
+static int on_outer_face(const struct cgrid_grid_s *g, size_t c, const double *xi) {
+  int nc[3];
+  cgrid_grid_ncells(g, nc);
+  int ci[3] = {(int)(c % nc[0]), (int)((c / nc[0]) % nc[1]), (int)(c / ((size_t)nc[0] * nc[1]))};
+  for (int a = 0; a < g->dim; a++) {
+    if (g->periodic[a]) continue;
+    if ((ci[a] == 0 && xi[a] <= XI_TOL) || (ci[a] == nc[a] - 1 && xi[a] >= 1 - XI_TOL)) return 1;
+  }
+  return 0;
+}
+
+cgrid_status cgrid_locate_points(const struct cgrid_grid_s *g, size_t npts, const double *x,
+                                 int64_t *cell, double *xi, cgrid_location_report *rep) {
+  bins b;
+  double scale;
+  CGRID_CALL(bins_build(g, &b, &scale));
+  int dim = g->dim;
+  cgrid_location_report r = {0, 0, 0, 0};
+  for (size_t p = 0; p < npts; p++) {
+    const double *xp = x + p * dim;
+    double *xip = xi + p * dim;
+    cell[p] = -1;
+    for (int a = 0; a < dim; a++) xip[a] = 0;
+    int inside_box = 1;
+    for (int a = 0; a < dim; a++)
+      if (xp[a] < b.lo[a] - 1e-9 * scale || xp[a] > b.lo[a] + b.nb[a] * b.h[a] + 1e-9 * scale)
+        inside_box = 0;
+    if (inside_box) {
+      int b0[3], b1[3];
+      bin_range(&b, xp, xp, b0, b1);
+      size_t bi = b0[0] + (size_t)b.nb[0] * (b0[1] + (size_t)b.nb[1] * b0[2]);
+      for (size_t q = b.start[bi]; q < b.start[bi + 1]; q++) {
+        double cx[24], t[3];
+        cgrid_cell_coords(g, b.cells[q], cx);
+        if (in_cell(dim, cx, xp, scale, t)) { /* cells ascend: the lowest index wins ties */
+          cell[p] = (int64_t)b.cells[q];
+          memcpy(xip, t, dim * sizeof(double));
+          break;
+        }
+      }
+    }
+    if (cell[p] < 0) r.outside++;
+    else if (on_outer_face(g, (size_t)cell[p], xip)) r.on_face++;
+    else r.inside++;
+  }
+  free(b.start);
+  free(b.cells);
+  if (rep) *rep = r;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x, int64_t *cell,
+                               double *xi) {
+  CGRID_CHECK(g && (npts == 0 || (x && cell && xi)), CGRID_ERR_INVALID_ARG,
+              "grid, points or outputs are NULL");
+  size_t bad;
+  CGRID_CHECK(cgrid_all_finite(x, npts * g->dim, &bad), CGRID_ERR_NOT_FINITE,
+              "point %zu to locate in grid '%s' is not finite", bad / g->dim, g->name);
+  CGRID_CALL(cgrid_grid_check_cells(g));
+  return cgrid_locate_points(g, npts, x, cell, xi, NULL);
+}
+
+cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell, const double *xi,
+                            double *x) {
+  CGRID_CHECK(g && (npts == 0 || (cell && xi && x)), CGRID_ERR_INVALID_ARG,
+              "grid, cells or outputs are NULL");
+  int nc[3];
+  size_t ncell = cgrid_grid_ncells(g, nc);
+  for (size_t p = 0; p < npts; p++) {
+    CGRID_CHECK(cell[p] >= 0 && (size_t)cell[p] < ncell, CGRID_ERR_INVALID_ARG,
+                "point %zu: cell %lld is not a cell of grid '%s' (0..%zu)", p, (long long)cell[p],
+                g->name, ncell - 1);
+    double cx[24], J[9];
+    cgrid_cell_coords(g, (size_t)cell[p], cx);
+    cgrid_cell_map(g->dim, cx, xi + p * g->dim, x + p * g->dim, J);
+  }
+  return CGRID_SUCCESS;
+}

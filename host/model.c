@@ -1,0 +1,510 @@
+/* The model: associations, build (numbering, location, internal boundary
+ * conditions, tables), deformation and its products. Device work goes
+ * through the backend table; no OpenCL here. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model_impl.h"
+
+cgrid_status cgrid_model_create(cgrid_context ctx, cgrid_model *out) {
+  CGRID_CHECK(ctx && out, CGRID_ERR_INVALID_ARG, "context or output handle is NULL");
+  struct cgrid_model_s *m;
+  CGRID_CALL(cgrid_calloc(1, sizeof *m, &m));
+  m->ctx = ctx;
+  cgrid_solve_opts_default(&m->opts);
+  *out = m;
+  return CGRID_SUCCESS;
+}
+
+static void free_grid(cgrid_context ctx, struct cgrid_grid_s *g) {
+  const cgrid_backend *b = ctx->backend;
+  for (int f = 0; f < 6; f++) {
+    free(g->st_face[f]);
+    free(g->face_dp[f]);
+  }
+  for (int a = 0; a < 3; a++) free(g->st_axis[a]);
+  b->buf_free(ctx, &g->dtable);
+  b->buf_free(ctx, &g->dfield);
+  b->buf_free(ctx, &g->dv);
+  b->buf_free(ctx, &g->dgnode);
+  b->buf_free(ctx, &g->dgcol);
+  free(g->dp);
+  free(g->dirichlet);
+  free(g->table);
+  free(g->field);
+  free(g->x);
+  free(g);
+}
+
+static void free_interp(cgrid_context ctx, cgrid_interp *ip) {
+  const cgrid_backend *b = ctx->backend;
+  b->buf_free(ctx, &ip->cell);
+  b->buf_free(ctx, &ip->xi);
+  b->buf_free(ctx, &ip->tptr);
+  b->buf_free(ctx, &ip->tpt);
+  b->buf_free(ctx, &ip->tw);
+}
+
+cgrid_status cgrid_model_destroy(cgrid_model *mp) {
+  if (!mp || !*mp) return CGRID_SUCCESS;
+  struct cgrid_model_s *m = *mp;
+  const cgrid_backend *b = m->ctx->backend;
+  for (int i = 0; i < m->nassoc; i++) {
+    free(m->assoc[i].cell);
+    free(m->assoc[i].xi);
+    free_interp(m->ctx, &m->assoc[i].ip);
+  }
+  for (int i = 0; i < m->ngrids; i++) free_grid(m->ctx, m->grids[i]);
+  for (int i = 0; i < m->ngeoms; i++) {
+    struct cgrid_geometry_s *g = m->geoms[i];
+    b->buf_free(m->ctx, &g->dx0);
+    b->buf_free(m->ctx, &g->dx);
+    b->buf_free(m->ctx, &g->du);
+    free(g->x0);
+    free(g->x);
+    free(g->normals);
+    free(g->conn);
+    free(g->fixed);
+    free(g);
+  }
+  free(m->assoc);
+  free(m->grids);
+  free(m->geoms);
+  free(m->dv_names);
+  free(m);
+  *mp = NULL;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g, cgrid_geometry geom, int moves) {
+  CGRID_CHECK(m && g && geom, CGRID_ERR_INVALID_ARG, "model, grid or geometry is NULL");
+  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; associate before building");
+  CGRID_CHECK(g->model == m && geom->model == m, CGRID_ERR_INVALID_ARG,
+              "grid '%s' or geometry '%s' belongs to another model", g->name, geom->name);
+  CGRID_CHECK(g->dim == geom->dim, CGRID_ERR_INVALID_ARG,
+              "geometry '%s' is %d-D but control grid '%s' is %d-D", geom->name, geom->dim,
+              g->name, g->dim);
+  for (int i = 0; i < m->nassoc; i++)
+    CGRID_CHECK(m->assoc[i].g != g || m->assoc[i].geom != geom, CGRID_ERR_DUPLICATE,
+                "geometry '%s' is already associated with control grid '%s'", geom->name,
+                g->name);
+  cgrid_assoc *a = realloc(m->assoc, (m->nassoc + 1) * sizeof *a);
+  CGRID_CHECK(a != NULL, CGRID_ERR_OUT_OF_MEMORY, "growing the association list");
+  m->assoc = a;
+  memset(&a[m->nassoc], 0, sizeof *a);
+  a[m->nassoc].g = g;
+  a[m->nassoc].geom = geom;
+  a[m->nassoc].moves = moves != 0;
+  m->nassoc++;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom, size_t n,
+                                    const int64_t *idx) {
+  CGRID_CHECK(m && geom && (n == 0 || idx), CGRID_ERR_INVALID_ARG, "NULL argument");
+  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; fix points before building");
+  if (!geom->fixed) CGRID_CALL(cgrid_calloc(geom->npts, 1, &geom->fixed));
+  for (size_t i = 0; i < n; i++) {
+    CGRID_CHECK(idx[i] >= 0 && (size_t)idx[i] < geom->npts, CGRID_ERR_INVALID_ARG,
+                "geometry '%s': fixed point index %lld out of range 0..%zu", geom->name,
+                (long long)idx[i], geom->npts - 1);
+    geom->fixed[idx[i]] = 1;
+  }
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_set_solve_opts(cgrid_model m, const cgrid_solve_opts *opts) {
+  CGRID_CHECK(m && opts, CGRID_ERR_INVALID_ARG, "model or options are NULL");
+  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; set solver options before building");
+  m->opts = *opts;
+  return CGRID_SUCCESS;
+}
+
+/* The table of g: one batched solve over every nonzero (design point,
+ * component) column of the assembled boundary data. */
+static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
+  const int dim = g->dim;
+  const size_t ncol = (size_t)g->ndp * dim, nn = g->nnodes;
+  CGRID_CALL(cgrid_calloc(nn * (ncol ? ncol : 1), sizeof(double), &g->table));
+  if (!ncol) return CGRID_SUCCESS;
+  CGRID_CALL(cgrid_design_assemble(g, g->dirichlet, g->table));
+  int *cols;
+  CGRID_CALL(cgrid_calloc(ncol, sizeof(int), &cols));
+  int nnz = 0;
+  for (size_t col = 0; col < ncol; col++) {
+    int any = 0;
+    for (size_t node = 0; node < nn && !any; node++) any = g->table[node * ncol + col] != 0;
+    if (any) cols[nnz++] = (int)col; /* only components with data need a solve */
+  }
+  cgrid_status st = CGRID_SUCCESS;
+  double *u = NULL;
+  cgrid_smoother s = NULL;
+  if (nnz) {
+    CGRID_TRY(st, cgrid_calloc(nn * nnz, sizeof(double), &u), done);
+    for (size_t node = 0; node < nn; node++)
+      for (int q = 0; q < nnz; q++) u[node * nnz + q] = g->table[node * ncol + cols[q]];
+    cgrid_end ends[6];
+    for (int f = 0; f < 2 * dim; f++)
+      ends[f] = g->periodic[f / 2] ? CGRID_END_PERIODIC
+                : g->face[f] == CGRID_FACE_NEUMANN ? CGRID_END_NEUMANN
+                                                   : CGRID_END_DIRICHLET;
+    CGRID_TRY(st, cgrid_smoother_create(m->ctx, dim, g->n, g->x, nn * dim, g->weight, ends,
+                                        g->dirichlet, nn, &s), done);
+    cgrid_solve_opts o = m->opts;
+    o.layout = CGRID_LAYOUT_NODE_RHS;
+    cgrid_solve_info info;
+    CGRID_TRY(st, cgrid_smoother_solve(s, nnz, u, nn * nnz, &o, &info), done);
+    cgrid_debug("grid %s: %d columns solved in %d iterations, residual %.2e", g->name, nnz,
+                info.iterations, info.rel_residual);
+    for (size_t node = 0; node < nn; node++)
+      for (int q = 0; q < nnz; q++) g->table[node * ncol + cols[q]] = u[node * nnz + q];
+  }
+done:
+  if (st) cgrid_error_push(st, "building the table of control grid '%s'", g->name);
+  cgrid_smoother_destroy(&s);
+  free(u);
+  free(cols);
+  return st;
+}
+
+/* Device data of one association: cells, local coordinates and the
+ * node -> (point, weight) lists for the transpose, in ascending point
+ * order so that every reverse product sums in the same order. */
+static cgrid_status setup_interp(cgrid_model m, cgrid_assoc *a) {
+  const cgrid_backend *b = m->ctx->backend;
+  struct cgrid_grid_s *g = a->g;
+  size_t np = a->geom->npts, nn = g->nnodes;
+  int dim = g->dim, nk = 1 << dim;
+  CGRID_CHECK(np < 2147483647u && nn < 4294967295u, CGRID_ERR_INVALID_ARG,
+              "geometry '%s' or grid '%s' exceeds 32-bit device indexing", a->geom->name,
+              g->name);
+  cgrid_interp *ip = &a->ip;
+  ip->dim = dim;
+  for (int k = 0; k < 3; k++) {
+    ip->n[k] = g->n[k];
+    if (g->periodic[k]) ip->periodic |= 1 << k;
+  }
+  ip->npts = np;
+  ip->nnodes = nn;
+  int32_t *cell32;
+  uint32_t *ptr, *pt, *fill;
+  double *tw;
+  CGRID_CALL(cgrid_calloc(np, sizeof(int32_t), &cell32));
+  CGRID_CALL(cgrid_calloc(nn + 1, sizeof(uint32_t), &ptr));
+  size_t located = 0;
+  for (size_t p = 0; p < np; p++) {
+    cell32[p] = (int32_t)a->cell[p];
+    if (a->cell[p] < 0) continue;
+    located++;
+    size_t corner[8];
+    cgrid_grid_cell_corners(g, (size_t)a->cell[p], corner);
+    for (int k = 0; k < nk; k++) ptr[corner[k] + 1]++;
+  }
+  for (size_t n = 0; n < nn; n++) ptr[n + 1] += ptr[n];
+  size_t ne = ptr[nn];
+  cgrid_status st = cgrid_calloc(ne, sizeof(uint32_t), &pt);
+  if (!st) st = cgrid_calloc(ne, sizeof(double), &tw);
+  if (!st) st = cgrid_calloc(nn, sizeof(uint32_t), &fill);
+  if (st) {
+    free(cell32);
+    free(ptr);
+    return st;
+  }
+  for (size_t p = 0; p < np; p++) {
+    if (a->cell[p] < 0) continue;
+    size_t corner[8];
+    double w[8];
+    cgrid_grid_cell_corners(g, (size_t)a->cell[p], corner);
+    cgrid_cell_weights(dim, a->xi + p * dim, w);
+    for (int k = 0; k < nk; k++) {
+      size_t e = ptr[corner[k]] + fill[corner[k]]++;
+      pt[e] = (uint32_t)p;
+      tw[e] = w[k];
+    }
+  }
+  (void)located;
+  CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->cell, np * sizeof(int32_t), cell32), done);
+  CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->xi, np * dim * sizeof(double), a->xi), done);
+  CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->tptr, (nn + 1) * sizeof(uint32_t), ptr), done);
+  CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->tpt, (ne ? ne : 1) * sizeof(uint32_t), pt), done);
+  CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->tw, (ne ? ne : 1) * sizeof(double), tw), done);
+done:
+  free(cell32);
+  free(ptr);
+  free(pt);
+  free(tw);
+  free(fill);
+  return st;
+}
+
+static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
+  const cgrid_backend *b = m->ctx->backend;
+  size_t nn = g->nnodes, ncol = (size_t)g->ndp * g->dim;
+  CGRID_CALL(cgrid_calloc(nn * g->dim, sizeof(double), &g->field));
+  CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, nn * (ncol ? ncol : 1) * sizeof(double), g->table));
+  CGRID_CALL(b->buf_alloc(m->ctx, &g->dfield, nn * g->dim * sizeof(double), NULL));
+  CGRID_CALL(b->buf_alloc(m->ctx, &g->dgnode, nn * g->dim * sizeof(double), NULL));
+  CGRID_CALL(b->buf_alloc(m->ctx, &g->dv, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
+  CGRID_CALL(b->buf_alloc(m->ctx, &g->dgcol, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status name_dvs(cgrid_model m) {
+  free(m->dv_names);
+  m->dv_names = NULL;
+  CGRID_CALL(cgrid_calloc(m->ndv ? m->ndv : 1, sizeof *m->dv_names, &m->dv_names));
+  for (int i = 0; i < m->ngrids; i++) {
+    struct cgrid_grid_s *g = m->grids[i];
+    for (int p = 0; p < g->ndp; p++) {
+      const cgrid_dpoint *d = &g->dp[p];
+      if (g->dim == 2)
+        snprintf(m->dv_names[g->dv0 + p], sizeof m->dv_names[0], "%s.%s.%d", g->name,
+                 cgrid_face_name(d->face), d->st[0]);
+      else
+        snprintf(m->dv_names[g->dv0 + p], sizeof m->dv_names[0], "%s.%s.%d.%d", g->name,
+                 cgrid_face_name(d->face), d->st[0], d->st[1]);
+    }
+  }
+  return CGRID_SUCCESS;
+}
+
+/* Internal boundary conditions: every corner of every cell holding a
+ * fixed point of an associated geometry becomes Dirichlet zero. */
+static void apply_fixed_points(cgrid_model m) {
+  for (int i = 0; i < m->nassoc; i++) {
+    cgrid_assoc *a = &m->assoc[i];
+    if (!a->geom->fixed) continue;
+    size_t corner[8];
+    for (size_t p = 0; p < a->geom->npts; p++) {
+      if (!a->geom->fixed[p] || a->cell[p] < 0) continue;
+      cgrid_grid_cell_corners(a->g, (size_t)a->cell[p], corner);
+      for (int k = 0; k < (1 << a->g->dim); k++) a->g->dirichlet[corner[k]] = 1;
+    }
+  }
+  for (int i = 0; i < m->ngrids; i++) {
+    struct cgrid_grid_s *g = m->grids[i];
+    g->nfixed_nodes = 0;
+    for (size_t n = 0; n < g->nnodes; n++) g->nfixed_nodes += g->dirichlet[n];
+  }
+  for (int i = 0; i < m->nassoc; i++) m->assoc[i].report.fixed_nodes = m->assoc[i].g->nfixed_nodes;
+}
+
+cgrid_status cgrid_model_build(cgrid_model m) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is already built");
+  CGRID_CHECK(m->ngrids > 0, CGRID_ERR_INVALID_ARG, "model has no control grid");
+  const cgrid_backend *b = m->ctx->backend;
+  m->ndv = 0;
+  for (int i = 0; i < m->ngrids; i++) {
+    struct cgrid_grid_s *g = m->grids[i];
+    CGRID_CALL(cgrid_grid_check_cells(g));
+    CGRID_CALL(cgrid_design_number(g));
+    g->dv0 = m->ndv;
+    m->ndv += g->ndp;
+    CGRID_CALL(cgrid_calloc(g->nnodes, 1, &g->dirichlet));
+  }
+  CGRID_CALL(name_dvs(m));
+  for (int i = 0; i < m->nassoc; i++) {
+    cgrid_assoc *a = &m->assoc[i];
+    size_t np = a->geom->npts;
+    CGRID_CALL(cgrid_calloc(np, sizeof(int64_t), &a->cell));
+    CGRID_CALL(cgrid_calloc(np * a->g->dim, sizeof(double), &a->xi));
+    CGRID_CALL(cgrid_locate_points(a->g, np, a->geom->x0, a->cell, a->xi, &a->report));
+    CGRID_CHECK(a->report.inside + a->report.on_face > 0, CGRID_ERR_NO_POINTS,
+                "geometry '%s' has no point inside control grid '%s' (%zu points, all outside)",
+                a->geom->name, a->g->name, np);
+  }
+  apply_fixed_points(m);
+  for (int i = 0; i < m->ngrids; i++) {
+    CGRID_CALL(build_table(m, m->grids[i]));
+    CGRID_CALL(build_grid_buffers(m, m->grids[i]));
+  }
+  for (int i = 0; i < m->nassoc; i++) CGRID_CALL(setup_interp(m, &m->assoc[i]));
+  for (int i = 0; i < m->ngeoms; i++) {
+    struct cgrid_geometry_s *g = m->geoms[i];
+    size_t bytes = g->npts * g->dim * sizeof(double);
+    CGRID_CALL(b->buf_alloc(m->ctx, &g->dx0, bytes, g->x0));
+    CGRID_CALL(b->buf_alloc(m->ctx, &g->dx, bytes, g->x0));
+    CGRID_CALL(b->buf_alloc(m->ctx, &g->du, bytes, NULL));
+  }
+  m->built = 1;
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status check_built(cgrid_model m) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  CGRID_CHECK(m->built, CGRID_ERR_STATE, "model is not built (call cgrid_model_build first)");
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_num_dvs(cgrid_model m, int *ndv) {
+  CGRID_CALL(check_built(m));
+  CGRID_CHECK(ndv, CGRID_ERR_INVALID_ARG, "output is NULL");
+  *ndv = m->ndv;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name) {
+  CGRID_CALL(check_built(m));
+  CGRID_CHECK(name && k >= 0 && k < m->ndv, CGRID_ERR_INVALID_ARG,
+              "design variable %d out of range 0..%d", k, m->ndv - 1);
+  *name = m->dv_names[k];
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_find_dv(cgrid_model m, const char *name, int *k) {
+  CGRID_CALL(check_built(m));
+  CGRID_CHECK(name && k, CGRID_ERR_INVALID_ARG, "name or output is NULL");
+  for (int i = 0; i < m->ndv; i++)
+    if (!strcmp(m->dv_names[i], name)) {
+      *k = i;
+      return CGRID_SUCCESS;
+    }
+  return CGRID_ERR(CGRID_ERR_NOT_FOUND, "no design variable named '%s'", name);
+}
+
+static cgrid_status check_dv(cgrid_model m, const double *D, size_t ndv) {
+  CGRID_CHECK(D != NULL || m->ndv == 0, CGRID_ERR_INVALID_ARG, "design vector is NULL");
+  CGRID_CHECK(ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
+              "design vector has %zu values; the model has %d design variables", ndv, m->ndv);
+  size_t bad;
+  CGRID_CHECK(cgrid_all_finite(D, ndv, &bad), CGRID_ERR_NOT_FINITE,
+              "design variable %zu (%s) is NaN or infinite", bad, m->dv_names[bad]);
+  return CGRID_SUCCESS;
+}
+
+/* Perturbation fields T_g v of every grid, on the device. */
+static cgrid_status grid_fields(cgrid_model m, const double *D) {
+  const cgrid_backend *b = m->ctx->backend;
+  for (int i = 0; i < m->ngrids; i++) {
+    struct cgrid_grid_s *g = m->grids[i];
+    if (g->ndp) CGRID_CALL(b->buf_write(m->ctx, &g->dv, D + g->dv0));
+    else {
+      double z = 0;
+      CGRID_CALL(b->buf_write(m->ctx, &g->dv, &z));
+    }
+    CGRID_CALL(b->field(m->ctx, g->nnodes, g->ndp, g->dim, &g->dtable, &g->dv, &g->dfield));
+  }
+  return CGRID_SUCCESS;
+}
+
+/* out_buf = base + sum over moving associations of geom of W field;
+ * base is x0 for deformation, zero for products. */
+static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, const cgrid_buf *base,
+                               cgrid_buf *out) {
+  const cgrid_backend *b = m->ctx->backend;
+  const cgrid_buf *in = base;
+  for (int i = 0; i < m->nassoc; i++) {
+    cgrid_assoc *a = &m->assoc[i];
+    if (a->geom != geom || !a->moves) continue;
+    CGRID_CALL(b->interp(m->ctx, &a->ip, &a->g->dfield, in, out));
+    in = out;
+  }
+  if (in == base) { /* moved by no grid */
+    double *tmp;
+    CGRID_CALL(cgrid_calloc(base->bytes, 1, &tmp));
+    cgrid_status st = b->buf_read(m->ctx, base, tmp);
+    if (!st) st = b->buf_write(m->ctx, out, tmp);
+    free(tmp);
+    CGRID_CALL(st);
+  }
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
+  CGRID_CALL(check_built(m));
+  CGRID_CALL(check_dv(m, D, ndv));
+  const cgrid_backend *b = m->ctx->backend;
+  CGRID_CALL(grid_fields(m, D));
+  for (int i = 0; i < m->ngrids; i++)
+    CGRID_CALL(b->buf_read(m->ctx, &m->grids[i]->dfield, m->grids[i]->field));
+  for (int i = 0; i < m->ngeoms; i++) {
+    struct cgrid_geometry_s *g = m->geoms[i];
+    CGRID_CALL(accumulate(m, g, &g->dx0, &g->dx));
+    CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
+  }
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_grid_perturbation(cgrid_grid g, const double **field) {
+  CGRID_CHECK(g && field, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
+  CGRID_CALL(check_built(g->model));
+  *field = g->field;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes, int *ncol) {
+  CGRID_CHECK(g && T, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
+  CGRID_CALL(check_built(g->model));
+  *T = g->table;
+  if (nnodes) *nnodes = g->nnodes;
+  if (ncol) *ncol = g->ndp;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v, size_t ndv,
+                             double *out, size_t nout) {
+  CGRID_CALL(check_built(m));
+  CGRID_CALL(check_dv(m, v, ndv));
+  CGRID_CHECK(geom && geom->model == m && out, CGRID_ERR_INVALID_ARG,
+              "geometry or output is NULL or of another model");
+  CGRID_CHECK(nout == geom->npts * geom->dim, CGRID_ERR_INVALID_ARG,
+              "JVP output has %zu values; geometry '%s' needs %zu", nout, geom->name,
+              geom->npts * geom->dim);
+  const cgrid_backend *b = m->ctx->backend;
+  CGRID_CALL(grid_fields(m, v));
+  memset(out, 0, nout * sizeof(double));
+  CGRID_CALL(b->buf_write(m->ctx, &geom->du, out));
+  CGRID_CALL(accumulate(m, geom, &geom->du, &geom->du));
+  return b->buf_read(m->ctx, &geom->du, out);
+}
+
+cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geoms,
+                             const double *const *u, double *out, size_t ndv) {
+  CGRID_CALL(check_built(m));
+  CGRID_CHECK(out && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
+              "VJP output has %zu values; the model has %d design variables", ndv, m->ndv);
+  CGRID_CHECK(ngeom >= 0 && (ngeom == 0 || (geoms && u)), CGRID_ERR_INVALID_ARG,
+              "geometries or seeds are NULL");
+  const cgrid_backend *b = m->ctx->backend;
+  memset(out, 0, ndv * sizeof(double));
+  double *gcol;
+  CGRID_CALL(cgrid_calloc(ndv ? ndv : 1, sizeof(double), &gcol));
+  cgrid_status st = CGRID_SUCCESS;
+  for (int i = 0; i < ngeom && !st; i++) {
+    struct cgrid_geometry_s *geom = geoms[i];
+    size_t bad;
+    if (!geom || geom->model != m || !u[i])
+      st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "geometry %d or its seed is NULL", i);
+    else if (!cgrid_all_finite(u[i], geom->npts * geom->dim, &bad))
+      st = CGRID_ERR(CGRID_ERR_NOT_FINITE, "seed of geometry '%s' at point %zu is not finite",
+                     geom->name, bad / geom->dim);
+    if (!st) st = b->buf_write(m->ctx, &geom->du, u[i]);
+    for (int k = 0; k < m->nassoc && !st; k++) {
+      cgrid_assoc *a = &m->assoc[k];
+      if (a->geom != geom || !a->moves || !a->g->ndp) continue;
+      st = b->interp_t(m->ctx, &a->ip, &geom->du, &a->g->dgnode);
+      if (!st) st = b->field_t(m->ctx, a->g->nnodes, a->g->ndp, a->g->dim, &a->g->dtable,
+                               &a->g->dgnode, &a->g->dgcol);
+      if (!st) st = b->buf_read(m->ctx, &a->g->dgcol, gcol);
+      for (int p = 0; p < a->g->ndp && !st; p++) out[a->g->dv0 + p] += gcol[p];
+    }
+  }
+  free(gcol);
+  return st;
+}
+
+cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g, cgrid_geometry geom,
+                                         cgrid_location_report *r) {
+  CGRID_CALL(check_built(m));
+  CGRID_CHECK(g && geom && r, CGRID_ERR_INVALID_ARG, "NULL argument");
+  for (int i = 0; i < m->nassoc; i++)
+    if (m->assoc[i].g == g && m->assoc[i].geom == geom) {
+      *r = m->assoc[i].report;
+      return CGRID_SUCCESS;
+    }
+  return CGRID_ERR(CGRID_ERR_NOT_FOUND, "geometry '%s' is not associated with grid '%s'",
+                   geom->name, g->name);
+}

@@ -1,0 +1,111 @@
+/* Internals of the control-grid model (layer 2): never includes OpenCL. */
+#ifndef CGRID_MODEL_IMPL_H
+#define CGRID_MODEL_IMPL_H
+
+#include "cgrid_impl.h"
+
+#define CGRID_NAME_MAX 64
+
+/* A design point: its parameters on every axis (an end is exactly 0 or 1)
+ * and where it was numbered first. */
+typedef struct {
+  double s[3];
+  int face;     /* first face that numbered it */
+  int st[2];    /* its station indices along that face's tangential axes */
+} cgrid_dpoint;
+
+struct cgrid_grid_s {
+  struct cgrid_model_s *model;
+  char name[CGRID_NAME_MAX];
+  int dim, n[3], periodic[3];
+  size_t nnodes;
+  double *x;
+  cgrid_weight weight;
+  cgrid_face_type face[6];
+  cgrid_direction dir[6];
+  double dirvec[6][3];
+  char dirgeom[6][CGRID_NAME_MAX];
+  int nst_face[6];
+  double *st_face[6]; /* 2-D station lists per face */
+  int nst_axis[3];
+  double *st_axis[3]; /* 3-D station lists per axis */
+  /* products of build */
+  int ndp;
+  cgrid_dpoint *dp;
+  int *face_dp[6];          /* per design face: station combo -> design point, -1 none */
+  int dv0;                  /* global index of the first design variable */
+  unsigned char *dirichlet; /* nnodes */
+  size_t nfixed_nodes;      /* Dirichlet nodes from fixed points */
+  double *table;            /* nnodes*ndp*dim */
+  double *field;            /* nnodes*dim, last deform */
+  cgrid_buf dtable, dfield, dv, dgnode, dgcol;
+};
+
+struct cgrid_geometry_s {
+  struct cgrid_model_s *model;
+  char name[CGRID_NAME_MAX];
+  int dim;
+  size_t npts;
+  double *x0, *x, *normals;
+  int nper;
+  size_t ncells;
+  int64_t *conn;
+  unsigned char *fixed; /* npts flags, NULL if none */
+  cgrid_buf dx0, dx, du;
+};
+
+typedef struct {
+  cgrid_grid g;
+  cgrid_geometry geom;
+  int moves;
+  int64_t *cell;
+  double *xi;
+  cgrid_location_report report;
+  cgrid_interp ip;
+} cgrid_assoc;
+
+struct cgrid_model_s {
+  cgrid_context ctx;
+  int ngrids, ngeoms, nassoc;
+  cgrid_grid *grids;
+  cgrid_geometry *geoms;
+  cgrid_assoc *assoc;
+  cgrid_solve_opts opts;
+  int ndv;
+  char (*dv_names)[2 * CGRID_NAME_MAX];
+  int built;
+};
+
+/* grid.c */
+size_t cgrid_grid_ncells(const struct cgrid_grid_s *g, int *nc);
+/* Corner nodes (2^dim) of linear cell index c, corner bit a = +1 on axis a. */
+void cgrid_grid_cell_corners(const struct cgrid_grid_s *g, size_t c, size_t *corner);
+cgrid_status cgrid_grid_check_cells(const struct cgrid_grid_s *g);
+/* design.c */
+/* Number the design points of g (DESIGN.md section 2 order). */
+cgrid_status cgrid_design_number(struct cgrid_grid_s *g);
+/* Boundary data of every design point: u[node*ncol + p*dim + c] (ncol =
+ * ndp*dim) by the face interpolation, directions and the shared-node rule;
+ * zero elsewhere and at nodes in `held` (internal Dirichlet nodes). */
+cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned char *held,
+                                   double *u);
+/* Unit direction of face f at node (i,j,k). */
+cgrid_status cgrid_design_direction(const struct cgrid_grid_s *g, int f, const int *ijk,
+                                    double *dir);
+const char *cgrid_face_name(int f);
+/* locate.c */
+cgrid_status cgrid_locate_points(const struct cgrid_grid_s *g, size_t npts, const double *x,
+                                 int64_t *cell, double *xi, cgrid_location_report *rep);
+void cgrid_cell_weights(int dim, const double *xi, double *w);
+/* geometry.c */
+cgrid_status cgrid_geometry_compute_normals(struct cgrid_geometry_s *g);
+
+
+/* Bi/trilinear map of a cell: X(xi) and its Jacobian J[r*dim+s] = dX_r/dxi_s
+ * from the 2^dim corner coordinates cx (corner bit a = +1 on axis a). */
+void cgrid_cell_map(int dim, const double *cx, const double *xi, double *x, double *J);
+double cgrid_det(int dim, const double *J);
+void cgrid_cell_coords(const struct cgrid_grid_s *g, size_t c, double *cx);
+cgrid_status cgrid_model_add_grid(struct cgrid_model_s *m, const char *name, int dim,
+                                  const int *n, struct cgrid_grid_s **out);
+#endif
