@@ -365,6 +365,21 @@ cgrid_status cgrid_model_find_dv(cgrid_model m, const char *name, int *k) {
   return CGRID_ERR(CGRID_ERR_NOT_FOUND, "no design variable named '%s'", name);
 }
 
+cgrid_status cgrid_model_dv_location(cgrid_model m, int k, cgrid_grid *g, double *s) {
+  CGRID_CALL(check_built(m));
+  CGRID_CHECK(g && s && k >= 0 && k < m->ndv, CGRID_ERR_INVALID_ARG,
+              "design variable %d out of range 0..%d", k, m->ndv - 1);
+  for (int i = 0; i < m->ngrids; i++) {
+    struct cgrid_grid_s *gr = m->grids[i];
+    if (k >= gr->dv0 && k < gr->dv0 + gr->ndp) {
+      *g = gr;
+      memcpy(s, gr->dp[k - gr->dv0].s, 3 * sizeof(double));
+      return CGRID_SUCCESS;
+    }
+  }
+  return CGRID_ERR(CGRID_ERR_STATE, "design variable %d belongs to no grid", k);
+}
+
 static cgrid_status check_dv(cgrid_model m, const double *D, size_t ndv) {
   CGRID_CHECK(D != NULL || m->ndv == 0, CGRID_ERR_INVALID_ARG, "design vector is NULL");
   CGRID_CHECK(ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,

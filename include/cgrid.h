@@ -307,6 +307,10 @@ cgrid_status cgrid_model_num_dvs(cgrid_model m, int *ndv);
 /** Name of design variable k, e.g. "box.jmin.3" (borrowed). */
 cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name);
 cgrid_status cgrid_model_find_dv(cgrid_model m, const char *name, int *k);
+/** Where design variable k sits: its grid and its parameters s[0..2] on
+ *  the grid's index axes (an end is exactly 0 or 1). */
+cgrid_status cgrid_model_dv_location(cgrid_model m, int k, cgrid_grid *g,
+                                     double *s);
 
 /** Deform every geometry: x = x_orig + sum_g W_g T_g L D, from the
  *  original coordinates, on the context's device. */

@@ -1,0 +1,42 @@
+/* Shared model set-ups for the model tests. */
+#ifndef CGRID_MODEL_FIXTURES_H
+#define CGRID_MODEL_FIXTURES_H
+
+#include "test_util.h"
+
+/* The paper's Fig. 3 set-up: NACA 0012 (201 points) in a 21x11 box,
+ * vertical design variables on jmin and jmax (nvar each, ends held), imin
+ * and imax fixed. */
+static inline cgrid_model fx_airfoil(cgrid_context ctx, int nvar, cgrid_grid *gout,
+                                     cgrid_geometry *geom_out) {
+  cgrid_model m;
+  T_OK(cgrid_model_create(ctx, &m));
+  double af[402];
+  T_OK(cgrid_naca4("0012", 201, af));
+  cgrid_geometry geom;
+  T_OK(cgrid_geometry_create(m, "airfoil", 2, 201, af, 402, &geom));
+  int n[2] = {21, 11};
+  double lo[2] = {-0.25, -0.3}, hi[2] = {1.25, 0.3}, up[3] = {0, 1, 0};
+  cgrid_grid g;
+  T_OK(cgrid_grid_create_box(m, "box", 2, n, lo, hi, NULL, &g));
+  T_OK(cgrid_grid_set_face_even(g, CGRID_JMIN, nvar));
+  T_OK(cgrid_grid_set_face_even(g, CGRID_JMAX, nvar));
+  T_OK(cgrid_grid_set_direction(g, CGRID_JMIN, CGRID_DIR_VECTOR, up, NULL));
+  T_OK(cgrid_grid_set_direction(g, CGRID_JMAX, CGRID_DIR_VECTOR, up, NULL));
+  T_OK(cgrid_model_associate(m, g, geom, 1));
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 1e-13;
+  T_OK(cgrid_model_set_solve_opts(m, &o));
+  if (gout) *gout = g;
+  if (geom_out) *geom_out = geom;
+  return m;
+}
+
+static inline double fx_dot(const double *a, const double *b, size_t n) {
+  double s = 0;
+  for (size_t i = 0; i < n; i++) s += a[i] * b[i];
+  return s;
+}
+
+#endif

@@ -1,0 +1,340 @@
+/* The control-grid model end to end (DESIGN.md sections 2, 3, 5, 6) on the
+ * backend chosen by $CGRID_DEVICE. */
+#include "model_fixtures.h"
+
+static cgrid_solve_opts tight(void) {
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 1e-13;
+  return o;
+}
+
+/* A uniform design vector with one common direction on every face of a
+ * closed grid moves every inside point by exactly that vector; points
+ * outside every grid do not move at all. */
+static void test_uniform_translation(cgrid_context ctx) {
+  for (int dim = 2; dim <= 3; dim++) {
+    cgrid_model m;
+    T_OK(cgrid_model_create(ctx, &m));
+    int n[3] = {9, 7, 5};
+    double lo[3] = {0, 0, 0}, hi[3] = {1, 0.5, 0.4}, v[3] = {3, 4, dim == 3 ? 12 : 0};
+    double len = dim == 3 ? 13.0 : 5.0;
+    cgrid_grid g;
+    T_OK(cgrid_grid_create_box(m, "box", dim, n, lo, hi, NULL, &g));
+    const double st[3] = {0, 0.5, 1};
+    for (int f = 0; f < 2 * dim; f++) {
+      T_OK(cgrid_grid_set_face(g, (cgrid_face)f, CGRID_FACE_DESIGN));
+      T_OK(cgrid_grid_set_direction(g, (cgrid_face)f, CGRID_DIR_VECTOR, v, NULL));
+      if (dim == 2) T_OK(cgrid_grid_set_face_stations(g, (cgrid_face)f, 3, st));
+    }
+    for (int a = 0; a < dim && dim == 3; a++) T_OK(cgrid_grid_set_axis_stations(g, a, 3, st));
+    const size_t np = 60;
+    double x[180];
+    unsigned long long seed = 11;
+    for (size_t p = 0; p < np; p++)
+      for (int c = 0; c < dim; c++) /* the last 10 points lie outside */
+        x[p * dim + c] = p < 50 ? lo[c] + (hi[c] - lo[c]) * t_rand(&seed) : 2.0 + t_rand(&seed);
+    cgrid_geometry geom;
+    T_OK(cgrid_geometry_create(m, "pts", dim, np, x, np * dim, &geom));
+    T_OK(cgrid_model_associate(m, g, geom, 1));
+    cgrid_solve_opts o = tight();
+    T_OK(cgrid_model_set_solve_opts(m, &o));
+    T_OK(cgrid_model_build(m));
+    int ndv;
+    T_OK(cgrid_model_num_dvs(m, &ndv));
+    double *D = calloc(ndv, sizeof(double));
+    for (int k = 0; k < ndv; k++) D[k] = len;
+    T_OK(cgrid_model_deform(m, D, ndv));
+    const double *xn;
+    T_OK(cgrid_geometry_coords(geom, 1, &xn, NULL));
+    double err = 0;
+    int moved_outside = 0;
+    for (size_t p = 0; p < np; p++)
+      for (int c = 0; c < dim; c++) {
+        if (p < 50) err = fmax(err, fabs(xn[p * dim + c] - x[p * dim + c] - v[c]));
+        else moved_outside |= xn[p * dim + c] != x[p * dim + c];
+      }
+    T_CHECK(err <= 1e-11, "%d-D: uniform design vector: error %.3e > 1e-11", dim, err);
+    T_CHECK(!moved_outside, "%d-D: a point outside every grid moved", dim);
+    cgrid_location_report r;
+    T_OK(cgrid_model_location_report(m, g, geom, &r));
+    T_CHECK(r.inside + r.on_face == 50 && r.outside == 10, "%d-D: located %zu+%zu, outside %zu",
+            dim, r.inside, r.on_face, r.outside);
+    free(D);
+    cgrid_model_destroy(&m);
+  }
+}
+
+/* Linearity, table columns = unit deformations = JVPs, dot-product test,
+ * JVP against central differences, VJP reproducible. */
+static void test_linear_products(cgrid_context ctx) {
+  cgrid_grid g;
+  cgrid_geometry geom;
+  cgrid_model m = fx_airfoil(ctx, 8, &g, &geom);
+  T_OK(cgrid_model_build(m));
+  int ndv;
+  T_OK(cgrid_model_num_dvs(m, &ndv));
+  T_CHECK(ndv == 16, "airfoil model has %d design variables, expected 16", ndv);
+  const char *nm;
+  T_OK(cgrid_model_dv_name(m, 0, &nm));
+  T_CHECK(!strcmp(nm, "box.jmin.0"), "first DV is named '%s', expected box.jmin.0", nm);
+  T_OK(cgrid_model_dv_name(m, 15, &nm));
+  T_CHECK(!strcmp(nm, "box.jmax.7"), "last DV is named '%s', expected box.jmax.7", nm);
+  const size_t np = 201, nv = 402;
+  const double *x0, *xn;
+  T_OK(cgrid_geometry_coords(geom, 0, &x0, NULL));
+  double D1[16], D2[16], Dc[16], d1[402], d2[402], dc[402], a = 0.7, b = -1.9;
+  unsigned long long seed = 5;
+  for (int k = 0; k < 16; k++) {
+    D1[k] = 0.05 * (t_rand(&seed) - 0.5);
+    D2[k] = 0.05 * (t_rand(&seed) - 0.5);
+    Dc[k] = a * D1[k] + b * D2[k];
+  }
+  double *outs[3] = {d1, d2, dc}, *Ds[3] = {D1, D2, Dc};
+  for (int r = 0; r < 3; r++) {
+    T_OK(cgrid_model_deform(m, Ds[r], 16));
+    T_OK(cgrid_geometry_coords(geom, 1, &xn, NULL));
+    for (size_t i = 0; i < nv; i++) outs[r][i] = xn[i] - x0[i];
+  }
+  double lin = 0, scale = 0;
+  for (size_t i = 0; i < nv; i++) {
+    lin = fmax(lin, fabs(dc[i] - (a * d1[i] + b * d2[i])));
+    scale = fmax(scale, fabs(dc[i]));
+  }
+  T_CHECK(scale > 1e-4, "deformation is too small to test (%.3e)", scale);
+  T_CHECK(lin <= 1e-12 * scale, "linearity error %.3e > 1e-12 x %.3e", lin, scale);
+
+  /* table column k == deformation for e_k == JVP(e_k), on the host */
+  const double *T;
+  size_t nn;
+  int ncol;
+  T_OK(cgrid_grid_table(g, &T, &nn, &ncol));
+  int64_t cell[201];
+  double xi[402], jv[402], col[402];
+  T_OK(cgrid_grid_locate(g, np, x0, cell, xi));
+  for (int k = 0; k < 16; k += 5) {
+    double e[16] = {0};
+    e[k] = 1;
+    T_OK(cgrid_model_deform(m, e, 16));
+    T_OK(cgrid_geometry_coords(geom, 1, &xn, NULL));
+    T_OK(cgrid_model_jvp(m, geom, e, 16, jv, nv));
+    double dcol = 0, djv = 0;
+    for (size_t p = 0; p < np; p++) {
+      col[2 * p] = col[2 * p + 1] = 0;
+      if (cell[p] < 0) continue;
+      int ci = cell[p] % 20, cj = cell[p] / 20;
+      double w[4] = {(1 - xi[2 * p]) * (1 - xi[2 * p + 1]), xi[2 * p] * (1 - xi[2 * p + 1]),
+                     (1 - xi[2 * p]) * xi[2 * p + 1], xi[2 * p] * xi[2 * p + 1]};
+      for (int q = 0; q < 4; q++) {
+        size_t node = (ci + (q & 1)) + 21 * (cj + (q >> 1));
+        for (int c = 0; c < 2; c++) col[2 * p + c] += w[q] * T[(node * ncol + k) * 2 + c];
+      }
+    }
+    for (size_t i = 0; i < nv; i++) {
+      dcol = fmax(dcol, fabs((xn[i] - x0[i]) - col[i]));
+      djv = fmax(djv, fabs(jv[i] - col[i]));
+    }
+    T_CHECK(dcol <= 1e-14, "DV %d: deformation for e_k vs table column: %.3e", k, dcol);
+    T_CHECK(djv <= 1e-15, "DV %d: JVP(e_k) vs table column: %.3e", k, djv);
+  }
+
+  /* dot-product test and central differences */
+  double u[402], jtu[16], jtu2[16], v[16], Jv[402];
+  for (size_t i = 0; i < nv; i++) u[i] = t_rand(&seed) - 0.5;
+  for (int k = 0; k < 16; k++) v[k] = t_rand(&seed) - 0.5;
+  const double *useed[1] = {u};
+  cgrid_geometry gs[1] = {geom};
+  T_OK(cgrid_model_vjp(m, 1, gs, useed, jtu, 16));
+  T_OK(cgrid_model_vjp(m, 1, gs, useed, jtu2, 16));
+  T_CHECK(!memcmp(jtu, jtu2, sizeof jtu), "VJP differs between two runs");
+  T_OK(cgrid_model_jvp(m, geom, v, 16, Jv, nv));
+  double lhs = fx_dot(u, Jv, nv), rhs = fx_dot(jtu, v, 16);
+  T_CHECK(fabs(lhs - rhs) <= 1e-12 * fmax(fabs(lhs), 1e-300),
+          "dot-product test: <u,Jv> %.17g vs <J^T u,v> %.17g", lhs, rhs);
+  double h = 1e-3, Dp[16], Dm[16], fd[402], xp[402];
+  for (int k = 0; k < 16; k++) {
+    Dp[k] = D1[k] + h * v[k];
+    Dm[k] = D1[k] - h * v[k];
+  }
+  T_OK(cgrid_model_deform(m, Dp, 16));
+  T_OK(cgrid_geometry_coords(geom, 1, &xn, NULL));
+  memcpy(xp, xn, sizeof xp);
+  T_OK(cgrid_model_deform(m, Dm, 16));
+  T_OK(cgrid_geometry_coords(geom, 1, &xn, NULL));
+  double efd = 0, sj = 0;
+  for (size_t i = 0; i < nv; i++) {
+    fd[i] = (xp[i] - xn[i]) / (2 * h);
+    efd = fmax(efd, fabs(fd[i] - Jv[i]));
+    sj = fmax(sj, fabs(Jv[i]));
+  }
+  T_CHECK(efd <= 1e-8 * sj, "JVP vs central difference: %.3e (scale %.3e)", efd, sj);
+  T_FAILS(cgrid_model_deform(m, D1, 15), CGRID_ERR_INVALID_ARG, "has 15 values");
+  D1[3] = NAN;
+  T_FAILS(cgrid_model_deform(m, D1, 16), CGRID_ERR_NOT_FINITE, "design variable 3 (box.jmin.3)");
+  cgrid_model_destroy(&m);
+}
+
+/* Located points map back to themselves: strongly twisted 3-D grid and a
+ * curvilinear periodic O-grid. */
+static void test_location_roundtrip(cgrid_context ctx) {
+  cgrid_model m;
+  T_OK(cgrid_model_create(ctx, &m));
+  int n2[2] = {7, 6};
+  double base[84];
+  for (int j = 0; j < 6; j++)
+    for (int i = 0; i < 7; i++) {
+      base[2 * (i + 7 * j)] = i * 0.2 + 0.05 * j * j;
+      base[2 * (i + 7 * j) + 1] = j * 0.15 + 0.03 * sin(2.0 * i);
+    }
+  double sweep[3] = {0.3, -0.2, 1.5}, center[2] = {0.6, 0.4};
+  cgrid_grid tw, og;
+  T_OK(cgrid_grid_create_extrude(m, "twisted", n2, base, 84, 6, sweep, 75.0, center, &tw));
+  const int ni = 32, nj = 6;
+  double ring[2 * 32 * 6];
+  for (int j = 0; j < nj; j++)
+    for (int i = 0; i < ni; i++) {
+      double th = 2 * M_PI * i / ni, r = 1.0 + 0.2 * j + 0.05 * cos(3 * th);
+      ring[2 * (i + ni * j)] = r * cos(th) * 1.3;
+      ring[2 * (i + ni * j) + 1] = r * sin(th);
+    }
+  int no[2] = {ni, nj};
+  T_OK(cgrid_grid_create_coords(m, "ogrid", 2, no, ring, sizeof ring / sizeof ring[0], &og));
+  T_OK(cgrid_grid_set_periodic(og, 0));
+  cgrid_grid grids[2] = {tw, og};
+  unsigned long long seed = 99;
+  for (int q = 0; q < 2; q++) {
+    cgrid_grid_info info;
+    T_OK(cgrid_grid_get_info(grids[q], &info));
+    int dim = info.dim, nc[3];
+    size_t ncell = 1;
+    for (int a = 0; a < 3; a++) {
+      nc[a] = a < dim ? (info.periodic[a] ? info.n[a] : info.n[a] - 1) : 1;
+      ncell *= nc[a];
+    }
+    enum { NP = 2000 };
+    static int64_t cell[NP], cell2[NP];
+    static double xi[3 * NP], x[3 * NP], xi2[3 * NP], x2[3 * NP];
+    for (int p = 0; p < NP; p++) {
+      cell[p] = (int64_t)(t_rand(&seed) * ncell);
+      for (int a = 0; a < dim; a++) xi[p * dim + a] = t_rand(&seed);
+    }
+    T_OK(cgrid_grid_map(grids[q], NP, cell, xi, x));
+    T_OK(cgrid_grid_locate(grids[q], NP, x, cell2, xi2));
+    int missing = 0;
+    for (int p = 0; p < NP; p++) missing += cell2[p] < 0;
+    T_CHECK(missing == 0, "grid %d: %d of %d interior points not located", q, missing, NP);
+    T_OK(cgrid_grid_map(grids[q], NP, cell2, xi2, x2));
+    double err = 0;
+    for (int i = 0; i < NP * dim; i++) err = fmax(err, fabs(x2[i] - x[i]));
+    T_CHECK(err <= 1e-12, "grid %d: located point maps back with error %.3e > 1e-12", q, err);
+  }
+  cgrid_model_destroy(&m);
+}
+
+/* Boundary data: linear (2-D) and bilinear (3-D) functions of the station
+ * parameters are reproduced exactly on face nodes; the shared-node rule. */
+static void test_boundary_assembly(cgrid_context ctx) {
+  cgrid_model m;
+  T_OK(cgrid_model_create(ctx, &m));
+  int n[2] = {11, 6};
+  double lo[2] = {0, 0}, hi[2] = {2, 1}, up[3] = {0, 1, 0}, right[3] = {1, 0, 0};
+  cgrid_grid g;
+  T_OK(cgrid_grid_create_box(m, "g", 2, n, lo, hi, NULL, &g));
+  const double sj[4] = {0, 0.3, 0.55, 1}, sc[2] = {0, 1};
+  T_OK(cgrid_grid_set_face(g, CGRID_JMIN, CGRID_FACE_DESIGN));
+  T_OK(cgrid_grid_set_face_stations(g, CGRID_JMIN, 4, sj));
+  T_OK(cgrid_grid_set_direction(g, CGRID_JMIN, CGRID_DIR_VECTOR, up, NULL));
+  T_OK(cgrid_grid_set_face(g, CGRID_IMIN, CGRID_FACE_DESIGN));
+  T_OK(cgrid_grid_set_face_stations(g, CGRID_IMIN, 2, sc));
+  T_OK(cgrid_grid_set_direction(g, CGRID_IMIN, CGRID_DIR_VECTOR, right, NULL));
+  double pts[4] = {0.5, 0.5, 1.5, 0.25};
+  cgrid_geometry geom;
+  T_OK(cgrid_geometry_create(m, "p", 2, 2, pts, 4, &geom));
+  T_OK(cgrid_model_associate(m, g, geom, 1));
+  T_OK(cgrid_model_build(m));
+  int ndv;
+  T_OK(cgrid_model_num_dvs(m, &ndv));
+  /* imin: (0,0); (0,1) lies on the fixed jmax face. jmin: (0,0) shared,
+   * 0.3, 0.55; (1,0) lies on the fixed imax face. */
+  T_CHECK(ndv == 3, "expected 3 design variables, got %d", ndv);
+  const char *want[3] = {"g.imin.0", "g.jmin.1", "g.jmin.2"};
+  for (int k = 0; k < ndv && k < 3; k++) {
+    const char *nm;
+    T_OK(cgrid_model_dv_name(m, k, &nm));
+    T_CHECK(!strcmp(nm, want[k]), "DV %d is '%s', expected '%s'", k, nm, want[k]);
+  }
+  /* linear in s along jmin: f(s) = 0.4 - 0.4 s vanishes at the fixed end */
+  double D[3] = {0.4, 0.4 - 0.4 * 0.3, 0.4 - 0.4 * 0.55};
+  T_OK(cgrid_model_deform(m, D, 3));
+  const double *f;
+  T_OK(cgrid_grid_perturbation(g, &f));
+  double err = 0;
+  for (int i = 1; i < 10; i++) {
+    double s = i / 10.0;
+    err = fmax(err, fabs(f[2 * i + 1] - (0.4 - 0.4 * s)));
+    err = fmax(err, fabs(f[2 * i]));
+  }
+  T_CHECK(err <= 1e-15, "jmin face: linear station data not reproduced (%.3e)", err);
+  /* corner (0,0): mean of imin (1,0)*0.4 and jmin (0,1)*0.4 */
+  T_CHECK(fabs(f[0] - 0.2) <= 1e-15 && fabs(f[1] - 0.2) <= 1e-15,
+          "shared corner is (%.17g, %.17g), expected (0.2, 0.2)", f[0], f[1]);
+  T_CHECK(f[2 * 10] == 0 && f[2 * 10 + 1] == 0, "corner on the fixed imax face is not zero");
+  cgrid_model_destroy(&m);
+
+  /* 3-D: bilinear data on jmin; an edge shared by imin and jmin */
+  T_OK(cgrid_model_create(ctx, &m));
+  int n3[3] = {9, 6, 7};
+  double lo3[3] = {0, 0, 0}, hi3[3] = {1, 1, 1};
+  T_OK(cgrid_grid_create_box(m, "w", 3, n3, lo3, hi3, NULL, &g));
+  const double si[3] = {0, 0.4, 1}, sk[3] = {0, 0.5, 1};
+  T_OK(cgrid_grid_set_axis_stations(g, 0, 3, si));
+  T_OK(cgrid_grid_set_axis_stations(g, 1, 2, sc));
+  T_OK(cgrid_grid_set_axis_stations(g, 2, 3, sk));
+  T_OK(cgrid_grid_set_face(g, CGRID_JMIN, CGRID_FACE_DESIGN));
+  T_OK(cgrid_grid_set_face(g, CGRID_IMIN, CGRID_FACE_DESIGN));
+  T_OK(cgrid_grid_set_direction(g, CGRID_JMIN, CGRID_DIR_VECTOR, up, NULL));
+  T_OK(cgrid_grid_set_direction(g, CGRID_IMIN, CGRID_DIR_VECTOR, right, NULL));
+  double p3[3] = {0.5, 0.5, 0.5};
+  T_OK(cgrid_geometry_create(m, "p", 3, 1, p3, 3, &geom));
+  T_OK(cgrid_model_associate(m, g, geom, 1));
+  T_OK(cgrid_model_build(m));
+  T_OK(cgrid_model_num_dvs(m, &ndv));
+  /* imin: (0, s_j in {0,1}, s_k = 0.5): (0,1,.5) lies on fixed jmax -> 1 DV;
+   * jmin: (s_i in {0,.4}, 0, .5) -> (0,0,.5) shared + (.4,0,.5) -> 2 DVs */
+  T_CHECK(ndv == 2, "3-D: expected 2 design variables, got %d", ndv);
+  double D3[2] = {0, 0};
+  int kshared, kmid;
+  T_OK(cgrid_model_find_dv(m, "w.imin.0.1", &kshared));
+  T_OK(cgrid_model_find_dv(m, "w.jmin.1.1", &kmid));
+  D3[kshared] = 1.0;
+  D3[kmid] = 1.6;
+  T_OK(cgrid_model_deform(m, D3, 2));
+  T_OK(cgrid_grid_perturbation(g, &f));
+  /* along jmin at k = 3 (s_k = 0.5): magnitude linear in s_i between
+   * stations (0 -> 1.0, 0.4 -> 1.6, 1 -> 0 (fixed imax)) */
+  err = 0;
+  for (int i = 1; i < 8; i++) {
+    double s = i / 8.0, mag = s <= 0.4 ? 1.0 + 1.5 * s : 1.6 * (1 - s) / 0.6;
+    size_t node = i + 9 * (0 + 6 * 3);
+    err = fmax(err, fabs(f[3 * node + 1] - mag));
+  }
+  T_CHECK(err <= 1e-14, "3-D jmin face: bilinear data not reproduced (%.3e)", err);
+  /* edge (0,0,k): mean of imin (1,0,0) and jmin (0,1,0) magnitudes; at
+   * k=3 both faces give 1.0, at k=1 (s_k = 1/6) both give 1/3 */
+  size_t e3 = 9 * 6 * 3, e1 = 9 * 6 * 1;
+  T_CHECK(fabs(f[3 * e3] - 0.5) <= 1e-15 && fabs(f[3 * e3 + 1] - 0.5) <= 1e-15,
+          "edge node k=3 is (%.17g, %.17g), expected (0.5, 0.5)", f[3 * e3], f[3 * e3 + 1]);
+  T_CHECK(fabs(f[3 * e1] - 1.0 / 6) <= 1e-15 && fabs(f[3 * e1 + 1] - 1.0 / 6) <= 1e-15,
+          "edge node k=1 is (%.17g, %.17g), expected (1/6, 1/6)", f[3 * e1], f[3 * e1 + 1]);
+  cgrid_model_destroy(&m);
+}
+
+int main(void) {
+  cgrid_context ctx = t_context();
+  test_uniform_translation(ctx);
+  test_linear_products(ctx);
+  test_location_roundtrip(ctx);
+  test_boundary_assembly(ctx);
+  cgrid_context_destroy(&ctx);
+  return t_finish("test_model");
+}
