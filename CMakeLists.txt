@@ -81,6 +81,7 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/cgridConfigVersion.cmake
   COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/cgridConfig.cmake ${CMAKE_BINARY_DIR}/cgridConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgrid)
+file(RELATIVE_PATH CGRID_PC_TO_PREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig" "${CMAKE_INSTALL_PREFIX}")
 configure_file(cmake/cgrid.pc.in ${CMAKE_BINARY_DIR}/cgrid.pc @ONLY)
 install(FILES ${CMAKE_BINARY_DIR}/cgrid.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 

@@ -20,7 +20,7 @@ demo: build
 	./$(BUILD)/cgrid demo -o $(DEMO_OUT)
 
 # The full suite on the reference path and the OpenCL device, then the
-# reference-path suite again under AddressSanitizer + UBSan.
+# whole suite again under AddressSanitizer + UBSan (PoCL included).
 check: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 	@$(MAKE) --no-print-directory test-asan
@@ -32,7 +32,7 @@ test-asan: deps
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tools/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest --output-on-failure -j $(JOBS) -L ref
+	  ctest --output-on-failure -j $(JOBS)
 
 bench: build
 	./$(BUILD)/bench/bench_smooth

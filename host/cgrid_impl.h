@@ -149,6 +149,16 @@ struct cgrid_smoother_s {
 long cgrid_smoother_neighbor(const struct cgrid_smoother_s *s, const int *ijk,
                              int dir);
 
+/* ---- files: write to a temporary beside the target, fsync, rename ----- */
+#include <stdio.h>
+typedef struct {
+  FILE *f;
+  char path[4096], tmp[4200];
+} cgrid_atomic_file;
+cgrid_status cgrid_atomic_open(cgrid_atomic_file *af, const char *path);
+/* Commit (flush, fsync, rename) if ok and no write failed, else discard. */
+cgrid_status cgrid_atomic_close(cgrid_atomic_file *af, int ok);
+
 /* ---- small utilities --------------------------------------------------- */
 int cgrid_debug_enabled(void);
 void cgrid_debug(const char *fmt, ...) __attribute__((format(printf, 1, 2)));

@@ -91,6 +91,16 @@ cgrid_status cgrid_model_find_geometry(cgrid_model m, const char *name, cgrid_ge
   return CGRID_ERR(CGRID_ERR_NOT_FOUND, "no geometry named '%s'", name);
 }
 
+cgrid_status cgrid_geometry_get_info(cgrid_geometry g, cgrid_geometry_info *info) {
+  CGRID_CHECK(g && info, CGRID_ERR_INVALID_ARG, "geometry or output is NULL");
+  info->name = g->name;
+  info->dim = g->dim;
+  info->npts = g->npts;
+  info->nper = g->conn ? g->nper : 0;
+  info->ncells = g->ncells;
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_geometry_coords(cgrid_geometry g, int deformed, const double **x,
                                    size_t *npts) {
   CGRID_CHECK(g && x, CGRID_ERR_INVALID_ARG, "geometry or output is NULL");

@@ -62,12 +62,13 @@ static int solve_small(int dim, const double *J, const double *r, double *d) {
   return 1;
 }
 
-/* Newton from one start; 1 if it converged to a point inside the cell. */
+/* Newton from one start: 1 inside the cell (xi set), 0 converged outside
+ * it, -1 did not converge (try another start). */
 static int newton(int dim, const double *cx, const double *x, double scale, const double *start,
                   double *xi) {
   double X[3], J[9], r[3], d[3];
   for (int a = 0; a < dim; a++) xi[a] = start[a];
-  for (int it = 0; it < 60; it++) {
+  for (int it = 0; it < 40; it++) {
     cgrid_cell_map(dim, cx, xi, X, J);
     double rn = 0, dn = 0;
     for (int a = 0; a < dim; a++) {
@@ -75,7 +76,7 @@ static int newton(int dim, const double *cx, const double *x, double scale, cons
       rn = fmax(rn, fabs(r[a]));
     }
     if (rn <= 1e-15 * scale) break;
-    if (!solve_small(dim, J, r, d)) return 0;
+    if (!solve_small(dim, J, r, d)) return -1;
     for (int a = 0; a < dim; a++) {
       xi[a] = fmin(fmax(xi[a] + d[a], -1.0), 2.0); /* keep divergent starts bounded */
       dn = fmax(dn, fabs(d[a]));
@@ -85,20 +86,34 @@ static int newton(int dim, const double *cx, const double *x, double scale, cons
   cgrid_cell_map(dim, cx, xi, X, J);
   double rn = 0;
   for (int a = 0; a < dim; a++) rn = fmax(rn, fabs(x[a] - X[a]));
-  if (rn > 1e-11 * scale) return 0;
+  if (rn > 1e-11 * scale) return -1;
   for (int a = 0; a < dim; a++)
     if (xi[a] < -XI_TOL || xi[a] > 1 + XI_TOL) return 0;
   for (int a = 0; a < dim; a++) xi[a] = fmin(fmax(xi[a], 0.0), 1.0);
   return 1;
 }
 
+/* The map of a valid (unfolded) cell is one-to-one, so a converged Newton
+ * answer outside [0,1]^d means the point is not in the cell; only a
+ * start that fails to converge is retried from other starts. */
 static int in_cell(int dim, const double *cx, const double *x, double scale, double *xi) {
   static const double starts[9][3] = {{.5, .5, .5},    {.15, .15, .15}, {.85, .15, .15},
                                       {.15, .85, .15}, {.85, .85, .15}, {.15, .15, .85},
                                       {.85, .15, .85}, {.15, .85, .85}, {.85, .85, .85}};
-  int ns = dim == 2 ? 5 : 9;
-  for (int s = 0; s < ns; s++)
-    if (newton(dim, cx, x, scale, starts[s], xi)) return 1;
+  int nk = 1 << dim, ns = dim == 2 ? 5 : 9;
+  double eps = 1e-9 * scale;
+  for (int a = 0; a < dim; a++) { /* outside the corner box: not in the cell */
+    double lo = cx[a], hi = cx[a];
+    for (int k = 1; k < nk; k++) {
+      lo = fmin(lo, cx[k * dim + a]);
+      hi = fmax(hi, cx[k * dim + a]);
+    }
+    if (x[a] < lo - eps || x[a] > hi + eps) return 0;
+  }
+  for (int s = 0; s < ns; s++) {
+    int r = newton(dim, cx, x, scale, starts[s], xi);
+    if (r >= 0) return r;
+  }
   return 0;
 }
 

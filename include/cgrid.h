@@ -280,6 +280,14 @@ cgrid_status cgrid_geometry_get_cells(cgrid_geometry g, int *nper,
                                       size_t *ncells, const int64_t **conn);
 cgrid_status cgrid_model_find_geometry(cgrid_model m, const char *name,
                                        cgrid_geometry *g);
+typedef struct {
+  const char *name;
+  int dim;
+  size_t npts;
+  int nper;       /* points per cell, 0 without connectivity */
+  size_t ncells;
+} cgrid_geometry_info;
+cgrid_status cgrid_geometry_get_info(cgrid_geometry g, cgrid_geometry_info *info);
 /** Original (deformed = 0) or last deformed (1) coordinates, borrowed. */
 cgrid_status cgrid_geometry_coords(cgrid_geometry g, int deformed,
                                    const double **x, size_t *npts);
@@ -348,6 +356,16 @@ cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x,
 /** Map local coordinates back: x = X_cell(xi). */
 cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
                             const double *xi, double *x);
+
+/* ---- output ------------------------------------------------------------ */
+/** Legacy VTK of a geometry (original or deformed coordinates, its cells
+ *  if any, else a poly-line in 2-D / vertices in 3-D). Written to a
+ *  temporary file and renamed: a failure leaves no partial file. */
+cgrid_status cgrid_write_vtk_geometry(cgrid_geometry g, int deformed,
+                                      const char *path);
+/** Legacy VTK structured grid of a control grid with its perturbation
+ *  field of the last deform (vector "perturbation", scalar "magnitude"). */
+cgrid_status cgrid_write_vtk_grid(cgrid_grid g, const char *path);
 
 /** Airfoil generator: NACA 4-digit (e.g. "0012"), closed trailing edge,
  *  npts points (odd), trailing edge -> upper -> leading edge -> lower ->

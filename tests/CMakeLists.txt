@@ -36,3 +36,8 @@ cgrid_test(test_model BOTH)
 cgrid_test(test_wing BOTH)
 cgrid_test(test_model_errors BOTH)
 cgrid_test(test_model_parity)
+if(NOT CGRID_SANITIZE)
+  add_test(NAME install_check COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh
+           ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+  set_tests_properties(install_check PROPERTIES LABELS "install")
+endif()

@@ -1,0 +1,107 @@
+/* Deformation throughput (points/s of cgrid_model_deform, end to end:
+ * design vector upload, T D, interpolation, copy back) for 10^4..10^6
+ * points in 2-D and 3-D, OpenCL vs the reference path side by side, and
+ * point location throughput. JSON lines; medians of $CGRID_BENCH_SAMPLES. */
+#include <math.h>
+#include <string.h>
+
+#include "bench_util.h"
+#include "cgrid.h"
+
+static void die(const char *what) {
+  fprintf(stderr, "bench_deform: %s: %s\n", what, cgrid_last_error());
+  exit(1);
+}
+#define OK(call) \
+  if ((call) != CGRID_SUCCESS) die(#call)
+
+static void run(cgrid_context ctx, int dim, size_t np, int samples) {
+  cgrid_model m;
+  OK(cgrid_model_create(ctx, &m));
+  int n[3] = {21, 11, 11};
+  double lo[3] = {-0.25, -0.3, 0}, hi[3] = {1.25, 0.3, 3}, up[3] = {0, 1, 0};
+  cgrid_grid g;
+  OK(cgrid_grid_create_box(m, "box", dim, n, lo, hi, NULL, &g));
+  if (dim == 2) {
+    OK(cgrid_grid_set_face_even(g, CGRID_JMIN, 8));
+    OK(cgrid_grid_set_face_even(g, CGRID_JMAX, 8));
+  } else {
+    const double s6[6] = {0, .2, .4, .6, .8, 1}, s2[2] = {0, 1};
+    OK(cgrid_grid_set_axis_stations(g, 0, 6, s6));
+    OK(cgrid_grid_set_axis_stations(g, 1, 6, s6));
+    OK(cgrid_grid_set_axis_stations(g, 2, 2, s2));
+    OK(cgrid_grid_set_face(g, CGRID_KMAX, CGRID_FACE_DESIGN));
+  }
+  for (int f = 0; f < 2 * dim; f++) OK(cgrid_grid_set_direction(g, (cgrid_face)f, CGRID_DIR_VECTOR, up, NULL));
+  double *x = malloc(np * dim * sizeof(double));
+  unsigned long long s = 1;
+  for (size_t i = 0; i < np * dim; i++) {
+    s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+    int c = i % dim;
+    x[i] = lo[c] + (hi[c] - lo[c]) * ((double)(s >> 11) / 9007199254740992.0);
+  }
+  cgrid_geometry geom;
+  OK(cgrid_geometry_create(m, "pts", dim, np, x, np * dim, &geom));
+  OK(cgrid_model_associate(m, g, geom, 1));
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 1e-8;
+  OK(cgrid_model_set_solve_opts(m, &o));
+  double t0 = b_now();
+  OK(cgrid_model_build(m));
+  double t_build = b_now() - t0;
+  int ndv;
+  OK(cgrid_model_num_dvs(m, &ndv));
+  double *D = calloc(ndv, sizeof(double)), *t = malloc(samples * sizeof(double));
+  for (int k = 0; k < ndv; k++) D[k] = 0.01 * sin(k);
+  OK(cgrid_model_deform(m, D, ndv)); /* warm-up */
+  for (int k = 0; k < samples; k++) {
+    D[0] += 1e-6;
+    double a = b_now();
+    OK(cgrid_model_deform(m, D, ndv));
+    t[k] = b_now() - a;
+  }
+  double med = b_median(t, samples);
+  printf("{\"bench\":\"deform\",\"dim\":%d,\"points\":%zu,\"grid\":\"%s\",\"ndv\":%d,"
+         "\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,\"median_s\":%.6e,"
+         "\"points_per_s\":%.4e,\"build_incl_location_s\":%.4f}\n",
+         dim, np, dim == 2 ? "21x11" : "21x11x11", ndv, cgrid_context_backend(ctx),
+         cgrid_context_device_name(ctx), samples, med, np / med, t_build);
+  fflush(stdout);
+  /* point location alone (host code, same on every backend) */
+  if (!strcmp(cgrid_context_backend(ctx), "ref")) {
+    int64_t *cell = malloc(np * sizeof(int64_t));
+    double *xi = malloc(np * dim * sizeof(double));
+    for (int k = 0; k < samples; k++) {
+      double a = b_now();
+      OK(cgrid_grid_locate(g, np, x, cell, xi));
+      t[k] = b_now() - a;
+    }
+    med = b_median(t, samples);
+    printf("{\"bench\":\"locate\",\"dim\":%d,\"points\":%zu,\"grid\":\"%s\",\"samples\":%d,"
+           "\"median_s\":%.6e,\"points_per_s\":%.4e}\n",
+           dim, np, dim == 2 ? "21x11" : "21x11x11", samples, med, np / med);
+    free(cell);
+    free(xi);
+  }
+  free(t);
+  free(D);
+  free(x);
+  cgrid_model_destroy(&m);
+}
+
+int main(int argc, char **argv) {
+  int samples = b_samples();
+  cgrid_context ref, ocl = NULL;
+  OK(cgrid_context_create("ref", &ref));
+  if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ocl));
+  const size_t sizes[3] = {10000, 100000, 1000000};
+  for (int dim = 2; dim <= 3; dim++)
+    for (int s = 0; s < 3; s++) {
+      run(ref, dim, sizes[s], samples);
+      if (ocl) run(ocl, dim, sizes[s], samples);
+    }
+  cgrid_context_destroy(&ocl);
+  cgrid_context_destroy(&ref);
+  return 0;
+}
