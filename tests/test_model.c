@@ -329,8 +329,91 @@ static void test_boundary_assembly(cgrid_context ctx) {
   cgrid_model_destroy(&m);
 }
 
+/* Directions: outward normal and tangent of a bent grid face, normal of
+ * the nearest geometry point; ties on shared cell faces. */
+static void test_directions_and_ties(cgrid_context ctx) {
+  cgrid_model m;
+  T_OK(cgrid_model_create(ctx, &m));
+  const int ni = 7, nj = 5;
+  double x[2 * 7 * 5];
+  for (int j = 0; j < nj; j++)
+    for (int i = 0; i < ni; i++) { /* a sheared box: jmax slopes at 45 degrees */
+      x[2 * (i + ni * j)] = i * 0.5;
+      x[2 * (i + ni * j) + 1] = j * 0.5 + (j == nj - 1 ? 0.5 * i : 0.1 * i * j / (nj - 1) * 5);
+    }
+  int n[2] = {ni, nj};
+  cgrid_grid g;
+  T_OK(cgrid_grid_create_coords(m, "sheared", 2, n, x, sizeof x / sizeof x[0], &g));
+  T_OK(cgrid_grid_set_face(g, CGRID_JMAX, CGRID_FACE_DESIGN));
+  const double mid[1] = {0.5};
+  T_OK(cgrid_grid_set_face_stations(g, CGRID_JMAX, 1, mid));
+  T_OK(cgrid_grid_set_direction(g, CGRID_JMAX, CGRID_DIR_NORMAL, NULL, NULL));
+  T_OK(cgrid_grid_set_face(g, CGRID_JMIN, CGRID_FACE_DESIGN));
+  T_OK(cgrid_grid_set_face_stations(g, CGRID_JMIN, 1, mid));
+  T_OK(cgrid_grid_set_direction(g, CGRID_JMIN, CGRID_DIR_TANGENT_A, NULL, NULL));
+  /* two points: one on the face shared by cells 1 and 2 (x = 1.0), one
+   * on the node shared by cells 0, 1, 6, 7 */
+  double pts[4] = {1.0, 0.3, 0.5, 0.5 + 0.1 * 1 * 1 / 4.0 * 5};
+  cgrid_geometry geom;
+  T_OK(cgrid_geometry_create(m, "p", 2, 2, pts, 4, &geom));
+  T_OK(cgrid_model_associate(m, g, geom, 1));
+  T_OK(cgrid_model_build(m));
+  int64_t cell[2];
+  double xi[4];
+  T_OK(cgrid_grid_locate(g, 2, pts, cell, xi));
+  T_CHECK(cell[0] == 1 && fabs(xi[0] - 1.0) < 1e-12, "tie on a shared face: cell %lld xi %.17g",
+          (long long)cell[0], xi[0]);
+  T_CHECK(cell[1] == 0, "tie on a shared node: cell %lld, expected 0", (long long)cell[1]);
+  double D[2] = {1.0, 1.0};
+  T_OK(cgrid_model_deform(m, D, 2));
+  const double *f;
+  T_OK(cgrid_grid_perturbation(g, &f));
+  size_t top = 3 + (size_t)ni * (nj - 1), bot = 3;
+  double r2 = sqrt(0.5);
+  T_CHECK(fabs(f[2 * top] + r2) < 1e-14 && fabs(f[2 * top + 1] - r2) < 1e-14,
+          "outward normal of the 45-degree face is (%.17g, %.17g), expected (-0.7071, 0.7071)",
+          f[2 * top], f[2 * top + 1]);
+  T_CHECK(fabs(f[2 * bot] - 1.0) < 1e-14 && fabs(f[2 * bot + 1]) < 1e-14,
+          "tangent_a of jmin is (%.17g, %.17g), expected (1, 0)", f[2 * bot], f[2 * bot + 1]);
+  cgrid_model_destroy(&m);
+
+  /* geometry_normal: a circle inside a box; jmax's direction at each node
+   * is the outward normal of the nearest circle point */
+  T_OK(cgrid_model_create(ctx, &m));
+  enum { NC = 721 };
+  double circ[2 * NC];
+  for (int p = 0; p < NC; p++) {
+    double th = 2 * M_PI * p / (NC - 1);
+    circ[2 * p] = 0.3 * cos(th);
+    circ[2 * p + 1] = 0.3 * sin(th);
+  }
+  circ[2 * (NC - 1)] = circ[0]; /* exactly closed */
+  circ[2 * (NC - 1) + 1] = circ[1];
+  T_OK(cgrid_geometry_create(m, "circle", 2, NC, circ, 2 * NC, &geom));
+  int nb[2] = {9, 9};
+  double lo[2] = {-1, -1}, hi[2] = {1, 1};
+  T_OK(cgrid_grid_create_box(m, "box", 2, nb, lo, hi, NULL, &g));
+  T_OK(cgrid_grid_set_face(g, CGRID_JMAX, CGRID_FACE_DESIGN));
+  T_OK(cgrid_grid_set_face_stations(g, CGRID_JMAX, 1, mid));
+  T_OK(cgrid_grid_set_direction(g, CGRID_JMAX, CGRID_DIR_GEOMETRY_NORMAL, NULL, "circle"));
+  T_OK(cgrid_model_associate(m, g, geom, 1));
+  T_OK(cgrid_model_build(m));
+  T_OK(cgrid_model_deform(m, D, 1));
+  T_OK(cgrid_grid_perturbation(g, &f));
+  double worst = 0;
+  for (int i = 1; i < 8; i++) { /* node (i, 8): direction of the radius to it */
+    size_t node = i + 9 * 8;
+    double px = -1 + 0.25 * i, py = 1, r = hypot(px, py), mag = hypot(f[2 * node], f[2 * node + 1]);
+    double cosang = (f[2 * node] * px + f[2 * node + 1] * py) / (r * mag);
+    worst = fmax(worst, 1 - cosang);
+  }
+  T_CHECK(worst < 1e-4, "geometry_normal is off the circle's outward radius: 1-cos = %.3e", worst);
+  cgrid_model_destroy(&m);
+}
+
 int main(void) {
   cgrid_context ctx = t_context();
+  test_directions_and_ties(ctx);
   test_uniform_translation(ctx);
   test_linear_products(ctx);
   test_location_roundtrip(ctx);
