@@ -44,7 +44,8 @@ extern "C" {
   X(CGRID_ERR_DEGENERATE, "degenerate or folded control-grid cell")         \
   X(CGRID_ERR_NO_POINTS, "geometry has no point inside its control grid")   \
   X(CGRID_ERR_DUPLICATE, "duplicate name")                                  \
-  X(CGRID_ERR_NOT_FOUND, "name not found")
+  X(CGRID_ERR_NOT_FOUND, "name not found")                                  \
+  X(CGRID_ERR_PARSE, "input file is malformed")
 
 typedef enum {
 #define CGRID_STATUS_ENUM(code, msg) code,
@@ -356,6 +357,60 @@ cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x,
 /** Map local coordinates back: x = X_cell(xi). */
 cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
                             const double *xi, double *x);
+
+/* ---- meshes and geometry files ----------------------------------------- */
+/** What a file holds: points (all blocks/zones concatenated), optional
+ *  cells, SU2 markers, structured blocks. Read once, written back in the
+ *  same format with new coordinates (everything else preserved). */
+typedef struct cgrid_mesh_s *cgrid_mesh;
+
+typedef enum {
+  CGRID_FMT_AUTO = 0,    /* by extension, then content */
+  CGRID_FMT_POINTS,      /* "x y [z]" columns, '#' comments (.xyz .txt .pts .csv) */
+  CGRID_FMT_AIRFOIL,     /* Selig or Lednicer airfoil .dat */
+  CGRID_FMT_PLOT3D,      /* grid file, ASCII or binary, single/multi-block (.x .xyz .p3d .g) */
+  CGRID_FMT_STL,         /* ASCII or binary (.stl) */
+  CGRID_FMT_SU2,         /* SU2 native mesh (.su2) */
+  CGRID_FMT_SU2_SURFACE, /* SU2 SURFACE_FILE: "GlobalID x y [z]" (write; also read) */
+  CGRID_FMT_CGNS,        /* CGNS via libcgns (.cgns) */
+  CGRID_FMT_NPY,         /* NumPy .npy, float64 (n, 2|3) */
+  CGRID_FMT_VTK          /* VTK output: .vtk legacy, .vtu .vtp .vts XML (write only) */
+} cgrid_format;
+
+typedef struct {
+  const char *format_name; /* "points", "selig", "lednicer", "plot3d-ascii", ... */
+  int dim;
+  size_t npts;
+  int nper;                /* cells: points per cell (0: none; mixed SU2: 0) */
+  size_t ncells;
+  int nmarkers;
+  int nblocks;             /* structured blocks (Plot3D) or zones (CGNS) */
+} cgrid_mesh_info;
+
+/** Read a file. dim_hint: 2 or 3 to force the dimension of column files
+ *  and Plot3D (0: detect). Errors name the file, the line and what was
+ *  expected. */
+cgrid_status cgrid_mesh_read(const char *path, cgrid_format fmt, int dim_hint,
+                             cgrid_mesh *mesh);
+cgrid_status cgrid_mesh_destroy(cgrid_mesh *mesh);
+cgrid_status cgrid_mesh_get_info(cgrid_mesh mesh, cgrid_mesh_info *info);
+cgrid_status cgrid_mesh_coords(cgrid_mesh mesh, const double **x);
+/** Cells for normals and output (uniform kind), NULL if none. */
+cgrid_status cgrid_mesh_cells(cgrid_mesh mesh, int *nper, size_t *ncells,
+                              const int64_t **conn);
+/** Name of marker i and its point indices (ascending, unique; borrowed). */
+cgrid_status cgrid_mesh_marker(cgrid_mesh mesh, int i, const char **name,
+                               size_t *npts, const int64_t **idx);
+cgrid_status cgrid_mesh_find_marker(cgrid_mesh mesh, const char *name, int *i);
+/** Write the mesh in the format it was read in, with coordinates x (npts*dim;
+ *  NULL: the original ones). Temporary file + rename: no partial output. */
+cgrid_status cgrid_mesh_write(cgrid_mesh mesh, const double *x, const char *path);
+/** Write as another format: VTK (.vtk/.vtu/.vtp/.vts by extension), points,
+ *  SU2 surface file (marker points; marker -1: all points), NPY. */
+cgrid_status cgrid_mesh_write_as(cgrid_mesh mesh, const double *x, cgrid_format fmt,
+                                 int marker, const char *path);
+/** Format from a name ("su2", "plot3d", ...) or CGRID_FMT_AUTO if unknown. */
+cgrid_format cgrid_format_from_name(const char *name);
 
 /* ---- output ------------------------------------------------------------ */
 /** Legacy VTK of a geometry (original or deformed coordinates, its cells

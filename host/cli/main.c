@@ -29,6 +29,7 @@ int cli_fail(const char *cmd, const char *what, cgrid_status st) {
     case CGRID_ERR_DUPLICATE:
     case CGRID_ERR_NOT_FOUND:
     case CGRID_ERR_IO:
+    case CGRID_ERR_PARSE:
       return CLI_USAGE;
     default:
       return CLI_FAIL;

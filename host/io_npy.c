@@ -1,0 +1,98 @@
+/* NumPy .npy arrays (format versions 1 and 2): little-endian float64,
+ * C order, shape (n, 2) or (n, 3). The header is a Python dict literal;
+ * only its three standard keys are read. */
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mesh_impl.h"
+
+static const char *dict_value(const char *h, const char *key) {
+  const char *p = strstr(h, key);
+  if (!p) return NULL;
+  p = strchr(p + strlen(key), ':');
+  if (!p) return NULL;
+  p++;
+  while (*p == ' ') p++;
+  return p;
+}
+
+cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out) {
+  FILE *f = fopen(path, "rb");
+  CGRID_CHECK(f != NULL, CGRID_ERR_IO, "cannot open '%s'", path);
+  unsigned char pre[12];
+  cgrid_status st = CGRID_SUCCESS;
+  char *hdr = NULL;
+  double *x = NULL;
+  if (fread(pre, 1, 10, f) != 10 || memcmp(pre, "\x93NUMPY", 6) != 0) {
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: not a .npy file (no \\x93NUMPY magic)", path);
+    goto done;
+  }
+  size_t hlen;
+  if (pre[6] == 1) hlen = pre[8] | (pre[9] << 8);
+  else if (pre[6] == 2 || pre[6] == 3) {
+    if (fread(pre + 10, 1, 2, f) != 2) {
+      st = CGRID_ERR(CGRID_ERR_PARSE, "%s: truncated header", path);
+      goto done;
+    }
+    hlen = pre[8] | (pre[9] << 8) | ((size_t)pre[10] << 16) | ((size_t)pre[11] << 24);
+  } else {
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: unknown .npy version %d", path, pre[6]);
+    goto done;
+  }
+  if (hlen > 1 << 20 || !(hdr = calloc(hlen + 1, 1)) || fread(hdr, 1, hlen, f) != hlen) {
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: truncated or oversized header (%zu bytes)", path, hlen);
+    goto done;
+  }
+  const char *descr = dict_value(hdr, "'descr'"), *fo = dict_value(hdr, "'fortran_order'"),
+             *shape = dict_value(hdr, "'shape'");
+  if (!descr || strncmp(descr, "'<f8'", 5) || !fo || strncmp(fo, "False", 5) || !shape) {
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: expected a little-endian float64 C-order array "
+                   "('<f8', fortran_order False), header: %.120s", path, hdr);
+    goto done;
+  }
+  long n = -1, d = -1;
+  if (sscanf(shape, "(%ld, %ld)", &n, &d) != 2 || n < 1 || (d != 2 && d != 3)) {
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: expected shape (n, 2) or (n, 3), header: %.120s", path,
+                   hdr);
+    goto done;
+  }
+  CGRID_TRY(st, cgrid_calloc((size_t)n * d, sizeof(double), &x), done);
+  size_t got = fread(x, sizeof(double), (size_t)n * d, f);
+  if (got != (size_t)n * d) {
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: %zu of %ld values present: truncated", path, got, n * d);
+    goto done;
+  }
+  size_t bad;
+  if (!cgrid_all_finite(x, (size_t)n * d, &bad)) {
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: row %zu is not finite", path, bad / d);
+    goto done;
+  }
+  struct cgrid_mesh_s *m;
+  CGRID_TRY(st, cgrid_mesh_alloc(&m, CGRID_FMT_NPY, path), done);
+  snprintf(m->variant, sizeof m->variant, "npy");
+  cgrid_mesh_set_points(m, (int)d, (size_t)n, x);
+  x = NULL;
+  *out = m;
+done:
+  free(hdr);
+  free(x);
+  fclose(f);
+  return st;
+}
+
+cgrid_status cgrid_write_npy(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
+  char dict[128];
+  int n = snprintf(dict, sizeof dict, "{'descr': '<f8', 'fortran_order': False, 'shape': (%zu, %d), }",
+                   m->npts, m->dim);
+  int total = 10 + n + 1, pad = (64 - total % 64) % 64; /* header ends on a 64-byte boundary */
+  uint16_t hlen = (uint16_t)(n + pad + 1);
+  fwrite("\x93NUMPY\x01\x00", 1, 8, f);
+  fputc(hlen & 0xff, f);
+  fputc(hlen >> 8, f);
+  fwrite(dict, 1, n, f);
+  for (int i = 0; i < pad; i++) fputc(' ', f);
+  fputc('\n', f);
+  fwrite(x, sizeof(double), m->npts * m->dim, f);
+  return CGRID_SUCCESS;
+}

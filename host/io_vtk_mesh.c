@@ -1,0 +1,259 @@
+/* VTK output of meshes: legacy .vtk and XML .vtu (unstructured), .vtp
+ * (poly data), .vts (one structured block); ASCII, full precision. The
+ * point array "displacement" holds x - x_file. */
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "mesh_impl.h"
+
+typedef struct {
+  size_t n;
+  int *type;
+  size_t *off; /* n+1 */
+  int64_t *conn;
+} cellset;
+
+static int vtk_type(int nper, int dim) {
+  switch (nper) {
+    case 1: return 1;            /* vertex */
+    case 2: return 3;            /* line */
+    case 3: return 5;            /* triangle */
+    case 4: return dim == 3 ? 9 : 9; /* quad (a 3-D mesh of 4-node cells here is a surface) */
+    case 8: return 12;           /* hexahedron */
+    default: return 7;           /* polygon */
+  }
+}
+
+/* Cells of a mesh: SU2 elements, else uniform cells, else structured
+ * blocks as quads/hexes, else a poly-line (2-D curve) or vertices. */
+static cgrid_status make_cells(const struct cgrid_mesh_s *m, cellset *c) {
+  memset(c, 0, sizeof *c);
+  if (m->nelem) {
+    c->n = m->nelem;
+    CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
+    CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
+    CGRID_CALL(cgrid_calloc(m->eoff[m->nelem] + 1, sizeof(int64_t), &c->conn));
+    memcpy(c->type, m->etype, c->n * sizeof(int));
+    memcpy(c->off, m->eoff, (c->n + 1) * sizeof(size_t));
+    memcpy(c->conn, m->enodes, m->eoff[m->nelem] * sizeof(int64_t));
+    return CGRID_SUCCESS;
+  }
+  if (m->conn && m->ncells) {
+    c->n = m->ncells;
+    CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
+    CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
+    CGRID_CALL(cgrid_calloc(c->n * m->nper + 1, sizeof(int64_t), &c->conn));
+    for (size_t e = 0; e < c->n; e++) {
+      c->type[e] = vtk_type(m->nper, m->dim);
+      c->off[e + 1] = c->off[e] + m->nper;
+    }
+    memcpy(c->conn, m->conn, c->n * m->nper * sizeof(int64_t));
+    return CGRID_SUCCESS;
+  }
+  size_t cap = 0;
+  if (m->nblocks && m->bdims && m->format == CGRID_FMT_PLOT3D) {
+    for (int b = 0; b < m->nblocks; b++) {
+      const int *d = m->bdims[b];
+      cap += (size_t)(d[0] > 1 ? d[0] - 1 : 1) * (d[1] > 1 ? d[1] - 1 : 1) * (d[2] > 1 ? d[2] - 1 : 1);
+    }
+    CGRID_CALL(cgrid_calloc(cap, sizeof(int), &c->type));
+    CGRID_CALL(cgrid_calloc(cap + 1, sizeof(size_t), &c->off));
+    CGRID_CALL(cgrid_calloc(cap * 8 + 1, sizeof(int64_t), &c->conn));
+    size_t base = 0;
+    for (int b = 0; b < m->nblocks; b++) {
+      const int *d = m->bdims[b];
+      int axes[3], na = 0;
+      for (int a = 0; a < 3; a++)
+        if (d[a] > 1) axes[na++] = a;
+      size_t stride[3] = {1, (size_t)d[0], (size_t)d[0] * d[1]};
+      int lim[3] = {1, 1, 1};
+      for (int q = 0; q < na; q++) lim[q] = d[axes[q]] - 1;
+      for (int k = 0; k < lim[2]; k++)
+        for (int j = 0; j < lim[1]; j++)
+          for (int i = 0; i < lim[0]; i++) {
+            size_t o = base + i * (na > 0 ? stride[axes[0]] : 0) + j * (na > 1 ? stride[axes[1]] : 0) +
+                       k * (na > 2 ? stride[axes[2]] : 0);
+            size_t s0 = na > 0 ? stride[axes[0]] : 0, s1 = na > 1 ? stride[axes[1]] : 0,
+                   s2 = na > 2 ? stride[axes[2]] : 0;
+            int64_t v[8] = {(int64_t)o, (int64_t)(o + s0), (int64_t)(o + s0 + s1), (int64_t)(o + s1),
+                            (int64_t)(o + s2), (int64_t)(o + s0 + s2), (int64_t)(o + s0 + s1 + s2),
+                            (int64_t)(o + s1 + s2)};
+            int nv = na == 3 ? 8 : na == 2 ? 4 : 2;
+            c->type[c->n] = na == 3 ? 12 : na == 2 ? 9 : 3;
+            memcpy(c->conn + c->off[c->n], v, nv * sizeof(int64_t));
+            c->off[c->n + 1] = c->off[c->n] + nv;
+            c->n++;
+          }
+      base += (size_t)d[0] * d[1] * d[2];
+    }
+    return CGRID_SUCCESS;
+  }
+  /* points only: a 2-D curve as one poly-line, else vertices */
+  int line = m->dim == 2 && (m->format == CGRID_FMT_AIRFOIL || m->format == CGRID_FMT_POINTS);
+  c->n = line ? 1 : m->npts;
+  CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
+  CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
+  CGRID_CALL(cgrid_calloc(m->npts + 1, sizeof(int64_t), &c->conn));
+  for (size_t p = 0; p < m->npts; p++) c->conn[p] = (int64_t)p;
+  if (line) {
+    c->type[0] = 4; /* poly-line */
+    c->off[1] = m->npts;
+  } else
+    for (size_t p = 0; p < m->npts; p++) {
+      c->type[p] = 1;
+      c->off[p + 1] = p + 1;
+    }
+  return CGRID_SUCCESS;
+}
+
+static void free_cells(cellset *c) {
+  free(c->type);
+  free(c->off);
+  free(c->conn);
+}
+
+static void xyz(const struct cgrid_mesh_s *m, const double *x, size_t p, double *o) {
+  for (int k = 0; k < 3; k++) o[k] = k < m->dim ? x[p * m->dim + k] : 0.0;
+}
+
+static void xml_points(FILE *f, const struct cgrid_mesh_s *m, const double *x) {
+  fprintf(f, "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+  for (size_t p = 0; p < m->npts; p++) {
+    double o[3];
+    xyz(m, x, p, o);
+    fprintf(f, "%.17g %.17g %.17g\n", o[0], o[1], o[2]);
+  }
+  fprintf(f, "</DataArray></Points>\n");
+}
+
+static void xml_pointdata(FILE *f, const struct cgrid_mesh_s *m, const double *x) {
+  fprintf(f, "<PointData Vectors=\"displacement\"><DataArray type=\"Float64\" "
+             "Name=\"displacement\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+  for (size_t p = 0; p < m->npts; p++) {
+    double a[3], b[3];
+    xyz(m, x, p, a);
+    xyz(m, m->x, p, b);
+    fprintf(f, "%.17g %.17g %.17g\n", a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+  }
+  fprintf(f, "</DataArray></PointData>\n");
+}
+
+static void xml_cells(FILE *f, const cellset *c, const char *tag, int with_types) {
+  fprintf(f, "<%s><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n", tag);
+  for (size_t q = 0; q < c->off[c->n]; q++) fprintf(f, "%lld\n", (long long)c->conn[q]);
+  fprintf(f, "</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+  for (size_t e = 0; e < c->n; e++) fprintf(f, "%zu\n", c->off[e + 1]);
+  fprintf(f, "</DataArray>\n");
+  if (with_types) {
+    fprintf(f, "<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    for (size_t e = 0; e < c->n; e++) fprintf(f, "%d\n", c->type[e]);
+    fprintf(f, "</DataArray>\n");
+  }
+  fprintf(f, "</%s>\n", tag);
+}
+
+static const char *ext(const char *path) {
+  const char *d = strrchr(path, '.');
+  return d ? d + 1 : "";
+}
+
+cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x, const char *path) {
+  const char *e = ext(path);
+  int vtu = !strcasecmp(e, "vtu"), vtp = !strcasecmp(e, "vtp"), vts = !strcasecmp(e, "vts"),
+      leg = !strcasecmp(e, "vtk");
+  CGRID_CHECK(vtu || vtp || vts || leg, CGRID_ERR_INVALID_ARG,
+              "%s: VTK output needs the extension .vtk, .vtu, .vtp or .vts", path);
+  CGRID_CHECK(!vts || (m->nblocks == 1 && m->bdims), CGRID_ERR_INVALID_ARG,
+              "%s: .vts holds one structured block; this mesh has %d (use .vtu)", path, m->nblocks);
+  cellset c;
+  cgrid_status st = vts ? CGRID_SUCCESS : make_cells(m, &c);
+  if (st) {
+    free_cells(&c);
+    return st;
+  }
+  cgrid_atomic_file af;
+  st = cgrid_atomic_open(&af, path);
+  if (st) {
+    if (!vts) free_cells(&c);
+    return st;
+  }
+  FILE *f = af.f;
+  if (leg) {
+    fprintf(f, "# vtk DataFile Version 3.0\ncgrid mesh from %s\nASCII\nDATASET UNSTRUCTURED_GRID\n",
+            m->path);
+    fprintf(f, "POINTS %zu double\n", m->npts);
+    for (size_t p = 0; p < m->npts; p++) {
+      double o[3];
+      xyz(m, x, p, o);
+      fprintf(f, "%.17g %.17g %.17g\n", o[0], o[1], o[2]);
+    }
+    fprintf(f, "CELLS %zu %zu\n", c.n, c.n + c.off[c.n]);
+    for (size_t q = 0; q < c.n; q++) {
+      fprintf(f, "%zu", c.off[q + 1] - c.off[q]);
+      for (size_t k = c.off[q]; k < c.off[q + 1]; k++) fprintf(f, " %lld", (long long)c.conn[k]);
+      fputc('\n', f);
+    }
+    fprintf(f, "CELL_TYPES %zu\n", c.n);
+    for (size_t q = 0; q < c.n; q++) fprintf(f, "%d\n", c.type[q]);
+    fprintf(f, "POINT_DATA %zu\nVECTORS displacement double\n", m->npts);
+    for (size_t p = 0; p < m->npts; p++) {
+      double a[3], b[3];
+      xyz(m, x, p, a);
+      xyz(m, m->x, p, b);
+      fprintf(f, "%.17g %.17g %.17g\n", a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    }
+  } else {
+    const char *kind = vtu ? "UnstructuredGrid" : vtp ? "PolyData" : "StructuredGrid";
+    fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"%s\" version=\"1.0\" "
+               "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<%s", kind, kind);
+    if (vts) {
+      const int *d = m->bdims[0];
+      fprintf(f, " WholeExtent=\"0 %d 0 %d 0 %d\">\n<Piece Extent=\"0 %d 0 %d 0 %d\">\n",
+              d[0] - 1, d[1] - 1, d[2] - 1, d[0] - 1, d[1] - 1, d[2] - 1);
+    } else if (vtu)
+      fprintf(f, ">\n<Piece NumberOfPoints=\"%zu\" NumberOfCells=\"%zu\">\n", m->npts, c.n);
+    else {
+      size_t nv = 0, nl = 0, np = 0;
+      for (size_t q = 0; q < c.n; q++) {
+        nv += c.type[q] == 1;
+        nl += c.type[q] == 3 || c.type[q] == 4;
+        np += c.type[q] != 1 && c.type[q] != 3 && c.type[q] != 4;
+      }
+      fprintf(f, ">\n<Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"%zu\" "
+                 "NumberOfPolys=\"%zu\">\n", m->npts, nv, nl, np);
+    }
+    xml_pointdata(f, m, x);
+    xml_points(f, m, x);
+    if (vtu) xml_cells(f, &c, "Cells", 1);
+    if (vtp) { /* split the cells by kind */
+      const char *tags[3] = {"Verts", "Lines", "Polys"};
+      for (int t = 0; t < 3; t++) {
+        cellset s = {0, NULL, NULL, NULL};
+        s.off = calloc(c.n + 1, sizeof(size_t));
+        s.conn = calloc(c.off[c.n] + 1, sizeof(int64_t));
+        if (!s.off || !s.conn) {
+          free(s.off);
+          free(s.conn);
+          st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s", path);
+          break;
+        }
+        for (size_t q = 0; q < c.n; q++) {
+          int k = c.type[q] == 1 ? 0 : (c.type[q] == 3 || c.type[q] == 4) ? 1 : 2;
+          if (k != t) continue;
+          size_t len = c.off[q + 1] - c.off[q];
+          memcpy(s.conn + s.off[s.n], c.conn + c.off[q], len * sizeof(int64_t));
+          s.off[s.n + 1] = s.off[s.n] + len;
+          s.n++;
+        }
+        if (s.n) xml_cells(f, &s, tags[t], 0);
+        free(s.off);
+        free(s.conn);
+      }
+    }
+    fprintf(f, "</Piece>\n</%s>\n</VTKFile>\n", kind);
+  }
+  if (!vts) free_cells(&c);
+  cgrid_status cst = cgrid_atomic_close(&af, st == CGRID_SUCCESS);
+  return st ? st : cst;
+}

@@ -1,0 +1,265 @@
+/* Meshes read from files: the common object, format dispatch, accessors. */
+#include <ctype.h>
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "mesh_impl.h"
+
+cgrid_status cgrid_mesh_alloc(cgrid_mesh *out, cgrid_format fmt, const char *path) {
+  struct cgrid_mesh_s *m;
+  CGRID_CALL(cgrid_calloc(1, sizeof *m, &m));
+  m->format = fmt;
+  snprintf(m->path, sizeof m->path, "%s", path ? path : "");
+  *out = m;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_mesh_set_points(struct cgrid_mesh_s *m, int dim, size_t npts, double *x) {
+  free(m->x);
+  m->dim = dim;
+  m->npts = npts;
+  m->x = x;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_mesh_destroy(cgrid_mesh *mp) {
+  if (!mp || !*mp) return CGRID_SUCCESS;
+  struct cgrid_mesh_s *m = *mp;
+  for (int i = 0; i < m->nmark; i++) {
+    free(m->marks[i].etype);
+    free(m->marks[i].eoff);
+    free(m->marks[i].enodes);
+    free(m->marks[i].pts);
+  }
+  free(m->marks);
+  free(m->x);
+  free(m->conn);
+  free(m->etype);
+  free(m->eoff);
+  free(m->enodes);
+  free(m->eid);
+  free(m->pid);
+  free(m->bdims);
+  free(m->iblank);
+  free(m->tail);
+  free(m->cgz);
+  free(m);
+  *mp = NULL;
+  return CGRID_SUCCESS;
+}
+
+static const char *ext_of(const char *path) {
+  const char *slash = strrchr(path, '/'), *dot = strrchr(path, '.');
+  return (dot && (!slash || dot > slash)) ? dot + 1 : "";
+}
+
+cgrid_format cgrid_format_from_name(const char *n) {
+  static const struct {
+    const char *name;
+    cgrid_format f;
+  } names[] = {{"points", CGRID_FMT_POINTS},   {"xyz", CGRID_FMT_POINTS},
+               {"airfoil", CGRID_FMT_AIRFOIL}, {"selig", CGRID_FMT_AIRFOIL},
+               {"lednicer", CGRID_FMT_AIRFOIL}, {"dat", CGRID_FMT_AIRFOIL},
+               {"plot3d", CGRID_FMT_PLOT3D},   {"p3d", CGRID_FMT_PLOT3D},
+               {"stl", CGRID_FMT_STL},         {"su2", CGRID_FMT_SU2},
+               {"su2_surface", CGRID_FMT_SU2_SURFACE}, {"surface_file", CGRID_FMT_SU2_SURFACE},
+               {"cgns", CGRID_FMT_CGNS},       {"npy", CGRID_FMT_NPY},
+               {"vtk", CGRID_FMT_VTK},         {"vtu", CGRID_FMT_VTK},
+               {"vtp", CGRID_FMT_VTK},         {"vts", CGRID_FMT_VTK}};
+  if (!n) return CGRID_FMT_AUTO;
+  for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+    if (!strcasecmp(n, names[i].name)) return names[i].f;
+  return CGRID_FMT_AUTO;
+}
+
+static cgrid_format detect(const char *path) {
+  const char *e = ext_of(path);
+  if (!strcasecmp(e, "x") || !strcasecmp(e, "g") || !strcasecmp(e, "p3d") || !strcasecmp(e, "xyz")
+      || !strcasecmp(e, "grd"))
+    return CGRID_FMT_PLOT3D;
+  if (!strcasecmp(e, "txt") || !strcasecmp(e, "pts") || !strcasecmp(e, "csv"))
+    return CGRID_FMT_POINTS;
+  cgrid_format f = cgrid_format_from_name(e);
+  return f == CGRID_FMT_AUTO ? CGRID_FMT_POINTS : f;
+}
+
+cgrid_status cgrid_mesh_read(const char *path, cgrid_format fmt, int dim_hint, cgrid_mesh *out) {
+  CGRID_CHECK(path && out, CGRID_ERR_INVALID_ARG, "path or output handle is NULL");
+  *out = NULL;
+  CGRID_CHECK(dim_hint == 0 || dim_hint == 2 || dim_hint == 3, CGRID_ERR_INVALID_ARG,
+              "%s: dimension hint must be 0, 2 or 3, got %d", path, dim_hint);
+  FILE *probe = fopen(path, "rb");
+  CGRID_CHECK(probe != NULL, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
+  fclose(probe);
+  if (fmt == CGRID_FMT_AUTO) fmt = detect(path);
+  switch (fmt) {
+    case CGRID_FMT_POINTS:
+    case CGRID_FMT_AIRFOIL:
+      return cgrid_read_points(path, dim_hint, out);
+    case CGRID_FMT_SU2:
+      return cgrid_read_su2(path, out);
+    case CGRID_FMT_SU2_SURFACE:
+      return cgrid_read_su2_surface(path, out);
+    case CGRID_FMT_STL:
+      return cgrid_read_stl(path, out);
+    case CGRID_FMT_PLOT3D:
+      return cgrid_read_plot3d(path, dim_hint, out);
+    case CGRID_FMT_NPY:
+      return cgrid_read_npy(path, out);
+    case CGRID_FMT_CGNS:
+      return cgrid_read_cgns(path, out);
+    default:
+      return CGRID_ERR(CGRID_ERR_INVALID_ARG, "%s: cannot read this format (VTK is output only)",
+                       path);
+  }
+}
+
+cgrid_status cgrid_mesh_get_info(cgrid_mesh m, cgrid_mesh_info *in) {
+  CGRID_CHECK(m && in, CGRID_ERR_INVALID_ARG, "mesh or output is NULL");
+  in->format_name = m->variant;
+  in->dim = m->dim;
+  in->npts = m->npts;
+  in->nper = m->conn ? m->nper : 0;
+  in->ncells = m->conn ? m->ncells : 0;
+  in->nmarkers = m->nmark;
+  in->nblocks = m->nblocks;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_mesh_coords(cgrid_mesh m, const double **x) {
+  CGRID_CHECK(m && x, CGRID_ERR_INVALID_ARG, "mesh or output is NULL");
+  *x = m->x;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_mesh_cells(cgrid_mesh m, int *nper, size_t *ncells, const int64_t **conn) {
+  CGRID_CHECK(m && nper && ncells && conn, CGRID_ERR_INVALID_ARG, "NULL argument");
+  *nper = m->conn ? m->nper : 0;
+  *ncells = m->conn ? m->ncells : 0;
+  *conn = m->conn;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_mesh_marker(cgrid_mesh m, int i, const char **name, size_t *npts,
+                               const int64_t **idx) {
+  CGRID_CHECK(m && i >= 0 && i < m->nmark, CGRID_ERR_INVALID_ARG, "marker %d out of range 0..%d",
+              i, m ? m->nmark - 1 : -1);
+  if (name) *name = m->marks[i].name;
+  if (npts) *npts = m->marks[i].npts;
+  if (idx) *idx = m->marks[i].pts;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_mesh_find_marker(cgrid_mesh m, const char *name, int *i) {
+  CGRID_CHECK(m && name && i, CGRID_ERR_INVALID_ARG, "NULL argument");
+  for (int k = 0; k < m->nmark; k++)
+    if (!strcmp(m->marks[k].name, name)) {
+      *i = k;
+      return CGRID_SUCCESS;
+    }
+  char list[1024] = "";
+  size_t used = 0;
+  for (int k = 0; k < m->nmark && used < sizeof list; k++)
+    used += snprintf(list + used, sizeof list - used, "%s%s", k ? ", " : "", m->marks[k].name);
+  return CGRID_ERR(CGRID_ERR_NOT_FOUND, "%s: no marker '%s' (markers: %s)", m->path, name,
+                   m->nmark ? list : "none");
+}
+
+static cgrid_status write_stream(const struct cgrid_mesh_s *m, const double *x, cgrid_format fmt,
+                                 int marker, const char *path) {
+  cgrid_atomic_file af;
+  CGRID_CALL(cgrid_atomic_open(&af, path));
+  cgrid_status st;
+  switch (fmt) {
+    case CGRID_FMT_POINTS:
+    case CGRID_FMT_AIRFOIL:
+      st = cgrid_write_points(m, x, af.f);
+      break;
+    case CGRID_FMT_SU2:
+      st = cgrid_write_su2(m, x, af.f);
+      break;
+    case CGRID_FMT_SU2_SURFACE:
+      st = cgrid_write_su2_surface(m, x, marker, af.f);
+      break;
+    case CGRID_FMT_STL:
+      st = cgrid_write_stl(m, x, af.f);
+      break;
+    case CGRID_FMT_PLOT3D:
+      st = cgrid_write_plot3d(m, x, af.f);
+      break;
+    case CGRID_FMT_NPY:
+      st = cgrid_write_npy(m, x, af.f);
+      break;
+    default:
+      st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "%s: cannot write format %d", path, (int)fmt);
+  }
+  cgrid_status cst = cgrid_atomic_close(&af, st == CGRID_SUCCESS);
+  return st ? st : cst;
+}
+
+cgrid_status cgrid_mesh_write_as(cgrid_mesh m, const double *x, cgrid_format fmt, int marker,
+                                 const char *path) {
+  CGRID_CHECK(m && path, CGRID_ERR_INVALID_ARG, "mesh or path is NULL");
+  if (!x) x = m->x;
+  size_t bad;
+  CGRID_CHECK(cgrid_all_finite(x, m->npts * m->dim, &bad), CGRID_ERR_NOT_FINITE,
+              "%s: point %zu to write is not finite", path, bad / m->dim);
+  if (fmt == CGRID_FMT_VTK) return cgrid_write_vtk_mesh(m, x, path);
+  if (fmt == CGRID_FMT_CGNS) return cgrid_write_cgns(m, x, path);
+  return write_stream(m, x, fmt, marker, path);
+}
+
+cgrid_status cgrid_mesh_write(cgrid_mesh m, const double *x, const char *path) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "mesh is NULL");
+  return cgrid_mesh_write_as(m, x, m->format, -1, path);
+}
+
+/* ---- text helpers ------------------------------------------------------ */
+cgrid_status cgrid_lines_open(cgrid_lines *r, const char *path) {
+  memset(r, 0, sizeof *r);
+  r->path = path;
+  r->f = fopen(path, "rb");
+  CGRID_CHECK(r->f != NULL, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
+  return CGRID_SUCCESS;
+}
+
+int cgrid_lines_next(cgrid_lines *r) {
+  ssize_t n = getline(&r->line, &r->cap, r->f);
+  if (n < 0) return 0;
+  r->lineno++;
+  while (n > 0 && (r->line[n - 1] == '\n' || r->line[n - 1] == '\r')) r->line[--n] = '\0';
+  return 1;
+}
+
+void cgrid_lines_close(cgrid_lines *r) {
+  if (r->f) fclose(r->f);
+  free(r->line);
+  r->f = NULL;
+  r->line = NULL;
+}
+
+int cgrid_parse_doubles(const char *s, double *v, int max, const char **bad) {
+  int n = 0;
+  while (*s) {
+    while (*s == ' ' || *s == '\t' || *s == ',' || *s == ';') s++;
+    if (!*s) break;
+    char *end;
+    errno = 0;
+    double d = strtod(s, &end);
+    if (end == s || errno == ERANGE || (*end && !strchr(" \t,;", *end))) {
+      if (bad) *bad = s;
+      return -1;
+    }
+    if (n < max) v[n] = d;
+    n++;
+    s = end;
+  }
+  return n;
+}
+
+int cgrid_blank_or_comment(const char *s, const char *cc) {
+  while (*s == ' ' || *s == '\t') s++;
+  return *s == '\0' || (cc && strchr(cc, *s));
+}

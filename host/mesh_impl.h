@@ -1,0 +1,91 @@
+/* Internals of meshes read from files (layer 1: formats). */
+#ifndef CGRID_MESH_IMPL_H
+#define CGRID_MESH_IMPL_H
+
+#include <stdio.h>
+
+#include "cgrid_impl.h"
+
+typedef struct {
+  char name[128];
+  size_t nelem;
+  int *etype;      /* VTK/SU2 element type per element */
+  size_t *eoff;    /* nelem+1 offsets into enodes */
+  int64_t *enodes;
+  size_t npts;     /* unique points of the marker, ascending */
+  int64_t *pts;
+} cgrid_marker;
+
+struct cgrid_mesh_s {
+  cgrid_format format;
+  char variant[32];     /* format_name */
+  char header[512];     /* airfoil name line, STL solid name, ... */
+  char path[4096];      /* where it was read from (CGNS writes back a copy) */
+  int dim;
+  size_t npts;
+  double *x;
+  /* uniform cells for normals/output */
+  int nper;
+  size_t ncells;
+  int64_t *conn;
+  /* general elements (SU2) */
+  size_t nelem;
+  int *etype;
+  size_t *eoff;
+  int64_t *enodes;
+  int64_t *eid;         /* trailing element ids as read (-1 none) */
+  int64_t *pid;         /* trailing point ids as read (-1 none) */
+  size_t npoin_domain;  /* SU2 "NPOIN= n ndomain" second number, 0 none */
+  int nmark;
+  cgrid_marker *marks;
+  /* structured blocks (Plot3D, CGNS structured zones) */
+  int nblocks;
+  int (*bdims)[3];
+  int *iblank;          /* npts, NULL if none */
+  int lednicer_nu;      /* Lednicer: points on the upper surface */
+  char *tail;           /* SU2: text after the markers, kept verbatim */
+  int (*cgz)[3];        /* CGNS: base, zone, coordinate data type per block */
+};
+
+/* A line reader that counts lines and strips CR. */
+typedef struct {
+  FILE *f;
+  const char *path;
+  char *line;
+  size_t cap;
+  long lineno;
+} cgrid_lines;
+cgrid_status cgrid_lines_open(cgrid_lines *r, const char *path);
+/* Next line; 0 at end of file. */
+int cgrid_lines_next(cgrid_lines *r);
+void cgrid_lines_close(cgrid_lines *r);
+/* Parse up to max doubles from s; returns the count, -1 on a bad token
+ * (*bad points at it). */
+int cgrid_parse_doubles(const char *s, double *v, int max, const char **bad);
+int cgrid_blank_or_comment(const char *s, const char *comment_chars);
+
+cgrid_status cgrid_mesh_alloc(cgrid_mesh *out, cgrid_format fmt, const char *path);
+cgrid_status cgrid_mesh_set_points(struct cgrid_mesh_s *m, int dim, size_t npts, double *x);
+
+/* per format */
+cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out);
+cgrid_status cgrid_write_points(const struct cgrid_mesh_s *m, const double *x, FILE *f);
+cgrid_status cgrid_read_su2(const char *path, cgrid_mesh *out);
+cgrid_status cgrid_write_su2(const struct cgrid_mesh_s *m, const double *x, FILE *f);
+cgrid_status cgrid_read_su2_surface(const char *path, cgrid_mesh *out);
+cgrid_status cgrid_write_su2_surface(const struct cgrid_mesh_s *m, const double *x, int marker,
+                                     FILE *f);
+cgrid_status cgrid_read_stl(const char *path, cgrid_mesh *out);
+cgrid_status cgrid_write_stl(const struct cgrid_mesh_s *m, const double *x, FILE *f);
+cgrid_status cgrid_read_plot3d(const char *path, int dim_hint, cgrid_mesh *out);
+cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, FILE *f);
+cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out);
+cgrid_status cgrid_write_npy(const struct cgrid_mesh_s *m, const double *x, FILE *f);
+cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out);
+cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, const char *path);
+cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x, const char *path);
+
+#define CGRID_PARSE_ERR(r, ...) \
+  cgrid_error_set(CGRID_ERR_PARSE, __FILE__, __LINE__, __func__, __VA_ARGS__)
+
+#endif
