@@ -72,6 +72,7 @@ cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out) {
   CGRID_TRY(st, cgrid_mesh_alloc(&m, CGRID_FMT_NPY, path), done);
   snprintf(m->variant, sizeof m->variant, "npy");
   cgrid_mesh_set_points(m, (int)d, (size_t)n, x);
+  m->npy_header = (pre[6] == 1 ? 10 : 12) + hlen;
   x = NULL;
   *out = m;
 done:
@@ -85,7 +86,11 @@ cgrid_status cgrid_write_npy(const struct cgrid_mesh_s *m, const double *x, FILE
   char dict[128];
   int n = snprintf(dict, sizeof dict, "{'descr': '<f8', 'fortran_order': False, 'shape': (%zu, %d), }",
                    m->npts, m->dim);
-  int total = 10 + n + 1, pad = (64 - total % 64) % 64; /* header ends on a 64-byte boundary */
+  /* the header ends on a 64-byte boundary (numpy today), or where the file
+   * read had it (older numpy aligned to 16) */
+  int total = 10 + n + 1, pad = (64 - total % 64) % 64;
+  if (m->npy_header >= (size_t)total && m->npy_header < 65536 && m->npy_header % 16 == 0)
+    pad = (int)m->npy_header - total;
   uint16_t hlen = (uint16_t)(n + pad + 1);
   fwrite("\x93NUMPY\x01\x00", 1, 8, f);
   fputc(hlen & 0xff, f);

@@ -191,7 +191,7 @@ static void facet_normal(const double *x, const int64_t *t, double *nrm) {
   nrm[1] = u[2] * v[0] - u[0] * v[2];
   nrm[2] = u[0] * v[1] - u[1] * v[0];
   double l = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
-  for (int k = 0; k < 3; k++) nrm[k] = l > 0 ? nrm[k] / l : 0;
+  for (int k = 0; k < 3; k++) nrm[k] = l > 0 ? nrm[k] / l + 0.0 : 0; /* no -0 */
 }
 
 cgrid_status cgrid_write_stl(const struct cgrid_mesh_s *m, const double *x, FILE *f) {

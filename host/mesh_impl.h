@@ -44,6 +44,7 @@ struct cgrid_mesh_s {
   int *iblank;          /* npts, NULL if none */
   int lednicer_nu;      /* Lednicer: points on the upper surface */
   char *tail;           /* SU2: text after the markers, kept verbatim */
+  size_t npy_header;    /* NPY: header length as read (kept when writing) */
   int (*cgz)[3];        /* CGNS: base, zone, coordinate data type per block */
 };
 

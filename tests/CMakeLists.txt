@@ -4,9 +4,9 @@ set(CGRID_TEST_DEVICE "cpu" CACHE STRING "OpenCL device the *_opencl tests use")
 set(CGRID_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Reference data folder")
 
 function(cgrid_test name)
-  cmake_parse_arguments(T "BOTH;SERIAL" "" "LABELS" ${ARGN})
+  cmake_parse_arguments(T "BOTH;HOST" "" "LIBS" ${ARGN})
   add_executable(${name} ${name}.c)
-  target_link_libraries(${name} PRIVATE cgrid_static ${MATH_LIB})
+  target_link_libraries(${name} PRIVATE cgrid_static ${MATH_LIB} ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${warn})
   target_compile_definitions(${name} PRIVATE CGRID_DATA_DIR="${CGRID_DATA_DIR}"
@@ -20,6 +20,9 @@ function(cgrid_test name)
     set_tests_properties(${name}_opencl PROPERTIES
                          ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};${cache_env}"
                          SKIP_RETURN_CODE 77 LABELS "opencl")
+  elseif(T_HOST)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "${cache_env}" LABELS "ref")
   else()
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES
@@ -41,3 +44,5 @@ if(NOT CGRID_SANITIZE)
            ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
   set_tests_properties(install_check PROPERTIES LABELS "install")
 endif()
+cgrid_test(test_formats HOST LIBS ${CGNS_LIB})
+target_include_directories(test_formats PRIVATE ${CGNS_INCLUDE_DIR})
