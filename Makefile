@@ -4,8 +4,9 @@ BUILD ?= build
 ASAN_BUILD ?= build-asan
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEMO_OUT ?= demo-out
+CHECK_FUZZ_SECONDS ?= 10
 
-.PHONY: all deps build demo check test-asan bench install clean
+.PHONY: all deps build demo check test-asan fuzz bench install clean
 
 all: build
 
@@ -19,10 +20,12 @@ build: deps
 demo: build
 	./$(BUILD)/cgrid demo -o $(DEMO_OUT)
 
-# The full suite on the reference path and the OpenCL device, then the
-# whole suite again under AddressSanitizer + UBSan (PoCL included).
+# The full suite on the reference path and the OpenCL device, every parser
+# under libFuzzer for a bounded time, then the whole suite again under
+# AddressSanitizer + UBSan (PoCL included).
 check: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(CHECK_FUZZ_SECONDS)
 	@$(MAKE) --no-print-directory test-asan
 
 test-asan: deps
@@ -32,7 +35,12 @@ test-asan: deps
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tools/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest --output-on-failure -j $(JOBS)
+	  ctest --output-on-failure -j $(JOBS) -LE opencl
+	@# LeakSanitizer itself can crash at exit beside PoCL's threads: the
+	@# OpenCL runs check memory errors and UB, the runs above also leaks.
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=0 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --output-on-failure -j $(JOBS) -L opencl
 
 bench: build
 	./$(BUILD)/bench/bench_smooth
@@ -42,3 +50,20 @@ install: build
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(DEMO_OUT)
+
+# Each parser under libFuzzer for FUZZ_SECONDS (bounded), from its seeds.
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 8
+fuzz: deps
+	@CC=clang cmake -S . -B $(FUZZ_BUILD) -DCGRID_FUZZ=ON -DCGRID_BUILD_TESTS=OFF \
+	  -DCGRID_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+	@cmake --build $(FUZZ_BUILD) -j $(JOBS)
+	@for t in points su2 su2_surface stl plot3d npy yaml dv; do \
+	  mkdir -p $(FUZZ_BUILD)/corpus/$$t; \
+	  echo "fuzz $$t: $(FUZZ_SECONDS) s"; \
+	  ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
+	  LSAN_OPTIONS=suppressions=$(CURDIR)/tools/lsan.supp ./$(FUZZ_BUILD)/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 \
+	    -print_final_stats=1 -artifact_prefix=$(FUZZ_BUILD)/ $(FUZZ_BUILD)/corpus/$$t fuzz/seeds/$$t 2>$(FUZZ_BUILD)/fuzz_$$t.log \
+	    || { tail -40 $(FUZZ_BUILD)/fuzz_$$t.log; exit 1; }; \
+	  grep -E 'stat::number_of_executed_units' $(FUZZ_BUILD)/fuzz_$$t.log || true; \
+	done

@@ -10,7 +10,7 @@ cgrid_status cgrid_geometry_create(cgrid_model m, const char *name, int dim, siz
                                    const double *coords, size_t ncoords, cgrid_geometry *out) {
   CGRID_CHECK(m && out, CGRID_ERR_INVALID_ARG, "model or output handle is NULL");
   *out = NULL;
-  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; add geometries before building");
+  CGRID_CHECK(!m->prepared, CGRID_ERR_STATE, "model is built; add geometries before building");
   CGRID_CHECK(name && *name && strlen(name) < CGRID_NAME_MAX, CGRID_ERR_INVALID_ARG,
               "geometry name must be 1..%d characters", CGRID_NAME_MAX - 1);
   for (int i = 0; i < m->ngeoms; i++)
@@ -199,5 +199,18 @@ cgrid_status cgrid_naca4(const char *digits, int npts, double *out) {
   }
   out[0] = out[2 * (npts - 1)] = 1.0; /* exactly closed */
   out[1] = out[2 * (npts - 1) + 1] = 0.0;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_num_geometries(cgrid_model m, int *n) {
+  CGRID_CHECK(m && n, CGRID_ERR_INVALID_ARG, "model or output is NULL");
+  *n = m->ngeoms;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_geometry_at(cgrid_model m, int i, cgrid_geometry *g) {
+  CGRID_CHECK(m && g && i >= 0 && i < m->ngeoms, CGRID_ERR_INVALID_ARG,
+              "geometry %d out of range (the model has %d)", i, m ? m->ngeoms : 0);
+  *g = m->geoms[i];
   return CGRID_SUCCESS;
 }

@@ -20,7 +20,7 @@ cgrid_status cgrid_model_add_grid(struct cgrid_model_s *m, const char *name, int
                                   struct cgrid_grid_s **out) {
   CGRID_CHECK(m != NULL && out != NULL, CGRID_ERR_INVALID_ARG, "model or output handle is NULL");
   *out = NULL;
-  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; add grids before cgrid_model_build");
+  CGRID_CHECK(!m->prepared, CGRID_ERR_STATE, "model is built; add grids before cgrid_model_build");
   CGRID_CALL(check_name("control grid", name));
   for (int i = 0; i < m->ngrids; i++)
     CGRID_CHECK(strcmp(m->grids[i]->name, name) != 0, CGRID_ERR_DUPLICATE,
@@ -162,7 +162,7 @@ cgrid_status cgrid_grid_create_extrude(cgrid_model m, const char *name, const in
 
 static cgrid_status check_grid(cgrid_grid g) {
   CGRID_CHECK(g != NULL, CGRID_ERR_INVALID_ARG, "control grid is NULL");
-  CGRID_CHECK(!g->model->built, CGRID_ERR_STATE,
+  CGRID_CHECK(!g->model->prepared, CGRID_ERR_STATE,
               "control grid '%s': the model is built; change grids before cgrid_model_build",
               g->name);
   return CGRID_SUCCESS;
@@ -402,4 +402,17 @@ cgrid_status cgrid_model_find_grid(cgrid_model m, const char *name, cgrid_grid *
       return CGRID_SUCCESS;
     }
   return CGRID_ERR(CGRID_ERR_NOT_FOUND, "no control grid named '%s'", name);
+}
+
+cgrid_status cgrid_model_num_grids(cgrid_model m, int *n) {
+  CGRID_CHECK(m && n, CGRID_ERR_INVALID_ARG, "model or output is NULL");
+  *n = m->ngrids;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_grid_at(cgrid_model m, int i, cgrid_grid *g) {
+  CGRID_CHECK(m && g && i >= 0 && i < m->ngrids, CGRID_ERR_INVALID_ARG,
+              "grid %d out of range (the model has %d)", i, m ? m->ngrids : 0);
+  *g = m->grids[i];
+  return CGRID_SUCCESS;
 }

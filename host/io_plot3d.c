@@ -17,9 +17,18 @@ typedef struct {
   size_t npts;
 } layout;
 
-static size_t block_pts(const int *d, int dim) {
-  return (size_t)d[0] * d[1] * (dim == 3 ? d[2] : 1);
+/* Nodes of a block; SIZE_MAX if the product overflows or exceeds cap (a
+ * count no file of that size could hold). */
+static size_t block_pts_cap(const int *d, int dim, size_t cap) {
+  size_t n = 1;
+  for (int a = 0; a < dim; a++) {
+    if (d[a] < 1 || n > cap / (size_t)d[a]) return SIZE_MAX;
+    n *= (size_t)d[a];
+  }
+  return n;
 }
+
+static size_t block_pts(const int *d, int dim) { return block_pts_cap(d, dim, SIZE_MAX); }
 
 /* Build the mesh from a layout and a reader of numbers. */
 static cgrid_status finish(struct cgrid_mesh_s *m, const layout *L, double *x, int *ib,
@@ -106,6 +115,10 @@ static cgrid_status read_tokens(const char *path, double **v, size_t *n, int *is
     *n += k;
   }
   cgrid_lines_close(&r);
+  if (st) {
+    free(*v);
+    *v = NULL;
+  }
   return st;
 }
 
@@ -130,7 +143,8 @@ static int fits_ascii(const double *v, size_t n, layout *L) {
   for (int b = 0; b < L->nblocks; b++) {
     int d[3] = {1, 1, 1};
     for (int a = 0; a < L->dim; a++) d[a] = (int)v[pos + b * L->dim + a];
-    size_t np = block_pts(d, L->dim);
+    size_t np = block_pts_cap(d, L->dim, n);
+    if (np == SIZE_MAX) return 0;
     L->npts += np;
     need += np * (L->dim + (L->iblank ? 1 : 0));
   }
@@ -231,7 +245,8 @@ static int try_fortran(bytes s, int dim_hint, layout *L) {
     }
   L->prec = 0;
   for (int b = 0; b < nb; b++) {
-    size_t np = block_pts(L->dims[b], L->dim);
+    size_t np = block_pts_cap(L->dims[b], L->dim, s.n);
+    if (np == SIZE_MAX) return 0;
     L->npts += np;
     if (!record(&s, &st, &len)) return 0;
     int prec = 0, ib = 0;
@@ -270,7 +285,8 @@ static int try_raw(bytes s, int dim_hint, int multi, int dim, int iblank, layout
     }
   size_t need = s.pos;
   for (int b = 0; b < nb; b++) {
-    size_t np = block_pts(L->dims[b], dim);
+    size_t np = block_pts_cap(L->dims[b], dim, s.n);
+    if (np == SIZE_MAX) return 0;
     L->npts += np;
     need += np * (dim * 8 + (iblank ? 4 : 0));
   }

@@ -75,6 +75,7 @@ static cgrid_status read_binary(const char *path, FILE *f, long size, struct cgr
   CGRID_CHECK(want == size, CGRID_ERR_PARSE,
               "%s: binary STL header says %u triangles (%ld bytes), the file has %ld bytes (%s)",
               path, n, want, size, size < want ? "truncated" : "trailing data");
+  CGRID_CHECK(n > 0, CGRID_ERR_PARSE, "%s: binary STL with no triangles", path);
   memcpy(m->header, hdr, 80);
   m->header[80] = '\0';
   double *raw;

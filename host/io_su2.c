@@ -49,6 +49,9 @@ static cgrid_status count_value(cgrid_lines *r, const char *key, long *v, long m
   if (!s || end == s || *v < min)
     return CGRID_PARSE_ERR(r, "%s:%ld: expected '%s= N' with N >= %ld, got '%.60s'", r->path,
                            r->lineno, key, min, r->line);
+  if (*v > r->size) /* each entry takes at least a byte: the file is too short */
+    return CGRID_PARSE_ERR(r, "%s:%ld: %s= %ld exceeds what a %ld-byte file can hold", r->path,
+                           r->lineno, key, *v, r->size);
   return CGRID_SUCCESS;
 }
 

@@ -222,6 +222,8 @@ cgrid_status cgrid_lines_open(cgrid_lines *r, const char *path) {
   r->path = path;
   r->f = fopen(path, "rb");
   CGRID_CHECK(r->f != NULL, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
+  if (fseek(r->f, 0, SEEK_END) == 0) r->size = ftell(r->f);
+  rewind(r->f);
   return CGRID_SUCCESS;
 }
 
@@ -263,3 +265,12 @@ int cgrid_blank_or_comment(const char *s, const char *cc) {
   while (*s == ' ' || *s == '\t') s++;
   return *s == '\0' || (cc && strchr(cc, *s));
 }
+
+cgrid_status cgrid_mesh_block_dims(cgrid_mesh m, int b, int *dims) {
+  CGRID_CHECK(m && dims && b >= 0 && b < m->nblocks && m->bdims, CGRID_ERR_INVALID_ARG,
+              "block %d out of range (the mesh has %d)", b, m ? m->nblocks : 0);
+  memcpy(dims, m->bdims[b], 3 * sizeof(int));
+  return CGRID_SUCCESS;
+}
+
+const char *cgrid_mesh_path(cgrid_mesh m) { return m ? m->path : ""; }

@@ -55,6 +55,7 @@ typedef struct {
   char *line;
   size_t cap;
   long lineno;
+  long size; /* bytes in the file: no count in it can exceed this */
 } cgrid_lines;
 cgrid_status cgrid_lines_open(cgrid_lines *r, const char *path);
 /* Next line; 0 at end of file. */

@@ -80,7 +80,7 @@ cgrid_status cgrid_model_destroy(cgrid_model *mp) {
 
 cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g, cgrid_geometry geom, int moves) {
   CGRID_CHECK(m && g && geom, CGRID_ERR_INVALID_ARG, "model, grid or geometry is NULL");
-  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; associate before building");
+  CGRID_CHECK(!m->prepared, CGRID_ERR_STATE, "model is built; associate before building");
   CGRID_CHECK(g->model == m && geom->model == m, CGRID_ERR_INVALID_ARG,
               "grid '%s' or geometry '%s' belongs to another model", g->name, geom->name);
   CGRID_CHECK(g->dim == geom->dim, CGRID_ERR_INVALID_ARG,
@@ -104,7 +104,7 @@ cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g, cgrid_geometry g
 cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom, size_t n,
                                     const int64_t *idx) {
   CGRID_CHECK(m && geom && (n == 0 || idx), CGRID_ERR_INVALID_ARG, "NULL argument");
-  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; fix points before building");
+  CGRID_CHECK(!m->prepared, CGRID_ERR_STATE, "model is built; fix points before building");
   if (!geom->fixed) CGRID_CALL(cgrid_calloc(geom->npts, 1, &geom->fixed));
   for (size_t i = 0; i < n; i++) {
     CGRID_CHECK(idx[i] >= 0 && (size_t)idx[i] < geom->npts, CGRID_ERR_INVALID_ARG,
@@ -117,7 +117,7 @@ cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom, size_t n
 
 cgrid_status cgrid_model_set_solve_opts(cgrid_model m, const cgrid_solve_opts *opts) {
   CGRID_CHECK(m && opts, CGRID_ERR_INVALID_ARG, "model or options are NULL");
-  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; set solver options before building");
+  CGRID_CHECK(!m->prepared, CGRID_ERR_STATE, "model is built; set solver options before building");
   m->opts = *opts;
   return CGRID_SUCCESS;
 }
@@ -154,6 +154,11 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
                                         g->dirichlet, nn, &s), done);
     cgrid_solve_opts o = m->opts;
     o.layout = CGRID_LAYOUT_NODE_RHS;
+    if (m->progress) {
+      o.progress = m->progress;
+      o.progress_user = m->progress_user;
+      o.progress_stage = g->name;
+    }
     cgrid_solve_info info;
     CGRID_TRY(st, cgrid_smoother_solve(s, nnz, u, nn * nnz, &o, &info), done);
     cgrid_debug("grid %s: %d columns solved in %d iterations, residual %.2e", g->name, nnz,
@@ -291,11 +296,10 @@ static void apply_fixed_points(cgrid_model m) {
   for (int i = 0; i < m->nassoc; i++) m->assoc[i].report.fixed_nodes = m->assoc[i].g->nfixed_nodes;
 }
 
-cgrid_status cgrid_model_build(cgrid_model m) {
+cgrid_status cgrid_model_prepare(cgrid_model m) {
   CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
-  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is already built");
+  if (m->prepared) return CGRID_SUCCESS;
   CGRID_CHECK(m->ngrids > 0, CGRID_ERR_INVALID_ARG, "model has no control grid");
-  const cgrid_backend *b = m->ctx->backend;
   m->ndv = 0;
   for (int i = 0; i < m->ngrids; i++) {
     struct cgrid_grid_s *g = m->grids[i];
@@ -303,12 +307,16 @@ cgrid_status cgrid_model_build(cgrid_model m) {
     CGRID_CALL(cgrid_design_number(g));
     g->dv0 = m->ndv;
     m->ndv += g->ndp;
+    free(g->dirichlet);
     CGRID_CALL(cgrid_calloc(g->nnodes, 1, &g->dirichlet));
   }
   CGRID_CALL(name_dvs(m));
   for (int i = 0; i < m->nassoc; i++) {
     cgrid_assoc *a = &m->assoc[i];
     size_t np = a->geom->npts;
+    free(a->cell);
+    free(a->xi);
+    a->xi = NULL;
     CGRID_CALL(cgrid_calloc(np, sizeof(int64_t), &a->cell));
     CGRID_CALL(cgrid_calloc(np * a->g->dim, sizeof(double), &a->xi));
     CGRID_CALL(cgrid_locate_points(a->g, np, a->geom->x0, a->cell, a->xi, &a->report));
@@ -317,9 +325,27 @@ cgrid_status cgrid_model_build(cgrid_model m) {
                 a->geom->name, a->g->name, np);
   }
   apply_fixed_points(m);
+  m->prepared = 1;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_set_progress(cgrid_model m, cgrid_progress_fn fn, void *user) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  m->progress = fn;
+  m->progress_user = user;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_build(cgrid_model m) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is already built");
+  CGRID_CALL(cgrid_model_prepare(m));
+  const cgrid_backend *b = m->ctx->backend;
   for (int i = 0; i < m->ngrids; i++) {
+    if (m->progress) m->progress(m->grids[i]->name, 0.0, m->progress_user);
     CGRID_CALL(build_table(m, m->grids[i]));
     CGRID_CALL(build_grid_buffers(m, m->grids[i]));
+    if (m->progress) m->progress(m->grids[i]->name, 1.0, m->progress_user);
   }
   for (int i = 0; i < m->nassoc; i++) CGRID_CALL(setup_interp(m, &m->assoc[i]));
   for (int i = 0; i < m->ngeoms; i++) {
@@ -339,15 +365,22 @@ static cgrid_status check_built(cgrid_model m) {
   return CGRID_SUCCESS;
 }
 
+static cgrid_status check_prepared(cgrid_model m) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  CGRID_CHECK(m->prepared, CGRID_ERR_STATE,
+              "model is not built (call cgrid_model_prepare or cgrid_model_build first)");
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_model_num_dvs(cgrid_model m, int *ndv) {
-  CGRID_CALL(check_built(m));
+  CGRID_CALL(check_prepared(m));
   CGRID_CHECK(ndv, CGRID_ERR_INVALID_ARG, "output is NULL");
   *ndv = m->ndv;
   return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name) {
-  CGRID_CALL(check_built(m));
+  CGRID_CALL(check_prepared(m));
   CGRID_CHECK(name && k >= 0 && k < m->ndv, CGRID_ERR_INVALID_ARG,
               "design variable %d out of range 0..%d", k, m->ndv - 1);
   *name = m->dv_names[k];
@@ -355,7 +388,7 @@ cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name) {
 }
 
 cgrid_status cgrid_model_find_dv(cgrid_model m, const char *name, int *k) {
-  CGRID_CALL(check_built(m));
+  CGRID_CALL(check_prepared(m));
   CGRID_CHECK(name && k, CGRID_ERR_INVALID_ARG, "name or output is NULL");
   for (int i = 0; i < m->ndv; i++)
     if (!strcmp(m->dv_names[i], name)) {
@@ -366,7 +399,7 @@ cgrid_status cgrid_model_find_dv(cgrid_model m, const char *name, int *k) {
 }
 
 cgrid_status cgrid_model_dv_location(cgrid_model m, int k, cgrid_grid *g, double *s) {
-  CGRID_CALL(check_built(m));
+  CGRID_CALL(check_prepared(m));
   CGRID_CHECK(g && s && k >= 0 && k < m->ndv, CGRID_ERR_INVALID_ARG,
               "design variable %d out of range 0..%d", k, m->ndv - 1);
   for (int i = 0; i < m->ngrids; i++) {
@@ -513,7 +546,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
 
 cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g, cgrid_geometry geom,
                                          cgrid_location_report *r) {
-  CGRID_CALL(check_built(m));
+  CGRID_CALL(check_prepared(m));
   CGRID_CHECK(g && geom && r, CGRID_ERR_INVALID_ARG, "NULL argument");
   for (int i = 0; i < m->nassoc; i++)
     if (m->assoc[i].g == g && m->assoc[i].geom == geom) {
@@ -522,4 +555,118 @@ cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g, cgrid_geom
     }
   return CGRID_ERR(CGRID_ERR_NOT_FOUND, "geometry '%s' is not associated with grid '%s'",
                    geom->name, g->name);
+}
+
+cgrid_status cgrid_grid_quality(cgrid_grid g, double *min_ratio, size_t *worst) {
+  CGRID_CHECK(g && min_ratio, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
+  int nc[3];
+  size_t ncell = cgrid_grid_ncells(g, nc), wc = 0;
+  double best = INFINITY;
+  for (size_t c = 0; c < ncell; c++) {
+    double cx[24], x[3], J[9], lo = INFINITY, hi = 0;
+    cgrid_cell_coords(g, c, cx);
+    for (int k = 0; k < (1 << g->dim); k++) {
+      double xi[3] = {(double)(k & 1), (double)((k >> 1) & 1), (double)((k >> 2) & 1)};
+      cgrid_cell_map(g->dim, cx, xi, x, J);
+      double d = fabs(cgrid_det(g->dim, J));
+      lo = fmin(lo, d);
+      hi = fmax(hi, d);
+    }
+    double r = hi > 0 ? lo / hi : 0;
+    if (r < best) {
+      best = r;
+      wc = c;
+    }
+  }
+  *min_ratio = best;
+  if (worst) *worst = wc;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, size_t ndv) {
+  CGRID_CALL(check_prepared(m));
+  CGRID_CHECK(path && D && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
+              "design vector output has %zu values; the model has %d", ndv, m->ndv);
+  FILE *f = fopen(path, "r");
+  CGRID_CHECK(f != NULL, CGRID_ERR_IO, "cannot open design vector file '%s'", path);
+  char *line = NULL, *seen = NULL;
+  size_t cap = 0, count = 0;
+  long lineno = 0;
+  int named = -1; /* -1 unknown yet, 0 plain values, 1 "name value" */
+  cgrid_status st = cgrid_calloc(ndv ? ndv : 1, 1, &seen);
+  ssize_t len;
+  while (!st && (len = getline(&line, &cap, f)) >= 0) {
+    lineno++;
+    char *h = strchr(line, '#');
+    if (h) *h = '\0';
+    char *tok = strtok(line, " \t\r\n,"), *tok2 = tok ? strtok(NULL, " \t\r\n,") : NULL;
+    if (!tok) continue;
+    char *extra = tok2 ? strtok(NULL, " \t\r\n,") : NULL;
+    int is_named = tok2 != NULL;
+    if (named < 0) named = is_named;
+    if (extra || named != is_named) {
+      st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: expected %s, like the first value line", path,
+                     lineno, named ? "'name value'" : "one value");
+      break;
+    }
+    const char *num = named ? tok2 : tok;
+    char *end;
+    double v = strtod(num, &end);
+    if (end == num || *end) {
+      st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: expected a number, got '%s'", path, lineno, num);
+      break;
+    }
+    if (!isfinite(v)) {
+      st = CGRID_ERR(CGRID_ERR_NOT_FINITE, "%s:%ld: design value is %s", path, lineno, num);
+      break;
+    }
+    size_t k = count;
+    if (named) {
+      int kk;
+      if (cgrid_model_find_dv(m, tok, &kk) != CGRID_SUCCESS) {
+        st = CGRID_ERR(CGRID_ERR_NOT_FOUND, "%s:%ld: unknown design variable '%s' (the model "
+                       "has %d, e.g. '%s')", path, lineno, tok, m->ndv,
+                       m->ndv ? m->dv_names[0] : "none");
+        break;
+      }
+      k = (size_t)kk;
+      if (seen[k]) {
+        st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: design variable '%s' is given twice", path,
+                       lineno, tok);
+        break;
+      }
+    } else if (k >= ndv) {
+      st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: more than the model's %zu design values", path,
+                     lineno, ndv);
+      break;
+    }
+    D[k] = v;
+    seen[k] = 1;
+    count++;
+  }
+  if (!st && count != ndv) {
+    size_t miss = 0;
+    while (miss < ndv && seen[miss]) miss++;
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: %zu design values given; the model has %zu%s%s", path,
+                   count, ndv, named == 1 && miss < ndv ? "; missing e.g. " : "",
+                   named == 1 && miss < ndv ? m->dv_names[miss] : "");
+  }
+  free(line);
+  free(seen);
+  fclose(f);
+  return st;
+}
+
+cgrid_status cgrid_model_unmoved_points(cgrid_model m, cgrid_geometry geom, size_t *n) {
+  CGRID_CALL(check_prepared(m));
+  CGRID_CHECK(geom && n, CGRID_ERR_INVALID_ARG, "geometry or output is NULL");
+  size_t count = 0;
+  for (size_t p = 0; p < geom->npts; p++) {
+    int moved = 0;
+    for (int i = 0; i < m->nassoc && !moved; i++)
+      moved = m->assoc[i].geom == geom && m->assoc[i].moves && m->assoc[i].cell[p] >= 0;
+    count += !moved;
+  }
+  *n = count;
+  return CGRID_SUCCESS;
 }

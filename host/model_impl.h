@@ -73,7 +73,9 @@ struct cgrid_model_s {
   cgrid_solve_opts opts;
   int ndv;
   char (*dv_names)[2 * CGRID_NAME_MAX];
-  int built;
+  int prepared, built;
+  cgrid_progress_fn progress;
+  void *progress_user;
 };
 
 /* grid.c */

@@ -242,6 +242,9 @@ cgrid_status cgrid_smoother_solve(cgrid_smoother s, int nrhs, double *u, size_t 
       it += chunk;
       CGRID_TRY(st, b->smoother_residual(s, rn, r0), done);
       rel = max_rel(nrhs, rn, r0);
+      if (opts.progress && rel > 0) /* log-scale progress towards rtol */
+        opts.progress(opts.progress_stage ? opts.progress_stage : "smoothing",
+                      fmax(0.0, fmin(1.0, log(rel) / log(opts.rtol))), opts.progress_user);
     }
   } else {
     CGRID_TRY(st, b->smoother_sweep(s, opts.max_iters), done);

@@ -60,7 +60,13 @@ cgrid_status cgrid_error_push(cgrid_status code, const char *fmt, ...) {
   vsnprintf(prefix, sizeof prefix, fmt, ap);
   va_end(ap);
   memcpy(old, last_error, sizeof old);
-  snprintf(last_error, sizeof last_error, "%.1000s: %.3000s", prefix, old);
+  /* keep the code name first: "CODE: prefix: message [...]" */
+  const char *name = cgrid_status_name(code);
+  size_t n = strlen(name);
+  if (!strncmp(old, name, n) && old[n] == ':' && old[n + 1] == ' ')
+    snprintf(last_error, sizeof last_error, "%s: %.1000s: %.3000s", name, prefix, old + n + 2);
+  else
+    snprintf(last_error, sizeof last_error, "%.1000s: %.3000s", prefix, old);
   return code;
 }
 

@@ -147,6 +147,10 @@ typedef enum {
  *  RHS_NODE: u[r*nnodes + node]. See bench/bench_smooth. */
 typedef enum { CGRID_LAYOUT_NODE_RHS = 0, CGRID_LAYOUT_RHS_NODE = 1 } cgrid_layout;
 
+/** Progress of long work: called with a stage name (e.g. a grid's name),
+ *  a fraction in [0,1] and the caller's pointer. */
+typedef void (*cgrid_progress_fn)(const char *stage, double fraction, void *user);
+
 typedef struct {
   cgrid_solver solver;
   cgrid_layout layout;
@@ -154,12 +158,16 @@ typedef struct {
   double rtol;       /* stop when every rhs has ||r||/||r0|| <= rtol; 0: none */
   int check_every;   /* residual check interval in iterations (default 50) */
   int fail_unconverged; /* 1: CGRID_ERR_NOT_CONVERGED if rtol not reached */
+  cgrid_progress_fn progress; /* optional, called at each residual check */
+  void *progress_user;
+  const char *progress_stage;
 } cgrid_solve_opts;
 
 typedef struct {
   int iterations;
   double rel_residual; /* max over rhs of ||r||/||r0|| at the end */
 } cgrid_solve_info;
+
 
 /** Default options: Jacobi, NODE_RHS, 200000 iterations, rtol 1e-10. */
 void cgrid_solve_opts_default(cgrid_solve_opts *o);
@@ -268,6 +276,8 @@ cgrid_status cgrid_grid_get_info(cgrid_grid g, cgrid_grid_info *info);
 /** Node coordinates (borrowed, nnodes*dim). */
 cgrid_status cgrid_grid_coords(cgrid_grid g, const double **x);
 cgrid_status cgrid_model_find_grid(cgrid_model m, const char *name, cgrid_grid *g);
+cgrid_status cgrid_model_num_grids(cgrid_model m, int *n);
+cgrid_status cgrid_model_grid_at(cgrid_model m, int i, cgrid_grid *g);
 
 /** Geometry: npts points of dimension dim (ncoords = npts*dim, copied). */
 cgrid_status cgrid_geometry_create(cgrid_model m, const char *name, int dim,
@@ -289,6 +299,8 @@ typedef struct {
   size_t ncells;
 } cgrid_geometry_info;
 cgrid_status cgrid_geometry_get_info(cgrid_geometry g, cgrid_geometry_info *info);
+cgrid_status cgrid_model_num_geometries(cgrid_model m, int *n);
+cgrid_status cgrid_model_geometry_at(cgrid_model m, int i, cgrid_geometry *g);
 /** Original (deformed = 0) or last deformed (1) coordinates, borrowed. */
 cgrid_status cgrid_geometry_coords(cgrid_geometry g, int deformed,
                                    const double **x, size_t *npts);
@@ -309,9 +321,21 @@ cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom,
 cgrid_status cgrid_model_set_solve_opts(cgrid_model m,
                                         const cgrid_solve_opts *opts);
 
-/** Build: number the design variables, locate every geometry point,
- *  assemble boundary data and solve the tables. */
+/** Prepare: check cells, number the design variables, locate every
+ *  geometry point and apply fixed points; no table solves (cgrid check). */
+cgrid_status cgrid_model_prepare(cgrid_model m);
+/** Build: prepare if not done, then assemble boundary data and solve the
+ *  tables. */
 cgrid_status cgrid_model_build(cgrid_model m);
+/** Progress of cgrid_model_build (per grid). */
+cgrid_status cgrid_model_set_progress(cgrid_model m, cgrid_progress_fn fn, void *user);
+/** Read a design vector file: one value per line, or "name value" per
+ *  line (any order, each DV once), '#' comments. Errors name the line. */
+cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, size_t ndv);
+/** Cell quality of a grid: the smallest ratio over cells of the smallest to
+ *  the largest corner Jacobian (1 for parallelograms, -> 0 nearly
+ *  degenerate) and the linear index of that cell. */
+cgrid_status cgrid_grid_quality(cgrid_grid g, double *min_ratio, size_t *cell);
 cgrid_status cgrid_model_num_dvs(cgrid_model m, int *ndv);
 /** Name of design variable k, e.g. "box.jmin.3" (borrowed). */
 cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name);
@@ -349,6 +373,8 @@ typedef struct {
 cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g,
                                          cgrid_geometry geom,
                                          cgrid_location_report *r);
+/** Points of geom that lie in no grid that moves it (they never move). */
+cgrid_status cgrid_model_unmoved_points(cgrid_model m, cgrid_geometry geom, size_t *n);
 
 /** Locate points in a grid without a model: cell (linear cell index,
  *  -1 outside) and local coordinates xi (npts*dim) per point. */
@@ -357,6 +383,24 @@ cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x,
 /** Map local coordinates back: x = X_cell(xi). */
 cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
                             const double *xi, double *x);
+
+/* ---- case files (YAML; docs/case-file.md) ------------------------------ */
+typedef struct cgrid_case_s *cgrid_case;
+/** Load a case: context (device: NULL uses the case's `device`, then
+ *  $CGRID_DEVICE), geometries from files or generators, control grids,
+ *  associations, fixed points. The model is not built. Errors name the
+ *  file, line and key ("case.yaml:14: control_grids[0].faces.jmin.stations:
+ *  expected a number, got 'x'"). */
+cgrid_status cgrid_case_load(const char *path, const char *device, cgrid_case *c);
+cgrid_status cgrid_case_destroy(cgrid_case *c);
+cgrid_model cgrid_case_model(cgrid_case c);
+cgrid_context cgrid_case_context(cgrid_case c);
+/** Write every deformed geometry in its input format and as VTK, and every
+ *  control grid with its perturbation, into dir (created if missing).
+ *  Lists the files written through `written` (may be NULL). */
+cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
+                                      void (*written)(const char *path, void *user),
+                                      void *user);
 
 /* ---- meshes and geometry files ----------------------------------------- */
 /** What a file holds: points (all blocks/zones concatenated), optional
@@ -402,6 +446,10 @@ cgrid_status cgrid_mesh_cells(cgrid_mesh mesh, int *nper, size_t *ncells,
 cgrid_status cgrid_mesh_marker(cgrid_mesh mesh, int i, const char **name,
                                size_t *npts, const int64_t **idx);
 cgrid_status cgrid_mesh_find_marker(cgrid_mesh mesh, const char *name, int *i);
+/** Node counts of structured block b (Plot3D blocks, CGNS zones). */
+cgrid_status cgrid_mesh_block_dims(cgrid_mesh mesh, int b, int *dims);
+/** The file the mesh was read from. */
+const char *cgrid_mesh_path(cgrid_mesh mesh);
 /** Write the mesh in the format it was read in, with coordinates x (npts*dim;
  *  NULL: the original ones). Temporary file + rename: no partial output. */
 cgrid_status cgrid_mesh_write(cgrid_mesh mesh, const double *x, const char *path);

@@ -46,3 +46,7 @@ if(NOT CGRID_SANITIZE)
 endif()
 cgrid_test(test_formats HOST LIBS ${CGNS_LIB})
 target_include_directories(test_formats PRIVATE ${CGNS_INCLUDE_DIR})
+cgrid_test(test_case BOTH)
+add_test(NAME cli_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:cgrid_cli>
+         ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
+set_tests_properties(cli_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache" LABELS "ref")

@@ -10,6 +10,9 @@ static void usage(FILE *f) {
           "\n"
           "commands:\n"
           "  demo [NAME] [-o DIR] [--device D]  run a built-in demo (default: naca0012)\n"
+          "  check CASE                         validate a case, locate points, report\n"
+          "  build CASE                         build the sensitivity tables\n"
+          "  deform CASE --dv FILE -o DIR       deform and write every geometry and grid\n"
           "  info                               list OpenCL devices and the default\n"
           "  version                            print the version\n"
           "  help                               this text\n"
@@ -19,7 +22,8 @@ static void usage(FILE *f) {
 }
 
 int cli_fail(const char *cmd, const char *what, cgrid_status st) {
-  fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
+  if (what) fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
+  else fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());
   switch (st) {
     case CGRID_ERR_INVALID_ARG:
     case CGRID_ERR_NOT_FINITE:
@@ -59,6 +63,9 @@ int main(int argc, char **argv) {
   char **sub_argv = argc > 1 ? argv + 1 : argv;
   if (!strcmp(cmd, "info")) return cli_info(sub_argc, sub_argv);
   if (!strcmp(cmd, "demo")) return cli_demo(sub_argc, sub_argv);
+  if (!strcmp(cmd, "check")) return cli_check(sub_argc, sub_argv);
+  if (!strcmp(cmd, "build")) return cli_build(sub_argc, sub_argv);
+  if (!strcmp(cmd, "deform")) return cli_deform(sub_argc, sub_argv);
   fprintf(stderr, "cgrid: unknown command '%s'\n", cmd);
   usage(stderr);
   return CLI_USAGE;

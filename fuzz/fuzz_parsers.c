@@ -1,0 +1,83 @@
+/* libFuzzer harnesses for every text (and binary) parser: the bytes go to
+ * a scratch file and through the reader; any crash, leak or sanitizer
+ * report is a bug. Built once per target with -DFUZZ_<NAME>. */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cgrid.h"
+
+static char path[256];
+
+static const char *scratch(const uint8_t *data, size_t size, const char *ext) {
+  if (!path[0]) snprintf(path, sizeof path, "/tmp/cgrid-fuzz-%d.%s", (int)getpid(), ext);
+  FILE *f = fopen(path, "wb");
+  if (!f) abort();
+  fwrite(data, 1, size, f);
+  fclose(f);
+  return path;
+}
+
+#if defined(FUZZ_YAML) || defined(FUZZ_DV)
+static cgrid_context ctx;
+#endif
+#ifdef FUZZ_DV
+static cgrid_model model;
+static void setup_model(void) {
+  cgrid_context_create("ref", &ctx);
+  cgrid_model_create(ctx, &model);
+  double af[2 * 41];
+  cgrid_naca4("0012", 41, af);
+  cgrid_geometry g;
+  cgrid_geometry_create(model, "a", 2, 41, af, 82, &g);
+  int n[2] = {5, 4};
+  double lo[2] = {-0.5, -0.5}, hi[2] = {1.5, 0.5};
+  cgrid_grid grid;
+  cgrid_grid_create_box(model, "box", 2, n, lo, hi, NULL, &grid);
+  cgrid_grid_set_face_even(grid, CGRID_JMAX, 3);
+  cgrid_model_associate(model, grid, g, 1);
+  if (cgrid_model_prepare(model)) abort();
+}
+#endif
+
+static void read_mesh(const uint8_t *data, size_t size, cgrid_format fmt, const char *ext) {
+  cgrid_mesh m = NULL;
+  if (cgrid_mesh_read(scratch(data, size, ext), fmt, 0, &m) == CGRID_SUCCESS) {
+    cgrid_mesh_info in;
+    cgrid_mesh_get_info(m, &in);
+    if (in.npts == 0) abort(); /* a successful read has points */
+  }
+  cgrid_mesh_destroy(&m);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+#if defined(FUZZ_POINTS)
+  read_mesh(data, size, CGRID_FMT_POINTS, "dat");
+#elif defined(FUZZ_SU2)
+  read_mesh(data, size, CGRID_FMT_SU2, "su2");
+#elif defined(FUZZ_SU2_SURFACE)
+  read_mesh(data, size, CGRID_FMT_SU2_SURFACE, "dat");
+#elif defined(FUZZ_STL)
+  read_mesh(data, size, CGRID_FMT_STL, "stl");
+#elif defined(FUZZ_PLOT3D)
+  read_mesh(data, size, CGRID_FMT_PLOT3D, "x");
+#elif defined(FUZZ_NPY)
+  read_mesh(data, size, CGRID_FMT_NPY, "npy");
+#elif defined(FUZZ_YAML)
+  cgrid_case c = NULL;
+  if (cgrid_case_load(scratch(data, size, "yaml"), "ref", &c) == CGRID_SUCCESS)
+    cgrid_model_prepare(cgrid_case_model(c));
+  cgrid_case_destroy(&c);
+#elif defined(FUZZ_DV)
+  if (!model) setup_model();
+  double D[8];
+  int ndv = 0;
+  cgrid_model_num_dvs(model, &ndv);
+  cgrid_model_read_dv(model, scratch(data, size, "dv"), D, (size_t)ndv);
+#else
+#error "define one FUZZ_<TARGET>"
+#endif
+  return 0;
+}

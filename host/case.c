@@ -1,0 +1,734 @@
+/* Case files (YAML through libyaml): what to load, how to set up the
+ * control grids, and where the results go. A front end over the public
+ * API; the schema is in docs/case-file.md. */
+#include <errno.h>
+#include <libgen.h>
+#include <limits.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "yaml_util.h"
+
+typedef struct {
+  char name[64];
+  cgrid_mesh mesh;  /* NULL for generated geometries */
+  cgrid_geometry geom;
+  int64_t *map;     /* geometry point i is mesh point map[i]; NULL: identity */
+  char ext[16];     /* extension of the input file */
+} case_geom;
+
+struct cgrid_case_s {
+  char path[4096], dir[4096];
+  cgrid_context ctx;
+  cgrid_model model;
+  int ngeoms;
+  case_geom *geoms;
+  int vtk;
+};
+
+#define CTX(n, call)                                                                  \
+  do {                                                                                \
+    cgrid_status s_ = (call);                                                         \
+    if (s_) return cgrid_error_push(s_, "%s:%d: %s", (n)->d->file, cy_line(n), (n)->path); \
+  } while (0)
+
+static void resolve(const cgrid_case c, const char *file, char *out, size_t cap) {
+  if (file[0] == '/') snprintf(out, cap, "%s", file);
+  else snprintf(out, cap, "%s/%s", c->dir, file);
+}
+
+static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
+  static const char *const keys[] = {"method", "rtol", "max_iters", "check_every", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f;
+  cy_node v = cy_get(n, "method", &f);
+  if (f) {
+    static const char *const methods[] = {"jacobi", NULL};
+    int idx;
+    CGRID_CALL(cy_enum(&v, methods, &idx));
+    o->solver = (cgrid_solver)idx;
+  }
+  v = cy_get(n, "rtol", &f);
+  if (f) {
+    CGRID_CALL(cy_double(&v, &o->rtol));
+    if (o->rtol <= 0 || o->rtol >= 1) return cy_expect(&v, "a tolerance in (0, 1)");
+  }
+  long l;
+  v = cy_get(n, "max_iters", &f);
+  if (f) {
+    CGRID_CALL(cy_int(&v, 1, &l));
+    o->max_iters = (int)l;
+  }
+  v = cy_get(n, "check_every", &f);
+  if (f) {
+    CGRID_CALL(cy_int(&v, 1, &l));
+    o->check_every = (int)l;
+  }
+  return CGRID_SUCCESS;
+}
+
+static int cmp64(const void *a, const void *b) {
+  int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+  return (x > y) - (x < y);
+}
+
+/* Points of the named markers (sorted, unique): g->map, *count. */
+static cgrid_status marker_subset(case_geom *g, const cy_node *markers, size_t *count) {
+  size_t nm = cy_len(markers), total = 0;
+  if (!cy_is_seq(markers) || nm == 0) return cy_expect(markers, "a list of marker names");
+  int *ids;
+  CGRID_CALL(cgrid_calloc(nm, sizeof(int), &ids));
+  for (size_t i = 0; i < nm; i++) {
+    cy_node it = cy_at(markers, i);
+    const char *name;
+    cgrid_status st = cy_string(&it, &name);
+    if (!st) st = cgrid_mesh_find_marker(g->mesh, name, &ids[i]);
+    if (st) {
+      free(ids);
+      return cgrid_error_push(st, "%s:%d: %s", it.d->file, cy_line(&it), it.path);
+    }
+    size_t np;
+    cgrid_mesh_marker(g->mesh, ids[i], NULL, &np, NULL);
+    total += np;
+  }
+  CGRID_CALL(cgrid_calloc(total ? total : 1, sizeof(int64_t), &g->map));
+  size_t n = 0;
+  for (size_t i = 0; i < nm; i++) {
+    size_t np;
+    const int64_t *idx;
+    cgrid_mesh_marker(g->mesh, ids[i], NULL, &np, &idx);
+    memcpy(g->map + n, idx, np * sizeof(int64_t));
+    n += np;
+  }
+  free(ids);
+  qsort(g->map, n, sizeof(int64_t), cmp64);
+  size_t u = 0;
+  for (size_t i = 0; i < n; i++)
+    if (!u || g->map[i] != g->map[u - 1]) g->map[u++] = g->map[i];
+  *count = u;
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) {
+  static const char *const keys[] = {"name", "file", "format", "markers", "dim", "naca",
+                                     "points", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f, ffile, fnaca;
+  cy_node v = cy_get(n, "name", &f);
+  const char *name;
+  if (!f) return cy_expect(n, "a geometry with a 'name'");
+  CGRID_CALL(cy_string(&v, &name));
+  snprintf(g->name, sizeof g->name, "%s", name);
+  cy_node file = cy_get(n, "file", &ffile), naca = cy_get(n, "naca", &fnaca);
+  if (ffile == fnaca) return cy_expect(n, "exactly one of 'file' or 'naca'");
+  int dim = 2;
+  size_t npts = 0;
+  const double *x = NULL;
+  double *gen = NULL;
+  if (fnaca) {
+    const char *digits;
+    long np = 201;
+    CGRID_CALL(cy_string(&naca, &digits));
+    v = cy_get(n, "points", &f);
+    if (f) CGRID_CALL(cy_int(&v, 5, &np));
+    CGRID_CALL(cgrid_calloc(2 * (size_t)np, sizeof(double), &gen));
+    cgrid_status st = cgrid_naca4(digits, (int)np, gen);
+    if (st) {
+      free(gen);
+      return cgrid_error_push(st, "%s:%d: %s", naca.d->file, cy_line(&naca), naca.path);
+    }
+    npts = (size_t)np;
+    x = gen;
+    snprintf(g->ext, sizeof g->ext, "dat");
+  } else {
+    const char *fname, *fmtname = NULL;
+    CGRID_CALL(cy_string(&file, &fname));
+    v = cy_get(n, "format", &f);
+    cgrid_format fmt = CGRID_FMT_AUTO;
+    if (f) {
+      CGRID_CALL(cy_string(&v, &fmtname));
+      if (strcmp(fmtname, "auto") && (fmt = cgrid_format_from_name(fmtname)) == CGRID_FMT_AUTO)
+        return cy_expect(&v, "auto, points, airfoil, plot3d, stl, su2, su2_surface, cgns or npy");
+    }
+    long d = 0;
+    v = cy_get(n, "dim", &f);
+    if (f) {
+      CGRID_CALL(cy_int(&v, 2, &d));
+      if (d > 3) return cy_expect(&v, "2 or 3");
+    }
+    char path[4300];
+    resolve(c, fname, path, sizeof path);
+    CTX(&file, cgrid_mesh_read(path, fmt, (int)d, &g->mesh));
+    const char *dot = strrchr(fname, '.');
+    snprintf(g->ext, sizeof g->ext, "%s", dot && !strchr(dot, '/') ? dot + 1 : "dat");
+    cgrid_mesh_info in;
+    cgrid_mesh_get_info(g->mesh, &in);
+    dim = in.dim;
+    cgrid_mesh_coords(g->mesh, &x);
+    npts = in.npts;
+    cy_node mk = cy_get(n, "markers", &f);
+    if (f) CGRID_CALL(marker_subset(g, &mk, &npts));
+  }
+  double *sub = NULL;
+  if (g->map) {
+    CGRID_CALL(cgrid_calloc(npts * dim, sizeof(double), &sub));
+    for (size_t i = 0; i < npts; i++) memcpy(sub + i * dim, x + g->map[i] * dim, dim * sizeof(double));
+    x = sub;
+  }
+  cgrid_status st = cgrid_geometry_create(c->model, g->name, dim, npts, x, npts * dim, &g->geom);
+  if (!st && g->mesh && !g->map) { /* the file's own cells, for normals and output */
+    int nper;
+    size_t nc;
+    const int64_t *conn;
+    cgrid_mesh_cells(g->mesh, &nper, &nc, &conn);
+    if (conn && nper >= 2 && nper <= 4) st = cgrid_geometry_set_cells(g->geom, nper, nc, conn);
+  }
+  free(gen);
+  free(sub);
+  if (st) return cgrid_error_push(st, "%s:%d: %s", n->d->file, cy_line(n), n->path);
+  return CGRID_SUCCESS;
+}
+
+static const char *const face_words[] = {"imin", "imax", "jmin", "jmax", "kmin", "kmax", NULL};
+
+static cgrid_status load_face(cgrid_grid g, int dim, int face, const cy_node *n) {
+  static const char *const types[] = {"fixed", "design", "neumann", NULL};
+  int t, f;
+  if (cy_is_scalar(n)) {
+    CGRID_CALL(cy_enum(n, types, &t));
+    CTX(n, cgrid_grid_set_face(g, (cgrid_face)face, (cgrid_face_type)t));
+    return CGRID_SUCCESS;
+  }
+  static const char *const keys[] = {"type", "stations", "even", "direction", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  cy_node v = cy_get(n, "type", &f);
+  if (!f) return cy_expect(n, "a face with a 'type' (fixed, design or neumann)");
+  CGRID_CALL(cy_enum(&v, types, &t));
+  cy_node st = cy_get(n, "stations", &f);
+  if (f) {
+    if (dim == 3)
+      return cy_expect(&st, "no per-face stations on a 3-D grid (use the grid's 'stations: "
+                            "{i: [...], j: [...], k: [...]}')");
+    double s[4096];
+    int ns;
+    if (cy_len(&st) == 0 && cy_is_seq(&st)) ns = 0;
+    else CGRID_CALL(cy_doubles(&st, s, 1, 4096, &ns));
+    CTX(&st, cgrid_grid_set_face_stations(g, (cgrid_face)face, ns, s));
+  }
+  cy_node ev = cy_get(n, "even", &f);
+  if (f) {
+    long k;
+    CGRID_CALL(cy_int(&ev, 1, &k));
+    CTX(&ev, cgrid_grid_set_face_even(g, (cgrid_face)face, (int)k));
+  }
+  CTX(n, cgrid_grid_set_face(g, (cgrid_face)face, (cgrid_face_type)t));
+  cy_node dir = cy_get(n, "direction", &f);
+  if (f) {
+    if (cy_is_seq(&dir)) {
+      double vec[3] = {0, 0, 0};
+      CGRID_CALL(cy_doubles(&dir, vec, dim, dim, NULL));
+      CTX(&dir, cgrid_grid_set_direction(g, (cgrid_face)face, CGRID_DIR_VECTOR, vec, NULL));
+    } else if (cy_is_map(&dir)) {
+      static const char *const dk[] = {"geometry_normal", NULL};
+      CGRID_CALL(cy_keys(&dir, dk));
+      cy_node gn = cy_get(&dir, "geometry_normal", NULL);
+      const char *geo;
+      CGRID_CALL(cy_string(&gn, &geo));
+      CTX(&gn, cgrid_grid_set_direction(g, (cgrid_face)face, CGRID_DIR_GEOMETRY_NORMAL, NULL, geo));
+    } else {
+      static const char *const words[] = {"normal", "tangent_a", "tangent_b", NULL};
+      int w;
+      CGRID_CALL(cy_enum(&dir, words, &w));
+      CTX(&dir, cgrid_grid_set_direction(g, (cgrid_face)face, (cgrid_direction)(w + 1), NULL, NULL));
+    }
+  }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status load_box(const cy_node *b, int dim, double *lo, double *hi, double *stretch,
+                             int *has_stretch) {
+  static const char *const keys[] = {"lo", "hi", "stretch", NULL};
+  CGRID_CALL(cy_keys(b, keys));
+  int f;
+  cy_node v = cy_get(b, "lo", &f);
+  if (!f) return cy_expect(b, "a box with 'lo' and 'hi'");
+  CGRID_CALL(cy_doubles(&v, lo, dim, dim, NULL));
+  v = cy_get(b, "hi", &f);
+  if (!f) return cy_expect(b, "a box with 'lo' and 'hi'");
+  CGRID_CALL(cy_doubles(&v, hi, dim, dim, NULL));
+  v = cy_get(b, "stretch", has_stretch);
+  if (*has_stretch) CGRID_CALL(cy_doubles(&v, stretch, dim, dim, NULL));
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
+  static const char *const keys[] = {"name", "dims", "box", "file", "extrude", "periodic",
+                                     "weights", "stations", "faces", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f, fb, ff, fe;
+  cy_node v = cy_get(n, "name", &f);
+  const char *name;
+  if (!f) return cy_expect(n, "a control grid with a 'name'");
+  CGRID_CALL(cy_string(&v, &name));
+  cy_node box = cy_get(n, "box", &fb), file = cy_get(n, "file", &ff), ext = cy_get(n, "extrude", &fe);
+  if (fb + ff + fe != 1) return cy_expect(n, "exactly one of 'box', 'file' or 'extrude'");
+  cgrid_grid g = NULL;
+  int dim = 0;
+  if (fb || fe) {
+    cy_node dn = cy_get(n, "dims", &f);
+    if (!f) return cy_expect(n, "'dims' (node counts per axis) with 'box' or 'extrude'");
+    long d[3];
+    int nd;
+    CGRID_CALL(cy_ints(&dn, d, 2, 3, 2, &nd));
+    int dims[3] = {(int)d[0], (int)d[1], nd == 3 ? (int)d[2] : 1};
+    double lo[3], hi[3], stretch[3];
+    int hs;
+    if (fb) {
+      dim = nd;
+      CGRID_CALL(load_box(&box, dim, lo, hi, stretch, &hs));
+      CTX(n, cgrid_grid_create_box(c->model, name, dim, dims, lo, hi, hs ? stretch : NULL, &g));
+    } else {
+      static const char *const ek[] = {"base", "sweep", "twist", "center", NULL};
+      CGRID_CALL(cy_keys(&ext, ek));
+      if (nd != 3) return cy_expect(&dn, "3 node counts for an extruded grid");
+      dim = 3;
+      cy_node base = cy_get(&ext, "base", &f);
+      if (!f) return cy_expect(&ext, "'base: {lo: [x, y], hi: [x, y]}'");
+      CGRID_CALL(load_box(&base, 2, lo, hi, stretch, &hs));
+      int n2[2] = {dims[0], dims[1]};
+      double *b2;
+      CGRID_CALL(cgrid_calloc((size_t)n2[0] * n2[1] * 2, sizeof(double), &b2));
+      for (int j = 0; j < n2[1]; j++)
+        for (int i = 0; i < n2[0]; i++) {
+          b2[2 * (i + n2[0] * j)] = lo[0] + (hi[0] - lo[0]) * i / (n2[0] - 1);
+          b2[2 * (i + n2[0] * j) + 1] = lo[1] + (hi[1] - lo[1]) * j / (n2[1] - 1);
+        }
+      double sweep[3] = {0, 0, 1}, twist = 0, center[2] = {0, 0};
+      v = cy_get(&ext, "sweep", &f);
+      cgrid_status st = f ? cy_doubles(&v, sweep, 3, 3, NULL) : CGRID_SUCCESS;
+      v = cy_get(&ext, "twist", &f);
+      if (!st && f) st = cy_double(&v, &twist);
+      v = cy_get(&ext, "center", &f);
+      if (!st && f) st = cy_doubles(&v, center, 2, 2, NULL);
+      if (!st) st = cgrid_grid_create_extrude(c->model, name, n2, b2, (size_t)n2[0] * n2[1] * 2,
+                                              dims[2], sweep, twist, center, &g);
+      free(b2);
+      if (st) return cgrid_error_push(st, "%s:%d: %s", n->d->file, cy_line(n), n->path);
+    }
+  } else {
+    const char *fname;
+    CGRID_CALL(cy_string(&file, &fname));
+    char path[4300];
+    resolve(c, fname, path, sizeof path);
+    cgrid_mesh mesh;
+    CTX(&file, cgrid_mesh_read(path, CGRID_FMT_PLOT3D, 0, &mesh));
+    cgrid_mesh_info in;
+    cgrid_mesh_get_info(mesh, &in);
+    const double *x;
+    cgrid_mesh_coords(mesh, &x);
+    int dims[3] = {0, 0, 0};
+    cgrid_status st = CGRID_SUCCESS;
+    if (in.nblocks != 1)
+      st = cy_expect(&file, "a single-block Plot3D grid");
+    else {
+      st = cgrid_mesh_block_dims(mesh, 0, dims);
+    }
+    dim = in.dim;
+    if (!st) st = cgrid_grid_create_coords(c->model, name, dim, dims, x, in.npts * dim, &g);
+    cgrid_mesh_destroy(&mesh);
+    if (st) return cgrid_error_push(st, "%s:%d: %s", file.d->file, cy_line(&file), file.path);
+  }
+  v = cy_get(n, "periodic", &f);
+  if (f) {
+    if (!cy_is_seq(&v)) return cy_expect(&v, "a list of axes (i, j, k)");
+    for (size_t i = 0; i < cy_len(&v); i++) {
+      cy_node a = cy_at(&v, i);
+      static const char *const axes[] = {"i", "j", "k", NULL};
+      int ax;
+      CGRID_CALL(cy_enum(&a, axes, &ax));
+      CTX(&a, cgrid_grid_set_periodic(g, ax));
+    }
+  }
+  v = cy_get(n, "weights", &f);
+  if (f) {
+    static const char *const w[] = {"average", "fd", "idw", NULL};
+    int wi;
+    CGRID_CALL(cy_enum(&v, w, &wi));
+    CTX(&v, cgrid_grid_set_weight(g, (cgrid_weight)wi));
+  }
+  v = cy_get(n, "stations", &f);
+  if (f) {
+    if (dim != 3) return cy_expect(&v, "per-face 'stations' on a 2-D grid, not grid stations");
+    static const char *const axes[] = {"i", "j", "k", NULL};
+    CGRID_CALL(cy_keys(&v, axes));
+    for (int a = 0; a < 3; a++) {
+      int fa;
+      cy_node s = cy_get(&v, axes[a], &fa);
+      if (!fa) continue;
+      double st[4096];
+      int ns = 0;
+      if (cy_len(&s) > 0 || !cy_is_seq(&s)) CGRID_CALL(cy_doubles(&s, st, 1, 4096, &ns));
+      CTX(&s, cgrid_grid_set_axis_stations(g, a, ns, st));
+    }
+  }
+  v = cy_get(n, "faces", &f);
+  if (f) {
+    CGRID_CALL(cy_keys(&v, face_words));
+    for (int face = 0; face < 6; face++) {
+      int fa;
+      cy_node fn = cy_get(&v, face_words[face], &fa);
+      if (fa) CGRID_CALL(load_face(g, dim, face, &fn));
+    }
+  }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status find_geom(cgrid_case c, const cy_node *n, case_geom **out) {
+  const char *name;
+  CGRID_CALL(cy_string(n, &name));
+  for (int i = 0; i < c->ngeoms; i++)
+    if (!strcmp(c->geoms[i].name, name)) {
+      *out = &c->geoms[i];
+      return CGRID_SUCCESS;
+    }
+  return cy_expect(n, "the name of a geometry defined under 'geometries'");
+}
+
+static cgrid_status load_assoc(cgrid_case c, const cy_node *n) {
+  static const char *const keys[] = {"grid", "geometry", "moves", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f1, f2, f3;
+  cy_node gn = cy_get(n, "grid", &f1), gm = cy_get(n, "geometry", &f2), mv = cy_get(n, "moves", &f3);
+  if (!f1 || !f2) return cy_expect(n, "'grid' and 'geometry'");
+  const char *gname;
+  CGRID_CALL(cy_string(&gn, &gname));
+  cgrid_grid g;
+  CTX(&gn, cgrid_model_find_grid(c->model, gname, &g));
+  case_geom *cg;
+  CGRID_CALL(find_geom(c, &gm, &cg));
+  int moves = 1;
+  if (f3) CGRID_CALL(cy_bool(&mv, &moves));
+  CTX(n, cgrid_model_associate(c->model, g, cg->geom, moves));
+  return CGRID_SUCCESS;
+}
+
+/* Fixed points (internal boundary conditions): indices, a range, a
+ * marker, a box, or the points near a point. */
+static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
+  static const char *const keys[] = {"geometry", "indices", "range", "marker", "box", "near", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f;
+  cy_node gn = cy_get(n, "geometry", &f);
+  if (!f) return cy_expect(n, "a 'geometry' and a selection");
+  case_geom *cg;
+  CGRID_CALL(find_geom(c, &gn, &cg));
+  cgrid_geometry_info in;
+  cgrid_geometry_get_info(cg->geom, &in);
+  const double *x;
+  cgrid_geometry_coords(cg->geom, 0, &x, NULL);
+  unsigned char *sel;
+  CGRID_CALL(cgrid_calloc(in.npts, 1, &sel));
+  cgrid_status st = CGRID_SUCCESS;
+  int any = 0;
+  cy_node v = cy_get(n, "indices", &f);
+  if (f && !st) {
+    any = 1;
+    for (size_t i = 0; i < cy_len(&v) && !st; i++) {
+      cy_node it = cy_at(&v, i);
+      long k;
+      st = cy_int(&it, 0, &k);
+      if (!st && (size_t)k >= in.npts) st = cy_expect(&it, "a point index of the geometry");
+      if (!st) sel[k] = 1;
+    }
+    if (!st && !cy_is_seq(&v)) st = cy_expect(&v, "a list of point indices");
+  }
+  v = cy_get(n, "range", &f);
+  if (f && !st) {
+    any = 1;
+    long r[2];
+    st = cy_ints(&v, r, 2, 2, 0, NULL);
+    if (!st && (r[1] < r[0] || (size_t)r[1] >= in.npts))
+      st = cy_expect(&v, "[first, last] point indices, first <= last < point count");
+    for (long k = r[0]; !st && k <= r[1]; k++) sel[k] = 1;
+  }
+  v = cy_get(n, "marker", &f);
+  if (f && !st) {
+    any = 1;
+    const char *mname;
+    int mi;
+    st = cy_string(&v, &mname);
+    if (!st && !cg->mesh) st = cy_expect(&v, "a marker of a geometry read from a mesh file");
+    if (!st) st = cgrid_mesh_find_marker(cg->mesh, mname, &mi);
+    if (!st) {
+      size_t np;
+      const int64_t *idx;
+      cgrid_mesh_marker(cg->mesh, mi, NULL, &np, &idx);
+      for (size_t i = 0; i < np; i++) { /* mesh point -> geometry point */
+        if (!cg->map) sel[idx[i]] = 1;
+        else {
+          int64_t *hit = bsearch(&idx[i], cg->map, in.npts, sizeof(int64_t), cmp64);
+          if (hit) sel[hit - cg->map] = 1;
+        }
+      }
+    }
+  }
+  v = cy_get(n, "box", &f);
+  if (f && !st) {
+    any = 1;
+    double lo[3], hi[3], sx[3];
+    int hs;
+    st = load_box(&v, in.dim, lo, hi, sx, &hs);
+    for (size_t p = 0; p < in.npts && !st; p++) {
+      int inside = 1;
+      for (int d = 0; d < in.dim; d++)
+        inside &= x[p * in.dim + d] >= lo[d] && x[p * in.dim + d] <= hi[d];
+      sel[p] |= inside;
+    }
+  }
+  v = cy_get(n, "near", &f);
+  if (f && !st) {
+    any = 1;
+    static const char *const nk[] = {"point", "radius", NULL};
+    double pt[3], r = 0;
+    st = cy_keys(&v, nk);
+    cy_node pn = cy_get(&v, "point", NULL), rn = cy_get(&v, "radius", NULL);
+    if (!st) st = cy_doubles(&pn, pt, in.dim, in.dim, NULL);
+    if (!st) st = cy_double(&rn, &r);
+    for (size_t p = 0; p < in.npts && !st; p++) {
+      double d2 = 0;
+      for (int d = 0; d < in.dim; d++) d2 += pow(x[p * in.dim + d] - pt[d], 2);
+      sel[p] |= d2 <= r * r;
+    }
+  }
+  if (!st && !any) st = cy_expect(n, "a selection: indices, range, marker, box or near");
+  size_t count = 0;
+  int64_t *idx = NULL;
+  if (!st) {
+    for (size_t p = 0; p < in.npts; p++) count += sel[p];
+    if (!count)
+      fprintf(stderr, "cgrid: warning: %s:%d: %s selects no point of geometry '%s'\n",
+              n->d->file, cy_line(n), n->path, in.name);
+    st = cgrid_calloc(count ? count : 1, sizeof(int64_t), &idx);
+  }
+  if (!st) {
+    size_t k = 0;
+    for (size_t p = 0; p < in.npts; p++)
+      if (sel[p]) idx[k++] = (int64_t)p;
+    st = cgrid_model_fix_points(c->model, cg->geom, count, idx);
+  }
+  free(idx);
+  free(sel);
+  return st;
+}
+
+static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
+  cy_node root = cy_root(d);
+  static const char *const keys[] = {"device", "precision", "solver", "geometries", "control_grids",
+                                     "associations", "fixed_points", "outputs", NULL};
+  CGRID_CALL(cy_keys(&root, keys));
+  int f;
+  cy_node v = cy_get(&root, "precision", &f);
+  if (f) {
+    static const char *const p[] = {"double", NULL};
+    CGRID_CALL(cy_enum(&v, p, &f));
+  }
+  const char *dev = device;
+  v = cy_get(&root, "device", &f);
+  if (f && !(dev && *dev)) CGRID_CALL(cy_string(&v, &dev));
+  CTX(&root, cgrid_context_create(dev, &c->ctx));
+  CGRID_CALL(cgrid_model_create(c->ctx, &c->model));
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  v = cy_get(&root, "solver", &f);
+  if (f) CGRID_CALL(load_solver(&v, &o));
+  CGRID_CALL(cgrid_model_set_solve_opts(c->model, &o));
+  cy_node gs = cy_get(&root, "geometries", &f);
+  if (!f || !cy_is_seq(&gs) || cy_len(&gs) == 0) return cy_expect(&gs, "a list of geometries");
+  CGRID_CALL(cgrid_calloc(cy_len(&gs), sizeof(case_geom), &c->geoms));
+  for (size_t i = 0; i < cy_len(&gs); i++) {
+    cy_node it = cy_at(&gs, i);
+    c->ngeoms++;
+    CGRID_CALL(load_geometry(c, &it, &c->geoms[i]));
+  }
+  cy_node grids = cy_get(&root, "control_grids", &f);
+  if (!f || !cy_is_seq(&grids) || cy_len(&grids) == 0)
+    return cy_expect(&grids, "a list of control grids");
+  for (size_t i = 0; i < cy_len(&grids); i++) {
+    cy_node it = cy_at(&grids, i);
+    CGRID_CALL(load_grid(c, &it));
+  }
+  cy_node as = cy_get(&root, "associations", &f);
+  if (f) {
+    if (!cy_is_seq(&as)) return cy_expect(&as, "a list of {grid, geometry[, moves]}");
+    for (size_t i = 0; i < cy_len(&as); i++) {
+      cy_node it = cy_at(&as, i);
+      CGRID_CALL(load_assoc(c, &it));
+    }
+  } else { /* default: every geometry in every grid of its dimension */
+    for (size_t i = 0; i < cy_len(&grids); i++) {
+      cy_node it = cy_at(&grids, i), nm = cy_get(&it, "name", NULL);
+      cgrid_grid g;
+      cgrid_model_find_grid(c->model, cy_scalar(&nm), &g);
+      cgrid_grid_info gi;
+      cgrid_grid_get_info(g, &gi);
+      for (int k = 0; k < c->ngeoms; k++) {
+        cgrid_geometry_info in;
+        cgrid_geometry_get_info(c->geoms[k].geom, &in);
+        if (in.dim == gi.dim) CGRID_CALL(cgrid_model_associate(c->model, g, c->geoms[k].geom, 1));
+      }
+    }
+  }
+  cy_node fx = cy_get(&root, "fixed_points", &f);
+  if (f) {
+    if (!cy_is_seq(&fx)) return cy_expect(&fx, "a list of fixed-point selections");
+    for (size_t i = 0; i < cy_len(&fx); i++) {
+      cy_node it = cy_at(&fx, i);
+      CGRID_CALL(load_fixed(c, &it));
+    }
+  }
+  c->vtk = 1;
+  cy_node out = cy_get(&root, "outputs", &f);
+  if (f) {
+    static const char *const ok[] = {"vtk", NULL};
+    CGRID_CALL(cy_keys(&out, ok));
+    v = cy_get(&out, "vtk", &f);
+    if (f) CGRID_CALL(cy_bool(&v, &c->vtk));
+  }
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_case_load(const char *path, const char *device, cgrid_case *out) {
+  CGRID_CHECK(path && out, CGRID_ERR_INVALID_ARG, "case path or output is NULL");
+  *out = NULL;
+  struct cgrid_case_s *c;
+  CGRID_CALL(cgrid_calloc(1, sizeof *c, &c));
+  snprintf(c->path, sizeof c->path, "%s", path);
+  char tmp[4096];
+  snprintf(tmp, sizeof tmp, "%s", path);
+  snprintf(c->dir, sizeof c->dir, "%s", dirname(tmp));
+  cy_doc d;
+  cgrid_status st = cy_load(&d, path);
+  if (!st) st = load_body(c, &d, device);
+  cy_free(&d);
+  if (st) {
+    cgrid_case_destroy(&c);
+    return st;
+  }
+  *out = c;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_case_destroy(cgrid_case *cp) {
+  if (!cp || !*cp) return CGRID_SUCCESS;
+  struct cgrid_case_s *c = *cp;
+  for (int i = 0; i < c->ngeoms; i++) {
+    cgrid_mesh_destroy(&c->geoms[i].mesh);
+    free(c->geoms[i].map);
+  }
+  free(c->geoms);
+  cgrid_model_destroy(&c->model);
+  cgrid_context_destroy(&c->ctx);
+  free(c);
+  *cp = NULL;
+  return CGRID_SUCCESS;
+}
+
+cgrid_model cgrid_case_model(cgrid_case c) { return c ? c->model : NULL; }
+cgrid_context cgrid_case_context(cgrid_case c) { return c ? c->ctx : NULL; }
+
+static int mkdirs(const char *dir) {
+  char buf[4096];
+  snprintf(buf, sizeof buf, "%s", dir);
+  for (char *p = buf + 1; *p; p++)
+    if (*p == '/') {
+      *p = '\0';
+      mkdir(buf, 0755);
+      *p = '/';
+    }
+  return (mkdir(buf, 0755) == 0 || errno == EEXIST) ? 0 : -1;
+}
+
+/* Refuse to replace an input file. */
+static cgrid_status not_an_input(cgrid_case c, const char *out) {
+  char ro[PATH_MAX], ri[PATH_MAX];
+  if (!realpath(out, ro)) return CGRID_SUCCESS; /* does not exist yet */
+  for (int i = 0; i < c->ngeoms; i++) {
+    cgrid_mesh_info in;
+    if (!c->geoms[i].mesh) continue;
+    cgrid_mesh_get_info(c->geoms[i].mesh, &in);
+    if (realpath(cgrid_mesh_path(c->geoms[i].mesh), ri) && !strcmp(ri, ro))
+      return CGRID_ERR(CGRID_ERR_IO, "output '%s' is the input file of geometry '%s'; choose "
+                       "another output folder", out, c->geoms[i].name);
+  }
+  if (realpath(c->path, ri) && !strcmp(ri, ro))
+    return CGRID_ERR(CGRID_ERR_IO, "output '%s' is the case file", out);
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
+                                      void (*written)(const char *path, void *user), void *user) {
+  CGRID_CHECK(c && dir, CGRID_ERR_INVALID_ARG, "case or folder is NULL");
+  CGRID_CHECK(mkdirs(dir) == 0, CGRID_ERR_IO, "cannot create output folder '%s': %s", dir,
+              strerror(errno));
+  char path[4400];
+  for (int i = 0; i < c->ngeoms; i++) {
+    case_geom *g = &c->geoms[i];
+    cgrid_geometry_info in;
+    cgrid_geometry_get_info(g->geom, &in);
+    const double *x;
+    cgrid_geometry_coords(g->geom, 1, &x, NULL);
+    snprintf(path, sizeof path, "%s/%s.%s", dir, g->name, g->ext);
+    CGRID_CALL(not_an_input(c, path));
+    if (g->mesh) {
+      cgrid_mesh_info mi;
+      cgrid_mesh_get_info(g->mesh, &mi);
+      const double *x0;
+      cgrid_mesh_coords(g->mesh, &x0);
+      double *full;
+      CGRID_CALL(cgrid_calloc(mi.npts * mi.dim, sizeof(double), &full));
+      memcpy(full, x0, mi.npts * mi.dim * sizeof(double));
+      for (size_t p = 0; p < in.npts; p++)
+        memcpy(full + (g->map ? (size_t)g->map[p] : p) * mi.dim, x + p * mi.dim,
+               mi.dim * sizeof(double));
+      cgrid_status st = cgrid_mesh_write(g->mesh, full, path);
+      if (!st && written) written(path, user);
+      if (!st && c->vtk) {
+        snprintf(path, sizeof path, "%s/%s.vtk", dir, g->name);
+        st = cgrid_mesh_write_as(g->mesh, full, CGRID_FMT_VTK, -1, path);
+        if (!st && written) written(path, user);
+      }
+      free(full);
+      CGRID_CALL(st);
+    } else {
+      /* generated: a plain point file (Selig layout for a 2-D curve) */
+      cgrid_atomic_file af;
+      CGRID_CALL(cgrid_atomic_open(&af, path));
+      fprintf(af.f, "%s\n", in.name);
+      for (size_t p = 0; p < in.npts; p++) {
+        for (int d = 0; d < in.dim; d++) fprintf(af.f, d ? " %.17g" : "%.17g", x[p * in.dim + d]);
+        fputc('\n', af.f);
+      }
+      CGRID_CALL(cgrid_atomic_close(&af, 1));
+      if (written) written(path, user);
+      if (c->vtk) {
+        snprintf(path, sizeof path, "%s/%s.vtk", dir, g->name);
+        CGRID_CALL(cgrid_write_vtk_geometry(g->geom, 1, path));
+        if (written) written(path, user);
+      }
+    }
+  }
+  int ngrids;
+  CGRID_CALL(cgrid_model_num_grids(c->model, &ngrids));
+  for (int i = 0; i < ngrids; i++) {
+    cgrid_grid g;
+    CGRID_CALL(cgrid_model_grid_at(c->model, i, &g));
+    cgrid_grid_info gi;
+    cgrid_grid_get_info(g, &gi);
+    snprintf(path, sizeof path, "%s/grid_%s.vtk", dir, gi.name);
+    CGRID_CALL(cgrid_write_vtk_grid(g, path));
+    if (written) written(path, user);
+  }
+  return CGRID_SUCCESS;
+}

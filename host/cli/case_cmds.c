@@ -1,0 +1,228 @@
+/* cgrid check / build / deform: the case-file commands. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+static double now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+typedef struct {
+  int tty;
+  char stage[64];
+  int last_pct;
+} progress;
+
+/* A bar on a terminal, a line per 10 % otherwise. */
+static void on_progress(const char *stage, double frac, void *user) {
+  progress *p = user;
+  int pct = (int)floor(100 * frac + 0.5);
+  if (strcmp(p->stage, stage)) {
+    snprintf(p->stage, sizeof p->stage, "%s", stage);
+    p->last_pct = -100;
+  }
+  if (p->tty) {
+    int w = 30, fill = pct * w / 100;
+    fprintf(stderr, "\r  table %-16s [%.*s%*s] %3d%%", stage, fill,
+            "##############################", w - fill, "", pct);
+    if (pct >= 100) fputc('\n', stderr);
+  } else if (pct >= p->last_pct + 10 || (pct == 100 && p->last_pct != 100)) {
+    fprintf(stderr, "  table %s: %d%%\n", stage, pct);
+    p->last_pct = pct;
+  }
+  fflush(stderr);
+}
+
+typedef struct {
+  const char *cmd, *case_path, *device, *dv, *out;
+} args;
+
+static int parse(int argc, char **argv, args *a, int want_dv, const char *help) {
+  const char *v;
+  for (int i = 1; i < argc; i++) {
+    if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+      fputs(help, stdout);
+      return -1;
+    }
+    if ((v = cli_opt(argc, argv, &i, "--device"))) a->device = v;
+    else if (want_dv && (v = cli_opt(argc, argv, &i, "--dv"))) a->dv = v;
+    else if (want_dv && ((v = cli_opt(argc, argv, &i, "-o")) || (v = cli_opt(argc, argv, &i, "--output"))))
+      a->out = v;
+    else if (argv[i][0] == '-') {
+      fprintf(stderr, "cgrid %s: unknown option '%s' (see cgrid %s --help)\n", a->cmd, argv[i],
+              a->cmd);
+      return CLI_USAGE;
+    } else if (!a->case_path) a->case_path = argv[i];
+    else {
+      fprintf(stderr, "cgrid %s: unexpected argument '%s'\n", a->cmd, argv[i]);
+      return CLI_USAGE;
+    }
+  }
+  if (!a->case_path) {
+    fprintf(stderr, "cgrid %s: missing CASE file (see cgrid %s --help)\n", a->cmd, a->cmd);
+    return CLI_USAGE;
+  }
+  return 0;
+}
+
+int cli_check(int argc, char **argv) {
+  args a = {"check", NULL, NULL, NULL, NULL};
+  int rc = parse(argc, argv, &a, 0,
+                 "usage: cgrid check CASE [--device D]\n\nValidates the case file, locates every "
+                 "geometry point and reports per grid and geometry:\npoints inside, on a face and "
+                 "outside, fixed nodes, design variables and the table\nsize. Warns about points "
+                 "outside every grid and nearly degenerate cells.\nExit 0: valid; 2: bad input; "
+                 "1: failure.\n");
+  if (rc) return rc < 0 ? CLI_OK : rc;
+  cgrid_case c;
+  cgrid_status st = cgrid_case_load(a.case_path, a.device, &c);
+  if (st) return cli_fail("check", NULL, st);
+  cgrid_model m = cgrid_case_model(c);
+  if ((st = cgrid_model_prepare(m))) {
+    rc = cli_fail("check", a.case_path, st);
+    cgrid_case_destroy(&c);
+    return rc;
+  }
+  int ngrids, ngeoms, ndv, warnings = 0;
+  cgrid_model_num_grids(m, &ngrids);
+  cgrid_model_num_geometries(m, &ngeoms);
+  cgrid_model_num_dvs(m, &ndv);
+  printf("case %s: %d control grid(s), %d geometr%s, %d design variables, device %s\n",
+         a.case_path, ngrids, ngeoms, ngeoms == 1 ? "y" : "ies", ndv,
+         cgrid_context_device_name(cgrid_case_context(c)));
+  size_t table_bytes = 0;
+  for (int i = 0; i < ngrids; i++) {
+    cgrid_grid g;
+    cgrid_grid_info gi;
+    cgrid_model_grid_at(m, i, &g);
+    cgrid_grid_get_info(g, &gi);
+    size_t bytes = gi.nnodes * (size_t)gi.ndesign * gi.dim * sizeof(double);
+    table_bytes += bytes;
+    double q;
+    size_t worst;
+    cgrid_grid_quality(g, &q, &worst);
+    printf("  grid %s: %dx%d%s%.0d nodes, %d design points, table %zu bytes, worst cell %zu "
+           "(Jacobian ratio %.3f)\n", gi.name, gi.n[0], gi.n[1], gi.dim == 3 ? "x" : "",
+           gi.dim == 3 ? gi.n[2] : 0, gi.ndesign, bytes, worst, q);
+    if (q < 0.05) {
+      printf("  warning: grid %s: cell %zu is nearly degenerate (smallest/largest corner "
+             "Jacobian %.3g < 0.05)\n", gi.name, worst, q);
+      warnings++;
+    }
+    for (int k = 0; k < ngeoms; k++) {
+      cgrid_geometry geom;
+      cgrid_model_geometry_at(m, k, &geom);
+      cgrid_location_report r;
+      if (cgrid_model_location_report(m, g, geom, &r) != CGRID_SUCCESS) continue;
+      cgrid_geometry_info in;
+      cgrid_geometry_get_info(geom, &in);
+      printf("    geometry %s: %zu inside, %zu on a face, %zu outside; %zu fixed nodes\n", in.name,
+             r.inside, r.on_face, r.outside, r.fixed_nodes);
+    }
+  }
+  for (int k = 0; k < ngeoms; k++) {
+    cgrid_geometry geom;
+    cgrid_model_geometry_at(m, k, &geom);
+    cgrid_geometry_info in;
+    cgrid_geometry_get_info(geom, &in);
+    size_t un;
+    cgrid_model_unmoved_points(m, geom, &un);
+    if (un) {
+      printf("  warning: geometry %s: %zu of %zu points lie outside every grid that moves it and "
+             "will not move\n", in.name, un, in.npts);
+      warnings++;
+    }
+  }
+  printf("tables: %zu bytes in all; %d warning(s)\n", table_bytes, warnings);
+  cgrid_case_destroy(&c);
+  return CLI_OK;
+}
+
+/* Load and build a case with progress; NULL on failure (rc set). */
+static cgrid_case load_built(const args *a, int *rc, double *t_build) {
+  cgrid_case c;
+  cgrid_status st = cgrid_case_load(a->case_path, a->device, &c);
+  if (st) {
+    *rc = cli_fail(a->cmd, NULL, st);
+    return NULL;
+  }
+  progress p = {isatty(2), "", -100};
+  cgrid_model m = cgrid_case_model(c);
+  cgrid_model_set_progress(m, on_progress, &p);
+  double t0 = now();
+  st = cgrid_model_build(m);
+  *t_build = now() - t0;
+  cgrid_model_set_progress(m, NULL, NULL);
+  if (st) {
+    *rc = cli_fail(a->cmd, a->case_path, st);
+    cgrid_case_destroy(&c);
+    return NULL;
+  }
+  return c;
+}
+
+int cli_build(int argc, char **argv) {
+  args a = {"build", NULL, NULL, NULL, NULL};
+  int rc = parse(argc, argv, &a, 0,
+                 "usage: cgrid build CASE [--device D]\n\nBuilds the sensitivity tables of every "
+                 "control grid (one batched smoothing\nsolve per grid), with a progress bar on a "
+                 "terminal and plain lines otherwise.\n");
+  if (rc) return rc < 0 ? CLI_OK : rc;
+  double tb;
+  cgrid_case c = load_built(&a, &rc, &tb);
+  if (!c) return rc;
+  int ndv;
+  cgrid_model_num_dvs(cgrid_case_model(c), &ndv);
+  printf("built %s: %d design variables in %.3f s on %s\n", a.case_path, ndv, tb,
+         cgrid_context_device_name(cgrid_case_context(c)));
+  cgrid_case_destroy(&c);
+  return CLI_OK;
+}
+
+static void print_written(const char *path, void *user) {
+  (void)user;
+  printf("  wrote %s\n", path);
+}
+
+int cli_deform(int argc, char **argv) {
+  args a = {"deform", NULL, NULL, NULL, NULL};
+  int rc = parse(argc, argv, &a, 1,
+                 "usage: cgrid deform CASE --dv FILE -o DIR [--device D]\n\nBuilds the tables, "
+                 "applies the design vector in FILE (one value per line, or\n'name value' per "
+                 "line; '#' comments) and writes every deformed geometry in\nits input format and "
+                 "as VTK, plus every control grid with its perturbation,\ninto DIR. Inputs are "
+                 "never overwritten.\n");
+  if (rc) return rc < 0 ? CLI_OK : rc;
+  if (!a.dv || !a.out) {
+    fprintf(stderr, "cgrid deform: needs --dv FILE and -o DIR (see cgrid deform --help)\n");
+    return CLI_USAGE;
+  }
+  double tb;
+  cgrid_case c = load_built(&a, &rc, &tb);
+  if (!c) return rc;
+  cgrid_model m = cgrid_case_model(c);
+  int ndv;
+  cgrid_model_num_dvs(m, &ndv);
+  double *D = calloc(ndv ? ndv : 1, sizeof(double));
+  cgrid_status st = D ? cgrid_model_read_dv(m, a.dv, D, ndv) : CGRID_ERR_OUT_OF_MEMORY;
+  double t0 = now();
+  if (!st) st = cgrid_model_deform(m, D, ndv);
+  double td = now() - t0;
+  if (st) rc = cli_fail("deform", a.dv, st);
+  else {
+    printf("deformed %s with %s: %d design variables; build %.3f s, deform %.4f s\n",
+           a.case_path, a.dv, ndv, tb, td);
+    st = cgrid_case_write_outputs(c, a.out, print_written, NULL);
+    if (st) rc = cli_fail("deform", a.out, st);
+  }
+  free(D);
+  cgrid_case_destroy(&c);
+  return rc;
+}

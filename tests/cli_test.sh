@@ -1,0 +1,105 @@
+#!/bin/sh
+# The cgrid command: exit codes (0 ok, 2 bad input), messages that name the
+# file and line, and no output at all from a failed run.
+set -u
+cgrid="$1"; src=$(cd "$2" && pwd); data=$(cd "$3" && pwd)
+work=$(mktemp -d /tmp/cgrid-cli-XXXXXX)
+fails=0
+expect() { # expect RC DESCRIPTION NEEDLE -- command...
+  want="$1"; what="$2"; needle="$3"; shift 4
+  "$@" >"$work/out" 2>"$work/err"; rc=$?
+  if [ "$rc" != "$want" ]; then
+    echo "FAIL: $what: exit $rc, expected $want"; cat "$work/err"; fails=$((fails + 1)); return
+  fi
+  if [ -n "$needle" ] && ! grep -qF -- "$needle" "$work/out" "$work/err"; then
+    echo "FAIL: $what: output lacks '$needle'"; cat "$work/out" "$work/err"; fails=$((fails + 1))
+  fi
+}
+no_output() { # the folder must not exist or be empty
+  if [ -d "$1" ] && [ -n "$(ls -A "$1")" ]; then
+    echo "FAIL: $2: a failed run left files in $1: $(ls "$1")"; fails=$((fails + 1))
+  fi
+}
+
+expect 0 "help" "commands:" -- "$cgrid" help
+expect 2 "unknown command" "unknown command" -- "$cgrid" frobnicate
+for c in info demo check build deform; do expect 0 "$c --help" "usage: cgrid $c" -- "$cgrid" $c --help; done
+expect 0 "check example" "16 design variables" -- "$cgrid" check "$src/examples/naca0012.yaml"
+expect 0 "deform example" "wrote $work/ok/airfoil.dat" -- \
+  "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$src/examples/naca0012.dv" -o "$work/ok"
+[ -s "$work/ok/airfoil.vtk" ] && [ -s "$work/ok/grid_box.vtk" ] || { echo "FAIL: deform outputs missing"; fails=$((fails + 1)); }
+
+# bad design vectors: exit 2, nothing written
+printf '1\n2\n' > "$work/short.dv"
+expect 2 "dv wrong count" "2 design values given; the model has 16" -- \
+  "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$work/short.dv" -o "$work/o1"
+no_output "$work/o1" "dv wrong count"
+printf '0\n0\n0\nnan\n' > "$work/nan.dv"
+expect 2 "dv NaN" "nan.dv:4" -- "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$work/nan.dv" -o "$work/o2"
+no_output "$work/o2" "dv NaN"
+
+# bad case files
+cat > "$work/type.yaml" <<'Y'
+geometries:
+  - {name: a, naca: "0012"}
+control_grids:
+  - name: box
+    dims: [21, eleven]
+    box: {lo: [0, 0], hi: [1, 1]}
+Y
+expect 2 "YAML wrong type" "type.yaml:5: control_grids[0].dims[1]: expected an integer >= 2" -- "$cgrid" check "$work/type.yaml"
+sed 's/dims: \[21, eleven\]/dims: [21, 11]\n    colour: red/' "$work/type.yaml" > "$work/key.yaml"
+expect 2 "unknown key" "unknown key 'colour'" -- "$cgrid" check "$work/key.yaml"
+expect 2 "missing case" "cannot open case file" -- "$cgrid" check "$work/none.yaml"
+
+case_with() { # case_with NAME GEOMETRY-LINE: a case around one geometry
+  { echo "geometries:"; echo "  - $2"; cat <<'Y'
+control_grids:
+  - name: box
+    dims: [5, 5, 5]
+    box: {lo: [-1, -1, -1], hi: [2, 2, 2]}
+Y
+  } > "$work/$1"
+}
+printf 'solid x\n' > "$work/x.stl"; head -c 84 /dev/zero > "$work/bad.stl"
+printf '\003\000\000\000' | dd of="$work/bad.stl" bs=1 seek=80 conv=notrunc 2>/dev/null
+case_with stl.yaml "{name: s, file: bad.stl}"
+expect 2 "STL wrong triangle count" "header says 3 triangles" -- "$cgrid" check "$work/stl.yaml"
+echo "not cgns" > "$work/fake.cgns"
+case_with cgns.yaml "{name: c, file: fake.cgns}"
+expect 2 "not CGNS" "not a CGNS file" -- "$cgrid" check "$work/cgns.yaml"
+cat > "$work/su2.yaml" <<Y
+geometries:
+  - {name: m, file: $data/mesh_NACA0012_inv.su2, markers: [wing]}
+control_grids:
+  - {name: box, dims: [5, 5], box: {lo: [-1, -1], hi: [2, 1]}}
+Y
+expect 2 "SU2 missing marker" "no marker 'wing' (markers: airfoil, farfield)" -- "$cgrid" check "$work/su2.yaml"
+printf '\010\000\000\000\003\000\000\000\002\000\000\000\010\000\000\000\140\000\000\000' > "$work/trunc.x"
+cat > "$work/p3d.yaml" <<'Y'
+geometries:
+  - {name: a, naca: "0012"}
+control_grids:
+  - {name: g, file: trunc.x}
+Y
+expect 2 "truncated Plot3D" "fit no binary Plot3D layout" -- "$cgrid" check "$work/p3d.yaml"
+
+# never overwrite an input
+mkdir -p "$work/in" && cp "$data/rae2822.dat" "$work/in/rae.dat"
+cat > "$work/in/case.yaml" <<'Y'
+geometries:
+  - {name: rae, file: rae.dat}
+control_grids:
+  - name: box
+    dims: [9, 7]
+    box: {lo: [-0.1, -0.2], hi: [1.1, 0.2]}
+    faces: {jmax: {type: design, even: 2, direction: [0, 1]}}
+Y
+printf '0.1\n0.1\n' > "$work/in/up.dv"
+expect 2 "input not overwritten" "is the input file of geometry 'rae'" -- \
+  "$cgrid" deform "$work/in/case.yaml" --dv "$work/in/up.dv" -o "$work/in"
+cmp -s "$data/rae2822.dat" "$work/in/rae.dat" || { echo "FAIL: the input was changed"; fails=$((fails + 1)); }
+
+rm -rf "$work"
+[ "$fails" = 0 ] && echo "cli_test: all checks passed"
+exit "$fails"
