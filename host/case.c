@@ -576,7 +576,8 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
       for (int k = 0; k < c->ngeoms; k++) {
         cgrid_geometry_info in;
         cgrid_geometry_get_info(c->geoms[k].geom, &in);
-        if (in.dim == gi.dim) CGRID_CALL(cgrid_model_associate(c->model, g, c->geoms[k].geom, 1));
+        if (in.dim == gi.dim)
+          CGRID_CALL(cgrid_model_associate_if_inside(c->model, g, c->geoms[k].geom));
       }
     }
   }

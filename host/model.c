@@ -101,6 +101,12 @@ cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g, cgrid_geometry g
   return CGRID_SUCCESS;
 }
 
+cgrid_status cgrid_model_associate_if_inside(cgrid_model m, cgrid_grid g, cgrid_geometry geom) {
+  CGRID_CALL(cgrid_model_associate(m, g, geom, 1));
+  m->assoc[m->nassoc - 1].optional = 1;
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom, size_t n,
                                     const int64_t *idx) {
   CGRID_CHECK(m && geom && (n == 0 || idx), CGRID_ERR_INVALID_ARG, "NULL argument");
@@ -320,9 +326,21 @@ cgrid_status cgrid_model_prepare(cgrid_model m) {
     CGRID_CALL(cgrid_calloc(np, sizeof(int64_t), &a->cell));
     CGRID_CALL(cgrid_calloc(np * a->g->dim, sizeof(double), &a->xi));
     CGRID_CALL(cgrid_locate_points(a->g, np, a->geom->x0, a->cell, a->xi, &a->report));
-    CGRID_CHECK(a->report.inside + a->report.on_face > 0, CGRID_ERR_NO_POINTS,
-                "geometry '%s' has no point inside control grid '%s' (%zu points, all outside)",
-                a->geom->name, a->g->name, np);
+    if (a->report.inside + a->report.on_face == 0 && a->optional) a->moves = 0;
+    else
+      CGRID_CHECK(a->report.inside + a->report.on_face > 0, CGRID_ERR_NO_POINTS,
+                  "geometry '%s' has no point inside control grid '%s' (%zu points, all outside)",
+                  a->geom->name, a->g->name, np);
+  }
+  for (int k = 0; k < m->ngeoms; k++) { /* optional pairs: each geometry in some grid */
+    int in_some = 0, optional = 0;
+    for (int i = 0; i < m->nassoc; i++)
+      if (m->assoc[i].geom == m->geoms[k]) {
+        optional |= m->assoc[i].optional;
+        in_some |= m->assoc[i].report.inside + m->assoc[i].report.on_face > 0;
+      }
+    CGRID_CHECK(in_some || !optional, CGRID_ERR_NO_POINTS,
+                "geometry '%s' has no point inside any control grid", m->geoms[k]->name);
   }
   apply_fixed_points(m);
   m->prepared = 1;

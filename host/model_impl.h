@@ -58,6 +58,7 @@ typedef struct {
   cgrid_grid g;
   cgrid_geometry geom;
   int moves;
+  int optional;  /* dropped (moves = 0) when no point lies inside */
   int64_t *cell;
   double *xi;
   cgrid_location_report report;

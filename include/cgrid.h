@@ -312,6 +312,11 @@ cgrid_status cgrid_geometry_normals(cgrid_geometry g, const double **nrm);
  *  points and reports) but not moved by this grid (paper Fig. 6a). */
 cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g,
                                    cgrid_geometry geom, int moves);
+/** Associate if any point of geom lies in g (checked at build); a
+ *  geometry that ends up in no grid at all is an error. For defaults that
+ *  pair every geometry with every grid. */
+cgrid_status cgrid_model_associate_if_inside(cgrid_model m, cgrid_grid g,
+                                             cgrid_geometry geom);
 /** Internal boundary conditions: the given points of geom (indices) are
  *  held; every corner of every cell holding one becomes Dirichlet zero in
  *  every associated grid, so they move by exactly zero. */
