@@ -639,18 +639,6 @@ cgrid_status cgrid_case_destroy(cgrid_case *cp) {
 cgrid_model cgrid_case_model(cgrid_case c) { return c ? c->model : NULL; }
 cgrid_context cgrid_case_context(cgrid_case c) { return c ? c->ctx : NULL; }
 
-static int mkdirs(const char *dir) {
-  char buf[4096];
-  snprintf(buf, sizeof buf, "%s", dir);
-  for (char *p = buf + 1; *p; p++)
-    if (*p == '/') {
-      *p = '\0';
-      mkdir(buf, 0755);
-      *p = '/';
-    }
-  return (mkdir(buf, 0755) == 0 || errno == EEXIST) ? 0 : -1;
-}
-
 /* Refuse to replace an input file. */
 static cgrid_status not_an_input(cgrid_case c, const char *out) {
   char ro[PATH_MAX], ri[PATH_MAX];
@@ -671,8 +659,7 @@ static cgrid_status not_an_input(cgrid_case c, const char *out) {
 cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
                                       void (*written)(const char *path, void *user), void *user) {
   CGRID_CHECK(c && dir, CGRID_ERR_INVALID_ARG, "case or folder is NULL");
-  CGRID_CHECK(mkdirs(dir) == 0, CGRID_ERR_IO, "cannot create output folder '%s': %s", dir,
-              strerror(errno));
+  CGRID_CALL(cgrid_make_folder(dir));
   char path[4400];
   for (int i = 0; i < c->ngeoms; i++) {
     case_geom *g = &c->geoms[i];

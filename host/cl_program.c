@@ -63,14 +63,10 @@ static int cache_dir(char *buf, size_t n) {
   if (x && *x) snprintf(buf, n, "%s/cgrid", x);
   else if (home && *home) snprintf(buf, n, "%s/.cache/cgrid", home);
   else return 0;
-  /* mkdir -p */
-  for (char *p = buf + 1; *p; p++)
-    if (*p == '/') {
-      *p = '\0';
-      mkdir(buf, 0755);
-      *p = '/';
-    }
-  return mkdir(buf, 0755) == 0 || errno == EEXIST;
+  if (cgrid_make_folder(buf) == CGRID_SUCCESS) return 1;
+  cgrid_debug("kernel cache disabled: %s", cgrid_last_error());
+  cgrid_error_clear();
+  return 0;
 }
 
 static uint64_t cache_key(const struct cgrid_cl_state *cl, const char *name, const char *src) {

@@ -49,3 +49,19 @@ cgrid_status cgrid_atomic_close(cgrid_atomic_file *af, int ok) {
   }
   return CGRID_SUCCESS;
 }
+
+cgrid_status cgrid_make_folder(const char *dir) {
+  CGRID_CHECK(dir && *dir && strlen(dir) < 4096, CGRID_ERR_INVALID_ARG,
+              "folder name is empty or too long");
+  char buf[4096];
+  snprintf(buf, sizeof buf, "%s", dir);
+  for (char *p = buf + 1; *p; p++)
+    if (*p == '/') {
+      *p = '\0';
+      mkdir(buf, 0755);
+      *p = '/';
+    }
+  CGRID_CHECK(mkdir(buf, 0755) == 0 || errno == EEXIST, CGRID_ERR_IO,
+              "cannot create folder '%s': %s", dir, strerror(errno));
+  return CGRID_SUCCESS;
+}

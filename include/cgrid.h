@@ -475,6 +475,9 @@ cgrid_status cgrid_write_vtk_geometry(cgrid_geometry g, int deformed,
  *  field of the last deform (vector "perturbation", scalar "magnitude"). */
 cgrid_status cgrid_write_vtk_grid(cgrid_grid g, const char *path);
 
+/** mkdir -p: create a folder and its parents (existing ones are fine). */
+cgrid_status cgrid_make_folder(const char *path);
+
 /** Airfoil generator: NACA 4-digit (e.g. "0012"), closed trailing edge,
  *  npts points (odd), trailing edge -> upper -> leading edge -> lower ->
  *  trailing edge, cosine spacing, chord 1. out: 2*npts. */

@@ -15,18 +15,6 @@ static double now(void) {
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
-static int mkdirs(const char *dir) {
-  char buf[4096];
-  snprintf(buf, sizeof buf, "%s", dir);
-  for (char *p = buf + 1; *p; p++)
-    if (*p == '/') {
-      *p = '\0';
-      mkdir(buf, 0755);
-      *p = '/';
-    }
-  return (mkdir(buf, 0755) == 0 || errno == EEXIST) ? 0 : -1;
-}
-
 #define TRY(what, call)                                   \
   do {                                                    \
     cgrid_status st_ = (call);                            \
@@ -89,11 +77,7 @@ static int demo_naca0012(const char *device, const char *out) {
   }
   cgrid_location_report rep;
   TRY("report", cgrid_model_location_report(m, g, geom, &rep));
-  if (mkdirs(out) != 0) {
-    fprintf(stderr, "cgrid demo: cannot create output folder '%s': %s\n", out, strerror(errno));
-    rc = CLI_USAGE;
-    goto done;
-  }
+  TRY("output folder", cgrid_make_folder(out));
   char p_orig[4096], p_def[4096], p_grid[4096], p_png[4096];
   snprintf(p_orig, sizeof p_orig, "%s/airfoil_original.vtk", out);
   snprintf(p_def, sizeof p_def, "%s/airfoil_deformed.vtk", out);
