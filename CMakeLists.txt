@@ -26,6 +26,8 @@ find_path(CGNS_INCLUDE_DIR cgnslib.h REQUIRED)
 find_library(CGNS_LIB cgns REQUIRED)
 find_path(YAML_INCLUDE_DIR yaml.h REQUIRED)
 find_library(YAML_LIB yaml REQUIRED)
+find_path(INIH_INCLUDE_DIR ini.h REQUIRED)
+find_library(INIH_LIB inih REQUIRED)
 
 set(warn -Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
 if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
@@ -63,7 +65,7 @@ target_include_directories(cgrid_obj PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/host>)
 target_compile_options(cgrid_obj PRIVATE ${warn})
 target_link_libraries(cgrid_obj PUBLIC OpenCL::OpenCL)
-target_include_directories(cgrid_obj PRIVATE ${CGNS_INCLUDE_DIR} ${YAML_INCLUDE_DIR})
+target_include_directories(cgrid_obj PRIVATE ${CGNS_INCLUDE_DIR} ${YAML_INCLUDE_DIR} ${INIH_INCLUDE_DIR})
 set_target_properties(cgrid_obj PROPERTIES C_VISIBILITY_PRESET default)
 
 add_library(cgrid SHARED $<TARGET_OBJECTS:cgrid_obj>)
@@ -74,7 +76,7 @@ foreach(t cgrid cgrid_static)
   target_include_directories(${t} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${t} PUBLIC OpenCL::OpenCL ${MATH_LIB})
-  target_link_libraries(${t} PRIVATE ${CGNS_LIB} ${YAML_LIB})
+  target_link_libraries(${t} PRIVATE ${CGNS_LIB} ${YAML_LIB} ${INIH_LIB})
 endforeach()
 
 # Command-line tool (front end: public API only, plus cairo for pictures).

@@ -194,4 +194,6 @@ const cgrid_backend cgrid_backend_opencl = {
     .field_t = cgrid_cl_field_t,
     .interp = cgrid_cl_interp,
     .interp_t = cgrid_cl_interp_t,
+    .ffd_apply = cgrid_cl_ffd_apply,
+    .ffd_apply_t = cgrid_cl_ffd_apply_t,
 };

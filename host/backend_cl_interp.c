@@ -43,16 +43,21 @@ typedef struct {
   const void *ptr;
 } karg;
 
-static cgrid_status launch(cgrid_context ctx, const char *name, size_t global, const karg *args,
-                           int nargs) {
+static cgrid_status launch_in(cgrid_context ctx, const char *prog, const char *name, size_t global,
+                              const karg *args, int nargs) {
   cl_kernel k;
-  CGRID_CALL(cgrid_cl_shared_kernel(ctx, "interp", name, &k));
+  CGRID_CALL(cgrid_cl_shared_kernel(ctx, prog, name, &k));
   for (int i = 0; i < nargs; i++)
     CGRID_CL_CHECK(clSetKernelArg(k, i, args[i].size, args[i].ptr), "clSetKernelArg", name);
   if (!global) return CGRID_SUCCESS;
   CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 1, NULL, &global, NULL, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel", name);
   return CGRID_SUCCESS;
+}
+
+static cgrid_status launch(cgrid_context ctx, const char *name, size_t global, const karg *args,
+                           int nargs) {
+  return launch_in(ctx, "interp", name, global, args, nargs);
 }
 
 #define MEM(b) {sizeof(cl_mem), &(b)->p}
@@ -92,3 +97,23 @@ cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const 
   return launch(ctx, "interp_t", ip->nnodes, a, 7);
 }
 
+
+cgrid_status cgrid_cl_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *P,
+                                const cgrid_buf *x_in, cgrid_buf *x_out) {
+  cl_uint np = (cl_uint)fp->npts;
+  cl_int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], basis = fp->basis, deg = fp->degree;
+  karg a[] = {{sizeof np, &np}, {sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},
+              {sizeof basis, &basis}, {sizeof deg, &deg}, MEM(&fp->u), MEM(&fp->in), MEM(P),
+              MEM(x_in), MEM(x_out)};
+  return launch_in(ctx, "ffd", "ffd_apply", fp->npts, a, 11);
+}
+
+cgrid_status cgrid_cl_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
+                                  const cgrid_buf *s, cgrid_buf *G) {
+  cl_uint np = (cl_uint)fp->npts;
+  cl_int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], basis = fp->basis, deg = fp->degree;
+  karg a[] = {{sizeof np, &np}, {sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},
+              {sizeof basis, &basis}, {sizeof deg, &deg}, MEM(&fp->u), MEM(&fp->in), MEM(s),
+              MEM(G)};
+  return launch_in(ctx, "ffd", "ffd_apply_t", (size_t)n0 * n1 * n2, a, 10);
+}

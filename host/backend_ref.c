@@ -236,6 +236,64 @@ static cgrid_status ref_interp_t(cgrid_context ctx, const cgrid_interp *ip, cons
   return CGRID_SUCCESS;
 }
 
+
+/* ---- free-form deformation --------------------------------------------- */
+#define REF_FFD_MAX 64
+static void ffd_bases(const cgrid_ffd_points *fp, const double *u, double (*b)[REF_FFD_MAX]) {
+  for (int a = 0; a < 3; a++)
+    cgrid_ffd_basis1d(fp->basis, fp->n[a], fp->degree < fp->n[a] ? fp->degree : fp->n[a] - 1,
+                      u[a], b[a]);
+}
+
+static cgrid_status ref_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp,
+                                  const cgrid_buf *P, const cgrid_buf *x_in, cgrid_buf *x_out) {
+  const double *u = fp->u.p, *pp = P->p, *xi = x_in->p;
+  const int32_t *in = fp->in.p;
+  double *xo = x_out->p;
+  const int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2];
+  for (size_t p = 0; p < fp->npts; p++) {
+    double acc[3] = {0.0, 0.0, 0.0};
+    if (in[p]) {
+      double b[3][REF_FFD_MAX];
+      ffd_bases(fp, u + 3 * p, b);
+      for (int i = 0; i < n0; i++)
+        for (int j = 0; j < n1; j++) {
+          double wij = b[0][i] * b[1][j];
+          for (int k = 0; k < n2; k++) {
+            double w = wij * b[2][k];
+            const double *q = pp + 3 * (size_t)((i * n1 + j) * n2 + k);
+            acc[0] += w * q[0];
+            acc[1] += w * q[1];
+            acc[2] += w * q[2];
+          }
+        }
+    }
+    for (int c = 0; c < 3; c++) xo[3 * p + c] = xi[3 * p + c] + acc[c];
+  }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status ref_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
+                                    const cgrid_buf *s, cgrid_buf *G) {
+  const double *u = fp->u.p, *ss = s->p;
+  const int32_t *in = fp->in.p;
+  double *g = G->p;
+  const int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], ncp = n0 * n1 * n2;
+  for (int cp = 0; cp < ncp; cp++) { /* the order the kernel uses: per point, ascending */
+    int i = cp / (n1 * n2), j = (cp / n2) % n1, k = cp % n2;
+    double acc[3] = {0.0, 0.0, 0.0};
+    for (size_t p = 0; p < fp->npts; p++) {
+      if (!in[p]) continue;
+      double b[3][REF_FFD_MAX];
+      ffd_bases(fp, u + 3 * p, b);
+      double w = b[0][i] * b[1][j] * b[2][k];
+      for (int c = 0; c < 3; c++) acc[c] += w * ss[3 * p + c];
+    }
+    for (int c = 0; c < 3; c++) g[3 * cp + c] = acc[c];
+  }
+  return CGRID_SUCCESS;
+}
+
 const cgrid_backend cgrid_backend_ref = {
     .name = "ref",
     .smoother_setup = ref_setup,
@@ -252,4 +310,6 @@ const cgrid_backend cgrid_backend_ref = {
     .field_t = ref_field_t,
     .interp = ref_interp,
     .interp_t = ref_interp_t,
+    .ffd_apply = ref_ffd_apply,
+    .ffd_apply_t = ref_ffd_apply_t,
 };

@@ -385,6 +385,70 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
   return CGRID_SUCCESS;
 }
 
+static cgrid_status find_geom(cgrid_case c, const cy_node *n, case_geom **out);
+
+/* ffd: a PyGeM .prm or the box given here; moves the listed geometries
+ * (default: every 3-D geometry). */
+static cgrid_status load_ffd(cgrid_case c, const cy_node *n) {
+  static const char *const keys[] = {"name", "prm", "control_points", "origin", "length",
+                                     "rotation", "basis", "degree", "geometries", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f;
+  cy_node v = cy_get(n, "name", &f);
+  const char *name;
+  if (!f) return cy_expect(n, "an FFD lattice with a 'name'");
+  CGRID_CALL(cy_string(&v, &name));
+  cgrid_ffd ffd;
+  cy_node prm = cy_get(n, "prm", &f);
+  if (f) {
+    const char *file;
+    char path[4300];
+    CGRID_CALL(cy_string(&prm, &file));
+    resolve(c, file, path, sizeof path);
+    CTX(&prm, cgrid_ffd_read_prm(c->model, name, path, &ffd, NULL, 0));
+  } else {
+    long cp[3];
+    double o[3], L[3], rot[3] = {0, 0, 0};
+    cy_node a = cy_get(n, "control_points", &f);
+    if (!f) return cy_expect(n, "'prm' or 'control_points', 'origin' and 'length'");
+    CGRID_CALL(cy_ints(&a, cp, 3, 3, 2, NULL));
+    a = cy_get(n, "origin", &f);
+    if (!f) return cy_expect(n, "an 'origin'");
+    CGRID_CALL(cy_doubles(&a, o, 3, 3, NULL));
+    a = cy_get(n, "length", &f);
+    if (!f) return cy_expect(n, "a 'length'");
+    CGRID_CALL(cy_doubles(&a, L, 3, 3, NULL));
+    a = cy_get(n, "rotation", &f);
+    if (f) CGRID_CALL(cy_doubles(&a, rot, 3, 3, NULL));
+    int ncp[3] = {(int)cp[0], (int)cp[1], (int)cp[2]};
+    CTX(n, cgrid_ffd_create(c->model, name, ncp, o, L, rot, &ffd));
+  }
+  v = cy_get(n, "basis", &f);
+  if (f) {
+    static const char *const bases[] = {"bernstein", "bspline", NULL};
+    int b;
+    long deg = 2;
+    CGRID_CALL(cy_enum(&v, bases, &b));
+    cy_node dn = cy_get(n, "degree", &f);
+    if (f) CGRID_CALL(cy_int(&dn, 1, &deg));
+    CTX(&v, cgrid_ffd_set_basis(ffd, (cgrid_ffd_basis)b, (int)deg));
+  }
+  cy_node gl = cy_get(n, "geometries", &f);
+  for (int k = 0; k < c->ngeoms; k++) {
+    cgrid_geometry_info in;
+    cgrid_geometry_get_info(c->geoms[k].geom, &in);
+    int use = !f && in.dim == 3;
+    for (size_t i = 0; f && i < cy_len(&gl); i++) {
+      cy_node it = cy_at(&gl, i);
+      case_geom *cg;
+      CGRID_CALL(find_geom(c, &it, &cg));
+      use |= cg == &c->geoms[k];
+    }
+    if (use) CTX(n, cgrid_model_associate_ffd(c->model, ffd, c->geoms[k].geom));
+  }
+  return CGRID_SUCCESS;
+}
+
 static cgrid_status find_geom(cgrid_case c, const cy_node *n, case_geom **out) {
   const char *name;
   CGRID_CALL(cy_string(n, &name));
@@ -526,7 +590,7 @@ static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
 static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
   cy_node root = cy_root(d);
   static const char *const keys[] = {"device", "precision", "solver", "geometries", "control_grids",
-                                     "associations", "fixed_points", "outputs", NULL};
+                                     "ffd", "associations", "fixed_points", "outputs", NULL};
   CGRID_CALL(cy_keys(&root, keys));
   int f;
   cy_node v = cy_get(&root, "precision", &f);
@@ -552,12 +616,20 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
     c->ngeoms++;
     CGRID_CALL(load_geometry(c, &it, &c->geoms[i]));
   }
-  cy_node grids = cy_get(&root, "control_grids", &f);
-  if (!f || !cy_is_seq(&grids) || cy_len(&grids) == 0)
-    return cy_expect(&grids, "a list of control grids");
+  int fg, fd;
+  cy_node grids = cy_get(&root, "control_grids", &fg), ffds = cy_get(&root, "ffd", &fd);
+  if ((!fg && !fd) || (fg && !cy_is_seq(&grids)))
+    return cy_expect(fg ? &grids : &root, "a list of control grids (or 'ffd' lattices)");
   for (size_t i = 0; i < cy_len(&grids); i++) {
     cy_node it = cy_at(&grids, i);
     CGRID_CALL(load_grid(c, &it));
+  }
+  if (fd) {
+    if (!cy_is_seq(&ffds)) return cy_expect(&ffds, "a list of FFD lattices");
+    for (size_t i = 0; i < cy_len(&ffds); i++) {
+      cy_node it = cy_at(&ffds, i);
+      CGRID_CALL(load_ffd(c, &it));
+    }
   }
   cy_node as = cy_get(&root, "associations", &f);
   if (f) {
@@ -567,7 +639,7 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
       CGRID_CALL(load_assoc(c, &it));
     }
   } else { /* default: every geometry in every grid of its dimension */
-    for (size_t i = 0; i < cy_len(&grids); i++) {
+    for (size_t i = 0; fg && i < cy_len(&grids); i++) {
       cy_node it = cy_at(&grids, i), nm = cy_get(&it, "name", NULL);
       cgrid_grid g;
       cgrid_model_find_grid(c->model, cy_scalar(&nm), &g);

@@ -67,6 +67,19 @@ typedef struct {
   cgrid_buf tw;             /* double corner weights */
 } cgrid_interp;
 
+/* Free-form deformation of located points: local box coordinates u and an
+ * inside flag per point; P holds physical control-point displacements. */
+typedef struct {
+  int n[3], basis, degree; /* basis: 0 Bernstein, 1 clamped B-spline */
+  size_t npts;
+  cgrid_buf u;             /* double, 3 per point */
+  cgrid_buf in;            /* int32 per point: 1 inside the box */
+} cgrid_ffd_points;
+
+/* The 1-D basis of n control points at t in [0,1] (OpenCL twin in
+ * kernels/ffd.cl). */
+void cgrid_ffd_basis1d(int basis, int n, int degree, double t, double *b);
+
 typedef struct cgrid_backend {
   const char *name;
   /* Smoother: device copies of weights and mask (already on s). */
@@ -100,6 +113,12 @@ typedef struct cgrid_backend {
   /* g = W^T u, by node, summing in ascending point order */
   cgrid_status (*interp_t)(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
                            cgrid_buf *g);
+  /* x_out = x_in + sum_ijk B_ijk(u) P_ijk at inside points (x_out may be x_in) */
+  cgrid_status (*ffd_apply)(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *P,
+                            const cgrid_buf *x_in, cgrid_buf *x_out);
+  /* G[cp*3+c] = sum over inside points, ascending, of B_cp(u_p) s[p*3+c] */
+  cgrid_status (*ffd_apply_t)(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *s,
+                              cgrid_buf *G);
 } cgrid_backend;
 
 extern const cgrid_backend cgrid_backend_ref;

@@ -77,6 +77,11 @@ cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cg
 cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
                                cgrid_buf *g);
 
+cgrid_status cgrid_cl_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *P,
+                                const cgrid_buf *x_in, cgrid_buf *x_out);
+cgrid_status cgrid_cl_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
+                                  const cgrid_buf *s, cgrid_buf *G);
+
 /* Embedded kernel sources (generated at build time). */
 const char *cgrid_embedded_kernel(const char *name);
 

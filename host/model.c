@@ -57,6 +57,7 @@ cgrid_status cgrid_model_destroy(cgrid_model *mp) {
     free_interp(m->ctx, &m->assoc[i].ip);
   }
   for (int i = 0; i < m->ngrids; i++) free_grid(m->ctx, m->grids[i]);
+  cgrid_ffd_free_all(m);
   for (int i = 0; i < m->ngeoms; i++) {
     struct cgrid_geometry_s *g = m->geoms[i];
     b->buf_free(m->ctx, &g->dx0);
@@ -266,6 +267,14 @@ static cgrid_status name_dvs(cgrid_model m) {
   free(m->dv_names);
   m->dv_names = NULL;
   CGRID_CALL(cgrid_calloc(m->ndv ? m->ndv : 1, sizeof *m->dv_names, &m->dv_names));
+  for (int i = 0; i < m->nffd; i++) {
+    struct cgrid_ffd_s *f = m->ffds[i];
+    size_t ncp = cgrid_ffd_ncp(f);
+    for (int c = 0; c < 3; c++)
+      for (size_t q = 0; q < ncp; q++)
+        snprintf(m->dv_names[f->dv0 + c * ncp + q], sizeof m->dv_names[0], "%s.%zu.%zu.%zu.%c",
+                 f->name, q / (f->n[1] * f->n[2]), (q / f->n[2]) % f->n[1], q % f->n[2], "xyz"[c]);
+  }
   for (int i = 0; i < m->ngrids; i++) {
     struct cgrid_grid_s *g = m->grids[i];
     for (int p = 0; p < g->ndp; p++) {
@@ -305,7 +314,8 @@ static void apply_fixed_points(cgrid_model m) {
 cgrid_status cgrid_model_prepare(cgrid_model m) {
   CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
   if (m->prepared) return CGRID_SUCCESS;
-  CGRID_CHECK(m->ngrids > 0, CGRID_ERR_INVALID_ARG, "model has no control grid");
+  CGRID_CHECK(m->ngrids + m->nffd > 0, CGRID_ERR_INVALID_ARG,
+              "model has no control grid and no FFD lattice");
   m->ndv = 0;
   for (int i = 0; i < m->ngrids; i++) {
     struct cgrid_grid_s *g = m->grids[i];
@@ -316,6 +326,7 @@ cgrid_status cgrid_model_prepare(cgrid_model m) {
     free(g->dirichlet);
     CGRID_CALL(cgrid_calloc(g->nnodes, 1, &g->dirichlet));
   }
+  CGRID_CALL(cgrid_ffd_prepare(m));
   CGRID_CALL(name_dvs(m));
   for (int i = 0; i < m->nassoc; i++) {
     cgrid_assoc *a = &m->assoc[i];
@@ -366,6 +377,7 @@ cgrid_status cgrid_model_build(cgrid_model m) {
     if (m->progress) m->progress(m->grids[i]->name, 1.0, m->progress_user);
   }
   for (int i = 0; i < m->nassoc; i++) CGRID_CALL(setup_interp(m, &m->assoc[i]));
+  CGRID_CALL(cgrid_ffd_build(m));
   for (int i = 0; i < m->ngeoms; i++) {
     struct cgrid_geometry_s *g = m->geoms[i];
     size_t bytes = g->npts * g->dim * sizeof(double);
@@ -453,7 +465,7 @@ static cgrid_status grid_fields(cgrid_model m, const double *D) {
     }
     CGRID_CALL(b->field(m->ctx, g->nnodes, g->ndp, g->dim, &g->dtable, &g->dv, &g->dfield));
   }
-  return CGRID_SUCCESS;
+  return cgrid_ffd_fields(m, D);
 }
 
 /* out_buf = base + sum over moving associations of geom of W field;
@@ -468,6 +480,9 @@ static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, con
     CGRID_CALL(b->interp(m->ctx, &a->ip, &a->g->dfield, in, out));
     in = out;
   }
+  int applied = in == out;
+  CGRID_CALL(cgrid_ffd_accumulate(m, geom, base, out, &applied));
+  if (applied) in = out;
   if (in == base) { /* moved by no grid */
     double *tmp;
     CGRID_CALL(cgrid_calloc(base->bytes, 1, &tmp));
@@ -557,6 +572,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
       if (!st) st = b->buf_read(m->ctx, &a->g->dgcol, gcol);
       for (int p = 0; p < a->g->ndp && !st; p++) out[a->g->dv0 + p] += gcol[p];
     }
+    if (!st) st = cgrid_ffd_vjp(m, geom, out);
   }
   free(gcol);
   return st;

@@ -65,7 +65,29 @@ typedef struct {
   cgrid_interp ip;
 } cgrid_assoc;
 
+struct cgrid_ffd_s {
+  struct cgrid_model_s *model;
+  char name[CGRID_NAME_MAX];
+  int n[3], basis, degree;
+  double origin[3], length[3], R[9]; /* columns: the box's unit axes */
+  int dv0;
+  double *P;                         /* ncp*3 physical displacements */
+  cgrid_buf dP, dG;
+};
+
+typedef struct {
+  cgrid_ffd f;
+  cgrid_geometry geom;
+  double *u;
+  int32_t *in;
+  size_t ninside;
+  cgrid_ffd_points fp;
+} cgrid_ffd_assoc;
+
 struct cgrid_model_s {
+  int nffd, nffd_assoc;
+  cgrid_ffd *ffds;
+  cgrid_ffd_assoc *ffd_assoc;
   cgrid_context ctx;
   int ngrids, ngeoms, nassoc;
   cgrid_grid *grids;
@@ -100,6 +122,18 @@ const char *cgrid_face_name(int f);
 cgrid_status cgrid_locate_points(const struct cgrid_grid_s *g, size_t npts, const double *x,
                                  int64_t *cell, double *xi, cgrid_location_report *rep);
 void cgrid_cell_weights(int dim, const double *xi, double *w);
+/* ffd.c: hooks called by the model */
+size_t cgrid_ffd_ncp(const struct cgrid_ffd_s *f);
+cgrid_status cgrid_ffd_prepare(struct cgrid_model_s *m);
+cgrid_status cgrid_ffd_build(struct cgrid_model_s *m);
+void cgrid_ffd_free_all(struct cgrid_model_s *m);
+/* Upload physical displacements of every FFD for design vector D. */
+cgrid_status cgrid_ffd_fields(struct cgrid_model_s *m, const double *D);
+/* Apply every FFD associated with geom: in -> out; *applied counts them. */
+cgrid_status cgrid_ffd_accumulate(struct cgrid_model_s *m, struct cgrid_geometry_s *geom,
+                                  const cgrid_buf *in, cgrid_buf *out, int *applied);
+/* out[k] += (J_ffd^T s)_k for the seeds already in geom->du. */
+cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geom, double *out);
 /* geometry.c */
 cgrid_status cgrid_geometry_compute_normals(struct cgrid_geometry_s *g);
 

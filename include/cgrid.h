@@ -389,6 +389,39 @@ cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x,
 cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
                             const double *xi, double *x);
 
+/* ---- free-form deformation (DESIGN.md section 7), for comparison ------- */
+/* A trivariate lattice of n[0] x n[1] x n[2] control points in a box
+ * (origin = control point (0,0,0), edge lengths along the box's own axes,
+ * rotated by R = Rx Ry Rz about the origin, angles in degrees), as PyGeM
+ * defines it. Design variables: 3 per control point, the displacement in
+ * unit-box coordinates (mu, divided by the box length on that local axis),
+ * numbered component-major (all x, then y, then z), control points (i,j,k)
+ * with k fastest, named "<ffd>.<i>.<j>.<k>.<x|y|z>". Points outside the box
+ * (local coordinates outside [0,1]^3) do not move. Owned by the model. */
+typedef struct cgrid_ffd_s *cgrid_ffd;
+typedef enum {
+  CGRID_FFD_BERNSTEIN = 0, /* degree n-1 per axis (Sederberg-Parry, PyGeM) */
+  CGRID_FFD_BSPLINE = 1    /* uniform clamped B-spline of a chosen degree */
+} cgrid_ffd_basis;
+
+cgrid_status cgrid_ffd_create(cgrid_model m, const char *name, const int *n,
+                              const double *origin, const double *length,
+                              const double *rot_deg, cgrid_ffd *ffd);
+cgrid_status cgrid_ffd_set_basis(cgrid_ffd f, cgrid_ffd_basis basis, int degree);
+/** Read a PyGeM parameter file (.prm): the box, and the displacements into
+ *  mu (3*n0*n1*n2 values in the DV order above, may be NULL). */
+cgrid_status cgrid_ffd_read_prm(cgrid_model m, const char *name, const char *path,
+                                cgrid_ffd *ffd, double *mu, size_t nmu);
+cgrid_status cgrid_model_associate_ffd(cgrid_model m, cgrid_ffd f, cgrid_geometry geom);
+/** Global index of the FFD's first design variable (after build). */
+cgrid_status cgrid_ffd_first_dv(cgrid_ffd f, int *k0, int *count);
+/** Lattice folding: with design vector D, the Jacobian determinant of the
+ *  deformed map u -> x at the (n0+1)(n1+1)(n2+1) sample points of the box;
+ *  nneg = how many are <= 0 (folded), loc = where the first one is (local
+ *  coordinates), min_det the smallest relative to the undeformed box. */
+cgrid_status cgrid_ffd_folding(cgrid_ffd f, const double *D, size_t ndv, size_t *nneg,
+                               double *loc, double *min_det);
+
 /* ---- case files (YAML; docs/case-file.md) ------------------------------ */
 typedef struct cgrid_case_s *cgrid_case;
 /** Load a case: context (device: NULL uses the case's `device`, then

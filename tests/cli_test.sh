@@ -23,7 +23,7 @@ no_output() { # the folder must not exist or be empty
 
 expect 0 "help" "commands:" -- "$cgrid" help
 expect 2 "unknown command" "unknown command" -- "$cgrid" frobnicate
-for c in info demo check build deform; do expect 0 "$c --help" "usage: cgrid $c" -- "$cgrid" $c --help; done
+for c in info demo check build deform ffd; do expect 0 "$c --help" "usage: cgrid $c" -- "$cgrid" $c --help; done
 expect 0 "check example" "16 design variables" -- "$cgrid" check "$src/examples/naca0012.yaml"
 expect 0 "deform example" "wrote $work/ok/airfoil.dat" -- \
   "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$src/examples/naca0012.dv" -o "$work/ok"
@@ -99,6 +99,14 @@ printf '0.1\n0.1\n' > "$work/in/up.dv"
 expect 2 "input not overwritten" "is the input file of geometry 'rae'" -- \
   "$cgrid" deform "$work/in/case.yaml" --dv "$work/in/up.dv" -o "$work/in"
 cmp -s "$data/rae2822.dat" "$work/in/rae.dat" || { echo "FAIL: the input was changed"; fails=$((fails + 1)); }
+
+# PyGeM's parameter file through cgrid's FFD
+expect 0 "ffd on PyGeM data" "3932 of 7200 points moved" -- \
+  "$cgrid" ffd "$data/parameters_test_ffd_sphere.prm" "$data/meshpoints_sphere_orig.npy" -o "$work/mod.npy"
+[ -s "$work/mod.npy" ] || { echo "FAIL: ffd wrote no output"; fails=$((fails + 1)); }
+expect 2 "ffd missing prm" "cannot open PyGeM parameter file" -- \
+  "$cgrid" ffd "$work/none.prm" "$data/meshpoints_sphere_orig.npy" -o "$work/x.npy"
+[ -e "$work/x.npy" ] && { echo "FAIL: failed ffd wrote output"; fails=$((fails + 1)); }
 
 rm -rf "$work"
 [ "$fails" = 0 ] && echo "cli_test: all checks passed"

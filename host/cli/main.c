@@ -13,6 +13,7 @@ static void usage(FILE *f) {
           "  check CASE                         validate a case, locate points, report\n"
           "  build CASE                         build the sensitivity tables\n"
           "  deform CASE --dv FILE -o DIR       deform and write every geometry and grid\n"
+          "  ffd PRM POINTS -o OUT              apply a PyGeM FFD parameter file\n"
           "  info                               list OpenCL devices and the default\n"
           "  version                            print the version\n"
           "  help                               this text\n"
@@ -66,6 +67,7 @@ int main(int argc, char **argv) {
   if (!strcmp(cmd, "check")) return cli_check(sub_argc, sub_argv);
   if (!strcmp(cmd, "build")) return cli_build(sub_argc, sub_argv);
   if (!strcmp(cmd, "deform")) return cli_deform(sub_argc, sub_argv);
+  if (!strcmp(cmd, "ffd")) return cli_ffd(sub_argc, sub_argv);
   fprintf(stderr, "cgrid: unknown command '%s'\n", cmd);
   usage(stderr);
   return CLI_USAGE;
