@@ -156,12 +156,37 @@ static void test_bad_cases(void) {
   bad_case("nofile.yaml", NULL, CGRID_ERR_IO, "cannot open case file");
 }
 
+/* ffd: blocks beside control grids; the PyGeM test through a case file */
+static void test_ffd_case(void) {
+  char text[1024];
+  snprintf(text, sizeof text,
+           "geometries:\n  - {name: sphere, file: %s/meshpoints_sphere_orig.npy}\n"
+           "ffd:\n  - {name: box, prm: %s/parameters_test_ffd_sphere.prm}\n"
+           "  - name: lat\n    control_points: [4, 3, 3]\n    origin: [-70, -60, -50]\n"
+           "    length: [100, 100, 100]\n    basis: bspline\n    degree: 2\n",
+           CGRID_DATA_DIR, CGRID_DATA_DIR);
+  cgrid_case c;
+  T_OK(cgrid_case_load(file("ffd.yaml", text), NULL, &c));
+  cgrid_model m = cgrid_case_model(c);
+  T_OK(cgrid_model_build(m));
+  int ndv;
+  T_OK(cgrid_model_num_dvs(m, &ndv));
+  T_CHECK(ndv == 36 + 108, "FFD case: %d design variables, expected 144", ndv);
+  int k;
+  T_OK(cgrid_model_find_dv(m, "box.2.0.0.y", &k));
+  T_CHECK(k == 12 + 8, "box.2.0.0.y is DV %d, expected 20", k);
+  T_OK(cgrid_model_find_dv(m, "lat.3.2.2.z", &k));
+  T_CHECK(k == 36 + 2 * 36 + 35, "lat.3.2.2.z is DV %d, expected 143", k);
+  cgrid_case_destroy(&c);
+}
+
 int main(void) {
   snprintf(dir, sizeof dir, "/tmp/cgrid-case-XXXXXX");
   if (!mkdtemp(dir)) return 1;
   test_su2_roundtrip();
   test_rae2822();
   test_bad_cases();
+  test_ffd_case();
   char cmd[300];
   snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
   if (!t_failures && system(cmd) != 0) fprintf(stderr, "could not remove %s\n", dir);
