@@ -387,6 +387,49 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
 
 static cgrid_status find_geom(cgrid_case c, const cy_node *n, case_geom **out);
 
+/* design_variables: linked variables (link: design points with scales) and
+ * bounds (lower/upper) on any variable by name. */
+static cgrid_status load_dv(cgrid_case c, const cy_node *n) {
+  static const char *const keys[] = {"name", "link", "lower", "upper", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f, fl, fu;
+  cy_node v = cy_get(n, "name", &f);
+  const char *name;
+  if (!f) return cy_expect(n, "a design variable with a 'name'");
+  CGRID_CALL(cy_string(&v, &name));
+  cy_node link = cy_get(n, "link", &f);
+  if (f) {
+    size_t nl = cy_len(&link);
+    if (!cy_is_seq(&link) || nl == 0) return cy_expect(&link, "a list of design points");
+    const char **targets = calloc(nl, sizeof *targets);
+    double *scale = calloc(nl, sizeof *scale);
+    cgrid_status st = targets && scale ? CGRID_SUCCESS : CGRID_ERR_OUT_OF_MEMORY;
+    for (size_t i = 0; i < nl && !st; i++) {
+      cy_node it = cy_at(&link, i);
+      scale[i] = 1.0;
+      if (cy_is_scalar(&it)) st = cy_string(&it, &targets[i]);
+      else {
+        static const char *const lk[] = {"dv", "scale", NULL};
+        st = cy_keys(&it, lk);
+        cy_node t = cy_get(&it, "dv", &f), sc = cy_get(&it, "scale", &fu);
+        if (!st && !f) st = cy_expect(&it, "'dv: NAME' (and an optional 'scale')");
+        if (!st) st = cy_string(&t, &targets[i]);
+        if (!st && fu) st = cy_double(&sc, &scale[i]);
+      }
+    }
+    if (!st) st = cgrid_model_define_dv(c->model, name, (int)nl, targets, scale);
+    free(targets);
+    free(scale);
+    if (st) return cgrid_error_push(st, "%s:%d: %s", n->d->file, cy_line(n), n->path);
+  }
+  double lo = -INFINITY, hi = INFINITY;
+  cy_node l = cy_get(n, "lower", &fl), u = cy_get(n, "upper", &fu);
+  if (fl) CGRID_CALL(cy_double(&l, &lo));
+  if (fu) CGRID_CALL(cy_double(&u, &hi));
+  if (fl || fu) CTX(n, cgrid_model_set_dv_bounds(c->model, name, lo, hi));
+  return CGRID_SUCCESS;
+}
+
 /* ffd: a PyGeM .prm or the box given here; moves the listed geometries
  * (default: every 3-D geometry). */
 static cgrid_status load_ffd(cgrid_case c, const cy_node *n) {
@@ -590,7 +633,8 @@ static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
 static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
   cy_node root = cy_root(d);
   static const char *const keys[] = {"device", "precision", "solver", "geometries", "control_grids",
-                                     "ffd", "associations", "fixed_points", "outputs", NULL};
+                                     "ffd", "design_variables", "associations", "fixed_points",
+                                     "outputs", NULL};
   CGRID_CALL(cy_keys(&root, keys));
   int f;
   cy_node v = cy_get(&root, "precision", &f);
@@ -629,6 +673,14 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
     for (size_t i = 0; i < cy_len(&ffds); i++) {
       cy_node it = cy_at(&ffds, i);
       CGRID_CALL(load_ffd(c, &it));
+    }
+  }
+  cy_node dvs = cy_get(&root, "design_variables", &f);
+  if (f) {
+    if (!cy_is_seq(&dvs)) return cy_expect(&dvs, "a list of design variables");
+    for (size_t i = 0; i < cy_len(&dvs); i++) {
+      cy_node it = cy_at(&dvs, i);
+      CGRID_CALL(load_dv(c, &it));
     }
   }
   cy_node as = cy_get(&root, "associations", &f);

@@ -8,6 +8,8 @@
 
 #include "model_impl.h"
 
+cgrid_status cgrid_link_bounds(struct cgrid_model_s *m);
+
 cgrid_status cgrid_model_create(cgrid_context ctx, cgrid_model *out) {
   CGRID_CHECK(ctx && out, CGRID_ERR_INVALID_ARG, "context or output handle is NULL");
   struct cgrid_model_s *m;
@@ -58,6 +60,13 @@ cgrid_status cgrid_model_destroy(cgrid_model *mp) {
   }
   for (int i = 0; i < m->ngrids; i++) free_grid(m->ctx, m->grids[i]);
   cgrid_ffd_free_all(m);
+  cgrid_link_free(m);
+  for (int i = 0; i < m->ndef; i++) {
+    free(m->defs[i].targets);
+    free(m->defs[i].scale);
+  }
+  free(m->defs);
+  free(m->bounds);
   for (int i = 0; i < m->ngeoms; i++) {
     struct cgrid_geometry_s *g = m->geoms[i];
     b->buf_free(m->ctx, &g->dx0);
@@ -263,10 +272,8 @@ static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
   return CGRID_SUCCESS;
 }
 
-static cgrid_status name_dvs(cgrid_model m) {
-  free(m->dv_names);
-  m->dv_names = NULL;
-  CGRID_CALL(cgrid_calloc(m->ndv ? m->ndv : 1, sizeof *m->dv_names, &m->dv_names));
+/* FFD design-variable names (the grids' come from the linking). */
+static void name_ffd_dvs(cgrid_model m) {
   for (int i = 0; i < m->nffd; i++) {
     struct cgrid_ffd_s *f = m->ffds[i];
     size_t ncp = cgrid_ffd_ncp(f);
@@ -275,19 +282,6 @@ static cgrid_status name_dvs(cgrid_model m) {
         snprintf(m->dv_names[f->dv0 + c * ncp + q], sizeof m->dv_names[0], "%s.%zu.%zu.%zu.%c",
                  f->name, q / (f->n[1] * f->n[2]), (q / f->n[2]) % f->n[1], q % f->n[2], "xyz"[c]);
   }
-  for (int i = 0; i < m->ngrids; i++) {
-    struct cgrid_grid_s *g = m->grids[i];
-    for (int p = 0; p < g->ndp; p++) {
-      const cgrid_dpoint *d = &g->dp[p];
-      if (g->dim == 2)
-        snprintf(m->dv_names[g->dv0 + p], sizeof m->dv_names[0], "%s.%s.%d", g->name,
-                 cgrid_face_name(d->face), d->st[0]);
-      else
-        snprintf(m->dv_names[g->dv0 + p], sizeof m->dv_names[0], "%s.%s.%d.%d", g->name,
-                 cgrid_face_name(d->face), d->st[0], d->st[1]);
-    }
-  }
-  return CGRID_SUCCESS;
 }
 
 /* Internal boundary conditions: every corner of every cell holding a
@@ -316,18 +310,20 @@ cgrid_status cgrid_model_prepare(cgrid_model m) {
   if (m->prepared) return CGRID_SUCCESS;
   CGRID_CHECK(m->ngrids + m->nffd > 0, CGRID_ERR_INVALID_ARG,
               "model has no control grid and no FFD lattice");
-  m->ndv = 0;
+  m->ndp_total = 0;
   for (int i = 0; i < m->ngrids; i++) {
     struct cgrid_grid_s *g = m->grids[i];
     CGRID_CALL(cgrid_grid_check_cells(g));
     CGRID_CALL(cgrid_design_number(g));
-    g->dv0 = m->ndv;
-    m->ndv += g->ndp;
+    g->dv0 = m->ndp_total;
+    m->ndp_total += g->ndp;
     free(g->dirichlet);
     CGRID_CALL(cgrid_calloc(g->nnodes, 1, &g->dirichlet));
   }
+  CGRID_CALL(cgrid_link_prepare(m));
   CGRID_CALL(cgrid_ffd_prepare(m));
-  CGRID_CALL(name_dvs(m));
+  name_ffd_dvs(m);
+  CGRID_CALL(cgrid_link_bounds(m));
   for (int i = 0; i < m->nassoc; i++) {
     cgrid_assoc *a = &m->assoc[i];
     size_t np = a->geom->npts;
@@ -432,15 +428,18 @@ cgrid_status cgrid_model_dv_location(cgrid_model m, int k, cgrid_grid *g, double
   CGRID_CALL(check_prepared(m));
   CGRID_CHECK(g && s && k >= 0 && k < m->ndv, CGRID_ERR_INVALID_ARG,
               "design variable %d out of range 0..%d", k, m->ndv - 1);
-  for (int i = 0; i < m->ngrids; i++) {
+  for (int i = 0; i < m->ngrids; i++) { /* the first design point it drives */
     struct cgrid_grid_s *gr = m->grids[i];
-    if (k >= gr->dv0 && k < gr->dv0 + gr->ndp) {
-      *g = gr;
-      memcpy(s, gr->dp[k - gr->dv0].s, 3 * sizeof(double));
-      return CGRID_SUCCESS;
-    }
+    for (int p = 0; p < gr->ndp; p++)
+      for (size_t e = m->lptr[gr->dv0 + p]; e < m->lptr[gr->dv0 + p + 1]; e++)
+        if (m->lk[e] == k) {
+          *g = gr;
+          memcpy(s, gr->dp[p].s, 3 * sizeof(double));
+          return CGRID_SUCCESS;
+        }
   }
-  return CGRID_ERR(CGRID_ERR_STATE, "design variable %d belongs to no grid", k);
+  return CGRID_ERR(CGRID_ERR_NOT_FOUND, "design variable %d (%s) drives no control-grid point", k,
+                   m->dv_names[k]);
 }
 
 static cgrid_status check_dv(cgrid_model m, const double *D, size_t ndv) {
@@ -456,9 +455,10 @@ static cgrid_status check_dv(cgrid_model m, const double *D, size_t ndv) {
 /* Perturbation fields T_g v of every grid, on the device. */
 static cgrid_status grid_fields(cgrid_model m, const double *D) {
   const cgrid_backend *b = m->ctx->backend;
+  cgrid_link_values(m, D, m->vdp); /* design-point values v = L D */
   for (int i = 0; i < m->ngrids; i++) {
     struct cgrid_grid_s *g = m->grids[i];
-    if (g->ndp) CGRID_CALL(b->buf_write(m->ctx, &g->dv, D + g->dv0));
+    if (g->ndp) CGRID_CALL(b->buf_write(m->ctx, &g->dv, m->vdp + g->dv0));
     else {
       double z = 0;
       CGRID_CALL(b->buf_write(m->ctx, &g->dv, &z));
@@ -552,7 +552,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
   const cgrid_backend *b = m->ctx->backend;
   memset(out, 0, ndv * sizeof(double));
   double *gcol;
-  CGRID_CALL(cgrid_calloc(ndv ? ndv : 1, sizeof(double), &gcol));
+  CGRID_CALL(cgrid_calloc(m->ndp_total ? m->ndp_total : 1, sizeof(double), &gcol));
   cgrid_status st = CGRID_SUCCESS;
   for (int i = 0; i < ngeom && !st; i++) {
     struct cgrid_geometry_s *geom = geoms[i];
@@ -570,7 +570,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
       if (!st) st = b->field_t(m->ctx, a->g->nnodes, a->g->ndp, a->g->dim, &a->g->dtable,
                                &a->g->dgnode, &a->g->dgcol);
       if (!st) st = b->buf_read(m->ctx, &a->g->dgcol, gcol);
-      for (int p = 0; p < a->g->ndp && !st; p++) out[a->g->dv0 + p] += gcol[p];
+      if (!st) cgrid_link_transpose(m, a->g->dv0, a->g->ndp, gcol, out);
     }
     if (!st) st = cgrid_ffd_vjp(m, geom, out);
   }

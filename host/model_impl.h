@@ -33,7 +33,7 @@ struct cgrid_grid_s {
   int ndp;
   cgrid_dpoint *dp;
   int *face_dp[6];          /* per design face: station combo -> design point, -1 none */
-  int dv0;                  /* global index of the first design variable */
+  int dv0;                  /* model-wide index of its first design point */
   unsigned char *dirichlet; /* nnodes */
   size_t nfixed_nodes;      /* Dirichlet nodes from fixed points */
   double *table;            /* nnodes*ndp*dim */
@@ -84,7 +84,30 @@ typedef struct {
   cgrid_ffd_points fp;
 } cgrid_ffd_assoc;
 
+/* A user-defined design variable: drives design points (by their default
+ * names) with scale factors. */
+typedef struct {
+  char name[2 * CGRID_NAME_MAX];
+  int n;
+  char (*targets)[2 * CGRID_NAME_MAX];
+  double *scale;
+} cgrid_dvdef;
+
+typedef struct {
+  char name[2 * CGRID_NAME_MAX];
+  double lo, hi;
+} cgrid_bound;
+
 struct cgrid_model_s {
+  int ndef, nbound;
+  cgrid_dvdef *defs;
+  cgrid_bound *bounds;
+  int ndp_total;                             /* design points over all grids */
+  size_t *lptr;                              /* design point -> (dv, scale), CSR */
+  int *lk;
+  double *ls;
+  double *vdp;                               /* scratch: design-point values */
+  double *dv_lo, *dv_hi;                     /* bounds per design variable */
   int nffd, nffd_assoc;
   cgrid_ffd *ffds;
   cgrid_ffd_assoc *ffd_assoc;
@@ -134,6 +157,14 @@ cgrid_status cgrid_ffd_accumulate(struct cgrid_model_s *m, struct cgrid_geometry
                                   const cgrid_buf *in, cgrid_buf *out, int *applied);
 /* out[k] += (J_ffd^T s)_k for the seeds already in geom->du. */
 cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geom, double *out);
+/* link.c */
+cgrid_status cgrid_link_prepare(struct cgrid_model_s *m);
+void cgrid_link_free(struct cgrid_model_s *m);
+/* vdp = L D for every design point */
+void cgrid_link_values(const struct cgrid_model_s *m, const double *D, double *vdp);
+/* out += L^T g for the design points [dp0, dp0+n) */
+void cgrid_link_transpose(const struct cgrid_model_s *m, int dp0, int n, const double *g,
+                          double *out);
 /* geometry.c */
 cgrid_status cgrid_geometry_compute_normals(struct cgrid_geometry_s *g);
 

@@ -322,6 +322,19 @@ cgrid_status cgrid_model_associate_if_inside(cgrid_model m, cgrid_grid g,
  *  every associated grid, so they move by exactly zero. */
 cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom,
                                     size_t n, const int64_t *idx);
+/** Linking: a design variable `name` driving design points (given by their
+ *  default names, e.g. "box.jmin.3", from any grid) with scale factors
+ *  (NULL: all 1). Defined variables come first in the numbering; a design
+ *  point no defined variable drives keeps its own variable. Use it for
+ *  grouping (one DV around a whole perimeter), mirroring (scale -1),
+ *  face-to-face copies, and one design vector shared by several grids. */
+cgrid_status cgrid_model_define_dv(cgrid_model m, const char *name, int n,
+                                   const char *const *targets, const double *scales);
+/** Bounds of the design variable named `name` (checked at build). */
+cgrid_status cgrid_model_set_dv_bounds(cgrid_model m, const char *name, double lo, double hi);
+cgrid_status cgrid_model_dv_bounds(cgrid_model m, int k, double *lo, double *hi);
+/** CGRID_ERR_INVALID_ARG naming the first design value outside its bounds. */
+cgrid_status cgrid_model_check_bounds(cgrid_model m, const double *D, size_t ndv);
 /** Solver settings for the tables (default: Jacobi to rtol 1e-10). */
 cgrid_status cgrid_model_set_solve_opts(cgrid_model m,
                                         const cgrid_solve_opts *opts);

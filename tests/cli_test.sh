@@ -100,6 +100,28 @@ expect 2 "input not overwritten" "is the input file of geometry 'rae'" -- \
   "$cgrid" deform "$work/in/case.yaml" --dv "$work/in/up.dv" -o "$work/in"
 cmp -s "$data/rae2822.dat" "$work/in/rae.dat" || { echo "FAIL: the input was changed"; fails=$((fails + 1)); }
 
+# linked design variables and bounds
+cat > "$work/linked.yaml" <<'Y'
+geometries:
+  - {name: a, naca: "0012", points: 41}
+control_grids:
+  - name: box
+    dims: [11, 7]
+    box: {lo: [-0.25, -0.3], hi: [1.25, 0.3]}
+    faces: {jmax: {type: design, even: 3, direction: [0, 1]}}
+design_variables:
+  - {name: bump, link: [box.jmax.0, {dv: box.jmax.1, scale: 2}, box.jmax.2], lower: 0, upper: 0.05}
+Y
+expect 0 "linked check" "1 design variables" -- "$cgrid" check "$work/linked.yaml"
+printf 'bump 0.2
+' > "$work/high.dv"
+expect 2 "outside bounds" "bump = 0.2 is outside its bounds [0, 0.05]" -- \
+  "$cgrid" deform "$work/linked.yaml" --dv "$work/high.dv" -o "$work/o3"
+no_output "$work/o3" "outside bounds"
+printf 'bump 0.02
+' > "$work/ok.dv"
+expect 0 "linked deform" "wrote" -- "$cgrid" deform "$work/linked.yaml" --dv "$work/ok.dv" -o "$work/o4"
+
 # PyGeM's parameter file through cgrid's FFD
 expect 0 "ffd on PyGeM data" "3932 of 7200 points moved" -- \
   "$cgrid" ffd "$data/parameters_test_ffd_sphere.prm" "$data/meshpoints_sphere_orig.npy" -o "$work/mod.npy"

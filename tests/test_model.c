@@ -411,8 +411,111 @@ static void test_directions_and_ties(cgrid_context ctx) {
   cgrid_model_destroy(&m);
 }
 
+/* Linking: a linked variable equals the sum of the unlinked columns with
+ * its scale factors; one variable shared by two grids; bounds. */
+static void test_linking(cgrid_context ctx) {
+  cgrid_geometry geom, geom2;
+  cgrid_model plain = fx_airfoil(ctx, 4, NULL, &geom), linked = fx_airfoil(ctx, 4, NULL, &geom2);
+  const char *t[3] = {"box.jmin.1", "box.jmax.1", "box.jmax.2"};
+  double sc[3] = {1.0, -1.0, 0.5};
+  T_OK(cgrid_model_define_dv(linked, "camber", 3, t, sc));
+  T_OK(cgrid_model_set_dv_bounds(linked, "camber", -0.1, 0.1));
+  T_OK(cgrid_model_build(plain));
+  T_OK(cgrid_model_build(linked));
+  int n1, n2, k;
+  T_OK(cgrid_model_num_dvs(plain, &n1));
+  T_OK(cgrid_model_num_dvs(linked, &n2));
+  T_CHECK(n1 == 8 && n2 == 6, "linking: %d and %d design variables, expected 8 and 6", n1, n2);
+  T_OK(cgrid_model_find_dv(linked, "camber", &k));
+  T_CHECK(k == 0, "the linked variable is number %d, expected 0", k);
+  double Dp[8] = {0}, Dl[6] = {0};
+  Dp[1] = 0.03 * 1.0;  /* box.jmin.1 */
+  Dp[5] = 0.03 * -1.0; /* box.jmax.1 */
+  Dp[6] = 0.03 * 0.5;  /* box.jmax.2 */
+  Dl[0] = 0.03;
+  T_OK(cgrid_model_deform(plain, Dp, 8));
+  T_OK(cgrid_model_deform(linked, Dl, 6));
+  const double *a, *b;
+  T_OK(cgrid_geometry_coords(geom, 1, &a, NULL));
+  T_OK(cgrid_geometry_coords(geom2, 1, &b, NULL));
+  double d = 0;
+  for (int i = 0; i < 402; i++) d = fmax(d, fabs(a[i] - b[i]));
+  T_CHECK(d <= 1e-15, "linked DV vs scaled sum of unlinked columns: %.3e", d);
+  /* the VJP of the linked DV is the scaled sum of the unlinked VJPs */
+  double u[402], gp[8], gl[6];
+  for (int i = 0; i < 402; i++) u[i] = sin(0.1 * i);
+  const double *seeds[1] = {u};
+  T_OK(cgrid_model_vjp(plain, 1, &geom, seeds, gp, 8));
+  T_OK(cgrid_model_vjp(linked, 1, &geom2, seeds, gl, 6));
+  double want = gp[1] - gp[5] + 0.5 * gp[6];
+  T_CHECK(fabs(gl[0] - want) <= 1e-13 * fabs(want), "linked VJP %.17g vs %.17g", gl[0], want);
+  double lo, hi;
+  T_OK(cgrid_model_dv_bounds(linked, 0, &lo, &hi));
+  T_CHECK(lo == -0.1 && hi == 0.1, "bounds read back as [%g, %g]", lo, hi);
+  Dl[0] = 0.2;
+  T_FAILS(cgrid_model_check_bounds(linked, Dl, 6), CGRID_ERR_INVALID_ARG,
+          "camber = 0.2 is outside its bounds");
+  cgrid_model_destroy(&plain);
+  cgrid_model_destroy(&linked);
+
+  /* an unknown target */
+  cgrid_model bad = fx_airfoil(ctx, 4, NULL, NULL);
+  const char *nowhere[1] = {"box.kmax.9"};
+  T_OK(cgrid_model_define_dv(bad, "x", 1, nowhere, NULL));
+  T_FAILS(cgrid_model_build(bad), CGRID_ERR_NOT_FOUND, "'x' links to 'box.kmax.9'");
+  cgrid_model_destroy(&bad);
+
+  /* one design vector shared by two grids (a row of two "blades") */
+  cgrid_model m;
+  T_OK(cgrid_model_create(ctx, &m));
+  double af[2 * 41], af2[2 * 41];
+  T_OK(cgrid_naca4("0012", 41, af));
+  for (int i = 0; i < 41; i++) {
+    af2[2 * i] = af[2 * i] + 3.0;
+    af2[2 * i + 1] = af[2 * i + 1];
+  }
+  cgrid_geometry b1, b2;
+  T_OK(cgrid_geometry_create(m, "blade1", 2, 41, af, 82, &b1));
+  T_OK(cgrid_geometry_create(m, "blade2", 2, 41, af2, 82, &b2));
+  int n[2] = {11, 7};
+  double lo1[2] = {-0.25, -0.3}, hi1[2] = {1.25, 0.3}, lo2[2] = {2.75, -0.3}, hi2[2] = {4.25, 0.3},
+         up[3] = {0, 1, 0};
+  cgrid_grid g1, g2;
+  T_OK(cgrid_grid_create_box(m, "g1", 2, n, lo1, hi1, NULL, &g1));
+  T_OK(cgrid_grid_create_box(m, "g2", 2, n, lo2, hi2, NULL, &g2));
+  for (int q = 0; q < 2; q++) {
+    cgrid_grid g = q ? g2 : g1;
+    T_OK(cgrid_grid_set_face_even(g, CGRID_JMAX, 3));
+    T_OK(cgrid_grid_set_direction(g, CGRID_JMAX, CGRID_DIR_VECTOR, up, NULL));
+  }
+  T_OK(cgrid_model_associate(m, g1, b1, 1));
+  T_OK(cgrid_model_associate(m, g2, b2, 1));
+  for (int s = 0; s < 3; s++) {
+    char name[16], ta[32], tb[32];
+    snprintf(name, sizeof name, "row.%d", s);
+    snprintf(ta, sizeof ta, "g1.jmax.%d", s);
+    snprintf(tb, sizeof tb, "g2.jmax.%d", s);
+    const char *tt[2] = {ta, tb};
+    T_OK(cgrid_model_define_dv(m, name, 2, tt, NULL));
+  }
+  T_OK(cgrid_model_build(m));
+  T_OK(cgrid_model_num_dvs(m, &k));
+  T_CHECK(k == 3, "two blades share %d design variables, expected 3", k);
+  double D[3] = {0.01, 0.03, -0.02};
+  T_OK(cgrid_model_deform(m, D, 3));
+  const double *y1, *y2;
+  T_OK(cgrid_geometry_coords(b1, 1, &y1, NULL));
+  T_OK(cgrid_geometry_coords(b2, 1, &y2, NULL));
+  d = 0;
+  for (int i = 0; i < 41; i++)
+    d = fmax(d, fabs((y1[2 * i + 1] - af[2 * i + 1]) - (y2[2 * i + 1] - af2[2 * i + 1])));
+  T_CHECK(d <= 1e-12, "blades sharing a design vector deform differently (%.3e)", d);
+  cgrid_model_destroy(&m);
+}
+
 int main(void) {
   cgrid_context ctx = t_context();
+  test_linking(ctx);
   test_directions_and_ties(ctx);
   test_uniform_translation(ctx);
   test_linear_products(ctx);

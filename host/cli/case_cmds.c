@@ -212,6 +212,7 @@ int cli_deform(int argc, char **argv) {
   cgrid_model_num_dvs(m, &ndv);
   double *D = calloc(ndv ? ndv : 1, sizeof(double));
   cgrid_status st = D ? cgrid_model_read_dv(m, a.dv, D, ndv) : CGRID_ERR_OUT_OF_MEMORY;
+  if (!st) st = cgrid_model_check_bounds(m, D, ndv);
   double t0 = now();
   if (!st) st = cgrid_model_deform(m, D, ndv);
   double td = now() - t0;
