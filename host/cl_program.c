@@ -58,6 +58,36 @@ static cgrid_status kernel_source(const char *name, const char **src, int *owned
   return CGRID_SUCCESS;
 }
 
+/* Programs built from several files: shared code first (the host compiles
+ * the same files as C). */
+static const struct {
+  const char *program, *prefix;
+} prefixes[] = {{"ffd", "ffd_basis"}};
+
+static cgrid_status program_source(const char *name, const char **src, int *owned) {
+  const char *pre = NULL;
+  for (size_t i = 0; i < sizeof prefixes / sizeof prefixes[0]; i++)
+    if (!strcmp(prefixes[i].program, name)) pre = prefixes[i].prefix;
+  if (!pre) return kernel_source(name, src, owned);
+  const char *a, *b;
+  int oa, ob;
+  CGRID_CALL(kernel_source(pre, &a, &oa));
+  cgrid_status st = kernel_source(name, &b, &ob);
+  char *cat = NULL;
+  if (!st) st = cgrid_calloc(strlen(a) + strlen(b) + 2, 1, &cat);
+  if (!st) {
+    strcpy(cat, a);
+    strcat(cat, "\n");
+    strcat(cat, b);
+  }
+  if (oa) free((void *)a);
+  if (!st && ob) free((void *)b);
+  if (st) return st;
+  *src = cat;
+  *owned = 1;
+  return CGRID_SUCCESS;
+}
+
 static int cache_dir(char *buf, size_t n) {
   const char *x = getenv("XDG_CACHE_HOME"), *home = getenv("HOME");
   if (x && *x) snprintf(buf, n, "%s/cgrid", x);
@@ -205,7 +235,7 @@ cgrid_status cgrid_cl_program(cgrid_context ctx, const char *name, cl_program *o
   CGRID_CALL(cgrid_require_fp64(&cl->dev.info));
   const char *src;
   int owned;
-  CGRID_CALL(kernel_source(name, &src, &owned));
+  CGRID_CALL(program_source(name, &src, &owned));
   uint64_t key = cache_key(cl, name, src);
   char dir[4000], path[4100];
   int use_cache = ctx->kernel_cache && cache_dir(dir, sizeof dir);

@@ -9,40 +9,12 @@
 
 #include "model_impl.h"
 
-#define FFD_MAX_CP 64
+
+#define CGRID_FFD_FN static inline
+#include "../kernels/ffd_basis.cl"
 
 void cgrid_ffd_basis1d(int basis, int n, int p, double t, double *b) {
-  if (basis == CGRID_FFD_BERNSTEIN) { /* degree n-1, de Casteljau recurrence */
-    b[0] = 1.0;
-    for (int d = 1; d < n; d++) {
-      b[d] = t * b[d - 1];
-      for (int i = d - 1; i > 0; i--) b[i] = (1.0 - t) * b[i] + t * b[i - 1];
-      b[0] = (1.0 - t) * b[0];
-    }
-    return;
-  }
-  /* clamped uniform B-spline (The NURBS Book, A2.2) */
-  int m = n - p, span = p + (int)(t * m);
-  if (span > n - 1) span = n - 1;
-  if (span < p) span = p;
-  double N[FFD_MAX_CP], left[FFD_MAX_CP], right[FFD_MAX_CP];
-  N[0] = 1.0;
-  for (int j = 1; j <= p; j++) {
-    int a = span + 1 - j, c = span + j;
-    double ua = a <= p ? 0.0 : a >= n ? 1.0 : (double)(a - p) / m;
-    double uc = c <= p ? 0.0 : c >= n ? 1.0 : (double)(c - p) / m;
-    left[j] = t - ua;
-    right[j] = uc - t;
-    double saved = 0.0;
-    for (int r = 0; r < j; r++) {
-      double tmp = N[r] / (right[r + 1] + left[j - r]);
-      N[r] = saved + right[r + 1] * tmp;
-      saved = left[j - r] * tmp;
-    }
-    N[j] = saved;
-  }
-  for (int q = 0; q < n; q++) b[q] = 0.0;
-  for (int r = 0; r <= p; r++) b[span - p + r] = N[r];
+  cgrid_ffd_basis1d_impl(basis, n, p, t, b);
 }
 
 size_t cgrid_ffd_ncp(const struct cgrid_ffd_s *f) { return (size_t)f->n[0] * f->n[1] * f->n[2]; }
@@ -77,8 +49,8 @@ cgrid_status cgrid_ffd_create(cgrid_model m, const char *name, const int *n, con
     CGRID_CHECK(strcmp(m->ffds[i]->name, name) != 0, CGRID_ERR_DUPLICATE,
                 "an FFD lattice named '%s' already exists", name);
   for (int a = 0; a < 3; a++) {
-    CGRID_CHECK(n[a] >= 2 && n[a] <= FFD_MAX_CP, CGRID_ERR_INVALID_ARG,
-                "FFD '%s': %d control points on axis %d; need 2..%d", name, n[a], a, FFD_MAX_CP);
+    CGRID_CHECK(n[a] >= 2 && n[a] <= CGRID_FFD_MAX_CP, CGRID_ERR_INVALID_ARG,
+                "FFD '%s': %d control points on axis %d; need 2..%d", name, n[a], a, CGRID_FFD_MAX_CP);
     CGRID_CHECK(isfinite(origin[a]) && isfinite(length[a]) && length[a] > 0, CGRID_ERR_INVALID_ARG,
                 "FFD '%s': origin and box lengths must be finite, lengths > 0 (axis %d: %g)",
                 name, a, length[a]);
@@ -167,8 +139,8 @@ static int prm_handler(void *user, const char *section, const char *name, const 
   (void)section;
   if ((a = axis_of(name, "n control points ")) >= 0) {
     long v = strtol(value, &end, 10);
-    if (end == value || v < 2 || v > FFD_MAX_CP) {
-      snprintf(p->err, sizeof p->err, "'%s' must be an integer 2..%d, got '%s'", name, FFD_MAX_CP,
+    if (end == value || v < 2 || v > CGRID_FFD_MAX_CP) {
+      snprintf(p->err, sizeof p->err, "'%s' must be an integer 2..%d, got '%s'", name, CGRID_FFD_MAX_CP,
                value);
       return 0;
     }
@@ -384,7 +356,7 @@ cgrid_status cgrid_ffd_folding(cgrid_ffd f, const double *D, size_t ndv, size_t 
           double up[3] = {u[0], u[1], u[2]}, um[3] = {u[0], u[1], u[2]};
           up[a] = fmin(1, u[a] + h);
           um[a] = fmax(0, u[a] - h);
-          double xp[3] = {0, 0, 0}, xm[3] = {0, 0, 0}, b[3][FFD_MAX_CP];
+          double xp[3] = {0, 0, 0}, xm[3] = {0, 0, 0}, b[3][CGRID_FFD_MAX_CP];
           for (int side = 0; side < 2; side++) {
             double *uu = side ? um : up, *xx = side ? xm : xp;
             for (int c = 0; c < 3; c++)
