@@ -119,7 +119,7 @@ static cgrid_status set_grid_args(cl_kernel k, const struct cgrid_smoother_s *s,
   return CGRID_SUCCESS;
 }
 
-static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters) {
+static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
   cl_smoother *c = s->impl;
   cl_command_queue q = s->ctx->cl->queue;
   CGRID_CALL(set_grid_args(c->jacobi, s, "jacobi"));
@@ -127,16 +127,22 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters) {
   err |= clSetKernelArg(c->jacobi, 8, sizeof(cl_mem), &c->w);
   CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
   size_t global = s->nnodes;
-  for (int it = 0; it < iters; it++) {
-    err = clSetKernelArg(c->jacobi, 9, sizeof(cl_mem), &c->u);
-    err |= clSetKernelArg(c->jacobi, 10, sizeof(cl_mem), &c->v);
-    CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
-    CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->jacobi, 1, NULL, &global, NULL, 0, NULL, NULL),
-                   "clEnqueueNDRangeKernel", "jacobi");
-    cl_mem t = c->u;
-    c->u = c->v;
-    c->v = t;
-  }
+  int passes = omega == 0 ? 1 : 2;
+  for (int it = 0; it < iters; it++)
+    for (int pass = 0; pass < passes; pass++) {
+      cl_int color = omega == 0 ? -1 : pass;
+      cl_double om = omega == 0 ? 1.0 : omega;
+      err = clSetKernelArg(c->jacobi, 9, sizeof(cl_mem), &c->u);
+      err |= clSetKernelArg(c->jacobi, 10, sizeof(cl_mem), &c->v);
+      err |= clSetKernelArg(c->jacobi, 11, sizeof color, &color);
+      err |= clSetKernelArg(c->jacobi, 12, sizeof om, &om);
+      CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
+      CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->jacobi, 1, NULL, &global, NULL, 0, NULL, NULL),
+                     "clEnqueueNDRangeKernel", omega == 0 ? "jacobi" : "sor");
+      cl_mem t = c->u;
+      c->u = c->v;
+      c->v = t;
+    }
   CGRID_CL_CHECK(clFinish(q), "clFinish", "jacobi");
   return CGRID_SUCCESS;
 }

@@ -75,30 +75,44 @@ static void strides(const struct cgrid_smoother_s *s, size_t *sn, size_t *sr) {
   }
 }
 
-static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters) {
+/* One pass over the nodes from r->u into r->v: color -1 updates every
+ * node (Jacobi), 0/1 only nodes with (i+j+k)%2 == color, relaxed by omega. */
+static void ref_pass(struct cgrid_smoother_s *s, int color, double omega) {
   ref_smoother *r = s->impl;
   const int nd = 2 * s->dim, nrhs = s->nrhs;
   size_t sn, sr;
   strides(s, &sn, &sr);
-  for (int it = 0; it < iters; it++) {
-    const double *u = r->u;
-    double *v = r->v;
-    for (size_t node = 0; node < s->nnodes; node++) {
-      const long *nb = r->nb + node * nd;
-      const double *w = s->w + node * nd;
-      for (int q = 0; q < nrhs; q++) {
-        double acc;
-        if (s->mask[node]) {
-          acc = u[node * sn + q * sr];
-        } else {
-          acc = 0;
-          for (int d = 0; d < nd; d++) acc += w[d] * u[(size_t)nb[d] * sn + q * sr];
-        }
-        v[node * sn + q * sr] = acc;
+  const double *u = r->u;
+  double *v = r->v;
+  for (size_t node = 0; node < s->nnodes; node++) {
+    const long *nb = r->nb + node * nd;
+    const double *w = s->w + node * nd;
+    int par = (int)((node % s->n[0] + (node / s->n[0]) % s->n[1] +
+                     node / ((size_t)s->n[0] * s->n[1])) & 1);
+    int update = !s->mask[node] && (color < 0 || par == color);
+    for (int q = 0; q < nrhs; q++) {
+      double old = u[node * sn + q * sr], acc;
+      if (!update) {
+        acc = old;
+      } else {
+        acc = 0;
+        for (int d = 0; d < nd; d++) acc += w[d] * u[(size_t)nb[d] * sn + q * sr];
+        if (color >= 0) acc = old + omega * (acc - old);
       }
+      v[node * sn + q * sr] = acc;
     }
-    r->v = r->u;
-    r->u = v;
+  }
+  r->v = r->u;
+  r->u = v;
+}
+
+static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
+  for (int it = 0; it < iters; it++) {
+    if (omega == 0) ref_pass(s, -1, 1.0);
+    else {
+      ref_pass(s, 0, omega);
+      ref_pass(s, 1, omega);
+    }
   }
   return CGRID_SUCCESS;
 }

@@ -40,12 +40,12 @@ static void resolve(const cgrid_case c, const char *file, char *out, size_t cap)
 }
 
 static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
-  static const char *const keys[] = {"method", "rtol", "max_iters", "check_every", NULL};
+  static const char *const keys[] = {"method", "rtol", "max_iters", "check_every", "omega", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f;
   cy_node v = cy_get(n, "method", &f);
   if (f) {
-    static const char *const methods[] = {"jacobi", NULL};
+    static const char *const methods[] = {"jacobi", "sor", NULL};
     int idx;
     CGRID_CALL(cy_enum(&v, methods, &idx));
     o->solver = (cgrid_solver)idx;
@@ -54,6 +54,11 @@ static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
   if (f) {
     CGRID_CALL(cy_double(&v, &o->rtol));
     if (o->rtol <= 0 || o->rtol >= 1) return cy_expect(&v, "a tolerance in (0, 1)");
+  }
+  v = cy_get(n, "omega", &f);
+  if (f) {
+    CGRID_CALL(cy_double(&v, &o->omega));
+    if (o->omega <= 0 || o->omega >= 2) return cy_expect(&v, "a relaxation factor in (0, 2)");
   }
   long l;
   v = cy_get(n, "max_iters", &f);

@@ -88,8 +88,11 @@ typedef struct cgrid_backend {
   /* Copy nrhs right-hand sides in the given layout into working storage. */
   cgrid_status (*smoother_load)(struct cgrid_smoother_s *s, int nrhs,
                                 const double *u, cgrid_layout layout);
-  /* `iters` point-Jacobi sweeps on the working storage. */
-  cgrid_status (*smoother_sweep)(struct cgrid_smoother_s *s, int iters);
+  /* `iters` sweeps on the working storage: point Jacobi (omega 0), or
+   * red-black SOR (each sweep two half-sweeps, red then black, every
+   * half-sweep from one buffer into the other so that it is deterministic
+   * even where a periodic axis of odd length joins two red nodes). */
+  cgrid_status (*smoother_sweep)(struct cgrid_smoother_s *s, int iters, double omega);
   /* rnorm[r], r0norm[r]: 2-norms of the residual of the working state and
    * of the residual at a zero interior start, for every rhs. */
   cgrid_status (*smoother_residual)(struct cgrid_smoother_s *s, double *rnorm,

@@ -139,7 +139,8 @@ typedef enum {
 } cgrid_end;
 
 typedef enum {
-  CGRID_SOLVER_JACOBI = 0 /* point Jacobi, the paper's solver */
+  CGRID_SOLVER_JACOBI = 0, /* point Jacobi, the paper's solver */
+  CGRID_SOLVER_SOR = 1     /* red-black successive over-relaxation */
 } cgrid_solver;
 
 /** Memory layout of batched right-hand sides. NODE_RHS: u[node*nrhs + r]
@@ -158,6 +159,7 @@ typedef struct {
   double rtol;       /* stop when every rhs has ||r||/||r0|| <= rtol; 0: none */
   int check_every;   /* residual check interval in iterations (default 50) */
   int fail_unconverged; /* 1: CGRID_ERR_NOT_CONVERGED if rtol not reached */
+  double omega;         /* SOR relaxation in (0,2); 0: estimated from the grid */
   cgrid_progress_fn progress; /* optional, called at each residual check */
   void *progress_user;
   const char *progress_stage;
@@ -169,7 +171,8 @@ typedef struct {
 } cgrid_solve_info;
 
 
-/** Default options: Jacobi, NODE_RHS, 200000 iterations, rtol 1e-10. */
+/** Default options: red-black SOR (omega estimated), NODE_RHS, 200000
+ *  iterations, rtol 1e-10. Jacobi stays selectable (the paper's solver). */
 void cgrid_solve_opts_default(cgrid_solve_opts *o);
 
 typedef struct cgrid_smoother_s *cgrid_smoother;
@@ -335,7 +338,7 @@ cgrid_status cgrid_model_set_dv_bounds(cgrid_model m, const char *name, double l
 cgrid_status cgrid_model_dv_bounds(cgrid_model m, int k, double *lo, double *hi);
 /** CGRID_ERR_INVALID_ARG naming the first design value outside its bounds. */
 cgrid_status cgrid_model_check_bounds(cgrid_model m, const double *D, size_t ndv);
-/** Solver settings for the tables (default: Jacobi to rtol 1e-10). */
+/** Solver settings for the tables (default: SOR to rtol 1e-10). */
 cgrid_status cgrid_model_set_solve_opts(cgrid_model m,
                                         const cgrid_solve_opts *opts);
 

@@ -31,17 +31,20 @@ inline size_t neighbor(int d, int i, int j, int k, int n0, int n1, int n2, int e
  * (neighbour indices, weights) is found once per node and reused for every
  * rhs, and with node_major the inner loop reads contiguous memory.
  * node_major != 0: u[node*nrhs + q]; else u[q*nnodes + node]. */
+/* color -1: every node (Jacobi); 0/1: red-black SOR half-sweep, only nodes
+ * with (i+j+k)%2 == color, relaxed by omega; the others are copied. */
 __kernel void jacobi(const int dim, const int n0, const int n1, const int n2, const int ends,
                      const int nrhs, const int node_major, __global const uchar *mask,
-                     __global const double *w, __global const double *u, __global double *v) {
+                     __global const double *w, __global const double *u, __global double *v,
+                     const int color, const double omega) {
   uint node = get_global_id(0), nn = (uint)n0 * n1 * n2;
   if (node >= nn) return;
   uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
-  if (mask[node]) {
+  int i = node % n0, j = (node / n0) % n1, k = node / ((uint)n0 * n1), nd = 2 * dim;
+  if (mask[node] || (color >= 0 && ((i + j + k) & 1) != color)) {
     for (int q = 0; q < nrhs; q++) v[node * sn + q * sr] = u[node * sn + q * sr];
     return;
   }
-  int i = node % n0, j = (node / n0) % n1, k = node / ((uint)n0 * n1), nd = 2 * dim;
   uint nb[6];
   double wn[6];
   for (int d = 0; d < nd; d++) {
@@ -52,6 +55,10 @@ __kernel void jacobi(const int dim, const int n0, const int n1, const int n2, co
     uint off = q * sr;
     double acc = 0.0;
     for (int d = 0; d < nd; d++) acc += wn[d] * u[nb[d] + off];
+    if (color >= 0) {
+      double old = u[node * sn + off];
+      acc = old + omega * (acc - old);
+    }
     v[node * sn + off] = acc;
   }
 }

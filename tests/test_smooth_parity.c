@@ -9,7 +9,8 @@ typedef struct {
 } config;
 
 static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_weight w,
-                cgrid_layout layout, int nrhs, int iters, unsigned long long *seed) {
+                cgrid_layout layout, cgrid_solver solver, int nrhs, int iters,
+                unsigned long long *seed) {
   size_t nn = (size_t)c->n[0] * c->n[1] * (c->dim == 3 ? c->n[2] : 1);
   double *x = calloc(nn * c->dim, sizeof(double));
   unsigned char *mask = calloc(nn, 1);
@@ -29,6 +30,7 @@ static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_wei
   o.rtol = 0;
   o.max_iters = iters;
   o.layout = layout;
+  o.solver = solver;
   cgrid_smoother sr, so;
   T_OK(cgrid_smoother_create(ref, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &sr));
   T_OK(cgrid_smoother_create(ocl, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &so));
@@ -38,9 +40,9 @@ static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_wei
   T_OK(cgrid_smoother_solve(sr, nrhs, ur, nn * nrhs, &o, &ir));
   T_OK(cgrid_smoother_solve(so, nrhs, uo, nn * nrhs, &o, &io));
   double d = t_max_rel_diff(uo, ur, nn * nrhs), moved = t_max_rel_diff(ur, u0, nn * nrhs);
-  T_CHECK(d <= 1e-12, "dim %d weight %d layout %d ends %d%d%d%d%d%d: OpenCL vs ref %.3e", c->dim,
-          (int)w, (int)layout, c->ends[0], c->ends[1], c->ends[2], c->ends[3], c->ends[4],
-          c->ends[5], d);
+  T_CHECK(d <= 1e-12, "solver %d dim %d weight %d layout %d ends %d%d%d%d%d%d: OpenCL vs ref %.3e",
+          (int)solver, c->dim, (int)w, (int)layout, c->ends[0], c->ends[1], c->ends[2], c->ends[3],
+          c->ends[4], c->ends[5], d);
   T_CHECK(moved > 1e-3, "the sweeps changed nothing (%.3e): the comparison would be empty", moved);
   T_CHECK(t_close(ir.rel_residual, io.rel_residual, 1e-10, 1e-300),
           "residuals differ: ref %.17g OpenCL %.17g", ir.rel_residual, io.rel_residual);
@@ -79,7 +81,9 @@ int main(void) {
   };
   for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++)
     for (int w = 0; w < 3; w++)
-      for (int l = 0; l < 2; l++) run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, 3, 137, &seed);
+      for (int l = 0; l < 2; l++)
+        for (int sv = 0; sv < 2; sv++)
+          run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, (cgrid_solver)sv, 3, 137, &seed);
   cgrid_context_destroy(&ocl);
   cgrid_context_destroy(&ref);
   return t_finish("test_smooth_parity");

@@ -1,0 +1,96 @@
+/* Table build: point Jacobi vs red-black SOR to a 1e-6 residual reduction,
+ * same binary, same problems, side by side; reference path and OpenCL.
+ * JSON lines, medians of $CGRID_BENCH_SAMPLES (default 5; 3 for the slow
+ * Jacobi 201x81 case via CGRID_BENCH_SLOW_SAMPLES). */
+#include <math.h>
+#include <string.h>
+
+#include "bench_util.h"
+#include "cgrid.h"
+
+static void die(const char *what) {
+  fprintf(stderr, "bench_solvers: %s: %s\n", what, cgrid_last_error());
+  exit(1);
+}
+#define OK(call) \
+  if ((call) != CGRID_SUCCESS) die(#call)
+
+/* 0: 201x81, 64 hat functions on jmin (vertical); 1: 21x11x11, 72 DVs
+ * (6x6 on kmin and kmax). */
+static double build_once(cgrid_context ctx, int which, cgrid_solver solver, int *ndv, int *iters) {
+  cgrid_model m;
+  OK(cgrid_model_create(ctx, &m));
+  double up[3] = {0, 1, 0};
+  cgrid_grid g;
+  double p2[2] = {0.5, 0.0}, p3[3] = {0.5, 0.0, 0.5};
+  cgrid_geometry geom;
+  if (which == 0) {
+    int n[2] = {201, 81};
+    double lo[2] = {-0.5, -0.5}, hi[2] = {1.5, 0.5};
+    OK(cgrid_grid_create_box(m, "g", 2, n, lo, hi, NULL, &g));
+    OK(cgrid_grid_set_face_even(g, CGRID_JMIN, 64));
+    OK(cgrid_grid_set_direction(g, CGRID_JMIN, CGRID_DIR_VECTOR, up, NULL));
+    OK(cgrid_geometry_create(m, "p", 2, 1, p2, 2, &geom));
+  } else {
+    int n[3] = {21, 11, 11};
+    double lo[3] = {-0.25, -0.3, 0}, hi[3] = {1.25, 0.3, 1};
+    OK(cgrid_grid_create_box(m, "g", 3, n, lo, hi, NULL, &g));
+    double s6[6];
+    for (int l = 0; l < 6; l++) s6[l] = (l + 1) / 7.0;
+    OK(cgrid_grid_set_axis_stations(g, 0, 6, s6));
+    OK(cgrid_grid_set_axis_stations(g, 1, 6, s6));
+    const double s2[2] = {0, 1};
+    OK(cgrid_grid_set_axis_stations(g, 2, 2, s2));
+    OK(cgrid_grid_set_face(g, CGRID_KMIN, CGRID_FACE_DESIGN));
+    OK(cgrid_grid_set_face(g, CGRID_KMAX, CGRID_FACE_DESIGN));
+    OK(cgrid_grid_set_direction(g, CGRID_KMIN, CGRID_DIR_VECTOR, up, NULL));
+    OK(cgrid_grid_set_direction(g, CGRID_KMAX, CGRID_DIR_VECTOR, up, NULL));
+    OK(cgrid_geometry_create(m, "p", 3, 1, p3, 3, &geom));
+  }
+  OK(cgrid_model_associate(m, g, geom, 1));
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 1e-6;
+  o.solver = solver;
+  o.check_every = 10;
+  o.fail_unconverged = 1;
+  OK(cgrid_model_set_solve_opts(m, &o));
+  double t0 = b_now();
+  OK(cgrid_model_build(m));
+  double t = b_now() - t0;
+  OK(cgrid_model_num_dvs(m, ndv));
+  *iters = -1; /* the model does not expose iteration counts; see CGRID_DEBUG=1 */
+  cgrid_model_destroy(&m);
+  return t;
+}
+
+int main(int argc, char **argv) {
+  int samples = b_samples();
+  cgrid_context ctxs[2] = {NULL, NULL};
+  OK(cgrid_context_create("ref", &ctxs[0]));
+  if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ctxs[1]));
+  const char *names[2] = {"201x81", "21x11x11"};
+  for (int which = 0; which < 2; which++)
+    for (int c = 0; c < 2; c++) {
+      if (!ctxs[c]) continue;
+      double med[2];
+      int ndv = 0, it;
+      for (int sv = 0; sv < 2; sv++) {
+        double *t = malloc(samples * sizeof(double));
+        for (int k = 0; k < samples; k++) t[k] = build_once(ctxs[c], which, (cgrid_solver)sv, &ndv, &it);
+        med[sv] = b_median(t, samples);
+        free(t);
+        printf("{\"bench\":\"table_build\",\"grid\":\"%s\",\"ndv\":%d,\"rtol\":1e-6,\"solver\":\"%s\","
+               "\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,\"median_s\":%.6e}\n",
+               names[which], ndv, sv ? "sor" : "jacobi", cgrid_context_backend(ctxs[c]),
+               cgrid_context_device_name(ctxs[c]), samples, med[sv]);
+        fflush(stdout);
+      }
+      printf("{\"bench\":\"table_build_ratio\",\"grid\":\"%s\",\"backend\":\"%s\","
+             "\"jacobi_over_sor\":%.2f}\n", names[which], cgrid_context_backend(ctxs[c]),
+             med[0] / med[1]);
+    }
+  cgrid_context_destroy(&ctxs[0]);
+  cgrid_context_destroy(&ctxs[1]);
+  return 0;
+}
