@@ -120,6 +120,8 @@ struct cgrid_model_s {
   int ndv;
   char (*dv_names)[2 * CGRID_NAME_MAX];
   int prepared, built;
+  int table_cache; /* 1 on */
+  cgrid_kernel_cache_stats tc;
   cgrid_progress_fn progress;
   void *progress_user;
 };
@@ -157,6 +159,14 @@ cgrid_status cgrid_ffd_accumulate(struct cgrid_model_s *m, struct cgrid_geometry
                                   const cgrid_buf *in, cgrid_buf *out, int *applied);
 /* out[k] += (J_ffd^T s)_k for the seeds already in geom->du. */
 cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geom, double *out);
+/* table_cache.c */
+void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, const double *bdata,
+                     size_t ncol, uint64_t *key);
+/* 1 if the entry exists, is intact and was copied into table. */
+int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
+                           double *table);
+void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
+                             const double *table);
 /* link.c */
 cgrid_status cgrid_link_prepare(struct cgrid_model_s *m);
 void cgrid_link_free(struct cgrid_model_s *m);

@@ -348,6 +348,19 @@ cgrid_status cgrid_model_prepare(cgrid_model m);
 /** Build: prepare if not done, then assemble boundary data and solve the
  *  tables. */
 cgrid_status cgrid_model_build(cgrid_model m);
+/** Table cache on disk: a grid's table is stored under a 128-bit hash of
+ *  everything it depends on (node coordinates, weights, axis ends, the
+ *  assembled boundary data (stations, directions, face types), internal
+ *  Dirichlet nodes, solver settings, format version) in
+ *  $CGRID_TABLE_CACHE_DIR, else $XDG_CACHE_HOME/cgrid/tables, else
+ *  ~/.cache/cgrid/tables; checksummed, written atomically, reloaded when the
+ *  key matches, rebuilt when an entry is corrupt or truncated. Least recently
+ *  used entries are evicted past $CGRID_TABLE_CACHE_MAX_MB (default 2048).
+ *  $CGRID_TABLE_CACHE=0 or this call disables it. */
+cgrid_status cgrid_model_set_table_cache(cgrid_model m, int enabled);
+cgrid_status cgrid_model_table_cache_stats(cgrid_model m, cgrid_kernel_cache_stats *st);
+/** The cache folder: kind 0 kernels, 1 tables (created if missing). */
+cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n);
 /** Progress of cgrid_model_build (per grid). */
 cgrid_status cgrid_model_set_progress(cgrid_model m, cgrid_progress_fn fn, void *user);
 /** Read a design vector file: one value per line, or "name value" per

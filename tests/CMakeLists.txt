@@ -52,3 +52,5 @@ add_test(NAME cli_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARG
 set_tests_properties(cli_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache" LABELS "ref")
 cgrid_test(test_ffd BOTH)
 cgrid_test(test_solvers BOTH)
+cgrid_test(test_table_cache BOTH)
+target_compile_definitions(test_table_cache PRIVATE CGRID_CLI="$<TARGET_FILE:cgrid_cli>")

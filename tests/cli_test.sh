@@ -4,6 +4,7 @@
 set -u
 cgrid="$1"; src=$(cd "$2" && pwd); data=$(cd "$3" && pwd)
 work=$(mktemp -d /tmp/cgrid-cli-XXXXXX)
+export CGRID_DEVICE=ref  # the cache counts below assume no kernel binaries
 fails=0
 expect() { # expect RC DESCRIPTION NEEDLE -- command...
   want="$1"; what="$2"; needle="$3"; shift 4
@@ -23,7 +24,7 @@ no_output() { # the folder must not exist or be empty
 
 expect 0 "help" "commands:" -- "$cgrid" help
 expect 2 "unknown command" "unknown command" -- "$cgrid" frobnicate
-for c in info demo check build deform ffd; do expect 0 "$c --help" "usage: cgrid $c" -- "$cgrid" $c --help; done
+for c in info demo check build deform ffd cache; do expect 0 "$c --help" "usage: cgrid $c" -- "$cgrid" $c --help; done
 expect 0 "check example" "16 design variables" -- "$cgrid" check "$src/examples/naca0012.yaml"
 expect 0 "deform example" "wrote $work/ok/airfoil.dat" -- \
   "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$src/examples/naca0012.dv" -o "$work/ok"
@@ -129,6 +130,14 @@ expect 0 "ffd on PyGeM data" "3932 of 7200 points moved" -- \
 expect 2 "ffd missing prm" "cannot open PyGeM parameter file" -- \
   "$cgrid" ffd "$work/none.prm" "$data/meshpoints_sphere_orig.npy" -o "$work/x.npy"
 [ -e "$work/x.npy" ] && { echo "FAIL: failed ffd wrote output"; fails=$((fails + 1)); }
+
+# the caches: listed, then cleared
+export XDG_CACHE_HOME="$work/cache"
+expect 0 "build fills the table cache" "built" -- "$cgrid" build "$src/examples/naca0012.yaml"
+expect 0 "cache list" "total 1 entries" -- "$cgrid" cache list
+expect 0 "cache clear" "removed 1 entries" -- "$cgrid" cache clear
+expect 0 "cache empty" "total 0 entries" -- "$cgrid" cache list
+expect 2 "cache bad verb" "expected 'list' or 'clear'" -- "$cgrid" cache purge
 
 rm -rf "$work"
 [ "$fails" = 0 ] && echo "cli_test: all checks passed"

@@ -14,6 +14,7 @@ static void usage(FILE *f) {
           "  build CASE                         build the sensitivity tables\n"
           "  deform CASE --dv FILE -o DIR       deform and write every geometry and grid\n"
           "  ffd PRM POINTS -o OUT              apply a PyGeM FFD parameter file\n"
+          "  cache list|clear                   the kernel and table caches on disk\n"
           "  info                               list OpenCL devices and the default\n"
           "  version                            print the version\n"
           "  help                               this text\n"
@@ -68,6 +69,7 @@ int main(int argc, char **argv) {
   if (!strcmp(cmd, "build")) return cli_build(sub_argc, sub_argv);
   if (!strcmp(cmd, "deform")) return cli_deform(sub_argc, sub_argv);
   if (!strcmp(cmd, "ffd")) return cli_ffd(sub_argc, sub_argv);
+  if (!strcmp(cmd, "cache")) return cli_cache(sub_argc, sub_argv);
   fprintf(stderr, "cgrid: unknown command '%s'\n", cmd);
   usage(stderr);
   return CLI_USAGE;

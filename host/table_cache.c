@@ -1,0 +1,208 @@
+/* The table cache on disk. Entry layout (host byte order):
+ *   "CGRIDTB1" | key[2] u64 | nnodes u64 | ncol u64 | checksum u64 | doubles
+ * Written once under its content key (temp + fsync + rename), so processes
+ * building the same table at once both succeed and never see a torn file. */
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "model_impl.h"
+
+#define TC_VERSION 1
+static const char tmagic[8] = {'C', 'G', 'R', 'I', 'D', 'T', 'B', '1'};
+
+cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n) {
+  CGRID_CHECK(buf && n > 0 && (kind == 0 || kind == 1), CGRID_ERR_INVALID_ARG,
+              "cache kind must be 0 (kernels) or 1 (tables)");
+  const char *x = getenv("XDG_CACHE_HOME"), *home = getenv("HOME"),
+             *tdir = getenv("CGRID_TABLE_CACHE_DIR");
+  if (kind == 1 && tdir && *tdir) snprintf(buf, n, "%s", tdir);
+  else if (x && *x) snprintf(buf, n, "%s/cgrid%s", x, kind ? "/tables" : "");
+  else if (home && *home) snprintf(buf, n, "%s/.cache/cgrid%s", home, kind ? "/tables" : "");
+  else return CGRID_ERR(CGRID_ERR_IO, "no cache folder: neither XDG_CACHE_HOME nor HOME is set");
+  return cgrid_make_folder(buf);
+}
+
+cgrid_status cgrid_model_set_table_cache(cgrid_model m, int enabled) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  m->table_cache = enabled ? 1 : -1;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_table_cache_stats(cgrid_model m, cgrid_kernel_cache_stats *st) {
+  CGRID_CHECK(m && st, CGRID_ERR_INVALID_ARG, "model or output is NULL");
+  *st = m->tc;
+  return CGRID_SUCCESS;
+}
+
+static int enabled(const struct cgrid_model_s *m) {
+  if (m->table_cache) return m->table_cache > 0;
+  const char *e = getenv("CGRID_TABLE_CACHE");
+  return !(e && !strcmp(e, "0"));
+}
+
+void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, const double *bdata,
+                     size_t ncol, uint64_t *key) {
+  cgrid_hash h[2];
+  cgrid_hash_init(&h[0]);
+  cgrid_hash_init(&h[1]);
+  h[1].h ^= 0x9e3779b97f4a7c15ULL; /* a second, independent 64-bit stream */
+  for (int k = 0; k < 2; k++) {
+    int meta[12] = {TC_VERSION, (int)sizeof(double), g->dim, g->n[0], g->n[1], g->n[2],
+                    g->periodic[0], g->periodic[1], g->periodic[2], (int)g->weight,
+                    (int)o->solver, o->max_iters};
+    cgrid_hash_bytes(&h[k], meta, sizeof meta);
+    cgrid_hash_bytes(&h[k], g->face, sizeof g->face); /* Neumann ends change the solve */
+    cgrid_hash_bytes(&h[k], &o->rtol, sizeof o->rtol);
+    cgrid_hash_bytes(&h[k], &o->omega, sizeof o->omega);
+    cgrid_hash_bytes(&h[k], &ncol, sizeof ncol);
+    cgrid_hash_bytes(&h[k], g->x, g->nnodes * g->dim * sizeof(double));
+    cgrid_hash_bytes(&h[k], g->dirichlet, g->nnodes);
+    cgrid_hash_bytes(&h[k], bdata, g->nnodes * ncol * sizeof(double));
+    key[k] = h[k].h;
+  }
+}
+
+static void entry_path(const uint64_t *key, char *path, size_t n) {
+  char dir[4000];
+  if (cgrid_cache_folder(1, dir, sizeof dir) != CGRID_SUCCESS) {
+    path[0] = '\0';
+    cgrid_error_clear();
+    return;
+  }
+  snprintf(path, n, "%s/%016llx%016llx.tbl", dir, (unsigned long long)key[0],
+           (unsigned long long)key[1]);
+}
+
+static uint64_t sum(const double *t, size_t n) {
+  cgrid_hash h;
+  cgrid_hash_init(&h);
+  cgrid_hash_bytes(&h, t, n * sizeof(double));
+  return h.h;
+}
+
+int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
+                           double *table) {
+  if (!enabled(m)) return 0;
+  char path[4200];
+  entry_path(key, path, sizeof path);
+  if (!path[0]) return 0;
+  FILE *f = fopen(path, "rb");
+  if (!f) {
+    m->tc.misses++;
+    return 0;
+  }
+  char mg[8];
+  uint64_t hdr[5];
+  const char *why = NULL;
+  /* read into scratch: a damaged entry must not touch the caller's data */
+  size_t count = nn * ncol;
+  double *buf = malloc((count ? count : 1) * sizeof(double));
+  if (!buf) why = "out of memory";
+  else if (fread(mg, 1, 8, f) != 8 || memcmp(mg, tmagic, 8) || fread(hdr, 8, 5, f) != 5)
+    why = "bad magic or short header";
+  else if (hdr[0] != key[0] || hdr[1] != key[1]) why = "key mismatch";
+  else if (hdr[2] != nn || hdr[3] != ncol) why = "shape mismatch";
+  else if (fread(buf, sizeof(double), nn * ncol, f) != nn * ncol) why = "truncated";
+  else if (fgetc(f) != EOF) why = "trailing bytes";
+  else if (sum(buf, nn * ncol) != hdr[4]) why = "checksum mismatch";
+  fclose(f);
+  if (!why) memcpy(table, buf, nn * ncol * sizeof(double));
+  free(buf);
+  if (why) {
+    m->tc.rejected++;
+    m->tc.misses++;
+    cgrid_debug("table cache: rejected %s (%s); rebuilding", path, why);
+    return 0;
+  }
+  utimensat(AT_FDCWD, path, NULL, 0); /* recently used: kept by the eviction */
+  m->tc.hits++;
+  cgrid_debug("table cache: loaded %s", path);
+  return 1;
+}
+
+typedef struct {
+  char name[300];
+  off_t size;
+  time_t mtime;
+} entry;
+
+static int by_age(const void *a, const void *b) {
+  const entry *x = a, *y = b;
+  return (x->mtime > y->mtime) - (x->mtime < y->mtime);
+}
+
+/* Least recently used entries go first until the folder fits the cap. */
+static void evict(const char *dir) {
+  const char *e = getenv("CGRID_TABLE_CACHE_MAX_MB");
+  double cap = (e && atof(e) > 0 ? atof(e) : 2048.0) * 1048576.0;
+  DIR *d = opendir(dir);
+  if (!d) return;
+  entry *list = NULL;
+  size_t n = 0, capn = 0;
+  double total = 0;
+  struct dirent *de;
+  while ((de = readdir(d))) {
+    if (!strstr(de->d_name, ".tbl") || strstr(de->d_name, ".tmp")) continue;
+    char p[4400];
+    struct stat st;
+    snprintf(p, sizeof p, "%s/%s", dir, de->d_name);
+    if (stat(p, &st) != 0) continue;
+    if (n == capn) {
+      capn = capn ? 2 * capn : 64;
+      entry *nl = realloc(list, capn * sizeof *nl);
+      if (!nl) break;
+      list = nl;
+    }
+    snprintf(list[n].name, sizeof list[n].name, "%s", de->d_name);
+    list[n].size = st.st_size;
+    list[n].mtime = st.st_mtime;
+    total += st.st_size;
+    n++;
+  }
+  closedir(d);
+  qsort(list, n, sizeof *list, by_age);
+  for (size_t i = 0; i < n && total > cap; i++) {
+    char p[4400];
+    snprintf(p, sizeof p, "%s/%s", dir, list[i].name);
+    if (unlink(p) == 0) {
+      total -= list[i].size;
+      cgrid_debug("table cache: evicted %s", p);
+    }
+  }
+  free(list);
+}
+
+void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
+                             const double *table) {
+  if (!enabled(m)) return;
+  char path[4200];
+  entry_path(key, path, sizeof path);
+  if (!path[0]) return;
+  cgrid_atomic_file af;
+  if (cgrid_atomic_open(&af, path) != CGRID_SUCCESS) {
+    cgrid_debug("table cache: %s", cgrid_last_error());
+    cgrid_error_clear();
+    return;
+  }
+  uint64_t hdr[5] = {key[0], key[1], nn, ncol, sum(table, nn * ncol)};
+  fwrite(tmagic, 1, 8, af.f);
+  fwrite(hdr, 8, 5, af.f);
+  fwrite(table, sizeof(double), nn * ncol, af.f);
+  if (cgrid_atomic_close(&af, 1) == CGRID_SUCCESS) {
+    m->tc.written++;
+    cgrid_debug("table cache: wrote %s", path);
+    char *slash = strrchr(path, '/');
+    if (slash) {
+      *slash = '\0';
+      evict(path);
+    }
+  } else {
+    cgrid_debug("table cache: %s", cgrid_last_error());
+    cgrid_error_clear();
+  }
+}
