@@ -11,7 +11,8 @@ function(cgrid_test name)
   target_compile_options(${name} PRIVATE ${warn})
   target_compile_definitions(${name} PRIVATE CGRID_DATA_DIR="${CGRID_DATA_DIR}"
                                              CGRID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  set(cache_env "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
+  # no table cache: every test solves its tables on its own backend
+  set(cache_env "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;CGRID_TABLE_CACHE=0")
   if(T_BOTH)
     add_test(NAME ${name}_ref COMMAND ${name})
     set_tests_properties(${name}_ref PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;${cache_env}"
