@@ -23,6 +23,7 @@ struct cgrid_case_s {
   char path[4096], dir[4096];
   cgrid_context ctx;
   cgrid_model model;
+  cgrid_solve_opts solver; /* the case's, the base of per-grid settings */
   int ngeoms;
   case_geom *geoms;
   int vtk;
@@ -270,7 +271,7 @@ static cgrid_status load_box(const cy_node *b, int dim, double *lo, double *hi, 
 
 static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
   static const char *const keys[] = {"name", "dims", "box", "file", "extrude", "periodic",
-                                     "weights", "stations", "faces", NULL};
+                                     "weights", "solver", "stations", "faces", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f, fb, ff, fe;
   cy_node v = cy_get(n, "name", &f);
@@ -362,6 +363,12 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
     int wi;
     CGRID_CALL(cy_enum(&v, w, &wi));
     CTX(&v, cgrid_grid_set_weight(g, (cgrid_weight)wi));
+  }
+  v = cy_get(n, "solver", &f);
+  if (f) { /* this grid's own solver settings, on top of the case's */
+    cgrid_solve_opts o = c->solver;
+    CGRID_CALL(load_solver(&v, &o));
+    CTX(&v, cgrid_grid_set_solve_opts(g, &o));
   }
   v = cy_get(n, "stations", &f);
   if (f) {
@@ -657,6 +664,7 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
   v = cy_get(&root, "solver", &f);
   if (f) CGRID_CALL(load_solver(&v, &o));
   CGRID_CALL(cgrid_model_set_solve_opts(c->model, &o));
+  c->solver = o;
   cy_node gs = cy_get(&root, "geometries", &f);
   if (!f || !cy_is_seq(&gs) || cy_len(&gs) == 0) return cy_expect(&gs, "a list of geometries");
   CGRID_CALL(cgrid_calloc(cy_len(&gs), sizeof(case_geom), &c->geoms));

@@ -195,6 +195,14 @@ cgrid_status cgrid_grid_set_weight(cgrid_grid g, cgrid_weight w) {
   return CGRID_SUCCESS;
 }
 
+cgrid_status cgrid_grid_set_solve_opts(cgrid_grid g, const cgrid_solve_opts *opts) {
+  CGRID_CALL(check_grid(g));
+  CGRID_CHECK(opts != NULL, CGRID_ERR_INVALID_ARG, "control grid '%s': options are NULL", g->name);
+  g->opts = *opts;
+  g->has_opts = 1;
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_grid_set_face(cgrid_grid g, cgrid_face f, cgrid_face_type t) {
   CGRID_CALL(check_grid(g));
   CGRID_CALL(check_face(g, f));

@@ -146,8 +146,9 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   CGRID_CALL(cgrid_calloc(nn * (ncol ? ncol : 1), sizeof(double), &g->table));
   if (!ncol) return CGRID_SUCCESS;
   CGRID_CALL(cgrid_design_assemble(g, g->dirichlet, g->table));
+  const cgrid_solve_opts *opts = g->has_opts ? &g->opts : &m->opts;
   uint64_t key[2];
-  cgrid_table_key(g, &m->opts, g->table, ncol, key);
+  cgrid_table_key(g, opts, g->table, ncol, key);
   if (cgrid_table_cache_load(m, key, nn, ncol, g->table)) return CGRID_SUCCESS; /* no solve */
   int *cols;
   CGRID_CALL(cgrid_calloc(ncol, sizeof(int), &cols));
@@ -171,7 +172,7 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
                                                    : CGRID_END_DIRICHLET;
     CGRID_TRY(st, cgrid_smoother_create(m->ctx, dim, g->n, g->x, nn * dim, g->weight, ends,
                                         g->dirichlet, nn, &s), done);
-    cgrid_solve_opts o = m->opts;
+    cgrid_solve_opts o = *opts;
     o.layout = CGRID_LAYOUT_NODE_RHS;
     if (m->progress) {
       o.progress = m->progress;

@@ -21,6 +21,8 @@ struct cgrid_grid_s {
   size_t nnodes;
   double *x;
   cgrid_weight weight;
+  int has_opts;
+  cgrid_solve_opts opts;    /* used when has_opts, else the model's */
   cgrid_face_type face[6];
   cgrid_direction dir[6];
   double dirvec[6][3];

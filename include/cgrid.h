@@ -251,6 +251,8 @@ cgrid_status cgrid_grid_create_extrude(cgrid_model m, const char *name,
  *  duplicated); the axis then has no faces. */
 cgrid_status cgrid_grid_set_periodic(cgrid_grid g, int axis);
 cgrid_status cgrid_grid_set_weight(cgrid_grid g, cgrid_weight w);
+/** Solver settings for this grid's table (default: the model's). */
+cgrid_status cgrid_grid_set_solve_opts(cgrid_grid g, const cgrid_solve_opts *opts);
 cgrid_status cgrid_grid_set_face(cgrid_grid g, cgrid_face f, cgrid_face_type t);
 /** 2-D: station parameters s in [0,1] (periodic axes [0,1)) of the design
  *  points on face f, strictly increasing. */

@@ -154,6 +154,10 @@ static void test_bad_cases(void) {
   bad_case("fixgeo.yaml", t, CGRID_ERR_PARSE,
            "fixed_points[0].geometry: expected the name of a geometry");
   bad_case("nofile.yaml", NULL, CGRID_ERR_IO, "cannot open case file");
+  snprintf(t, sizeof t, "geometries:\n  - {name: a, naca: \"0012\"}\n%s    solver: {method: multigrid}\n",
+           grid);
+  bad_case("solver.yaml", t, CGRID_ERR_PARSE,
+           "control_grids[0].solver.method: expected one of jacobi, sor, got 'multigrid'");
 }
 
 /* ffd: blocks beside control grids; the PyGeM test through a case file */
