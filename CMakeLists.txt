@@ -19,6 +19,7 @@ endif()
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 find_package(OpenCL REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_library(MATH_LIB m)
@@ -64,7 +65,7 @@ add_library(cgrid_obj OBJECT ${CGRID_LIB_SOURCES})
 target_include_directories(cgrid_obj PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/host>)
 target_compile_options(cgrid_obj PRIVATE ${warn})
-target_link_libraries(cgrid_obj PUBLIC OpenCL::OpenCL)
+target_link_libraries(cgrid_obj PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C)
 target_include_directories(cgrid_obj PRIVATE ${CGNS_INCLUDE_DIR} ${YAML_INCLUDE_DIR} ${INIH_INCLUDE_DIR})
 set_target_properties(cgrid_obj PROPERTIES C_VISIBILITY_PRESET default)
 
@@ -75,7 +76,7 @@ set_target_properties(cgrid PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PR
 foreach(t cgrid cgrid_static)
   target_include_directories(${t} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(${t} PUBLIC OpenCL::OpenCL ${MATH_LIB})
+  target_link_libraries(${t} PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C ${MATH_LIB})
   target_link_libraries(${t} PRIVATE ${CGNS_LIB} ${YAML_LIB} ${INIH_LIB})
 endforeach()
 

@@ -90,8 +90,64 @@ static void run(cgrid_context ctx, int dim, size_t np, int samples) {
   cgrid_model_destroy(&m);
 }
 
+/* Location of 10^6 points in a curvilinear 3-D grid (a 21x11x11 box swept
+ * with a 30-degree twist and a sweep), the issue-7 target (< 2 s). */
+static void locate_curvilinear(int samples) {
+  cgrid_context ctx;
+  OK(cgrid_context_create("ref", &ctx));
+  cgrid_model m;
+  OK(cgrid_model_create(ctx, &m));
+  int n2[2] = {21, 11};
+  double base[2 * 21 * 11];
+  for (int j = 0; j < 11; j++)
+    for (int i = 0; i < 21; i++) {
+      base[2 * (i + 21 * j)] = -0.25 + 1.5 * i / 20 + 0.02 * j;
+      base[2 * (i + 21 * j) + 1] = -0.3 + 0.6 * j / 10 + 0.03 * sin(0.3 * i);
+    }
+  double sweep[3] = {0.5, 0.1, 3.0}, center[2] = {0.25, 0};
+  cgrid_grid g;
+  OK(cgrid_grid_create_extrude(m, "twisted", n2, base, sizeof base / sizeof base[0], 11, sweep,
+                               30.0, center, &g));
+  const size_t np = 1000000;
+  int64_t *cell = malloc(np * sizeof(int64_t)), *c0 = malloc(np * sizeof(int64_t));
+  double *xi = malloc(3 * np * sizeof(double)), *x = malloc(3 * np * sizeof(double)),
+         *t = malloc(samples * sizeof(double));
+  unsigned long long r = 3;
+  for (size_t p = 0; p < np; p++) { /* points drawn inside the grid's cells */
+    r = r * 6364136223846793005ULL + 1442695040888963407ULL;
+    c0[p] = (int64_t)((r >> 11) % 2000);
+    for (int a = 0; a < 3; a++) {
+      r = r * 6364136223846793005ULL + 1442695040888963407ULL;
+      xi[3 * p + a] = (double)(r >> 11) / 9007199254740992.0;
+    }
+  }
+  OK(cgrid_grid_map(g, np, c0, xi, x));
+  for (int k = 0; k < samples; k++) {
+    double a = b_now();
+    OK(cgrid_grid_locate(g, np, x, cell, xi));
+    t[k] = b_now() - a;
+  }
+  size_t miss = 0;
+  for (size_t p = 0; p < np; p++) miss += cell[p] < 0;
+  double med = b_median(t, samples);
+  printf("{\"bench\":\"locate_curvilinear\",\"grid\":\"21x11x11 twisted 30deg\",\"points\":%zu,"
+         "\"not_found\":%zu,\"samples\":%d,\"median_s\":%.4f,\"points_per_s\":%.4e}\n",
+         np, miss, samples, med, np / med);
+  free(cell);
+  free(c0);
+  free(xi);
+  free(x);
+  free(t);
+  cgrid_model_destroy(&m);
+  cgrid_context_destroy(&ctx);
+}
+
 int main(int argc, char **argv) {
   int samples = b_samples();
+  if (argc > 2 && !strcmp(argv[2], "locate")) {
+    locate_curvilinear(samples);
+    return 0;
+  }
   cgrid_context ref, ocl = NULL;
   OK(cgrid_context_create("ref", &ref));
   if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ocl));

@@ -102,6 +102,7 @@ static int in_cell(int dim, const double *cx, const double *x, double scale, dou
                                       {.85, .15, .85}, {.15, .85, .85}, {.85, .85, .85}};
   int nk = 1 << dim, ns = dim == 2 ? 5 : 9;
   double eps = 1e-9 * scale;
+  double guess[3];
   for (int a = 0; a < dim; a++) { /* outside the corner box: not in the cell */
     double lo = cx[a], hi = cx[a];
     for (int k = 1; k < nk; k++) {
@@ -109,9 +110,13 @@ static int in_cell(int dim, const double *cx, const double *x, double scale, dou
       hi = fmax(hi, cx[k * dim + a]);
     }
     if (x[a] < lo - eps || x[a] > hi + eps) return 0;
+    /* where the point sits in the box: a close start for mildly bent cells */
+    guess[a] = hi > lo ? fmin(0.95, fmax(0.05, (x[a] - lo) / (hi - lo))) : 0.5;
   }
+  int r = newton(dim, cx, x, scale, guess, xi);
+  if (r >= 0) return r;
   for (int s = 0; s < ns; s++) {
-    int r = newton(dim, cx, x, scale, starts[s], xi);
+    r = newton(dim, cx, x, scale, starts[s], xi);
     if (r >= 0) return r;
   }
   return 0;
@@ -151,7 +156,7 @@ static cgrid_status bins_build(const struct cgrid_grid_s *g, bins *b, double *sc
   *scale = sqrt(diag);
   size_t nbins = 1;
   for (int a = 0; a < 3; a++) {
-    b->nb[a] = a < dim ? (nc[a] < 1 ? 1 : nc[a]) : 1;
+    b->nb[a] = a < dim ? (nc[a] < 1 ? 1 : 2 * nc[a]) : 1; /* ~2^dim bins a cell: few candidates */
     b->h[a] = a < dim ? fmax((hi[a] - b->lo[a]) / b->nb[a], 1e-300) : 1;
     nbins *= (size_t)b->nb[a];
   }
@@ -216,6 +221,10 @@ cgrid_status cgrid_locate_points(const struct cgrid_grid_s *g, size_t npts, cons
   CGRID_CALL(bins_build(g, &b, &scale));
   int dim = g->dim;
   cgrid_location_report r = {0, 0, 0, 0};
+  size_t n_in = 0, n_face = 0, n_out = 0;
+  /* points are independent: split them over threads (each point's answer
+   * does not depend on the split) */
+#pragma omp parallel for schedule(dynamic, 4096) reduction(+ : n_in, n_face, n_out)
   for (size_t p = 0; p < npts; p++) {
     const double *xp = x + p * dim;
     double *xip = xi + p * dim;
@@ -239,10 +248,13 @@ cgrid_status cgrid_locate_points(const struct cgrid_grid_s *g, size_t npts, cons
         }
       }
     }
-    if (cell[p] < 0) r.outside++;
-    else if (on_outer_face(g, (size_t)cell[p], xip)) r.on_face++;
-    else r.inside++;
+    if (cell[p] < 0) n_out++;
+    else if (on_outer_face(g, (size_t)cell[p], xip)) n_face++;
+    else n_in++;
   }
+  r.inside = n_in;
+  r.on_face = n_face;
+  r.outside = n_out;
   free(b.start);
   free(b.cells);
   if (rep) *rep = r;
