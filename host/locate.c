@@ -89,7 +89,14 @@ static int newton(int dim, const double *cx, const double *x, double scale, cons
   if (rn > 1e-11 * scale) return -1;
   for (int a = 0; a < dim; a++)
     if (xi[a] < -XI_TOL || xi[a] > 1 + XI_TOL) return 0;
-  for (int a = 0; a < dim; a++) xi[a] = fmin(fmax(xi[a], 0.0), 1.0);
+  /* a point on a cell face gets exactly 0 or 1 there (Newton's last bits
+   * would otherwise leak a 1e-19 weight to the far side, e.g. off a fixed
+   * face); the shift is below 1e-13 of the cell size */
+  for (int a = 0; a < dim; a++) {
+    xi[a] = fmin(fmax(xi[a], 0.0), 1.0);
+    if (xi[a] < 1e-13) xi[a] = 0.0;
+    if (xi[a] > 1.0 - 1e-13) xi[a] = 1.0;
+  }
   return 1;
 }
 
