@@ -82,15 +82,15 @@ done:
   return st;
 }
 
-cgrid_status cgrid_write_npy(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
-  char dict[128];
-  int n = snprintf(dict, sizeof dict, "{'descr': '<f8', 'fortran_order': False, 'shape': (%zu, %d), }",
-                   m->npts, m->dim);
-  /* the header ends on a 64-byte boundary (numpy today), or where the file
-   * read had it (older numpy aligned to 16) */
+/* Header of a (rows, cols) float64 C-order array, ending on a 64-byte
+ * boundary (numpy today) or at keep bytes (the length of a file read, as
+ * older numpy aligned to 16). */
+static void npy_header(FILE *f, size_t rows, size_t cols, size_t keep) {
+  char dict[160];
+  int n = snprintf(dict, sizeof dict,
+                   "{'descr': '<f8', 'fortran_order': False, 'shape': (%zu, %zu), }", rows, cols);
   int total = 10 + n + 1, pad = (64 - total % 64) % 64;
-  if (m->npy_header >= (size_t)total && m->npy_header < 65536 && m->npy_header % 16 == 0)
-    pad = (int)m->npy_header - total;
+  if (keep >= (size_t)total && keep < 65536 && keep % 16 == 0) pad = (int)keep - total;
   uint16_t hlen = (uint16_t)(n + pad + 1);
   fwrite("\x93NUMPY\x01\x00", 1, 8, f);
   fputc(hlen & 0xff, f);
@@ -98,6 +98,19 @@ cgrid_status cgrid_write_npy(const struct cgrid_mesh_s *m, const double *x, FILE
   fwrite(dict, 1, n, f);
   for (int i = 0; i < pad; i++) fputc(' ', f);
   fputc('\n', f);
+}
+
+cgrid_status cgrid_write_npy_mesh(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
+  npy_header(f, m->npts, (size_t)m->dim, m->npy_header);
   fwrite(x, sizeof(double), m->npts * m->dim, f);
   return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_write_npy(const char *path, size_t rows, size_t cols, const double *a) {
+  CGRID_CHECK(path && (a || !rows || !cols), CGRID_ERR_INVALID_ARG, "path or data is NULL");
+  cgrid_atomic_file af;
+  CGRID_CALL(cgrid_atomic_open(&af, path));
+  npy_header(af.f, rows, cols, 0);
+  fwrite(a, sizeof(double), rows * cols, af.f);
+  return cgrid_atomic_close(&af, 1);
 }

@@ -190,7 +190,7 @@ static cgrid_status write_stream(const struct cgrid_mesh_s *m, const double *x, 
       st = cgrid_write_plot3d(m, x, af.f);
       break;
     case CGRID_FMT_NPY:
-      st = cgrid_write_npy(m, x, af.f);
+      st = cgrid_write_npy_mesh(m, x, af.f);
       break;
     default:
       st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "%s: cannot write format %d", path, (int)fmt);

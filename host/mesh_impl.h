@@ -82,7 +82,7 @@ cgrid_status cgrid_write_stl(const struct cgrid_mesh_s *m, const double *x, FILE
 cgrid_status cgrid_read_plot3d(const char *path, int dim_hint, cgrid_mesh *out);
 cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, FILE *f);
 cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out);
-cgrid_status cgrid_write_npy(const struct cgrid_mesh_s *m, const double *x, FILE *f);
+cgrid_status cgrid_write_npy_mesh(const struct cgrid_mesh_s *m, const double *x, FILE *f);
 cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out);
 cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, const char *path);
 cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x, const char *path);

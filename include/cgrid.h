@@ -400,6 +400,13 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom,
                              const cgrid_geometry *geoms,
                              const double *const *u, double *out, size_t ndv);
 
+/** Jacobian dx/dD of geometry geom: J[(p*dim + c)*ndv + k], computed from
+ *  the tables, the interpolation weights, the linking and the FFD bases
+ *  (not from JVPs). n = npts*dim*ndv. */
+cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J, size_t n);
+/** Write a float64 matrix (rows x cols, C order) as a NumPy .npy file. */
+cgrid_status cgrid_write_npy(const char *path, size_t rows, size_t cols, const double *a);
+
 typedef struct {
   size_t inside;    /* located strictly inside the grid */
   size_t on_face;   /* located on the grid's outer boundary */

@@ -24,7 +24,7 @@ no_output() { # the folder must not exist or be empty
 
 expect 0 "help" "commands:" -- "$cgrid" help
 expect 2 "unknown command" "unknown command" -- "$cgrid" frobnicate
-for c in info demo check build deform ffd cache; do expect 0 "$c --help" "usage: cgrid $c" -- "$cgrid" $c --help; done
+for c in info demo check build deform ffd cache jacobian vjp; do expect 0 "$c --help" "usage: cgrid $c" -- "$cgrid" $c --help; done
 expect 0 "check example" "16 design variables" -- "$cgrid" check "$src/examples/naca0012.yaml"
 expect 0 "deform example" "wrote $work/ok/airfoil.dat" -- \
   "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$src/examples/naca0012.dv" -o "$work/ok"
@@ -130,6 +130,20 @@ expect 0 "ffd on PyGeM data" "3932 of 7200 points moved" -- \
 expect 2 "ffd missing prm" "cannot open PyGeM parameter file" -- \
   "$cgrid" ffd "$work/none.prm" "$data/meshpoints_sphere_orig.npy" -o "$work/x.npy"
 [ -e "$work/x.npy" ] && { echo "FAIL: failed ffd wrote output"; fails=$((fails + 1)); }
+
+# sensitivities from the command line
+expect 0 "jacobian npy" "402 x 16" -- "$cgrid" jacobian "$src/examples/naca0012.yaml" -o "$work/J.npy"
+head -c 80 "$work/J.npy" | grep -q "'shape': (402, 16)" || { echo "FAIL: J.npy header"; fails=$((fails + 1)); }
+expect 0 "jacobian sparse" "nonzeros" -- "$cgrid" jacobian "$src/examples/naca0012.yaml" -o "$work/J.coo"
+expect 0 "jacobian csv" "written" -- "$cgrid" jacobian "$src/examples/naca0012.yaml" -o "$work/J.csv"
+[ "$(head -1 "$work/J.csv" | tr ',' '\n' | wc -l)" = 19 ] || { echo "FAIL: J.csv header"; fails=$((fails + 1)); }
+awk 'BEGIN { for (i = 0; i < 201; i++) print 0, 1 }' > "$work/seed.txt"
+expect 0 "vjp" "16 design variables" -- "$cgrid" vjp "$src/examples/naca0012.yaml" --seed "$work/seed.txt" -o "$work/g.dv"
+expect 0 "vjp output is a design-vector file" "wrote" -- \
+  "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$work/g.dv" -o "$work/o5"
+head -5 "$work/seed.txt" > "$work/short_seed.txt"
+expect 2 "vjp seed count" "has 5 rows of 2 values" -- \
+  "$cgrid" vjp "$src/examples/naca0012.yaml" --seed "$work/short_seed.txt" -o "$work/g2.dv"
 
 # the caches: listed, then cleared
 export XDG_CACHE_HOME="$work/cache"

@@ -17,6 +17,8 @@ int cli_build(int argc, char **argv);
 int cli_deform(int argc, char **argv);
 int cli_ffd(int argc, char **argv);
 int cli_cache(int argc, char **argv);
+int cli_jacobian(int argc, char **argv);
+int cli_vjp(int argc, char **argv);
 /* PNG of a deformed 2-D model: contours of |perturbation|, geometry before
  * (dashed) and after (red). */
 int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title);

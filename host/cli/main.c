@@ -15,6 +15,8 @@ static void usage(FILE *f) {
           "  deform CASE --dv FILE -o DIR       deform and write every geometry and grid\n"
           "  ffd PRM POINTS -o OUT              apply a PyGeM FFD parameter file\n"
           "  cache list|clear                   the kernel and table caches on disk\n"
+          "  jacobian CASE -o FILE              dx/dD as .npy, .csv or sparse .coo\n"
+          "  vjp CASE --seed FILE -o FILE       dF/dD = J^T dF/dx for adjoint solvers\n"
           "  info                               list OpenCL devices and the default\n"
           "  version                            print the version\n"
           "  help                               this text\n"
@@ -70,6 +72,8 @@ int main(int argc, char **argv) {
   if (!strcmp(cmd, "deform")) return cli_deform(sub_argc, sub_argv);
   if (!strcmp(cmd, "ffd")) return cli_ffd(sub_argc, sub_argv);
   if (!strcmp(cmd, "cache")) return cli_cache(sub_argc, sub_argv);
+  if (!strcmp(cmd, "jacobian")) return cli_jacobian(sub_argc, sub_argv);
+  if (!strcmp(cmd, "vjp")) return cli_vjp(sub_argc, sub_argv);
   fprintf(stderr, "cgrid: unknown command '%s'\n", cmd);
   usage(stderr);
   return CLI_USAGE;
