@@ -29,6 +29,10 @@ find_path(YAML_INCLUDE_DIR yaml.h REQUIRED)
 find_library(YAML_LIB yaml REQUIRED)
 find_path(INIH_INCLUDE_DIR ini.h REQUIRED)
 find_library(INIH_LIB inih REQUIRED)
+find_path(LAPACKE_INCLUDE_DIR lapacke.h REQUIRED)
+find_library(LAPACKE_LIB lapacke REQUIRED)
+find_path(NLOPT_INCLUDE_DIR nlopt.h REQUIRED)
+find_library(NLOPT_LIB nlopt REQUIRED)
 
 set(warn -Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
 if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
@@ -66,7 +70,8 @@ target_include_directories(cgrid_obj PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/host>)
 target_compile_options(cgrid_obj PRIVATE ${warn})
 target_link_libraries(cgrid_obj PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C)
-target_include_directories(cgrid_obj PRIVATE ${CGNS_INCLUDE_DIR} ${YAML_INCLUDE_DIR} ${INIH_INCLUDE_DIR})
+target_include_directories(cgrid_obj PRIVATE ${CGNS_INCLUDE_DIR} ${YAML_INCLUDE_DIR} ${INIH_INCLUDE_DIR}
+  ${LAPACKE_INCLUDE_DIR} ${NLOPT_INCLUDE_DIR})
 set_target_properties(cgrid_obj PROPERTIES C_VISIBILITY_PRESET default)
 
 add_library(cgrid SHARED $<TARGET_OBJECTS:cgrid_obj>)
@@ -77,7 +82,7 @@ foreach(t cgrid cgrid_static)
   target_include_directories(${t} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${t} PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C ${MATH_LIB})
-  target_link_libraries(${t} PRIVATE ${CGNS_LIB} ${YAML_LIB} ${INIH_LIB})
+  target_link_libraries(${t} PRIVATE ${CGNS_LIB} ${YAML_LIB} ${INIH_LIB} ${LAPACKE_LIB} ${NLOPT_LIB})
 endforeach()
 
 # Command-line tool (front end: public API only, plus cairo for pictures).

@@ -404,6 +404,28 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom,
  *  the tables, the interpolation weights, the linking and the FFD bases
  *  (not from JVPs). n = npts*dim*ndv. */
 cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J, size_t n);
+/* ---- inverse design by least squares ------------------------------------ */
+typedef struct {
+  double tikhonov;   /* weight of 1/2 lambda |D|^2 (smoothness/regularization), >= 0 */
+  int bounds;        /* 1: keep every DV in its bounds (NLopt L-BFGS-B-like) */
+  int max_iters;     /* bounded solver iteration cap (default 2000) */
+  double tol;        /* bounded solver relative tolerance (default 1e-14) */
+} cgrid_fit_opts;
+typedef struct {
+  double obj0, obj;  /* 1/2 |x(D) - target|^2 + 1/2 lambda |D|^2, at D = 0 and at the fit */
+  double rms0, rms;  /* RMS point distance before and after */
+  double rms_grad;   /* RMS of the (projected) gradient at the fit */
+  int iterations;
+} cgrid_fit_info;
+void cgrid_fit_opts_default(cgrid_fit_opts *o);
+/** Find D minimizing 1/2 |x0 + J D - target|^2 + 1/2 lambda |D|^2 for
+ *  geometry geom (target: npts*dim, point to point): LAPACK dgelsd without
+ *  bounds, NLopt with them. Deformation is linear in D, so this is the exact
+ *  least-squares problem. */
+cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
+                             size_t ntarget, const cgrid_fit_opts *opts, double *D, size_t ndv,
+                             cgrid_fit_info *info);
+
 /** Write a float64 matrix (rows x cols, C order) as a NumPy .npy file. */
 cgrid_status cgrid_write_npy(const char *path, size_t rows, size_t cols, const double *a);
 

@@ -24,7 +24,7 @@ no_output() { # the folder must not exist or be empty
 
 expect 0 "help" "commands:" -- "$cgrid" help
 expect 2 "unknown command" "unknown command" -- "$cgrid" frobnicate
-for c in info demo check build deform ffd cache jacobian vjp; do expect 0 "$c --help" "usage: cgrid $c" -- "$cgrid" $c --help; done
+for c in info demo check build deform ffd cache jacobian vjp fit; do expect 0 "$c --help" "usage: cgrid $c" -- "$cgrid" $c --help; done
 expect 0 "check example" "16 design variables" -- "$cgrid" check "$src/examples/naca0012.yaml"
 expect 0 "deform example" "wrote $work/ok/airfoil.dat" -- \
   "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$src/examples/naca0012.dv" -o "$work/ok"
@@ -144,6 +144,12 @@ expect 0 "vjp output is a design-vector file" "wrote" -- \
 head -5 "$work/seed.txt" > "$work/short_seed.txt"
 expect 2 "vjp seed count" "has 5 rows of 2 values" -- \
   "$cgrid" vjp "$src/examples/naca0012.yaml" --seed "$work/short_seed.txt" -o "$work/g2.dv"
+
+# inverse design: fit the example to its own deformation, recover the vector
+"$cgrid" deform "$src/examples/naca0012.yaml" --dv "$src/examples/naca0012.dv" -o "$work/o6" >/dev/null 2>&1
+expect 0 "fit" "RMS gradient" -- "$cgrid" fit "$src/examples/naca0012.yaml" --target "airfoil=$work/o6/airfoil.dat" -o "$work/fit"
+[ -s "$work/fit/fit.dv" ] && [ -s "$work/fit/airfoil.dat" ] || { echo "FAIL: fit outputs"; fails=$((fails + 1)); }
+expect 2 "fit wrong target" "needs the same points" -- "$cgrid" fit "$src/examples/naca0012.yaml" --target "airfoil=$work/short_seed.txt"
 
 # the caches: listed, then cleared
 export XDG_CACHE_HOME="$work/cache"

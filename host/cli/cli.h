@@ -19,6 +19,7 @@ int cli_ffd(int argc, char **argv);
 int cli_cache(int argc, char **argv);
 int cli_jacobian(int argc, char **argv);
 int cli_vjp(int argc, char **argv);
+int cli_fit(int argc, char **argv);
 /* PNG of a deformed 2-D model: contours of |perturbation|, geometry before
  * (dashed) and after (red). */
 int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title);

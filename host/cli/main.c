@@ -17,6 +17,7 @@ static void usage(FILE *f) {
           "  cache list|clear                   the kernel and table caches on disk\n"
           "  jacobian CASE -o FILE              dx/dD as .npy, .csv or sparse .coo\n"
           "  vjp CASE --seed FILE -o FILE       dF/dD = J^T dF/dx for adjoint solvers\n"
+          "  fit CASE --target GEOM=FILE        least-squares design vector for a target\n"
           "  info                               list OpenCL devices and the default\n"
           "  version                            print the version\n"
           "  help                               this text\n"
@@ -74,6 +75,7 @@ int main(int argc, char **argv) {
   if (!strcmp(cmd, "cache")) return cli_cache(sub_argc, sub_argv);
   if (!strcmp(cmd, "jacobian")) return cli_jacobian(sub_argc, sub_argv);
   if (!strcmp(cmd, "vjp")) return cli_vjp(sub_argc, sub_argv);
+  if (!strcmp(cmd, "fit")) return cli_fit(sub_argc, sub_argv);
   fprintf(stderr, "cgrid: unknown command '%s'\n", cmd);
   usage(stderr);
   return CLI_USAGE;

@@ -1,0 +1,154 @@
+/* Inverse design: the least-squares design vector for target coordinates.
+ * The deformation is exactly linear, x(D) = x0 + J D, so the problem is a
+ * linear least-squares one: LAPACK's SVD solver (dgelsd) without bounds;
+ * with bounds, NLopt's L-BFGS on the quadratic built from J^T J. */
+#include <lapacke.h>
+#include <math.h>
+#include <nlopt.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model_impl.h"
+
+void cgrid_fit_opts_default(cgrid_fit_opts *o) {
+  memset(o, 0, sizeof *o);
+  o->max_iters = 2000;
+  o->tol = 1e-14;
+}
+
+typedef struct {
+  int n;
+  const double *H, *g; /* objective 1/2 D'HD - g'D + c */
+  double c;
+} quad;
+
+static double quad_obj(unsigned n, const double *x, double *grad, void *data) {
+  const quad *q = data;
+  double f = q->c;
+  for (unsigned i = 0; i < n; i++) {
+    double hx = 0;
+    for (unsigned j = 0; j < n; j++) hx += q->H[i * n + j] * x[j];
+    f += 0.5 * x[i] * hx - q->g[i] * x[i];
+    if (grad) grad[i] = hx - q->g[i];
+  }
+  return f;
+}
+
+cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
+                             size_t ntarget, const cgrid_fit_opts *opts_in, double *D, size_t ndv,
+                             cgrid_fit_info *info) {
+  CGRID_CHECK(m && m->built, CGRID_ERR_STATE, "model is not built");
+  CGRID_CHECK(geom && target && D && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
+              "fit needs a geometry, its target and a design vector of %d values", m->ndv);
+  CGRID_CHECK(ntarget == geom->npts * geom->dim, CGRID_ERR_INVALID_ARG,
+              "target of '%s' has %zu values; %zu points x %d needed", geom->name, ntarget,
+              geom->npts, geom->dim);
+  size_t bad;
+  CGRID_CHECK(cgrid_all_finite(target, ntarget, &bad), CGRID_ERR_NOT_FINITE,
+              "target point %zu of '%s' is not finite", bad / geom->dim, geom->name);
+  cgrid_fit_opts o;
+  if (opts_in) o = *opts_in;
+  else cgrid_fit_opts_default(&o);
+  CGRID_CHECK(o.tikhonov >= 0 && isfinite(o.tikhonov), CGRID_ERR_INVALID_ARG,
+              "Tikhonov weight must be >= 0, got %g", o.tikhonov);
+  const size_t rows = ntarget, n = ndv, arows = rows + (o.tikhonov > 0 ? n : 0);
+  double *J = NULL, *A = NULL, *b = NULL, *H = NULL, *g = NULL, *sv = NULL;
+  cgrid_status st = cgrid_calloc(rows * n + 1, sizeof(double), &J);
+  if (!st) st = cgrid_model_jacobian(m, geom, J, rows * n);
+  if (!st) st = cgrid_calloc(arows * n + 1, sizeof(double), &A);
+  if (!st) st = cgrid_calloc((arows > n ? arows : n) + 1, sizeof(double), &b);
+  if (!st) st = cgrid_calloc(n * n + 1, sizeof(double), &H);
+  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &g);
+  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &sv);
+  if (st) goto done;
+  double rr = 0; /* r = target - x0 */
+  for (size_t i = 0; i < rows; i++) {
+    b[i] = target[i] - geom->x0[i];
+    rr += b[i] * b[i];
+  }
+  for (size_t i = 0; i < n; i++)
+    for (size_t j = 0; j < n; j++) {
+      double h = 0;
+      for (size_t r = 0; r < rows; r++) h += J[r * n + i] * J[r * n + j];
+      H[i * n + j] = h + (i == j ? o.tikhonov : 0.0);
+    }
+  for (size_t i = 0; i < n; i++) {
+    double s = 0;
+    for (size_t r = 0; r < rows; r++) s += J[r * n + i] * b[r];
+    g[i] = s;
+  }
+  quad q = {(int)n, H, g, 0.5 * rr};
+  int iters = 0;
+  if (!o.bounds) {
+    memcpy(A, J, rows * n * sizeof(double));
+    for (size_t i = 0; rows < arows && i < n; i++) A[(rows + i) * n + i] = sqrt(o.tikhonov);
+    for (size_t i = rows; i < arows; i++) b[i] = 0;
+    lapack_int rank;
+    /* singular values below 1e-10 of the largest count as zero: design
+     * variables that barely reach the target (e.g. behind held points) get
+     * no value instead of a huge one */
+    lapack_int info_l = LAPACKE_dgelsd(LAPACK_ROW_MAJOR, (lapack_int)arows, (lapack_int)n, 1, A,
+                                       (lapack_int)n, b, 1, sv, 1e-10, &rank);
+    if (info_l != 0) {
+      st = CGRID_ERR(CGRID_ERR_NOT_CONVERGED, "LAPACK dgelsd failed (info %d)", (int)info_l);
+      goto done;
+    }
+    memcpy(D, b, n * sizeof(double));
+    if ((size_t)rank < n)
+      cgrid_debug("fit: Jacobian rank %d of %zu (some variables move no target point)", (int)rank,
+                  n);
+  } else {
+    nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, (unsigned)n);
+    if (!opt) {
+      st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "nlopt_create");
+      goto done;
+    }
+    nlopt_set_lower_bounds(opt, m->dv_lo);
+    nlopt_set_upper_bounds(opt, m->dv_hi);
+    nlopt_set_min_objective(opt, quad_obj, &q);
+    nlopt_set_ftol_rel(opt, o.tol);
+    nlopt_set_xtol_rel(opt, o.tol);
+    nlopt_set_maxeval(opt, o.max_iters);
+    for (size_t i = 0; i < n; i++) /* a feasible start */
+      D[i] = fmin(fmax(0.0, m->dv_lo[i]), m->dv_hi[i]);
+    double fmin_;
+    nlopt_result r = nlopt_optimize(opt, D, &fmin_);
+    iters = nlopt_get_numevals(opt);
+    nlopt_destroy(opt);
+    if (r < 0) {
+      st = CGRID_ERR(CGRID_ERR_NOT_CONVERGED, "NLopt L-BFGS failed (result %d)", (int)r);
+      goto done;
+    }
+  }
+  if (info) {
+    double grad[4096], *gr = n <= 4096 ? grad : NULL, gs = 0;
+    info->obj0 = 0.5 * rr;
+    quad_obj((unsigned)n, D, gr ? gr : NULL, &q);
+    for (size_t i = 0; gr && i < n; i++) { /* projected: zero where a bound is active outward */
+      double gi = gr[i];
+      if ((D[i] <= m->dv_lo[i] && gi > 0) || (D[i] >= m->dv_hi[i] && gi < 0)) gi = 0;
+      gs += gi * gi;
+    }
+    info->rms_grad = n ? sqrt(gs / n) : 0;
+    double res = 0;
+    for (size_t r = 0; r < rows; r++) {
+      double jd = 0;
+      for (size_t k = 0; k < n; k++) jd += J[r * n + k] * D[k];
+      res += pow(geom->x0[r] + jd - target[r], 2);
+    }
+    double dd = 0;
+    for (size_t k = 0; k < n; k++) dd += D[k] * D[k];
+    info->obj = 0.5 * res + 0.5 * o.tikhonov * dd; /* from the residual: no cancellation */
+    info->rms0 = sqrt(rr / geom->npts);
+    info->rms = sqrt(res / geom->npts);
+    info->iterations = iters;
+  }
+done:
+  free(J);
+  free(A);
+  free(b);
+  free(H);
+  free(g);
+  free(sv);
+  return st;
+}
