@@ -27,6 +27,9 @@ int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const ch
 /* Print "cgrid <cmd>: <what>: <last error>" and map the status to an exit
  * code (2 for bad input, 1 otherwise). */
 int cli_fail(const char *cmd, const char *what, cgrid_status st);
+/* Write D as a design-vector file ("name value" lines, a comment line
+ * first), temp file + rename. 0 on success. */
+int cli_write_dv(const char *path, cgrid_model m, const double *D, const char *comment);
 /* Value of "--name VALUE" / "--name=VALUE" at argv[*i]; advances *i. */
 const char *cli_opt(int argc, char **argv, int *i, const char *name);
 

@@ -73,16 +73,12 @@ int cli_fit(int argc, char **argv) {
   if (!st) st = cgrid_make_folder(out);
   char path[4200];
   snprintf(path, sizeof path, "%s/fit.dv", out);
-  FILE *f = st ? NULL : fopen(path, "w");
-  if (!st && !f) st = CGRID_ERR_IO;
-  if (f) {
-    fprintf(f, "# cgrid fit of %s to %s\n", gname, eq + 1);
-    for (int k = 0; k < ndv; k++) {
-      const char *nm;
-      cgrid_model_dv_name(m, k, &nm);
-      fprintf(f, "%s %.17g\n", nm, D[k]);
-    }
-    if (fclose(f) != 0) st = CGRID_ERR_IO;
+  char comment[512];
+  snprintf(comment, sizeof comment, "cgrid fit of %s to %s", gname, eq + 1);
+  if (!st && cli_write_dv(path, m, D, comment)) {
+    fprintf(stderr, "cgrid fit: cannot write %s\n", path);
+    rc = CLI_FAIL;
+    goto done;
   }
   if (!st) st = cgrid_case_write_outputs(c, out, NULL, NULL);
   if (st) {

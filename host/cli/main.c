@@ -45,6 +45,28 @@ int cli_fail(const char *cmd, const char *what, cgrid_status st) {
   }
 }
 
+int cli_write_dv(const char *path, cgrid_model m, const double *D, const char *comment) {
+  int ndv = 0;
+  cgrid_model_num_dvs(m, &ndv);
+  char tmp[4200];
+  snprintf(tmp, sizeof tmp, "%s.tmp", path);
+  FILE *f = fopen(tmp, "w");
+  if (!f) return -1;
+  fprintf(f, "# %s\n", comment);
+  for (int k = 0; k < ndv; k++) {
+    const char *nm;
+    cgrid_model_dv_name(m, k, &nm);
+    fprintf(f, "%s %.17g\n", nm, D[k]);
+  }
+  int bad = ferror(f);
+  bad |= fclose(f) != 0;
+  if (bad || rename(tmp, path) != 0) {
+    remove(tmp);
+    return -1;
+  }
+  return 0;
+}
+
 const char *cli_opt(int argc, char **argv, int *i, const char *name) {
   size_t n = strlen(name);
   if (!strncmp(argv[*i], name, n)) {

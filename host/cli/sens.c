@@ -176,19 +176,9 @@ int cli_vjp(int argc, char **argv) {
   double *g = calloc(ndv ? ndv : 1, sizeof(double));
   if (!st) st = cgrid_model_vjp(m, 1, &geom, &u, g, ndv);
   if (!st) {
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%s.tmp", a.out);
-    FILE *f = fopen(tmp, "w");
-    if (f) {
-      fprintf(f, "# cgrid vjp: dF/dD for %s from %s\n", in.name, a.seed);
-      for (int k = 0; k < ndv; k++) {
-        const char *nm;
-        cgrid_model_dv_name(m, k, &nm);
-        fprintf(f, "%s %.17g\n", nm, g[k]);
-      }
-    }
-    if (!f || fclose(f) != 0 || rename(tmp, a.out) != 0) {
-      remove(tmp);
+    char comment[512];
+    snprintf(comment, sizeof comment, "cgrid vjp: dF/dD for %s from %s", in.name, a.seed);
+    if (cli_write_dv(a.out, m, g, comment)) {
       fprintf(stderr, "cgrid vjp: cannot write %s\n", a.out);
       rc = CLI_FAIL;
     } else printf("vjp of %s: %d design variables written to %s\n", in.name, ndv, a.out);
