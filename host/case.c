@@ -270,19 +270,44 @@ static cgrid_status load_box(const cy_node *b, int dim, double *lo, double *hi, 
 }
 
 static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
-  static const char *const keys[] = {"name", "dims", "box", "file", "extrude", "periodic",
-                                     "weights", "solver", "stations", "faces", NULL};
+  static const char *const keys[] = {"name", "dims", "box", "file", "extrude", "annulus",
+                                     "periodic", "weights", "solver", "stations", "faces", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f, fb, ff, fe;
   cy_node v = cy_get(n, "name", &f);
   const char *name;
   if (!f) return cy_expect(n, "a control grid with a 'name'");
   CGRID_CALL(cy_string(&v, &name));
-  cy_node box = cy_get(n, "box", &fb), file = cy_get(n, "file", &ff), ext = cy_get(n, "extrude", &fe);
-  if (fb + ff + fe != 1) return cy_expect(n, "exactly one of 'box', 'file' or 'extrude'");
+  int fan;
+  cy_node box = cy_get(n, "box", &fb), file = cy_get(n, "file", &ff), ext = cy_get(n, "extrude", &fe),
+          ann = cy_get(n, "annulus", &fan);
+  if (fb + ff + fe + fan != 1)
+    return cy_expect(n, "exactly one of 'box', 'file', 'extrude' or 'annulus'");
   cgrid_grid g = NULL;
   int dim = 0;
-  if (fb || fe) {
+  if (fan) { /* an O-grid (2-D) or a tube (3-D with z: [z0, z1]); i is periodic */
+    static const char *const ak[] = {"center", "r_in", "r_out", "z", NULL};
+    CGRID_CALL(cy_keys(&ann, ak));
+    cy_node dn = cy_get(n, "dims", &f);
+    if (!f) return cy_expect(n, "'dims' [n_theta, n_r] or [n_theta, n_r, n_z] with 'annulus'");
+    long d[3];
+    int nd;
+    CGRID_CALL(cy_ints(&dn, d, 2, 3, 2, &nd));
+    double ctr[2] = {0, 0}, rin = 0, rout = 0, z[2] = {0, 1};
+    v = cy_get(&ann, "center", &f);
+    if (f) CGRID_CALL(cy_doubles(&v, ctr, 2, 2, NULL));
+    v = cy_get(&ann, "r_in", &f);
+    if (!f) return cy_expect(&ann, "'r_in' and 'r_out'");
+    CGRID_CALL(cy_double(&v, &rin));
+    v = cy_get(&ann, "r_out", &f);
+    if (!f) return cy_expect(&ann, "'r_in' and 'r_out'");
+    CGRID_CALL(cy_double(&v, &rout));
+    v = cy_get(&ann, "z", &f);
+    if (f) CGRID_CALL(cy_doubles(&v, z, 2, 2, NULL));
+    dim = nd;
+    CTX(n, cgrid_grid_create_tube(c->model, name, (int)d[0], (int)d[1], nd == 3 ? (int)d[2] : 0, ctr,
+                                  rin, rout, z[0], z[1], &g));
+  } else if (fb || fe) {
     cy_node dn = cy_get(n, "dims", &f);
     if (!f) return cy_expect(n, "'dims' (node counts per axis) with 'box' or 'extrude'");
     long d[3];

@@ -424,3 +424,35 @@ cgrid_status cgrid_model_grid_at(cgrid_model m, int i, cgrid_grid *g) {
   *g = m->grids[i];
   return CGRID_SUCCESS;
 }
+
+cgrid_status cgrid_grid_create_tube(cgrid_model m, const char *name, int n_theta, int n_r, int n_z,
+                                    const double *center, double r_in, double r_out, double z0,
+                                    double z1, cgrid_grid *out) {
+  CGRID_CHECK(center && r_in > 0 && r_out > r_in && isfinite(r_out), CGRID_ERR_INVALID_ARG,
+              "grid '%s': need 0 < r_in < r_out and a center (got %g, %g)", name ? name : "",
+              r_in, r_out);
+  CGRID_CHECK(n_theta >= 3, CGRID_ERR_INVALID_ARG, "grid '%s': %d nodes around; need >= 3",
+              name ? name : "", n_theta);
+  int dim = n_z > 0 ? 3 : 2, n[3] = {n_theta, n_r, n_z > 0 ? n_z : 1};
+  CGRID_CHECK(dim == 2 || (isfinite(z0) && isfinite(z1) && z1 > z0), CGRID_ERR_INVALID_ARG,
+              "grid '%s': need z0 < z1", name ? name : "");
+  struct cgrid_grid_s *g;
+  CGRID_CALL(cgrid_model_add_grid(m, name, dim, n, &g));
+  for (size_t node = 0; node < g->nnodes; node++) {
+    int i = (int)(node % n_theta), j = (int)((node / n_theta) % n_r),
+        k = (int)(node / ((size_t)n_theta * n_r));
+    double th = 2 * M_PI * i / n_theta, r = r_in + (r_out - r_in) * j / (n_r - 1);
+    g->x[node * dim] = center[0] + r * cos(th);
+    g->x[node * dim + 1] = center[1] + r * sin(th);
+    if (dim == 3) g->x[node * dim + 2] = z0 + (z1 - z0) * k / (n_z - 1);
+  }
+  CGRID_CALL(cgrid_grid_set_periodic(g, 0));
+  *out = g;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_grid_create_annulus(cgrid_model m, const char *name, int n_theta, int n_r,
+                                       const double *center, double r_in, double r_out,
+                                       cgrid_grid *out) {
+  return cgrid_grid_create_tube(m, name, n_theta, n_r, 0, center, r_in, r_out, 0, 0, out);
+}

@@ -247,6 +247,16 @@ cgrid_status cgrid_grid_create_extrude(cgrid_model m, const char *name,
                                        size_t ncoords2, int nk,
                                        const double *sweep, double twist_deg,
                                        const double *center, cgrid_grid *grid);
+/** Annular 2-D grid (an O-grid): n_theta nodes around (axis i, periodic,
+ *  no imin/imax faces), n_r from r_in (jmin) to r_out (jmax) about center. */
+cgrid_status cgrid_grid_create_annulus(cgrid_model m, const char *name, int n_theta, int n_r,
+                                       const double *center, double r_in, double r_out,
+                                       cgrid_grid *grid);
+/** Tube 3-D grid: the annulus swept along z from z0 to z1 with n_z nodes
+ *  (kmin, kmax faces); i periodic. */
+cgrid_status cgrid_grid_create_tube(cgrid_model m, const char *name, int n_theta, int n_r,
+                                    int n_z, const double *center, double r_in, double r_out,
+                                    double z0, double z1, cgrid_grid *grid);
 /** Make axis periodic: node n-1 neighbours node 0 (the seam is not
  *  duplicated); the axis then has no faces. */
 cgrid_status cgrid_grid_set_periodic(cgrid_grid g, int axis);
