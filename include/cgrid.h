@@ -439,6 +439,24 @@ cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *t
 /** Write a float64 matrix (rows x cols, C order) as a NumPy .npy file. */
 cgrid_status cgrid_write_npy(const char *path, size_t rows, size_t cols, const double *a);
 
+/** Blocking (paper section II): blocked[k] = 1 when design variable k can
+ *  move no point of any geometry it is meant to move, because Dirichlet
+ *  nodes (fixed faces, internal boundary conditions) cut every path through
+ *  unknown nodes from its boundary data to the cells holding the points.
+ *  Needs only cgrid_model_prepare (no solve); FFD variables are never
+ *  blocked. Returns the count in *nblocked. */
+cgrid_status cgrid_model_blocked_dvs(cgrid_model m, unsigned char *blocked, size_t ndv,
+                                     size_t *nblocked);
+/** Bounds helper: reach[k] = the largest displacement of any point of geom
+ *  per unit change of design variable k (the largest column norm of J). */
+cgrid_status cgrid_model_dv_reach(cgrid_model m, cgrid_geometry geom, double *reach, size_t ndv);
+/** Smallest distance between two point subsets of geom (e.g. upper and
+ *  lower surface) after deforming by D: a design vector that keeps
+ *  *gap >= a minimum thickness keeps the surfaces from crossing. */
+cgrid_status cgrid_model_min_gap(cgrid_model m, cgrid_geometry geom, size_t na, const int64_t *a,
+                                 size_t nb, const int64_t *b, const double *D, size_t ndv,
+                                 double *gap);
+
 typedef struct {
   size_t inside;    /* located strictly inside the grid */
   size_t on_face;   /* located on the grid's outer boundary */

@@ -58,3 +58,4 @@ target_compile_definitions(test_table_cache PRIVATE CGRID_CLI="$<TARGET_FILE:cgr
 cgrid_test(test_jacobian BOTH)
 cgrid_test(test_fit BOTH)
 cgrid_test(test_annulus BOTH)
+cgrid_test(test_diagnose BOTH)

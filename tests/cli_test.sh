@@ -101,6 +101,20 @@ expect 2 "input not overwritten" "is the input file of geometry 'rae'" -- \
   "$cgrid" deform "$work/in/case.yaml" --dv "$work/in/up.dv" -o "$work/in"
 cmp -s "$data/rae2822.dat" "$work/in/rae.dat" || { echo "FAIL: the input was changed"; fails=$((fails + 1)); }
 
+# blocking: fixed points across the whole grid cut the upper face off
+cat > "$work/blocked.yaml" <<'Y'
+geometries:
+  - {name: a, naca: "0012", points: 41}
+control_grids:
+  - name: box
+    dims: [11, 7]
+    box: {lo: [-0.25, -0.3], hi: [1.25, 0.3]}
+    faces: {jmax: {type: design, even: 3, direction: [0, 1]}}
+fixed_points:
+  - {geometry: a, range: [0, 20]}
+Y
+expect 0 "blocking warning" "move no point" -- "$cgrid" check "$work/blocked.yaml"
+
 # linked design variables and bounds
 cat > "$work/linked.yaml" <<'Y'
 geometries:

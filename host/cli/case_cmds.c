@@ -140,6 +140,22 @@ int cli_check(int argc, char **argv) {
       warnings++;
     }
   }
+  unsigned char *blocked = calloc(ndv ? ndv : 1, 1);
+  size_t nblocked = 0;
+  if (blocked && cgrid_model_blocked_dvs(m, blocked, ndv, &nblocked) == CGRID_SUCCESS && nblocked) {
+    printf("  warning: %zu design variable(s) move no point: fixed nodes (fixed faces or fixed "
+           "points) cut them off from every geometry they should move:", nblocked);
+    for (int k = 0, shown = 0; k < ndv && shown < 12; k++)
+      if (blocked[k]) {
+        const char *nm;
+        cgrid_model_dv_name(m, k, &nm);
+        printf(" %s", nm);
+        shown++;
+      }
+    printf("%s\n", nblocked > 12 ? " ..." : "");
+    warnings++;
+  }
+  free(blocked);
   printf("tables: %zu bytes in all; %d warning(s)\n", table_bytes, warnings);
   cgrid_case_destroy(&c);
   return CLI_OK;
