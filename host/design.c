@@ -48,13 +48,16 @@ cgrid_status cgrid_design_number(struct cgrid_grid_s *g) {
     if (g->periodic[f / 2] || g->face[f] != CGRID_FACE_DESIGN) continue;
     int t[2], nt = face_tangents(g, f, t), m[2] = {1, 1};
     const double *L[2] = {NULL, NULL};
+    int empty = 0;
     for (int i = 0; i < nt; i++) {
       face_list(g, f, i, t[i], &m[i], &L[i]);
-      CGRID_CHECK(m[i] > 0, CGRID_ERR_INVALID_ARG,
+      if (m[i] == 0 && g->nalg > 0) empty = 1; /* carries algebraic values only */
+      CGRID_CHECK(m[i] > 0 || empty, CGRID_ERR_INVALID_ARG,
                   "control grid '%s': design face %s has zero stations%s%c", g->name,
                   cgrid_face_name(f), g->dim == 3 ? " along axis " : "",
                   g->dim == 3 ? "ijk"[t[i]] : ' ');
     }
+    if (empty) continue;
     CGRID_CALL(cgrid_calloc((size_t)m[0] * m[1], sizeof(int), &g->face_dp[f]));
     for (int ib = 0; ib < m[1]; ib++)
       for (int ia = 0; ia < m[0]; ia++) {
@@ -84,7 +87,42 @@ cgrid_status cgrid_design_number(struct cgrid_grid_s *g) {
         g->face_dp[f][ia + m[0] * ib] = id;
       }
   }
+  for (int k = 0; k < g->nalg; k++) { /* algebraic variables come last */
+    cgrid_dpoint *nw = realloc(g->dp, (g->ndp + 1) * sizeof *nw);
+    CGRID_CHECK(nw != NULL, CGRID_ERR_OUT_OF_MEMORY, "growing design points");
+    g->dp = nw;
+    memset(&g->dp[g->ndp], 0, sizeof *nw);
+    g->dp[g->ndp].face = -1;
+    g->dp[g->ndp].st[0] = k;
+    g->ndp++;
+  }
   return CGRID_SUCCESS;
+}
+
+/* The formula of algebraic variable a at position x (dim components). */
+static void algebraic_value(const cgrid_algebraic_dv *a, int dim, const double *x, double *out) {
+  double p[3] = {x[0], x[1], dim == 3 ? x[2] : 0}, r = 1;
+  if (a->s1 != a->s0) {
+    double t = (a->s[0] * p[0] + a->s[1] * p[1] + a->s[2] * p[2] - a->s0) / (a->s1 - a->s0);
+    r = t < 0 ? 0 : t > 1 ? 1 : t;
+  }
+  double d[3] = {p[0] - a->c[0], p[1] - a->c[1], p[2] - a->c[2]}, v[3];
+  switch (a->kind) {
+    case CGRID_ALG_TRANSLATE:
+      memcpy(v, a->v, sizeof v);
+      break;
+    case CGRID_ALG_TWIST:
+      v[0] = r * (a->v[1] * d[2] - a->v[2] * d[1]);
+      v[1] = r * (a->v[2] * d[0] - a->v[0] * d[2]);
+      v[2] = r * (a->v[0] * d[1] - a->v[1] * d[0]);
+      break;
+    case CGRID_ALG_SHEAR:
+      for (int c = 0; c < 3; c++) v[c] = r * a->v[c];
+      break;
+    default:
+      memcpy(v, d, sizeof v);
+  }
+  for (int c = 0; c < dim; c++) out[c] = v[c];
 }
 
 /* Bracketing stations of parameter s in a station list with virtual zero
@@ -239,9 +277,14 @@ cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned 
       ndesign += g->face[faces[q]] == CGRID_FACE_DESIGN;
     }
     if (fixed || !ndesign) continue; /* fixed wins; Neumann faces carry no data */
+    for (int p = g->ndp - g->nalg; p < g->ndp; p++) { /* algebraic: the formula */
+      double v[3];
+      algebraic_value(&g->alg[g->dp[p].st[0]], dim, g->x + node * dim, v);
+      for (int c = 0; c < dim; c++) u[node * ncol + (size_t)p * dim + c] = v[c];
+    }
     for (int q = 0; q < nf; q++) {
       int f = faces[q];
-      if (g->face[f] != CGRID_FACE_DESIGN) continue;
+      if (g->face[f] != CGRID_FACE_DESIGN || !g->face_dp[f]) continue;
       int t[2], nt = face_tangents(g, f, t), m[2] = {1, 1}, st[2][2] = {{0, -1}, {0, -1}}, nb[2] = {1, 1};
       double w[2][2] = {{1, 0}, {1, 0}};
       for (int i = 0; i < nt; i++) {

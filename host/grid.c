@@ -456,3 +456,31 @@ cgrid_status cgrid_grid_create_annulus(cgrid_model m, const char *name, int n_th
                                        cgrid_grid *out) {
   return cgrid_grid_create_tube(m, name, n_theta, n_r, 0, center, r_in, r_out, 0, 0, out);
 }
+
+cgrid_status cgrid_grid_add_algebraic_dv(cgrid_grid g, const char *name,
+                                         const cgrid_algebraic_dv *dv) {
+  CGRID_CALL(check_grid(g));
+  CGRID_CHECK(dv && name && *name && strlen(name) < 2 * CGRID_NAME_MAX, CGRID_ERR_INVALID_ARG,
+              "control grid '%s': an algebraic variable needs a name and a definition", g->name);
+  CGRID_CHECK(dv->kind >= CGRID_ALG_TRANSLATE && dv->kind <= CGRID_ALG_SCALE,
+              CGRID_ERR_INVALID_ARG, "control grid '%s': unknown algebraic kind %d", g->name,
+              (int)dv->kind);
+  cgrid_algebraic_dv a = *dv;
+  if (a.kind != CGRID_ALG_SCALE) { /* v is a unit direction */
+    double n = sqrt(a.v[0] * a.v[0] + a.v[1] * a.v[1] + a.v[2] * a.v[2]);
+    CGRID_CHECK(n > 0 && isfinite(n), CGRID_ERR_INVALID_ARG,
+                "control grid '%s': algebraic variable '%s' needs a nonzero direction", g->name,
+                name);
+    for (int c = 0; c < 3; c++) a.v[c] /= n;
+  }
+  void *na = realloc(g->alg, (g->nalg + 1) * sizeof *g->alg);
+  CGRID_CHECK(na != NULL, CGRID_ERR_OUT_OF_MEMORY, "growing algebraic variables");
+  g->alg = na;
+  void *nn = realloc(g->alg_name, (g->nalg + 1) * sizeof *g->alg_name);
+  CGRID_CHECK(nn != NULL, CGRID_ERR_OUT_OF_MEMORY, "growing algebraic variables");
+  g->alg_name = nn;
+  g->alg[g->nalg] = a;
+  snprintf(g->alg_name[g->nalg], sizeof g->alg_name[0], "%s", name);
+  g->nalg++;
+  return CGRID_SUCCESS;
+}

@@ -27,6 +27,8 @@ static void free_grid(cgrid_context ctx, struct cgrid_grid_s *g) {
     free(g->face_dp[f]);
   }
   for (int a = 0; a < 3; a++) free(g->st_axis[a]);
+  free(g->alg);
+  free(g->alg_name);
   b->buf_free(ctx, &g->dtable);
   b->buf_free(ctx, &g->dfield);
   b->buf_free(ctx, &g->dv);

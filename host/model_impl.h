@@ -10,7 +10,7 @@
  * and where it was numbered first. */
 typedef struct {
   double s[3];
-  int face;     /* first face that numbered it */
+  int face;     /* first face that numbered it; -1: algebraic (alg index in st[0]) */
   int st[2];    /* its station indices along that face's tangential axes */
 } cgrid_dpoint;
 
@@ -32,6 +32,9 @@ struct cgrid_grid_s {
   int nst_axis[3];
   double *st_axis[3]; /* 3-D station lists per axis */
   /* products of build */
+  int nalg;
+  cgrid_algebraic_dv *alg;
+  char (*alg_name)[2 * CGRID_NAME_MAX];
   int ndp;
   cgrid_dpoint *dp;
   int *face_dp[6];          /* per design face: station combo -> design point, -1 none */

@@ -281,6 +281,34 @@ cgrid_status cgrid_grid_set_face_even(cgrid_grid g, cgrid_face f, int nvars);
 cgrid_status cgrid_grid_set_direction(cgrid_grid g, cgrid_face f,
                                       cgrid_direction d, const double *vec,
                                       const char *geometry);
+/** Algebraic design variables (linearized, so they stay in the table): the
+ *  boundary value at every boundary node of the grid that is not on a fixed
+ *  or Neumann face comes from a formula of the node's position x:
+ *   TRANSLATE: v                        (D is a length along unit v)
+ *   TWIST:     r(x) * a x (x - c)       (D an angle in radians about axis a
+ *                                        through c; small-angle rotation)
+ *   SHEAR:     r(x) * v                 (sweep/shear along unit v)
+ *   SCALE:     x - c                    (D the relative size change about c)
+ *  with the spanwise ramp r(x) = clamp((s.x - s0)/(s1 - s0), 0, 1) along
+ *  unit s (s0 = s1: r = 1). The variable is named `name` and can be linked
+ *  and bounded like any other. Boundary nodes on design faces get the
+ *  formula, not the face interpolation. */
+typedef enum {
+  CGRID_ALG_TRANSLATE = 0,
+  CGRID_ALG_TWIST = 1,
+  CGRID_ALG_SHEAR = 2,
+  CGRID_ALG_SCALE = 3
+} cgrid_algebraic;
+typedef struct {
+  cgrid_algebraic kind;
+  double v[3];       /* TRANSLATE/SHEAR direction, TWIST axis */
+  double c[3];       /* TWIST axis point, SCALE center */
+  double s[3];       /* ramp direction (unit) */
+  double s0, s1;     /* ramp from 0 at s.x = s0 to 1 at s.x = s1 */
+} cgrid_algebraic_dv;
+cgrid_status cgrid_grid_add_algebraic_dv(cgrid_grid g, const char *name,
+                                         const cgrid_algebraic_dv *dv);
+
 typedef struct {
   int dim, n[3], periodic[3];
   size_t nnodes;
