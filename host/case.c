@@ -269,9 +269,50 @@ static cgrid_status load_box(const cy_node *b, int dim, double *lo, double *hi, 
   return CGRID_SUCCESS;
 }
 
+/* algebraic: {name, kind, direction|axis, center, ramp: {direction, from, to}} */
+static cgrid_status load_algebraic(cgrid_grid g, int dim, const cy_node *n) {
+  static const char *const keys[] = {"name", "kind", "direction", "axis", "center", "ramp", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f;
+  cy_node v = cy_get(n, "name", &f);
+  const char *name;
+  if (!f) return cy_expect(n, "an algebraic design variable with a 'name' and a 'kind'");
+  CGRID_CALL(cy_string(&v, &name));
+  static const char *const kinds[] = {"translate", "twist", "shear", "scale", NULL};
+  int kind;
+  v = cy_get(n, "kind", &f);
+  if (!f) return cy_expect(n, "a 'kind' (translate, twist, shear, scale)");
+  CGRID_CALL(cy_enum(&v, kinds, &kind));
+  cgrid_algebraic_dv a;
+  memset(&a, 0, sizeof a);
+  a.kind = (cgrid_algebraic)kind;
+  a.v[2] = 1; /* default axis z */
+  v = cy_get(n, kind == CGRID_ALG_TWIST ? "axis" : "direction", &f);
+  if (f) CGRID_CALL(cy_doubles(&v, a.v, dim, dim, NULL));
+  else if (kind == CGRID_ALG_TRANSLATE || kind == CGRID_ALG_SHEAR)
+    return cy_expect(n, "a 'direction' for translate and shear");
+  if (dim == 2) a.v[2] = kind == CGRID_ALG_TWIST ? 1 : 0; /* 2-D twists turn about z */
+  if (dim == 2 && kind == CGRID_ALG_TWIST) a.v[0] = a.v[1] = 0;
+  v = cy_get(n, "center", &f);
+  if (f) CGRID_CALL(cy_doubles(&v, a.c, dim, dim, NULL));
+  cy_node r = cy_get(n, "ramp", &f);
+  if (f) {
+    static const char *const rk[] = {"direction", "from", "to", NULL};
+    CGRID_CALL(cy_keys(&r, rk));
+    cy_node d = cy_get(&r, "direction", NULL), a0 = cy_get(&r, "from", NULL),
+            a1 = cy_get(&r, "to", NULL);
+    CGRID_CALL(cy_doubles(&d, a.s, dim, dim, NULL));
+    CGRID_CALL(cy_double(&a0, &a.s0));
+    CGRID_CALL(cy_double(&a1, &a.s1));
+  }
+  CTX(n, cgrid_grid_add_algebraic_dv(g, name, &a));
+  return CGRID_SUCCESS;
+}
+
 static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
-  static const char *const keys[] = {"name", "dims", "box", "file", "extrude", "annulus",
-                                     "periodic", "weights", "solver", "stations", "faces", NULL};
+  static const char *const keys[] = {"name",    "dims",   "box",      "file",  "extrude",
+                                     "annulus", "periodic", "weights", "solver", "stations",
+                                     "faces",   "algebraic", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f, fb, ff, fe;
   cy_node v = cy_get(n, "name", &f);
@@ -408,6 +449,14 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
       int ns = 0;
       if (cy_len(&s) > 0 || !cy_is_seq(&s)) CGRID_CALL(cy_doubles(&s, st, 1, 4096, &ns));
       CTX(&s, cgrid_grid_set_axis_stations(g, a, ns, st));
+    }
+  }
+  v = cy_get(n, "algebraic", &f);
+  if (f) {
+    if (!cy_is_seq(&v)) return cy_expect(&v, "a list of algebraic design variables");
+    for (size_t i = 0; i < cy_len(&v); i++) {
+      cy_node it = cy_at(&v, i);
+      CGRID_CALL(load_algebraic(g, dim, &it));
     }
   }
   v = cy_get(n, "faces", &f);

@@ -184,6 +184,35 @@ static void test_ffd_case(void) {
   cgrid_case_destroy(&c);
 }
 
+static void test_algebraic_case(void) {
+  const char *text =
+      "geometries:\n  - {name: a, naca: \"0012\", points: 41}\n"
+      "control_grids:\n  - name: box\n    dims: [11, 7]\n"
+      "    box: {lo: [-0.25, -0.3], hi: [1.25, 0.3]}\n"
+      "    algebraic:\n      - {name: pitch, kind: twist, center: [0.25, 0]}\n"
+      "      - {name: lift, kind: translate, direction: [0, 1]}\n"
+      "    faces: {imin: design, imax: design, jmin: design, jmax: design}\n";
+  cgrid_case c;
+  T_OK(cgrid_case_load(file("alg.yaml", text), NULL, &c));
+  cgrid_model m = cgrid_case_model(c);
+  T_OK(cgrid_model_build(m));
+  int ndv, k;
+  T_OK(cgrid_model_num_dvs(m, &ndv));
+  T_OK(cgrid_model_find_dv(m, "lift", &k));
+  T_CHECK(ndv == 2 && k == 1, "algebraic case: %d DVs, lift is %d", ndv, k);
+  double D[2] = {0.0, 0.02};
+  T_OK(cgrid_model_deform(m, D, 2));
+  cgrid_geometry g;
+  T_OK(cgrid_model_find_geometry(m, "a", &g));
+  const double *x0, *x;
+  cgrid_geometry_coords(g, 0, &x0, NULL);
+  cgrid_geometry_coords(g, 1, &x, NULL);
+  double e = 0;
+  for (int p = 0; p < 41; p++) e = fmax(e, fabs(x[2 * p + 1] - x0[2 * p + 1] - 0.02));
+  T_CHECK(e < 1e-11, "algebraic lift is not a translation (%.3e)", e);
+  cgrid_case_destroy(&c);
+}
+
 int main(void) {
   snprintf(dir, sizeof dir, "/tmp/cgrid-case-XXXXXX");
   if (!mkdtemp(dir)) return 1;
@@ -191,6 +220,7 @@ int main(void) {
   test_rae2822();
   test_bad_cases();
   test_ffd_case();
+  test_algebraic_case();
   char cmd[300];
   snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
   if (!t_failures && system(cmd) != 0) fprintf(stderr, "could not remove %s\n", dir);
