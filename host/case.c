@@ -207,7 +207,7 @@ static cgrid_status load_face(cgrid_grid g, int dim, int face, const cy_node *n)
     CTX(n, cgrid_grid_set_face(g, (cgrid_face)face, (cgrid_face_type)t));
     return CGRID_SUCCESS;
   }
-  static const char *const keys[] = {"type", "stations", "even", "direction", NULL};
+  static const char *const keys[] = {"type", "stations", "even", "direction", "smoothing", NULL};
   CGRID_CALL(cy_keys(n, keys));
   cy_node v = cy_get(n, "type", &f);
   if (!f) return cy_expect(n, "a face with a 'type' (fixed, design or neumann)");
@@ -230,6 +230,12 @@ static cgrid_status load_face(cgrid_grid g, int dim, int face, const cy_node *n)
     CTX(&ev, cgrid_grid_set_face_even(g, (cgrid_face)face, (int)k));
   }
   CTX(n, cgrid_grid_set_face(g, (cgrid_face)face, (cgrid_face_type)t));
+  cy_node sm = cy_get(n, "smoothing", &f);
+  if (f) {
+    int on;
+    CGRID_CALL(cy_bool(&sm, &on));
+    CTX(&sm, cgrid_grid_set_face_smoothing(g, (cgrid_face)face, on));
+  }
   cy_node dir = cy_get(n, "direction", &f);
   if (f) {
     if (cy_is_seq(&dir)) {

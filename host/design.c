@@ -66,7 +66,9 @@ cgrid_status cgrid_design_number(struct cgrid_grid_s *g) {
         s[t[0]] = L[0][ia];
         if (nt == 2) s[t[1]] = L[1][ib];
         int id = -1;
-        if (!on_fixed_face(g, s)) {
+        int interior = g->smooth[f] && L[0][ia] != 0.0 && L[0][ia] != 1.0 &&
+                       (nt < 2 || (L[1][ib] != 0.0 && L[1][ib] != 1.0));
+        if (!on_fixed_face(g, s) && !interior) {
           for (int q = 0; q < g->ndp && id < 0; q++)
             if (!memcmp(g->dp[q].s, s, sizeof s)) id = q; /* shared: keeps its first number */
           if (id < 0) {
@@ -258,10 +260,93 @@ cgrid_status cgrid_design_direction(const struct cgrid_grid_s *g, int f, const i
   return CGRID_SUCCESS;
 }
 
+/* Face smoothing: mag[(a + na*b)*ndp + p], the magnitude of design point
+ * p at face node (a, b): linear along the four edges from the design points
+ * on them, a 2-D Laplace solve inside. */
+static cgrid_status smooth_face(const struct cgrid_grid_s *g, int f, double **out) {
+  int t[2] = {0, 1};
+  face_tangents(g, f, t);
+  int na = g->n[t[0]], nb = g->n[t[1]], m[2];
+  const double *L[2];
+  for (int i = 0; i < 2; i++) face_list(g, f, i, t[i], &m[i], &L[i]);
+  size_t nfn = (size_t)na * nb, ndp = (size_t)g->ndp;
+  double *mag;
+  unsigned char *cnt;
+  CGRID_CALL(cgrid_calloc(nfn * (ndp ? ndp : 1), sizeof(double), &mag));
+  cgrid_status cst = cgrid_calloc(nfn, 1, &cnt);
+  if (cst) {
+    free(mag);
+    return cst;
+  }
+  /* edges: along a at b = 0 / n-1 (if that end has a station), along b
+   * likewise; the 1-D interpolation of the edge's design points */
+  for (int side = 0; side < 2; side++)
+    for (int e = 0; e < 2; e++) { /* e = 0: edges b = const; e = 1: edges a = const */
+      int along = e ? 1 : 0, across = 1 - along;
+      double send = side ? 1.0 : 0.0;
+      int kst = -1;
+      for (int q = 0; q < m[across]; q++)
+        if (L[across][q] == send) kst = q;
+      if (kst < 0 || g->periodic[t[across]]) continue; /* no station at that end: zero */
+      int nal = along ? nb : na;
+      for (int idx = 0; idx < nal; idx++) {
+        int aa = g->periodic[t[along]];
+        double s = aa ? (double)idx / nal : (double)idx / (nal - 1);
+        int st[2];
+        double w[2];
+        int nbk = bracket(m[along], L[along], aa, s, st, w);
+        int fa = along ? (side ? na - 1 : 0) : idx, fb = along ? idx : (side ? nb - 1 : 0);
+        cnt[(size_t)fa + (size_t)na * fb]++;
+        for (int k = 0; k < nbk; k++) {
+          if (st[k] < 0) continue;
+          int ia = along ? kst : st[k], ib = along ? st[k] : kst;
+          int p = g->face_dp[f][ia + m[0] * ib];
+          if (p >= 0) mag[((size_t)fa + (size_t)na * fb) * ndp + p] += w[k];
+        }
+      }
+    }
+  /* a corner is on two edges: both gave the corner design point's value */
+  for (size_t q = 0; q < nfn; q++)
+    if (cnt[q] > 1)
+      for (size_t p = 0; p < ndp; p++) mag[q * ndp + p] /= cnt[q];
+  free(cnt);
+  cgrid_end ends[4] = {g->periodic[t[0]] ? CGRID_END_PERIODIC : CGRID_END_DIRICHLET,
+                       g->periodic[t[0]] ? CGRID_END_PERIODIC : CGRID_END_DIRICHLET,
+                       g->periodic[t[1]] ? CGRID_END_PERIODIC : CGRID_END_DIRICHLET,
+                       g->periodic[t[1]] ? CGRID_END_PERIODIC : CGRID_END_DIRICHLET};
+  cgrid_smoother sm = NULL;
+  int n2[2] = {na, nb};
+  cgrid_status st = ndp ? cgrid_smoother_create(g->model->ctx, 2, n2, NULL, 0,
+                                                 CGRID_WEIGHT_AVERAGE, ends, NULL, 0, &sm)
+                        : CGRID_SUCCESS;
+  if (!st && ndp) {
+    cgrid_solve_opts o;
+    cgrid_solve_opts_default(&o);
+    o.rtol = 1e-13;
+    st = cgrid_smoother_solve(sm, (int)ndp, mag, nfn * ndp, &o, NULL);
+  }
+  cgrid_smoother_destroy(&sm);
+  if (st) {
+    free(mag);
+    return cgrid_error_push(st, "face smoothing of %s on grid '%s'", cgrid_face_name(f), g->name);
+  }
+  *out = mag;
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned char *held,
                                    double *u) {
   const int dim = g->dim;
   const size_t ncol = (size_t)g->ndp * dim;
+  double *smag[6] = {NULL, NULL, NULL, NULL, NULL, NULL};
+  for (int f = 0; f < 2 * dim; f++)
+    if (g->smooth[f] && g->face[f] == CGRID_FACE_DESIGN && g->face_dp[f]) {
+      cgrid_status st = smooth_face(g, f, &smag[f]);
+      if (st) {
+        for (int k = 0; k < f; k++) free(smag[k]);
+        return st;
+      }
+    }
   for (size_t node = 0; node < g->nnodes; node++) {
     if (held && held[node]) continue;
     int ijk[3] = {(int)(node % g->n[0]), (int)((node / g->n[0]) % g->n[1]),
@@ -295,7 +380,20 @@ cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned 
         nb[i] = bracket(m[i], L, g->periodic[a], s, st[i], w[i]);
       }
       double dir[3];
-      CGRID_CALL(cgrid_design_direction(g, f, ijk, dir));
+      cgrid_status dst = cgrid_design_direction(g, f, ijk, dir);
+      if (dst) {
+        for (int k = 0; k < 6; k++) free(smag[k]);
+        return dst;
+      }
+      if (smag[f]) { /* face smoothing: the solved magnitudes */
+        int na = g->n[t[0]];
+        const double *mg = smag[f] + ((size_t)ijk[t[0]] + (size_t)na * ijk[t[1]]) * g->ndp;
+        for (int p = 0; p < g->ndp; p++)
+          if (mg[p] != 0)
+            for (int c = 0; c < dim; c++)
+              u[node * ncol + (size_t)p * dim + c] += mg[p] / ndesign * dir[c];
+        continue;
+      }
       for (int ib = 0; ib < nb[1]; ib++)
         for (int ia = 0; ia < nb[0]; ia++) {
           if (st[0][ia] < 0 || (nt == 2 && st[1][ib] < 0)) continue; /* virtual zero end */
@@ -306,5 +404,6 @@ cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned 
         }
     }
   }
+  for (int k = 0; k < 6; k++) free(smag[k]);
   return CGRID_SUCCESS;
 }

@@ -242,6 +242,15 @@ static int tangents(const struct cgrid_grid_s *g, int f, int *t) {
   return nt;
 }
 
+cgrid_status cgrid_grid_set_face_smoothing(cgrid_grid g, cgrid_face f, int on) {
+  CGRID_CALL(check_grid(g));
+  CGRID_CHECK(g->dim == 3, CGRID_ERR_INVALID_ARG,
+              "control grid '%s': face smoothing needs a 3-D grid (a 2-D face is a line)", g->name);
+  CGRID_CALL(check_face(g, f));
+  g->smooth[f] = on != 0;
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_grid_set_face_stations(cgrid_grid g, cgrid_face f, int n, const double *s) {
   CGRID_CALL(check_grid(g));
   CGRID_CALL(check_face(g, f));

@@ -27,6 +27,7 @@ struct cgrid_grid_s {
   cgrid_direction dir[6];
   double dirvec[6][3];
   char dirgeom[6][CGRID_NAME_MAX];
+  int smooth[6];            /* face smoothing on */
   int nst_face[6];
   double *st_face[6]; /* 2-D station lists per face */
   int nst_axis[3];

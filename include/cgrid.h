@@ -271,6 +271,12 @@ cgrid_status cgrid_grid_set_face_stations(cgrid_grid g, cgrid_face f, int n,
 /** 3-D: station list of index axis `axis`, shared by every face. */
 cgrid_status cgrid_grid_set_axis_stations(cgrid_grid g, int axis, int n,
                                           const double *s);
+/** Face smoothing (3-D, DESIGN.md section 3): face f's values come from
+ *  linear interpolation along its four edges from the design points on
+ *  them, then a 2-D Laplace solve (index-space 'average' rule) on the face's
+ *  own index grid for its interior; only the design points on the face's
+ *  perimeter are design variables. */
+cgrid_status cgrid_grid_set_face_smoothing(cgrid_grid g, cgrid_face f, int on);
 /** Helper: face f becomes a design face with nvars design variables evenly
  *  spaced, ends held by the neighbouring faces (stations l/(n+1)). In 3-D
  *  it sets the station lists of both tangential axes of f. */

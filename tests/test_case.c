@@ -154,6 +154,9 @@ static void test_bad_cases(void) {
   bad_case("fixgeo.yaml", t, CGRID_ERR_PARSE,
            "fixed_points[0].geometry: expected the name of a geometry");
   bad_case("nofile.yaml", NULL, CGRID_ERR_IO, "cannot open case file");
+  snprintf(t, sizeof t, "geometries:\n  - {name: a, naca: \"0012\"}\n%s    faces:\n"
+                        "      jmax: {type: design, even: 3, smoothing: true}\n", grid);
+  bad_case("smooth2d.yaml", t, CGRID_ERR_INVALID_ARG, "face smoothing needs a 3-D grid");
   snprintf(t, sizeof t, "geometries:\n  - {name: a, naca: \"0012\"}\n%s    solver: {method: multigrid}\n",
            grid);
   bad_case("solver.yaml", t, CGRID_ERR_PARSE,
