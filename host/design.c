@@ -89,13 +89,13 @@ cgrid_status cgrid_design_number(struct cgrid_grid_s *g) {
         g->face_dp[f][ia + m[0] * ib] = id;
       }
   }
-  for (int k = 0; k < g->nalg; k++) { /* algebraic variables come last */
+  for (int k = 0; k < g->nalg + g->nint; k++) { /* algebraic, then interior variables last */
     cgrid_dpoint *nw = realloc(g->dp, (g->ndp + 1) * sizeof *nw);
     CGRID_CHECK(nw != NULL, CGRID_ERR_OUT_OF_MEMORY, "growing design points");
     g->dp = nw;
     memset(&g->dp[g->ndp], 0, sizeof *nw);
-    g->dp[g->ndp].face = -1;
-    g->dp[g->ndp].st[0] = k;
+    g->dp[g->ndp].face = k < g->nalg ? -1 : -2;
+    g->dp[g->ndp].st[0] = k < g->nalg ? k : k - g->nalg;
     g->ndp++;
   }
   return CGRID_SUCCESS;
@@ -362,7 +362,7 @@ cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned 
       ndesign += g->face[faces[q]] == CGRID_FACE_DESIGN;
     }
     if (fixed || !ndesign) continue; /* fixed wins; Neumann faces carry no data */
-    for (int p = g->ndp - g->nalg; p < g->ndp; p++) { /* algebraic: the formula */
+    for (int p = g->ndp - g->nalg - g->nint; p < g->ndp - g->nint; p++) { /* algebraic */
       double v[3];
       algebraic_value(&g->alg[g->dp[p].st[0]], dim, g->x + node * dim, v);
       for (int c = 0; c < dim; c++) u[node * ncol + (size_t)p * dim + c] = v[c];
@@ -405,5 +405,13 @@ cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned 
     }
   }
   for (int k = 0; k < 6; k++) free(smag[k]);
+  for (int k = 0; k < g->nint; k++) { /* interior variables: their own nodes */
+    int p = g->ndp - g->nint + k;
+    for (size_t e = g->int_ptr[k]; e < g->int_ptr[k + 1]; e++) {
+      size_t node = (size_t)g->int_nodes[e];
+      if (held && held[node]) continue; /* fixed points win */
+      for (int c = 0; c < dim; c++) u[node * ncol + (size_t)p * dim + c] = g->int_dir[k][c];
+    }
+  }
   return CGRID_SUCCESS;
 }

@@ -28,7 +28,7 @@ static long neighbor(const struct cgrid_grid_s *g, const int *ijk, int d) {
 /* Dirichlet nodes as the smoother makes them: non-periodic, non-Neumann
  * ends, and the internal ones. */
 static int is_dirichlet(const struct cgrid_grid_s *g, size_t node, const int *ijk) {
-  if (g->dirichlet[node]) return 1;
+  if (g->dirichlet[node] || (g->imask && g->imask[node])) return 1;
   for (int a = 0; a < g->dim; a++) {
     if (g->periodic[a]) continue;
     if ((ijk[a] == 0 && g->face[2 * a] != CGRID_FACE_NEUMANN) ||

@@ -493,3 +493,44 @@ cgrid_status cgrid_grid_add_algebraic_dv(cgrid_grid g, const char *name,
   g->nalg++;
   return CGRID_SUCCESS;
 }
+
+cgrid_status cgrid_grid_add_interior_dv(cgrid_grid g, const char *name, size_t n,
+                                        const int64_t *nodes, const double *dir) {
+  CGRID_CALL(check_grid(g));
+  CGRID_CHECK(name && *name && strlen(name) < 2 * CGRID_NAME_MAX && n > 0 && nodes && dir,
+              CGRID_ERR_INVALID_ARG, "control grid '%s': an interior variable needs a name, "
+              "nodes and a direction", g->name);
+  double nrm = 0;
+  for (int c = 0; c < g->dim; c++) nrm += dir[c] * dir[c];
+  nrm = sqrt(nrm);
+  CGRID_CHECK(nrm > 0 && isfinite(nrm), CGRID_ERR_INVALID_ARG,
+              "control grid '%s': interior variable '%s' needs a nonzero direction", g->name, name);
+  for (size_t i = 0; i < n; i++) {
+    CGRID_CHECK(nodes[i] >= 0 && (size_t)nodes[i] < g->nnodes, CGRID_ERR_INVALID_ARG,
+                "control grid '%s': interior variable '%s': node %lld out of range", g->name, name,
+                (long long)nodes[i]);
+    int ijk[3] = {(int)(nodes[i] % g->n[0]), (int)((nodes[i] / g->n[0]) % g->n[1]),
+                  (int)(nodes[i] / ((int64_t)g->n[0] * g->n[1]))};
+    for (int a = 0; a < g->dim; a++)
+      CGRID_CHECK(g->periodic[a] || (ijk[a] > 0 && ijk[a] < g->n[a] - 1), CGRID_ERR_INVALID_ARG,
+                  "control grid '%s': interior variable '%s': node (%d,%d,%d) is on the boundary",
+                  g->name, name, ijk[0], ijk[1], ijk[2]);
+  }
+  size_t old = g->nint ? g->int_ptr[g->nint] : 0;
+  void *p1 = realloc(g->int_ptr, (g->nint + 2) * sizeof *g->int_ptr);
+  if (p1) g->int_ptr = p1;
+  void *p2 = realloc(g->int_nodes, (old + n) * sizeof *g->int_nodes);
+  if (p2) g->int_nodes = p2;
+  void *p3 = realloc(g->int_dir, (g->nint + 1) * sizeof *g->int_dir);
+  if (p3) g->int_dir = p3;
+  void *p4 = realloc(g->int_name, (g->nint + 1) * sizeof *g->int_name);
+  if (p4) g->int_name = p4;
+  CGRID_CHECK(p1 && p2 && p3 && p4, CGRID_ERR_OUT_OF_MEMORY, "growing interior variables");
+  if (!g->nint) g->int_ptr[0] = 0;
+  memcpy(g->int_nodes + old, nodes, n * sizeof *nodes);
+  g->int_ptr[g->nint + 1] = old + n;
+  for (int c = 0; c < 3; c++) g->int_dir[g->nint][c] = c < g->dim ? dir[c] / nrm : 0;
+  snprintf(g->int_name[g->nint], sizeof g->int_name[0], "%s", name);
+  g->nint++;
+  return CGRID_SUCCESS;
+}

@@ -59,7 +59,8 @@ cgrid_status cgrid_model_set_dv_bounds(cgrid_model m, const char *name, double l
 
 static void dp_name(const struct cgrid_grid_s *g, int p, char *out, size_t cap) {
   const cgrid_dpoint *d = &g->dp[p];
-  if (d->face < 0) snprintf(out, cap, "%s", g->alg_name[d->st[0]]);
+  if (d->face == -1) snprintf(out, cap, "%s", g->alg_name[d->st[0]]);
+  else if (d->face == -2) snprintf(out, cap, "%s", g->int_name[d->st[0]]);
   else if (g->dim == 2) snprintf(out, cap, "%s.%s.%d", g->name, cgrid_face_name(d->face), d->st[0]);
   else snprintf(out, cap, "%s.%s.%d.%d", g->name, cgrid_face_name(d->face), d->st[0], d->st[1]);
 }

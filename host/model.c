@@ -29,6 +29,11 @@ static void free_grid(cgrid_context ctx, struct cgrid_grid_s *g) {
   for (int a = 0; a < 3; a++) free(g->st_axis[a]);
   free(g->alg);
   free(g->alg_name);
+  free(g->int_ptr);
+  free(g->int_nodes);
+  free(g->int_dir);
+  free(g->int_name);
+  free(g->imask);
   b->buf_free(ctx, &g->dtable);
   b->buf_free(ctx, &g->dfield);
   b->buf_free(ctx, &g->dv);
@@ -162,6 +167,7 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   }
   cgrid_status st = CGRID_SUCCESS;
   double *u = NULL;
+  unsigned char *mask = NULL;
   cgrid_smoother s = NULL;
   if (nnz) {
     CGRID_TRY(st, cgrid_calloc(nn * nnz, sizeof(double), &u), done);
@@ -172,8 +178,10 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
       ends[f] = g->periodic[f / 2] ? CGRID_END_PERIODIC
                 : g->face[f] == CGRID_FACE_NEUMANN ? CGRID_END_NEUMANN
                                                    : CGRID_END_DIRICHLET;
+    CGRID_TRY(st, cgrid_calloc(nn, 1, &mask), done);
+    for (size_t q = 0; q < nn; q++) mask[q] = g->dirichlet[q] | (g->imask ? g->imask[q] : 0);
     CGRID_TRY(st, cgrid_smoother_create(m->ctx, dim, g->n, g->x, nn * dim, g->weight, ends,
-                                        g->dirichlet, nn, &s), done);
+                                        mask, nn, &s), done);
     cgrid_solve_opts o = *opts;
     o.layout = CGRID_LAYOUT_NODE_RHS;
     if (m->progress) {
@@ -193,6 +201,7 @@ done:
   if (st) cgrid_error_push(st, "building the table of control grid '%s'", g->name);
   cgrid_smoother_destroy(&s);
   free(u);
+  free(mask);
   free(cols);
   return st;
 }
@@ -357,6 +366,15 @@ cgrid_status cgrid_model_prepare(cgrid_model m) {
                 "geometry '%s' has no point inside any control grid", m->geoms[k]->name);
   }
   apply_fixed_points(m);
+  for (int i = 0; i < m->ngrids; i++) { /* nodes of interior variables (fixed points win) */
+    struct cgrid_grid_s *g = m->grids[i];
+    free(g->imask);
+    g->imask = NULL;
+    if (!g->nint) continue;
+    CGRID_CALL(cgrid_calloc(g->nnodes, 1, &g->imask));
+    for (size_t e = 0; e < g->int_ptr[g->nint]; e++)
+      if (!g->dirichlet[g->int_nodes[e]]) g->imask[g->int_nodes[e]] = 1;
+  }
   m->prepared = 1;
   return CGRID_SUCCESS;
 }

@@ -10,7 +10,7 @@
  * and where it was numbered first. */
 typedef struct {
   double s[3];
-  int face;     /* first face that numbered it; -1: algebraic (alg index in st[0]) */
+  int face;     /* first face that numbered it; -1: algebraic, -2: interior (index in st[0]) */
   int st[2];    /* its station indices along that face's tangential axes */
 } cgrid_dpoint;
 
@@ -33,6 +33,12 @@ struct cgrid_grid_s {
   int nst_axis[3];
   double *st_axis[3]; /* 3-D station lists per axis */
   /* products of build */
+  int nint;                 /* interior design variables */
+  size_t *int_ptr;          /* nint+1 offsets into int_nodes */
+  int64_t *int_nodes;
+  double (*int_dir)[3];
+  char (*int_name)[2 * CGRID_NAME_MAX];
+  unsigned char *imask;     /* nnodes: nodes of interior variables (after build prep) */
   int nalg;
   cgrid_algebraic_dv *alg;
   char (*alg_name)[2 * CGRID_NAME_MAX];

@@ -62,6 +62,7 @@ void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, co
     cgrid_hash_bytes(&h[k], &ncol, sizeof ncol);
     cgrid_hash_bytes(&h[k], g->x, g->nnodes * g->dim * sizeof(double));
     cgrid_hash_bytes(&h[k], g->dirichlet, g->nnodes);
+    if (g->imask) cgrid_hash_bytes(&h[k], g->imask, g->nnodes);
     cgrid_hash_bytes(&h[k], bdata, g->nnodes * ncol * sizeof(double));
     key[k] = h[k].h;
   }

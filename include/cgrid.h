@@ -315,6 +315,12 @@ typedef struct {
 cgrid_status cgrid_grid_add_algebraic_dv(cgrid_grid g, const char *name,
                                          const cgrid_algebraic_dv *dv);
 
+/** Interior design variable: the listed control nodes (linear node
+ *  indices, none on a Dirichlet end of the grid) become Dirichlet nodes whose
+ *  value is D times the unit vector dir; named `name`. Fixed points win. */
+cgrid_status cgrid_grid_add_interior_dv(cgrid_grid g, const char *name, size_t n,
+                                        const int64_t *nodes, const double *dir);
+
 typedef struct {
   int dim, n[3], periodic[3];
   size_t nnodes;
