@@ -316,9 +316,9 @@ static cgrid_status load_algebraic(cgrid_grid g, int dim, const cy_node *n) {
 }
 
 static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
-  static const char *const keys[] = {"name",    "dims",   "box",      "file",  "extrude",
+  static const char *const keys[] = {"name",    "dims",     "box",     "file",   "extrude",
                                      "annulus", "periodic", "weights", "solver", "stations",
-                                     "faces",   "algebraic", NULL};
+                                     "faces",   "algebraic", "interior", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f, fb, ff, fe;
   cy_node v = cy_get(n, "name", &f);
@@ -463,6 +463,36 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
     for (size_t i = 0; i < cy_len(&v); i++) {
       cy_node it = cy_at(&v, i);
       CGRID_CALL(load_algebraic(g, dim, &it));
+    }
+  }
+  v = cy_get(n, "interior", &f);
+  if (f) { /* interior design variables: {name, nodes: [[i, j(, k)], ...], direction} */
+    if (!cy_is_seq(&v)) return cy_expect(&v, "a list of interior design variables");
+    cgrid_grid_info gi;
+    cgrid_grid_get_info(g, &gi);
+    for (size_t i = 0; i < cy_len(&v); i++) {
+      cy_node it = cy_at(&v, i);
+      static const char *const ik[] = {"name", "nodes", "direction", NULL};
+      CGRID_CALL(cy_keys(&it, ik));
+      cy_node nm = cy_get(&it, "name", NULL), nodes = cy_get(&it, "nodes", NULL),
+              dn = cy_get(&it, "direction", NULL);
+      const char *iname;
+      double dir[3] = {0, 0, 0};
+      CGRID_CALL(cy_string(&nm, &iname));
+      CGRID_CALL(cy_doubles(&dn, dir, dim, dim, NULL));
+      size_t nn = cy_len(&nodes);
+      if (!cy_is_seq(&nodes) || !nn) return cy_expect(&nodes, "a list of [i, j(, k)] node indices");
+      int64_t *idx = calloc(nn, sizeof *idx);
+      cgrid_status st = idx ? CGRID_SUCCESS : CGRID_ERR_OUT_OF_MEMORY;
+      for (size_t q = 0; q < nn && !st; q++) {
+        cy_node nq = cy_at(&nodes, q);
+        long ijk[3] = {0, 0, 0};
+        st = cy_ints(&nq, ijk, dim, dim, 0, NULL);
+        if (!st) idx[q] = ijk[0] + (int64_t)gi.n[0] * (ijk[1] + (int64_t)gi.n[1] * ijk[2]);
+      }
+      if (!st) st = cgrid_grid_add_interior_dv(g, iname, nn, idx, dir);
+      free(idx);
+      if (st) return cgrid_error_push(st, "%s:%d: %s", it.d->file, cy_line(&it), it.path);
     }
   }
   v = cy_get(n, "faces", &f);
@@ -616,7 +646,8 @@ static cgrid_status load_assoc(cgrid_case c, const cy_node *n) {
 /* Fixed points (internal boundary conditions): indices, a range, a
  * marker, a box, or the points near a point. */
 static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
-  static const char *const keys[] = {"geometry", "indices", "range", "marker", "box", "near", NULL};
+  static const char *const keys[] = {"geometry", "all",  "indices", "range",
+                                     "marker",   "box",  "near",    NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f;
   cy_node gn = cy_get(n, "geometry", &f);
@@ -631,7 +662,14 @@ static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
   CGRID_CALL(cgrid_calloc(in.npts, 1, &sel));
   cgrid_status st = CGRID_SUCCESS;
   int any = 0;
-  cy_node v = cy_get(n, "indices", &f);
+  cy_node v = cy_get(n, "all", &f);
+  if (f && !st) { /* the whole geometry */
+    int all;
+    any = 1;
+    st = cy_bool(&v, &all);
+    for (size_t p = 0; p < in.npts && !st && all; p++) sel[p] = 1;
+  }
+  v = cy_get(n, "indices", &f);
   if (f && !st) {
     any = 1;
     for (size_t i = 0; i < cy_len(&v) && !st; i++) {
@@ -701,7 +739,7 @@ static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
       sel[p] |= d2 <= r * r;
     }
   }
-  if (!st && !any) st = cy_expect(n, "a selection: indices, range, marker, box or near");
+  if (!st && !any) st = cy_expect(n, "a selection: all, indices, range, marker, box or near");
   size_t count = 0;
   int64_t *idx = NULL;
   if (!st) {

@@ -115,6 +115,27 @@ fixed_points:
 Y
 expect 0 "blocking warning" "move no point" -- "$cgrid" check "$work/blocked.yaml"
 
+# interior variables, a whole-geometry selection, an empty selection warns
+cat > "$work/interior.yaml" <<'Y'
+geometries:
+  - {name: a, naca: "0012", points: 41}
+  - {name: b, naca: "0012", points: 21}
+control_grids:
+  - name: box
+    dims: [11, 7]
+    box: {lo: [-0.25, -0.3], hi: [1.25, 0.3]}
+    interior:
+      - {name: hump, nodes: [[5, 5]], direction: [0, 1]}
+associations:
+  - {grid: box, geometry: a}
+  - {grid: box, geometry: b, moves: false}
+fixed_points:
+  - {geometry: b, all: true}
+  - {geometry: a, box: {lo: [5, 5], hi: [6, 6]}}
+Y
+expect 0 "interior check" "selects no point of geometry 'a'" -- "$cgrid" check "$work/interior.yaml"
+grep -q "1 design variables" "$work/out" || { echo "FAIL: interior DV not counted"; fails=$((fails + 1)); }
+
 # linked design variables and bounds
 cat > "$work/linked.yaml" <<'Y'
 geometries:
