@@ -19,7 +19,17 @@ typedef struct {
   char ext[16];     /* extension of the input file */
 } case_geom;
 
+typedef struct {
+  cgrid_geometry geom;
+  size_t na, nb;
+  int64_t *a, *b;
+  double at_least;
+  int line;
+} case_gap;
+
 struct cgrid_case_s {
+  int ngaps;
+  case_gap *gaps;
   char path[4096], dir[4096];
   cgrid_context ctx;
   cgrid_model model;
@@ -760,11 +770,82 @@ static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
   return st;
 }
 
+/* A subset of points: {range: [a, b]} or {indices: [...]} */
+static cgrid_status load_subset(const cy_node *n, size_t npts, size_t *count, int64_t **idx) {
+  static const char *const keys[] = {"range", "indices", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int fr, fi;
+  cy_node r = cy_get(n, "range", &fr), ix = cy_get(n, "indices", &fi);
+  if (fr == fi) return cy_expect(n, "one of 'range: [first, last]' or 'indices: [...]'");
+  if (fr) {
+    long ab[2];
+    CGRID_CALL(cy_ints(&r, ab, 2, 2, 0, NULL));
+    if (ab[1] < ab[0] || (size_t)ab[1] >= npts) return cy_expect(&r, "first <= last < point count");
+    *count = (size_t)(ab[1] - ab[0] + 1);
+    CGRID_CALL(cgrid_calloc(*count, sizeof(int64_t), idx));
+    for (size_t q = 0; q < *count; q++) (*idx)[q] = ab[0] + (int64_t)q;
+    return CGRID_SUCCESS;
+  }
+  size_t n2 = cy_len(&ix);
+  if (!cy_is_seq(&ix) || !n2) return cy_expect(&ix, "a list of point indices");
+  CGRID_CALL(cgrid_calloc(n2, sizeof(int64_t), idx));
+  for (size_t q = 0; q < n2; q++) {
+    cy_node it = cy_at(&ix, q);
+    long v;
+    CGRID_CALL(cy_int(&it, 0, &v));
+    if ((size_t)v >= npts) return cy_expect(&it, "a point index of the geometry");
+    (*idx)[q] = v;
+  }
+  *count = n2;
+  return CGRID_SUCCESS;
+}
+
+/* checks: - {min_gap: {geometry, a: subset, b: subset, at_least: d}} */
+static cgrid_status load_gap(cgrid_case c, const cy_node *n) {
+  static const char *const keys[] = {"min_gap", NULL}, *const gk[] = {"geometry", "a", "b",
+                                                                     "at_least", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f;
+  cy_node g = cy_get(n, "min_gap", &f);
+  if (!f) return cy_expect(n, "a 'min_gap' check");
+  CGRID_CALL(cy_keys(&g, gk));
+  cy_node gn = cy_get(&g, "geometry", NULL), a = cy_get(&g, "a", NULL), b = cy_get(&g, "b", NULL),
+          al = cy_get(&g, "at_least", NULL);
+  case_geom *cg;
+  CGRID_CALL(find_geom(c, &gn, &cg));
+  cgrid_geometry_info in;
+  cgrid_geometry_get_info(cg->geom, &in);
+  case_gap *ng = realloc(c->gaps, (c->ngaps + 1) * sizeof *ng);
+  CGRID_CHECK(ng != NULL, CGRID_ERR_OUT_OF_MEMORY, "growing checks");
+  c->gaps = ng;
+  case_gap *gp = &c->gaps[c->ngaps++];
+  memset(gp, 0, sizeof *gp);
+  gp->geom = cg->geom;
+  gp->line = cy_line(n);
+  CGRID_CALL(load_subset(&a, in.npts, &gp->na, &gp->a));
+  CGRID_CALL(load_subset(&b, in.npts, &gp->nb, &gp->b));
+  CGRID_CALL(cy_double(&al, &gp->at_least));
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_case_check(cgrid_case c, const double *D, size_t ndv) {
+  CGRID_CHECK(c != NULL, CGRID_ERR_INVALID_ARG, "case is NULL");
+  for (int i = 0; i < c->ngaps; i++) {
+    case_gap *g = &c->gaps[i];
+    double gap;
+    CGRID_CALL(cgrid_model_min_gap(c->model, g->geom, g->na, g->a, g->nb, g->b, D, ndv, &gap));
+    CGRID_CHECK(gap >= g->at_least, CGRID_ERR_INVALID_ARG,
+                "%s:%d: checks[%d]: the gap is %.6g after the design vector, below at_least %g",
+                c->path, g->line, i, gap, g->at_least);
+  }
+  return CGRID_SUCCESS;
+}
+
 static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
   cy_node root = cy_root(d);
-  static const char *const keys[] = {"device", "precision", "solver", "geometries", "control_grids",
-                                     "ffd", "design_variables", "associations", "fixed_points",
-                                     "outputs", NULL};
+  static const char *const keys[] = {"device",        "precision", "solver",           "geometries",
+                                     "control_grids", "ffd",       "design_variables", "associations",
+                                     "fixed_points",  "checks",    "outputs",          NULL};
   CGRID_CALL(cy_keys(&root, keys));
   int f;
   cy_node v = cy_get(&root, "precision", &f);
@@ -844,6 +925,14 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
       CGRID_CALL(load_fixed(c, &it));
     }
   }
+  cy_node ck = cy_get(&root, "checks", &f);
+  if (f) {
+    if (!cy_is_seq(&ck)) return cy_expect(&ck, "a list of checks");
+    for (size_t i = 0; i < cy_len(&ck); i++) {
+      cy_node it = cy_at(&ck, i);
+      CGRID_CALL(load_gap(c, &it));
+    }
+  }
   c->vtk = 1;
   cy_node out = cy_get(&root, "outputs", &f);
   if (f) {
@@ -884,6 +973,11 @@ cgrid_status cgrid_case_destroy(cgrid_case *cp) {
     free(c->geoms[i].map);
   }
   free(c->geoms);
+  for (int i = 0; i < c->ngaps; i++) {
+    free(c->gaps[i].a);
+    free(c->gaps[i].b);
+  }
+  free(c->gaps);
   cgrid_model_destroy(&c->model);
   cgrid_context_destroy(&c->ctx);
   free(c);

@@ -561,6 +561,9 @@ cgrid_status cgrid_case_load(const char *path, const char *device, cgrid_case *c
 cgrid_status cgrid_case_destroy(cgrid_case *c);
 cgrid_model cgrid_case_model(cgrid_case c);
 cgrid_context cgrid_case_context(cgrid_case c);
+/** The case's `checks:` (minimum gaps between point subsets) for design
+ *  vector D: CGRID_ERR_INVALID_ARG naming the first one violated. */
+cgrid_status cgrid_case_check(cgrid_case c, const double *D, size_t ndv);
 /** Write every deformed geometry in its input format and as VTK, and every
  *  control grid with its perturbation, into dir (created if missing).
  *  Lists the files written through `written` (may be NULL). */

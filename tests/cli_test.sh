@@ -136,6 +136,14 @@ Y
 expect 0 "interior check" "selects no point of geometry 'a'" -- "$cgrid" check "$work/interior.yaml"
 grep -q "1 design variables" "$work/out" || { echo "FAIL: interior DV not counted"; fails=$((fails + 1)); }
 
+# a thickness check refuses a design vector that squeezes the airfoil flat
+sed 's/^geometries:/checks:\n  - {min_gap: {geometry: airfoil, a: {range: [10, 90]}, b: {range: [110, 190]}, at_least: 0.005}}\ngeometries:/' \
+  "$src/examples/naca0012.yaml" > "$work/gap.yaml"
+awk 'BEGIN { for (i = 0; i < 8; i++) print 0.2; for (i = 0; i < 8; i++) print -0.2 }' > "$work/squeeze.dv"
+expect 2 "gap check" "below at_least 0.005" -- "$cgrid" deform "$work/gap.yaml" --dv "$work/squeeze.dv" -o "$work/o7"
+no_output "$work/o7" "gap check"
+expect 0 "gap check passes" "wrote" -- "$cgrid" deform "$work/gap.yaml" --dv "$src/examples/naca0012.dv" -o "$work/o8"
+
 # linked design variables and bounds
 cat > "$work/linked.yaml" <<'Y'
 geometries:

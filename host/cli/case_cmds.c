@@ -194,10 +194,31 @@ int cli_build(int argc, char **argv) {
   double tb;
   cgrid_case c = load_built(&a, &rc, &tb);
   if (!c) return rc;
-  int ndv;
-  cgrid_model_num_dvs(cgrid_case_model(c), &ndv);
+  int ndv, ng;
+  cgrid_model mm = cgrid_case_model(c);
+  cgrid_model_num_dvs(mm, &ndv);
   printf("built %s: %d design variables in %.3f s on %s\n", a.case_path, ndv, tb,
          cgrid_context_device_name(cgrid_case_context(c)));
+  /* bounds helper: how far each variable can move any point per unit */
+  cgrid_model_num_geometries(mm, &ng);
+  double *reach = calloc(ndv ? ndv : 1, sizeof(double)), *best = calloc(ndv ? ndv : 1, sizeof(double));
+  for (int k = 0; k < ng && reach && best; k++) {
+    cgrid_geometry geom;
+    cgrid_model_geometry_at(mm, k, &geom);
+    if (cgrid_model_dv_reach(mm, geom, reach, ndv) != CGRID_SUCCESS) break;
+    for (int q = 0; q < ndv; q++)
+      if (reach[q] > best[q]) best[q] = reach[q];
+  }
+  if (best && ndv) {
+    printf("largest point displacement per unit change (for choosing bounds):\n");
+    for (int q = 0; q < ndv; q++) {
+      const char *nm;
+      cgrid_model_dv_name(mm, q, &nm);
+      printf("  %-28s %.6g\n", nm, best[q]);
+    }
+  }
+  free(reach);
+  free(best);
   cgrid_case_destroy(&c);
   return CLI_OK;
 }
@@ -229,6 +250,7 @@ int cli_deform(int argc, char **argv) {
   double *D = calloc(ndv ? ndv : 1, sizeof(double));
   cgrid_status st = D ? cgrid_model_read_dv(m, a.dv, D, ndv) : CGRID_ERR_OUT_OF_MEMORY;
   if (!st) st = cgrid_model_check_bounds(m, D, ndv);
+  if (!st) st = cgrid_case_check(c, D, ndv);
   double t0 = now();
   if (!st) st = cgrid_model_deform(m, D, ndv);
   double td = now() - t0;
