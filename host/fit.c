@@ -34,9 +34,9 @@ static double quad_obj(unsigned n, const double *x, double *grad, void *data) {
   return f;
 }
 
-cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
-                             size_t ntarget, const cgrid_fit_opts *opts_in, double *D, size_t ndv,
-                             cgrid_fit_info *info) {
+static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double *target,
+                               size_t ntarget, const cgrid_fit_opts *opts_in, double *D,
+                               size_t ndv, cgrid_fit_info *info) {
   CGRID_CHECK(m && m->built, CGRID_ERR_STATE, "model is not built");
   CGRID_CHECK(geom && target && D && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
               "fit needs a geometry, its target and a design vector of %d values", m->ndv);
@@ -150,5 +150,90 @@ done:
   free(H);
   free(g);
   free(sv);
+  return st;
+}
+
+/* Closest point to p on the target: a polyline in 2-D, the nearest point in
+ * 3-D. */
+static void closest(int dim, const double *t, size_t nt, const double *p, double *out) {
+  double best = INFINITY;
+  for (size_t i = 0; i < nt; i++) {
+    double d = 0;
+    for (int c = 0; c < dim; c++) d += pow(t[i * dim + c] - p[c], 2);
+    if (d < best) {
+      best = d;
+      memcpy(out, t + i * dim, dim * sizeof(double));
+    }
+    if (dim == 2 && i + 1 < nt) { /* the segment to the next point */
+      const double *a = t + 2 * i, *b = t + 2 * i + 2;
+      double ex = b[0] - a[0], ey = b[1] - a[1], l2 = ex * ex + ey * ey;
+      if (l2 <= 0) continue;
+      double s = ((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / l2;
+      if (s <= 0 || s >= 1) continue;
+      double q[2] = {a[0] + s * ex, a[1] + s * ey};
+      double dq = (q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]);
+      if (dq < best) {
+        best = dq;
+        memcpy(out, q, sizeof q);
+      }
+    }
+  }
+}
+
+cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
+                             size_t ntarget, const cgrid_fit_opts *opts, double *D, size_t ndv,
+                             cgrid_fit_info *info) {
+  if (!opts || !opts->curve) return fit_points(m, geom, target, ntarget, opts, D, ndv, info);
+  CGRID_CHECK(m && m->built && geom && target && D && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
+              "fit needs a built model, a geometry, a target and %d values", m ? m->ndv : 0);
+  const int dim = geom->dim;
+  CGRID_CHECK(ntarget >= (size_t)dim && ntarget % dim == 0, CGRID_ERR_INVALID_ARG,
+              "curve target has %zu values, not a whole number of %d-D points", ntarget, dim);
+  size_t nt = ntarget / dim, rows = geom->npts * dim;
+  double *proj, *x;
+  CGRID_CALL(cgrid_calloc(rows, sizeof(double), &proj));
+  cgrid_status st = cgrid_calloc(rows, sizeof(double), &x);
+  memset(D, 0, ndv * sizeof(double));
+  cgrid_fit_info fi = {0, 0, 0, 0, 0, 0};
+  double first = -1;
+  for (int round = 0; round < 50 && !st; round++) {
+    /* the current shape, its closest points on the curve, and a fit to them */
+    if (round == 0) memcpy(x, geom->x0, rows * sizeof(double));
+    else {
+      st = cgrid_model_deform(m, D, ndv);
+      if (!st) memcpy(x, geom->x, rows * sizeof(double));
+    }
+    for (size_t p = 0; p < geom->npts && !st; p++) closest(dim, target, nt, x + p * dim, proj + p * dim);
+    double dist = 0;
+    for (size_t r = 0; r < rows; r++) dist += pow(x[r] - proj[r], 2);
+    if (first < 0) first = dist;
+    double Dold[4096];
+    int small = ndv <= 4096;
+    if (small) memcpy(Dold, D, ndv * sizeof(double));
+    if (!st) st = fit_points(m, geom, proj, rows, opts, D, ndv, &fi);
+    double change = 0, scale = 0;
+    for (size_t k = 0; small && k < ndv; k++) {
+      change = fmax(change, fabs(D[k] - Dold[k]));
+      scale = fmax(scale, fabs(D[k]));
+    }
+    fi.iterations = round + 1;
+    if (small && change <= 1e-12 * fmax(scale, 1e-300)) break;
+  }
+  if (!st && info) { /* distances to the curve at the end */
+    st = cgrid_model_deform(m, D, ndv);
+    double dist = 0;
+    for (size_t p = 0; p < geom->npts && !st; p++) {
+      double q[3];
+      closest(dim, target, nt, geom->x + p * dim, q);
+      for (int c = 0; c < dim; c++) dist += pow(geom->x[p * dim + c] - q[c], 2);
+    }
+    *info = fi;
+    info->obj0 = 0.5 * first;
+    info->obj = 0.5 * dist;
+    info->rms0 = sqrt(first / geom->npts);
+    info->rms = sqrt(dist / geom->npts);
+  }
+  free(proj);
+  free(x);
   return st;
 }

@@ -460,6 +460,10 @@ typedef struct {
   int bounds;        /* 1: keep every DV in its bounds (NLopt L-BFGS-B-like) */
   int max_iters;     /* bounded solver iteration cap (default 2000) */
   double tol;        /* bounded solver relative tolerance (default 1e-14) */
+  int curve;         /* 1: target is a curve (2-D: a polyline through its points in
+                        order; 3-D: a point cloud) sampled differently: minimize the
+                        distance of every point to it (Gauss-Newton on the closest
+                        points, up to 50 rounds) */
 } cgrid_fit_opts;
 typedef struct {
   double obj0, obj;  /* 1/2 |x(D) - target|^2 + 1/2 lambda |D|^2, at D = 0 and at the fit */
@@ -471,7 +475,8 @@ void cgrid_fit_opts_default(cgrid_fit_opts *o);
 /** Find D minimizing 1/2 |x0 + J D - target|^2 + 1/2 lambda |D|^2 for
  *  geometry geom (target: npts*dim, point to point): LAPACK dgelsd without
  *  bounds, NLopt with them. Deformation is linear in D, so this is the exact
- *  least-squares problem. */
+ *  least-squares problem. With opts->curve the target may have any number of
+ *  points (ntarget = count*dim) and the distance to it is minimized. */
 cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
                              size_t ntarget, const cgrid_fit_opts *opts, double *D, size_t ndv,
                              cgrid_fit_info *info);

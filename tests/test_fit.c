@@ -118,11 +118,45 @@ static void test_bounds(cgrid_context ctx) {
   cgrid_model_destroy(&m);
 }
 
+/* A target sampled differently: the deformed airfoil resampled at twice the
+ * points; fitting the distance to that curve. */
+static void test_curve(cgrid_context ctx) {
+  cgrid_geometry geom;
+  cgrid_model m = fx_airfoil(ctx, 8, NULL, &geom);
+  T_OK(cgrid_model_build(m));
+  double Dstar[16], D[16];
+  unsigned long long seed = 41;
+  for (int k = 0; k < 16; k++) Dstar[k] = 0.03 * (t_rand(&seed) - 0.5);
+  T_OK(cgrid_model_deform(m, Dstar, 16));
+  const double *x;
+  T_OK(cgrid_geometry_coords(geom, 1, &x, NULL));
+  double curve[2 * 401];
+  for (int p = 0; p < 200; p++) { /* points and midpoints of the deformed polygon */
+    for (int c = 0; c < 2; c++) {
+      curve[2 * (2 * p) + c] = x[2 * p + c];
+      curve[2 * (2 * p + 1) + c] = 0.5 * (x[2 * p + c] + x[2 * p + 2 + c]);
+    }
+  }
+  curve[800] = x[400];
+  curve[801] = x[401];
+  cgrid_fit_opts o;
+  cgrid_fit_opts_default(&o);
+  o.curve = 1;
+  cgrid_fit_info info;
+  T_OK(cgrid_model_fit(m, geom, curve, 802, &o, D, 16, &info));
+  printf("point-to-curve fit: RMS distance %.3e -> %.3e in %d rounds\n", info.rms0, info.rms,
+         info.iterations);
+  T_CHECK(info.rms0 > 1e-3 && info.rms < 1e-6, "point-to-curve fit: %.3e -> %.3e", info.rms0,
+          info.rms);
+  cgrid_model_destroy(&m);
+}
+
 int main(void) {
   cgrid_context ctx = t_context();
   test_recover(ctx);
   test_fig4(ctx);
   test_bounds(ctx);
+  test_curve(ctx);
   cgrid_context_destroy(&ctx);
   return t_finish("test_fit");
 }

@@ -11,11 +11,14 @@ int cli_fit(int argc, char **argv) {
   cgrid_fit_opts_default(&o);
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-      printf("usage: cgrid fit CASE --target GEOMETRY=FILE [-o DIR] [--tikhonov W] [--bounds]\n\n"
+      printf("usage: cgrid fit CASE --target GEOMETRY=FILE [-o DIR] [--tikhonov W] [--bounds]\n"
+             "                 [--curve]\n\n"
              "Finds the design vector whose deformation of GEOMETRY best matches the points of\n"
              "FILE (same point count and order; any readable format), point to point, in the\n"
              "least-squares sense, with an optional Tikhonov weight W on |D|^2 and the case's\n"
              "design-variable bounds (--bounds). LAPACK without bounds, NLopt with them.\n"
+             "--curve: FILE is sampled differently (a 2-D polyline in point order, a 3-D\n"
+             "point cloud) and the distance of every point to it is minimized.\n"
              "Writes DIR/fit.dv (name value) and the fitted geometries; prints the objective\n"
              "before and after and the RMS gradient.\n");
       return CLI_OK;
@@ -25,6 +28,7 @@ int cli_fit(int argc, char **argv) {
     else if ((v = cli_opt(argc, argv, &i, "--device"))) device = v;
     else if ((v = cli_opt(argc, argv, &i, "--tikhonov"))) o.tikhonov = atof(v);
     else if (!strcmp(argv[i], "--bounds")) o.bounds = 1;
+    else if (!strcmp(argv[i], "--curve")) o.curve = 1;
     else if (argv[i][0] == '-') {
       fprintf(stderr, "cgrid fit: unknown option '%s'\n", argv[i]);
       return CLI_USAGE;
@@ -57,9 +61,9 @@ int cli_fit(int argc, char **argv) {
   const double *tx;
   cgrid_mesh_get_info(t, &ti);
   cgrid_mesh_coords(t, &tx);
-  if (ti.npts != gi.npts || ti.dim != gi.dim) {
+  if ((!o.curve && ti.npts != gi.npts) || ti.dim != gi.dim) {
     fprintf(stderr, "cgrid fit: target %s has %zu %d-D points; geometry '%s' has %zu %d-D points "
-            "(point-to-point fitting needs the same points)\n", eq + 1, ti.npts, ti.dim, gname,
+            "(point-to-point fitting needs the same points; --curve fits the distance to it)\n", eq + 1, ti.npts, ti.dim, gname,
             gi.npts, gi.dim);
     rc = CLI_USAGE;
     goto done;
