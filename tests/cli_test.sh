@@ -192,7 +192,7 @@ expect 2 "vjp seed count" "has 5 rows of 2 values" -- \
 "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$src/examples/naca0012.dv" -o "$work/o6" >/dev/null 2>&1
 expect 0 "fit" "RMS gradient" -- "$cgrid" fit "$src/examples/naca0012.yaml" --target "airfoil=$work/o6/airfoil.dat" -o "$work/fit"
 [ -s "$work/fit/fit.dv" ] && [ -s "$work/fit/airfoil.dat" ] || { echo "FAIL: fit outputs"; fails=$((fails + 1)); }
-expect 0 "fit to a curve" "RMS gradient" -- "$cgrid" fit "$src/examples/naca0012.yaml" --curve --target "airfoil=$src/../shared/data/naca0012.dat" -o "$work/fitc"
+expect 0 "fit to a curve" "RMS gradient" -- "$cgrid" fit "$src/examples/naca0012.yaml" --curve --target "airfoil=$data/naca0012.dat" -o "$work/fitc"
 expect 2 "fit wrong target" "needs the same points" -- "$cgrid" fit "$src/examples/naca0012.yaml" --target "airfoil=$work/short_seed.txt"
 
 # the caches: listed, then cleared
