@@ -202,31 +202,27 @@ static cgrid_status ref_field_t(cgrid_context ctx, size_t nnodes, int ncol, int 
   return CGRID_SUCCESS;
 }
 
-static size_t corner_node(const cgrid_interp *ip, int k, size_t cell) {
-  int n0 = ip->n[0], n1 = ip->n[1], n2 = ip->n[2];
-  int nc0 = (ip->periodic & 1) ? n0 : n0 - 1, nc1 = (ip->periodic & 2) ? n1 : n1 - 1;
-  int ci = cell % nc0, cj = (cell / nc0) % nc1, ck = cell / ((size_t)nc0 * nc1);
-  int i = ci + (k & 1), j = cj + ((k >> 1) & 1), kk = ip->dim == 3 ? ck + ((k >> 2) & 1) : 0;
-  if (i == n0) i = 0;
-  if (j == n1) j = 0;
-  if (kk == n2) kk = 0;
-  return (size_t)i + (size_t)n0 * ((size_t)j + (size_t)n1 * kk);
-}
-
 static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
                                const cgrid_buf *x_in, cgrid_buf *x_out) {
-  const int dim = ip->dim;
+  const int dim = ip->dim, n0 = ip->n[0], n1 = ip->n[1], n2 = ip->n[2];
+  const int nc0 = (ip->periodic & 1) ? n0 : n0 - 1, nc1 = (ip->periodic & 2) ? n1 : n1 - 1;
   const int32_t *cell = ip->cell.p;
   const double *xi = ip->xi.p, *f = field->p, *xin = x_in->p;
   double *xout = x_out->p;
   for (size_t p = 0; p < ip->npts; p++) {
     double acc[3] = {0.0, 0.0, 0.0};
-    if (cell[p] >= 0) {
-      double t[3] = {xi[p * dim], xi[p * dim + 1], dim == 3 ? xi[p * dim + 2] : 0.0};
+    int c = cell[p];
+    if (c >= 0) { /* the kernel's order: corners in bit order, weights by axis */
+      int ci = c % nc0, cj = (c / nc0) % nc1, ck = c / (nc0 * nc1);
+      int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
+      int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
+      double w0[2] = {1.0 - xi[p * dim], xi[p * dim]}, w1[2] = {1.0 - xi[p * dim + 1], xi[p * dim + 1]};
+      double w2[2] = {dim == 3 ? 1.0 - xi[p * dim + 2] : 1.0, dim == 3 ? xi[p * dim + 2] : 0.0};
       for (int k = 0; k < (1 << dim); k++) {
-        double w = 1.0;
-        for (int a = 0; a < dim; a++) w *= ((k >> a) & 1) ? t[a] : 1.0 - t[a];
-        size_t node = corner_node(ip, k, (size_t)cell[p]);
+        int a = k & 1, b = (k >> 1) & 1, e = (k >> 2) & 1;
+        double w = w0[a] * w1[b];
+        if (dim == 3) w *= w2[e];
+        size_t node = (size_t)iv[a] + (size_t)n0 * ((size_t)jv[b] + (size_t)n1 * kv[e]);
         for (int d = 0; d < dim; d++) acc[d] += w * f[node * dim + d];
       }
     }

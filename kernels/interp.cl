@@ -31,17 +31,10 @@ __kernel void field_t(const uint nnodes, const int ncol, const int dim, __global
   gcol[p] = acc;
 }
 
-inline uint corner_node(int k, uint cell, int dim, int n0, int n1, int n2, int periodic) {
-  int nc0 = (periodic & 1) ? n0 : n0 - 1, nc1 = (periodic & 2) ? n1 : n1 - 1;
-  int ci = cell % nc0, cj = (cell / nc0) % nc1, ck = cell / ((uint)nc0 * nc1);
-  int i = ci + (k & 1), j = cj + ((k >> 1) & 1), kk = dim == 3 ? ck + ((k >> 2) & 1) : 0;
-  if (i == n0) i = 0;
-  if (j == n1) j = 0;
-  if (kk == n2) kk = 0;
-  return (uint)i + (uint)n0 * ((uint)j + (uint)n1 * (uint)kk);
-}
-
-/* x_out = x_in + sum_corners w_k field[corner_k]; x_out may alias x_in. */
+/* x_out = x_in + sum_corners w_k field[corner_k]; x_out may alias x_in.
+ * The cell's two node indices per axis (wrapped on periodic axes) and
+ * weights are found once; corners in bit order, weights multiplied in axis
+ * order, as in the reference path. */
 __kernel void interp(const uint npts, const int dim, const int n0, const int n1, const int n2,
                      const int periodic, __global const int *cell, __global const double *xi,
                      __global const double *f, __global const double *x_in,
@@ -51,12 +44,18 @@ __kernel void interp(const uint npts, const int dim, const int n0, const int n1,
   int c = cell[p];
   double acc[3] = {0.0, 0.0, 0.0};
   if (c >= 0) {
-    double t[3] = {xi[p * dim], xi[p * dim + 1], dim == 3 ? xi[p * dim + 2] : 0.0};
+    int nc0 = (periodic & 1) ? n0 : n0 - 1, nc1 = (periodic & 2) ? n1 : n1 - 1;
+    int ci = c % nc0, cj = (c / nc0) % nc1, ck = c / (nc0 * nc1);
+    int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
+    int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
+    double w0[2] = {1.0 - xi[p * dim], xi[p * dim]}, w1[2] = {1.0 - xi[p * dim + 1], xi[p * dim + 1]};
+    double w2[2] = {dim == 3 ? 1.0 - xi[p * dim + 2] : 1.0, dim == 3 ? xi[p * dim + 2] : 0.0};
     for (int k = 0; k < (1 << dim); k++) {
-      double w = 1.0;
-      for (int a = 0; a < dim; a++) w *= ((k >> a) & 1) ? t[a] : 1.0 - t[a];
-      uint node = corner_node(k, (uint)c, dim, n0, n1, n2, periodic);
-      for (int d = 0; d < dim; d++) acc[d] += w * f[(size_t)node * dim + d];
+      int a = k & 1, b = (k >> 1) & 1, e = (k >> 2) & 1;
+      double w = w0[a] * w1[b];
+      if (dim == 3) w *= w2[e];
+      size_t node = (size_t)iv[a] + (size_t)n0 * ((size_t)jv[b] + (size_t)n1 * kv[e]);
+      for (int d = 0; d < dim; d++) acc[d] += w * f[node * dim + d];
     }
   }
   for (int d = 0; d < dim; d++) x_out[p * dim + d] = x_in[p * dim + d] + acc[d];
