@@ -67,7 +67,7 @@ cgrid_status cgrid_cl_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
   cl_uint nn = (cl_uint)nnodes;
   cl_int nc = ncol, d = dim;
   karg a[] = {{sizeof nn, &nn}, {sizeof nc, &nc}, {sizeof d, &d}, MEM(T), MEM(v), MEM(field)};
-  return launch(ctx, "field", nnodes, a, 6);
+  return launch(ctx, T->f32 ? "field_f32" : "field", nnodes, a, 6);
 }
 
 cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int dim,
@@ -75,7 +75,7 @@ cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int di
   cl_uint nn = (cl_uint)nnodes;
   cl_int nc = ncol, d = dim;
   karg a[] = {{sizeof nn, &nn}, {sizeof nc, &nc}, {sizeof d, &d}, MEM(T), MEM(g), MEM(gcol)};
-  return launch(ctx, "field_t", (size_t)ncol, a, 6);
+  return launch(ctx, T->f32 ? "field_t_f32" : "field_t", (size_t)ncol, a, 6);
 }
 
 cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,

@@ -176,14 +176,19 @@ static cgrid_status ref_buf_read(cgrid_context ctx, const cgrid_buf *b, void *ds
   return CGRID_SUCCESS;
 }
 
+/* Table entry q as double, whether stored as float64 or float32. */
+static inline double tab(const cgrid_buf *T, size_t q) {
+  return T->f32 ? (double)((const float *)T->p)[q] : ((const double *)T->p)[q];
+}
+
 static cgrid_status ref_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
                               const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field) {
-  const double *t = T->p, *vv = v->p;
+  const double *vv = v->p;
   double *f = field->p;
   for (size_t node = 0; node < nnodes; node++)
     for (int c = 0; c < dim; c++) {
       double acc = 0.0;
-      for (int p = 0; p < ncol; p++) acc += t[(node * ncol + p) * dim + c] * vv[p];
+      for (int p = 0; p < ncol; p++) acc += tab(T, (node * ncol + p) * dim + c) * vv[p];
       f[node * dim + c] = acc;
     }
   return CGRID_SUCCESS;
@@ -191,12 +196,12 @@ static cgrid_status ref_field(cgrid_context ctx, size_t nnodes, int ncol, int di
 
 static cgrid_status ref_field_t(cgrid_context ctx, size_t nnodes, int ncol, int dim,
                                 const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *gcol) {
-  const double *t = T->p, *gg = g->p;
+  const double *gg = g->p;
   double *out = gcol->p;
   for (int p = 0; p < ncol; p++) {
     double acc = 0.0;
     for (size_t node = 0; node < nnodes; node++)
-      for (int c = 0; c < dim; c++) acc += t[(node * ncol + p) * dim + c] * gg[node * dim + c];
+      for (int c = 0; c < dim; c++) acc += tab(T, (node * ncol + p) * dim + c) * gg[node * dim + c];
     out[p] = acc;
   }
   return CGRID_SUCCESS;

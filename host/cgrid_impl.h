@@ -54,6 +54,7 @@ struct cgrid_smoother_s;
 typedef struct {
   size_t bytes;
   void *p;
+  int f32; /* a table stored as float32 (field/field_t read it so) */
 } cgrid_buf;
 
 /* Interpolation of a grid field to located points and its transpose. */

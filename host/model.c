@@ -138,6 +138,13 @@ cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom, size_t n
   return CGRID_SUCCESS;
 }
 
+cgrid_status cgrid_model_set_table_float32(cgrid_model m, int on) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; choose the table precision before");
+  m->table_f32 = on != 0;
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_model_set_solve_opts(cgrid_model m, const cgrid_solve_opts *opts) {
   CGRID_CHECK(m && opts, CGRID_ERR_INVALID_ARG, "model or options are NULL");
   CGRID_CHECK(!m->prepared, CGRID_ERR_STATE, "model is built; set solver options before building");
@@ -280,7 +287,16 @@ static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
   const cgrid_backend *b = m->ctx->backend;
   size_t nn = g->nnodes, ncol = (size_t)g->ndp * g->dim;
   CGRID_CALL(cgrid_calloc(nn * g->dim, sizeof(double), &g->field));
-  CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, nn * (ncol ? ncol : 1) * sizeof(double), g->table));
+  size_t nt = nn * (ncol ? ncol : 1);
+  if (m->table_f32) { /* half the bytes on the device */
+    float *tf;
+    CGRID_CALL(cgrid_calloc(nt, sizeof(float), &tf));
+    for (size_t q = 0; q < nn * ncol; q++) tf[q] = (float)g->table[q];
+    cgrid_status st = b->buf_alloc(m->ctx, &g->dtable, nt * sizeof(float), tf);
+    free(tf);
+    CGRID_CALL(st);
+    g->dtable.f32 = 1;
+  } else CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, nt * sizeof(double), g->table));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dfield, nn * g->dim * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dgnode, nn * g->dim * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dv, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));

@@ -133,6 +133,7 @@ struct cgrid_model_s {
   char (*dv_names)[2 * CGRID_NAME_MAX];
   int prepared, built;
   int table_cache; /* 1 on */
+  int table_f32;   /* device tables as float32 */
   cgrid_kernel_cache_stats tc;
   cgrid_progress_fn progress;
   void *progress_user;

@@ -410,6 +410,10 @@ cgrid_status cgrid_model_build(cgrid_model m);
  *  used entries are evicted past $CGRID_TABLE_CACHE_MAX_MB (default 2048).
  *  $CGRID_TABLE_CACHE=0 or this call disables it. */
 cgrid_status cgrid_model_set_table_cache(cgrid_model m, int enabled);
+/** Keep the tables on the device as float32 (half the memory and traffic of
+ *  `T D`; sums stay float64). The host copy and the cache stay float64. The
+ *  error this adds is about 2e-8 of the largest displacement (README). */
+cgrid_status cgrid_model_set_table_float32(cgrid_model m, int on);
 cgrid_status cgrid_model_table_cache_stats(cgrid_model m, cgrid_kernel_cache_stats *st);
 /** The cache folder: kind 0 kernels, 1 tables (created if missing). */
 cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n);

@@ -5,31 +5,35 @@
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 #pragma OPENCL FP_CONTRACT OFF
 
-/* field[node*dim+c] = sum_p T[(node*ncol+p)*dim+c] * v[p] */
-__kernel void field(const uint nnodes, const int ncol, const int dim, __global const double *T,
-                    __global const double *v, __global double *f) {
-  uint node = get_global_id(0);
-  if (node >= nnodes) return;
-  __global const double *t = T + (size_t)node * ncol * dim;
-  for (int c = 0; c < dim; c++) {
-    double acc = 0.0;
-    for (int p = 0; p < ncol; p++) acc += t[p * dim + c] * v[p];
-    f[(size_t)node * dim + c] = acc;
+/* field[node*dim+c] = sum_p T[(node*ncol+p)*dim+c] * v[p]; TT is the
+ * table's storage type (double, or float for float32 tables). */
+#define FIELD_KERNELS(SUFFIX, TT)                                                             \
+  __kernel void field##SUFFIX(const uint nnodes, const int ncol, const int dim,                \
+                              __global const TT *T, __global const double *v,                  \
+                              __global double *f) {                                            \
+    uint node = get_global_id(0);                                                              \
+    if (node >= nnodes) return;                                                                \
+    __global const TT *t = T + (size_t)node * ncol * dim;                                      \
+    for (int c = 0; c < dim; c++) {                                                            \
+      double acc = 0.0;                                                                        \
+      for (int p = 0; p < ncol; p++) acc += (double)t[p * dim + c] * v[p];                     \
+      f[(size_t)node * dim + c] = acc;                                                         \
+    }                                                                                          \
+  }                                                                                            \
+  /* gcol[p] = sum_node sum_c T[(node*ncol+p)*dim+c] g[node*dim+c], nodes ascending */         \
+  __kernel void field_t##SUFFIX(const uint nnodes, const int ncol, const int dim,              \
+                                __global const TT *T, __global const double *g,                \
+                                __global double *gcol) {                                       \
+    int p = get_global_id(0);                                                                  \
+    if (p >= ncol) return;                                                                     \
+    double acc = 0.0;                                                                          \
+    for (uint node = 0; node < nnodes; node++)                                                 \
+      for (int c = 0; c < dim; c++)                                                            \
+        acc += (double)T[((size_t)node * ncol + p) * dim + c] * g[(size_t)node * dim + c];     \
+    gcol[p] = acc;                                                                             \
   }
-}
-
-/* gcol[p] = sum_node sum_c T[(node*ncol+p)*dim+c] * g[node*dim+c],
- * nodes in ascending order. */
-__kernel void field_t(const uint nnodes, const int ncol, const int dim, __global const double *T,
-                      __global const double *g, __global double *gcol) {
-  int p = get_global_id(0);
-  if (p >= ncol) return;
-  double acc = 0.0;
-  for (uint node = 0; node < nnodes; node++)
-    for (int c = 0; c < dim; c++)
-      acc += T[((size_t)node * ncol + p) * dim + c] * g[(size_t)node * dim + c];
-  gcol[p] = acc;
-}
+FIELD_KERNELS(, double)
+FIELD_KERNELS(_f32, float)
 
 /* x_out = x_in + sum_corners w_k field[corner_k]; x_out may alias x_in.
  * The cell's two node indices per axis (wrapped on periodic axes) and
