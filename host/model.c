@@ -509,29 +509,20 @@ static cgrid_status grid_fields(cgrid_model m, const double *D) {
   return cgrid_ffd_fields(m, D);
 }
 
-/* out_buf = base + sum over moving associations of geom of W field;
- * base is x0 for deformation, zero for products. */
+/* out = base + sum over the associations that move geom of W field (and
+ * FFDs); base is x0 for deformation, zero for products. */
 static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, const cgrid_buf *base,
-                               cgrid_buf *out) {
+                               cgrid_buf *out, int *moved) {
   const cgrid_backend *b = m->ctx->backend;
-  const cgrid_buf *in = base;
+  int applied = 0;
   for (int i = 0; i < m->nassoc; i++) {
     cgrid_assoc *a = &m->assoc[i];
     if (a->geom != geom || !a->moves) continue;
-    CGRID_CALL(b->interp(m->ctx, &a->ip, &a->g->dfield, in, out));
-    in = out;
+    CGRID_CALL(b->interp(m->ctx, &a->ip, &a->g->dfield, applied ? out : base, out));
+    applied++;
   }
-  int applied = in == out;
   CGRID_CALL(cgrid_ffd_accumulate(m, geom, base, out, &applied));
-  if (applied) in = out;
-  if (in == base) { /* moved by no grid */
-    double *tmp;
-    CGRID_CALL(cgrid_calloc(base->bytes, 1, &tmp));
-    cgrid_status st = b->buf_read(m->ctx, base, tmp);
-    if (!st) st = b->buf_write(m->ctx, out, tmp);
-    free(tmp);
-    CGRID_CALL(st);
-  }
+  *moved = applied > 0; /* else out was not written: the caller knows it is base */
   return CGRID_SUCCESS;
 }
 
@@ -540,19 +531,31 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
   CGRID_CALL(check_dv(m, D, ndv));
   const cgrid_backend *b = m->ctx->backend;
   CGRID_CALL(grid_fields(m, D));
-  for (int i = 0; i < m->ngrids; i++)
-    CGRID_CALL(b->buf_read(m->ctx, &m->grids[i]->dfield, m->grids[i]->field));
+  for (int i = 0; i < m->ngrids; i++) m->grids[i]->field_stale = 1; /* read when asked for */
   for (int i = 0; i < m->ngeoms; i++) {
     struct cgrid_geometry_s *g = m->geoms[i];
-    CGRID_CALL(accumulate(m, g, &g->dx0, &g->dx));
-    CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
+    int moved;
+    CGRID_CALL(accumulate(m, g, &g->dx0, &g->dx, &moved));
+    if (moved) CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
+    else memcpy(g->x, g->x0, g->npts * g->dim * sizeof(double)); /* in no moving grid */
   }
+  return CGRID_SUCCESS;
+}
+
+/* Copy a grid's perturbation of the last deform to the host if it is not
+ * there yet: deformation itself never needs it on the host. */
+static cgrid_status fetch_field(struct cgrid_grid_s *g) {
+  if (!g->field_stale) return CGRID_SUCCESS;
+  cgrid_context ctx = g->model->ctx;
+  CGRID_CALL(ctx->backend->buf_read(ctx, &g->dfield, g->field));
+  g->field_stale = 0;
   return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_grid_perturbation(cgrid_grid g, const double **field) {
   CGRID_CHECK(g && field, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
   CGRID_CALL(check_built(g->model));
+  CGRID_CALL(fetch_field(g));
   *field = g->field;
   return CGRID_SUCCESS;
 }
@@ -576,11 +579,13 @@ cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v
               "JVP output has %zu values; geometry '%s' needs %zu", nout, geom->name,
               geom->npts * geom->dim);
   const cgrid_backend *b = m->ctx->backend;
+  for (int i = 0; i < m->ngrids; i++) CGRID_CALL(fetch_field(m->grids[i])); /* JVP overwrites it */
   CGRID_CALL(grid_fields(m, v));
   memset(out, 0, nout * sizeof(double));
   CGRID_CALL(b->buf_write(m->ctx, &geom->du, out));
-  CGRID_CALL(accumulate(m, geom, &geom->du, &geom->du));
-  return b->buf_read(m->ctx, &geom->du, out);
+  int moved;
+  CGRID_CALL(accumulate(m, geom, &geom->du, &geom->du, &moved));
+  return moved ? b->buf_read(m->ctx, &geom->du, out) : CGRID_SUCCESS; /* else J v = 0 */
 }
 
 cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geoms,

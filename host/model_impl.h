@@ -49,7 +49,8 @@ struct cgrid_grid_s {
   unsigned char *dirichlet; /* nnodes */
   size_t nfixed_nodes;      /* Dirichlet nodes from fixed points */
   double *table;            /* nnodes*ndp*dim */
-  double *field;            /* nnodes*dim, last deform */
+  double *field;            /* nnodes*dim, last deform (read back on demand) */
+  int field_stale;          /* the device holds a newer field than `field` */
   cgrid_buf dtable, dfield, dv, dgnode, dgcol;
 };
 

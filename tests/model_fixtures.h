@@ -7,15 +7,15 @@
 /* The paper's Fig. 3 set-up: NACA 0012 (201 points) in a 21x11 box,
  * vertical design variables on jmin and jmax (nvar each, ends held), imin
  * and imax fixed. */
-static inline cgrid_model fx_airfoil(cgrid_context ctx, int nvar, cgrid_grid *gout,
-                                     cgrid_geometry *geom_out) {
+static inline cgrid_model fx_airfoil_grid(cgrid_context ctx, int ni, int nj, int nvar,
+                                          cgrid_grid *gout, cgrid_geometry *geom_out) {
   cgrid_model m;
   T_OK(cgrid_model_create(ctx, &m));
   double af[402];
   T_OK(cgrid_naca4("0012", 201, af));
   cgrid_geometry geom;
   T_OK(cgrid_geometry_create(m, "airfoil", 2, 201, af, 402, &geom));
-  int n[2] = {21, 11};
+  int n[2] = {ni, nj};
   double lo[2] = {-0.25, -0.3}, hi[2] = {1.25, 0.3}, up[3] = {0, 1, 0};
   cgrid_grid g;
   T_OK(cgrid_grid_create_box(m, "box", 2, n, lo, hi, NULL, &g));
@@ -31,6 +31,11 @@ static inline cgrid_model fx_airfoil(cgrid_context ctx, int nvar, cgrid_grid *go
   if (gout) *gout = g;
   if (geom_out) *geom_out = geom;
   return m;
+}
+
+static inline cgrid_model fx_airfoil(cgrid_context ctx, int nvar, cgrid_grid *gout,
+                                     cgrid_geometry *geom_out) {
+  return fx_airfoil_grid(ctx, 21, 11, nvar, gout, geom_out);
 }
 
 static inline double fx_dot(const double *a, const double *b, size_t n) {

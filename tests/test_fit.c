@@ -30,21 +30,10 @@ static void test_recover(cgrid_context ctx) {
 }
 
 static void test_fig4(cgrid_context ctx) {
-  cgrid_model m;
-  T_OK(cgrid_model_create(ctx, &m));
-  double af[402];
-  T_OK(cgrid_naca4("0012", 201, af));
   cgrid_geometry geom;
-  T_OK(cgrid_geometry_create(m, "airfoil", 2, 201, af, 402, &geom));
-  int n[2] = {201, 81};
-  double lo[2] = {-0.25, -0.3}, hi[2] = {1.25, 0.3}, up[3] = {0, 1, 0};
-  cgrid_grid g;
-  T_OK(cgrid_grid_create_box(m, "box", 2, n, lo, hi, NULL, &g));
-  T_OK(cgrid_grid_set_face_even(g, CGRID_JMIN, 32));
-  T_OK(cgrid_grid_set_face_even(g, CGRID_JMAX, 32));
-  T_OK(cgrid_grid_set_direction(g, CGRID_JMIN, CGRID_DIR_VECTOR, up, NULL));
-  T_OK(cgrid_grid_set_direction(g, CGRID_JMAX, CGRID_DIR_VECTOR, up, NULL));
-  T_OK(cgrid_model_associate(m, g, geom, 1));
+  cgrid_model m = fx_airfoil_grid(ctx, 201, 81, 32, NULL, &geom);
+  double af[402];
+  T_OK(cgrid_naca4("0012", 201, af)); /* the fixture's airfoil */
   int64_t upper[101];
   for (int i = 0; i <= 100; i++) upper[i] = i; /* trailing edge -> upper surface -> leading edge */
   T_OK(cgrid_model_fix_points(m, geom, 101, upper));
