@@ -4,7 +4,7 @@
 
 #include "test_util.h"
 
-/* The paper's Fig. 3 set-up: NACA 0012 (201 points) in a 21x11 box,
+/* The paper's Fig. 3 set-up: NACA 0012 (201 points) in an ni x nj box (fx_airfoil: 21x11),
  * vertical design variables on jmin and jmax (nvar each, ends held), imin
  * and imax fixed. */
 static inline cgrid_model fx_airfoil_grid(cgrid_context ctx, int ni, int nj, int nvar,
