@@ -1,7 +1,9 @@
-/* Table build: point Jacobi vs red-black SOR to a 1e-6 residual reduction,
- * same binary, same problems, side by side; reference path and OpenCL.
- * JSON lines, medians of $CGRID_BENCH_SAMPLES (default 5; 3 for the slow
- * Jacobi 201x81 case via CGRID_BENCH_SLOW_SAMPLES). */
+/* Table build: point Jacobi vs red-black SOR vs multigrid to a 1e-6
+ * residual reduction, same binary, same problems, side by side; reference
+ * path and OpenCL. JSON lines, medians of $CGRID_BENCH_SAMPLES (default 5);
+ * Jacobi runs $CGRID_BENCH_SLOW_SAMPLES times (default 1: it takes minutes
+ * on 201x81) and is skipped on 101^3 (hours). Optional argument: the OpenCL
+ * device; CGRID_BENCH_GRIDS=0,1,2 picks the cases. */
 #include <math.h>
 #include <string.h>
 
@@ -16,7 +18,7 @@ static void die(const char *what) {
   if ((call) != CGRID_SUCCESS) die(#call)
 
 /* 0: 201x81, 64 hat functions on jmin (vertical); 1: 21x11x11, 72 DVs
- * (6x6 on kmin and kmax). */
+ * (6x6 on kmin and kmax); 2: 101x101x101, 32 DVs (4x4 on kmin and kmax). */
 static double build_once(cgrid_context ctx, int which, cgrid_solver solver, int *ndv, int *iters) {
   cgrid_model m;
   OK(cgrid_model_create(ctx, &m));
@@ -32,13 +34,14 @@ static double build_once(cgrid_context ctx, int which, cgrid_solver solver, int 
     OK(cgrid_grid_set_direction(g, CGRID_JMIN, CGRID_DIR_VECTOR, up, NULL));
     OK(cgrid_geometry_create(m, "p", 2, 1, p2, 2, &geom));
   } else {
-    int n[3] = {21, 11, 11};
+    int big = which == 2, ns = big ? 4 : 6;
+    int n[3] = {big ? 101 : 21, big ? 101 : 11, big ? 101 : 11};
     double lo[3] = {-0.25, -0.3, 0}, hi[3] = {1.25, 0.3, 1};
     OK(cgrid_grid_create_box(m, "g", 3, n, lo, hi, NULL, &g));
     double s6[6];
-    for (int l = 0; l < 6; l++) s6[l] = (l + 1) / 7.0;
-    OK(cgrid_grid_set_axis_stations(g, 0, 6, s6));
-    OK(cgrid_grid_set_axis_stations(g, 1, 6, s6));
+    for (int l = 0; l < ns; l++) s6[l] = (l + 1) / (ns + 1.0);
+    OK(cgrid_grid_set_axis_stations(g, 0, ns, s6));
+    OK(cgrid_grid_set_axis_stations(g, 1, ns, s6));
     const double s2[2] = {0, 1};
     OK(cgrid_grid_set_axis_stations(g, 2, 2, s2));
     OK(cgrid_grid_set_face(g, CGRID_KMIN, CGRID_FACE_DESIGN));
@@ -64,31 +67,43 @@ static double build_once(cgrid_context ctx, int which, cgrid_solver solver, int 
   return t;
 }
 
+static int want(int which) {
+  const char *e = getenv("CGRID_BENCH_GRIDS");
+  if (!e) return 1;
+  char c = (char)('0' + which);
+  return strchr(e, c) != NULL;
+}
+
 int main(int argc, char **argv) {
-  int samples = b_samples();
+  int samples = b_samples(), slow = 1;
+  const char *se = getenv("CGRID_BENCH_SLOW_SAMPLES");
+  if (se && atoi(se) > 0) slow = atoi(se);
   cgrid_context ctxs[2] = {NULL, NULL};
   OK(cgrid_context_create("ref", &ctxs[0]));
   if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ctxs[1]));
-  const char *names[2] = {"201x81", "21x11x11"};
-  for (int which = 0; which < 2; which++)
+  const char *names[3] = {"201x81", "21x11x11", "101x101x101"};
+  static const char *const solvers[3] = {"jacobi", "sor", "mg"};
+  for (int which = 0; which < 3; which++)
     for (int c = 0; c < 2; c++) {
-      if (!ctxs[c]) continue;
-      double med[2];
+      if (!ctxs[c] || !want(which)) continue;
+      double med[3] = {NAN, NAN, NAN};
       int ndv = 0, it;
-      for (int sv = 0; sv < 2; sv++) {
-        double *t = malloc(samples * sizeof(double));
-        for (int k = 0; k < samples; k++) t[k] = build_once(ctxs[c], which, (cgrid_solver)sv, &ndv, &it);
-        med[sv] = b_median(t, samples);
+      for (int sv = which == 2 ? 1 : 0; sv < 3; sv++) {
+        int ns = sv == 0 ? slow : samples;
+        double *t = malloc(ns * sizeof(double));
+        for (int k = 0; k < ns; k++) t[k] = build_once(ctxs[c], which, (cgrid_solver)sv, &ndv, &it);
+        med[sv] = b_median(t, ns);
         free(t);
         printf("{\"bench\":\"table_build\",\"grid\":\"%s\",\"ndv\":%d,\"rtol\":1e-6,\"solver\":\"%s\","
                "\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,\"median_s\":%.6e}\n",
-               names[which], ndv, sv ? "sor" : "jacobi", cgrid_context_backend(ctxs[c]),
-               cgrid_context_device_name(ctxs[c]), samples, med[sv]);
+               names[which], ndv, solvers[sv], cgrid_context_backend(ctxs[c]),
+               cgrid_context_device_name(ctxs[c]), ns, med[sv]);
         fflush(stdout);
       }
       printf("{\"bench\":\"table_build_ratio\",\"grid\":\"%s\",\"backend\":\"%s\","
-             "\"jacobi_over_sor\":%.2f}\n", names[which], cgrid_context_backend(ctxs[c]),
-             med[0] / med[1]);
+             "\"jacobi_over_mg\":%.2f,\"sor_over_mg\":%.2f}\n", names[which],
+             cgrid_context_backend(ctxs[c]), med[0] / med[2], med[1] / med[2]);
+      fflush(stdout);
     }
   cgrid_context_destroy(&ctxs[0]);
   cgrid_context_destroy(&ctxs[1]);

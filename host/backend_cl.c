@@ -9,8 +9,8 @@
 #define NCHUNK 64 /* residual partial sums per rhs */
 
 typedef struct {
-  cl_mem mask, w, u, v, part, part0;
-  size_t cap; /* doubles in u and v */
+  cl_mem mask, w, wadj, diag, u, v, src, res, part, part0;
+  size_t cap; /* doubles in u, v, src and res */
   int pcap;   /* rhs capacity of part/part0 */
   cl_kernel jacobi, residual;
 } cl_smoother;
@@ -40,8 +40,12 @@ static void cl_smoother_free(struct cgrid_smoother_s *s) {
   cl_smoother *c = s->impl;
   release(&c->mask);
   release(&c->w);
+  release(&c->wadj);
+  release(&c->diag);
   release(&c->u);
   release(&c->v);
+  release(&c->src);
+  release(&c->res);
   release(&c->part);
   release(&c->part0);
   if (c->jacobi) clReleaseKernel(c->jacobi);
@@ -59,6 +63,10 @@ static cgrid_status cl_smoother_setup(struct cgrid_smoother_s *s) {
   CGRID_CALL(make_buffer(s->ctx, s->nnodes, s->mask, &c->mask, "smoother mask"));
   CGRID_CALL(make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->w, &c->w,
                          "smoother weights"));
+  CGRID_CALL(make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->wadj, &c->wadj,
+                         "adjoint weights"));
+  CGRID_CALL(make_buffer(s->ctx, s->nnodes * sizeof(double), s->diag, &c->diag,
+                         "smoother diagonal"));
   return CGRID_SUCCESS;
 }
 
@@ -70,11 +78,13 @@ static cgrid_status cl_smoother_load(struct cgrid_smoother_s *s, int nrhs, const
               "%zu nodes x %d rhs exceed the kernels' 32-bit indexing; solve fewer rhs at once",
               s->nnodes, nrhs);
   if (n > c->cap) {
-    release(&c->u);
-    release(&c->v);
+    cl_mem *bufs[4] = {&c->u, &c->v, &c->src, &c->res};
+    static const char *const what[4] = {"smoother state", "smoother scratch", "smoother source",
+                                        "multigrid residual"};
     c->cap = 0;
-    CGRID_CALL(make_buffer(s->ctx, n * sizeof(double), NULL, &c->u, "smoother state"));
-    CGRID_CALL(make_buffer(s->ctx, n * sizeof(double), NULL, &c->v, "smoother scratch"));
+    for (int k = 0; k < 4; k++) release(bufs[k]);
+    for (int k = 0; k < 4; k++)
+      CGRID_CALL(make_buffer(s->ctx, n * sizeof(double), NULL, bufs[k], what[k]));
     c->cap = n;
   }
   if (nrhs > c->pcap) {
@@ -104,6 +114,22 @@ static cgrid_status cl_smoother_store(struct cgrid_smoother_s *s, double *u) {
   return CGRID_SUCCESS;
 }
 
+static cgrid_status cl_smoother_load_src(struct cgrid_smoother_s *s, const double *src) {
+  cl_smoother *c = s->impl;
+  s->has_src = src != NULL;
+  if (src)
+    CGRID_CL_CHECK(clEnqueueWriteBuffer(s->ctx->cl->queue, c->src, CL_TRUE, 0,
+                                        s->nnodes * (size_t)s->nrhs * sizeof(double), src, 0, NULL,
+                                        NULL),
+                   "clEnqueueWriteBuffer", "smoother source");
+  return CGRID_SUCCESS;
+}
+
+static cl_mem *weights(struct cgrid_smoother_s *s) {
+  cl_smoother *c = s->impl;
+  return s->transpose ? &c->wadj : &c->w;
+}
+
 /* The arguments jacobi and residual share, in their common order. */
 static cgrid_status set_grid_args(cl_kernel k, const struct cgrid_smoother_s *s, const char *what) {
   cl_int dim = s->dim, n0 = s->n[0], n1 = s->n[1], n2 = s->n[2], ends = pack_ends(s),
@@ -123,8 +149,11 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, dou
   cl_smoother *c = s->impl;
   cl_command_queue q = s->ctx->cl->queue;
   CGRID_CALL(set_grid_args(c->jacobi, s, "jacobi"));
+  cl_int hs = s->has_src;
   cl_int err = clSetKernelArg(c->jacobi, 7, sizeof(cl_mem), &c->mask);
-  err |= clSetKernelArg(c->jacobi, 8, sizeof(cl_mem), &c->w);
+  err |= clSetKernelArg(c->jacobi, 8, sizeof(cl_mem), weights(s));
+  err |= clSetKernelArg(c->jacobi, 13, sizeof(cl_mem), &c->src);
+  err |= clSetKernelArg(c->jacobi, 14, sizeof hs, &hs);
   CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
   size_t global = s->nnodes;
   int passes = omega == 0 ? 1 : 2;
@@ -143,7 +172,6 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, dou
       c->u = c->v;
       c->v = t;
     }
-  CGRID_CL_CHECK(clFinish(q), "clFinish", "jacobi");
   return CGRID_SUCCESS;
 }
 
@@ -154,10 +182,13 @@ static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn,
   CGRID_CALL(set_grid_args(c->residual, s, "residual"));
   cl_int err = clSetKernelArg(c->residual, 7, sizeof nchunk, &nchunk);
   err |= clSetKernelArg(c->residual, 8, sizeof(cl_mem), &c->mask);
-  err |= clSetKernelArg(c->residual, 9, sizeof(cl_mem), &c->w);
+  err |= clSetKernelArg(c->residual, 9, sizeof(cl_mem), weights(s));
   err |= clSetKernelArg(c->residual, 10, sizeof(cl_mem), &c->u);
   err |= clSetKernelArg(c->residual, 11, sizeof(cl_mem), &c->part);
   err |= clSetKernelArg(c->residual, 12, sizeof(cl_mem), &c->part0);
+  cl_int hs = s->has_src;
+  err |= clSetKernelArg(c->residual, 13, sizeof(cl_mem), &c->src);
+  err |= clSetKernelArg(c->residual, 14, sizeof hs, &hs);
   CGRID_CL_CHECK(err, "clSetKernelArg", "residual");
   size_t global = (size_t)s->nrhs * NCHUNK, n = global;
   CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->residual, 1, NULL, &global, NULL, 0, NULL, NULL),
@@ -184,6 +215,40 @@ static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn,
   return CGRID_SUCCESS;
 }
 
+/* ---- multigrid transfers (kernels/smooth.cl) --------------------------- */
+static cgrid_status cl_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
+                                   const struct cgrid_mg_xfer *x) {
+  cl_smoother *cf = f->impl, *cc = c->impl;
+  cl_int dim = f->dim, n0 = f->n[0], n1 = f->n[1], n2 = f->n[2], ends = pack_ends(f),
+         nrhs = f->nrhs, nm = f->layout == CGRID_LAYOUT_NODE_RHS, hs = f->has_src;
+  cl_int c0 = c->n[0], c1 = c->n[1], c2 = c->n[2];
+  karg r[] = {{sizeof dim, &dim},   {sizeof n0, &n0},     {sizeof n1, &n1},
+              {sizeof n2, &n2},     {sizeof ends, &ends}, {sizeof nrhs, &nrhs},
+              {sizeof nm, &nm},     MEM_CL(cf->mask),     MEM_CL(*weights(f)),
+              MEM_CL(cf->u),        MEM_CL(cf->src),      {sizeof hs, &hs},
+              MEM_CL(cf->diag),     MEM_CL(cf->res)};
+  CGRID_CALL(cgrid_cl_launch(f->ctx, "smooth", "mg_residual", f->nnodes, r, 14));
+  karg a[] = {{sizeof n0, &n0},   {sizeof n1, &n1},   {sizeof n2, &n2},     {sizeof c0, &c0},
+              {sizeof c1, &c1},   {sizeof c2, &c2},   {sizeof nrhs, &nrhs}, {sizeof nm, &nm},
+              MEM_CL(cc->mask),   MEM_CL(cc->diag),   MEM(&x->r_idx),       MEM(&x->r_w),
+              MEM_CL(cf->res),    MEM_CL(cc->src),    MEM_CL(cc->u)};
+  CGRID_CALL(cgrid_cl_launch(f->ctx, "smooth", "mg_restrict", c->nnodes, a, 15));
+  c->has_src = 1;
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status cl_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
+                                  const struct cgrid_mg_xfer *x) {
+  cl_smoother *cf = f->impl, *cc = c->impl;
+  cl_int n0 = f->n[0], n1 = f->n[1], n2 = f->n[2], c0 = c->n[0], c1 = c->n[1], c2 = c->n[2],
+         nrhs = f->nrhs, nm = f->layout == CGRID_LAYOUT_NODE_RHS;
+  karg a[] = {{sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},     {sizeof c0, &c0},
+              {sizeof c1, &c1}, {sizeof c2, &c2}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm},
+              MEM_CL(cf->mask), MEM(&x->p_idx),   MEM(&x->p_t),         MEM_CL(cc->u),
+              MEM_CL(cf->u)};
+  return cgrid_cl_launch(f->ctx, "smooth", "mg_prolong", f->nnodes, a, 13);
+}
+
 const cgrid_backend cgrid_backend_opencl = {
     .name = "opencl",
     .smoother_setup = cl_smoother_setup,
@@ -192,6 +257,9 @@ const cgrid_backend cgrid_backend_opencl = {
     .smoother_sweep = cl_smoother_sweep,
     .smoother_residual = cl_smoother_residual,
     .smoother_store = cl_smoother_store,
+    .smoother_load_src = cl_smoother_load_src,
+    .mg_restrict = cl_mg_restrict,
+    .mg_prolong = cl_mg_prolong,
     .buf_alloc = cgrid_cl_buf_alloc,
     .buf_free = cgrid_cl_buf_free,
     .buf_write = cgrid_cl_buf_write,

@@ -37,14 +37,8 @@ cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst)
   return CGRID_SUCCESS;
 }
 
-/* Set arguments from a list of (size, pointer) pairs, then launch. */
-typedef struct {
-  size_t size;
-  const void *ptr;
-} karg;
-
-static cgrid_status launch_in(cgrid_context ctx, const char *prog, const char *name, size_t global,
-                              const karg *args, int nargs) {
+cgrid_status cgrid_cl_launch(cgrid_context ctx, const char *prog, const char *name, size_t global,
+                             const karg *args, int nargs) {
   cl_kernel k;
   CGRID_CALL(cgrid_cl_shared_kernel(ctx, prog, name, &k));
   for (int i = 0; i < nargs; i++)
@@ -57,10 +51,9 @@ static cgrid_status launch_in(cgrid_context ctx, const char *prog, const char *n
 
 static cgrid_status launch(cgrid_context ctx, const char *name, size_t global, const karg *args,
                            int nargs) {
-  return launch_in(ctx, "interp", name, global, args, nargs);
+  return cgrid_cl_launch(ctx, "interp", name, global, args, nargs);
 }
 
-#define MEM(b) {sizeof(cl_mem), &(b)->p}
 
 cgrid_status cgrid_cl_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
                              const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field) {
@@ -105,7 +98,7 @@ cgrid_status cgrid_cl_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, c
   karg a[] = {{sizeof np, &np}, {sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},
               {sizeof basis, &basis}, {sizeof deg, &deg}, MEM(&fp->u), MEM(&fp->in), MEM(P),
               MEM(x_in), MEM(x_out)};
-  return launch_in(ctx, "ffd", "ffd_apply", fp->npts, a, 11);
+  return cgrid_cl_launch(ctx, "ffd", "ffd_apply", fp->npts, a, 11);
 }
 
 cgrid_status cgrid_cl_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
@@ -115,5 +108,5 @@ cgrid_status cgrid_cl_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
   karg a[] = {{sizeof np, &np}, {sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},
               {sizeof basis, &basis}, {sizeof deg, &deg}, MEM(&fp->u), MEM(&fp->in), MEM(s),
               MEM(G)};
-  return launch_in(ctx, "ffd", "ffd_apply_t", (size_t)n0 * n1 * n2, a, 10);
+  return cgrid_cl_launch(ctx, "ffd", "ffd_apply_t", (size_t)n0 * n1 * n2, a, 10);
 }

@@ -7,9 +7,10 @@
 #include <string.h>
 
 typedef struct {
-  long *nb;        /* nnodes * 2*dim neighbour indices (-1: none) */
-  double *u, *v;   /* working state and scratch, nnodes*nrhs */
-  size_t cap;      /* doubles allocated in u and v */
+  long *nb;          /* nnodes * 2*dim neighbour indices (-1: none) */
+  double *u, *v;     /* working state and scratch, nnodes*nrhs */
+  double *src, *res; /* source term and multigrid residual, nnodes*nrhs */
+  size_t cap;        /* doubles allocated in each of u, v, src, res */
 } ref_smoother;
 
 static cgrid_status ref_setup(struct cgrid_smoother_s *s) {
@@ -35,6 +36,8 @@ static void ref_free(struct cgrid_smoother_s *s) {
   free(r->nb);
   free(r->u);
   free(r->v);
+  free(r->src);
+  free(r->res);
   free(r);
   s->impl = NULL;
 }
@@ -44,12 +47,13 @@ static cgrid_status ref_load(struct cgrid_smoother_s *s, int nrhs, const double 
   ref_smoother *r = s->impl;
   size_t n = s->nnodes * (size_t)nrhs;
   if (n > r->cap) {
-    free(r->u);
-    free(r->v);
-    r->u = r->v = NULL;
+    double **bufs[4] = {&r->u, &r->v, &r->src, &r->res};
     r->cap = 0;
-    CGRID_CALL(cgrid_calloc(n, sizeof(double), &r->u));
-    CGRID_CALL(cgrid_calloc(n, sizeof(double), &r->v));
+    for (int k = 0; k < 4; k++) {
+      free(*bufs[k]);
+      *bufs[k] = NULL;
+    }
+    for (int k = 0; k < 4; k++) CGRID_CALL(cgrid_calloc(n, sizeof(double), bufs[k]));
     r->cap = n;
   }
   memcpy(r->u, u, n * sizeof(double));
@@ -61,6 +65,13 @@ static cgrid_status ref_load(struct cgrid_smoother_s *s, int nrhs, const double 
 static cgrid_status ref_store(struct cgrid_smoother_s *s, double *u) {
   ref_smoother *r = s->impl;
   memcpy(u, r->u, s->nnodes * (size_t)s->nrhs * sizeof(double));
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status ref_load_src(struct cgrid_smoother_s *s, const double *src) {
+  ref_smoother *r = s->impl;
+  s->has_src = src != NULL;
+  if (src) memcpy(r->src, src, s->nnodes * (size_t)s->nrhs * sizeof(double));
   return CGRID_SUCCESS;
 }
 
@@ -82,11 +93,11 @@ static void ref_pass(struct cgrid_smoother_s *s, int color, double omega) {
   const int nd = 2 * s->dim, nrhs = s->nrhs;
   size_t sn, sr;
   strides(s, &sn, &sr);
-  const double *u = r->u;
+  const double *u = r->u, *src = s->has_src ? r->src : NULL;
   double *v = r->v;
   for (size_t node = 0; node < s->nnodes; node++) {
     const long *nb = r->nb + node * nd;
-    const double *w = s->w + node * nd;
+    const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
     int par = (int)((node % s->n[0] + (node / s->n[0]) % s->n[1] +
                      node / ((size_t)s->n[0] * s->n[1])) & 1);
     int update = !s->mask[node] && (color < 0 || par == color);
@@ -97,6 +108,7 @@ static void ref_pass(struct cgrid_smoother_s *s, int color, double omega) {
       } else {
         acc = 0;
         for (int d = 0; d < nd; d++) acc += w[d] * u[(size_t)nb[d] * sn + q * sr];
+        if (src) acc += src[node * sn + q * sr];
         if (color >= 0) acc = old + omega * (acc - old);
       }
       v[node * sn + q * sr] = acc;
@@ -126,13 +138,17 @@ static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double 
   for (size_t node = 0; node < s->nnodes; node++) {
     if (s->mask[node]) continue;
     const long *nb = r->nb + node * nd;
-    const double *w = s->w + node * nd;
+    const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
     for (int q = 0; q < nrhs; q++) {
       double acc = 0, acc0 = 0;
       for (int d = 0; d < nd; d++) {
         double un = r->u[(size_t)nb[d] * sn + q * sr];
         acc += w[d] * un;
         if (s->mask[nb[d]]) acc0 += w[d] * un;
+      }
+      if (s->has_src) {
+        acc += r->src[node * sn + q * sr];
+        acc0 += r->src[node * sn + q * sr];
       }
       double res = acc - r->u[node * sn + q * sr];
       rn[q] += res * res;
@@ -146,6 +162,103 @@ static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double 
   return CGRID_SUCCESS;
 }
 
+
+/* ---- multigrid transfers ---------------------------------------------- */
+/* Offsets of axis a in the per-axis transfer tables. */
+static void axis_offsets(const int *n, size_t *off) {
+  off[0] = 0;
+  off[1] = (size_t)n[0];
+  off[2] = (size_t)n[0] + n[1];
+}
+
+static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
+                                    const struct cgrid_mg_xfer *x) {
+  ref_smoother *rf = f->impl, *rc = c->impl;
+  const int nd = 2 * f->dim, nrhs = f->nrhs;
+  size_t sn, sr, csn, csr, oc[3];
+  strides(f, &sn, &sr);
+  strides(c, &csn, &csr);
+  for (size_t node = 0; node < f->nnodes; node++) { /* unnormalized residual */
+    const long *nb = rf->nb + node * nd;
+    const double *w = (f->transpose ? f->wadj : f->w) + node * nd;
+    for (int q = 0; q < nrhs; q++) {
+      double acc = 0;
+      if (!f->mask[node]) {
+        for (int d = 0; d < nd; d++) acc += w[d] * rf->u[(size_t)nb[d] * sn + q * sr];
+        if (f->has_src) acc += rf->src[node * sn + q * sr];
+        acc = f->diag[node] * (acc - rf->u[node * sn + q * sr]);
+      }
+      rf->res[node * sn + q * sr] = acc;
+    }
+  }
+  axis_offsets(x->nc, oc);
+  const int32_t *ri = x->r_idx.p;
+  const double *rw = x->r_w.p;
+  for (size_t cn = 0; cn < c->nnodes; cn++) {
+    int I[3] = {(int)(cn % c->n[0]), (int)((cn / c->n[0]) % c->n[1]),
+                (int)(cn / ((size_t)c->n[0] * c->n[1]))};
+    for (int q = 0; q < nrhs; q++) {
+      double acc = 0;
+      if (!c->mask[cn])
+        for (int kk = 0; kk < 3; kk++) {
+          int k = ri[3 * (oc[2] + I[2]) + kk];
+          if (k < 0) continue;
+          for (int jj = 0; jj < 3; jj++) {
+            int j = ri[3 * (oc[1] + I[1]) + jj];
+            if (j < 0) continue;
+            for (int ii = 0; ii < 3; ii++) {
+              int i = ri[3 * (oc[0] + I[0]) + ii];
+              if (i < 0) continue;
+              double wt = rw[3 * (oc[0] + I[0]) + ii] * rw[3 * (oc[1] + I[1]) + jj] *
+                          rw[3 * (oc[2] + I[2]) + kk];
+              size_t fn = (size_t)i + (size_t)f->n[0] * ((size_t)j + (size_t)f->n[1] * k);
+              acc += wt * rf->res[fn * sn + q * sr];
+            }
+          }
+        }
+      rc->src[cn * csn + q * csr] = acc / c->diag[cn];
+      rc->u[cn * csn + q * csr] = 0;
+    }
+  }
+  c->has_src = 1;
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status ref_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
+                                   const struct cgrid_mg_xfer *x) {
+  ref_smoother *rf = f->impl, *rc = c->impl;
+  size_t sn, sr, csn, csr, of[3];
+  strides(f, &sn, &sr);
+  strides(c, &csn, &csr);
+  axis_offsets(x->nf, of);
+  const int32_t *pi = x->p_idx.p;
+  const double *pt = x->p_t.p;
+  for (size_t node = 0; node < f->nnodes; node++) {
+    if (f->mask[node]) continue;
+    int ijk[3] = {(int)(node % f->n[0]), (int)((node / f->n[0]) % f->n[1]),
+                  (int)(node / ((size_t)f->n[0] * f->n[1]))};
+    size_t cn[8];
+    double wt[8];
+    for (int k = 0; k < 8; k++) { /* corners in bit order, weights by axis */
+      int I[3];
+      wt[k] = 1;
+      for (int a = 0; a < 3; a++) {
+        int bit = (k >> a) & 1;
+        size_t e = of[a] + ijk[a];
+        I[a] = pi[2 * e + bit];
+        wt[k] *= bit ? pt[e] : 1 - pt[e];
+      }
+      cn[k] = (size_t)I[0] + (size_t)c->n[0] * ((size_t)I[1] + (size_t)c->n[1] * I[2]);
+    }
+    for (int q = 0; q < f->nrhs; q++) {
+      double acc = 0;
+      for (int k = 0; k < 8; k++)
+        if (wt[k] != 0) acc += wt[k] * rc->u[cn[k] * csn + q * csr];
+      rf->u[node * sn + q * sr] += acc;
+    }
+  }
+  return CGRID_SUCCESS;
+}
 
 /* ---- buffers and the deformation operations --------------------------- */
 static cgrid_status ref_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes,
@@ -317,6 +430,9 @@ const cgrid_backend cgrid_backend_ref = {
     .smoother_sweep = ref_sweep,
     .smoother_residual = ref_residual,
     .smoother_store = ref_store,
+    .smoother_load_src = ref_load_src,
+    .mg_restrict = ref_mg_restrict,
+    .mg_prolong = ref_mg_prolong,
     .buf_alloc = ref_buf_alloc,
     .buf_free = ref_buf_free,
     .buf_write = ref_buf_write,

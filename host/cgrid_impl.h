@@ -48,6 +48,7 @@ void cgrid_hash_str(cgrid_hash *h, const char *s);
 
 /* ---- backend: one table of operations per implementation -------------- */
 struct cgrid_smoother_s;
+struct cgrid_mg_xfer;
 
 /* Device memory: a host pointer on the reference path, a cl_mem on
  * OpenCL. The model sees only this handle. */
@@ -100,6 +101,17 @@ typedef struct cgrid_backend {
                                     double *r0norm);
   /* Copy the working storage back to u (layout as loaded). */
   cgrid_status (*smoother_store)(struct cgrid_smoother_s *s, double *u);
+  /* Source term (normalized: added to the stencil sum) of the loaded
+   * state, nnodes*nrhs in its layout; NULL: none. */
+  cgrid_status (*smoother_load_src)(struct cgrid_smoother_s *s, const double *src);
+  /* Multigrid transfers between a level and the next coarser one (same
+   * nrhs and layout loaded on both): restrict sets the coarse source to the
+   * restricted residual of the fine state and the coarse state to 0;
+   * prolong adds the interpolated coarse state to the fine unknowns. */
+  cgrid_status (*mg_restrict)(struct cgrid_smoother_s *fine, struct cgrid_smoother_s *coarse,
+                              const struct cgrid_mg_xfer *x);
+  cgrid_status (*mg_prolong)(struct cgrid_smoother_s *fine, struct cgrid_smoother_s *coarse,
+                             const struct cgrid_mg_xfer *x);
 
   cgrid_status (*buf_alloc)(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init);
   void (*buf_free)(cgrid_context ctx, cgrid_buf *b);
@@ -160,11 +172,54 @@ struct cgrid_smoother_s {
   cgrid_weight weight;
   unsigned char *mask;            /* nnodes, 1 = Dirichlet */
   double *w;                      /* nnodes * 2*dim normalized weights */
+  /* The unnormalized operator L (row i: diag_i u_i - sum_d a_id u_nb) has
+   * w = a/diag; wadj holds the transposed a divided by the receiving
+   * node's diag (1 at Dirichlet nodes): the stencil of the adjoint. */
+  double *diag;                   /* nnodes */
+  double *x;                      /* coordinates (NULL for average) */
+  double *wadj;                   /* nnodes * 2*dim */
   /* working state of the last load: */
   int nrhs;
   cgrid_layout layout;
+  int has_src;                    /* a source term is loaded */
+  int transpose;                  /* sweeps and residuals use wadj */
+  struct cgrid_mg *mg;            /* multigrid levels, built on first use */
   void *impl;                     /* backend data */
 };
+
+/* Multigrid transfer between a level (fine) and the next coarser one,
+ * tensor products of 1-D rules per axis. Prolongation: fine index i takes
+ * (1-t) of coarse i0 and t of coarse i1. Restriction: coarse index I
+ * gathers up to 3 fine indices with weights (per axis summing to 1, so
+ * that the restricted residual is a weighted mean). */
+struct cgrid_mg_xfer {
+  int nf[CGRID_MAX_DIM], nc[CGRID_MAX_DIM];
+  cgrid_buf p_idx; /* int32: per axis, 2 per fine index (i0, i1) */
+  cgrid_buf p_t;   /* double: per axis, 1 per fine index */
+  cgrid_buf r_idx; /* int32: per axis, 3 per coarse index (-1: unused) */
+  cgrid_buf r_w;   /* double: per axis, 3 per coarse index */
+};
+
+/* Internal create with the index spacing of coarse levels: hidx[a][i] is
+ * the level-0 index of node i along axis a (NULL: the identity). */
+cgrid_status cgrid_smoother_create_level(cgrid_context ctx, int dim, const int *n,
+                                         const double *coords, cgrid_weight weight,
+                                         const cgrid_end *ends, const unsigned char *mask,
+                                         const int *const *hidx, const int *n0,
+                                         struct cgrid_smoother_s **out);
+/* Multigrid (smooth_mg.c): V-cycles on the loaded state of s to opts'
+ * tolerance, falling back to SOR if the cycles stall. */
+cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
+                            cgrid_solve_info *info, double *rel_out);
+void cgrid_mg_free(struct cgrid_smoother_s *s);
+/* Jacobi (omega 0) or SOR sweeps on the loaded state to o's tolerance. */
+cgrid_status cgrid_sweep_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
+                               double omega, int *iters, double *rel);
+void cgrid_solve_progress(const cgrid_solve_opts *o, double rel);
+/* The SOR relaxation estimated for the index Laplacian of s. */
+double cgrid_sor_omega(const struct cgrid_smoother_s *s);
+/* Max over rhs of rnorm/r0norm from the backend's residual. */
+cgrid_status cgrid_smoother_rel_residual(struct cgrid_smoother_s *s, double *rel);
 
 /* Neighbour of node (i[]) in direction dir (0..2*dim-1: -i,+i,-j,+j,-k,+k)
  * with wrapping/mirroring; -1 where the node has none (Dirichlet end). Used

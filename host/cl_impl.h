@@ -25,7 +25,7 @@ typedef struct {
   cl_program program;
 } cgrid_cl_program_slot;
 
-#define CGRID_CL_MAX_KERNELS 16
+#define CGRID_CL_MAX_KERNELS 32
 typedef struct {
   char name[32];
   cl_kernel kernel;
@@ -62,6 +62,17 @@ cgrid_status cgrid_cl_kernel(cgrid_context ctx, const char *prog, const char *ke
 /* A context-owned kernel, created once (do not release). */
 cgrid_status cgrid_cl_shared_kernel(cgrid_context ctx, const char *prog, const char *kernel,
                                     cl_kernel *k);
+
+/* Set arguments from a list of (size, pointer) pairs, then launch a
+ * context-owned kernel over `global` work-items (0: only set them). */
+typedef struct {
+  size_t size;
+  const void *ptr;
+} karg;
+#define MEM(b) {sizeof(cl_mem), &(b)->p}
+#define MEM_CL(m) {sizeof(cl_mem), &(m)}
+cgrid_status cgrid_cl_launch(cgrid_context ctx, const char *prog, const char *name, size_t global,
+                             const karg *args, int nargs);
 
 /* Model operations of the OpenCL backend (backend_cl_interp.c). */
 cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init);

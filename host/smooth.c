@@ -9,7 +9,7 @@
 
 void cgrid_solve_opts_default(cgrid_solve_opts *o) {
   memset(o, 0, sizeof *o);
-  o->solver = CGRID_SOLVER_SOR; /* same answer as Jacobi, 10-40x fewer sweeps */
+  o->solver = CGRID_SOLVER_MG; /* same answer as Jacobi, grid-independent cost */
   o->layout = CGRID_LAYOUT_NODE_RHS;
   o->max_iters = 200000;
   o->rtol = 1e-10;
@@ -72,18 +72,33 @@ static cgrid_status validate(int dim, const int *n, const double *coords, cgrid_
   return CGRID_SUCCESS;
 }
 
-/* Normalized stencil weights of every unknown node; a zero distance to a
- * neighbour is a degenerate grid. */
-static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coords) {
+/* Index distance (in level-0 nodes) from node index i to j along axis a. */
+static int index_gap(const int *const *hidx, const int *n0, int a, int i, int j, int periodic) {
+  if (!hidx) return 1;
+  int h = abs(hidx[a][j] - hidx[a][i]);
+  return periodic && n0[a] - h < h ? n0[a] - h : h;
+}
+
+/* Stencil weights of every unknown node: the unnormalized operator's a_d
+ * (average 1/h^2, fd 1/d^2, idw 1/(d h), h the index distance, so that a
+ * coarse level discretizes the same operator as level 0), their sum diag
+ * and w = a/diag. A zero distance to a neighbour is a degenerate grid. */
+static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coords,
+                                  const int *const *hidx, const int *n0) {
   int nd = 2 * s->dim;
   for (size_t node = 0; node < s->nnodes; node++) {
+    s->diag[node] = 1.0;
     if (s->mask[node]) continue;
     int ijk[3];
     node_ijk(s, node, ijk);
     double sum = 0, *w = s->w + node * nd;
     for (int d = 0; d < nd; d++) {
       long nb = cgrid_smoother_neighbor(s, ijk, d);
-      double wd = 1.0;
+      int a = d / 2, nbi = (int)(a == 0 ? nb % s->n[0]
+                                        : a == 1 ? (nb / s->n[0]) % s->n[1]
+                                                 : nb / ((long)s->n[0] * s->n[1]));
+      double h = index_gap(hidx, n0, a, ijk[a], nbi, s->ends[2 * a] == CGRID_END_PERIODIC);
+      double wd = 1.0 / (h * h);
       if (s->weight != CGRID_WEIGHT_AVERAGE) {
         double d2 = 0;
         for (int c = 0; c < s->dim; c++) {
@@ -94,13 +109,34 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
                     "nodes (%d,%d,%d) and its neighbour in direction %d coincide (or are not "
                     "finite); weight rule '%s' needs distinct nodes",
                     ijk[0], ijk[1], ijk[2], d, weight_name(s->weight));
-        wd = s->weight == CGRID_WEIGHT_FD ? 1.0 / d2 : 1.0 / sqrt(d2);
+        wd = s->weight == CGRID_WEIGHT_FD ? 1.0 / d2 : 1.0 / (sqrt(d2) * h);
       }
       w[d] = wd;
       sum += wd;
     }
+    s->diag[node] = sum;
     for (int d = 0; d < nd; d++) w[d] /= sum;
   }
+  /* The transpose: a_id of unknown node i goes to the first slot of its
+   * neighbour j that points back at i (a mirror end sends two directions
+   * to one slot). */
+  for (size_t node = 0; node < s->nnodes; node++) {
+    if (s->mask[node]) continue;
+    int ijk[3];
+    node_ijk(s, node, ijk);
+    for (int d = 0; d < nd; d++) {
+      long j = cgrid_smoother_neighbor(s, ijk, d);
+      int jk[3];
+      node_ijk(s, (size_t)j, jk);
+      for (int e = 0; e < nd; e++)
+        if (cgrid_smoother_neighbor(s, jk, e) == (long)node) {
+          s->wadj[(size_t)j * nd + e] += s->w[node * nd + d] * s->diag[node];
+          break;
+        }
+    }
+  }
+  for (size_t node = 0; node < s->nnodes; node++)
+    for (int e = 0; e < nd; e++) s->wadj[node * nd + e] /= s->diag[node];
   return CGRID_SUCCESS;
 }
 
@@ -111,6 +147,26 @@ cgrid_status cgrid_smoother_create(cgrid_context ctx, int dim, const int *n, con
   *out = NULL;
   CGRID_CHECK(ctx != NULL, CGRID_ERR_INVALID_ARG, "context is NULL");
   CGRID_CALL(validate(dim, n, coords, weight, ends));
+  size_t nn = 1;
+  for (int a = 0; a < dim; a++) nn *= (size_t)n[a];
+  CGRID_CHECK((coords && ncoords == nn * dim) || (!coords && !ncoords), CGRID_ERR_INVALID_ARG,
+              "coordinate array has %zu values; a %dx%dx%d grid in %d-D needs %zu", ncoords, n[0],
+              n[1], dim == 3 ? n[2] : 1, dim, nn * dim);
+  CGRID_CHECK((mask && nmask == nn) || (!mask && !nmask), CGRID_ERR_INVALID_ARG,
+              "Dirichlet mask has %zu entries; the grid has %zu nodes", nmask, nn);
+  if (coords) {
+    size_t bad;
+    CGRID_CHECK(cgrid_all_finite(coords, nn * dim, &bad), CGRID_ERR_NOT_FINITE,
+                "smoother node %zu has a non-finite coordinate", bad / dim);
+  }
+  return cgrid_smoother_create_level(ctx, dim, n, coords, weight, ends, mask, NULL, NULL, out);
+}
+
+cgrid_status cgrid_smoother_create_level(cgrid_context ctx, int dim, const int *n,
+                                         const double *coords, cgrid_weight weight,
+                                         const cgrid_end *ends, const unsigned char *mask,
+                                         const int *const *hidx, const int *n0,
+                                         struct cgrid_smoother_s **out) {
   struct cgrid_smoother_s *s;
   CGRID_CALL(cgrid_calloc(1, sizeof *s, &s));
   cgrid_status st = CGRID_SUCCESS;
@@ -124,27 +180,14 @@ cgrid_status cgrid_smoother_create(cgrid_context ctx, int dim, const int *n, con
   }
   for (int e = 0; e < 2 * CGRID_MAX_DIM; e++)
     s->ends[e] = e < 2 * dim ? ends[e] : CGRID_END_DIRICHLET;
-  if ((coords && ncoords != s->nnodes * dim) || (!coords && ncoords)) {
-    st = CGRID_ERR(CGRID_ERR_INVALID_ARG,
-                   "coordinate array has %zu values; a %dx%dx%d grid in %d-D needs %zu", ncoords,
-                   s->n[0], s->n[1], s->n[2], dim, s->nnodes * dim);
-    goto fail;
-  }
-  if ((mask && nmask != s->nnodes) || (!mask && nmask)) {
-    st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "Dirichlet mask has %zu entries; the grid has %zu nodes",
-                   nmask, s->nnodes);
-    goto fail;
-  }
-  if (coords) {
-    size_t bad;
-    if (!cgrid_all_finite(coords, s->nnodes * dim, &bad)) {
-      st = CGRID_ERR(CGRID_ERR_NOT_FINITE, "smoother node %zu has a non-finite coordinate",
-                     bad / dim);
-      goto fail;
-    }
-  }
   CGRID_TRY(st, cgrid_calloc(s->nnodes, 1, &s->mask), fail);
   CGRID_TRY(st, cgrid_calloc(s->nnodes * 2 * dim, sizeof(double), &s->w), fail);
+  CGRID_TRY(st, cgrid_calloc(s->nnodes * 2 * dim, sizeof(double), &s->wadj), fail);
+  CGRID_TRY(st, cgrid_calloc(s->nnodes, sizeof(double), &s->diag), fail);
+  if (coords) { /* kept for the coarse levels of multigrid */
+    CGRID_TRY(st, cgrid_calloc(s->nnodes * dim, sizeof(double), &s->x), fail);
+    memcpy(s->x, coords, s->nnodes * dim * sizeof(double));
+  }
   for (size_t node = 0; node < s->nnodes; node++) {
     int ijk[3];
     node_ijk(s, node, ijk);
@@ -156,7 +199,7 @@ cgrid_status cgrid_smoother_create(cgrid_context ctx, int dim, const int *n, con
     s->mask[node] = m;
     s->ndirichlet += m;
   }
-  CGRID_TRY(st, build_weights(s, coords), fail);
+  CGRID_TRY(st, build_weights(s, coords, hidx, n0), fail);
   CGRID_TRY(st, ctx->backend->smoother_setup(s), fail);
   *out = s;
   return CGRID_SUCCESS;
@@ -168,9 +211,13 @@ fail:
 cgrid_status cgrid_smoother_destroy(cgrid_smoother *sp) {
   if (!sp || !*sp) return CGRID_SUCCESS;
   struct cgrid_smoother_s *s = *sp;
+  cgrid_mg_free(s);
   if (s->impl) s->ctx->backend->smoother_free(s);
   free(s->mask);
   free(s->w);
+  free(s->wadj);
+  free(s->diag);
+  free(s->x);
   free(s);
   *sp = NULL;
   return CGRID_SUCCESS;
@@ -209,7 +256,7 @@ static cgrid_status check_rhs(cgrid_smoother s, int nrhs, const double *u, size_
  * the Jacobi spectral radius rho = mean over axes of cos(pi/L), L the
  * axis's effective length (doubled for a Neumann end, the period for a
  * periodic axis). An estimate on curvilinear and masked grids. */
-static double sor_omega(const struct cgrid_smoother_s *s) {
+double cgrid_sor_omega(const struct cgrid_smoother_s *s) {
   double rho = 0;
   for (int a = 0; a < s->dim; a++) {
     double L = s->n[a] - 1.0;
@@ -231,59 +278,156 @@ static double max_rel(int nrhs, const double *rn, const double *r0) {
   return m;
 }
 
+cgrid_status cgrid_smoother_rel_residual(struct cgrid_smoother_s *s, double *rel) {
+  double *rn;
+  CGRID_CALL(cgrid_calloc(2 * (size_t)s->nrhs, sizeof(double), &rn));
+  cgrid_status st = s->ctx->backend->smoother_residual(s, rn, rn + s->nrhs);
+  if (!st) *rel = max_rel(s->nrhs, rn, rn + s->nrhs);
+  free(rn);
+  return st;
+}
+
+static cgrid_status check_opts(const cgrid_solve_opts *o) {
+  CGRID_CHECK(o->solver >= CGRID_SOLVER_JACOBI && o->solver <= CGRID_SOLVER_MG,
+              CGRID_ERR_INVALID_ARG, "unknown solver %d (jacobi=0, sor=1, mg=2)", (int)o->solver);
+  CGRID_CHECK(o->omega >= 0 && o->omega < 2, CGRID_ERR_INVALID_ARG,
+              "SOR relaxation omega must be in (0, 2) (0: estimated), got %g", o->omega);
+  CGRID_CHECK(o->max_iters >= 0 && o->rtol >= 0, CGRID_ERR_INVALID_ARG,
+              "max_iters (%d) and rtol (%g) must be >= 0", o->max_iters, o->rtol);
+  CGRID_CHECK(o->mg_pre >= 0 && o->mg_post >= 0 && o->mg_pre + o->mg_post <= 64,
+              CGRID_ERR_INVALID_ARG, "multigrid sweeps pre %d, post %d: need 0..64 in all",
+              o->mg_pre, o->mg_post);
+  return CGRID_SUCCESS;
+}
+
+void cgrid_solve_progress(const cgrid_solve_opts *o, double rel) {
+  if (o->progress && rel > 0 && o->rtol > 0) /* log-scale progress towards rtol */
+    o->progress(o->progress_stage ? o->progress_stage : "smoothing",
+                fmax(0.0, fmin(1.0, log(rel) / log(o->rtol))), o->progress_user);
+}
+
+/* Jacobi or SOR sweeps on the loaded state until rtol or max_iters. */
+cgrid_status cgrid_sweep_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
+                               double omega, int *iters, double *rel) {
+  const cgrid_backend *b = s->ctx->backend;
+  int it = 0;
+  if (o->rtol > 0) {
+    CGRID_CALL(cgrid_smoother_rel_residual(s, rel));
+    while (*rel > o->rtol && it < o->max_iters) {
+      int chunk = o->check_every < o->max_iters - it ? o->check_every : o->max_iters - it;
+      CGRID_CALL(b->smoother_sweep(s, chunk, omega));
+      it += chunk;
+      CGRID_CALL(cgrid_smoother_rel_residual(s, rel));
+      cgrid_solve_progress(o, *rel);
+    }
+  } else {
+    CGRID_CALL(b->smoother_sweep(s, o->max_iters, omega));
+    it = o->max_iters;
+    CGRID_CALL(cgrid_smoother_rel_residual(s, rel));
+  }
+  *iters = it;
+  return CGRID_SUCCESS;
+}
+
+/* The chosen solver on the loaded state. */
+static cgrid_status solve_loaded(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
+                                 cgrid_solve_info *info) {
+  cgrid_solve_info inf = {0, 0, 1, 0};
+  double rel = 0;
+  if (o->solver == CGRID_SOLVER_MG) {
+    CGRID_CALL(cgrid_mg_solve(s, o, &inf, &rel));
+  } else {
+    double omega = 0; /* 0 means Jacobi to the backend */
+    if (o->solver == CGRID_SOLVER_SOR) omega = o->omega > 0 ? o->omega : cgrid_sor_omega(s);
+    CGRID_CALL(cgrid_sweep_solve(s, o, omega, &inf.iterations, &rel));
+  }
+  inf.rel_residual = rel;
+  if (info) *info = inf;
+  static const char *const names[] = {"Jacobi", "SOR", "multigrid"};
+  CGRID_CHECK(!(o->rtol > 0 && rel > o->rtol && o->fail_unconverged), CGRID_ERR_NOT_CONVERGED,
+              "%s reached relative residual %.3e after %d %s; tolerance %.3e", names[o->solver],
+              rel, inf.iterations, o->solver == CGRID_SOLVER_MG ? "cycles" : "iterations",
+              o->rtol);
+  return CGRID_SUCCESS;
+}
+
+static void opts_or_default(const cgrid_solve_opts *in, cgrid_solve_opts *o) {
+  if (in) *o = *in;
+  else cgrid_solve_opts_default(o);
+  if (o->check_every <= 0) o->check_every = 50;
+}
+
 cgrid_status cgrid_smoother_solve(cgrid_smoother s, int nrhs, double *u, size_t len,
                                   const cgrid_solve_opts *opts_in, cgrid_solve_info *info) {
   cgrid_solve_opts opts;
-  if (opts_in) opts = *opts_in;
-  else cgrid_solve_opts_default(&opts);
+  opts_or_default(opts_in, &opts);
   CGRID_CALL(check_rhs(s, nrhs, u, len, opts.layout));
-  CGRID_CHECK(opts.solver == CGRID_SOLVER_JACOBI || opts.solver == CGRID_SOLVER_SOR,
-              CGRID_ERR_INVALID_ARG, "unknown solver %d (jacobi=0, sor=1)", (int)opts.solver);
-  CGRID_CHECK(opts.omega >= 0 && opts.omega < 2, CGRID_ERR_INVALID_ARG,
-              "SOR relaxation omega must be in (0, 2) (0: estimated), got %g", opts.omega);
-  double omega = 0; /* 0 means Jacobi to the backend */
-  if (opts.solver == CGRID_SOLVER_SOR) omega = opts.omega > 0 ? opts.omega : sor_omega(s);
-  CGRID_CHECK(opts.max_iters >= 0 && opts.rtol >= 0, CGRID_ERR_INVALID_ARG,
-              "max_iters (%d) and rtol (%g) must be >= 0", opts.max_iters, opts.rtol);
-  if (opts.check_every <= 0) opts.check_every = 50;
+  CGRID_CALL(check_opts(&opts));
   const cgrid_backend *b = s->ctx->backend;
-  double *rn, *r0;
-  CGRID_CALL(cgrid_calloc(2 * (size_t)nrhs, sizeof(double), &rn));
-  r0 = rn + nrhs;
+  s->transpose = 0;
+  CGRID_CALL(b->smoother_load(s, nrhs, u, opts.layout));
+  CGRID_CALL(b->smoother_load_src(s, NULL));
+  cgrid_status st = solve_loaded(s, &opts, info);
+  if (st == CGRID_SUCCESS || st == CGRID_ERR_NOT_CONVERGED) {
+    cgrid_status st2 = b->smoother_store(s, u);
+    if (st2) return st2;
+  }
+  return st;
+}
+
+/* The adjoint in the unnormalized form: with L = diag (I - W), solve
+ * L_ff^T mu = g_f (the wadj stencil with source g/diag, zero Dirichlet
+ * values), then dF/db_j = g_j + sum over unknown i of a_ij mu_i at the
+ * Dirichlet nodes j: the same stencil evaluated there. */
+cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g, size_t len,
+                                          const cgrid_solve_opts *opts_in,
+                                          cgrid_solve_info *info) {
+  cgrid_solve_opts opts;
+  opts_or_default(opts_in, &opts);
+  CGRID_CALL(check_rhs(s, nrhs, g, len, opts.layout));
+  CGRID_CALL(check_opts(&opts));
+  const cgrid_backend *b = s->ctx->backend;
+  size_t sn = opts.layout == CGRID_LAYOUT_NODE_RHS ? (size_t)nrhs : 1;
+  size_t sr = opts.layout == CGRID_LAYOUT_NODE_RHS ? 1 : s->nnodes;
+  double *mu;
+  CGRID_CALL(cgrid_calloc(len * 2, sizeof(double), &mu));
+  double *src = mu + len;
+  for (size_t node = 0; node < s->nnodes; node++)
+    if (!s->mask[node])
+      for (int q = 0; q < nrhs; q++) src[node * sn + q * sr] = g[node * sn + q * sr] / s->diag[node];
   cgrid_status st;
-  CGRID_TRY(st, b->smoother_load(s, nrhs, u, opts.layout), done);
-  int it = 0;
-  double rel = 0;
-  if (opts.rtol > 0) {
-    CGRID_TRY(st, b->smoother_residual(s, rn, r0), done);
-    rel = max_rel(nrhs, rn, r0);
-    while (rel > opts.rtol && it < opts.max_iters) {
-      int chunk = opts.check_every < opts.max_iters - it ? opts.check_every : opts.max_iters - it;
-      CGRID_TRY(st, b->smoother_sweep(s, chunk, omega), done);
-      it += chunk;
-      CGRID_TRY(st, b->smoother_residual(s, rn, r0), done);
-      rel = max_rel(nrhs, rn, r0);
-      if (opts.progress && rel > 0) /* log-scale progress towards rtol */
-        opts.progress(opts.progress_stage ? opts.progress_stage : "smoothing",
-                      fmax(0.0, fmin(1.0, log(rel) / log(opts.rtol))), opts.progress_user);
+  s->transpose = 1;
+  CGRID_TRY(st, b->smoother_load(s, nrhs, mu, opts.layout), done);
+  CGRID_TRY(st, b->smoother_load_src(s, src), done);
+  st = solve_loaded(s, &opts, info);
+  if (st != CGRID_SUCCESS && st != CGRID_ERR_NOT_CONVERGED) goto done;
+  cgrid_status st2 = b->smoother_store(s, mu);
+  if (st2) {
+    st = st2;
+    goto done;
+  }
+  const int nd = 2 * s->dim;
+  for (size_t node = 0; node < s->nnodes; node++) {
+    int ijk[3];
+    node_ijk(s, node, ijk);
+    for (int q = 0; q < nrhs; q++) {
+      double acc = 0;
+      if (s->mask[node]) {
+        acc = g[node * sn + q * sr];
+        for (int e = 0; e < nd; e++) {
+          long nb = cgrid_smoother_neighbor(s, ijk, e);
+          if (nb >= 0 && s->wadj[node * nd + e] != 0)
+            acc += s->wadj[node * nd + e] * mu[(size_t)nb * sn + q * sr];
+        }
+      }
+      src[node * sn + q * sr] = acc;
     }
-  } else {
-    CGRID_TRY(st, b->smoother_sweep(s, opts.max_iters, omega), done);
-    it = opts.max_iters;
-    CGRID_TRY(st, b->smoother_residual(s, rn, r0), done);
-    rel = max_rel(nrhs, rn, r0);
   }
-  CGRID_TRY(st, b->smoother_store(s, u), done);
-  if (info) {
-    info->iterations = it;
-    info->rel_residual = rel;
-  }
-  if (opts.rtol > 0 && rel > opts.rtol && opts.fail_unconverged)
-    st = CGRID_ERR(CGRID_ERR_NOT_CONVERGED,
-                   "%s reached relative residual %.3e after %d iterations; tolerance %.3e",
-                   omega ? "SOR" : "Jacobi", rel, it, opts.rtol);
+  memcpy(g, src, len * sizeof(double));
 done:
-  free(rn);
+  s->transpose = 0;
+  b->smoother_load_src(s, NULL);
+  free(mu);
   return st;
 }
 
@@ -294,7 +438,9 @@ cgrid_status cgrid_smoother_residual(cgrid_smoother s, int nrhs, const double *u
   double *rn;
   CGRID_CALL(cgrid_calloc(2 * (size_t)nrhs, sizeof(double), &rn));
   cgrid_status st;
+  s->transpose = 0;
   CGRID_TRY(st, s->ctx->backend->smoother_load(s, nrhs, u, layout), done);
+  CGRID_TRY(st, s->ctx->backend->smoother_load_src(s, NULL), done);
   CGRID_TRY(st, s->ctx->backend->smoother_residual(s, rn, rn + nrhs), done);
   *rel = max_rel(nrhs, rn, rn + nrhs);
 done:

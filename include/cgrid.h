@@ -140,7 +140,8 @@ typedef enum {
 
 typedef enum {
   CGRID_SOLVER_JACOBI = 0, /* point Jacobi, the paper's solver */
-  CGRID_SOLVER_SOR = 1     /* red-black successive over-relaxation */
+  CGRID_SOLVER_SOR = 1,    /* red-black successive over-relaxation */
+  CGRID_SOLVER_MG = 2      /* geometric multigrid V-cycles (the default) */
 } cgrid_solver;
 
 /** Memory layout of batched right-hand sides. NODE_RHS: u[node*nrhs + r]
@@ -160,19 +161,23 @@ typedef struct {
   int check_every;   /* residual check interval in iterations (default 50) */
   int fail_unconverged; /* 1: CGRID_ERR_NOT_CONVERGED if rtol not reached */
   double omega;         /* SOR relaxation in (0,2); 0: estimated from the grid */
+  int mg_pre, mg_post;  /* multigrid red-black Gauss-Seidel sweeps per level
+                           before/after the coarse correction (0: 2 and 2) */
   cgrid_progress_fn progress; /* optional, called at each residual check */
   void *progress_user;
   const char *progress_stage;
 } cgrid_solve_opts;
 
 typedef struct {
-  int iterations;
+  int iterations;      /* sweeps (Jacobi, SOR) or V-cycles (multigrid) */
   double rel_residual; /* max over rhs of ||r||/||r0|| at the end */
+  int levels;          /* multigrid levels used (1 for Jacobi and SOR) */
+  int fallback_sweeps; /* SOR sweeps after a stalled multigrid (0 normally) */
 } cgrid_solve_info;
 
 
-/** Default options: red-black SOR (omega estimated), NODE_RHS, 200000
- *  iterations, rtol 1e-10. Jacobi stays selectable (the paper's solver). */
+/** Default options: geometric multigrid, NODE_RHS, 200000 iterations,
+ *  rtol 1e-10. SOR and Jacobi (the paper's solver) stay selectable. */
 void cgrid_solve_opts_default(cgrid_solve_opts *o);
 
 typedef struct cgrid_smoother_s *cgrid_smoother;
@@ -198,6 +203,14 @@ cgrid_status cgrid_smoother_solve(cgrid_smoother s, int nrhs, double *u,
 cgrid_status cgrid_smoother_residual(cgrid_smoother s, int nrhs,
                                      const double *u, size_t len,
                                      cgrid_layout layout, double *rel);
+/** The adjoint solve. g holds len = nnodes*nrhs seeds dF/du on every node
+ *  (layout as opts). On return g holds dF/db: the derivative of F(u(b))
+ *  with respect to the Dirichlet values b at Dirichlet nodes (u(b) being
+ *  the smoothed field), and 0 at the other nodes. One solve with the
+ *  transposed stencil whatever nrhs; the same solvers as the forward solve. */
+cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g,
+                                          size_t len, const cgrid_solve_opts *opts,
+                                          cgrid_solve_info *info);
 /** Number of nodes and of Dirichlet nodes. */
 cgrid_status cgrid_smoother_size(cgrid_smoother s, size_t *nnodes,
                                  size_t *ndirichlet);

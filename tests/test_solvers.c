@@ -1,6 +1,8 @@
 /* Every solver reaches the Jacobi-converged answer (1e-9) on a curvilinear
  * 3-D grid with a Neumann face, a periodic axis and internal Dirichlet
- * nodes, and in 2-D; SOR needs far fewer sweeps. */
+ * nodes, and in 2-D; SOR needs far fewer sweeps, multigrid far fewer
+ * cycles; the adjoint solve passes the dot-product test with SOR and
+ * multigrid on all three weight rules. */
 #include "test_util.h"
 
 static void problem(int dim, const int *n, double **x, unsigned char **mask, double **u0,
@@ -24,8 +26,43 @@ static void problem(int dim, const int *n, double **x, unsigned char **mask, dou
   if (dim == 3) ends[CGRID_KMAX] = CGRID_END_NEUMANN;
 }
 
+/* The adjoint by the dot-product test: for the solution operator S (Dirichlet
+ * values b -> smoothed field), <g, S b> = <S^T g, b> with b the Dirichlet
+ * values of u0 and a fixed pseudo-random seed g. */
+static void check_adjoint(cgrid_smoother s, const cgrid_solve_opts *o, const double *u0,
+                          const double *us, const unsigned char *mask, size_t nn, int dim, int w,
+                          const char *name) {
+  double *g = malloc(nn * 2 * sizeof(double));
+  unsigned seed = 12345;
+  for (size_t p = 0; p < nn * 2; p++) {
+    seed = seed * 1103515245u + 12345u;
+    g[p] = (double)(seed >> 8) / (1u << 24) - 0.5;
+  }
+  double lhs = 0, rhs = 0, scale = 0;
+  for (size_t p = 0; p < nn * 2; p++) {
+    lhs += g[p] * us[p];
+    scale += fabs(g[p] * us[p]);
+  }
+  cgrid_solve_info info;
+  T_OK(cgrid_smoother_solve_adjoint(s, 2, g, nn * 2, o, &info));
+  int outside = 0;
+  for (size_t p = 0; p < nn; p++) {
+    size_t j = (p / 24) % 9, k = p / (24 * 9);
+    int dir = mask[p] || j == 0 || j == 8 || (dim == 3 && k == 0);
+    for (int r = 0; r < 2; r++) {
+      if (dir) rhs += g[2 * p + r] * u0[2 * p + r];
+      else outside |= g[2 * p + r] != 0;
+    }
+  }
+  T_CHECK(!outside, "%d-D weight %d %s: adjoint is nonzero at an unknown node", dim, w, name);
+  T_CHECK(fabs(lhs - rhs) <= 1e-9 * scale, "%d-D weight %d %s: <g,Sb> %.15e vs <S^T g,b> %.15e",
+          dim, w, name, lhs, rhs);
+  free(g);
+}
+
 int main(void) {
   cgrid_context ctx = t_context();
+  static const char *const names[] = {"Jacobi", "SOR", "multigrid"};
   for (int dim = 2; dim <= 3; dim++)
     for (int w = 0; w < 3; w++) {
       int n[3] = {24, 9, 7};
@@ -36,35 +73,46 @@ int main(void) {
       problem(dim, n, &x, &mask, &u0, ends, &nn);
       cgrid_smoother s;
       T_OK(cgrid_smoother_create(ctx, dim, n, x, nn * dim, (cgrid_weight)w, ends, mask, nn, &s));
-      double *uj = malloc(nn * 2 * sizeof(double)), *us = malloc(nn * 2 * sizeof(double));
-      memcpy(uj, u0, nn * 2 * sizeof(double));
-      memcpy(us, u0, nn * 2 * sizeof(double));
+      double *u[3];
+      cgrid_solve_info info[3];
       cgrid_solve_opts o;
       cgrid_solve_opts_default(&o);
       o.rtol = 1e-13;
       o.max_iters = 1000000;
       o.fail_unconverged = 1;
-      o.solver = CGRID_SOLVER_JACOBI;
-      cgrid_solve_info ij, is;
-      T_OK(cgrid_smoother_solve(s, 2, uj, nn * 2, &o, &ij));
-      o.solver = CGRID_SOLVER_SOR;
-      T_OK(cgrid_smoother_solve(s, 2, us, nn * 2, &o, &is));
-      double d = t_max_rel_diff(us, uj, nn * 2);
-      T_CHECK(d <= 1e-9, "%d-D weight %d: SOR vs Jacobi converged answers differ by %.3e", dim, w,
-              d);
-      T_CHECK(is.iterations * 4 < ij.iterations, "%d-D weight %d: SOR took %d sweeps, Jacobi %d",
-              dim, w, is.iterations, ij.iterations);
-      for (size_t p = 0; p < nn; p++)
-        if (mask[p]) T_CHECK(us[2 * p] == 0.5, "internal node %zu changed", p);
-      if (dim == 3 && w == 1)
-        printf("curvilinear 3-D fd: Jacobi %d sweeps, SOR %d sweeps (omega estimated)\n",
-               ij.iterations, is.iterations);
+      for (int k = 0; k < 3; k++) {
+        u[k] = malloc(nn * 2 * sizeof(double));
+        memcpy(u[k], u0, nn * 2 * sizeof(double));
+        o.solver = (cgrid_solver)k;
+        T_OK(cgrid_smoother_solve(s, 2, u[k], nn * 2, &o, &info[k]));
+      }
+      for (int k = 1; k < 3; k++) {
+        double d = t_max_rel_diff(u[k], u[0], nn * 2);
+        T_CHECK(d <= 1e-9, "%d-D weight %d: %s vs Jacobi converged answers differ by %.3e", dim,
+                w, names[k], d);
+        for (size_t p = 0; p < nn; p++)
+          if (mask[p]) T_CHECK(u[k][2 * p] == 0.5, "%s: internal node %zu changed", names[k], p);
+      }
+      T_CHECK(info[1].iterations * 4 < info[0].iterations, "%d-D weight %d: SOR took %d sweeps, "
+              "Jacobi %d", dim, w, info[1].iterations, info[0].iterations);
+      /* a V(2,2) cycle costs about 6 fine sweeps; it must beat SOR by far */
+      T_CHECK(info[2].levels >= 3 && info[2].fallback_sweeps == 0 &&
+              info[2].iterations * 6 * 3 < info[1].iterations,
+              "%d-D weight %d: multigrid %d cycles on %d levels (%d SOR fallback sweeps), SOR %d",
+              dim, w, info[2].iterations, info[2].levels, info[2].fallback_sweeps,
+              info[1].iterations);
+      printf("%d-D %s: Jacobi %d sweeps, SOR %d sweeps, multigrid %d V(2,2) cycles on %d levels\n",
+             dim, w == 0 ? "average" : w == 1 ? "fd" : "idw", info[0].iterations,
+             info[1].iterations, info[2].iterations, info[2].levels);
+      for (int k = 1; k < 3; k++) {
+        o.solver = (cgrid_solver)k;
+        check_adjoint(s, &o, u0, u[2], mask, nn, dim, w, names[k]);
+      }
       cgrid_smoother_destroy(&s);
       free(x);
       free(mask);
       free(u0);
-      free(uj);
-      free(us);
+      for (int k = 0; k < 3; k++) free(u[k]);
     }
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);

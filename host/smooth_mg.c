@@ -1,0 +1,237 @@
+/* Geometric multigrid for the smoothing equations: V-cycles of red-black
+ * Gauss-Seidel, rediscretized coarse levels (every other node along each
+ * axis that can be halved, coordinates sampled, the same weight rule on
+ * the level-0 index spacing), multilinear prolongation and its scaled
+ * transpose as restriction. Coarse levels keep the Dirichlet nodes that
+ * fall on them; Dirichlet nodes between coarse nodes are handled by the
+ * fine sweeps, and where that leaves the cycles stalling the solve goes on
+ * with SOR, so the answer is always the one every solver converges to. */
+#include "cgrid_impl.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MG_MAX_LEVELS 16
+
+struct cgrid_mg {
+  int nlev;
+  struct cgrid_smoother_s *lev[MG_MAX_LEVELS]; /* lev[0] is the owner (not freed) */
+  struct cgrid_mg_xfer x[MG_MAX_LEVELS];       /* x[l]: between lev[l] and lev[l+1] */
+  int *hidx[MG_MAX_LEVELS][CGRID_MAX_DIM];     /* level-0 index of each node index */
+};
+
+/* Coarse node count along an axis, or n if the axis is not halved. */
+static int coarse_count(int n, cgrid_end e) {
+  if (e == CGRID_END_PERIODIC) return (n % 2 == 0 && n >= 6) ? n / 2 : n;
+  return n >= 5 ? n / 2 + 1 : n;
+}
+
+/* Fine index of coarse index I along an axis of nf nodes halved to nc. */
+static int fine_of(int I, int nf, int nc) { return nc == nf ? I : (2 * I < nf ? 2 * I : nf - 1); }
+
+static cgrid_status build_xfer(cgrid_context ctx, struct cgrid_mg_xfer *x, int dim,
+                               const cgrid_end *ends) {
+  const cgrid_backend *b = ctx->backend;
+  size_t nfs = 0, ncs = 0;
+  for (int a = 0; a < CGRID_MAX_DIM; a++) {
+    nfs += (size_t)x->nf[a];
+    ncs += (size_t)x->nc[a];
+  }
+  int32_t *pi = NULL, *ri = NULL;
+  double *pt = NULL, *rw = NULL;
+  cgrid_status st;
+  CGRID_TRY(st, cgrid_calloc(2 * nfs, sizeof *pi, &pi), done);
+  CGRID_TRY(st, cgrid_calloc(nfs, sizeof *pt, &pt), done);
+  CGRID_TRY(st, cgrid_calloc(3 * ncs, sizeof *ri, &ri), done);
+  CGRID_TRY(st, cgrid_calloc(3 * ncs, sizeof *rw, &rw), done);
+  size_t of = 0, oc = 0;
+  for (int a = 0; a < CGRID_MAX_DIM; a++) {
+    int nf = x->nf[a], nc = x->nc[a], per = a < dim && ends[2 * a] == CGRID_END_PERIODIC;
+    for (int i = 0; i < nf; i++) {
+      int i0 = i, i1 = i;
+      double t = 0;
+      if (nc != nf) {
+        i0 = i / 2 < nc - 1 ? i / 2 : nc - 1;
+        if (!per && i0 == nc - 1) i0 = nc - 2;
+        i1 = per ? (i0 + 1) % nc : i0 + 1;
+        int f0 = fine_of(i0, nf, nc), f1 = per && i1 == 0 ? nf : fine_of(i1, nf, nc);
+        t = (double)(i - f0) / (f1 - f0);
+      }
+      pi[2 * (of + i)] = i0;
+      pi[2 * (of + i) + 1] = i1;
+      pt[of + i] = t;
+    }
+    for (int I = 0; I < nc; I++) { /* the transpose, normalized to sum 1 */
+      int cnt = 0;
+      double sum = 0;
+      for (int k = 0; k < 3; k++) ri[3 * (oc + I) + k] = -1;
+      for (int i = 0; i < nf; i++) {
+        double w = (pi[2 * (of + i)] == I ? 1 - pt[of + i] : 0) +
+                   (pi[2 * (of + i) + 1] == I && nc != nf ? pt[of + i] : 0);
+        if (w <= 0 || cnt == 3) continue;
+        ri[3 * (oc + I) + cnt] = i;
+        rw[3 * (oc + I) + cnt++] = w;
+        sum += w;
+      }
+      for (int k = 0; k < cnt; k++) rw[3 * (oc + I) + k] /= sum;
+    }
+    of += (size_t)nf;
+    oc += (size_t)nc;
+  }
+  CGRID_TRY(st, b->buf_alloc(ctx, &x->p_idx, 2 * nfs * sizeof *pi, pi), done);
+  CGRID_TRY(st, b->buf_alloc(ctx, &x->p_t, nfs * sizeof *pt, pt), done);
+  CGRID_TRY(st, b->buf_alloc(ctx, &x->r_idx, 3 * ncs * sizeof *ri, ri), done);
+  CGRID_TRY(st, b->buf_alloc(ctx, &x->r_w, 3 * ncs * sizeof *rw, rw), done);
+done:
+  free(pi);
+  free(pt);
+  free(ri);
+  free(rw);
+  return st;
+}
+
+void cgrid_mg_free(struct cgrid_smoother_s *s) {
+  struct cgrid_mg *mg = s->mg;
+  if (!mg) return;
+  const cgrid_backend *b = s->ctx->backend;
+  for (int l = 0; l < mg->nlev; l++) {
+    if (l > 0) cgrid_smoother_destroy(&mg->lev[l]);
+    if (l < mg->nlev - 1) {
+      b->buf_free(s->ctx, &mg->x[l].p_idx);
+      b->buf_free(s->ctx, &mg->x[l].p_t);
+      b->buf_free(s->ctx, &mg->x[l].r_idx);
+      b->buf_free(s->ctx, &mg->x[l].r_w);
+    }
+    for (int a = 0; a < CGRID_MAX_DIM; a++) free(mg->hidx[l][a]);
+  }
+  free(mg);
+  s->mg = NULL;
+}
+
+/* The next coarser level of the last one; *added 0 when no axis halves. */
+static cgrid_status add_level(struct cgrid_mg *mg, int *added) {
+  int l = mg->nlev - 1;
+  struct cgrid_smoother_s *f = mg->lev[l];
+  int nc[CGRID_MAX_DIM], halved = 0;
+  for (int a = 0; a < CGRID_MAX_DIM; a++) {
+    nc[a] = a < f->dim ? coarse_count(f->n[a], f->ends[2 * a]) : 1;
+    halved |= nc[a] != f->n[a];
+  }
+  *added = 0;
+  if (!halved) return CGRID_SUCCESS;
+  size_t ncn = (size_t)nc[0] * nc[1] * nc[2];
+  unsigned char *mask = NULL;
+  double *cx = NULL;
+  cgrid_status st;
+  CGRID_TRY(st, cgrid_calloc(ncn, 1, &mask), done);
+  if (f->x) CGRID_TRY(st, cgrid_calloc(ncn * f->dim, sizeof(double), &cx), done);
+  for (int a = 0; a < CGRID_MAX_DIM; a++) {
+    CGRID_TRY(st, cgrid_calloc((size_t)nc[a], sizeof(int), &mg->hidx[l + 1][a]), done);
+    for (int I = 0; I < nc[a]; I++)
+      mg->hidx[l + 1][a][I] = mg->hidx[l][a][fine_of(I, f->n[a], nc[a])];
+  }
+  for (size_t c = 0; c < ncn; c++) {
+    int I = (int)(c % nc[0]), J = (int)((c / nc[0]) % nc[1]), K = (int)(c / ((size_t)nc[0] * nc[1]));
+    size_t fn = (size_t)fine_of(I, f->n[0], nc[0]) +
+                (size_t)f->n[0] * ((size_t)fine_of(J, f->n[1], nc[1]) +
+                                   (size_t)f->n[1] * fine_of(K, f->n[2], nc[2]));
+    mask[c] = f->mask[fn];
+    if (cx)
+      for (int d = 0; d < f->dim; d++) cx[c * f->dim + d] = f->x[fn * f->dim + d];
+  }
+  int n0[CGRID_MAX_DIM] = {mg->lev[0]->n[0], mg->lev[0]->n[1], mg->lev[0]->n[2]};
+  const int *const hidx[CGRID_MAX_DIM] = {mg->hidx[l + 1][0], mg->hidx[l + 1][1],
+                                          mg->hidx[l + 1][2]};
+  struct cgrid_mg_xfer *x = &mg->x[l];
+  for (int a = 0; a < CGRID_MAX_DIM; a++) {
+    x->nf[a] = f->n[a];
+    x->nc[a] = nc[a];
+  }
+  CGRID_TRY(st, build_xfer(f->ctx, x, f->dim, f->ends), done);
+  CGRID_TRY(st, cgrid_smoother_create_level(f->ctx, f->dim, nc, cx, f->weight, f->ends, mask,
+                                            hidx, n0, &mg->lev[l + 1]), done);
+  mg->nlev++;
+  *added = 1;
+done:
+  free(mask);
+  free(cx);
+  return st;
+}
+
+static cgrid_status build(struct cgrid_smoother_s *s) {
+  struct cgrid_mg *mg;
+  CGRID_CALL(cgrid_calloc(1, sizeof *mg, &mg));
+  s->mg = mg;
+  mg->nlev = 1;
+  mg->lev[0] = s;
+  for (int a = 0; a < CGRID_MAX_DIM; a++) {
+    CGRID_CALL(cgrid_calloc((size_t)s->n[a], sizeof(int), &mg->hidx[0][a]));
+    for (int i = 0; i < s->n[a]; i++) mg->hidx[0][a][i] = i;
+  }
+  int added = 1;
+  while (added && mg->nlev < MG_MAX_LEVELS && mg->lev[mg->nlev - 1]->nnodes > 64)
+    CGRID_CALL(add_level(mg, &added));
+  return CGRID_SUCCESS;
+}
+
+/* Load every coarse level with zeros in the fine level's shape. */
+static cgrid_status load_levels(struct cgrid_mg *mg) {
+  struct cgrid_smoother_s *f = mg->lev[0];
+  if (mg->nlev < 2) return CGRID_SUCCESS;
+  double *z;
+  CGRID_CALL(cgrid_calloc(mg->lev[1]->nnodes * (size_t)f->nrhs, sizeof(double), &z));
+  cgrid_status st = CGRID_SUCCESS;
+  for (int l = 1; l < mg->nlev && !st; l++) {
+    mg->lev[l]->transpose = f->transpose;
+    st = f->ctx->backend->smoother_load(mg->lev[l], f->nrhs, z, f->layout);
+  }
+  free(z);
+  return st;
+}
+
+static cgrid_status vcycle(struct cgrid_mg *mg, int l, int pre, int post) {
+  const cgrid_backend *b = mg->lev[0]->ctx->backend;
+  struct cgrid_smoother_s *s = mg->lev[l];
+  if (l == mg->nlev - 1) { /* coarsest: SOR, enough sweeps for its longest axis */
+    int nmax = s->n[0] > s->n[1] ? s->n[0] : s->n[1];
+    nmax = nmax > s->n[2] ? nmax : s->n[2];
+    return b->smoother_sweep(s, 2 * nmax + 8, cgrid_sor_omega(s));
+  }
+  if (pre) CGRID_CALL(b->smoother_sweep(s, pre, 1.0));
+  CGRID_CALL(b->mg_restrict(s, mg->lev[l + 1], &mg->x[l]));
+  CGRID_CALL(vcycle(mg, l + 1, pre, post));
+  CGRID_CALL(b->mg_prolong(s, mg->lev[l + 1], &mg->x[l]));
+  if (post) CGRID_CALL(b->smoother_sweep(s, post, 1.0));
+  return CGRID_SUCCESS;
+}
+
+/* A cycle that reduces the residual by less than this for 3 cycles in a
+ * row counts as stalled. */
+#define MG_STALL 0.7
+
+cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
+                            cgrid_solve_info *info, double *rel) {
+  if (!s->mg) CGRID_CALL(build(s));
+  struct cgrid_mg *mg = s->mg;
+  int pre = o->mg_pre || o->mg_post ? o->mg_pre : 2, post = o->mg_pre || o->mg_post ? o->mg_post : 2;
+  if (pre + post == 0) pre = post = 2;
+  info->levels = mg->nlev;
+  CGRID_CALL(load_levels(mg));
+  CGRID_CALL(cgrid_smoother_rel_residual(s, rel));
+  int cycles = 0, slow = 0, max_cycles = o->rtol > 0 ? o->max_iters : (o->max_iters ? o->max_iters : 1);
+  while ((o->rtol == 0 || *rel > o->rtol) && cycles < max_cycles) {
+    double prev = *rel;
+    CGRID_CALL(vcycle(mg, 0, pre, post));
+    cycles++;
+    CGRID_CALL(cgrid_smoother_rel_residual(s, rel));
+    cgrid_solve_progress(o, *rel);
+    slow = prev > 0 && *rel > MG_STALL * prev ? slow + 1 : 0;
+    if (slow == 3 && o->rtol > 0) break;
+  }
+  info->iterations = cycles;
+  if (o->rtol > 0 && *rel > o->rtol && slow == 3) /* stalled: SOR from here */
+    CGRID_CALL(cgrid_sweep_solve(s, o, o->omega > 0 ? o->omega : cgrid_sor_omega(s),
+                                 &info->fallback_sweeps, rel));
+  return CGRID_SUCCESS;
+}
