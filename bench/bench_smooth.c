@@ -30,13 +30,14 @@ static double time_sweeps(cgrid_context ctx, const problem *p, cgrid_layout layo
   }
   const cgrid_backend *b = ctx->backend;
   double *t = malloc(samples * sizeof(double));
-  if (b->smoother_load(s, p->nrhs, u, layout) || b->smoother_sweep(s, 1, 0)) { /* warm-up */
+  if (b->smoother_load(s, p->nrhs, u, layout) || b->smoother_sweep(s, 1, 0) ||
+      b->finish(ctx)) { /* warm-up */
     fprintf(stderr, "bench_smooth: %s\n", cgrid_last_error());
     exit(1);
   }
   for (int k = 0; k < samples; k++) {
     double t0 = b_now();
-    if (b->smoother_sweep(s, sweeps, 0)) {
+    if (b->smoother_sweep(s, sweeps, 0) || b->finish(ctx)) {
       fprintf(stderr, "bench_smooth: %s\n", cgrid_last_error());
       exit(1);
     }

@@ -6,13 +6,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define NCHUNK 64 /* residual partial sums per rhs */
+#define NCHUNK 64 /* residual partial sums (node blocks) per rhs */
 
 typedef struct {
   cl_mem mask, w, wadj, diag, u, v, src, res, part, part0;
   size_t cap; /* doubles in u, v, src and res */
   int pcap;   /* rhs capacity of part/part0 */
-  cl_kernel jacobi, residual;
+  cl_kernel jacobi, residual, rb;
+  int inplace; /* red-black half-sweeps in place: no periodic axis of odd length */
 } cl_smoother;
 
 static int pack_ends(const struct cgrid_smoother_s *s) {
@@ -50,6 +51,7 @@ static void cl_smoother_free(struct cgrid_smoother_s *s) {
   release(&c->part0);
   if (c->jacobi) clReleaseKernel(c->jacobi);
   if (c->residual) clReleaseKernel(c->residual);
+  if (c->rb) clReleaseKernel(c->rb);
   free(c);
   s->impl = NULL;
 }
@@ -60,6 +62,10 @@ static cgrid_status cl_smoother_setup(struct cgrid_smoother_s *s) {
   s->impl = c; /* freed by the caller's destroy on failure */
   CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "jacobi", &c->jacobi));
   CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "residual", &c->residual));
+  CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "rb_sweep", &c->rb));
+  c->inplace = 1;
+  for (int a = 0; a < s->dim; a++)
+    if (s->ends[2 * a] == CGRID_END_PERIODIC && s->n[a] % 2) c->inplace = 0;
   CGRID_CALL(make_buffer(s->ctx, s->nnodes, s->mask, &c->mask, "smoother mask"));
   CGRID_CALL(make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->w, &c->w,
                          "smoother weights"));
@@ -125,6 +131,11 @@ static cgrid_status cl_smoother_load_src(struct cgrid_smoother_s *s, const doubl
   return CGRID_SUCCESS;
 }
 
+static cgrid_status cl_finish(cgrid_context ctx) {
+  CGRID_CL_CHECK(clFinish(ctx->cl->queue), "clFinish", "queued kernels");
+  return CGRID_SUCCESS;
+}
+
 static cl_mem *weights(struct cgrid_smoother_s *s) {
   cl_smoother *c = s->impl;
   return s->transpose ? &c->wadj : &c->w;
@@ -145,8 +156,33 @@ static cgrid_status set_grid_args(cl_kernel k, const struct cgrid_smoother_s *s,
   return CGRID_SUCCESS;
 }
 
+static cgrid_status cl_rb_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
+  cl_smoother *c = s->impl;
+  CGRID_CALL(set_grid_args(c->rb, s, "rb_sweep"));
+  cl_int hs = s->has_src;
+  cl_double om = omega;
+  cl_int err = clSetKernelArg(c->rb, 7, sizeof(cl_mem), &c->mask);
+  err |= clSetKernelArg(c->rb, 8, sizeof(cl_mem), weights(s));
+  err |= clSetKernelArg(c->rb, 9, sizeof(cl_mem), &c->u);
+  err |= clSetKernelArg(c->rb, 11, sizeof om, &om);
+  err |= clSetKernelArg(c->rb, 12, sizeof(cl_mem), &c->src);
+  err |= clSetKernelArg(c->rb, 13, sizeof hs, &hs);
+  CGRID_CL_CHECK(err, "clSetKernelArg", "rb_sweep");
+  size_t global = (size_t)(s->n[0] + 1) / 2 * s->n[1] * s->n[2];
+  for (int it = 0; it < iters; it++)
+    for (cl_int color = 0; color < 2; color++) {
+      CGRID_CL_CHECK(clSetKernelArg(c->rb, 10, sizeof color, &color), "clSetKernelArg", "rb_sweep");
+      CGRID_CL_CHECK(clEnqueueNDRangeKernel(s->ctx->cl->queue, c->rb, 1, NULL, &global, NULL, 0,
+                                            NULL, NULL),
+                     "clEnqueueNDRangeKernel", "rb_sweep");
+    }
+  return CGRID_SUCCESS;
+}
+
+/* Queued, not waited for: the residual's read or the store waits. */
 static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
   cl_smoother *c = s->impl;
+  if (omega != 0 && c->inplace) return cl_rb_sweep(s, iters, omega);
   cl_command_queue q = s->ctx->cl->queue;
   CGRID_CALL(set_grid_args(c->jacobi, s, "jacobi"));
   cl_int hs = s->has_src;
@@ -178,21 +214,29 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, dou
 static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn, double *r0) {
   cl_smoother *c = s->impl;
   cl_command_queue q = s->ctx->cl->queue;
-  cl_int nchunk = NCHUNK;
+  cl_int hs = s->has_src, nblk = NCHUNK, nrhs = s->nrhs, nm = s->layout == CGRID_LAYOUT_NODE_RHS;
+  cl_uint nn = (cl_uint)s->nnodes;
   CGRID_CALL(set_grid_args(c->residual, s, "residual"));
-  cl_int err = clSetKernelArg(c->residual, 7, sizeof nchunk, &nchunk);
-  err |= clSetKernelArg(c->residual, 8, sizeof(cl_mem), &c->mask);
-  err |= clSetKernelArg(c->residual, 9, sizeof(cl_mem), weights(s));
-  err |= clSetKernelArg(c->residual, 10, sizeof(cl_mem), &c->u);
-  err |= clSetKernelArg(c->residual, 11, sizeof(cl_mem), &c->part);
-  err |= clSetKernelArg(c->residual, 12, sizeof(cl_mem), &c->part0);
-  cl_int hs = s->has_src;
-  err |= clSetKernelArg(c->residual, 13, sizeof(cl_mem), &c->src);
-  err |= clSetKernelArg(c->residual, 14, sizeof hs, &hs);
+  cl_int err = clSetKernelArg(c->residual, 7, sizeof(cl_mem), &c->mask);
+  err |= clSetKernelArg(c->residual, 8, sizeof(cl_mem), weights(s));
+  err |= clSetKernelArg(c->residual, 9, sizeof(cl_mem), &c->u);
+  err |= clSetKernelArg(c->residual, 10, sizeof(cl_mem), &c->src);
+  err |= clSetKernelArg(c->residual, 11, sizeof hs, &hs);
+  err |= clSetKernelArg(c->residual, 12, sizeof(cl_mem), &c->v); /* scratch between sweeps */
+  err |= clSetKernelArg(c->residual, 13, sizeof(cl_mem), &c->res);
   CGRID_CL_CHECK(err, "clSetKernelArg", "residual");
-  size_t global = (size_t)s->nrhs * NCHUNK, n = global;
-  CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->residual, 1, NULL, &global, NULL, 0, NULL, NULL),
+  size_t g1 = s->nnodes;
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->residual, 1, NULL, &g1, NULL, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel", "residual");
+  karg a[] = {{sizeof nrhs, &nrhs}, {sizeof nn, &nn},     {sizeof nm, &nm},
+              {sizeof nblk, &nblk}, MEM_CL(c->v),         MEM_CL(c->res),
+              MEM_CL(c->part),      MEM_CL(c->part0)};
+  size_t g2[2] = {(size_t)s->nrhs, NCHUNK}, n = (size_t)s->nrhs * NCHUNK;
+  cl_kernel ks;
+  CGRID_CALL(cgrid_cl_launch(s->ctx, "smooth", "residual_sum", 0, a, 8));
+  CGRID_CALL(cgrid_cl_shared_kernel(s->ctx, "smooth", "residual_sum", &ks));
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, ks, 2, NULL, g2, NULL, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel", "residual_sum");
   double *p;
   CGRID_CALL(cgrid_calloc(2 * n, sizeof(double), &p));
   err = clEnqueueReadBuffer(q, c->part, CL_FALSE, 0, n * sizeof(double), p, 0, NULL, NULL);
@@ -203,13 +247,13 @@ static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn,
                      cgrid_cl_error_name(err));
   }
   for (int r = 0; r < s->nrhs; r++) {
-    double a = 0, b = 0;
+    double x = 0, y = 0;
     for (int k = 0; k < NCHUNK; k++) {
-      a += p[r * NCHUNK + k];
-      b += p[n + r * NCHUNK + k];
+      x += p[r * NCHUNK + k];
+      y += p[n + r * NCHUNK + k];
     }
-    rn[r] = sqrt(a);
-    r0[r] = sqrt(b);
+    rn[r] = sqrt(x);
+    r0[r] = sqrt(y);
   }
   free(p);
   return CGRID_SUCCESS;
@@ -258,6 +302,7 @@ const cgrid_backend cgrid_backend_opencl = {
     .smoother_residual = cl_smoother_residual,
     .smoother_store = cl_smoother_store,
     .smoother_load_src = cl_smoother_load_src,
+    .finish = cl_finish,
     .mg_restrict = cl_mg_restrict,
     .mg_prolong = cl_mg_prolong,
     .buf_alloc = cgrid_cl_buf_alloc,

@@ -68,6 +68,11 @@ static cgrid_status ref_store(struct cgrid_smoother_s *s, double *u) {
   return CGRID_SUCCESS;
 }
 
+static cgrid_status ref_finish(cgrid_context ctx) {
+  (void)ctx;
+  return CGRID_SUCCESS;
+}
+
 static cgrid_status ref_load_src(struct cgrid_smoother_s *s, const double *src) {
   ref_smoother *r = s->impl;
   s->has_src = src != NULL;
@@ -216,7 +221,7 @@ static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smo
             }
           }
         }
-      rc->src[cn * csn + q * csr] = acc / c->diag[cn];
+      rc->src[cn * csn + q * csr] = acc * (1.0 / c->diag[cn]);
       rc->u[cn * csn + q * csr] = 0;
     }
   }
@@ -431,6 +436,7 @@ const cgrid_backend cgrid_backend_ref = {
     .smoother_residual = ref_residual,
     .smoother_store = ref_store,
     .smoother_load_src = ref_load_src,
+    .finish = ref_finish,
     .mg_restrict = ref_mg_restrict,
     .mg_prolong = ref_mg_prolong,
     .buf_alloc = ref_buf_alloc,

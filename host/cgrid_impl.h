@@ -101,6 +101,8 @@ typedef struct cgrid_backend {
                                     double *r0norm);
   /* Copy the working storage back to u (layout as loaded). */
   cgrid_status (*smoother_store)(struct cgrid_smoother_s *s, double *u);
+  /* Wait for queued work (sweeps are queued, not waited for). */
+  cgrid_status (*finish)(cgrid_context ctx);
   /* Source term (normalized: added to the stencil sum) of the loaded
    * state, nnodes*nrhs in its layout; NULL: none. */
   cgrid_status (*smoother_load_src)(struct cgrid_smoother_s *s, const double *src);

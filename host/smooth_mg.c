@@ -30,8 +30,14 @@ static int coarse_count(int n, cgrid_end e) {
 /* Fine index of coarse index I along an axis of nf nodes halved to nc. */
 static int fine_of(int I, int nf, int nc) { return nc == nf ? I : (2 * I < nf ? 2 * I : nf - 1); }
 
+/* The transfer tables, and the coarse Dirichlet mask: a coarse node is
+ * Dirichlet (zero correction) where any fine node it restricts from is, so
+ * that an internal wall of Dirichlet nodes between coarse nodes still cuts
+ * the coarse problem as it cuts the fine one (what lies behind it stays
+ * exactly as it was). */
 static cgrid_status build_xfer(cgrid_context ctx, struct cgrid_mg_xfer *x, int dim,
-                               const cgrid_end *ends) {
+                               const cgrid_end *ends, const unsigned char *fmask,
+                               unsigned char *cmask) {
   const cgrid_backend *b = ctx->backend;
   size_t nfs = 0, ncs = 0;
   for (int a = 0; a < CGRID_MAX_DIM; a++) {
@@ -78,6 +84,20 @@ static cgrid_status build_xfer(cgrid_context ctx, struct cgrid_mg_xfer *x, int d
     }
     of += (size_t)nf;
     oc += (size_t)nc;
+  }
+  size_t ncn = (size_t)x->nc[0] * x->nc[1] * x->nc[2];
+  for (size_t c = 0; c < ncn; c++) {
+    int I[3] = {(int)(c % x->nc[0]), (int)((c / x->nc[0]) % x->nc[1]),
+                (int)(c / ((size_t)x->nc[0] * x->nc[1]))};
+    const int32_t *r[3] = {ri + 3 * I[0], ri + 3 * (x->nc[0] + I[1]),
+                           ri + 3 * (x->nc[0] + x->nc[1] + I[2])};
+    unsigned char m = 0;
+    for (int kk = 0; kk < 3 && !m; kk++)
+      for (int jj = 0; jj < 3 && !m; jj++)
+        for (int ii = 0; ii < 3 && !m; ii++)
+          if (r[0][ii] >= 0 && r[1][jj] >= 0 && r[2][kk] >= 0)
+            m = fmask[(size_t)r[0][ii] + (size_t)x->nf[0] * ((size_t)r[1][jj] + (size_t)x->nf[1] * r[2][kk])];
+    cmask[c] = m;
   }
   CGRID_TRY(st, b->buf_alloc(ctx, &x->p_idx, 2 * nfs * sizeof *pi, pi), done);
   CGRID_TRY(st, b->buf_alloc(ctx, &x->p_t, nfs * sizeof *pt, pt), done);
@@ -136,7 +156,6 @@ static cgrid_status add_level(struct cgrid_mg *mg, int *added) {
     size_t fn = (size_t)fine_of(I, f->n[0], nc[0]) +
                 (size_t)f->n[0] * ((size_t)fine_of(J, f->n[1], nc[1]) +
                                    (size_t)f->n[1] * fine_of(K, f->n[2], nc[2]));
-    mask[c] = f->mask[fn];
     if (cx)
       for (int d = 0; d < f->dim; d++) cx[c * f->dim + d] = f->x[fn * f->dim + d];
   }
@@ -148,7 +167,7 @@ static cgrid_status add_level(struct cgrid_mg *mg, int *added) {
     x->nf[a] = f->n[a];
     x->nc[a] = nc[a];
   }
-  CGRID_TRY(st, build_xfer(f->ctx, x, f->dim, f->ends), done);
+  CGRID_TRY(st, build_xfer(f->ctx, x, f->dim, f->ends, f->mask, mask), done);
   CGRID_TRY(st, cgrid_smoother_create_level(f->ctx, f->dim, nc, cx, f->weight, f->ends, mask,
                                             hidx, n0, &mg->lev[l + 1]), done);
   mg->nlev++;

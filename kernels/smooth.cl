@@ -27,6 +27,47 @@ inline size_t neighbor(int d, int i, int j, int k, int n0, int n1, int n2, int e
   return (size_t)i + (size_t)n0 * ((size_t)j + (size_t)n1 * (size_t)k);
 }
 
+/* The stencil of unknown node (i,j,k): neighbour offsets (node index times
+ * the node stride sn) and weights. */
+inline void stencil(int dim, int i, int j, int k, int n0, int n1, int n2, int ends, uint node,
+                    uint sn, __global const double *w, uint *nb, double *wn) {
+  for (int d = 0; d < 2 * dim; d++) {
+    nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends) * sn;
+    wn[d] = w[node * 2 * dim + d];
+  }
+}
+
+/* v = stencil sum of u (+ source), relaxed by omega when relax != 0, for
+ * every rhs of one node; u and v may be the same buffer (in-place red-black:
+ * the stencil then reads only nodes of the other color). */
+inline void relax_node(__global const double *u, __global double *v, uint node, uint sn, uint sr,
+                       int nrhs, int node_major, const uint *nb, const double *wn, int nd,
+                       __global const double *src, int has_src, int relax, double omega) {
+  int q = 0;
+  if (node_major) /* four rhs at a time: vector loads of contiguous values */
+    for (; q + 4 <= nrhs; q += 4) {
+      double4 acc = (double4)(0.0);
+      for (int d = 0; d < nd; d++) acc += wn[d] * vload4(0, u + nb[d] + q);
+      if (has_src) acc += vload4(0, src + node * sn + q);
+      if (relax) {
+        double4 old = vload4(0, u + node * sn + q);
+        acc = old + omega * (acc - old);
+      }
+      vstore4(acc, 0, v + node * sn + q);
+    }
+  for (; q < nrhs; q++) {
+    uint off = q * sr;
+    double acc = 0.0;
+    for (int d = 0; d < nd; d++) acc += wn[d] * u[nb[d] + off];
+    if (has_src) acc += src[node * sn + off];
+    if (relax) {
+      double old = u[node * sn + off];
+      acc = old + omega * (acc - old);
+    }
+    v[node * sn + off] = acc;
+  }
+}
+
 /* One work-item per node, looping over the right-hand sides: the stencil
  * (neighbour indices, weights) is found once per node and reused for every
  * rhs, and with node_major the inner loop reads contiguous memory.
@@ -43,63 +84,115 @@ __kernel void jacobi(const int dim, const int n0, const int n1, const int n2, co
   uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
   int i = node % n0, j = (node / n0) % n1, k = node / ((uint)n0 * n1), nd = 2 * dim;
   if (mask[node] || (color >= 0 && ((i + j + k) & 1) != color)) {
-    for (int q = 0; q < nrhs; q++) v[node * sn + q * sr] = u[node * sn + q * sr];
+    int q = 0;
+    if (node_major)
+      for (; q + 4 <= nrhs; q += 4) vstore4(vload4(0, u + node * sn + q), 0, v + node * sn + q);
+    for (; q < nrhs; q++) v[node * sn + q * sr] = u[node * sn + q * sr];
     return;
   }
   uint nb[6];
   double wn[6];
-  for (int d = 0; d < nd; d++) {
-    nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends) * sn;
-    wn[d] = w[node * nd + d];
+  stencil(dim, i, j, k, n0, n1, n2, ends, node, sn, w, nb, wn);
+  relax_node(u, v, node, sn, sr, nrhs, node_major, nb, wn, nd, src, has_src, color >= 0, omega);
+}
+
+/* Red-black half-sweep in place: only nodes with (i+j+k)%2 == color, which
+ * read only nodes of the other color, so the result is the one of the
+ * two-buffer pass above (used where no periodic axis has odd length). */
+__kernel void rb_sweep(const int dim, const int n0, const int n1, const int n2, const int ends,
+                       const int nrhs, const int node_major, __global const uchar *mask,
+                       __global const double *w, __global double *u, const int color,
+                       const double omega, __global const double *src, const int has_src) {
+  /* work-item (i/2, j, k): only the nodes of this color are launched */
+  uint h0 = (n0 + 1) / 2, gid = get_global_id(0), nn = (uint)n0 * n1 * n2;
+  int j = (gid / h0) % n1, k = gid / (h0 * n1);
+  int i = 2 * (gid % h0) + ((color + j + k) & 1);
+  if (gid >= h0 * n1 * n2 || i >= n0) return;
+  uint node = (uint)i + (uint)n0 * ((uint)j + (uint)n1 * k);
+  if (mask[node]) return;
+  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  uint nb[6];
+  double wn[6];
+  stencil(dim, i, j, k, n0, n1, n2, ends, node, sn, w, nb, wn);
+  relax_node(u, u, node, sn, sr, nrhs, node_major, nb, wn, 2 * dim, src, has_src, 1, omega);
+}
+
+/* Squared residual of every (node, rhs) in rr and the squared residual at a
+ * zero interior start in rr0 (0 at Dirichlet nodes), in the state's layout;
+ * residual_sum then adds them up by node blocks. */
+__kernel void residual(const int dim, const int n0, const int n1, const int n2, const int ends,
+                       const int nrhs, const int node_major, __global const uchar *mask,
+                       __global const double *w, __global const double *u,
+                       __global const double *src, const int has_src, __global double *rr,
+                       __global double *rr0) {
+  uint node = get_global_id(0), nn = (uint)n0 * n1 * n2;
+  if (node >= nn) return;
+  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  int q = 0;
+  if (mask[node]) {
+    for (; q < nrhs; q++) rr[node * sn + q * sr] = rr0[node * sn + q * sr] = 0.0;
+    return;
   }
-  for (int q = 0; q < nrhs; q++) {
-    uint off = q * sr;
-    double acc = 0.0;
-    for (int d = 0; d < nd; d++) acc += wn[d] * u[nb[d] + off];
-    if (has_src) acc += src[node * sn + off];
-    if (color >= 0) {
-      double old = u[node * sn + off];
-      acc = old + omega * (acc - old);
+  int i = node % n0, j = (node / n0) % n1, k = node / ((uint)n0 * n1), nd = 2 * dim;
+  uint nb[6];
+  double wn[6], wd[6];
+  for (int d = 0; d < nd; d++) {
+    nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends);
+    wn[d] = w[node * nd + d];
+    wd[d] = mask[nb[d]] ? wn[d] : 0.0; /* the Dirichlet neighbours only */
+    nb[d] *= sn;
+  }
+  if (node_major)
+    for (; q + 4 <= nrhs; q += 4) {
+      double4 acc = (double4)(0.0), acc0 = (double4)(0.0);
+      for (int d = 0; d < nd; d++) {
+        double4 un = vload4(0, u + nb[d] + q);
+        acc += wn[d] * un;
+        acc0 += wd[d] * un;
+      }
+      if (has_src) {
+        double4 f = vload4(0, src + node * sn + q);
+        acc += f;
+        acc0 += f;
+      }
+      double4 r = acc - vload4(0, u + node * sn + q);
+      vstore4(r * r, 0, rr + node * sn + q);
+      vstore4(acc0 * acc0, 0, rr0 + node * sn + q);
     }
-    v[node * sn + off] = acc;
+  for (; q < nrhs; q++) {
+    uint at = node * sn + q * sr;
+    double acc = 0.0, acc0 = 0.0;
+    for (int d = 0; d < nd; d++) {
+      double un = u[nb[d] + q * sr];
+      acc += wn[d] * un;
+      acc0 += wd[d] * un;
+    }
+    if (has_src) {
+      acc += src[at];
+      acc0 += src[at];
+    }
+    double r = acc - u[at];
+    rr[at] = r * r;
+    rr0[at] = acc0 * acc0;
   }
 }
 
-/* Partial sums of squared residuals for rhs q over the nodes
- * chunk, chunk+nchunk, ...: part[q*nchunk + chunk] (residual) and
- * part0[...] (residual at a zero interior start). Fixed order: the same
- * bits on every run. */
-__kernel void residual(const int dim, const int n0, const int n1, const int n2, const int ends,
-                       const int nrhs, const int node_major, const int nchunk,
-                       __global const uchar *mask, __global const double *w,
-                       __global const double *u, __global double *part,
-                       __global double *part0, __global const double *src, const int has_src) {
-  size_t gid = get_global_id(0);
-  if (gid >= (size_t)nrhs * nchunk) return;
-  size_t q = gid / nchunk, chunk = gid % nchunk, nn = (size_t)n0 * n1 * n2;
-  size_t sn = node_major ? (size_t)nrhs : 1, sr = node_major ? 1 : nn;
-  int nd = 2 * dim;
-  double s = 0.0, s0 = 0.0;
-  for (size_t node = chunk; node < nn; node += nchunk) {
-    if (mask[node]) continue;
-    int i = node % n0, j = (node / n0) % n1, k = node / ((size_t)n0 * n1);
-    double acc = 0.0, acc0 = 0.0;
-    for (int d = 0; d < nd; d++) {
-      size_t nb = neighbor(d, i, j, k, n0, n1, n2, ends);
-      double un = u[nb * sn + q * sr];
-      acc += w[node * nd + d] * un;
-      if (mask[nb]) acc0 += w[node * nd + d] * un;
-    }
-    if (has_src) {
-      acc += src[node * sn + q * sr];
-      acc0 += src[node * sn + q * sr];
-    }
-    double r = acc - u[node * sn + q * sr];
-    s += r * r;
-    s0 += acc0 * acc0;
+/* part[q*nblk + blk] = sum of rr over the nodes of block blk, in order
+ * (likewise part0 from rr0). Work-item (q, blk). */
+__kernel void residual_sum(const int nrhs, const uint nn, const int node_major, const int nblk,
+                           __global const double *rr, __global const double *rr0,
+                           __global double *part, __global double *part0) {
+  uint q = get_global_id(0), blk = get_global_id(1);
+  if (q >= (uint)nrhs || blk >= (uint)nblk) return;
+  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  uint bs = (nn + nblk - 1) / nblk, lo = blk * bs, hi = min(nn, lo + bs);
+  double a = 0.0, b = 0.0;
+  for (uint node = lo; node < hi; node++) {
+    a += rr[node * sn + q * sr];
+    b += rr0[node * sn + q * sr];
   }
-  part[gid] = s;
-  part0[gid] = s0;
+  part[q * nblk + blk] = a;
+  part0[q * nblk + blk] = b;
 }
 
 /* Multigrid (host/smooth_mg.c; the reference is host/backend_ref.c). */
@@ -119,12 +212,17 @@ __kernel void mg_residual(const int dim, const int n0, const int n1, const int n
   int i = node % n0, j = (node / n0) % n1, k = node / ((uint)n0 * n1), nd = 2 * dim;
   uint nb[6];
   double wn[6];
-  for (int d = 0; d < nd; d++) {
-    nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends) * sn;
-    wn[d] = w[node * nd + d];
-  }
+  stencil(dim, i, j, k, n0, n1, n2, ends, node, sn, w, nb, wn);
   double dg = diag[node];
-  for (int q = 0; q < nrhs; q++) {
+  int q = 0;
+  if (node_major)
+    for (; q + 4 <= nrhs; q += 4) {
+      double4 acc = (double4)(0.0);
+      for (int d = 0; d < nd; d++) acc += wn[d] * vload4(0, u + nb[d] + q);
+      if (has_src) acc += vload4(0, src + node * sn + q);
+      vstore4(dg * (acc - vload4(0, u + node * sn + q)), 0, res + node * sn + q);
+    }
+  for (; q < nrhs; q++) {
     uint off = q * sr;
     double acc = 0.0;
     for (int d = 0; d < nd; d++) acc += wn[d] * u[nb[d] + off];
@@ -146,25 +244,31 @@ __kernel void mg_restrict(const int f0, const int f1, const int f2, const int c0
   uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : fnn;
   int I = cn % c0, J = (cn / c0) % c1, K = cn / ((uint)c0 * c1);
   int oi = 3 * I, oj = 3 * (c0 + J), ok = 3 * (c0 + c1 + K);
-  for (int q = 0; q < nrhs; q++) {
-    double acc = 0.0;
-    if (!cmask[cn])
-      for (int kk = 0; kk < 3; kk++) {
-        int k = ri[ok + kk];
-        if (k < 0) continue;
-        for (int jj = 0; jj < 3; jj++) {
-          int j = ri[oj + jj];
-          if (j < 0) continue;
-          for (int ii = 0; ii < 3; ii++) {
-            int i = ri[oi + ii];
-            if (i < 0) continue;
-            double wt = rw[oi + ii] * rw[oj + jj] * rw[ok + kk];
-            uint fn = (uint)i + (uint)f0 * ((uint)j + (uint)f1 * (uint)k);
-            acc += wt * res[fn * sn + q * sr];
-          }
+  uint fn[27];
+  double wt[27];
+  int m = 0;
+  if (!cmask[cn])
+    for (int kk = 0; kk < 3; kk++)
+      for (int jj = 0; jj < 3; jj++)
+        for (int ii = 0; ii < 3; ii++) {
+          int i = ri[oi + ii], j = ri[oj + jj], k = ri[ok + kk];
+          if (i < 0 || j < 0 || k < 0) continue;
+          wt[m] = rw[oi + ii] * rw[oj + jj] * rw[ok + kk];
+          fn[m++] = ((uint)i + (uint)f0 * ((uint)j + (uint)f1 * (uint)k)) * sn;
         }
-      }
-    csrc[cn * csn + q * csr] = acc / cdiag[cn];
+  double inv = 1.0 / cdiag[cn];
+  int q = 0;
+  if (node_major)
+    for (; q + 4 <= nrhs; q += 4) {
+      double4 acc = (double4)(0.0);
+      for (int e = 0; e < m; e++) acc += wt[e] * vload4(0, res + fn[e] + q);
+      vstore4(acc * inv, 0, csrc + cn * csn + q);
+      vstore4((double4)(0.0), 0, cu + cn * csn + q);
+    }
+  for (; q < nrhs; q++) {
+    double acc = 0.0;
+    for (int e = 0; e < m; e++) acc += wt[e] * res[fn[e] + q * sr];
+    csrc[cn * csn + q * csr] = acc * inv;
     cu[cn * csn + q * csr] = 0.0;
   }
 }
@@ -193,10 +297,22 @@ __kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0,
     }
     cn[k] = (uint)I[0] + (uint)c0 * ((uint)I[1] + (uint)c1 * (uint)I[2]);
   }
-  for (int q = 0; q < nrhs; q++) {
+  int m = 0;
+  for (int k = 0; k < 8; k++) /* the corners that carry weight, in bit order */
+    if (wt[k] != 0.0) {
+      wt[m] = wt[k];
+      cn[m++] = cn[k] * csn;
+    }
+  int q = 0;
+  if (node_major)
+    for (; q + 4 <= nrhs; q += 4) {
+      double4 acc = (double4)(0.0);
+      for (int e = 0; e < m; e++) acc += wt[e] * vload4(0, cu + cn[e] + q);
+      vstore4(vload4(0, u + node * sn + q) + acc, 0, u + node * sn + q);
+    }
+  for (; q < nrhs; q++) {
     double acc = 0.0;
-    for (int k = 0; k < 8; k++)
-      if (wt[k] != 0.0) acc += wt[k] * cu[cn[k] * csn + q * csr];
+    for (int e = 0; e < m; e++) acc += wt[e] * cu[cn[e] + q * csr];
     u[node * sn + q * sr] += acc;
   }
 }

@@ -45,6 +45,7 @@ int main(void) {
   u[2 * 7 + 1] = 0;
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);
+  o.solver = CGRID_SOLVER_SOR; /* multigrid solves this 20-node grid in one cycle */
   o.max_iters = 3;
   o.rtol = 1e-12;
   o.check_every = 1;

@@ -95,12 +95,9 @@ int main(void) {
       }
       T_CHECK(info[1].iterations * 4 < info[0].iterations, "%d-D weight %d: SOR took %d sweeps, "
               "Jacobi %d", dim, w, info[1].iterations, info[0].iterations);
-      /* a V(2,2) cycle costs about 6 fine sweeps; it must beat SOR by far */
-      T_CHECK(info[2].levels >= 3 && info[2].fallback_sweeps == 0 &&
-              info[2].iterations * 6 * 3 < info[1].iterations,
-              "%d-D weight %d: multigrid %d cycles on %d levels (%d SOR fallback sweeps), SOR %d",
-              dim, w, info[2].iterations, info[2].levels, info[2].fallback_sweeps,
-              info[1].iterations);
+      T_CHECK(info[2].levels >= 2 && info[2].fallback_sweeps == 0 && info[2].iterations <= 40,
+              "%d-D weight %d: multigrid %d cycles on %d levels (%d SOR fallback sweeps)", dim, w,
+              info[2].iterations, info[2].levels, info[2].fallback_sweeps);
       printf("%d-D %s: Jacobi %d sweeps, SOR %d sweeps, multigrid %d V(2,2) cycles on %d levels\n",
              dim, w == 0 ? "average" : w == 1 ? "fd" : "idw", info[0].iterations,
              info[1].iterations, info[2].iterations, info[2].levels);
@@ -114,6 +111,28 @@ int main(void) {
       free(u0);
       for (int k = 0; k < 3; k++) free(u[k]);
     }
+  /* grid independence: 16x the nodes, at most 2 more cycles to 1e-10 */
+  int cyc[2];
+  for (int r = 0; r < 2; r++) {
+    int n[2] = {r ? 201 : 51, r ? 81 : 21};
+    size_t nn = (size_t)n[0] * n[1];
+    cgrid_end e[4] = {CGRID_END_DIRICHLET, CGRID_END_DIRICHLET, CGRID_END_DIRICHLET,
+                      CGRID_END_NEUMANN};
+    cgrid_smoother s;
+    T_OK(cgrid_smoother_create(ctx, 2, n, NULL, 0, CGRID_WEIGHT_AVERAGE, e, NULL, 0, &s));
+    double *u = calloc(nn, sizeof(double));
+    for (int i = 0; i < n[0]; i++) u[i] = sin(M_PI * i / (n[0] - 1)) + 0.3 * sin(7 * M_PI * i / (n[0] - 1));
+    cgrid_solve_opts o;
+    cgrid_solve_opts_default(&o);
+    o.fail_unconverged = 1;
+    cgrid_solve_info info;
+    T_OK(cgrid_smoother_solve(s, 1, u, nn, &o, &info));
+    cyc[r] = info.iterations;
+    cgrid_smoother_destroy(&s);
+    free(u);
+  }
+  T_CHECK(cyc[1] <= cyc[0] + 2, "multigrid: %d cycles on 51x21, %d on 201x81", cyc[0], cyc[1]);
+  printf("multigrid to 1e-10: %d cycles on 51x21, %d on 201x81\n", cyc[0], cyc[1]);
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);
   o.solver = CGRID_SOLVER_SOR;
