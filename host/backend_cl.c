@@ -172,9 +172,7 @@ static cgrid_status cl_rb_sweep(struct cgrid_smoother_s *s, int iters, double om
   for (int it = 0; it < iters; it++)
     for (cl_int color = 0; color < 2; color++) {
       CGRID_CL_CHECK(clSetKernelArg(c->rb, 10, sizeof color, &color), "clSetKernelArg", "rb_sweep");
-      CGRID_CL_CHECK(clEnqueueNDRangeKernel(s->ctx->cl->queue, c->rb, 1, NULL, &global, NULL, 0,
-                                            NULL, NULL),
-                     "clEnqueueNDRangeKernel", "rb_sweep");
+      CGRID_CALL(cgrid_cl_enqueue(s->ctx, c->rb, global, "rb_sweep"));
     }
   return CGRID_SUCCESS;
 }
@@ -183,7 +181,6 @@ static cgrid_status cl_rb_sweep(struct cgrid_smoother_s *s, int iters, double om
 static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
   cl_smoother *c = s->impl;
   if (omega != 0 && c->inplace) return cl_rb_sweep(s, iters, omega);
-  cl_command_queue q = s->ctx->cl->queue;
   CGRID_CALL(set_grid_args(c->jacobi, s, "jacobi"));
   cl_int hs = s->has_src;
   cl_int err = clSetKernelArg(c->jacobi, 7, sizeof(cl_mem), &c->mask);
@@ -191,7 +188,6 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, dou
   err |= clSetKernelArg(c->jacobi, 13, sizeof(cl_mem), &c->src);
   err |= clSetKernelArg(c->jacobi, 14, sizeof hs, &hs);
   CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
-  size_t global = s->nnodes;
   int passes = omega == 0 ? 1 : 2;
   for (int it = 0; it < iters; it++)
     for (int pass = 0; pass < passes; pass++) {
@@ -202,8 +198,7 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, dou
       err |= clSetKernelArg(c->jacobi, 11, sizeof color, &color);
       err |= clSetKernelArg(c->jacobi, 12, sizeof om, &om);
       CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
-      CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->jacobi, 1, NULL, &global, NULL, 0, NULL, NULL),
-                     "clEnqueueNDRangeKernel", omega == 0 ? "jacobi" : "sor");
+      CGRID_CALL(cgrid_cl_enqueue(s->ctx, c->jacobi, s->nnodes, omega == 0 ? "jacobi" : "sor"));
       cl_mem t = c->u;
       c->u = c->v;
       c->v = t;
@@ -225,9 +220,7 @@ static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn,
   err |= clSetKernelArg(c->residual, 12, sizeof(cl_mem), &c->v); /* scratch between sweeps */
   err |= clSetKernelArg(c->residual, 13, sizeof(cl_mem), &c->res);
   CGRID_CL_CHECK(err, "clSetKernelArg", "residual");
-  size_t g1 = s->nnodes;
-  CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->residual, 1, NULL, &g1, NULL, 0, NULL, NULL),
-                 "clEnqueueNDRangeKernel", "residual");
+  CGRID_CALL(cgrid_cl_enqueue(s->ctx, c->residual, s->nnodes, "residual"));
   karg a[] = {{sizeof nrhs, &nrhs}, {sizeof nn, &nn},     {sizeof nm, &nm},
               {sizeof nblk, &nblk}, MEM_CL(c->v),         MEM_CL(c->res),
               MEM_CL(c->part),      MEM_CL(c->part0)};

@@ -37,16 +37,30 @@ cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst)
   return CGRID_SUCCESS;
 }
 
+/* Enqueue k over `global` work-items in work-groups of 256 (fewer if the
+ * kernel allows fewer), the range padded to whole groups (kernels check
+ * their bounds): the runtime's own choice for a prime-sized range is tiny
+ * groups, each with its overhead, and one group size for every launch means
+ * one work-group function to compile (PoCL compiles one per size). */
+cgrid_status cgrid_cl_enqueue(cgrid_context ctx, cl_kernel k, size_t global, const char *name) {
+  if (!global) return CGRID_SUCCESS;
+  size_t wg = 256, kmax = 0;
+  if (clGetKernelWorkGroupInfo(k, ctx->cl->dev.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof kmax,
+                               &kmax, NULL) == CL_SUCCESS && kmax > 0 && kmax < wg)
+    wg = kmax;
+  size_t padded = (global + wg - 1) / wg * wg;
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 1, NULL, &padded, &wg, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel", name);
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_cl_launch(cgrid_context ctx, const char *prog, const char *name, size_t global,
                              const karg *args, int nargs) {
   cl_kernel k;
   CGRID_CALL(cgrid_cl_shared_kernel(ctx, prog, name, &k));
   for (int i = 0; i < nargs; i++)
     CGRID_CL_CHECK(clSetKernelArg(k, i, args[i].size, args[i].ptr), "clSetKernelArg", name);
-  if (!global) return CGRID_SUCCESS;
-  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 1, NULL, &global, NULL, 0, NULL, NULL),
-                 "clEnqueueNDRangeKernel", name);
-  return CGRID_SUCCESS;
+  return cgrid_cl_enqueue(ctx, k, global, name);
 }
 
 static cgrid_status launch(cgrid_context ctx, const char *name, size_t global, const karg *args,

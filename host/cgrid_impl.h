@@ -151,6 +151,7 @@ struct cgrid_context_s {
   int kernel_cache;               /* 1 enabled */
   cgrid_kernel_cache_stats cache_stats;
   int debug;
+  uint64_t mem_bytes;             /* device global memory (host memory for ref) */
 };
 
 /* ---- device layer (device_cl.c), free of OpenCL types ----------------- */

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static int ci_contains(const char *hay, const char *needle) {
   size_t nh = strlen(hay), nn = strlen(needle);
@@ -79,6 +80,11 @@ cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
   const char *kc = getenv("CGRID_KERNEL_CACHE");
   ctx->kernel_cache = !(kc && !strcmp(kc, "0"));
   ctx->debug = cgrid_debug_enabled();
+  if (pick >= 0) ctx->mem_bytes = d[pick].global_mem;
+  else { /* the reference path's memory is the host's */
+    long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
+    ctx->mem_bytes = pages > 0 && psz > 0 ? (uint64_t)pages * (uint64_t)psz : 0;
+  }
   if (pick < 0) {
     ctx->backend = &cgrid_backend_ref;
     snprintf(ctx->device_name, sizeof ctx->device_name, "ref (plain C reference path)");

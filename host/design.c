@@ -334,84 +334,109 @@ static cgrid_status smooth_face(const struct cgrid_grid_s *g, int f, double **ou
   return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned char *held,
-                                   double *u) {
+/* Boundary data of one node (a row of ncol values, zeroed by the caller);
+ * *any 0 when the node carries none. */
+static cgrid_status assemble_node(const struct cgrid_grid_s *g, size_t node, double *const *smag,
+                                  double *row, int *any) {
+  const int dim = g->dim;
+  int ijk[3] = {(int)(node % g->n[0]), (int)((node / g->n[0]) % g->n[1]),
+                (int)(node / ((size_t)g->n[0] * g->n[1]))};
+  int faces[6], nf = 0, fixed = 0, ndesign = 0;
+  *any = 0;
+  for (int a = 0; a < dim; a++) {
+    if (g->periodic[a]) continue;
+    if (ijk[a] == 0) faces[nf++] = 2 * a;
+    if (ijk[a] == g->n[a] - 1) faces[nf++] = 2 * a + 1;
+  }
+  for (int q = 0; q < nf; q++) {
+    fixed |= g->face[faces[q]] == CGRID_FACE_FIXED;
+    ndesign += g->face[faces[q]] == CGRID_FACE_DESIGN;
+  }
+  if (fixed || !ndesign) return CGRID_SUCCESS; /* fixed wins; Neumann faces carry no data */
+  *any = 1;
+  for (int p = g->ndp - g->nalg - g->nint; p < g->ndp - g->nint; p++) { /* algebraic */
+    double v[3];
+    algebraic_value(&g->alg[g->dp[p].st[0]], dim, g->x + node * dim, v);
+    for (int c = 0; c < dim; c++) row[(size_t)p * dim + c] = v[c];
+  }
+  for (int q = 0; q < nf; q++) {
+    int f = faces[q];
+    if (g->face[f] != CGRID_FACE_DESIGN || !g->face_dp[f]) continue;
+    int t[2], nt = face_tangents(g, f, t), m[2] = {1, 1}, st[2][2] = {{0, -1}, {0, -1}}, nb[2] = {1, 1};
+    double w[2][2] = {{1, 0}, {1, 0}};
+    for (int i = 0; i < nt; i++) {
+      const double *L;
+      face_list(g, f, i, t[i], &m[i], &L);
+      int a = t[i];
+      double s = g->periodic[a] ? (double)ijk[a] / g->n[a] : (double)ijk[a] / (g->n[a] - 1);
+      nb[i] = bracket(m[i], L, g->periodic[a], s, st[i], w[i]);
+    }
+    double dir[3];
+    CGRID_CALL(cgrid_design_direction(g, f, ijk, dir));
+    if (smag[f]) { /* face smoothing: the solved magnitudes */
+      int na = g->n[t[0]];
+      const double *mg = smag[f] + ((size_t)ijk[t[0]] + (size_t)na * ijk[t[1]]) * g->ndp;
+      for (int p = 0; p < g->ndp; p++)
+        if (mg[p] != 0)
+          for (int c = 0; c < dim; c++) row[(size_t)p * dim + c] += mg[p] / ndesign * dir[c];
+      continue;
+    }
+    for (int ib = 0; ib < nb[1]; ib++)
+      for (int ia = 0; ia < nb[0]; ia++) {
+        if (st[0][ia] < 0 || (nt == 2 && st[1][ib] < 0)) continue; /* virtual zero end */
+        int p = g->face_dp[f][st[0][ia] + m[0] * (nt == 2 ? st[1][ib] : 0)];
+        double wt = w[0][ia] * (nt == 2 ? w[1][ib] : 1.0) / ndesign; /* mean of design faces */
+        if (p < 0 || wt == 0) continue;
+        for (int c = 0; c < dim; c++) row[(size_t)p * dim + c] += wt * dir[c];
+      }
+  }
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_design_assemble_rows(const struct cgrid_grid_s *g, const unsigned char *held,
+                                        cgrid_row_fn emit, void *user) {
   const int dim = g->dim;
   const size_t ncol = (size_t)g->ndp * dim;
-  double *smag[6] = {NULL, NULL, NULL, NULL, NULL, NULL};
-  for (int f = 0; f < 2 * dim; f++)
-    if (g->smooth[f] && g->face[f] == CGRID_FACE_DESIGN && g->face_dp[f]) {
-      cgrid_status st = smooth_face(g, f, &smag[f]);
-      if (st) {
-        for (int k = 0; k < f; k++) free(smag[k]);
-        return st;
-      }
-    }
-  for (size_t node = 0; node < g->nnodes; node++) {
+  double *smag[6] = {NULL, NULL, NULL, NULL, NULL, NULL}, *row = NULL;
+  cgrid_status st = cgrid_calloc(ncol ? ncol : 1, sizeof(double), &row);
+  for (int f = 0; f < 2 * dim && !st; f++)
+    if (g->smooth[f] && g->face[f] == CGRID_FACE_DESIGN && g->face_dp[f])
+      st = smooth_face(g, f, &smag[f]);
+  for (size_t node = 0; node < g->nnodes && !st; node++) {
     if (held && held[node]) continue;
-    int ijk[3] = {(int)(node % g->n[0]), (int)((node / g->n[0]) % g->n[1]),
-                  (int)(node / ((size_t)g->n[0] * g->n[1]))};
-    int faces[6], nf = 0, fixed = 0, ndesign = 0;
-    for (int a = 0; a < dim; a++) {
-      if (g->periodic[a]) continue;
-      if (ijk[a] == 0) faces[nf++] = 2 * a;
-      if (ijk[a] == g->n[a] - 1) faces[nf++] = 2 * a + 1;
-    }
-    for (int q = 0; q < nf; q++) {
-      fixed |= g->face[faces[q]] == CGRID_FACE_FIXED;
-      ndesign += g->face[faces[q]] == CGRID_FACE_DESIGN;
-    }
-    if (fixed || !ndesign) continue; /* fixed wins; Neumann faces carry no data */
-    for (int p = g->ndp - g->nalg - g->nint; p < g->ndp - g->nint; p++) { /* algebraic */
-      double v[3];
-      algebraic_value(&g->alg[g->dp[p].st[0]], dim, g->x + node * dim, v);
-      for (int c = 0; c < dim; c++) u[node * ncol + (size_t)p * dim + c] = v[c];
-    }
-    for (int q = 0; q < nf; q++) {
-      int f = faces[q];
-      if (g->face[f] != CGRID_FACE_DESIGN || !g->face_dp[f]) continue;
-      int t[2], nt = face_tangents(g, f, t), m[2] = {1, 1}, st[2][2] = {{0, -1}, {0, -1}}, nb[2] = {1, 1};
-      double w[2][2] = {{1, 0}, {1, 0}};
-      for (int i = 0; i < nt; i++) {
-        const double *L;
-        face_list(g, f, i, t[i], &m[i], &L);
-        int a = t[i];
-        double s = g->periodic[a] ? (double)ijk[a] / g->n[a] : (double)ijk[a] / (g->n[a] - 1);
-        nb[i] = bracket(m[i], L, g->periodic[a], s, st[i], w[i]);
-      }
-      double dir[3];
-      cgrid_status dst = cgrid_design_direction(g, f, ijk, dir);
-      if (dst) {
-        for (int k = 0; k < 6; k++) free(smag[k]);
-        return dst;
-      }
-      if (smag[f]) { /* face smoothing: the solved magnitudes */
-        int na = g->n[t[0]];
-        const double *mg = smag[f] + ((size_t)ijk[t[0]] + (size_t)na * ijk[t[1]]) * g->ndp;
-        for (int p = 0; p < g->ndp; p++)
-          if (mg[p] != 0)
-            for (int c = 0; c < dim; c++)
-              u[node * ncol + (size_t)p * dim + c] += mg[p] / ndesign * dir[c];
-        continue;
-      }
-      for (int ib = 0; ib < nb[1]; ib++)
-        for (int ia = 0; ia < nb[0]; ia++) {
-          if (st[0][ia] < 0 || (nt == 2 && st[1][ib] < 0)) continue; /* virtual zero end */
-          int p = g->face_dp[f][st[0][ia] + m[0] * (nt == 2 ? st[1][ib] : 0)];
-          double wt = w[0][ia] * (nt == 2 ? w[1][ib] : 1.0) / ndesign; /* mean of design faces */
-          if (p < 0 || wt == 0) continue;
-          for (int c = 0; c < dim; c++) u[node * ncol + (size_t)p * dim + c] += wt * dir[c];
-        }
+    int any;
+    memset(row, 0, ncol * sizeof(double));
+    st = assemble_node(g, node, smag, row, &any);
+    if (!st && any) st = emit(user, node, row);
+  }
+  for (int k = 0; k < g->nint && !st; k++) { /* interior variables: their own nodes */
+    int p = g->ndp - g->nint + k;
+    memset(row, 0, ncol * sizeof(double));
+    for (int c = 0; c < dim; c++) row[(size_t)p * dim + c] = g->int_dir[k][c];
+    for (size_t e = g->int_ptr[k]; e < g->int_ptr[k + 1] && !st; e++) {
+      size_t node = (size_t)g->int_nodes[e];
+      if (held && held[node]) continue; /* fixed points win */
+      st = emit(user, node, row);
     }
   }
   for (int k = 0; k < 6; k++) free(smag[k]);
-  for (int k = 0; k < g->nint; k++) { /* interior variables: their own nodes */
-    int p = g->ndp - g->nint + k;
-    for (size_t e = g->int_ptr[k]; e < g->int_ptr[k + 1]; e++) {
-      size_t node = (size_t)g->int_nodes[e];
-      if (held && held[node]) continue; /* fixed points win */
-      for (int c = 0; c < dim; c++) u[node * ncol + (size_t)p * dim + c] = g->int_dir[k][c];
-    }
-  }
+  free(row);
+  return st;
+}
+
+typedef struct {
+  double *u;
+  size_t ncol;
+} dense_rows;
+
+static cgrid_status add_dense(void *user, size_t node, const double *row) {
+  dense_rows *d = user;
+  for (size_t c = 0; c < d->ncol; c++) d->u[node * d->ncol + c] += row[c];
   return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned char *held,
+                                   double *u) {
+  dense_rows d = {u, (size_t)g->ndp * g->dim};
+  return cgrid_design_assemble_rows(g, held, add_dense, &d);
 }

@@ -7,6 +7,25 @@
 
 #include "model_impl.h"
 
+/* Without tables: column k is the JVP with unit vector k (one solve each). */
+static cgrid_status jacobian_by_jvp(cgrid_model m, cgrid_geometry geom, double *J) {
+  const size_t nr = geom->npts * geom->dim;
+  const int ndv = m->ndv;
+  double *e, *col;
+  CGRID_CALL(cgrid_calloc((size_t)ndv + nr, sizeof(double), &e));
+  col = e + ndv;
+  cgrid_status st = CGRID_SUCCESS;
+  for (int k = 0; k < ndv && !st; k++) {
+    e[k] = 1;
+    st = cgrid_model_jvp(m, geom, e, (size_t)ndv, col, nr);
+    e[k] = 0;
+    for (size_t r = 0; r < nr && !st; r++) J[r * ndv + k] = col[r];
+    if (m->progress) m->progress("jacobian", (k + 1.0) / ndv, m->progress_user);
+  }
+  free(e);
+  return st;
+}
+
 cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J, size_t n) {
   CGRID_CHECK(m && m->built, CGRID_ERR_STATE, "model is not built");
   CGRID_CHECK(geom && geom->model == m && J, CGRID_ERR_INVALID_ARG,
@@ -16,6 +35,9 @@ cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J,
               "Jacobian of '%s' has %zu x %d = %zu entries; %zu given", geom->name,
               geom->npts * dim, ndv, geom->npts * dim * (size_t)ndv, n);
   memset(J, 0, n * sizeof(double));
+  for (int a = 0; a < m->nassoc; a++)
+    if (m->assoc[a].geom == geom && m->assoc[a].moves && m->assoc[a].g->table_free)
+      return jacobian_by_jvp(m, geom, J);
   double *row;
   CGRID_CALL(cgrid_calloc(m->ndp_total ? m->ndp_total : 1, sizeof(double), &row));
   for (int a = 0; a < m->nassoc; a++) {

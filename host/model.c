@@ -42,6 +42,11 @@ static void free_grid(cgrid_context ctx, struct cgrid_grid_s *g) {
   free(g->dp);
   free(g->dirichlet);
   free(g->table);
+  free(g->bd_node);
+  free(g->bd_col);
+  free(g->bd_val);
+  free(g->tf_u);
+  cgrid_smoother_destroy(&g->sm);
   free(g->field);
   free(g->x);
   free(g);
@@ -145,11 +150,51 @@ cgrid_status cgrid_model_set_table_float32(cgrid_model m, int on) {
   return CGRID_SUCCESS;
 }
 
+cgrid_status cgrid_model_set_table_mode(cgrid_model m, cgrid_table_mode mode, uint64_t mem_cap) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is built; choose the table mode before");
+  CGRID_CHECK(mode >= CGRID_TABLE_AUTO && mode <= CGRID_TABLE_FREE, CGRID_ERR_INVALID_ARG,
+              "unknown table mode %d (auto=0, table=1, free=2)", (int)mode);
+  m->table_mode = mode;
+  m->table_cap = mem_cap;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_grid_table_free(cgrid_grid g, int *table_free) {
+  CGRID_CHECK(g && table_free, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
+  CGRID_CHECK(g->model->built, CGRID_ERR_STATE, "model is not built (call cgrid_model_build first)");
+  *table_free = g->table_free;
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_model_set_solve_opts(cgrid_model m, const cgrid_solve_opts *opts) {
   CGRID_CHECK(m && opts, CGRID_ERR_INVALID_ARG, "model or options are NULL");
   CGRID_CHECK(!m->prepared, CGRID_ERR_STATE, "model is built; set solver options before building");
   m->opts = *opts;
   return CGRID_SUCCESS;
+}
+
+static const cgrid_solve_opts *grid_opts(cgrid_model m, const struct cgrid_grid_s *g) {
+  return g->has_opts ? &g->opts : &m->opts;
+}
+
+/* The smoother of g: its weights, ends and every Dirichlet node (design
+ * faces, fixed points, interior variables). */
+static cgrid_status grid_smoother(cgrid_model m, const struct cgrid_grid_s *g, cgrid_smoother *s) {
+  const int dim = g->dim;
+  const size_t nn = g->nnodes;
+  cgrid_end ends[6];
+  for (int f = 0; f < 2 * dim; f++)
+    ends[f] = g->periodic[f / 2] ? CGRID_END_PERIODIC
+              : g->face[f] == CGRID_FACE_NEUMANN ? CGRID_END_NEUMANN
+                                                 : CGRID_END_DIRICHLET;
+  unsigned char *mask;
+  CGRID_CALL(cgrid_calloc(nn, 1, &mask));
+  for (size_t q = 0; q < nn; q++) mask[q] = g->dirichlet[q] | (g->imask ? g->imask[q] : 0);
+  cgrid_status st =
+      cgrid_smoother_create(m->ctx, dim, g->n, g->x, nn * dim, g->weight, ends, mask, nn, s);
+  free(mask);
+  return st;
 }
 
 /* The table of g: one batched solve over every nonzero (design point,
@@ -160,7 +205,7 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   CGRID_CALL(cgrid_calloc(nn * (ncol ? ncol : 1), sizeof(double), &g->table));
   if (!ncol) return CGRID_SUCCESS;
   CGRID_CALL(cgrid_design_assemble(g, g->dirichlet, g->table));
-  const cgrid_solve_opts *opts = g->has_opts ? &g->opts : &m->opts;
+  const cgrid_solve_opts *opts = grid_opts(m, g);
   uint64_t key[2];
   cgrid_table_key(g, opts, g->table, ncol, key);
   if (cgrid_table_cache_load(m, key, nn, ncol, g->table)) return CGRID_SUCCESS; /* no solve */
@@ -174,21 +219,12 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   }
   cgrid_status st = CGRID_SUCCESS;
   double *u = NULL;
-  unsigned char *mask = NULL;
   cgrid_smoother s = NULL;
   if (nnz) {
     CGRID_TRY(st, cgrid_calloc(nn * nnz, sizeof(double), &u), done);
     for (size_t node = 0; node < nn; node++)
       for (int q = 0; q < nnz; q++) u[node * nnz + q] = g->table[node * ncol + cols[q]];
-    cgrid_end ends[6];
-    for (int f = 0; f < 2 * dim; f++)
-      ends[f] = g->periodic[f / 2] ? CGRID_END_PERIODIC
-                : g->face[f] == CGRID_FACE_NEUMANN ? CGRID_END_NEUMANN
-                                                   : CGRID_END_DIRICHLET;
-    CGRID_TRY(st, cgrid_calloc(nn, 1, &mask), done);
-    for (size_t q = 0; q < nn; q++) mask[q] = g->dirichlet[q] | (g->imask ? g->imask[q] : 0);
-    CGRID_TRY(st, cgrid_smoother_create(m->ctx, dim, g->n, g->x, nn * dim, g->weight, ends,
-                                        mask, nn, &s), done);
+    CGRID_TRY(st, grid_smoother(m, g, &s), done);
     cgrid_solve_opts o = *opts;
     o.layout = CGRID_LAYOUT_NODE_RHS;
     if (m->progress) {
@@ -208,9 +244,107 @@ done:
   if (st) cgrid_error_push(st, "building the table of control grid '%s'", g->name);
   cgrid_smoother_destroy(&s);
   free(u);
-  free(mask);
   free(cols);
   return st;
+}
+
+/* ---- table-free mode ---------------------------------------------------- */
+typedef struct {
+  struct cgrid_grid_s *g;
+  size_t cap;
+} bd_sink;
+
+/* Keep the nonzeros of one node's boundary data (nodes come in order, an
+ * interior variable's nodes after; entries of a node add up). */
+static cgrid_status bd_add(void *user, size_t node, const double *row) {
+  bd_sink *k = user;
+  struct cgrid_grid_s *g = k->g;
+  size_t ncol = (size_t)g->ndp * g->dim;
+  for (size_t c = 0; c < ncol; c++) {
+    if (row[c] == 0) continue;
+    if (g->nbd == k->cap) {
+      size_t cap = k->cap ? 2 * k->cap : 1024;
+      uint32_t *n = realloc(g->bd_node, cap * sizeof *n);
+      if (n) g->bd_node = n;
+      uint32_t *cl = n ? realloc(g->bd_col, cap * sizeof *cl) : NULL;
+      if (cl) g->bd_col = cl;
+      double *v = cl ? realloc(g->bd_val, cap * sizeof *v) : NULL;
+      if (v) g->bd_val = v;
+      CGRID_CHECK(v != NULL, CGRID_ERR_OUT_OF_MEMORY,
+                  "out of memory for %zu boundary-data entries of grid '%s'", cap, g->name);
+      k->cap = cap;
+    }
+    g->bd_node[g->nbd] = (uint32_t)node;
+    g->bd_col[g->nbd] = (uint32_t)c;
+    g->bd_val[g->nbd++] = row[c];
+  }
+  return CGRID_SUCCESS;
+}
+
+/* Table-free set-up: the boundary data as nonzeros, the smoother kept. */
+static cgrid_status build_table_free(cgrid_model m, struct cgrid_grid_s *g) {
+  bd_sink k = {g, 0};
+  CGRID_CHECK(g->nnodes < UINT32_MAX && (size_t)g->ndp * g->dim < UINT32_MAX,
+              CGRID_ERR_INVALID_ARG, "grid '%s' is too large for table-free mode", g->name);
+  CGRID_CALL(cgrid_design_assemble_rows(g, g->dirichlet, bd_add, &k));
+  CGRID_CALL(cgrid_calloc(g->nnodes * g->dim, sizeof(double), &g->tf_u));
+  cgrid_status st = grid_smoother(m, g, &g->sm);
+  if (st) return cgrid_error_push(st, "setting up table-free mode of control grid '%s'", g->name);
+  cgrid_debug("grid %s: table-free, %zu boundary-data nonzeros", g->name, g->nbd);
+  return CGRID_SUCCESS;
+}
+
+/* Solve options of table-free mode: the grid's, tightened to 1e-12 so that
+ * the answers match the table's (solved column by column) to 1e-8. */
+static cgrid_solve_opts free_opts(cgrid_model m, const struct cgrid_grid_s *g) {
+  cgrid_solve_opts o = *grid_opts(m, g);
+  o.layout = CGRID_LAYOUT_NODE_RHS;
+  o.progress = NULL;
+  if (o.rtol == 0 || o.rtol > 1e-12) o.rtol = 1e-12;
+  return o;
+}
+
+/* Perturbation field of a table-free grid for design-point values v: the
+ * combined boundary data, one solve (dim right-hand sides), on the host. */
+static cgrid_status field_free(cgrid_model m, struct cgrid_grid_s *g, const double *v,
+                               int deform) {
+  const int dim = g->dim;
+  double *u = g->tf_u;
+  memset(u, 0, g->nnodes * dim * sizeof(double));
+  for (size_t e = 0; e < g->nbd; e++) {
+    uint32_t col = g->bd_col[e];
+    u[(size_t)g->bd_node[e] * dim + col % dim] += g->bd_val[e] * v[col / dim];
+  }
+  cgrid_solve_opts o = free_opts(m, g);
+  cgrid_status st = cgrid_smoother_solve(g->sm, dim, u, g->nnodes * dim, &o, NULL);
+  if (st) return cgrid_error_push(st, "table-free solve of control grid '%s'", g->name);
+  if (deform) { /* a JVP keeps the field of the last deform */
+    memcpy(g->field, u, g->nnodes * dim * sizeof(double));
+    g->field_stale = 0;
+  }
+  return m->ctx->backend->buf_write(m->ctx, &g->dfield, u);
+}
+
+/* gcol[p] += sum over nodes and components of B[node, p, c] S^T gnode: the
+ * VJP of a table-free grid, one adjoint solve. gnode is overwritten. */
+static cgrid_status vjp_free(cgrid_model m, struct cgrid_grid_s *g, double *gnode, double *gcol) {
+  const int dim = g->dim;
+  cgrid_solve_opts o = free_opts(m, g);
+  cgrid_status st = cgrid_smoother_solve_adjoint(g->sm, dim, gnode, g->nnodes * dim, &o, NULL);
+  if (st) return cgrid_error_push(st, "table-free adjoint solve of control grid '%s'", g->name);
+  for (size_t e = 0; e < g->nbd; e++) {
+    uint32_t col = g->bd_col[e];
+    gcol[col / dim] += g->bd_val[e] * gnode[(size_t)g->bd_node[e] * dim + col % dim];
+  }
+  return CGRID_SUCCESS;
+}
+
+/* Table mode or not: by the table's bytes against the cap (AUTO). */
+static int pick_table_free(cgrid_model m, const struct cgrid_grid_s *g) {
+  if (m->table_mode != CGRID_TABLE_AUTO) return m->table_mode == CGRID_TABLE_FREE;
+  uint64_t cap = m->table_cap ? m->table_cap : m->ctx->mem_bytes / 4;
+  uint64_t bytes = (uint64_t)g->nnodes * (uint64_t)g->ndp * (uint64_t)g->dim * sizeof(double);
+  return cap > 0 && bytes > cap;
 }
 
 /* Device data of one association: cells, local coordinates and the
@@ -287,8 +421,9 @@ static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
   const cgrid_backend *b = m->ctx->backend;
   size_t nn = g->nnodes, ncol = (size_t)g->ndp * g->dim;
   CGRID_CALL(cgrid_calloc(nn * g->dim, sizeof(double), &g->field));
-  size_t nt = nn * (ncol ? ncol : 1);
-  if (m->table_f32) { /* half the bytes on the device */
+  size_t nt = g->table_free ? 1 : nn * (ncol ? ncol : 1);
+  if (g->table_free) CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, sizeof(double), NULL));
+  else if (m->table_f32) { /* half the bytes on the device */
     float *tf;
     CGRID_CALL(cgrid_calloc(nt, sizeof(float), &tf));
     for (size_t q = 0; q < nn * ncol; q++) tf[q] = (float)g->table[q];
@@ -409,8 +544,10 @@ cgrid_status cgrid_model_build(cgrid_model m) {
   const cgrid_backend *b = m->ctx->backend;
   for (int i = 0; i < m->ngrids; i++) {
     if (m->progress) m->progress(m->grids[i]->name, 0.0, m->progress_user);
-    CGRID_CALL(build_table(m, m->grids[i]));
-    CGRID_CALL(build_grid_buffers(m, m->grids[i]));
+    struct cgrid_grid_s *g = m->grids[i];
+    g->table_free = g->ndp > 0 && pick_table_free(m, g);
+    CGRID_CALL(g->table_free ? build_table_free(m, g) : build_table(m, g));
+    CGRID_CALL(build_grid_buffers(m, g));
     if (m->progress) m->progress(m->grids[i]->name, 1.0, m->progress_user);
   }
   for (int i = 0; i < m->nassoc; i++) CGRID_CALL(setup_interp(m, &m->assoc[i]));
@@ -493,12 +630,18 @@ static cgrid_status check_dv(cgrid_model m, const double *D, size_t ndv) {
   return CGRID_SUCCESS;
 }
 
-/* Perturbation fields T_g v of every grid, on the device. */
-static cgrid_status grid_fields(cgrid_model m, const double *D) {
+/* Perturbation fields T_g v of every grid, on the device (deform: the
+ * fields of a deformation, else of a JVP). */
+static cgrid_status grid_fields(cgrid_model m, const double *D, int deform) {
   const cgrid_backend *b = m->ctx->backend;
   cgrid_link_values(m, D, m->vdp); /* design-point values v = L D */
   for (int i = 0; i < m->ngrids; i++) {
     struct cgrid_grid_s *g = m->grids[i];
+    if (g->table_free) {
+      CGRID_CALL(field_free(m, g, m->vdp + g->dv0, deform));
+      continue;
+    }
+    if (deform) g->field_stale = 1; /* on the device; read when asked for */
     if (g->ndp) CGRID_CALL(b->buf_write(m->ctx, &g->dv, m->vdp + g->dv0));
     else {
       double z = 0;
@@ -530,8 +673,7 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
   CGRID_CALL(check_built(m));
   CGRID_CALL(check_dv(m, D, ndv));
   const cgrid_backend *b = m->ctx->backend;
-  CGRID_CALL(grid_fields(m, D));
-  for (int i = 0; i < m->ngrids; i++) m->grids[i]->field_stale = 1; /* read when asked for */
+  CGRID_CALL(grid_fields(m, D, 1));
   for (int i = 0; i < m->ngeoms; i++) {
     struct cgrid_geometry_s *g = m->geoms[i];
     int moved;
@@ -563,6 +705,9 @@ cgrid_status cgrid_grid_perturbation(cgrid_grid g, const double **field) {
 cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes, int *ncol) {
   CGRID_CHECK(g && T, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
   CGRID_CALL(check_built(g->model));
+  CGRID_CHECK(!g->table_free, CGRID_ERR_STATE,
+              "grid '%s' runs table-free (its table would exceed the memory cap): it has no table",
+              g->name);
   *T = g->table;
   if (nnodes) *nnodes = g->nnodes;
   if (ncol) *ncol = g->ndp;
@@ -580,7 +725,7 @@ cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v
               geom->npts * geom->dim);
   const cgrid_backend *b = m->ctx->backend;
   for (int i = 0; i < m->ngrids; i++) CGRID_CALL(fetch_field(m->grids[i])); /* JVP overwrites it */
-  CGRID_CALL(grid_fields(m, v));
+  CGRID_CALL(grid_fields(m, v, 0));
   memset(out, 0, nout * sizeof(double));
   CGRID_CALL(b->buf_write(m->ctx, &geom->du, out));
   int moved;
@@ -597,9 +742,9 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
               "geometries or seeds are NULL");
   const cgrid_backend *b = m->ctx->backend;
   memset(out, 0, ndv * sizeof(double));
-  double *gcol;
+  double *gcol, **gfree; /* table-free grids: W^T u of every geometry, summed on the host */
   CGRID_CALL(cgrid_calloc(m->ndp_total ? m->ndp_total : 1, sizeof(double), &gcol));
-  cgrid_status st = CGRID_SUCCESS;
+  cgrid_status st = cgrid_calloc(m->ngrids ? m->ngrids : 1, sizeof(double *), &gfree);
   for (int i = 0; i < ngeom && !st; i++) {
     struct cgrid_geometry_s *geom = geoms[i];
     size_t bad;
@@ -611,15 +756,34 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
     if (!st) st = b->buf_write(m->ctx, &geom->du, u[i]);
     for (int k = 0; k < m->nassoc && !st; k++) {
       cgrid_assoc *a = &m->assoc[k];
-      if (a->geom != geom || !a->moves || !a->g->ndp) continue;
-      st = b->interp_t(m->ctx, &a->ip, &geom->du, &a->g->dgnode);
-      if (!st) st = b->field_t(m->ctx, a->g->nnodes, a->g->ndp, a->g->dim, &a->g->dtable,
-                               &a->g->dgnode, &a->g->dgcol);
-      if (!st) st = b->buf_read(m->ctx, &a->g->dgcol, gcol);
-      if (!st) cgrid_link_transpose(m, a->g->dv0, a->g->ndp, gcol, out);
+      struct cgrid_grid_s *g = a->g;
+      if (a->geom != geom || !a->moves || !g->ndp) continue;
+      st = b->interp_t(m->ctx, &a->ip, &geom->du, &g->dgnode);
+      if (!st && g->table_free) {
+        int gi = 0;
+        while (m->grids[gi] != g) gi++;
+        size_t n = g->nnodes * g->dim;
+        if (!gfree[gi]) st = cgrid_calloc(n, sizeof(double), &gfree[gi]);
+        if (!st) st = b->buf_read(m->ctx, &g->dgnode, g->tf_u);
+        for (size_t q = 0; q < n && !st; q++) gfree[gi][q] += g->tf_u[q];
+        continue;
+      }
+      if (!st) st = b->field_t(m->ctx, g->nnodes, g->ndp, g->dim, &g->dtable, &g->dgnode,
+                               &g->dgcol);
+      if (!st) st = b->buf_read(m->ctx, &g->dgcol, gcol);
+      if (!st) cgrid_link_transpose(m, g->dv0, g->ndp, gcol, out);
     }
     if (!st) st = cgrid_ffd_vjp(m, geom, out);
   }
+  for (int gi = 0; gi < m->ngrids && !st; gi++) { /* one adjoint solve per table-free grid */
+    struct cgrid_grid_s *g = m->grids[gi];
+    if (!gfree[gi]) continue;
+    memset(gcol, 0, g->ndp * sizeof(double));
+    st = vjp_free(m, g, gfree[gi], gcol);
+    if (!st) cgrid_link_transpose(m, g->dv0, g->ndp, gcol, out);
+  }
+  for (int gi = 0; gi < m->ngrids && gfree; gi++) free(gfree[gi]);
+  free(gfree);
   free(gcol);
   return st;
 }

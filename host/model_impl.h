@@ -48,7 +48,13 @@ struct cgrid_grid_s {
   int dv0;                  /* model-wide index of its first design point */
   unsigned char *dirichlet; /* nnodes */
   size_t nfixed_nodes;      /* Dirichlet nodes from fixed points */
-  double *table;            /* nnodes*ndp*dim */
+  double *table;            /* nnodes*ndp*dim (NULL when table_free) */
+  int table_free;           /* deform/JVP by one solve, VJP by one adjoint solve */
+  size_t nbd;               /* boundary data entries (table-free mode) */
+  uint32_t *bd_node, *bd_col; /* node, column p*dim+c; by node, then column */
+  double *bd_val;
+  cgrid_smoother sm;        /* kept for the solves of table-free mode */
+  double *tf_u;             /* nnodes*dim scratch */
   double *field;            /* nnodes*dim, last deform (read back on demand) */
   int field_stale;          /* the device holds a newer field than `field` */
   cgrid_buf dtable, dfield, dv, dgnode, dgcol;
@@ -135,6 +141,8 @@ struct cgrid_model_s {
   int prepared, built;
   int table_cache; /* 1 on */
   int table_f32;   /* device tables as float32 */
+  cgrid_table_mode table_mode;
+  uint64_t table_cap; /* bytes; 0: a quarter of the device memory */
   cgrid_kernel_cache_stats tc;
   cgrid_progress_fn progress;
   void *progress_user;
@@ -153,6 +161,12 @@ cgrid_status cgrid_design_number(struct cgrid_grid_s *g);
  * zero elsewhere and at nodes in `held` (internal Dirichlet nodes). */
 cgrid_status cgrid_design_assemble(const struct cgrid_grid_s *g, const unsigned char *held,
                                    double *u);
+/* The same, one node at a time: emit(user, node, row) with row[ncol] to
+ * be added to that node's boundary data (a node may come twice: its faces,
+ * then an interior variable). */
+typedef cgrid_status (*cgrid_row_fn)(void *user, size_t node, const double *row);
+cgrid_status cgrid_design_assemble_rows(const struct cgrid_grid_s *g, const unsigned char *held,
+                                        cgrid_row_fn emit, void *user);
 /* Unit direction of face f at node (i,j,k). */
 cgrid_status cgrid_design_direction(const struct cgrid_grid_s *g, int f, const int *ijk,
                                     double *dir);

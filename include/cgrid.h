@@ -427,6 +427,19 @@ cgrid_status cgrid_model_set_table_cache(cgrid_model m, int enabled);
  *  `T D`; sums stay float64). The host copy and the cache stay float64. The
  *  error this adds is about 2e-8 of the largest displacement (README). */
 cgrid_status cgrid_model_set_table_float32(cgrid_model m, int on);
+
+/** Table mode of the grids. TABLE: the sensitivity table T (one solve per
+ *  design-variable column at build; deform, JVP and VJP are then table
+ *  products). FREE: no table; every deform and JVP is one smoothing solve of
+ *  the combined boundary data, every VJP one adjoint solve, whatever the
+ *  number of design variables. AUTO (default): FREE for a grid whose table
+ *  would take more than the memory cap. */
+typedef enum { CGRID_TABLE_AUTO = 0, CGRID_TABLE_ON = 1, CGRID_TABLE_FREE = 2 } cgrid_table_mode;
+/** mem_cap: bytes one grid's table may take in AUTO mode; 0: a quarter of
+ *  the device's global memory (of the host's for the reference path). */
+cgrid_status cgrid_model_set_table_mode(cgrid_model m, cgrid_table_mode mode, uint64_t mem_cap);
+/** After build: 1 if grid g runs table-free. */
+cgrid_status cgrid_grid_table_free(cgrid_grid g, int *table_free);
 cgrid_status cgrid_model_table_cache_stats(cgrid_model m, cgrid_kernel_cache_stats *st);
 /** The cache folder: kind 0 kernels, 1 tables (created if missing). */
 cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n);

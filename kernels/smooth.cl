@@ -27,14 +27,28 @@ inline size_t neighbor(int d, int i, int j, int k, int n0, int n1, int n2, int e
   return (size_t)i + (size_t)n0 * ((size_t)j + (size_t)n1 * (size_t)k);
 }
 
+/* Work-item per node of a 1-D range (padded by the host to whole work
+ * groups) and the node's (i, j, k). */
+#define GRID_ITEM(n0, n1, n2)                                                 \
+  uint node = get_global_id(0);                                               \
+  if (node >= (uint)(n0) * (n1) * (n2)) return;                               \
+  int i = node % (n0), j = (node / (n0)) % (n1), k = node / ((uint)(n0) * (n1))
+
 /* The stencil of unknown node (i,j,k): neighbour offsets (node index times
  * the node stride sn) and weights. */
 inline void stencil(int dim, int i, int j, int k, int n0, int n1, int n2, int ends, uint node,
                     uint sn, __global const double *w, uint *nb, double *wn) {
-  for (int d = 0; d < 2 * dim; d++) {
-    nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends) * sn;
-    wn[d] = w[node * 2 * dim + d];
-  }
+  if (i > 0 && i < n0 - 1 && j > 0 && j < n1 - 1 && (dim == 2 || (k > 0 && k < n2 - 1))) {
+    uint s1 = (uint)n0, s2 = (uint)n0 * n1; /* away from the ends: plain offsets */
+    nb[0] = (node - 1) * sn;
+    nb[1] = (node + 1) * sn;
+    nb[2] = (node - s1) * sn;
+    nb[3] = (node + s1) * sn;
+    nb[4] = (node - s2) * sn;
+    nb[5] = (node + s2) * sn;
+  } else
+    for (int d = 0; d < 2 * dim; d++) nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends) * sn;
+  for (int d = 0; d < 2 * dim; d++) wn[d] = w[node * 2 * dim + d];
 }
 
 /* v = stencil sum of u (+ source), relaxed by omega when relax != 0, for
@@ -79,10 +93,9 @@ __kernel void jacobi(const int dim, const int n0, const int n1, const int n2, co
                      __global const double *w, __global const double *u, __global double *v,
                      const int color, const double omega, __global const double *src,
                      const int has_src) {
-  uint node = get_global_id(0), nn = (uint)n0 * n1 * n2;
-  if (node >= nn) return;
-  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
-  int i = node % n0, j = (node / n0) % n1, k = node / ((uint)n0 * n1), nd = 2 * dim;
+  GRID_ITEM(n0, n1, n2);
+  uint nn = (uint)n0 * n1 * n2, sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  int nd = 2 * dim;
   if (mask[node] || (color >= 0 && ((i + j + k) & 1) != color)) {
     int q = 0;
     if (node_major)
@@ -104,11 +117,12 @@ __kernel void rb_sweep(const int dim, const int n0, const int n1, const int n2, 
                        __global const double *w, __global double *u, const int color,
                        const double omega, __global const double *src, const int has_src) {
   /* work-item (i/2, j, k): only the nodes of this color are launched */
-  uint h0 = (n0 + 1) / 2, gid = get_global_id(0), nn = (uint)n0 * n1 * n2;
+  uint h0 = (n0 + 1) / 2, gid = get_global_id(0);
+  if (gid >= h0 * n1 * n2) return;
   int j = (gid / h0) % n1, k = gid / (h0 * n1);
   int i = 2 * (gid % h0) + ((color + j + k) & 1);
-  if (gid >= h0 * n1 * n2 || i >= n0) return;
-  uint node = (uint)i + (uint)n0 * ((uint)j + (uint)n1 * k);
+  if (i >= n0) return;
+  uint nn = (uint)n0 * n1 * n2, node = (uint)i + (uint)n0 * ((uint)j + (uint)n1 * k);
   if (mask[node]) return;
   uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
   uint nb[6];
@@ -125,15 +139,13 @@ __kernel void residual(const int dim, const int n0, const int n1, const int n2, 
                        __global const double *w, __global const double *u,
                        __global const double *src, const int has_src, __global double *rr,
                        __global double *rr0) {
-  uint node = get_global_id(0), nn = (uint)n0 * n1 * n2;
-  if (node >= nn) return;
-  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
-  int q = 0;
+  GRID_ITEM(n0, n1, n2);
+  uint nn = (uint)n0 * n1 * n2, sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  int q = 0, nd = 2 * dim;
   if (mask[node]) {
     for (; q < nrhs; q++) rr[node * sn + q * sr] = rr0[node * sn + q * sr] = 0.0;
     return;
   }
-  int i = node % n0, j = (node / n0) % n1, k = node / ((uint)n0 * n1), nd = 2 * dim;
   uint nb[6];
   double wn[6], wd[6];
   for (int d = 0; d < nd; d++) {
@@ -202,14 +214,13 @@ __kernel void mg_residual(const int dim, const int n0, const int n1, const int n
                           __global const double *w, __global const double *u,
                           __global const double *src, const int has_src,
                           __global const double *diag, __global double *res) {
-  uint node = get_global_id(0), nn = (uint)n0 * n1 * n2;
-  if (node >= nn) return;
-  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  GRID_ITEM(n0, n1, n2);
+  uint nn = (uint)n0 * n1 * n2, sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
   if (mask[node]) {
     for (int q = 0; q < nrhs; q++) res[node * sn + q * sr] = 0.0;
     return;
   }
-  int i = node % n0, j = (node / n0) % n1, k = node / ((uint)n0 * n1), nd = 2 * dim;
+  int nd = 2 * dim;
   uint nb[6];
   double wn[6];
   stencil(dim, i, j, k, n0, n1, n2, ends, node, sn, w, nb, wn);
@@ -240,9 +251,9 @@ __kernel void mg_restrict(const int f0, const int f1, const int f2, const int c0
                           __global double *cu) {
   uint cn = get_global_id(0), cnn = (uint)c0 * c1 * c2, fnn = (uint)f0 * f1 * f2;
   if (cn >= cnn) return;
+  int I = cn % c0, J = (cn / c0) % c1, K = cn / ((uint)c0 * c1);
   uint csn = node_major ? (uint)nrhs : 1u, csr = node_major ? 1u : cnn;
   uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : fnn;
-  int I = cn % c0, J = (cn / c0) % c1, K = cn / ((uint)c0 * c1);
   int oi = 3 * I, oj = 3 * (c0 + J), ok = 3 * (c0 + c1 + K);
   uint fn[27];
   double wt[27];
@@ -279,11 +290,12 @@ __kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0,
                          __global const uchar *fmask, __global const int *pi,
                          __global const double *pt, __global const double *cu,
                          __global double *u) {
-  uint node = get_global_id(0), fnn = (uint)f0 * f1 * f2, cnn = (uint)c0 * c1 * c2;
-  if (node >= fnn || fmask[node]) return;
+  GRID_ITEM(f0, f1, f2);
+  uint fnn = (uint)f0 * f1 * f2, cnn = (uint)c0 * c1 * c2;
+  if (fmask[node]) return;
   uint csn = node_major ? (uint)nrhs : 1u, csr = node_major ? 1u : cnn;
   uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : fnn;
-  int ijk[3] = {node % f0, (node / f0) % f1, node / ((uint)f0 * f1)};
+  int ijk[3] = {i, j, k};
   int off[3] = {0, f0, f0 + f1};
   uint cn[8];
   double wt[8];

@@ -38,6 +38,17 @@ static inline cgrid_model fx_airfoil(cgrid_context ctx, int nvar, cgrid_grid *go
   return fx_airfoil_grid(ctx, 21, 11, nvar, gout, geom_out);
 }
 
+/* np pseudo-random 3-D points in [0,1.5]x[0,1]x[0,1] (fixed seed 5): the
+ * point cloud of the two-box models. */
+static inline void fx_box_points(int np, double *x) {
+  unsigned long long seed = 5;
+  for (int p = 0; p < np; p++) {
+    x[3 * p] = 1.5 * t_rand(&seed);
+    x[3 * p + 1] = t_rand(&seed);
+    x[3 * p + 2] = t_rand(&seed);
+  }
+}
+
 static inline double fx_dot(const double *a, const double *b, size_t n) {
   double s = 0;
   for (size_t i = 0; i < n; i++) s += a[i] * b[i];

@@ -57,12 +57,7 @@ int main(void) {
   T_OK(cgrid_model_create(ctx, &m));
   enum { NP = 300 };
   double x[3 * NP];
-  unsigned long long seed = 5;
-  for (int p = 0; p < NP; p++) {
-    x[3 * p] = 1.5 * t_rand(&seed);
-    x[3 * p + 1] = t_rand(&seed);
-    x[3 * p + 2] = t_rand(&seed);
-  }
+  fx_box_points(NP, x);
   T_OK(cgrid_geometry_create(m, "pts", 3, NP, x, 3 * NP, &geom));
   int na[3] = {7, 6, 5}, nb[3] = {6, 5, 5};
   double loa[3] = {0, 0, 0}, hia[3] = {1, 1, 1}, lob[3] = {0.5, 0, 0}, hib[3] = {1.5, 1, 1};
