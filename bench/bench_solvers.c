@@ -1,8 +1,8 @@
 /* Table build: point Jacobi vs red-black SOR vs multigrid to a 1e-6
  * residual reduction, same binary, same problems, side by side; reference
  * path and OpenCL. JSON lines, medians of $CGRID_BENCH_SAMPLES (default 5);
- * Jacobi runs $CGRID_BENCH_SLOW_SAMPLES times (default 1: it takes minutes
- * on 201x81) and is skipped on 101^3 (hours). Optional argument: the OpenCL
+ * Jacobi (and SOR on 101^3) run $CGRID_BENCH_SLOW_SAMPLES times (default 1:
+ * Jacobi takes minutes on 201x81) and Jacobi is skipped on 101^3 (hours). Optional argument: the OpenCL
  * device; CGRID_BENCH_GRIDS=0,1,2 picks the cases. */
 #include <math.h>
 #include <string.h>
@@ -89,7 +89,7 @@ int main(int argc, char **argv) {
       double med[3] = {NAN, NAN, NAN};
       int ndv = 0, it;
       for (int sv = which == 2 ? 1 : 0; sv < 3; sv++) {
-        int ns = sv == 0 ? slow : samples;
+        int ns = sv == 0 || (which == 2 && sv == 1) ? slow : samples; /* the slow ones */
         double *t = malloc(ns * sizeof(double));
         for (int k = 0; k < ns; k++) t[k] = build_once(ctxs[c], which, (cgrid_solver)sv, &ndv, &it);
         med[sv] = b_median(t, ns);

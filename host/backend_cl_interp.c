@@ -78,11 +78,21 @@ cgrid_status cgrid_cl_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
 }
 
 cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int dim,
-                               const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *gcol) {
+                              const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *part,
+                              cgrid_buf *gcol) {
   cl_uint nn = (cl_uint)nnodes;
-  cl_int nc = ncol, d = dim;
-  karg a[] = {{sizeof nn, &nn}, {sizeof nc, &nc}, {sizeof d, &d}, MEM(T), MEM(g), MEM(gcol)};
-  return launch(ctx, T->f32 ? "field_t_f32" : "field_t", (size_t)ncol, a, 6);
+  cl_int nc = ncol, d = dim, nb = CGRID_FIELD_T_BLOCKS;
+  const char *name = T->f32 ? "field_t_f32" : "field_t";
+  karg a[] = {{sizeof nn, &nn}, {sizeof nc, &nc}, {sizeof d, &d}, {sizeof nb, &nb},
+              MEM(T),           MEM(g),           MEM(part)};
+  CGRID_CALL(cgrid_cl_launch(ctx, "interp", name, 0, a, 7)); /* arguments only */
+  cl_kernel k;
+  CGRID_CALL(cgrid_cl_shared_kernel(ctx, "interp", name, &k));
+  size_t global[2] = {(size_t)ncol, CGRID_FIELD_T_BLOCKS};
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 2, NULL, global, NULL, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel", name);
+  karg s[] = {{sizeof nc, &nc}, {sizeof nb, &nb}, MEM(part), MEM(gcol)};
+  return launch(ctx, "field_t_sum", (size_t)ncol, s, 4);
 }
 
 cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,

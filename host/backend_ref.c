@@ -313,13 +313,23 @@ static cgrid_status ref_field(cgrid_context ctx, size_t nnodes, int ncol, int di
 }
 
 static cgrid_status ref_field_t(cgrid_context ctx, size_t nnodes, int ncol, int dim,
-                                const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *gcol) {
+                                const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *part,
+                                cgrid_buf *gcol) {
   const double *gg = g->p;
-  double *out = gcol->p;
+  double *pp = part->p, *out = gcol->p;
+  const size_t nb = CGRID_FIELD_T_BLOCKS, bs = (nnodes + nb - 1) / nb;
+  for (size_t b = 0; b < nb; b++) { /* the kernel's order: blocks, then nodes ascending */
+    size_t lo = b * bs, hi = lo + bs < nnodes ? lo + bs : nnodes;
+    for (int p = 0; p < ncol; p++) {
+      double acc = 0.0;
+      for (size_t node = lo; node < hi; node++)
+        for (int c = 0; c < dim; c++) acc += tab(T, (node * ncol + p) * dim + c) * gg[node * dim + c];
+      pp[b * ncol + p] = acc;
+    }
+  }
   for (int p = 0; p < ncol; p++) {
     double acc = 0.0;
-    for (size_t node = 0; node < nnodes; node++)
-      for (int c = 0; c < dim; c++) acc += tab(T, (node * ncol + p) * dim + c) * gg[node * dim + c];
+    for (size_t b = 0; b < nb; b++) acc += pp[b * ncol + p];
     out[p] = acc;
   }
   return CGRID_SUCCESS;

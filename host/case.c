@@ -51,12 +51,13 @@ static void resolve(const cgrid_case c, const char *file, char *out, size_t cap)
 }
 
 static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
-  static const char *const keys[] = {"method", "rtol", "max_iters", "check_every", "omega", NULL};
+  static const char *const keys[] = {"method", "rtol",    "max_iters", "check_every",
+                                     "omega",  "mg_pre",  "mg_post",   NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f;
   cy_node v = cy_get(n, "method", &f);
   if (f) {
-    static const char *const methods[] = {"jacobi", "sor", NULL};
+    static const char *const methods[] = {"jacobi", "sor", "multigrid", NULL};
     int idx;
     CGRID_CALL(cy_enum(&v, methods, &idx));
     o->solver = (cgrid_solver)idx;
@@ -82,7 +83,32 @@ static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
     CGRID_CALL(cy_int(&v, 1, &l));
     o->check_every = (int)l;
   }
+  int *mg[2] = {&o->mg_pre, &o->mg_post};
+  static const char *const mgk[2] = {"mg_pre", "mg_post"};
+  for (int k = 0; k < 2; k++) {
+    v = cy_get(n, mgk[k], &f);
+    if (!f) continue;
+    CGRID_CALL(cy_int(&v, 0, &l));
+    if (l > 32) return cy_expect(&v, "0 to 32 sweeps");
+    *mg[k] = (int)l;
+  }
   return CGRID_SUCCESS;
+}
+
+/* table: {mode: auto|table|free, memory_cap: bytes} */
+static cgrid_status load_table(const cy_node *n, cgrid_model m) {
+  static const char *const keys[] = {"mode", "memory_cap", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f, idx = 0;
+  cy_node v = cy_get(n, "mode", &f);
+  if (f) {
+    static const char *const modes[] = {"auto", "table", "free", NULL};
+    CGRID_CALL(cy_enum(&v, modes, &idx));
+  }
+  long cap = 0;
+  v = cy_get(n, "memory_cap", &f);
+  if (f) CGRID_CALL(cy_int(&v, 1, &cap));
+  return cgrid_model_set_table_mode(m, (cgrid_table_mode)idx, (uint64_t)cap);
 }
 
 static int cmp64(const void *a, const void *b) {
@@ -845,7 +871,8 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
   cy_node root = cy_root(d);
   static const char *const keys[] = {"device",        "precision", "solver",           "geometries",
                                      "control_grids", "ffd",       "design_variables", "associations",
-                                     "fixed_points",  "checks",    "outputs",          NULL};
+                                     "fixed_points",  "checks",    "outputs",          "table",
+                                     NULL};
   CGRID_CALL(cy_keys(&root, keys));
   int f;
   cy_node v = cy_get(&root, "precision", &f);
@@ -864,6 +891,8 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
   if (f) CGRID_CALL(load_solver(&v, &o));
   CGRID_CALL(cgrid_model_set_solve_opts(c->model, &o));
   c->solver = o;
+  v = cy_get(&root, "table", &f);
+  if (f) CGRID_CALL(load_table(&v, c->model));
   cy_node gs = cy_get(&root, "geometries", &f);
   if (!f || !cy_is_seq(&gs) || cy_len(&gs) == 0) return cy_expect(&gs, "a list of geometries");
   CGRID_CALL(cgrid_calloc(cy_len(&gs), sizeof(case_geom), &c->geoms));

@@ -82,6 +82,8 @@ typedef struct {
  * kernels/ffd.cl). */
 void cgrid_ffd_basis1d(int basis, int n, int degree, double t, double *b);
 
+#define CGRID_FIELD_T_BLOCKS 64
+
 typedef struct cgrid_backend {
   const char *name;
   /* Smoother: device copies of weights and mask (already on s). */
@@ -122,9 +124,11 @@ typedef struct cgrid_backend {
   /* field[node*dim+c] = sum_p T[(node*ncol+p)*dim+c] v[p] */
   cgrid_status (*field)(cgrid_context ctx, size_t nnodes, int ncol, int dim, const cgrid_buf *T,
                         const cgrid_buf *v, cgrid_buf *field);
-  /* gcol[p] = sum_node sum_c T[(node*ncol+p)*dim+c] g[node*dim+c] */
+  /* gcol[p] = sum_node sum_c T[(node*ncol+p)*dim+c] g[node*dim+c], summed
+   * over CGRID_FIELD_T_BLOCKS node blocks (each ascending) into part
+   * (blocks*ncol doubles), then over the blocks in order */
   cgrid_status (*field_t)(cgrid_context ctx, size_t nnodes, int ncol, int dim, const cgrid_buf *T,
-                          const cgrid_buf *g, cgrid_buf *gcol);
+                          const cgrid_buf *g, cgrid_buf *part, cgrid_buf *gcol);
   /* x_out = x_in + W field (x_out may be x_in) */
   cgrid_status (*interp)(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
                          const cgrid_buf *x_in, cgrid_buf *x_out);

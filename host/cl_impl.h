@@ -84,7 +84,8 @@ cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst)
 cgrid_status cgrid_cl_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
                             const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field);
 cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int dim,
-                              const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *gcol);
+                              const cgrid_buf *T, const cgrid_buf *g, cgrid_buf *part,
+                              cgrid_buf *gcol);
 cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
                              const cgrid_buf *x_in, cgrid_buf *x_out);
 cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,

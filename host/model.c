@@ -39,6 +39,7 @@ static void free_grid(cgrid_context ctx, struct cgrid_grid_s *g) {
   b->buf_free(ctx, &g->dv);
   b->buf_free(ctx, &g->dgnode);
   b->buf_free(ctx, &g->dgcol);
+  b->buf_free(ctx, &g->dgpart);
   free(g->dp);
   free(g->dirichlet);
   free(g->table);
@@ -436,6 +437,8 @@ static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dgnode, nn * g->dim * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dv, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dgcol, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
+  CGRID_CALL(b->buf_alloc(m->ctx, &g->dgpart,
+                          (size_t)CGRID_FIELD_T_BLOCKS * (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
   return CGRID_SUCCESS;
 }
 
@@ -769,7 +772,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
         continue;
       }
       if (!st) st = b->field_t(m->ctx, g->nnodes, g->ndp, g->dim, &g->dtable, &g->dgnode,
-                               &g->dgcol);
+                               &g->dgpart, &g->dgcol);
       if (!st) st = b->buf_read(m->ctx, &g->dgcol, gcol);
       if (!st) cgrid_link_transpose(m, g->dv0, g->ndp, gcol, out);
     }

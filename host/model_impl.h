@@ -57,7 +57,7 @@ struct cgrid_grid_s {
   double *tf_u;             /* nnodes*dim scratch */
   double *field;            /* nnodes*dim, last deform (read back on demand) */
   int field_stale;          /* the device holds a newer field than `field` */
-  cgrid_buf dtable, dfield, dv, dgnode, dgcol;
+  cgrid_buf dtable, dfield, dv, dgnode, dgcol, dgpart;
 };
 
 struct cgrid_geometry_s {

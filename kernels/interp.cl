@@ -20,20 +20,32 @@
       f[(size_t)node * dim + c] = acc;                                                         \
     }                                                                                          \
   }                                                                                            \
-  /* gcol[p] = sum_node sum_c T[(node*ncol+p)*dim+c] g[node*dim+c], nodes ascending */         \
+  /* part[blk*ncol+p] = sum over the nodes of block blk (ascending) and c of */ \
+  /* T[(node*ncol+p)*dim+c] g[node*dim+c]; field_t_sum adds the blocks up. */   \
   __kernel void field_t##SUFFIX(const uint nnodes, const int ncol, const int dim,              \
-                                __global const TT *T, __global const double *g,                \
-                                __global double *gcol) {                                       \
-    int p = get_global_id(0);                                                                  \
-    if (p >= ncol) return;                                                                     \
+                                const int nblk, __global const TT *T,                          \
+                                __global const double *g, __global double *part) {             \
+    int p = get_global_id(0), blk = get_global_id(1);                                          \
+    if (p >= ncol || blk >= nblk) return;                                                      \
+    uint bs = (nnodes + nblk - 1) / nblk, lo = blk * bs, hi = min(nnodes, lo + bs);             \
     double acc = 0.0;                                                                          \
-    for (uint node = 0; node < nnodes; node++)                                                 \
+    for (uint node = lo; node < hi; node++)                                                    \
       for (int c = 0; c < dim; c++)                                                            \
         acc += (double)T[((size_t)node * ncol + p) * dim + c] * g[(size_t)node * dim + c];     \
-    gcol[p] = acc;                                                                             \
+    part[(size_t)blk * ncol + p] = acc;                                                        \
   }
 FIELD_KERNELS(, double)
 FIELD_KERNELS(_f32, float)
+
+/* gcol[p] = sum of the block partials of field_t, blocks ascending. */
+__kernel void field_t_sum(const int ncol, const int nblk, __global const double *part,
+                          __global double *gcol) {
+  int p = get_global_id(0);
+  if (p >= ncol) return;
+  double acc = 0.0;
+  for (int b = 0; b < nblk; b++) acc += part[(size_t)b * ncol + p];
+  gcol[p] = acc;
+}
 
 /* x_out = x_in + sum_corners w_k field[corner_k]; x_out may alias x_in.
  * The cell's two node indices per axis (wrapped on periodic axes) and

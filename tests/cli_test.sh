@@ -29,6 +29,18 @@ expect 0 "check example" "16 design variables" -- "$cgrid" check "$src/examples/
 expect 0 "deform example" "wrote $work/ok/airfoil.dat" -- \
   "$cgrid" deform "$src/examples/naca0012.yaml" --dv "$src/examples/naca0012.dv" -o "$work/ok"
 [ -s "$work/ok/airfoil.vtk" ] && [ -s "$work/ok/grid_box.vtk" ] || { echo "FAIL: deform outputs missing"; fails=$((fails + 1)); }
+# the same case table-free: says so, and writes the same airfoil to 1e-9
+{ cat "$src/examples/naca0012.yaml"; printf 'table: {mode: free}\n'; } > "$work/free.yaml"
+expect 0 "table-free build" "grid box: table-free" -- "$cgrid" build "$work/free.yaml"
+expect 0 "table-free deform" "wrote $work/free/airfoil.dat" -- \
+  "$cgrid" deform "$work/free.yaml" --dv "$src/examples/naca0012.dv" -o "$work/free"
+if ! awk 'NR == FNR { a[FNR] = $0; next }
+          { split(a[FNR], x); for (i = 1; i <= NF; i++) { d = $i - x[i]; if (d > 1e-9 || d < -1e-9) bad = 1 } }
+          END { exit bad }' "$work/ok/airfoil.dat" "$work/free/airfoil.dat"; then
+  echo "FAIL: table-free airfoil differs from table mode by more than 1e-9"; fails=$((fails + 1))
+fi
+printf 'table: {mode: sometimes}\n' | cat "$src/examples/naca0012.yaml" - > "$work/badmode.yaml"
+expect 2 "bad table mode" "table.mode" -- "$cgrid" check "$work/badmode.yaml"
 
 # bad design vectors: exit 2, nothing written
 printf '1\n2\n' > "$work/short.dv"

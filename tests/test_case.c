@@ -157,10 +157,10 @@ static void test_bad_cases(void) {
   snprintf(t, sizeof t, "geometries:\n  - {name: a, naca: \"0012\"}\n%s    faces:\n"
                         "      jmax: {type: design, even: 3, smoothing: true}\n", grid);
   bad_case("smooth2d.yaml", t, CGRID_ERR_INVALID_ARG, "face smoothing needs a 3-D grid");
-  snprintf(t, sizeof t, "geometries:\n  - {name: a, naca: \"0012\"}\n%s    solver: {method: multigrid}\n",
+  snprintf(t, sizeof t, "geometries:\n  - {name: a, naca: \"0012\"}\n%s    solver: {method: amg}\n",
            grid);
   bad_case("solver.yaml", t, CGRID_ERR_PARSE,
-           "control_grids[0].solver.method: expected one of jacobi, sor, got 'multigrid'");
+           "control_grids[0].solver.method: expected one of jacobi, sor, multigrid, got 'amg'");
 }
 
 /* ffd: blocks beside control grids; the PyGeM test through a case file */

@@ -199,6 +199,17 @@ int cli_build(int argc, char **argv) {
   cgrid_model_num_dvs(mm, &ndv);
   printf("built %s: %d design variables in %.3f s on %s\n", a.case_path, ndv, tb,
          cgrid_context_device_name(cgrid_case_context(c)));
+  int ngrid;
+  cgrid_model_num_grids(mm, &ngrid);
+  for (int i = 0; i < ngrid; i++) { /* which grids run without a table */
+    cgrid_grid g;
+    cgrid_grid_info gi;
+    int tf = 0;
+    cgrid_model_grid_at(mm, i, &g);
+    cgrid_grid_get_info(g, &gi);
+    cgrid_grid_table_free(g, &tf);
+    if (tf) printf("  grid %s: table-free (one solve per deform, one adjoint solve per VJP)\n", gi.name);
+  }
   /* bounds helper: how far each variable can move any point per unit */
   cgrid_model_num_geometries(mm, &ng);
   double *reach = calloc(ndv ? ndv : 1, sizeof(double)), *best = calloc(ndv ? ndv : 1, sizeof(double));
