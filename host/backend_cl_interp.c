@@ -102,6 +102,12 @@ cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cg
   karg a[] = {{sizeof np, &np}, {sizeof d, &d},   {sizeof n0, &n0}, {sizeof n1, &n1},
               {sizeof n2, &n2}, {sizeof per, &per}, MEM(&ip->cell),  MEM(&ip->xi),
               MEM(field),       MEM(x_in),          MEM(x_out)};
+  if (ip->dim == 3) { /* the same arguments without dim */
+    karg a3[10];
+    a3[0] = a[0];
+    memcpy(a3 + 1, a + 2, 9 * sizeof(karg));
+    return launch(ctx, "interp3", ip->npts, a3, 10);
+  }
   return launch(ctx, "interp", ip->npts, a, 11);
 }
 

@@ -207,9 +207,10 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   if (!ncol) return CGRID_SUCCESS;
   CGRID_CALL(cgrid_design_assemble(g, g->dirichlet, g->table));
   const cgrid_solve_opts *opts = grid_opts(m, g);
-  uint64_t key[2];
-  cgrid_table_key(g, opts, g->table, ncol, key);
-  if (cgrid_table_cache_load(m, key, nn, ncol, g->table)) return CGRID_SUCCESS; /* no solve */
+  uint64_t key[2] = {0, 0};
+  int cache = cgrid_table_cache_enabled(m);
+  if (cache) cgrid_table_key(g, opts, g->table, ncol, key);
+  if (cache && cgrid_table_cache_load(m, key, nn, ncol, g->table)) return CGRID_SUCCESS; /* no solve */
   int *cols;
   CGRID_CALL(cgrid_calloc(ncol, sizeof(int), &cols));
   int nnz = 0;
@@ -240,7 +241,7 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
     for (size_t node = 0; node < nn; node++)
       for (int q = 0; q < nnz; q++) g->table[node * ncol + cols[q]] = u[node * nnz + q];
   }
-  cgrid_table_cache_store(m, key, nn, ncol, g->table);
+  if (cache) cgrid_table_cache_store(m, key, nn, ncol, g->table);
 done:
   if (st) cgrid_error_push(st, "building the table of control grid '%s'", g->name);
   cgrid_smoother_destroy(&s);

@@ -190,6 +190,7 @@ cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geo
 /* table_cache.c */
 void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, const double *bdata,
                      size_t ncol, uint64_t *key);
+int cgrid_table_cache_enabled(const struct cgrid_model_s *m);
 /* 1 if the entry exists, is intact and was copied into table. */
 int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
                            double *table);

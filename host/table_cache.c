@@ -12,7 +12,7 @@
 
 #include "model_impl.h"
 
-#define TC_VERSION 1
+#define TC_VERSION 2
 static const char tmagic[8] = {'C', 'G', 'R', 'I', 'D', 'T', 'B', '1'};
 
 cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n) {
@@ -39,7 +39,7 @@ cgrid_status cgrid_model_table_cache_stats(cgrid_model m, cgrid_kernel_cache_sta
   return CGRID_SUCCESS;
 }
 
-static int enabled(const struct cgrid_model_s *m) {
+int cgrid_table_cache_enabled(const struct cgrid_model_s *m) {
   if (m->table_cache) return m->table_cache > 0;
   const char *e = getenv("CGRID_TABLE_CACHE");
   return !(e && !strcmp(e, "0"));
@@ -52,9 +52,10 @@ void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, co
   cgrid_hash_init(&h[1]);
   h[1].h ^= 0x9e3779b97f4a7c15ULL; /* a second, independent 64-bit stream */
   for (int k = 0; k < 2; k++) {
-    int meta[12] = {TC_VERSION, (int)sizeof(double), g->dim, g->n[0], g->n[1], g->n[2],
-                    g->periodic[0], g->periodic[1], g->periodic[2], (int)g->weight,
-                    (int)o->solver, o->max_iters};
+    int meta[14] = {TC_VERSION,     (int)sizeof(double), g->dim,         g->n[0],
+                    g->n[1],        g->n[2],             g->periodic[0], g->periodic[1],
+                    g->periodic[2], (int)g->weight,      (int)o->solver, o->max_iters,
+                    o->mg_pre,      o->mg_post};
     cgrid_hash_bytes(&h[k], meta, sizeof meta);
     cgrid_hash_bytes(&h[k], g->face, sizeof g->face); /* Neumann ends change the solve */
     cgrid_hash_bytes(&h[k], &o->rtol, sizeof o->rtol);
@@ -88,7 +89,7 @@ static uint64_t sum(const double *t, size_t n) {
 
 int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
                            double *table) {
-  if (!enabled(m)) return 0;
+  if (!cgrid_table_cache_enabled(m)) return 0;
   char path[4200];
   entry_path(key, path, sizeof path);
   if (!path[0]) return 0;
@@ -180,7 +181,7 @@ static void evict(const char *dir) {
 
 void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
                              const double *table) {
-  if (!enabled(m)) return;
+  if (!cgrid_table_cache_enabled(m)) return;
   char path[4200];
   entry_path(key, path, sizeof path);
   if (!path[0]) return;

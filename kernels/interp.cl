@@ -77,6 +77,37 @@ __kernel void interp(const uint npts, const int dim, const int n0, const int n1,
   for (int d = 0; d < dim; d++) x_out[p * dim + d] = x_in[p * dim + d] + acc[d];
 }
 
+/* The 3-D case of interp, straight-line: the same corners, weights and
+ * summation order, with 3-vectors (the runtime can vectorize across
+ * work-items; no loops of run-time length). */
+__kernel void interp3(const uint npts, const int n0, const int n1, const int n2,
+                      const int periodic, __global const int *cell, __global const double *xi,
+                      __global const double *f, __global const double *x_in,
+                      __global double *x_out) {
+  uint p = get_global_id(0);
+  if (p >= npts) return;
+  int c = cell[p];
+  double3 acc = (double3)(0.0);
+  if (c >= 0) {
+    int nc0 = (periodic & 1) ? n0 : n0 - 1, nc1 = (periodic & 2) ? n1 : n1 - 1;
+    int r = c / nc0, ci = c - r * nc0, ck = r / nc1, cj = r - ck * nc1;
+    uint i0 = ci, i1 = ci + 1 == n0 ? 0 : ci + 1;
+    uint j0 = (uint)n0 * cj, j1 = (uint)n0 * (cj + 1 == n1 ? 0 : cj + 1);
+    uint k0 = (uint)n0 * n1 * ck, k1 = (uint)n0 * n1 * (ck + 1 == n2 ? 0 : ck + 1);
+    double3 t = vload3(p, xi);
+    double a0 = 1.0 - t.x, b0 = 1.0 - t.y, e0 = 1.0 - t.z;
+    acc += a0 * b0 * e0 * vload3(i0 + j0 + k0, f);
+    acc += t.x * b0 * e0 * vload3(i1 + j0 + k0, f);
+    acc += a0 * t.y * e0 * vload3(i0 + j1 + k0, f);
+    acc += t.x * t.y * e0 * vload3(i1 + j1 + k0, f);
+    acc += a0 * b0 * t.z * vload3(i0 + j0 + k1, f);
+    acc += t.x * b0 * t.z * vload3(i1 + j0 + k1, f);
+    acc += a0 * t.y * t.z * vload3(i0 + j1 + k1, f);
+    acc += t.x * t.y * t.z * vload3(i1 + j1 + k1, f);
+  }
+  vstore3(vload3(p, x_in) + acc, p, x_out);
+}
+
 /* g[node*dim+c] = sum over the node's (point, weight) entries, in
  * ascending point order, of w * u[point*dim+c]: a gather, so no atomics. */
 __kernel void interp_t(const uint nnodes, const int dim, __global const uint *ptr,

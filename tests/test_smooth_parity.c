@@ -1,6 +1,7 @@
 /* OpenCL and the reference path agree to 1e-12 (relative to the largest
- * value) after the same number of Jacobi sweeps, on every combination of
- * dimension, weight rule, axis ends, internal nodes and layout. */
+ * value) after the same number of Jacobi or SOR sweeps or multigrid cycles,
+ * on every combination of dimension, weight rule, axis ends, internal nodes
+ * and layout; in tolerance mode both stop at the same iteration. */
 #include "test_util.h"
 
 typedef struct {
@@ -82,8 +83,9 @@ int main(void) {
   for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++)
     for (int w = 0; w < 3; w++)
       for (int l = 0; l < 2; l++)
-        for (int sv = 0; sv < 2; sv++)
-          run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, (cgrid_solver)sv, 3, 137, &seed);
+        for (int sv = 0; sv < 3; sv++) /* 5 rhs: the kernels' 4-wide path and a scalar tail */
+          run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, (cgrid_solver)sv, 5,
+              sv == CGRID_SOLVER_MG ? 3 : 137, &seed);
   cgrid_context_destroy(&ocl);
   cgrid_context_destroy(&ref);
   return t_finish("test_smooth_parity");
