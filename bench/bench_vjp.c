@@ -64,13 +64,14 @@ static void run(cgrid_context ctx, int nn, int ns, cgrid_table_mode mode, size_t
     tv[k] = b_now() - a;
   }
   double md = b_median(td, samples), mv = b_median(tv, samples);
-  printf("{\"bench\":\"vjp_vs_ndv\",\"grid\":\"%dx%dx%d\",\"points\":%zu,\"ndv\":%d,"
-         "\"mode\":\"%s\",\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,"
-         "\"build_s\":%.4e,\"deform_median_s\":%.4e,\"vjp_median_s\":%.4e,"
-         "\"vjp_over_deform\":%.3f}\n",
-         n[0], n[1], n[2], np, ndv, mode == CGRID_TABLE_FREE ? "table_free" : "table",
-         cgrid_context_backend(ctx), cgrid_context_device_name(ctx), samples, t_build, md, mv,
-         mv / md);
+  printf(
+      "{\"bench\":\"vjp_vs_ndv\",\"grid\":\"%dx%dx%d\",\"points\":%zu,\"ndv\":%d,"
+      "\"mode\":\"%s\",\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,"
+      "\"build_s\":%.4e,\"deform_median_s\":%.4e,\"vjp_median_s\":%.4e,"
+      "\"vjp_over_deform\":%.3f}\n",
+      n[0], n[1], n[2], np, ndv, mode == CGRID_TABLE_FREE ? "table_free" : "table",
+      cgrid_context_backend(ctx), cgrid_context_device_name(ctx), samples, t_build, md, mv,
+      mv / md);
   fflush(stdout);
   free(st);
   free(x);

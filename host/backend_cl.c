@@ -1,10 +1,10 @@
 /* The OpenCL backend: device buffers and launches for the operations in
  * cgrid_backend. Data stays on the device between launches. */
-#include "cl_impl.h"
-
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "cl_impl.h"
 
 #define NCHUNK 64 /* residual partial sums (node blocks) per rhs */
 
@@ -25,9 +25,9 @@ static int pack_ends(const struct cgrid_smoother_s *s) {
 static cgrid_status make_buffer(cgrid_context ctx, size_t bytes, const void *host, cl_mem *m,
                                 const char *what) {
   cl_int err;
-  *m = clCreateBuffer(ctx->cl->context, host ? CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR
-                                             : CL_MEM_READ_WRITE,
-                      bytes, (void *)host, &err);
+  *m = clCreateBuffer(ctx->cl->context,
+                      host ? CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR : CL_MEM_READ_WRITE, bytes,
+                      (void *)host, &err);
   CGRID_CL_CHECK(err, "clCreateBuffer", what);
   return CGRID_SUCCESS;
 }
@@ -71,8 +71,8 @@ static cgrid_status cl_smoother_setup(struct cgrid_smoother_s *s) {
                          "smoother weights"));
   CGRID_CALL(make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->wadj, &c->wadj,
                          "adjoint weights"));
-  CGRID_CALL(make_buffer(s->ctx, s->nnodes * sizeof(double), s->diag, &c->diag,
-                         "smoother diagonal"));
+  CGRID_CALL(
+      make_buffer(s->ctx, s->nnodes * sizeof(double), s->diag, &c->diag, "smoother diagonal"));
   return CGRID_SUCCESS;
 }
 
@@ -103,31 +103,33 @@ static cgrid_status cl_smoother_load(struct cgrid_smoother_s *s, int nrhs, const
                            "residual partials"));
     c->pcap = nrhs;
   }
-  CGRID_CL_CHECK(clEnqueueWriteBuffer(s->ctx->cl->queue, c->u, CL_TRUE, 0, n * sizeof(double), u,
-                                      0, NULL, NULL),
+  CGRID_CL_CHECK(clEnqueueWriteBuffer(s->ctx->cl->queue, c->u, CL_TRUE, 0, n * sizeof(double), u, 0,
+                                      NULL, NULL),
                  "clEnqueueWriteBuffer", "smoother state");
   s->nrhs = nrhs;
   s->layout = layout;
+  s->r0_valid = 0;
   return CGRID_SUCCESS;
 }
 
 static cgrid_status cl_smoother_store(struct cgrid_smoother_s *s, double *u) {
   cl_smoother *c = s->impl;
-  CGRID_CL_CHECK(clEnqueueReadBuffer(s->ctx->cl->queue, c->u, CL_TRUE, 0,
-                                     s->nnodes * (size_t)s->nrhs * sizeof(double), u, 0, NULL,
-                                     NULL),
-                 "clEnqueueReadBuffer", "smoother state");
+  CGRID_CL_CHECK(
+      clEnqueueReadBuffer(s->ctx->cl->queue, c->u, CL_TRUE, 0,
+                          s->nnodes * (size_t)s->nrhs * sizeof(double), u, 0, NULL, NULL),
+      "clEnqueueReadBuffer", "smoother state");
   return CGRID_SUCCESS;
 }
 
 static cgrid_status cl_smoother_load_src(struct cgrid_smoother_s *s, const double *src) {
   cl_smoother *c = s->impl;
   s->has_src = src != NULL;
+  s->r0_valid = 0;
   if (src)
-    CGRID_CL_CHECK(clEnqueueWriteBuffer(s->ctx->cl->queue, c->src, CL_TRUE, 0,
-                                        s->nnodes * (size_t)s->nrhs * sizeof(double), src, 0, NULL,
-                                        NULL),
-                   "clEnqueueWriteBuffer", "smoother source");
+    CGRID_CL_CHECK(
+        clEnqueueWriteBuffer(s->ctx->cl->queue, c->src, CL_TRUE, 0,
+                             s->nnodes * (size_t)s->nrhs * sizeof(double), src, 0, NULL, NULL),
+        "clEnqueueWriteBuffer", "smoother source");
   return CGRID_SUCCESS;
 }
 
@@ -209,7 +211,8 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, dou
 static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn, double *r0) {
   cl_smoother *c = s->impl;
   cl_command_queue q = s->ctx->cl->queue;
-  cl_int hs = s->has_src, nblk = NCHUNK, nrhs = s->nrhs, nm = s->layout == CGRID_LAYOUT_NODE_RHS;
+  cl_int hs = s->has_src, nblk = NCHUNK, nrhs = s->nrhs, nm = s->layout == CGRID_LAYOUT_NODE_RHS,
+         want0 = r0 != NULL;
   cl_uint nn = (cl_uint)s->nnodes;
   CGRID_CALL(set_grid_args(c->residual, s, "residual"));
   cl_int err = clSetKernelArg(c->residual, 7, sizeof(cl_mem), &c->mask);
@@ -219,21 +222,23 @@ static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn,
   err |= clSetKernelArg(c->residual, 11, sizeof hs, &hs);
   err |= clSetKernelArg(c->residual, 12, sizeof(cl_mem), &c->v); /* scratch between sweeps */
   err |= clSetKernelArg(c->residual, 13, sizeof(cl_mem), &c->res);
+  err |= clSetKernelArg(c->residual, 14, sizeof want0, &want0);
   CGRID_CL_CHECK(err, "clSetKernelArg", "residual");
   CGRID_CALL(cgrid_cl_enqueue(s->ctx, c->residual, s->nnodes, "residual"));
-  karg a[] = {{sizeof nrhs, &nrhs}, {sizeof nn, &nn},     {sizeof nm, &nm},
-              {sizeof nblk, &nblk}, MEM_CL(c->v),         MEM_CL(c->res),
-              MEM_CL(c->part),      MEM_CL(c->part0)};
+  karg a[] = {{sizeof nrhs, &nrhs}, {sizeof nn, &nn}, {sizeof nm, &nm},
+              {sizeof nblk, &nblk}, MEM_CL(c->v),     MEM_CL(c->res),
+              MEM_CL(c->part),      MEM_CL(c->part0), {sizeof want0, &want0}};
   size_t g2[2] = {(size_t)s->nrhs, NCHUNK}, n = (size_t)s->nrhs * NCHUNK;
   cl_kernel ks;
-  CGRID_CALL(cgrid_cl_launch(s->ctx, "smooth", "residual_sum", 0, a, 8));
+  CGRID_CALL(cgrid_cl_launch(s->ctx, "smooth", "residual_sum", 0, a, 9));
   CGRID_CALL(cgrid_cl_shared_kernel(s->ctx, "smooth", "residual_sum", &ks));
   CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, ks, 2, NULL, g2, NULL, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel", "residual_sum");
   double *p;
   CGRID_CALL(cgrid_calloc(2 * n, sizeof(double), &p));
-  err = clEnqueueReadBuffer(q, c->part, CL_FALSE, 0, n * sizeof(double), p, 0, NULL, NULL);
-  err |= clEnqueueReadBuffer(q, c->part0, CL_TRUE, 0, n * sizeof(double), p + n, 0, NULL, NULL);
+  err = clEnqueueReadBuffer(q, c->part, CL_TRUE, 0, n * sizeof(double), p, 0, NULL, NULL);
+  if (want0)
+    err |= clEnqueueReadBuffer(q, c->part0, CL_TRUE, 0, n * sizeof(double), p + n, 0, NULL, NULL);
   if (err != CL_SUCCESS) {
     free(p);
     return CGRID_ERR(CGRID_ERR_OPENCL, "%s in clEnqueueReadBuffer(residual partials)",
@@ -246,7 +251,7 @@ static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn,
       y += p[n + r * NCHUNK + k];
     }
     rn[r] = sqrt(x);
-    r0[r] = sqrt(y);
+    if (want0) r0[r] = sqrt(y);
   }
   free(p);
   return CGRID_SUCCESS;
@@ -259,16 +264,15 @@ static cgrid_status cl_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smoo
   cl_int dim = f->dim, n0 = f->n[0], n1 = f->n[1], n2 = f->n[2], ends = pack_ends(f),
          nrhs = f->nrhs, nm = f->layout == CGRID_LAYOUT_NODE_RHS, hs = f->has_src;
   cl_int c0 = c->n[0], c1 = c->n[1], c2 = c->n[2];
-  karg r[] = {{sizeof dim, &dim},   {sizeof n0, &n0},     {sizeof n1, &n1},
-              {sizeof n2, &n2},     {sizeof ends, &ends}, {sizeof nrhs, &nrhs},
-              {sizeof nm, &nm},     MEM_CL(cf->mask),     MEM_CL(*weights(f)),
-              MEM_CL(cf->u),        MEM_CL(cf->src),      {sizeof hs, &hs},
+  karg r[] = {{sizeof dim, &dim},   {sizeof n0, &n0},     {sizeof n1, &n1}, {sizeof n2, &n2},
+              {sizeof ends, &ends}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm}, MEM_CL(cf->mask),
+              MEM_CL(*weights(f)),  MEM_CL(cf->u),        MEM_CL(cf->src),  {sizeof hs, &hs},
               MEM_CL(cf->diag),     MEM_CL(cf->res)};
   CGRID_CALL(cgrid_cl_launch(f->ctx, "smooth", "mg_residual", f->nnodes, r, 14));
-  karg a[] = {{sizeof n0, &n0},   {sizeof n1, &n1},   {sizeof n2, &n2},     {sizeof c0, &c0},
-              {sizeof c1, &c1},   {sizeof c2, &c2},   {sizeof nrhs, &nrhs}, {sizeof nm, &nm},
-              MEM_CL(cc->mask),   MEM_CL(cc->diag),   MEM(&x->r_idx),       MEM(&x->r_w),
-              MEM_CL(cf->res),    MEM_CL(cc->src),    MEM_CL(cc->u)};
+  karg a[] = {{sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},     {sizeof c0, &c0},
+              {sizeof c1, &c1}, {sizeof c2, &c2}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm},
+              MEM_CL(cc->mask), MEM_CL(cc->diag), MEM(&x->r_idx),       MEM(&x->r_w),
+              MEM_CL(cf->res),  MEM_CL(cc->src),  MEM_CL(cc->u)};
   CGRID_CALL(cgrid_cl_launch(f->ctx, "smooth", "mg_restrict", c->nnodes, a, 15));
   c->has_src = 1;
   return CGRID_SUCCESS;

@@ -1,10 +1,10 @@
 /* The plain C reference backend: readable loops that define what the
  * OpenCL kernels must compute. Neighbour indices are tabulated once. */
-#include "cgrid_impl.h"
-
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "cgrid_impl.h"
 
 typedef struct {
   long *nb;          /* nnodes * 2*dim neighbour indices (-1: none) */
@@ -59,6 +59,7 @@ static cgrid_status ref_load(struct cgrid_smoother_s *s, int nrhs, const double 
   memcpy(r->u, u, n * sizeof(double));
   s->nrhs = nrhs;
   s->layout = layout;
+  s->r0_valid = 0;
   return CGRID_SUCCESS;
 }
 
@@ -76,6 +77,7 @@ static cgrid_status ref_finish(cgrid_context ctx) {
 static cgrid_status ref_load_src(struct cgrid_smoother_s *s, const double *src) {
   ref_smoother *r = s->impl;
   s->has_src = src != NULL;
+  s->r0_valid = 0;
   if (src) memcpy(r->src, src, s->nnodes * (size_t)s->nrhs * sizeof(double));
   return CGRID_SUCCESS;
 }
@@ -103,8 +105,9 @@ static void ref_pass(struct cgrid_smoother_s *s, int color, double omega) {
   for (size_t node = 0; node < s->nnodes; node++) {
     const long *nb = r->nb + node * nd;
     const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
-    int par = (int)((node % s->n[0] + (node / s->n[0]) % s->n[1] +
-                     node / ((size_t)s->n[0] * s->n[1])) & 1);
+    int par =
+        (int)((node % s->n[0] + (node / s->n[0]) % s->n[1] + node / ((size_t)s->n[0] * s->n[1])) &
+              1);
     int update = !s->mask[node] && (color < 0 || par == color);
     for (int q = 0; q < nrhs; q++) {
       double old = u[node * sn + q * sr], acc;
@@ -125,7 +128,8 @@ static void ref_pass(struct cgrid_smoother_s *s, int color, double omega) {
 
 static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
   for (int it = 0; it < iters; it++) {
-    if (omega == 0) ref_pass(s, -1, 1.0);
+    if (omega == 0)
+      ref_pass(s, -1, 1.0);
     else {
       ref_pass(s, 0, omega);
       ref_pass(s, 1, omega);
@@ -139,6 +143,8 @@ static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double 
   const int nd = 2 * s->dim, nrhs = s->nrhs;
   size_t sn, sr;
   strides(s, &sn, &sr);
+  double *want = r0; /* the loop is the same either way: a scratch when not wanted */
+  if (!want) CGRID_CALL(cgrid_calloc((size_t)nrhs, sizeof(double), &r0));
   for (int q = 0; q < nrhs; q++) rn[q] = r0[q] = 0;
   for (size_t node = 0; node < s->nnodes; node++) {
     if (s->mask[node]) continue;
@@ -164,9 +170,9 @@ static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double 
     rn[q] = sqrt(rn[q]);
     r0[q] = sqrt(r0[q]);
   }
+  if (!want) free(r0);
   return CGRID_SUCCESS;
 }
-
 
 /* ---- multigrid transfers ---------------------------------------------- */
 /* Offsets of axis a in the per-axis transfer tables. */
@@ -266,8 +272,7 @@ static cgrid_status ref_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoo
 }
 
 /* ---- buffers and the deformation operations --------------------------- */
-static cgrid_status ref_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes,
-                                  const void *init) {
+static cgrid_status ref_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init) {
   (void)ctx;
   CGRID_CALL(cgrid_calloc(bytes, 1, &b->p));
   b->bytes = bytes;
@@ -323,7 +328,8 @@ static cgrid_status ref_field_t(cgrid_context ctx, size_t nnodes, int ncol, int 
     for (int p = 0; p < ncol; p++) {
       double acc = 0.0;
       for (size_t node = lo; node < hi; node++)
-        for (int c = 0; c < dim; c++) acc += tab(T, (node * ncol + p) * dim + c) * gg[node * dim + c];
+        for (int c = 0; c < dim; c++)
+          acc += tab(T, (node * ncol + p) * dim + c) * gg[node * dim + c];
       pp[b * ncol + p] = acc;
     }
   }
@@ -349,7 +355,8 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
       int ci = c % nc0, cj = (c / nc0) % nc1, ck = c / (nc0 * nc1);
       int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
       int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
-      double w0[2] = {1.0 - xi[p * dim], xi[p * dim]}, w1[2] = {1.0 - xi[p * dim + 1], xi[p * dim + 1]};
+      double w0[2] = {1.0 - xi[p * dim], xi[p * dim]},
+             w1[2] = {1.0 - xi[p * dim + 1], xi[p * dim + 1]};
       double w2[2] = {dim == 3 ? 1.0 - xi[p * dim + 2] : 1.0, dim == 3 ? xi[p * dim + 2] : 0.0};
       for (int k = 0; k < (1 << dim); k++) {
         int a = k & 1, b = (k >> 1) & 1, e = (k >> 2) & 1;
@@ -379,17 +386,16 @@ static cgrid_status ref_interp_t(cgrid_context ctx, const cgrid_interp *ip, cons
   return CGRID_SUCCESS;
 }
 
-
 /* ---- free-form deformation --------------------------------------------- */
 #define REF_FFD_MAX 64
 static void ffd_bases(const cgrid_ffd_points *fp, const double *u, double (*b)[REF_FFD_MAX]) {
   for (int a = 0; a < 3; a++)
-    cgrid_ffd_basis1d(fp->basis, fp->n[a], fp->degree < fp->n[a] ? fp->degree : fp->n[a] - 1,
-                      u[a], b[a]);
+    cgrid_ffd_basis1d(fp->basis, fp->n[a], fp->degree < fp->n[a] ? fp->degree : fp->n[a] - 1, u[a],
+                      b[a]);
 }
 
-static cgrid_status ref_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp,
-                                  const cgrid_buf *P, const cgrid_buf *x_in, cgrid_buf *x_out) {
+static cgrid_status ref_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *P,
+                                  const cgrid_buf *x_in, cgrid_buf *x_out) {
   const double *u = fp->u.p, *pp = P->p, *xi = x_in->p;
   const int32_t *in = fp->in.p;
   double *xo = x_out->p;

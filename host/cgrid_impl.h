@@ -98,7 +98,8 @@ typedef struct cgrid_backend {
    * even where a periodic axis of odd length joins two red nodes). */
   cgrid_status (*smoother_sweep)(struct cgrid_smoother_s *s, int iters, double omega);
   /* rnorm[r], r0norm[r]: 2-norms of the residual of the working state and
-   * of the residual at a zero interior start, for every rhs. */
+   * of the residual at a zero interior start, for every rhs (r0norm NULL:
+   * not wanted; it does not change while the sweeps run). */
   cgrid_status (*smoother_residual)(struct cgrid_smoother_s *s, double *rnorm,
                                     double *r0norm);
   /* Copy the working storage back to u (layout as loaded). */
@@ -189,6 +190,8 @@ struct cgrid_smoother_s {
   int nrhs;
   cgrid_layout layout;
   int has_src;                    /* a source term is loaded */
+  double *r0;                     /* nrhs norms of the zero-start residual */
+  int r0_valid;                   /* r0 is that of the loaded state */
   int transpose;                  /* sweeps and residuals use wadj */
   struct cgrid_mg *mg;            /* multigrid levels, built on first use */
   void *impl;                     /* backend data */

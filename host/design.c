@@ -144,11 +144,13 @@ static int bracket(int m, const double *L, int periodic, double s, int *st, doub
     if (lo < 0) { /* before the first station: from the last, wrapped */
       lo = m - 1;
       slo = L[lo] - 1.0;
-    } else slo = L[lo];
+    } else
+      slo = L[lo];
     if (hi == m) {
       hi = 0;
       shi = L[0] + 1.0;
-    } else shi = L[hi];
+    } else
+      shi = L[hi];
     double t = (s - slo) / (shi - slo);
     st[0] = lo;
     w[0] = 1 - t;
@@ -316,8 +318,8 @@ static cgrid_status smooth_face(const struct cgrid_grid_s *g, int f, double **ou
                        g->periodic[t[1]] ? CGRID_END_PERIODIC : CGRID_END_DIRICHLET};
   cgrid_smoother sm = NULL;
   int n2[2] = {na, nb};
-  cgrid_status st = ndp ? cgrid_smoother_create(g->model->ctx, 2, n2, NULL, 0,
-                                                 CGRID_WEIGHT_AVERAGE, ends, NULL, 0, &sm)
+  cgrid_status st = ndp ? cgrid_smoother_create(g->model->ctx, 2, n2, NULL, 0, CGRID_WEIGHT_AVERAGE,
+                                                ends, NULL, 0, &sm)
                         : CGRID_SUCCESS;
   if (!st && ndp) {
     cgrid_solve_opts o;
@@ -362,7 +364,8 @@ static cgrid_status assemble_node(const struct cgrid_grid_s *g, size_t node, dou
   for (int q = 0; q < nf; q++) {
     int f = faces[q];
     if (g->face[f] != CGRID_FACE_DESIGN || !g->face_dp[f]) continue;
-    int t[2], nt = face_tangents(g, f, t), m[2] = {1, 1}, st[2][2] = {{0, -1}, {0, -1}}, nb[2] = {1, 1};
+    int t[2], nt = face_tangents(g, f, t), m[2] = {1, 1}, st[2][2] = {{0, -1}, {0, -1}},
+              nb[2] = {1, 1};
     double w[2][2] = {{1, 0}, {1, 0}};
     for (int i = 0; i < nt; i++) {
       const double *L;

@@ -107,12 +107,11 @@ cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g, cgrid_geometry g
   CGRID_CHECK(g->model == m && geom->model == m, CGRID_ERR_INVALID_ARG,
               "grid '%s' or geometry '%s' belongs to another model", g->name, geom->name);
   CGRID_CHECK(g->dim == geom->dim, CGRID_ERR_INVALID_ARG,
-              "geometry '%s' is %d-D but control grid '%s' is %d-D", geom->name, geom->dim,
-              g->name, g->dim);
+              "geometry '%s' is %d-D but control grid '%s' is %d-D", geom->name, geom->dim, g->name,
+              g->dim);
   for (int i = 0; i < m->nassoc; i++)
     CGRID_CHECK(m->assoc[i].g != g || m->assoc[i].geom != geom, CGRID_ERR_DUPLICATE,
-                "geometry '%s' is already associated with control grid '%s'", geom->name,
-                g->name);
+                "geometry '%s' is already associated with control grid '%s'", geom->name, g->name);
   cgrid_assoc *a = realloc(m->assoc, (m->nassoc + 1) * sizeof *a);
   CGRID_CHECK(a != NULL, CGRID_ERR_OUT_OF_MEMORY, "growing the association list");
   m->assoc = a;
@@ -163,7 +162,8 @@ cgrid_status cgrid_model_set_table_mode(cgrid_model m, cgrid_table_mode mode, ui
 
 cgrid_status cgrid_grid_table_free(cgrid_grid g, int *table_free) {
   CGRID_CHECK(g && table_free, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
-  CGRID_CHECK(g->model->built, CGRID_ERR_STATE, "model is not built (call cgrid_model_build first)");
+  CGRID_CHECK(g->model->built, CGRID_ERR_STATE,
+              "model is not built (call cgrid_model_build first)");
   *table_free = g->table_free;
   return CGRID_SUCCESS;
 }
@@ -186,7 +186,7 @@ static cgrid_status grid_smoother(cgrid_model m, const struct cgrid_grid_s *g, c
   const size_t nn = g->nnodes;
   cgrid_end ends[6];
   for (int f = 0; f < 2 * dim; f++)
-    ends[f] = g->periodic[f / 2] ? CGRID_END_PERIODIC
+    ends[f] = g->periodic[f / 2]                 ? CGRID_END_PERIODIC
               : g->face[f] == CGRID_FACE_NEUMANN ? CGRID_END_NEUMANN
                                                  : CGRID_END_DIRICHLET;
   unsigned char *mask;
@@ -210,7 +210,8 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   uint64_t key[2] = {0, 0};
   int cache = cgrid_table_cache_enabled(m);
   if (cache) cgrid_table_key(g, opts, g->table, ncol, key);
-  if (cache && cgrid_table_cache_load(m, key, nn, ncol, g->table)) return CGRID_SUCCESS; /* no solve */
+  if (cache && cgrid_table_cache_load(m, key, nn, ncol, g->table))
+    return CGRID_SUCCESS; /* no solve */
   int *cols;
   CGRID_CALL(cgrid_calloc(ncol, sizeof(int), &cols));
   int nnz = 0;
@@ -286,8 +287,8 @@ static cgrid_status bd_add(void *user, size_t node, const double *row) {
 /* Table-free set-up: the boundary data as nonzeros, the smoother kept. */
 static cgrid_status build_table_free(cgrid_model m, struct cgrid_grid_s *g) {
   bd_sink k = {g, 0};
-  CGRID_CHECK(g->nnodes < UINT32_MAX && (size_t)g->ndp * g->dim < UINT32_MAX,
-              CGRID_ERR_INVALID_ARG, "grid '%s' is too large for table-free mode", g->name);
+  CGRID_CHECK(g->nnodes < UINT32_MAX && (size_t)g->ndp * g->dim < UINT32_MAX, CGRID_ERR_INVALID_ARG,
+              "grid '%s' is too large for table-free mode", g->name);
   CGRID_CALL(cgrid_design_assemble_rows(g, g->dirichlet, bd_add, &k));
   CGRID_CALL(cgrid_calloc(g->nnodes * g->dim, sizeof(double), &g->tf_u));
   cgrid_status st = grid_smoother(m, g, &g->sm);
@@ -308,8 +309,7 @@ static cgrid_solve_opts free_opts(cgrid_model m, const struct cgrid_grid_s *g) {
 
 /* Perturbation field of a table-free grid for design-point values v: the
  * combined boundary data, one solve (dim right-hand sides), on the host. */
-static cgrid_status field_free(cgrid_model m, struct cgrid_grid_s *g, const double *v,
-                               int deform) {
+static cgrid_status field_free(cgrid_model m, struct cgrid_grid_s *g, const double *v, int deform) {
   const int dim = g->dim;
   double *u = g->tf_u;
   memset(u, 0, g->nnodes * dim * sizeof(double));
@@ -358,8 +358,7 @@ static cgrid_status setup_interp(cgrid_model m, cgrid_assoc *a) {
   size_t np = a->geom->npts, nn = g->nnodes;
   int dim = g->dim, nk = 1 << dim;
   CGRID_CHECK(np < 2147483647u && nn < 4294967295u, CGRID_ERR_INVALID_ARG,
-              "geometry '%s' or grid '%s' exceeds 32-bit device indexing", a->geom->name,
-              g->name);
+              "geometry '%s' or grid '%s' exceeds 32-bit device indexing", a->geom->name, g->name);
   cgrid_interp *ip = &a->ip;
   ip->dim = dim;
   for (int k = 0; k < 3; k++) {
@@ -424,7 +423,8 @@ static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
   size_t nn = g->nnodes, ncol = (size_t)g->ndp * g->dim;
   CGRID_CALL(cgrid_calloc(nn * g->dim, sizeof(double), &g->field));
   size_t nt = g->table_free ? 1 : nn * (ncol ? ncol : 1);
-  if (g->table_free) CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, sizeof(double), NULL));
+  if (g->table_free)
+    CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, sizeof(double), NULL));
   else if (m->table_f32) { /* half the bytes on the device */
     float *tf;
     CGRID_CALL(cgrid_calloc(nt, sizeof(float), &tf));
@@ -433,13 +433,15 @@ static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
     free(tf);
     CGRID_CALL(st);
     g->dtable.f32 = 1;
-  } else CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, nt * sizeof(double), g->table));
+  } else
+    CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, nt * sizeof(double), g->table));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dfield, nn * g->dim * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dgnode, nn * g->dim * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dv, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dgcol, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dgpart,
-                          (size_t)CGRID_FIELD_T_BLOCKS * (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
+                          (size_t)CGRID_FIELD_T_BLOCKS * (g->ndp ? g->ndp : 1) * sizeof(double),
+                          NULL));
   return CGRID_SUCCESS;
 }
 
@@ -504,7 +506,8 @@ cgrid_status cgrid_model_prepare(cgrid_model m) {
     CGRID_CALL(cgrid_calloc(np, sizeof(int64_t), &a->cell));
     CGRID_CALL(cgrid_calloc(np * a->g->dim, sizeof(double), &a->xi));
     CGRID_CALL(cgrid_locate_points(a->g, np, a->geom->x0, a->cell, a->xi, &a->report));
-    if (a->report.inside + a->report.on_face == 0 && a->optional) a->moves = 0;
+    if (a->report.inside + a->report.on_face == 0 && a->optional)
+      a->moves = 0;
     else
       CGRID_CHECK(a->report.inside + a->report.on_face > 0, CGRID_ERR_NO_POINTS,
                   "geometry '%s' has no point inside control grid '%s' (%zu points, all outside)",
@@ -646,7 +649,8 @@ static cgrid_status grid_fields(cgrid_model m, const double *D, int deform) {
       continue;
     }
     if (deform) g->field_stale = 1; /* on the device; read when asked for */
-    if (g->ndp) CGRID_CALL(b->buf_write(m->ctx, &g->dv, m->vdp + g->dv0));
+    if (g->ndp)
+      CGRID_CALL(b->buf_write(m->ctx, &g->dv, m->vdp + g->dv0));
     else {
       double z = 0;
       CGRID_CALL(b->buf_write(m->ctx, &g->dv, &z));
@@ -682,8 +686,10 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
     struct cgrid_geometry_s *g = m->geoms[i];
     int moved;
     CGRID_CALL(accumulate(m, g, &g->dx0, &g->dx, &moved));
-    if (moved) CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
-    else memcpy(g->x, g->x0, g->npts * g->dim * sizeof(double)); /* in no moving grid */
+    if (moved)
+      CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
+    else
+      memcpy(g->x, g->x0, g->npts * g->dim * sizeof(double)); /* in no moving grid */
   }
   return CGRID_SUCCESS;
 }
@@ -772,8 +778,9 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
         for (size_t q = 0; q < n && !st; q++) gfree[gi][q] += g->tf_u[q];
         continue;
       }
-      if (!st) st = b->field_t(m->ctx, g->nnodes, g->ndp, g->dim, &g->dtable, &g->dgnode,
-                               &g->dgpart, &g->dgcol);
+      if (!st)
+        st = b->field_t(m->ctx, g->nnodes, g->ndp, g->dim, &g->dtable, &g->dgnode, &g->dgpart,
+                        &g->dgcol);
       if (!st) st = b->buf_read(m->ctx, &g->dgcol, gcol);
       if (!st) cgrid_link_transpose(m, g->dv0, g->ndp, gcol, out);
     }
@@ -872,15 +879,16 @@ cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, siz
     if (named) {
       int kk;
       if (cgrid_model_find_dv(m, tok, &kk) != CGRID_SUCCESS) {
-        st = CGRID_ERR(CGRID_ERR_NOT_FOUND, "%s:%ld: unknown design variable '%s' (the model "
-                       "has %d, e.g. '%s')", path, lineno, tok, m->ndv,
-                       m->ndv ? m->dv_names[0] : "none");
+        st = CGRID_ERR(CGRID_ERR_NOT_FOUND,
+                       "%s:%ld: unknown design variable '%s' (the model "
+                       "has %d, e.g. '%s')",
+                       path, lineno, tok, m->ndv, m->ndv ? m->dv_names[0] : "none");
         break;
       }
       k = (size_t)kk;
       if (seen[k]) {
-        st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: design variable '%s' is given twice", path,
-                       lineno, tok);
+        st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: design variable '%s' is given twice", path, lineno,
+                       tok);
         break;
       }
     } else if (k >= ndv) {

@@ -1,11 +1,11 @@
 /* The smoothing engine of DESIGN.md section 4: set-up (validation, stencil
  * weights, Dirichlet mask) and the solve loop; the sweeps and residuals run
  * in the context's backend. */
-#include "cgrid_impl.h"
-
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "cgrid_impl.h"
 
 void cgrid_solve_opts_default(cgrid_solve_opts *o) {
   memset(o, 0, sizeof *o);
@@ -23,15 +23,23 @@ long cgrid_smoother_neighbor(const struct cgrid_smoother_s *s, const int *ijk, i
   int na = s->n[a];
   cgrid_end e = s->ends[dir];
   if (side == 0) {
-    if (idx[a] > 0) idx[a]--;
-    else if (e == CGRID_END_PERIODIC) idx[a] = na - 1;
-    else if (e == CGRID_END_NEUMANN) idx[a] = 1; /* mirror of the inward one */
-    else return -1;
+    if (idx[a] > 0)
+      idx[a]--;
+    else if (e == CGRID_END_PERIODIC)
+      idx[a] = na - 1;
+    else if (e == CGRID_END_NEUMANN)
+      idx[a] = 1; /* mirror of the inward one */
+    else
+      return -1;
   } else {
-    if (idx[a] < na - 1) idx[a]++;
-    else if (e == CGRID_END_PERIODIC) idx[a] = 0;
-    else if (e == CGRID_END_NEUMANN) idx[a] = na - 2;
-    else return -1;
+    if (idx[a] < na - 1)
+      idx[a]++;
+    else if (e == CGRID_END_PERIODIC)
+      idx[a] = 0;
+    else if (e == CGRID_END_NEUMANN)
+      idx[a] = na - 2;
+    else
+      return -1;
   }
   return (long)idx[0] + (long)s->n[0] * ((long)idx[1] + (long)s->n[1] * idx[2]);
 }
@@ -53,8 +61,8 @@ static cgrid_status validate(int dim, const int *n, const double *coords, cgrid_
   CGRID_CHECK(n != NULL && ends != NULL, CGRID_ERR_INVALID_ARG,
               "smoother needs node counts and axis ends (got NULL)");
   for (int a = 0; a < dim; a++) {
-    CGRID_CHECK(n[a] >= 2, CGRID_ERR_INVALID_ARG,
-                "smoother axis %d has %d nodes; need at least 2", a, n[a]);
+    CGRID_CHECK(n[a] >= 2, CGRID_ERR_INVALID_ARG, "smoother axis %d has %d nodes; need at least 2",
+                a, n[a]);
     int p0 = ends[2 * a] == CGRID_END_PERIODIC, p1 = ends[2 * a + 1] == CGRID_END_PERIODIC;
     CGRID_CHECK(p0 == p1, CGRID_ERR_INVALID_ARG,
                 "axis %d is periodic at one end only; both ends must say periodic", a);
@@ -94,9 +102,9 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
     double sum = 0, *w = s->w + node * nd;
     for (int d = 0; d < nd; d++) {
       long nb = cgrid_smoother_neighbor(s, ijk, d);
-      int a = d / 2, nbi = (int)(a == 0 ? nb % s->n[0]
-                                        : a == 1 ? (nb / s->n[0]) % s->n[1]
-                                                 : nb / ((long)s->n[0] * s->n[1]));
+      int a = d / 2, nbi = (int)(a == 0   ? nb % s->n[0]
+                                 : a == 1 ? (nb / s->n[0]) % s->n[1]
+                                          : nb / ((long)s->n[0] * s->n[1]));
       double h = index_gap(hidx, n0, a, ijk[a], nbi, s->ends[2 * a] == CGRID_END_PERIODIC);
       double wd = 1.0 / (h * h);
       if (s->weight != CGRID_WEIGHT_AVERAGE) {
@@ -218,6 +226,7 @@ cgrid_status cgrid_smoother_destroy(cgrid_smoother *sp) {
   free(s->wadj);
   free(s->diag);
   free(s->x);
+  free(s->r0);
   free(s);
   *sp = NULL;
   return CGRID_SUCCESS;
@@ -260,8 +269,10 @@ double cgrid_sor_omega(const struct cgrid_smoother_s *s) {
   double rho = 0;
   for (int a = 0; a < s->dim; a++) {
     double L = s->n[a] - 1.0;
-    if (s->ends[2 * a] == CGRID_END_PERIODIC) L = s->n[a] / 2.0;
-    else L *= (s->ends[2 * a] == CGRID_END_NEUMANN) + (s->ends[2 * a + 1] == CGRID_END_NEUMANN) + 1;
+    if (s->ends[2 * a] == CGRID_END_PERIODIC)
+      L = s->n[a] / 2.0;
+    else
+      L *= (s->ends[2 * a] == CGRID_END_NEUMANN) + (s->ends[2 * a + 1] == CGRID_END_NEUMANN) + 1;
     rho += cos(M_PI / L);
   }
   rho /= s->dim;
@@ -278,11 +289,22 @@ static double max_rel(int nrhs, const double *rn, const double *r0) {
   return m;
 }
 
+/* The zero-start norms are found with the first residual after a load
+ * and kept: later checks compute the residual alone. */
 cgrid_status cgrid_smoother_rel_residual(struct cgrid_smoother_s *s, double *rel) {
   double *rn;
-  CGRID_CALL(cgrid_calloc(2 * (size_t)s->nrhs, sizeof(double), &rn));
-  cgrid_status st = s->ctx->backend->smoother_residual(s, rn, rn + s->nrhs);
-  if (!st) *rel = max_rel(s->nrhs, rn, rn + s->nrhs);
+  CGRID_CALL(cgrid_calloc((size_t)s->nrhs, sizeof(double), &rn));
+  cgrid_status st = CGRID_SUCCESS;
+  if (!s->r0_valid) {
+    free(s->r0);
+    s->r0 = NULL;
+    st = cgrid_calloc((size_t)s->nrhs, sizeof(double), &s->r0);
+  }
+  if (!st) st = s->ctx->backend->smoother_residual(s, rn, s->r0_valid ? NULL : s->r0);
+  if (!st) {
+    s->r0_valid = 1;
+    *rel = max_rel(s->nrhs, rn, s->r0);
+  }
   free(rn);
   return st;
 }
@@ -307,8 +329,8 @@ void cgrid_solve_progress(const cgrid_solve_opts *o, double rel) {
 }
 
 /* Jacobi or SOR sweeps on the loaded state until rtol or max_iters. */
-cgrid_status cgrid_sweep_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
-                               double omega, int *iters, double *rel) {
+cgrid_status cgrid_sweep_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o, double omega,
+                               int *iters, double *rel) {
   const cgrid_backend *b = s->ctx->backend;
   int it = 0;
   if (o->rtol > 0) {
@@ -346,14 +368,15 @@ static cgrid_status solve_loaded(struct cgrid_smoother_s *s, const cgrid_solve_o
   static const char *const names[] = {"Jacobi", "SOR", "multigrid"};
   CGRID_CHECK(!(o->rtol > 0 && rel > o->rtol && o->fail_unconverged), CGRID_ERR_NOT_CONVERGED,
               "%s reached relative residual %.3e after %d %s; tolerance %.3e", names[o->solver],
-              rel, inf.iterations, o->solver == CGRID_SOLVER_MG ? "cycles" : "iterations",
-              o->rtol);
+              rel, inf.iterations, o->solver == CGRID_SOLVER_MG ? "cycles" : "iterations", o->rtol);
   return CGRID_SUCCESS;
 }
 
 static void opts_or_default(const cgrid_solve_opts *in, cgrid_solve_opts *o) {
-  if (in) *o = *in;
-  else cgrid_solve_opts_default(o);
+  if (in)
+    *o = *in;
+  else
+    cgrid_solve_opts_default(o);
   if (o->check_every <= 0) o->check_every = 50;
 }
 
@@ -380,8 +403,7 @@ cgrid_status cgrid_smoother_solve(cgrid_smoother s, int nrhs, double *u, size_t 
  * values), then dF/db_j = g_j + sum over unknown i of a_ij mu_i at the
  * Dirichlet nodes j: the same stencil evaluated there. */
 cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g, size_t len,
-                                          const cgrid_solve_opts *opts_in,
-                                          cgrid_solve_info *info) {
+                                          const cgrid_solve_opts *opts_in, cgrid_solve_info *info) {
   cgrid_solve_opts opts;
   opts_or_default(opts_in, &opts);
   CGRID_CALL(check_rhs(s, nrhs, g, len, opts.layout));
@@ -394,7 +416,8 @@ cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g,
   double *src = mu + len;
   for (size_t node = 0; node < s->nnodes; node++)
     if (!s->mask[node])
-      for (int q = 0; q < nrhs; q++) src[node * sn + q * sr] = g[node * sn + q * sr] / s->diag[node];
+      for (int q = 0; q < nrhs; q++)
+        src[node * sn + q * sr] = g[node * sn + q * sr] / s->diag[node];
   cgrid_status st;
   s->transpose = 1;
   CGRID_TRY(st, b->smoother_load(s, nrhs, mu, opts.layout), done);

@@ -6,11 +6,11 @@
  * fall on them; Dirichlet nodes between coarse nodes are handled by the
  * fine sweeps, and where that leaves the cycles stalling the solve goes on
  * with SOR, so the answer is always the one every solver converges to. */
-#include "cgrid_impl.h"
-
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "cgrid_impl.h"
 
 #define MG_MAX_LEVELS 16
 
@@ -28,7 +28,9 @@ static int coarse_count(int n, cgrid_end e) {
 }
 
 /* Fine index of coarse index I along an axis of nf nodes halved to nc. */
-static int fine_of(int I, int nf, int nc) { return nc == nf ? I : (2 * I < nf ? 2 * I : nf - 1); }
+static int fine_of(int I, int nf, int nc) {
+  return nc == nf ? I : (2 * I < nf ? 2 * I : nf - 1);
+}
 
 /* The transfer tables, and the coarse Dirichlet mask: a coarse node is
  * Dirichlet (zero correction) where any fine node it restricts from is, so
@@ -96,7 +98,8 @@ static cgrid_status build_xfer(cgrid_context ctx, struct cgrid_mg_xfer *x, int d
       for (int jj = 0; jj < 3 && !m; jj++)
         for (int ii = 0; ii < 3 && !m; ii++)
           if (r[0][ii] >= 0 && r[1][jj] >= 0 && r[2][kk] >= 0)
-            m = fmask[(size_t)r[0][ii] + (size_t)x->nf[0] * ((size_t)r[1][jj] + (size_t)x->nf[1] * r[2][kk])];
+            m = fmask[(size_t)r[0][ii] +
+                      (size_t)x->nf[0] * ((size_t)r[1][jj] + (size_t)x->nf[1] * r[2][kk])];
     cmask[c] = m;
   }
   CGRID_TRY(st, b->buf_alloc(ctx, &x->p_idx, 2 * nfs * sizeof *pi, pi), done);
@@ -152,7 +155,8 @@ static cgrid_status add_level(struct cgrid_mg *mg, int *added) {
       mg->hidx[l + 1][a][I] = mg->hidx[l][a][fine_of(I, f->n[a], nc[a])];
   }
   for (size_t c = 0; c < ncn; c++) {
-    int I = (int)(c % nc[0]), J = (int)((c / nc[0]) % nc[1]), K = (int)(c / ((size_t)nc[0] * nc[1]));
+    int I = (int)(c % nc[0]), J = (int)((c / nc[0]) % nc[1]),
+        K = (int)(c / ((size_t)nc[0] * nc[1]));
     size_t fn = (size_t)fine_of(I, f->n[0], nc[0]) +
                 (size_t)f->n[0] * ((size_t)fine_of(J, f->n[1], nc[1]) +
                                    (size_t)f->n[1] * fine_of(K, f->n[2], nc[2]));
@@ -168,8 +172,10 @@ static cgrid_status add_level(struct cgrid_mg *mg, int *added) {
     x->nc[a] = nc[a];
   }
   CGRID_TRY(st, build_xfer(f->ctx, x, f->dim, f->ends, f->mask, mask), done);
-  CGRID_TRY(st, cgrid_smoother_create_level(f->ctx, f->dim, nc, cx, f->weight, f->ends, mask,
-                                            hidx, n0, &mg->lev[l + 1]), done);
+  CGRID_TRY(st,
+            cgrid_smoother_create_level(f->ctx, f->dim, nc, cx, f->weight, f->ends, mask, hidx, n0,
+                                        &mg->lev[l + 1]),
+            done);
   mg->nlev++;
   *added = 1;
 done:
@@ -233,12 +239,14 @@ cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *
                             cgrid_solve_info *info, double *rel) {
   if (!s->mg) CGRID_CALL(build(s));
   struct cgrid_mg *mg = s->mg;
-  int pre = o->mg_pre || o->mg_post ? o->mg_pre : 2, post = o->mg_pre || o->mg_post ? o->mg_post : 2;
+  int pre = o->mg_pre || o->mg_post ? o->mg_pre : 2,
+      post = o->mg_pre || o->mg_post ? o->mg_post : 2;
   if (pre + post == 0) pre = post = 2;
   info->levels = mg->nlev;
   CGRID_CALL(load_levels(mg));
   CGRID_CALL(cgrid_smoother_rel_residual(s, rel));
-  int cycles = 0, slow = 0, max_cycles = o->rtol > 0 ? o->max_iters : (o->max_iters ? o->max_iters : 1);
+  int cycles = 0, slow = 0,
+      max_cycles = o->rtol > 0 ? o->max_iters : (o->max_iters ? o->max_iters : 1);
   while ((o->rtol == 0 || *rel > o->rtol) && cycles < max_cycles) {
     double prev = *rel;
     CGRID_CALL(vcycle(mg, 0, pre, post));

@@ -7,32 +7,32 @@
 
 /* field[node*dim+c] = sum_p T[(node*ncol+p)*dim+c] * v[p]; TT is the
  * table's storage type (double, or float for float32 tables). */
-#define FIELD_KERNELS(SUFFIX, TT)                                                             \
-  __kernel void field##SUFFIX(const uint nnodes, const int ncol, const int dim,                \
-                              __global const TT *T, __global const double *v,                  \
-                              __global double *f) {                                            \
-    uint node = get_global_id(0);                                                              \
-    if (node >= nnodes) return;                                                                \
-    __global const TT *t = T + (size_t)node * ncol * dim;                                      \
-    for (int c = 0; c < dim; c++) {                                                            \
-      double acc = 0.0;                                                                        \
-      for (int p = 0; p < ncol; p++) acc += (double)t[p * dim + c] * v[p];                     \
-      f[(size_t)node * dim + c] = acc;                                                         \
-    }                                                                                          \
-  }                                                                                            \
-  /* part[blk*ncol+p] = sum over the nodes of block blk (ascending) and c of */ \
-  /* T[(node*ncol+p)*dim+c] g[node*dim+c]; field_t_sum adds the blocks up. */   \
-  __kernel void field_t##SUFFIX(const uint nnodes, const int ncol, const int dim,              \
-                                const int nblk, __global const TT *T,                          \
-                                __global const double *g, __global double *part) {             \
-    int p = get_global_id(0), blk = get_global_id(1);                                          \
-    if (p >= ncol || blk >= nblk) return;                                                      \
-    uint bs = (nnodes + nblk - 1) / nblk, lo = blk * bs, hi = min(nnodes, lo + bs);             \
-    double acc = 0.0;                                                                          \
-    for (uint node = lo; node < hi; node++)                                                    \
-      for (int c = 0; c < dim; c++)                                                            \
-        acc += (double)T[((size_t)node * ncol + p) * dim + c] * g[(size_t)node * dim + c];     \
-    part[(size_t)blk * ncol + p] = acc;                                                        \
+#define FIELD_KERNELS(SUFFIX, TT)                                                                 \
+  __kernel void field##SUFFIX(const uint nnodes, const int ncol, const int dim,                   \
+                              __global const TT *T, __global const double *v,                     \
+                              __global double *f) {                                               \
+    uint node = get_global_id(0);                                                                 \
+    if (node >= nnodes) return;                                                                   \
+    __global const TT *t = T + (size_t)node * ncol * dim;                                         \
+    for (int c = 0; c < dim; c++) {                                                               \
+      double acc = 0.0;                                                                           \
+      for (int p = 0; p < ncol; p++) acc += (double)t[p * dim + c] * v[p];                        \
+      f[(size_t)node * dim + c] = acc;                                                            \
+    }                                                                                             \
+  }                                                                                               \
+  /* part[blk*ncol+p] = sum over the nodes of block blk (ascending) and c of */                   \
+  /* T[(node*ncol+p)*dim+c] g[node*dim+c]; field_t_sum adds the blocks up. */                     \
+  __kernel void field_t##SUFFIX(const uint nnodes, const int ncol, const int dim, const int nblk, \
+                                __global const TT *T, __global const double *g,                   \
+                                __global double *part) {                                          \
+    int p = get_global_id(0), blk = get_global_id(1);                                             \
+    if (p >= ncol || blk >= nblk) return;                                                         \
+    uint bs = (nnodes + nblk - 1) / nblk, lo = blk * bs, hi = min(nnodes, lo + bs);               \
+    double acc = 0.0;                                                                             \
+    for (uint node = lo; node < hi; node++)                                                       \
+      for (int c = 0; c < dim; c++)                                                               \
+        acc += (double)T[((size_t)node * ncol + p) * dim + c] * g[(size_t)node * dim + c];        \
+    part[(size_t)blk * ncol + p] = acc;                                                           \
   }
 FIELD_KERNELS(, double)
 FIELD_KERNELS(_f32, float)
@@ -64,7 +64,8 @@ __kernel void interp(const uint npts, const int dim, const int n0, const int n1,
     int ci = c % nc0, cj = (c / nc0) % nc1, ck = c / (nc0 * nc1);
     int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
     int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
-    double w0[2] = {1.0 - xi[p * dim], xi[p * dim]}, w1[2] = {1.0 - xi[p * dim + 1], xi[p * dim + 1]};
+    double w0[2] = {1.0 - xi[p * dim], xi[p * dim]},
+           w1[2] = {1.0 - xi[p * dim + 1], xi[p * dim + 1]};
     double w2[2] = {dim == 3 ? 1.0 - xi[p * dim + 2] : 1.0, dim == 3 ? xi[p * dim + 2] : 0.0};
     for (int k = 0; k < (1 << dim); k++) {
       int a = k & 1, b = (k >> 1) & 1, e = (k >> 2) & 1;
@@ -80,10 +81,9 @@ __kernel void interp(const uint npts, const int dim, const int n0, const int n1,
 /* The 3-D case of interp, straight-line: the same corners, weights and
  * summation order, with 3-vectors (the runtime can vectorize across
  * work-items; no loops of run-time length). */
-__kernel void interp3(const uint npts, const int n0, const int n1, const int n2,
-                      const int periodic, __global const int *cell, __global const double *xi,
-                      __global const double *f, __global const double *x_in,
-                      __global double *x_out) {
+__kernel void interp3(const uint npts, const int n0, const int n1, const int n2, const int periodic,
+                      __global const int *cell, __global const double *xi, __global const double *f,
+                      __global const double *x_in, __global double *x_out) {
   uint p = get_global_id(0);
   if (p >= npts) return;
   int c = cell[p];
@@ -111,8 +111,8 @@ __kernel void interp3(const uint npts, const int n0, const int n1, const int n2,
 /* g[node*dim+c] = sum over the node's (point, weight) entries, in
  * ascending point order, of w * u[point*dim+c]: a gather, so no atomics. */
 __kernel void interp_t(const uint nnodes, const int dim, __global const uint *ptr,
-                       __global const uint *pt, __global const double *tw,
-                       __global const double *u, __global double *g) {
+                       __global const uint *pt, __global const double *tw, __global const double *u,
+                       __global double *g) {
   uint node = get_global_id(0);
   if (node >= nnodes) return;
   double acc[3] = {0.0, 0.0, 0.0};

@@ -6,7 +6,9 @@
 
 /* Axis-end kinds, two bits per end in face order (imin, imax, jmin, ...):
  * 0 Dirichlet, 1 Neumann (mirror), 2 periodic (wrap). */
-inline int end_kind(int ends, int e) { return (ends >> (2 * e)) & 3; }
+inline int end_kind(int ends, int e) {
+  return (ends >> (2 * e)) & 3;
+}
 
 /* Index of the neighbour along axis a of coordinate x in [0, n). Only
  * called for unknown nodes, which never sit on a Dirichlet end. */
@@ -19,25 +21,30 @@ inline int step(int x, int n, int side, int ends, int a) {
   return end_kind(ends, 2 * a + 1) == 2 ? 0 : n - 2;
 }
 
-inline size_t neighbor(int d, int i, int j, int k, int n0, int n1, int n2, int ends) {
+__attribute__((always_inline)) inline size_t neighbor(int d, int i, int j, int k, int n0, int n1,
+                                                      int n2, int ends) {
   int a = d >> 1, side = d & 1;
-  if (a == 0) i = step(i, n0, side, ends, 0);
-  else if (a == 1) j = step(j, n1, side, ends, 1);
-  else k = step(k, n2, side, ends, 2);
+  if (a == 0)
+    i = step(i, n0, side, ends, 0);
+  else if (a == 1)
+    j = step(j, n1, side, ends, 1);
+  else
+    k = step(k, n2, side, ends, 2);
   return (size_t)i + (size_t)n0 * ((size_t)j + (size_t)n1 * (size_t)k);
 }
 
 /* Work-item per node of a 1-D range (padded by the host to whole work
  * groups) and the node's (i, j, k). */
-#define GRID_ITEM(n0, n1, n2)                                                 \
-  uint node = get_global_id(0);                                               \
-  if (node >= (uint)(n0) * (n1) * (n2)) return;                               \
+#define GRID_ITEM(n0, n1, n2)                   \
+  uint node = get_global_id(0);                 \
+  if (node >= (uint)(n0) * (n1) * (n2)) return; \
   int i = node % (n0), j = (node / (n0)) % (n1), k = node / ((uint)(n0) * (n1))
 
 /* The stencil of unknown node (i,j,k): neighbour offsets (node index times
  * the node stride sn) and weights. */
-inline void stencil(int dim, int i, int j, int k, int n0, int n1, int n2, int ends, uint node,
-                    uint sn, __global const double *w, uint *nb, double *wn) {
+__attribute__((always_inline)) inline void stencil(int dim, int i, int j, int k, int n0, int n1,
+                                                   int n2, int ends, uint node, uint sn,
+                                                   __global const double *w, uint *nb, double *wn) {
   if (i > 0 && i < n0 - 1 && j > 0 && j < n1 - 1 && (dim == 2 || (k > 0 && k < n2 - 1))) {
     uint s1 = (uint)n0, s2 = (uint)n0 * n1; /* away from the ends: plain offsets */
     nb[0] = (node - 1) * sn;
@@ -54,9 +61,12 @@ inline void stencil(int dim, int i, int j, int k, int n0, int n1, int n2, int en
 /* v = stencil sum of u (+ source), relaxed by omega when relax != 0, for
  * every rhs of one node; u and v may be the same buffer (in-place red-black:
  * the stencil then reads only nodes of the other color). */
-inline void relax_node(__global const double *u, __global double *v, uint node, uint sn, uint sr,
-                       int nrhs, int node_major, const uint *nb, const double *wn, int nd,
-                       __global const double *src, int has_src, int relax, double omega) {
+__attribute__((always_inline)) inline void relax_node(__global const double *u, __global double *v,
+                                                      uint node, uint sn, uint sr, int nrhs,
+                                                      int node_major, const uint *nb,
+                                                      const double *wn, int nd,
+                                                      __global const double *src, int has_src,
+                                                      int relax, double omega) {
   int q = 0;
   if (node_major) /* four rhs at a time: vector loads of contiguous values */
     for (; q + 4 <= nrhs; q += 4) {
@@ -138,12 +148,13 @@ __kernel void residual(const int dim, const int n0, const int n1, const int n2, 
                        const int nrhs, const int node_major, __global const uchar *mask,
                        __global const double *w, __global const double *u,
                        __global const double *src, const int has_src, __global double *rr,
-                       __global double *rr0) {
+                       __global double *rr0, const int want0) {
   GRID_ITEM(n0, n1, n2);
   uint nn = (uint)n0 * n1 * n2, sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
   int q = 0, nd = 2 * dim;
   if (mask[node]) {
-    for (; q < nrhs; q++) rr[node * sn + q * sr] = rr0[node * sn + q * sr] = 0.0;
+    for (; q < nrhs; q++) rr[node * sn + q * sr] = 0.0;
+    for (q = 0; q < nrhs && want0; q++) rr0[node * sn + q * sr] = 0.0;
     return;
   }
   uint nb[6];
@@ -169,7 +180,7 @@ __kernel void residual(const int dim, const int n0, const int n1, const int n2, 
       }
       double4 r = acc - vload4(0, u + node * sn + q);
       vstore4(r * r, 0, rr + node * sn + q);
-      vstore4(acc0 * acc0, 0, rr0 + node * sn + q);
+      if (want0) vstore4(acc0 * acc0, 0, rr0 + node * sn + q);
     }
   for (; q < nrhs; q++) {
     uint at = node * sn + q * sr;
@@ -185,7 +196,7 @@ __kernel void residual(const int dim, const int n0, const int n1, const int n2, 
     }
     double r = acc - u[at];
     rr[at] = r * r;
-    rr0[at] = acc0 * acc0;
+    if (want0) rr0[at] = acc0 * acc0;
   }
 }
 
@@ -193,16 +204,14 @@ __kernel void residual(const int dim, const int n0, const int n1, const int n2, 
  * (likewise part0 from rr0). Work-item (q, blk). */
 __kernel void residual_sum(const int nrhs, const uint nn, const int node_major, const int nblk,
                            __global const double *rr, __global const double *rr0,
-                           __global double *part, __global double *part0) {
+                           __global double *part, __global double *part0, const int want0) {
   uint q = get_global_id(0), blk = get_global_id(1);
   if (q >= (uint)nrhs || blk >= (uint)nblk) return;
   uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
   uint bs = (nn + nblk - 1) / nblk, lo = blk * bs, hi = min(nn, lo + bs);
   double a = 0.0, b = 0.0;
-  for (uint node = lo; node < hi; node++) {
-    a += rr[node * sn + q * sr];
-    b += rr0[node * sn + q * sr];
-  }
+  for (uint node = lo; node < hi; node++) a += rr[node * sn + q * sr];
+  for (uint node = lo; node < hi && want0; node++) b += rr0[node * sn + q * sr];
   part[q * nblk + blk] = a;
   part0[q * nblk + blk] = b;
 }
@@ -247,8 +256,7 @@ __kernel void mg_restrict(const int f0, const int f1, const int f2, const int c0
                           const int c2, const int nrhs, const int node_major,
                           __global const uchar *cmask, __global const double *cdiag,
                           __global const int *ri, __global const double *rw,
-                          __global const double *res, __global double *csrc,
-                          __global double *cu) {
+                          __global const double *res, __global double *csrc, __global double *cu) {
   uint cn = get_global_id(0), cnn = (uint)c0 * c1 * c2, fnn = (uint)f0 * f1 * f2;
   if (cn >= cnn) return;
   int I = cn % c0, J = (cn / c0) % c1, K = cn / ((uint)c0 * c1);
@@ -288,8 +296,7 @@ __kernel void mg_restrict(const int f0, const int f1, const int f2, const int c0
 __kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0, const int c1,
                          const int c2, const int nrhs, const int node_major,
                          __global const uchar *fmask, __global const int *pi,
-                         __global const double *pt, __global const double *cu,
-                         __global double *u) {
+                         __global const double *pt, __global const double *cu, __global double *u) {
   GRID_ITEM(f0, f1, f2);
   uint fnn = (uint)f0 * f1 * f2, cnn = (uint)c0 * c1 * c2;
   if (fmask[node]) return;

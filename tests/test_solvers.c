@@ -50,8 +50,10 @@ static void check_adjoint(cgrid_smoother s, const cgrid_solve_opts *o, const dou
     size_t j = (p / 24) % 9, k = p / (24 * 9);
     int dir = mask[p] || j == 0 || j == 8 || (dim == 3 && k == 0);
     for (int r = 0; r < 2; r++) {
-      if (dir) rhs += g[2 * p + r] * u0[2 * p + r];
-      else outside |= g[2 * p + r] != 0;
+      if (dir)
+        rhs += g[2 * p + r] * u0[2 * p + r];
+      else
+        outside |= g[2 * p + r] != 0;
     }
   }
   T_CHECK(!outside, "%d-D weight %d %s: adjoint is nonzero at an unknown node", dim, w, name);
@@ -88,19 +90,24 @@ int main(void) {
       }
       for (int k = 1; k < 3; k++) {
         double d = t_max_rel_diff(u[k], u[0], nn * 2);
-        T_CHECK(d <= 1e-9, "%d-D weight %d: %s vs Jacobi converged answers differ by %.3e", dim,
-                w, names[k], d);
+        T_CHECK(d <= 1e-9, "%d-D weight %d: %s vs Jacobi converged answers differ by %.3e", dim, w,
+                names[k], d);
         for (size_t p = 0; p < nn; p++)
           if (mask[p]) T_CHECK(u[k][2 * p] == 0.5, "%s: internal node %zu changed", names[k], p);
       }
-      T_CHECK(info[1].iterations * 4 < info[0].iterations, "%d-D weight %d: SOR took %d sweeps, "
-              "Jacobi %d", dim, w, info[1].iterations, info[0].iterations);
+      T_CHECK(info[1].iterations * 4 < info[0].iterations,
+              "%d-D weight %d: SOR took %d sweeps, "
+              "Jacobi %d",
+              dim, w, info[1].iterations, info[0].iterations);
       T_CHECK(info[2].levels >= 2 && info[2].fallback_sweeps == 0 && info[2].iterations <= 40,
               "%d-D weight %d: multigrid %d cycles on %d levels (%d SOR fallback sweeps)", dim, w,
               info[2].iterations, info[2].levels, info[2].fallback_sweeps);
       printf("%d-D %s: Jacobi %d sweeps, SOR %d sweeps, multigrid %d V(2,2) cycles on %d levels\n",
-             dim, w == 0 ? "average" : w == 1 ? "fd" : "idw", info[0].iterations,
-             info[1].iterations, info[2].iterations, info[2].levels);
+             dim,
+             w == 0   ? "average"
+             : w == 1 ? "fd"
+                      : "idw",
+             info[0].iterations, info[1].iterations, info[2].iterations, info[2].levels);
       for (int k = 1; k < 3; k++) {
         o.solver = (cgrid_solver)k;
         check_adjoint(s, &o, u0, u[2], mask, nn, dim, w, names[k]);
@@ -121,7 +128,8 @@ int main(void) {
     cgrid_smoother s;
     T_OK(cgrid_smoother_create(ctx, 2, n, NULL, 0, CGRID_WEIGHT_AVERAGE, e, NULL, 0, &s));
     double *u = calloc(nn, sizeof(double));
-    for (int i = 0; i < n[0]; i++) u[i] = sin(M_PI * i / (n[0] - 1)) + 0.3 * sin(7 * M_PI * i / (n[0] - 1));
+    for (int i = 0; i < n[0]; i++)
+      u[i] = sin(M_PI * i / (n[0] - 1)) + 0.3 * sin(7 * M_PI * i / (n[0] - 1));
     cgrid_solve_opts o;
     cgrid_solve_opts_default(&o);
     o.fail_unconverged = 1;

@@ -70,7 +70,9 @@ static setup make_3d(cgrid_context ctx, cgrid_table_mode mode, uint64_t cap) {
   return s;
 }
 
-static double rel_diff(const double *a, const double *b, size_t n) { return t_max_rel_diff(a, b, n); }
+static double rel_diff(const double *a, const double *b, size_t n) {
+  return t_max_rel_diff(a, b, n);
+}
 
 /* Deformed coordinates, JVP, VJP and Jacobian of s for fixed vectors. */
 typedef struct {
