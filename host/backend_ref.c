@@ -352,7 +352,16 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
     double acc[3] = {0.0, 0.0, 0.0};
     int c = cell[p];
     if (c >= 0) { /* the kernel's order: corners in bit order, weights by axis */
-      int ci = c % nc0, cj = (c / nc0) % nc1, ck = c / (nc0 * nc1);
+      int ci, cj, ck;
+      if (ip->base) { /* c is the first corner node */
+        ci = c % n0;
+        cj = (c / n0) % n1;
+        ck = c / (n0 * n1);
+      } else {
+        ci = c % nc0;
+        cj = (c / nc0) % nc1;
+        ck = c / (nc0 * nc1);
+      }
       int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
       int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
       double w0[2] = {1.0 - xi[p * dim], xi[p * dim]},

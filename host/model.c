@@ -367,6 +367,7 @@ static cgrid_status setup_interp(cgrid_model m, cgrid_assoc *a) {
   }
   ip->npts = np;
   ip->nnodes = nn;
+  ip->base = dim == 3 && !ip->periodic;
   int32_t *cell32;
   uint32_t *ptr, *pt, *fill;
   double *tw;
@@ -379,6 +380,7 @@ static cgrid_status setup_interp(cgrid_model m, cgrid_assoc *a) {
     located++;
     size_t corner[8];
     cgrid_grid_cell_corners(g, (size_t)a->cell[p], corner);
+    if (ip->base) cell32[p] = (int32_t)corner[0];
     for (int k = 0; k < nk; k++) ptr[corner[k] + 1]++;
   }
   for (size_t n = 0; n < nn; n++) ptr[n + 1] += ptr[n];

@@ -108,6 +108,32 @@ __kernel void interp3(const uint npts, const int n0, const int n1, const int n2,
   vstore3(vload3(p, x_in) + acc, p, x_out);
 }
 
+/* interp3 on a grid without periodic axes, cell[p] holding the cell's
+ * first corner node: the corners are at fixed offsets (no division). */
+__kernel void interp3_base(const uint npts, const int n0, const int n1,
+                           __global const int *cell, __global const double *xi,
+                           __global const double *f, __global const double *x_in,
+                           __global double *x_out) {
+  uint p = get_global_id(0);
+  if (p >= npts) return;
+  int c = cell[p];
+  double3 acc = (double3)(0.0);
+  if (c >= 0) {
+    uint b = c, s1 = n0, s2 = (uint)n0 * n1;
+    double3 t = vload3(p, xi);
+    double a0 = 1.0 - t.x, b0 = 1.0 - t.y, e0 = 1.0 - t.z;
+    acc += a0 * b0 * e0 * vload3(b, f);
+    acc += t.x * b0 * e0 * vload3(b + 1, f);
+    acc += a0 * t.y * e0 * vload3(b + s1, f);
+    acc += t.x * t.y * e0 * vload3(b + s1 + 1, f);
+    acc += a0 * b0 * t.z * vload3(b + s2, f);
+    acc += t.x * b0 * t.z * vload3(b + s2 + 1, f);
+    acc += a0 * t.y * t.z * vload3(b + s2 + s1, f);
+    acc += t.x * t.y * t.z * vload3(b + s2 + s1 + 1, f);
+  }
+  vstore3(vload3(p, x_in) + acc, p, x_out);
+}
+
 /* g[node*dim+c] = sum over the node's (point, weight) entries, in
  * ascending point order, of w * u[point*dim+c]: a gather, so no atomics. */
 __kernel void interp_t(const uint nnodes, const int dim, __global const uint *ptr,
