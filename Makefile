@@ -43,7 +43,8 @@ test-asan: deps
 	  ctest --output-on-failure -j $(JOBS) -L opencl
 
 bench: build
-	./$(BUILD)/bench/bench_smooth
+	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp; do \
+	  ./$(BUILD)/bench/$$b || exit 1; done
 
 install: build
 	cmake --install $(BUILD)

@@ -88,8 +88,10 @@ cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int di
   CGRID_CALL(cgrid_cl_launch(ctx, "interp", name, 0, a, 7)); /* arguments only */
   cl_kernel k;
   CGRID_CALL(cgrid_cl_shared_kernel(ctx, "interp", name, &k));
-  size_t global[2] = {(size_t)ncol, CGRID_FIELD_T_BLOCKS};
-  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 2, NULL, global, NULL, 0, NULL, NULL),
+  /* work-groups along the columns: neighbouring work-items read neighbouring
+   * table entries of a node */
+  size_t local[2] = {16, 1}, global[2] = {((size_t)ncol + 15) / 16 * 16, CGRID_FIELD_T_BLOCKS};
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 2, NULL, global, local, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel", name);
   karg s[] = {{sizeof nc, &nc}, {sizeof nb, &nb}, MEM(part), MEM(gcol)};
   return launch(ctx, "field_t_sum", (size_t)ncol, s, 4);
@@ -121,6 +123,10 @@ cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const 
   cl_int d = ip->dim;
   karg a[] = {{sizeof nn, &nn}, {sizeof d, &d}, MEM(&ip->tptr), MEM(&ip->tpt),
               MEM(&ip->tw),     MEM(u),         MEM(g)};
+  if (d == 3) {
+    karg a3[6] = {a[0], a[2], a[3], a[4], a[5], a[6]};
+    return launch(ctx, "interp_t3", ip->nnodes, a3, 6);
+  }
   return launch(ctx, "interp_t", ip->nnodes, a, 7);
 }
 

@@ -146,3 +146,14 @@ __kernel void interp_t(const uint nnodes, const int dim, __global const uint *pt
     for (int d = 0; d < dim; d++) acc[d] += tw[e] * u[(size_t)pt[e] * dim + d];
   for (int d = 0; d < dim; d++) g[(size_t)node * dim + d] = acc[d];
 }
+
+/* interp_t for dim 3 with 3-vectors (same order of summation). */
+__kernel void interp_t3(const uint nnodes, __global const uint *ptr, __global const uint *pt,
+                        __global const double *tw, __global const double *u,
+                        __global double *g) {
+  uint node = get_global_id(0);
+  if (node >= nnodes) return;
+  double3 acc = (double3)(0.0);
+  for (uint e = ptr[node], end = ptr[node + 1]; e < end; e++) acc += tw[e] * vload3(pt[e], u);
+  vstore3(acc, node, g);
+}
