@@ -104,6 +104,10 @@ cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cg
   karg a[] = {{sizeof np, &np}, {sizeof d, &d},   {sizeof n0, &n0}, {sizeof n1, &n1},
               {sizeof n2, &n2}, {sizeof per, &per}, MEM(&ip->cell),  MEM(&ip->xi),
               MEM(field),       MEM(x_in),          MEM(x_out)};
+  if (ip->base && ip->dim == 2) { /* npts, n0 and the buffers */
+    karg ab[7] = {a[0], a[2], a[6], a[7], a[8], a[9], a[10]};
+    return launch(ctx, "interp2_base", ip->npts, ab, 7);
+  }
   if (ip->base) { /* npts, n0, n1 and the buffers */
     karg ab[8] = {a[0], a[2], a[3], a[6], a[7], a[8], a[9], a[10]};
     return launch(ctx, "interp3_base", ip->npts, ab, 8);

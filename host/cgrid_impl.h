@@ -61,7 +61,7 @@ typedef struct {
 /* Interpolation of a grid field to located points and its transpose. */
 typedef struct {
   int dim, n[3], periodic;  /* periodic: bit a set for a periodic axis */
-  int base;                 /* 1: cell holds each cell's first corner node (3-D, no
+  int base;                 /* 1: cell holds each cell's first corner node (no
                                periodic axis: corners at fixed offsets, no division) */
   size_t npts, nnodes;
   cgrid_buf cell;           /* int32 per point: linear cell index, -1 outside */

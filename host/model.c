@@ -367,7 +367,7 @@ static cgrid_status setup_interp(cgrid_model m, cgrid_assoc *a) {
   }
   ip->npts = np;
   ip->nnodes = nn;
-  ip->base = dim == 3 && !ip->periodic;
+  ip->base = !ip->periodic;
   int32_t *cell32;
   uint32_t *ptr, *pt, *fill;
   double *tw;

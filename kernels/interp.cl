@@ -134,6 +134,26 @@ __kernel void interp3_base(const uint npts, const int n0, const int n1,
   vstore3(vload3(p, x_in) + acc, p, x_out);
 }
 
+/* The 2-D twin of interp3_base. */
+__kernel void interp2_base(const uint npts, const int n0, __global const int *cell,
+                           __global const double *xi, __global const double *f,
+                           __global const double *x_in, __global double *x_out) {
+  uint p = get_global_id(0);
+  if (p >= npts) return;
+  int c = cell[p];
+  double2 acc = (double2)(0.0);
+  if (c >= 0) {
+    uint b = c, s1 = n0;
+    double2 t = vload2(p, xi);
+    double a0 = 1.0 - t.x, b0 = 1.0 - t.y;
+    acc += a0 * b0 * vload2(b, f);
+    acc += t.x * b0 * vload2(b + 1, f);
+    acc += a0 * t.y * vload2(b + s1, f);
+    acc += t.x * t.y * vload2(b + s1 + 1, f);
+  }
+  vstore2(vload2(p, x_in) + acc, p, x_out);
+}
+
 /* g[node*dim+c] = sum over the node's (point, weight) entries, in
  * ascending point order, of w * u[point*dim+c]: a gather, so no atomics. */
 __kernel void interp_t(const uint nnodes, const int dim, __global const uint *ptr,
