@@ -322,9 +322,11 @@ static cgrid_status smooth_face(const struct cgrid_grid_s *g, int f, double **ou
                                                 ends, NULL, 0, &sm)
                         : CGRID_SUCCESS;
   if (!st && ndp) {
-    cgrid_solve_opts o;
-    cgrid_solve_opts_default(&o);
+    cgrid_solve_opts o = g->has_opts ? g->opts : g->model->opts; /* the grid's solver */
     o.rtol = 1e-13;
+    o.layout = CGRID_LAYOUT_NODE_RHS;
+    o.progress = NULL;
+    o.fail_unconverged = 1;
     st = cgrid_smoother_solve(sm, (int)ndp, mag, nfn * ndp, &o, NULL);
   }
   cgrid_smoother_destroy(&sm);
