@@ -82,16 +82,22 @@ cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int di
                               cgrid_buf *gcol) {
   cl_uint nn = (cl_uint)nnodes;
   cl_int nc = ncol, d = dim, nb = CGRID_FIELD_T_BLOCKS;
-  const char *name = T->f32 ? "field_t_f32" : "field_t";
+  int rows = !strcmp(ctx->cl->dev.info.type, "cpu"); /* a CPU streams rows best */
+  const char *name =
+      rows ? (T->f32 ? "field_t_rows_f32" : "field_t_rows") : (T->f32 ? "field_t_f32" : "field_t");
   karg a[] = {{sizeof nn, &nn}, {sizeof nc, &nc}, {sizeof d, &d}, {sizeof nb, &nb},
               MEM(T),           MEM(g),           MEM(part)};
+  /* rows: work-groups of one block each, so that every core takes blocks;
+   * else work-groups along the columns: neighbouring work-items read
+   * neighbouring entries */
+  size_t one[2] = {1, 1}, l16[2] = {16, 1};
+  size_t grows[2] = {CGRID_FIELD_T_BLOCKS, 1},
+         gcols[2] = {((size_t)ncol + 15) / 16 * 16, CGRID_FIELD_T_BLOCKS};
   CGRID_CALL(cgrid_cl_launch(ctx, "interp", name, 0, a, 7)); /* arguments only */
   cl_kernel k;
   CGRID_CALL(cgrid_cl_shared_kernel(ctx, "interp", name, &k));
-  /* work-groups along the columns: neighbouring work-items read neighbouring
-   * table entries of a node */
-  size_t local[2] = {16, 1}, global[2] = {((size_t)ncol + 15) / 16 * 16, CGRID_FIELD_T_BLOCKS};
-  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 2, NULL, global, local, 0, NULL, NULL),
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, rows ? 1 : 2, NULL, rows ? grows : gcols,
+                                        rows ? one : l16, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel", name);
   karg s[] = {{sizeof nc, &nc}, {sizeof nb, &nb}, MEM(part), MEM(gcol)};
   return launch(ctx, "field_t_sum", (size_t)ncol, s, 4);

@@ -33,6 +33,26 @@
       for (int c = 0; c < dim; c++)                                                               \
         acc += (double)T[((size_t)node * ncol + p) * dim + c] * g[(size_t)node * dim + c];        \
     part[(size_t)blk * ncol + p] = acc;                                                           \
+  }                                                                                            \
+  /* The same partials, a work-item per node block reading table rows in  */ \
+  /* order (for CPU devices: one contiguous stream); same sums, same bits. */ \
+  __kernel void field_t_rows##SUFFIX(const uint nnodes, const int ncol, const int dim,         \
+                                     const int nblk, __global const TT *T,                     \
+                                     __global const double *g, __global double *part) {        \
+    int blk = get_global_id(0);                                                                \
+    if (blk >= nblk) return;                                                                   \
+    uint bs = (nnodes + nblk - 1) / nblk, lo = blk * bs, hi = min(nnodes, lo + bs);             \
+    __global double *acc = part + (size_t)blk * ncol;                                          \
+    for (int p = 0; p < ncol; p++) acc[p] = 0.0;                                               \
+    for (uint node = lo; node < hi; node++) {                                                  \
+      __global const TT *t = T + (size_t)node * ncol * dim;                                    \
+      __global const double *gn = g + (size_t)node * dim;                                      \
+      for (int p = 0; p < ncol; p++) {                                                         \
+        double a = acc[p];                                                                     \
+        for (int c = 0; c < dim; c++) a += (double)t[p * dim + c] * gn[c];                     \
+        acc[p] = a;                                                                            \
+      }                                                                                        \
+    }                                                                                          \
   }
 FIELD_KERNELS(, double)
 FIELD_KERNELS(_f32, float)
