@@ -338,8 +338,9 @@ static cgrid_status smooth_face(const struct cgrid_grid_s *g, int f, double **ou
   return CGRID_SUCCESS;
 }
 
-/* Boundary data of one node (a row of ncol values, zeroed by the caller);
- * *any 0 when the node carries none. */
+/* Boundary data of one node (a row of ncol values, zeroed here when the
+ * node has any, so that nodes without data cost nothing); *any 0 when the
+ * node carries none. */
 static cgrid_status assemble_node(const struct cgrid_grid_s *g, size_t node, double *const *smag,
                                   double *row, int *any) {
   const int dim = g->dim;
@@ -358,6 +359,7 @@ static cgrid_status assemble_node(const struct cgrid_grid_s *g, size_t node, dou
   }
   if (fixed || !ndesign) return CGRID_SUCCESS; /* fixed wins; Neumann faces carry no data */
   *any = 1;
+  memset(row, 0, (size_t)g->ndp * dim * sizeof(double));
   for (int p = g->ndp - g->nalg - g->nint; p < g->ndp - g->nint; p++) { /* algebraic */
     double v[3];
     algebraic_value(&g->alg[g->dp[p].st[0]], dim, g->x + node * dim, v);
@@ -410,7 +412,6 @@ cgrid_status cgrid_design_assemble_rows(const struct cgrid_grid_s *g, const unsi
   for (size_t node = 0; node < g->nnodes && !st; node++) {
     if (held && held[node]) continue;
     int any;
-    memset(row, 0, ncol * sizeof(double));
     st = assemble_node(g, node, smag, row, &any);
     if (!st && any) st = emit(user, node, row);
   }

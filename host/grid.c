@@ -378,6 +378,24 @@ void cgrid_cell_coords(const struct cgrid_grid_s *g, size_t c, double *cx) {
 /* Every cell's Jacobian at its corners must be nonzero and of one sign:
  * a zero-volume or folded cell would make point location and the fd/idw
  * weights meaningless. */
+/* Sign of the Jacobian of cell c at corner k (0: below 1e-12 of the cell's
+ * size to the power dim); *det_out its value if asked for. */
+static int cell_corner_sign(const struct cgrid_grid_s *g, size_t c, int k, double *det_out) {
+  double cx[24], x[3], J[9], diam = 0;
+  cgrid_cell_coords(g, c, cx);
+  int last = (1 << g->dim) - 1;
+  for (int a = 0; a < g->dim; a++) {
+    double d = cx[last * g->dim + a] - cx[a];
+    diam += d * d;
+  }
+  double scale = pow(sqrt(diam), g->dim);
+  double xi[3] = {(double)(k & 1), (double)((k >> 1) & 1), (double)((k >> 2) & 1)};
+  cgrid_cell_map(g->dim, cx, xi, x, J);
+  double det = cgrid_det(g->dim, J);
+  if (det_out) *det_out = det;
+  return det > 1e-12 * scale ? 1 : det < -1e-12 * scale ? -1 : 0;
+}
+
 cgrid_status cgrid_grid_check_cells(const struct cgrid_grid_s *g) {
   int nc[3];
   size_t ncell = cgrid_grid_ncells(g, nc);
@@ -385,28 +403,29 @@ cgrid_status cgrid_grid_check_cells(const struct cgrid_grid_s *g) {
   CGRID_CHECK(cgrid_all_finite(g->x, g->nnodes * g->dim, &bad), CGRID_ERR_NOT_FINITE,
               "control grid '%s': node %zu has a NaN or infinite coordinate", g->name,
               bad / g->dim);
-  int sign = 0;
+  /* the orientation is that of cell 0's first corner; every corner of every
+   * cell must share it (cells in parallel: the lowest bad cell is reported) */
+  int sign = cell_corner_sign(g, 0, 0, NULL);
+  size_t first_bad = ncell;
+#pragma omp parallel for schedule(static) reduction(min : first_bad)
   for (size_t c = 0; c < ncell; c++) {
-    double cx[24], x[3], J[9], diam = 0;
-    cgrid_cell_coords(g, c, cx);
-    int last = (1 << g->dim) - 1;
-    for (int a = 0; a < g->dim; a++) diam += pow(cx[last * g->dim + a] - cx[a], 2);
-    double scale = pow(sqrt(diam), g->dim);
-    for (int k = 0; k <= last; k++) {
-      double xi[3] = {(double)(k & 1), (double)((k >> 1) & 1), (double)((k >> 2) & 1)};
-      cgrid_cell_map(g->dim, cx, xi, x, J);
-      double det = cgrid_det(g->dim, J);
-      int s = det > 1e-12 * scale ? 1 : det < -1e-12 * scale ? -1 : 0;
-      if (!sign) sign = s;
+    for (int k = 0; k < (1 << g->dim); k++) {
+      int s = cell_corner_sign(g, c, k, NULL);
       if (s == 0 || s != sign) {
-        int ci[3] = {(int)(c % nc[0]), (int)((c / nc[0]) % nc[1]),
-                     (int)(c / ((size_t)nc[0] * nc[1]))};
-        return CGRID_ERR(CGRID_ERR_DEGENERATE,
-                         "control grid '%s': cell (%d,%d,%d) is %s (Jacobian %.3e at corner %d)",
-                         g->name, ci[0], ci[1], ci[2], s == 0 ? "of zero volume" : "folded", det,
-                         k);
+        if (c < first_bad) first_bad = c;
+        break;
       }
     }
+  }
+  if (first_bad == ncell) return CGRID_SUCCESS;
+  for (int k = 0; k < (1 << g->dim); k++) {
+    double det;
+    int s = cell_corner_sign(g, first_bad, k, &det), c = (int)first_bad;
+    if (s != 0 && s == sign) continue;
+    int ci[3] = {c % nc[0], (c / nc[0]) % nc[1], c / (nc[0] * nc[1])};
+    return CGRID_ERR(CGRID_ERR_DEGENERATE,
+                     "control grid '%s': cell (%d,%d,%d) is %s (Jacobian %.3e at corner %d)",
+                     g->name, ci[0], ci[1], ci[2], s == 0 ? "of zero volume" : "folded", det, k);
   }
   return CGRID_SUCCESS;
 }
