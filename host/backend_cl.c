@@ -133,6 +133,39 @@ static cgrid_status cl_smoother_load_src(struct cgrid_smoother_s *s, const doubl
   return CGRID_SUCCESS;
 }
 
+/* Nodes per work-item along i (kernels/smooth.cl FOR_ROW_NODES): whole rows
+ * on CPU devices, single nodes on others (pairs where a red-black sweep
+ * needs an even count). */
+static cl_int row_seg(cgrid_context ctx, int n0, int even) {
+  int cpu = !strcmp(ctx->cl->dev.info.type, "cpu");
+  cl_int seg = cpu ? n0 : 1;
+  return even && seg % 2 ? seg + 1 : seg;
+}
+
+static size_t row_items(const int *n, cl_int seg) {
+  return (size_t)((n[0] + seg - 1) / seg) * n[1] * n[2];
+}
+
+/* Work-group size of the row kernels: a few whole rows per group on a CPU
+ * (so that every core gets groups even on a 2-D grid of 81 rows), 256 nodes
+ * elsewhere. */
+static size_t row_wg(cgrid_context ctx) { return strcmp(ctx->cl->dev.info.type, "cpu") ? 256 : 4; }
+
+/* Launch a row kernel whose arguments are set. */
+static cgrid_status row_launch(cgrid_context ctx, cl_kernel k, const int *n, cl_int seg,
+                               const char *name) {
+  return cgrid_cl_enqueue_wg(ctx, k, row_items(n, seg), row_wg(ctx), name);
+}
+
+/* Set arguments, then launch a shared row kernel. */
+static cgrid_status row_launch_args(cgrid_context ctx, const char *name, const int *n, cl_int seg,
+                                    const karg *a, int nargs) {
+  cl_kernel k;
+  CGRID_CALL(cgrid_cl_launch(ctx, "smooth", name, 0, a, nargs)); /* arguments only */
+  CGRID_CALL(cgrid_cl_shared_kernel(ctx, "smooth", name, &k));
+  return row_launch(ctx, k, n, seg, name);
+}
+
 static cgrid_status cl_finish(cgrid_context ctx) {
   CGRID_CL_CHECK(clFinish(ctx->cl->queue), "clFinish", "queued kernels");
   return CGRID_SUCCESS;
@@ -170,11 +203,12 @@ static cgrid_status cl_rb_sweep(struct cgrid_smoother_s *s, int iters, double om
   err |= clSetKernelArg(c->rb, 12, sizeof(cl_mem), &c->src);
   err |= clSetKernelArg(c->rb, 13, sizeof hs, &hs);
   CGRID_CL_CHECK(err, "clSetKernelArg", "rb_sweep");
-  size_t global = (size_t)(s->n[0] + 1) / 2 * s->n[1] * s->n[2];
+  cl_int seg = row_seg(s->ctx, s->n[0], 1);
+  CGRID_CL_CHECK(clSetKernelArg(c->rb, 14, sizeof seg, &seg), "clSetKernelArg", "rb_sweep");
   for (int it = 0; it < iters; it++)
     for (cl_int color = 0; color < 2; color++) {
       CGRID_CL_CHECK(clSetKernelArg(c->rb, 10, sizeof color, &color), "clSetKernelArg", "rb_sweep");
-      CGRID_CALL(cgrid_cl_enqueue(s->ctx, c->rb, global, "rb_sweep"));
+      CGRID_CALL(row_launch(s->ctx, c->rb, s->n, seg, "rb_sweep"));
     }
   return CGRID_SUCCESS;
 }
@@ -189,6 +223,8 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, dou
   err |= clSetKernelArg(c->jacobi, 8, sizeof(cl_mem), weights(s));
   err |= clSetKernelArg(c->jacobi, 13, sizeof(cl_mem), &c->src);
   err |= clSetKernelArg(c->jacobi, 14, sizeof hs, &hs);
+  cl_int seg = row_seg(s->ctx, s->n[0], 0);
+  err |= clSetKernelArg(c->jacobi, 15, sizeof seg, &seg);
   CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
   int passes = omega == 0 ? 1 : 2;
   for (int it = 0; it < iters; it++)
@@ -200,7 +236,7 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, dou
       err |= clSetKernelArg(c->jacobi, 11, sizeof color, &color);
       err |= clSetKernelArg(c->jacobi, 12, sizeof om, &om);
       CGRID_CL_CHECK(err, "clSetKernelArg", "jacobi");
-      CGRID_CALL(cgrid_cl_enqueue(s->ctx, c->jacobi, s->nnodes, omega == 0 ? "jacobi" : "sor"));
+      CGRID_CALL(row_launch(s->ctx, c->jacobi, s->n, seg, omega == 0 ? "jacobi" : "sor"));
       cl_mem t = c->u;
       c->u = c->v;
       c->v = t;
@@ -223,8 +259,10 @@ static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn,
   err |= clSetKernelArg(c->residual, 12, sizeof(cl_mem), &c->v); /* scratch between sweeps */
   err |= clSetKernelArg(c->residual, 13, sizeof(cl_mem), &c->res);
   err |= clSetKernelArg(c->residual, 14, sizeof want0, &want0);
+  cl_int seg = row_seg(s->ctx, s->n[0], 0);
+  err |= clSetKernelArg(c->residual, 15, sizeof seg, &seg);
   CGRID_CL_CHECK(err, "clSetKernelArg", "residual");
-  CGRID_CALL(cgrid_cl_enqueue(s->ctx, c->residual, s->nnodes, "residual"));
+  CGRID_CALL(row_launch(s->ctx, c->residual, s->n, seg, "residual"));
   karg a[] = {{sizeof nrhs, &nrhs}, {sizeof nn, &nn}, {sizeof nm, &nm},
               {sizeof nblk, &nblk}, MEM_CL(c->v),     MEM_CL(c->res),
               MEM_CL(c->part),      MEM_CL(c->part0), {sizeof want0, &want0}};
@@ -263,17 +301,18 @@ static cgrid_status cl_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smoo
   cl_smoother *cf = f->impl, *cc = c->impl;
   cl_int dim = f->dim, n0 = f->n[0], n1 = f->n[1], n2 = f->n[2], ends = pack_ends(f),
          nrhs = f->nrhs, nm = f->layout == CGRID_LAYOUT_NODE_RHS, hs = f->has_src;
-  cl_int c0 = c->n[0], c1 = c->n[1], c2 = c->n[2];
+  cl_int c0 = c->n[0], c1 = c->n[1], c2 = c->n[2], segf = row_seg(f->ctx, f->n[0], 0),
+         segc = row_seg(f->ctx, c->n[0], 0);
   karg r[] = {{sizeof dim, &dim},   {sizeof n0, &n0},     {sizeof n1, &n1}, {sizeof n2, &n2},
               {sizeof ends, &ends}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm}, MEM_CL(cf->mask),
               MEM_CL(*weights(f)),  MEM_CL(cf->u),        MEM_CL(cf->src),  {sizeof hs, &hs},
-              MEM_CL(cf->diag),     MEM_CL(cf->res)};
-  CGRID_CALL(cgrid_cl_launch(f->ctx, "smooth", "mg_residual", f->nnodes, r, 14));
+              MEM_CL(cf->diag),     MEM_CL(cf->res),      {sizeof segf, &segf}};
+  CGRID_CALL(row_launch_args(f->ctx, "mg_residual", f->n, segf, r, 15));
   karg a[] = {{sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},     {sizeof c0, &c0},
               {sizeof c1, &c1}, {sizeof c2, &c2}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm},
               MEM_CL(cc->mask), MEM_CL(cc->diag), MEM(&x->r_idx),       MEM(&x->r_w),
-              MEM_CL(cf->res),  MEM_CL(cc->src),  MEM_CL(cc->u)};
-  CGRID_CALL(cgrid_cl_launch(f->ctx, "smooth", "mg_restrict", c->nnodes, a, 15));
+              MEM_CL(cf->res),  MEM_CL(cc->src),  MEM_CL(cc->u),        {sizeof segc, &segc}};
+  CGRID_CALL(row_launch_args(f->ctx, "mg_restrict", c->n, segc, a, 16));
   c->has_src = 1;
   return CGRID_SUCCESS;
 }
@@ -282,12 +321,12 @@ static cgrid_status cl_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoot
                                   const struct cgrid_mg_xfer *x) {
   cl_smoother *cf = f->impl, *cc = c->impl;
   cl_int n0 = f->n[0], n1 = f->n[1], n2 = f->n[2], c0 = c->n[0], c1 = c->n[1], c2 = c->n[2],
-         nrhs = f->nrhs, nm = f->layout == CGRID_LAYOUT_NODE_RHS;
+         nrhs = f->nrhs, nm = f->layout == CGRID_LAYOUT_NODE_RHS, seg = row_seg(f->ctx, f->n[0], 0);
   karg a[] = {{sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},     {sizeof c0, &c0},
               {sizeof c1, &c1}, {sizeof c2, &c2}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm},
               MEM_CL(cf->mask), MEM(&x->p_idx),   MEM(&x->p_t),         MEM_CL(cc->u),
-              MEM_CL(cf->u)};
-  return cgrid_cl_launch(f->ctx, "smooth", "mg_prolong", f->nnodes, a, 13);
+              MEM_CL(cf->u),    {sizeof seg, &seg}};
+  return row_launch_args(f->ctx, "mg_prolong", f->n, seg, a, 14);
 }
 
 const cgrid_backend cgrid_backend_opencl = {

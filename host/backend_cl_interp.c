@@ -42,9 +42,10 @@ cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst)
  * their bounds): the runtime's own choice for a prime-sized range is tiny
  * groups, each with its overhead, and one group size for every launch means
  * one work-group function to compile (PoCL compiles one per size). */
-cgrid_status cgrid_cl_enqueue(cgrid_context ctx, cl_kernel k, size_t global, const char *name) {
+cgrid_status cgrid_cl_enqueue_wg(cgrid_context ctx, cl_kernel k, size_t global, size_t wg,
+                                 const char *name) {
   if (!global) return CGRID_SUCCESS;
-  size_t wg = 256, kmax = 0;
+  size_t kmax = 0;
   if (clGetKernelWorkGroupInfo(k, ctx->cl->dev.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof kmax,
                                &kmax, NULL) == CL_SUCCESS && kmax > 0 && kmax < wg)
     wg = kmax;
@@ -52,6 +53,10 @@ cgrid_status cgrid_cl_enqueue(cgrid_context ctx, cl_kernel k, size_t global, con
   CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 1, NULL, &padded, &wg, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel", name);
   return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_cl_enqueue(cgrid_context ctx, cl_kernel k, size_t global, const char *name) {
+  return cgrid_cl_enqueue_wg(ctx, k, global, 256, name);
 }
 
 cgrid_status cgrid_cl_launch(cgrid_context ctx, const char *prog, const char *name, size_t global,

@@ -75,6 +75,9 @@ cgrid_status cgrid_cl_launch(cgrid_context ctx, const char *prog, const char *na
                              const karg *args, int nargs);
 /* Enqueue a kernel whose arguments are set over `global` work-items. */
 cgrid_status cgrid_cl_enqueue(cgrid_context ctx, cl_kernel k, size_t global, const char *name);
+/* The same with work-groups of wg (or the kernel's limit). */
+cgrid_status cgrid_cl_enqueue_wg(cgrid_context ctx, cl_kernel k, size_t global, size_t wg,
+                                 const char *name);
 
 /* Model operations of the OpenCL backend (backend_cl_interp.c). */
 cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init);

@@ -33,12 +33,17 @@ __attribute__((always_inline)) inline size_t neighbor(int d, int i, int j, int k
   return (size_t)i + (size_t)n0 * ((size_t)j + (size_t)n1 * (size_t)k);
 }
 
-/* Work-item per node of a 1-D range (padded by the host to whole work
- * groups) and the node's (i, j, k). */
-#define GRID_ITEM(n0, n1, n2)                   \
-  uint node = get_global_id(0);                 \
-  if (node >= (uint)(n0) * (n1) * (n2)) return; \
-  int i = node % (n0), j = (node / (n0)) % (n1), k = node / ((uint)(n0) * (n1))
+/* Work-items over rows: work-item g takes nodes i in [c*seg, c*seg + seg)
+ * of row (j, k), g = c + nch*(j + n1*k). The host picks seg: the whole row
+ * on CPU devices (one work-item per row: index arithmetic once per row, a
+ * contiguous stream), 1 on GPUs (one node per work-item, coalesced). The
+ * body runs once per node with i, j, k and node set; it ends with continue. */
+#define FOR_ROW_NODES(n0, n1, n2, seg, step, first)              \
+  uint nch_ = ((n0) + (seg)-1) / (seg), gid_ = get_global_id(0); \
+  if (gid_ >= nch_ * (uint)(n1) * (uint)(n2)) return;            \
+  int j = (gid_ / nch_) % (n1), k = gid_ / (nch_ * (n1));        \
+  int ib_ = (gid_ % nch_) * (seg), ie_ = min((n0), ib_ + (seg)); \
+  for (int i = ib_ + (first); i < ie_; i += (step))
 
 /* The stencil of unknown node (i,j,k): neighbour offsets (node index times
  * the node stride sn) and weights. */
@@ -102,21 +107,23 @@ __kernel void jacobi(const int dim, const int n0, const int n1, const int n2, co
                      const int nrhs, const int node_major, __global const uchar *mask,
                      __global const double *w, __global const double *u, __global double *v,
                      const int color, const double omega, __global const double *src,
-                     const int has_src) {
-  GRID_ITEM(n0, n1, n2);
+                     const int has_src, const int seg) {
   uint nn = (uint)n0 * n1 * n2, sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
   int nd = 2 * dim;
-  if (mask[node] || (color >= 0 && ((i + j + k) & 1) != color)) {
-    int q = 0;
-    if (node_major)
-      for (; q + 4 <= nrhs; q += 4) vstore4(vload4(0, u + node * sn + q), 0, v + node * sn + q);
-    for (; q < nrhs; q++) v[node * sn + q * sr] = u[node * sn + q * sr];
-    return;
+  FOR_ROW_NODES(n0, n1, n2, seg, 1, 0) {
+    uint node = (uint)i + (uint)n0 * ((uint)j + (uint)n1 * k);
+    if (mask[node] || (color >= 0 && ((i + j + k) & 1) != color)) {
+      int q = 0;
+      if (node_major)
+        for (; q + 4 <= nrhs; q += 4) vstore4(vload4(0, u + node * sn + q), 0, v + node * sn + q);
+      for (; q < nrhs; q++) v[node * sn + q * sr] = u[node * sn + q * sr];
+      continue;
+    }
+    uint nb[6];
+    double wn[6];
+    stencil(dim, i, j, k, n0, n1, n2, ends, node, sn, w, nb, wn);
+    relax_node(u, v, node, sn, sr, nrhs, node_major, nb, wn, nd, src, has_src, color >= 0, omega);
   }
-  uint nb[6];
-  double wn[6];
-  stencil(dim, i, j, k, n0, n1, n2, ends, node, sn, w, nb, wn);
-  relax_node(u, v, node, sn, sr, nrhs, node_major, nb, wn, nd, src, has_src, color >= 0, omega);
 }
 
 /* Red-black half-sweep in place: only nodes with (i+j+k)%2 == color, which
@@ -125,31 +132,29 @@ __kernel void jacobi(const int dim, const int n0, const int n1, const int n2, co
 __kernel void rb_sweep(const int dim, const int n0, const int n1, const int n2, const int ends,
                        const int nrhs, const int node_major, __global const uchar *mask,
                        __global const double *w, __global double *u, const int color,
-                       const double omega, __global const double *src, const int has_src) {
-  /* work-item (i/2, j, k): only the nodes of this color are launched */
-  uint h0 = (n0 + 1) / 2, gid = get_global_id(0);
-  if (gid >= h0 * n1 * n2) return;
-  int j = (gid / h0) % n1, k = gid / (h0 * n1);
-  int i = 2 * (gid % h0) + ((color + j + k) & 1);
-  if (i >= n0) return;
-  uint nn = (uint)n0 * n1 * n2, node = (uint)i + (uint)n0 * ((uint)j + (uint)n1 * k);
-  if (mask[node]) return;
-  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
-  uint nb[6];
-  double wn[6];
-  stencil(dim, i, j, k, n0, n1, n2, ends, node, sn, w, nb, wn);
-  relax_node(u, u, node, sn, sr, nrhs, node_major, nb, wn, 2 * dim, src, has_src, 1, omega);
+                       const double omega, __global const double *src, const int has_src,
+                       const int seg) {
+  uint nn = (uint)n0 * n1 * n2, sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  /* seg is even: a segment starts at even i, its nodes of this color at
+   * i = start + (color + j + k) % 2, every other one */
+  FOR_ROW_NODES(n0, n1, n2, seg, 2, (color + j + k) & 1) {
+    uint node = (uint)i + (uint)n0 * ((uint)j + (uint)n1 * k);
+    if (mask[node]) continue;
+    uint nb[6];
+    double wn[6];
+    stencil(dim, i, j, k, n0, n1, n2, ends, node, sn, w, nb, wn);
+    relax_node(u, u, node, sn, sr, nrhs, node_major, nb, wn, 2 * dim, src, has_src, 1, omega);
+  }
 }
 
 /* Squared residual of every (node, rhs) in rr and the squared residual at a
  * zero interior start in rr0 (0 at Dirichlet nodes), in the state's layout;
  * residual_sum then adds them up by node blocks. */
-__kernel void residual(const int dim, const int n0, const int n1, const int n2, const int ends,
-                       const int nrhs, const int node_major, __global const uchar *mask,
-                       __global const double *w, __global const double *u,
-                       __global const double *src, const int has_src, __global double *rr,
-                       __global double *rr0, const int want0) {
-  GRID_ITEM(n0, n1, n2);
+__attribute__((always_inline)) inline void residual_node(
+    const int dim, const int n0, const int n1, const int n2, const int ends, const int nrhs,
+    const int node_major, __global const uchar *mask, __global const double *w,
+    __global const double *u, __global const double *src, const int has_src, __global double *rr,
+    __global double *rr0, const int want0, int i, int j, int k, uint node) {
   uint nn = (uint)n0 * n1 * n2, sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
   int q = 0, nd = 2 * dim;
   if (mask[node]) {
@@ -200,6 +205,18 @@ __kernel void residual(const int dim, const int n0, const int n1, const int n2, 
   }
 }
 
+__kernel void residual(const int dim, const int n0, const int n1, const int n2, const int ends,
+                       const int nrhs, const int node_major, __global const uchar *mask,
+                       __global const double *w, __global const double *u,
+                       __global const double *src, const int has_src, __global double *rr,
+                       __global double *rr0, const int want0, const int seg) {
+  FOR_ROW_NODES(n0, n1, n2, seg, 1, 0) {
+    uint node = (uint)i + (uint)n0 * ((uint)j + (uint)n1 * k);
+    residual_node(dim, n0, n1, n2, ends, nrhs, node_major, mask, w, u, src, has_src, rr, rr0, want0,
+                  i, j, k, node);
+  }
+}
+
 /* part[q*nblk + blk] = sum of rr over the nodes of block blk, in order
  * (likewise part0 from rr0). Work-item (q, blk). */
 __kernel void residual_sum(const int nrhs, const uint nn, const int node_major, const int nblk,
@@ -218,12 +235,11 @@ __kernel void residual_sum(const int nrhs, const uint nn, const int node_major, 
 
 /* Multigrid (host/smooth_mg.c; the reference is host/backend_ref.c). */
 /* res = diag * (stencil sum + source - u) at unknown nodes, 0 elsewhere. */
-__kernel void mg_residual(const int dim, const int n0, const int n1, const int n2, const int ends,
-                          const int nrhs, const int node_major, __global const uchar *mask,
-                          __global const double *w, __global const double *u,
-                          __global const double *src, const int has_src,
-                          __global const double *diag, __global double *res) {
-  GRID_ITEM(n0, n1, n2);
+__attribute__((always_inline)) inline void mg_residual_node(
+    const int dim, const int n0, const int n1, const int n2, const int ends, const int nrhs,
+    const int node_major, __global const uchar *mask, __global const double *w,
+    __global const double *u, __global const double *src, const int has_src,
+    __global const double *diag, __global double *res, int i, int j, int k, uint node) {
   uint nn = (uint)n0 * n1 * n2, sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
   if (mask[node]) {
     for (int q = 0; q < nrhs; q++) res[node * sn + q * sr] = 0.0;
@@ -251,15 +267,25 @@ __kernel void mg_residual(const int dim, const int n0, const int n1, const int n
   }
 }
 
+__kernel void mg_residual(const int dim, const int n0, const int n1, const int n2, const int ends,
+                          const int nrhs, const int node_major, __global const uchar *mask,
+                          __global const double *w, __global const double *u,
+                          __global const double *src, const int has_src,
+                          __global const double *diag, __global double *res, const int seg) {
+  FOR_ROW_NODES(n0, n1, n2, seg, 1, 0) {
+    uint node = (uint)i + (uint)n0 * ((uint)j + (uint)n1 * k);
+    mg_residual_node(dim, n0, n1, n2, ends, nrhs, node_major, mask, w, u, src, has_src, diag, res,
+                     i, j, k, node);
+  }
+}
+
 /* Coarse node: source = weighted mean of the fine residuals / diag, state 0. */
-__kernel void mg_restrict(const int f0, const int f1, const int f2, const int c0, const int c1,
-                          const int c2, const int nrhs, const int node_major,
-                          __global const uchar *cmask, __global const double *cdiag,
-                          __global const int *ri, __global const double *rw,
-                          __global const double *res, __global double *csrc, __global double *cu) {
-  uint cn = get_global_id(0), cnn = (uint)c0 * c1 * c2, fnn = (uint)f0 * f1 * f2;
-  if (cn >= cnn) return;
-  int I = cn % c0, J = (cn / c0) % c1, K = cn / ((uint)c0 * c1);
+__attribute__((always_inline)) inline void mg_restrict_node(
+    const int f0, const int f1, const int f2, const int c0, const int c1, const int c2,
+    const int nrhs, const int node_major, __global const uchar *cmask, __global const double *cdiag,
+    __global const int *ri, __global const double *rw, __global const double *res,
+    __global double *csrc, __global double *cu, int I, int J, int K, uint cn) {
+  uint cnn = (uint)c0 * c1 * c2, fnn = (uint)f0 * f1 * f2;
   uint csn = node_major ? (uint)nrhs : 1u, csr = node_major ? 1u : cnn;
   uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : fnn;
   int oi = 3 * I, oj = 3 * (c0 + J), ok = 3 * (c0 + c1 + K);
@@ -292,12 +318,25 @@ __kernel void mg_restrict(const int f0, const int f1, const int f2, const int c0
   }
 }
 
+__kernel void mg_restrict(const int f0, const int f1, const int f2, const int c0, const int c1,
+                          const int c2, const int nrhs, const int node_major,
+                          __global const uchar *cmask, __global const double *cdiag,
+                          __global const int *ri, __global const double *rw,
+                          __global const double *res, __global double *csrc, __global double *cu,
+                          const int seg) {
+  FOR_ROW_NODES(c0, c1, c2, seg, 1, 0) {
+    uint node = (uint)i + (uint)c0 * ((uint)j + (uint)c1 * k);
+    mg_restrict_node(f0, f1, f2, c0, c1, c2, nrhs, node_major, cmask, cdiag, ri, rw, res, csrc, cu,
+                     i, j, k, node);
+  }
+}
+
 /* Fine unknown node: u += multilinear interpolation of the coarse state. */
-__kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0, const int c1,
-                         const int c2, const int nrhs, const int node_major,
-                         __global const uchar *fmask, __global const int *pi,
-                         __global const double *pt, __global const double *cu, __global double *u) {
-  GRID_ITEM(f0, f1, f2);
+__attribute__((always_inline)) inline void mg_prolong_node(
+    const int f0, const int f1, const int f2, const int c0, const int c1, const int c2,
+    const int nrhs, const int node_major, __global const uchar *fmask, __global const int *pi,
+    __global const double *pt, __global const double *cu, __global double *u, int i, int j, int k,
+    uint node) {
   uint fnn = (uint)f0 * f1 * f2, cnn = (uint)c0 * c1 * c2;
   if (fmask[node]) return;
   uint csn = node_major ? (uint)nrhs : 1u, csr = node_major ? 1u : cnn;
@@ -333,5 +372,16 @@ __kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0,
     double acc = 0.0;
     for (int e = 0; e < m; e++) acc += wt[e] * cu[cn[e] + q * csr];
     u[node * sn + q * sr] += acc;
+  }
+}
+
+__kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0, const int c1,
+                         const int c2, const int nrhs, const int node_major,
+                         __global const uchar *fmask, __global const int *pi,
+                         __global const double *pt, __global const double *cu, __global double *u,
+                         const int seg) {
+  FOR_ROW_NODES(f0, f1, f2, seg, 1, 0) {
+    uint node = (uint)i + (uint)f0 * ((uint)j + (uint)f1 * k);
+    mg_prolong_node(f0, f1, f2, c0, c1, c2, nrhs, node_major, fmask, pi, pt, cu, u, i, j, k, node);
   }
 }
