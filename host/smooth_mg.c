@@ -2,10 +2,10 @@
  * Gauss-Seidel, rediscretized coarse levels (every other node along each
  * axis that can be halved, coordinates sampled, the same weight rule on
  * the level-0 index spacing), multilinear prolongation and its scaled
- * transpose as restriction. Coarse levels keep the Dirichlet nodes that
- * fall on them; Dirichlet nodes between coarse nodes are handled by the
- * fine sweeps, and where that leaves the cycles stalling the solve goes on
- * with SOR, so the answer is always the one every solver converges to. */
+ * transpose as restriction. A coarse node is Dirichlet where any fine node
+ * it restricts from is (build_xfer), so internal walls cut every level.
+ * Should the cycles stall the solve goes on with SOR, so the answer is
+ * always the one every solver converges to. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

@@ -156,9 +156,11 @@ typedef void (*cgrid_progress_fn)(const char *stage, double fraction, void *user
 typedef struct {
   cgrid_solver solver;
   cgrid_layout layout;
-  int max_iters;     /* iteration cap (fixed count when rtol == 0) */
+  int max_iters;     /* sweeps (Jacobi, SOR) or V-cycles (multigrid) at most;
+                        the fixed count when rtol == 0 */
   double rtol;       /* stop when every rhs has ||r||/||r0|| <= rtol; 0: none */
-  int check_every;   /* residual check interval in iterations (default 50) */
+  int check_every;   /* residual check interval in sweeps (default 50;
+                        multigrid checks after every cycle) */
   int fail_unconverged; /* 1: CGRID_ERR_NOT_CONVERGED if rtol not reached */
   double omega;         /* SOR relaxation in (0,2); 0: estimated from the grid */
   int mg_pre, mg_post;  /* multigrid red-black Gauss-Seidel sweeps per level
