@@ -160,6 +160,13 @@ cgrid_status cgrid_model_set_table_mode(cgrid_model m, cgrid_table_mode mode, ui
   return CGRID_SUCCESS;
 }
 
+cgrid_status cgrid_model_table_cap(cgrid_model m, cgrid_table_mode *mode, uint64_t *cap) {
+  CGRID_CHECK(m && mode && cap, CGRID_ERR_INVALID_ARG, "model or output is NULL");
+  *mode = m->table_mode;
+  *cap = m->table_cap ? m->table_cap : m->ctx->mem_bytes / 4;
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_grid_table_free(cgrid_grid g, int *table_free) {
   CGRID_CHECK(g && table_free, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
   CGRID_CHECK(g->model->built, CGRID_ERR_STATE,
@@ -344,7 +351,9 @@ static cgrid_status vjp_free(cgrid_model m, struct cgrid_grid_s *g, double *gnod
 /* Table mode or not: by the table's bytes against the cap (AUTO). */
 static int pick_table_free(cgrid_model m, const struct cgrid_grid_s *g) {
   if (m->table_mode != CGRID_TABLE_AUTO) return m->table_mode == CGRID_TABLE_FREE;
-  uint64_t cap = m->table_cap ? m->table_cap : m->ctx->mem_bytes / 4;
+  cgrid_table_mode mode;
+  uint64_t cap;
+  cgrid_model_table_cap(m, &mode, &cap);
   uint64_t bytes = (uint64_t)g->nnodes * (uint64_t)g->ndp * (uint64_t)g->dim * sizeof(double);
   return cap > 0 && bytes > cap;
 }

@@ -31,6 +31,7 @@ expect 0 "deform example" "wrote $work/ok/airfoil.dat" -- \
 [ -s "$work/ok/airfoil.vtk" ] && [ -s "$work/ok/grid_box.vtk" ] || { echo "FAIL: deform outputs missing"; fails=$((fails + 1)); }
 # the same case table-free: says so, and writes the same airfoil to 1e-9
 { cat "$src/examples/naca0012.yaml"; printf 'table: {mode: free}\n'; } > "$work/free.yaml"
+expect 0 "table-free check" "(runs table-free)" -- "$cgrid" check "$work/free.yaml"
 expect 0 "table-free build" "grid box: table-free" -- "$cgrid" build "$work/free.yaml"
 expect 0 "table-free deform" "wrote $work/free/airfoil.dat" -- \
   "$cgrid" deform "$work/free.yaml" --dv "$src/examples/naca0012.dv" -o "$work/free"
