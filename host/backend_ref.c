@@ -1,5 +1,8 @@
 /* The plain C reference backend: readable loops that define what the
- * OpenCL kernels must compute. Neighbour indices are tabulated once. */
+ * OpenCL kernels must compute. Neighbour indices are tabulated once. Loops
+ * whose iterations write only their own outputs run on all cores (OpenMP);
+ * sums across iterations stay serial, so the results do not depend on the
+ * thread count. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -102,6 +105,7 @@ static void ref_pass(struct cgrid_smoother_s *s, int color, double omega) {
   strides(s, &sn, &sr);
   const double *u = r->u, *src = s->has_src ? r->src : NULL;
   double *v = r->v;
+#pragma omp parallel for schedule(static)
   for (size_t node = 0; node < s->nnodes; node++) {
     const long *nb = r->nb + node * nd;
     const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
@@ -189,6 +193,7 @@ static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smo
   size_t sn, sr, csn, csr, oc[3];
   strides(f, &sn, &sr);
   strides(c, &csn, &csr);
+#pragma omp parallel for schedule(static)
   for (size_t node = 0; node < f->nnodes; node++) { /* unnormalized residual */
     const long *nb = rf->nb + node * nd;
     const double *w = (f->transpose ? f->wadj : f->w) + node * nd;
@@ -205,6 +210,7 @@ static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smo
   axis_offsets(x->nc, oc);
   const int32_t *ri = x->r_idx.p;
   const double *rw = x->r_w.p;
+#pragma omp parallel for schedule(static)
   for (size_t cn = 0; cn < c->nnodes; cn++) {
     int I[3] = {(int)(cn % c->n[0]), (int)((cn / c->n[0]) % c->n[1]),
                 (int)(cn / ((size_t)c->n[0] * c->n[1]))};
@@ -244,6 +250,7 @@ static cgrid_status ref_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoo
   axis_offsets(x->nf, of);
   const int32_t *pi = x->p_idx.p;
   const double *pt = x->p_t.p;
+#pragma omp parallel for schedule(static)
   for (size_t node = 0; node < f->nnodes; node++) {
     if (f->mask[node]) continue;
     int ijk[3] = {(int)(node % f->n[0]), (int)((node / f->n[0]) % f->n[1]),
@@ -308,6 +315,7 @@ static cgrid_status ref_field(cgrid_context ctx, size_t nnodes, int ncol, int di
                               const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field) {
   const double *vv = v->p;
   double *f = field->p;
+#pragma omp parallel for schedule(static)
   for (size_t node = 0; node < nnodes; node++)
     for (int c = 0; c < dim; c++) {
       double acc = 0.0;
@@ -323,6 +331,7 @@ static cgrid_status ref_field_t(cgrid_context ctx, size_t nnodes, int ncol, int 
   const double *gg = g->p;
   double *pp = part->p, *out = gcol->p;
   const size_t nb = CGRID_FIELD_T_BLOCKS, bs = (nnodes + nb - 1) / nb;
+#pragma omp parallel for schedule(static)
   for (size_t b = 0; b < nb; b++) { /* the kernel's order: blocks, then nodes ascending */
     size_t lo = b * bs, hi = lo + bs < nnodes ? lo + bs : nnodes;
     for (int p = 0; p < ncol; p++) {
@@ -348,6 +357,7 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
   const int32_t *cell = ip->cell.p;
   const double *xi = ip->xi.p, *f = field->p, *xin = x_in->p;
   double *xout = x_out->p;
+#pragma omp parallel for schedule(static)
   for (size_t p = 0; p < ip->npts; p++) {
     double acc[3] = {0.0, 0.0, 0.0};
     int c = cell[p];
@@ -386,6 +396,7 @@ static cgrid_status ref_interp_t(cgrid_context ctx, const cgrid_interp *ip, cons
   const uint32_t *ptr = ip->tptr.p, *pt = ip->tpt.p;
   const double *tw = ip->tw.p, *uu = u->p;
   double *out = g->p;
+#pragma omp parallel for schedule(static)
   for (size_t node = 0; node < ip->nnodes; node++) {
     double acc[3] = {0.0, 0.0, 0.0};
     for (uint32_t e = ptr[node]; e < ptr[node + 1]; e++)
@@ -409,6 +420,7 @@ static cgrid_status ref_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp,
   const int32_t *in = fp->in.p;
   double *xo = x_out->p;
   const int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2];
+#pragma omp parallel for schedule(static)
   for (size_t p = 0; p < fp->npts; p++) {
     double acc[3] = {0.0, 0.0, 0.0};
     if (in[p]) {
@@ -437,6 +449,7 @@ static cgrid_status ref_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *f
   const int32_t *in = fp->in.p;
   double *g = G->p;
   const int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], ncp = n0 * n1 * n2;
+#pragma omp parallel for schedule(dynamic)
   for (int cp = 0; cp < ncp; cp++) { /* the order the kernel uses: per point, ascending */
     int i = cp / (n1 * n2), j = (cp / n2) % n1, k = cp % n2;
     double acc[3] = {0.0, 0.0, 0.0};
