@@ -7,6 +7,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* Loops below this many value updates run on one thread: a fork-join costs
+ * more than they do, and with other processes on the cores (ctest -j) the
+ * spinning threads cost far more. */
+#define REF_PAR_MIN 65536
+
 #include "cgrid_impl.h"
 
 typedef struct {
@@ -105,7 +110,7 @@ static void ref_pass(struct cgrid_smoother_s *s, int color, double omega) {
   strides(s, &sn, &sr);
   const double *u = r->u, *src = s->has_src ? r->src : NULL;
   double *v = r->v;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if(s->nnodes * (size_t)nrhs >= REF_PAR_MIN)
   for (size_t node = 0; node < s->nnodes; node++) {
     const long *nb = r->nb + node * nd;
     const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
@@ -193,7 +198,7 @@ static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smo
   size_t sn, sr, csn, csr, oc[3];
   strides(f, &sn, &sr);
   strides(c, &csn, &csr);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if(f->nnodes * (size_t)nrhs >= REF_PAR_MIN)
   for (size_t node = 0; node < f->nnodes; node++) { /* unnormalized residual */
     const long *nb = rf->nb + node * nd;
     const double *w = (f->transpose ? f->wadj : f->w) + node * nd;
@@ -210,7 +215,7 @@ static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smo
   axis_offsets(x->nc, oc);
   const int32_t *ri = x->r_idx.p;
   const double *rw = x->r_w.p;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if(f->nnodes * (size_t)nrhs >= REF_PAR_MIN)
   for (size_t cn = 0; cn < c->nnodes; cn++) {
     int I[3] = {(int)(cn % c->n[0]), (int)((cn / c->n[0]) % c->n[1]),
                 (int)(cn / ((size_t)c->n[0] * c->n[1]))};
@@ -250,7 +255,7 @@ static cgrid_status ref_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoo
   axis_offsets(x->nf, of);
   const int32_t *pi = x->p_idx.p;
   const double *pt = x->p_t.p;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if(f->nnodes * (size_t)f->nrhs >= REF_PAR_MIN)
   for (size_t node = 0; node < f->nnodes; node++) {
     if (f->mask[node]) continue;
     int ijk[3] = {(int)(node % f->n[0]), (int)((node / f->n[0]) % f->n[1]),
@@ -315,7 +320,7 @@ static cgrid_status ref_field(cgrid_context ctx, size_t nnodes, int ncol, int di
                               const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field) {
   const double *vv = v->p;
   double *f = field->p;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if(nnodes * (size_t)ncol * dim >= REF_PAR_MIN)
   for (size_t node = 0; node < nnodes; node++)
     for (int c = 0; c < dim; c++) {
       double acc = 0.0;
@@ -331,7 +336,7 @@ static cgrid_status ref_field_t(cgrid_context ctx, size_t nnodes, int ncol, int 
   const double *gg = g->p;
   double *pp = part->p, *out = gcol->p;
   const size_t nb = CGRID_FIELD_T_BLOCKS, bs = (nnodes + nb - 1) / nb;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if(nnodes * (size_t)ncol * dim >= REF_PAR_MIN)
   for (size_t b = 0; b < nb; b++) { /* the kernel's order: blocks, then nodes ascending */
     size_t lo = b * bs, hi = lo + bs < nnodes ? lo + bs : nnodes;
     for (int p = 0; p < ncol; p++) {
@@ -357,7 +362,7 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
   const int32_t *cell = ip->cell.p;
   const double *xi = ip->xi.p, *f = field->p, *xin = x_in->p;
   double *xout = x_out->p;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if(ip->npts >= REF_PAR_MIN / 8)
   for (size_t p = 0; p < ip->npts; p++) {
     double acc[3] = {0.0, 0.0, 0.0};
     int c = cell[p];
@@ -396,7 +401,7 @@ static cgrid_status ref_interp_t(cgrid_context ctx, const cgrid_interp *ip, cons
   const uint32_t *ptr = ip->tptr.p, *pt = ip->tpt.p;
   const double *tw = ip->tw.p, *uu = u->p;
   double *out = g->p;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if(ip->nnodes >= REF_PAR_MIN / 8)
   for (size_t node = 0; node < ip->nnodes; node++) {
     double acc[3] = {0.0, 0.0, 0.0};
     for (uint32_t e = ptr[node]; e < ptr[node + 1]; e++)
@@ -420,7 +425,7 @@ static cgrid_status ref_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp,
   const int32_t *in = fp->in.p;
   double *xo = x_out->p;
   const int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2];
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if(fp->npts * (size_t)fp->n[0] * fp->n[1] * fp->n[2] >= REF_PAR_MIN)
   for (size_t p = 0; p < fp->npts; p++) {
     double acc[3] = {0.0, 0.0, 0.0};
     if (in[p]) {
@@ -449,7 +454,7 @@ static cgrid_status ref_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *f
   const int32_t *in = fp->in.p;
   double *g = G->p;
   const int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], ncp = n0 * n1 * n2;
-#pragma omp parallel for schedule(dynamic)
+#pragma omp parallel for schedule(dynamic) if(fp->npts * (size_t)ncp >= REF_PAR_MIN)
   for (int cp = 0; cp < ncp; cp++) { /* the order the kernel uses: per point, ascending */
     int i = cp / (n1 * n2), j = (cp / n2) % n1, k = cp % n2;
     double acc[3] = {0.0, 0.0, 0.0};

@@ -407,7 +407,7 @@ cgrid_status cgrid_grid_check_cells(const struct cgrid_grid_s *g) {
    * cell must share it (cells in parallel: the lowest bad cell is reported) */
   int sign = cell_corner_sign(g, 0, 0, NULL);
   size_t first_bad = ncell;
-#pragma omp parallel for schedule(static) reduction(min : first_bad)
+#pragma omp parallel for schedule(static) reduction(min : first_bad) if (ncell >= 4096)
   for (size_t c = 0; c < ncell; c++) {
     for (int k = 0; k < (1 << g->dim); k++) {
       int s = cell_corner_sign(g, c, k, NULL);

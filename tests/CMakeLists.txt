@@ -12,7 +12,8 @@ function(cgrid_test name)
   target_compile_definitions(${name} PRIVATE CGRID_DATA_DIR="${CGRID_DATA_DIR}"
                                              CGRID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   # no table cache: every test solves its tables on its own backend
-  set(cache_env "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;CGRID_TABLE_CACHE=0")
+  # OpenMP threads sleep when idle: suites run side by side (ctest -j)
+  set(cache_env "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;CGRID_TABLE_CACHE=0;OMP_WAIT_POLICY=passive")
   if(T_BOTH)
     add_test(NAME ${name}_ref COMMAND ${name})
     set_tests_properties(${name}_ref PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;${cache_env}"
