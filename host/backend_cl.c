@@ -108,7 +108,6 @@ static cgrid_status cl_smoother_load(struct cgrid_smoother_s *s, int nrhs, const
                  "clEnqueueWriteBuffer", "smoother state");
   s->nrhs = nrhs;
   s->layout = layout;
-  s->r0_valid = 0;
   return CGRID_SUCCESS;
 }
 
@@ -123,8 +122,6 @@ static cgrid_status cl_smoother_store(struct cgrid_smoother_s *s, double *u) {
 
 static cgrid_status cl_smoother_load_src(struct cgrid_smoother_s *s, const double *src) {
   cl_smoother *c = s->impl;
-  s->has_src = src != NULL;
-  s->r0_valid = 0;
   if (src)
     CGRID_CL_CHECK(
         clEnqueueWriteBuffer(s->ctx->cl->queue, c->src, CL_TRUE, 0,
@@ -313,7 +310,6 @@ static cgrid_status cl_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smoo
               MEM_CL(cc->mask), MEM_CL(cc->diag), MEM(&x->r_idx),       MEM(&x->r_w),
               MEM_CL(cf->res),  MEM_CL(cc->src),  MEM_CL(cc->u),        {sizeof segc, &segc}};
   CGRID_CALL(row_launch_args(f->ctx, "mg_restrict", c->n, segc, a, 16));
-  c->has_src = 1;
   return CGRID_SUCCESS;
 }
 

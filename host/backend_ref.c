@@ -67,7 +67,6 @@ static cgrid_status ref_load(struct cgrid_smoother_s *s, int nrhs, const double 
   memcpy(r->u, u, n * sizeof(double));
   s->nrhs = nrhs;
   s->layout = layout;
-  s->r0_valid = 0;
   return CGRID_SUCCESS;
 }
 
@@ -84,8 +83,6 @@ static cgrid_status ref_finish(cgrid_context ctx) {
 
 static cgrid_status ref_load_src(struct cgrid_smoother_s *s, const double *src) {
   ref_smoother *r = s->impl;
-  s->has_src = src != NULL;
-  s->r0_valid = 0;
   if (src) memcpy(r->src, src, s->nnodes * (size_t)s->nrhs * sizeof(double));
   return CGRID_SUCCESS;
 }
@@ -242,7 +239,6 @@ static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smo
       rc->u[cn * csn + q * csr] = 0;
     }
   }
-  c->has_src = 1;
   return CGRID_SUCCESS;
 }
 

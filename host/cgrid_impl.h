@@ -109,11 +109,13 @@ typedef struct cgrid_backend {
   /* Wait for queued work (sweeps are queued, not waited for). */
   cgrid_status (*finish)(cgrid_context ctx);
   /* Source term (normalized: added to the stencil sum) of the loaded
-   * state, nnodes*nrhs in its layout; NULL: none. */
+   * state, nnodes*nrhs in its layout; NULL: none (the caller sets
+   * has_src; sweeps and residuals read the source only where it is set). */
   cgrid_status (*smoother_load_src)(struct cgrid_smoother_s *s, const double *src);
   /* Multigrid transfers between a level and the next coarser one (same
    * nrhs and layout loaded on both): restrict sets the coarse source to the
-   * restricted residual of the fine state and the coarse state to 0;
+   * restricted residual of the fine state and the coarse state to 0 (the
+   * caller sets the coarse has_src);
    * prolong adds the interpolated coarse state to the fine unknowns. */
   cgrid_status (*mg_restrict)(struct cgrid_smoother_s *fine, struct cgrid_smoother_s *coarse,
                               const struct cgrid_mg_xfer *x);

@@ -160,18 +160,21 @@ cgrid_status cgrid_model_set_table_mode(cgrid_model m, cgrid_table_mode mode, ui
   return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_model_table_cap(cgrid_model m, cgrid_table_mode *mode, uint64_t *cap) {
-  CGRID_CHECK(m && mode && cap, CGRID_ERR_INVALID_ARG, "model or output is NULL");
-  *mode = m->table_mode;
-  *cap = m->table_cap ? m->table_cap : m->ctx->mem_bytes / 4;
-  return CGRID_SUCCESS;
+/* Table mode or not: by the table's bytes against the cap (AUTO), whose
+ * default is a quarter of the device memory. */
+static int pick_table_free(cgrid_model m, const struct cgrid_grid_s *g) {
+  if (!g->ndp) return 0; /* nothing to tabulate */
+  if (m->table_mode != CGRID_TABLE_AUTO) return m->table_mode == CGRID_TABLE_FREE;
+  uint64_t cap = m->table_cap ? m->table_cap : m->ctx->mem_bytes / 4;
+  uint64_t bytes = (uint64_t)g->nnodes * (uint64_t)g->ndp * (uint64_t)g->dim * sizeof(double);
+  return cap > 0 && bytes > cap;
 }
 
 cgrid_status cgrid_grid_table_free(cgrid_grid g, int *table_free) {
   CGRID_CHECK(g && table_free, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
-  CGRID_CHECK(g->model->built, CGRID_ERR_STATE,
-              "model is not built (call cgrid_model_build first)");
-  *table_free = g->table_free;
+  CGRID_CHECK(g->model->prepared, CGRID_ERR_STATE,
+              "model is not prepared (call cgrid_model_prepare or cgrid_model_build first)");
+  *table_free = g->model->built ? g->table_free : pick_table_free(g->model, g);
   return CGRID_SUCCESS;
 }
 
@@ -346,16 +349,6 @@ static cgrid_status vjp_free(cgrid_model m, struct cgrid_grid_s *g, double *gnod
     gcol[col / dim] += g->bd_val[e] * gnode[(size_t)g->bd_node[e] * dim + col % dim];
   }
   return CGRID_SUCCESS;
-}
-
-/* Table mode or not: by the table's bytes against the cap (AUTO). */
-static int pick_table_free(cgrid_model m, const struct cgrid_grid_s *g) {
-  if (m->table_mode != CGRID_TABLE_AUTO) return m->table_mode == CGRID_TABLE_FREE;
-  cgrid_table_mode mode;
-  uint64_t cap;
-  cgrid_model_table_cap(m, &mode, &cap);
-  uint64_t bytes = (uint64_t)g->nnodes * (uint64_t)g->ndp * (uint64_t)g->dim * sizeof(double);
-  return cap > 0 && bytes > cap;
 }
 
 /* Device data of one association: cells, local coordinates and the
@@ -563,7 +556,7 @@ cgrid_status cgrid_model_build(cgrid_model m) {
   for (int i = 0; i < m->ngrids; i++) {
     if (m->progress) m->progress(m->grids[i]->name, 0.0, m->progress_user);
     struct cgrid_grid_s *g = m->grids[i];
-    g->table_free = g->ndp > 0 && pick_table_free(m, g);
+    g->table_free = pick_table_free(m, g);
     CGRID_CALL(g->table_free ? build_table_free(m, g) : build_table(m, g));
     CGRID_CALL(build_grid_buffers(m, g));
     if (m->progress) m->progress(m->grids[i]->name, 1.0, m->progress_user);

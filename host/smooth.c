@@ -372,27 +372,39 @@ static cgrid_status solve_loaded(struct cgrid_smoother_s *s, const cgrid_solve_o
   return CGRID_SUCCESS;
 }
 
-static void opts_or_default(const cgrid_solve_opts *in, cgrid_solve_opts *o) {
+/* Options (defaults for NULL) and argument checks common to the solves. */
+static cgrid_status prepare(cgrid_smoother s, int nrhs, const double *u, size_t len,
+                            const cgrid_solve_opts *in, cgrid_solve_opts *o) {
   if (in)
     *o = *in;
   else
     cgrid_solve_opts_default(o);
   if (o->check_every <= 0) o->check_every = 50;
+  CGRID_CALL(check_rhs(s, nrhs, u, len, o->layout));
+  return check_opts(o);
+}
+
+/* Load a state (and a source term, or none) for the forward stencil or its
+ * transpose; the zero-start residual norms are found anew. */
+static cgrid_status load(struct cgrid_smoother_s *s, int nrhs, const double *u,
+                         cgrid_layout layout, const double *src, int transpose) {
+  const cgrid_backend *b = s->ctx->backend;
+  s->transpose = transpose;
+  CGRID_CALL(b->smoother_load(s, nrhs, u, layout));
+  CGRID_CALL(b->smoother_load_src(s, src));
+  s->has_src = src != NULL;
+  s->r0_valid = 0;
+  return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_smoother_solve(cgrid_smoother s, int nrhs, double *u, size_t len,
                                   const cgrid_solve_opts *opts_in, cgrid_solve_info *info) {
   cgrid_solve_opts opts;
-  opts_or_default(opts_in, &opts);
-  CGRID_CALL(check_rhs(s, nrhs, u, len, opts.layout));
-  CGRID_CALL(check_opts(&opts));
-  const cgrid_backend *b = s->ctx->backend;
-  s->transpose = 0;
-  CGRID_CALL(b->smoother_load(s, nrhs, u, opts.layout));
-  CGRID_CALL(b->smoother_load_src(s, NULL));
+  CGRID_CALL(prepare(s, nrhs, u, len, opts_in, &opts));
+  CGRID_CALL(load(s, nrhs, u, opts.layout, NULL, 0));
   cgrid_status st = solve_loaded(s, &opts, info);
   if (st == CGRID_SUCCESS || st == CGRID_ERR_NOT_CONVERGED) {
-    cgrid_status st2 = b->smoother_store(s, u);
+    cgrid_status st2 = s->ctx->backend->smoother_store(s, u);
     if (st2) return st2;
   }
   return st;
@@ -405,10 +417,7 @@ cgrid_status cgrid_smoother_solve(cgrid_smoother s, int nrhs, double *u, size_t 
 cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g, size_t len,
                                           const cgrid_solve_opts *opts_in, cgrid_solve_info *info) {
   cgrid_solve_opts opts;
-  opts_or_default(opts_in, &opts);
-  CGRID_CALL(check_rhs(s, nrhs, g, len, opts.layout));
-  CGRID_CALL(check_opts(&opts));
-  const cgrid_backend *b = s->ctx->backend;
+  CGRID_CALL(prepare(s, nrhs, g, len, opts_in, &opts));
   size_t sn = opts.layout == CGRID_LAYOUT_NODE_RHS ? (size_t)nrhs : 1;
   size_t sr = opts.layout == CGRID_LAYOUT_NODE_RHS ? 1 : s->nnodes;
   double *mu;
@@ -419,12 +428,10 @@ cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g,
       for (int q = 0; q < nrhs; q++)
         src[node * sn + q * sr] = g[node * sn + q * sr] / s->diag[node];
   cgrid_status st;
-  s->transpose = 1;
-  CGRID_TRY(st, b->smoother_load(s, nrhs, mu, opts.layout), done);
-  CGRID_TRY(st, b->smoother_load_src(s, src), done);
+  CGRID_TRY(st, load(s, nrhs, mu, opts.layout, src, 1), done);
   st = solve_loaded(s, &opts, info);
   if (st != CGRID_SUCCESS && st != CGRID_ERR_NOT_CONVERGED) goto done;
-  cgrid_status st2 = b->smoother_store(s, mu);
+  cgrid_status st2 = s->ctx->backend->smoother_store(s, mu);
   if (st2) {
     st = st2;
     goto done;
@@ -448,8 +455,6 @@ cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g,
   }
   memcpy(g, src, len * sizeof(double));
 done:
-  s->transpose = 0;
-  b->smoother_load_src(s, NULL);
   free(mu);
   return st;
 }
@@ -458,15 +463,6 @@ cgrid_status cgrid_smoother_residual(cgrid_smoother s, int nrhs, const double *u
                                      cgrid_layout layout, double *rel) {
   CGRID_CALL(check_rhs(s, nrhs, u, len, layout));
   CGRID_CHECK(rel != NULL, CGRID_ERR_INVALID_ARG, "residual output is NULL");
-  double *rn;
-  CGRID_CALL(cgrid_calloc(2 * (size_t)nrhs, sizeof(double), &rn));
-  cgrid_status st;
-  s->transpose = 0;
-  CGRID_TRY(st, s->ctx->backend->smoother_load(s, nrhs, u, layout), done);
-  CGRID_TRY(st, s->ctx->backend->smoother_load_src(s, NULL), done);
-  CGRID_TRY(st, s->ctx->backend->smoother_residual(s, rn, rn + nrhs), done);
-  *rel = max_rel(nrhs, rn, rn + nrhs);
-done:
-  free(rn);
-  return st;
+  CGRID_CALL(load(s, nrhs, u, layout, NULL, 0));
+  return cgrid_smoother_rel_residual(s, rel);
 }

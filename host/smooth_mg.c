@@ -225,6 +225,7 @@ static cgrid_status vcycle(struct cgrid_mg *mg, int l, int pre, int post) {
   }
   if (pre) CGRID_CALL(b->smoother_sweep(s, pre, 1.0));
   CGRID_CALL(b->mg_restrict(s, mg->lev[l + 1], &mg->x[l]));
+  mg->lev[l + 1]->has_src = 1; /* the restricted residual */
   CGRID_CALL(vcycle(mg, l + 1, pre, post));
   CGRID_CALL(b->mg_prolong(s, mg->lev[l + 1], &mg->x[l]));
   if (post) CGRID_CALL(b->smoother_sweep(s, post, 1.0));

@@ -440,10 +440,8 @@ typedef enum { CGRID_TABLE_AUTO = 0, CGRID_TABLE_ON = 1, CGRID_TABLE_FREE = 2 } 
 /** mem_cap: bytes one grid's table may take in AUTO mode; 0: a quarter of
  *  the device's global memory (of the host's for the reference path). */
 cgrid_status cgrid_model_set_table_mode(cgrid_model m, cgrid_table_mode mode, uint64_t mem_cap);
-/** The cap AUTO compares a grid's table bytes with (the set one, else the
- *  default); 0 means no cap (no device memory size known). */
-cgrid_status cgrid_model_table_cap(cgrid_model m, cgrid_table_mode *mode, uint64_t *cap);
-/** After build: 1 if grid g runs table-free. */
+/** 1 if grid g runs table-free: after build, as built; after prepare, as
+ *  the build will choose. */
 cgrid_status cgrid_grid_table_free(cgrid_grid g, int *table_free);
 cgrid_status cgrid_model_table_cache_stats(cgrid_model m, cgrid_kernel_cache_stats *st);
 /** The cache folder: kind 0 kernels, 1 tables (created if missing). */

@@ -98,6 +98,25 @@ __kernel void interp(const uint npts, const int dim, const int n0, const int n1,
   for (int d = 0; d < dim; d++) x_out[p * dim + d] = x_in[p * dim + d] + acc[d];
 }
 
+/* Trilinear sum of the 3-vectors of f at corners i + j + k (i in {i0, i1},
+ * j in {j0, j1}, k in {k0, k1} node offsets), in interp's order: corners in
+ * bit order, weights multiplied by axis. */
+__attribute__((always_inline)) inline double3 trilinear3(double3 t, __global const double *f,
+                                                         uint i0, uint i1, uint j0, uint j1,
+                                                         uint k0, uint k1) {
+  double a0 = 1.0 - t.x, b0 = 1.0 - t.y, e0 = 1.0 - t.z;
+  double3 acc = (double3)(0.0);
+  acc += a0 * b0 * e0 * vload3(i0 + j0 + k0, f);
+  acc += t.x * b0 * e0 * vload3(i1 + j0 + k0, f);
+  acc += a0 * t.y * e0 * vload3(i0 + j1 + k0, f);
+  acc += t.x * t.y * e0 * vload3(i1 + j1 + k0, f);
+  acc += a0 * b0 * t.z * vload3(i0 + j0 + k1, f);
+  acc += t.x * b0 * t.z * vload3(i1 + j0 + k1, f);
+  acc += a0 * t.y * t.z * vload3(i0 + j1 + k1, f);
+  acc += t.x * t.y * t.z * vload3(i1 + j1 + k1, f);
+  return acc;
+}
+
 /* The 3-D case of interp, straight-line: the same corners, weights and
  * summation order, with 3-vectors (the runtime can vectorize across
  * work-items; no loops of run-time length). */
@@ -111,19 +130,10 @@ __kernel void interp3(const uint npts, const int n0, const int n1, const int n2,
   if (c >= 0) {
     int nc0 = (periodic & 1) ? n0 : n0 - 1, nc1 = (periodic & 2) ? n1 : n1 - 1;
     int r = c / nc0, ci = c - r * nc0, ck = r / nc1, cj = r - ck * nc1;
-    uint i0 = ci, i1 = ci + 1 == n0 ? 0 : ci + 1;
+    uint i1 = ci + 1 == n0 ? 0 : ci + 1;
     uint j0 = (uint)n0 * cj, j1 = (uint)n0 * (cj + 1 == n1 ? 0 : cj + 1);
     uint k0 = (uint)n0 * n1 * ck, k1 = (uint)n0 * n1 * (ck + 1 == n2 ? 0 : ck + 1);
-    double3 t = vload3(p, xi);
-    double a0 = 1.0 - t.x, b0 = 1.0 - t.y, e0 = 1.0 - t.z;
-    acc += a0 * b0 * e0 * vload3(i0 + j0 + k0, f);
-    acc += t.x * b0 * e0 * vload3(i1 + j0 + k0, f);
-    acc += a0 * t.y * e0 * vload3(i0 + j1 + k0, f);
-    acc += t.x * t.y * e0 * vload3(i1 + j1 + k0, f);
-    acc += a0 * b0 * t.z * vload3(i0 + j0 + k1, f);
-    acc += t.x * b0 * t.z * vload3(i1 + j0 + k1, f);
-    acc += a0 * t.y * t.z * vload3(i0 + j1 + k1, f);
-    acc += t.x * t.y * t.z * vload3(i1 + j1 + k1, f);
+    acc = trilinear3(vload3(p, xi), f, ci, i1, j0, j1, k0, k1);
   }
   vstore3(vload3(p, x_in) + acc, p, x_out);
 }
@@ -138,19 +148,8 @@ __kernel void interp3_base(const uint npts, const int n0, const int n1,
   if (p >= npts) return;
   int c = cell[p];
   double3 acc = (double3)(0.0);
-  if (c >= 0) {
-    uint b = c, s1 = n0, s2 = (uint)n0 * n1;
-    double3 t = vload3(p, xi);
-    double a0 = 1.0 - t.x, b0 = 1.0 - t.y, e0 = 1.0 - t.z;
-    acc += a0 * b0 * e0 * vload3(b, f);
-    acc += t.x * b0 * e0 * vload3(b + 1, f);
-    acc += a0 * t.y * e0 * vload3(b + s1, f);
-    acc += t.x * t.y * e0 * vload3(b + s1 + 1, f);
-    acc += a0 * b0 * t.z * vload3(b + s2, f);
-    acc += t.x * b0 * t.z * vload3(b + s2 + 1, f);
-    acc += a0 * t.y * t.z * vload3(b + s2 + s1, f);
-    acc += t.x * t.y * t.z * vload3(b + s2 + s1 + 1, f);
-  }
+  if (c >= 0)
+    acc = trilinear3(vload3(p, xi), f, c, c + 1, 0, n0, 0, (uint)n0 * n1);
   vstore3(vload3(p, x_in) + acc, p, x_out);
 }
 

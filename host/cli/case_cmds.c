@@ -108,10 +108,8 @@ int cli_check(int argc, char **argv) {
     double q;
     size_t worst;
     cgrid_grid_quality(g, &q, &worst);
-    cgrid_table_mode mode;
-    uint64_t cap;
-    cgrid_model_table_cap(m, &mode, &cap);
-    int tfree = mode == CGRID_TABLE_FREE || (mode == CGRID_TABLE_AUTO && cap && bytes > cap);
+    int tfree = 0;
+    cgrid_grid_table_free(g, &tfree);
     printf("  grid %s: %dx%d%s%.0d nodes, %d design points, table %zu bytes%s, worst cell %zu "
            "(Jacobian ratio %.3f)\n", gi.name, gi.n[0], gi.n[1], gi.dim == 3 ? "x" : "",
            gi.dim == 3 ? gi.n[2] : 0, gi.ndesign, bytes,
