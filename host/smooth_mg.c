@@ -200,16 +200,19 @@ static cgrid_status build(struct cgrid_smoother_s *s) {
   return CGRID_SUCCESS;
 }
 
-/* Load every coarse level with zeros in the fine level's shape. */
+/* Give every coarse level the fine level's rhs count and layout (and
+ * stencil direction). Their contents need no upload: restriction writes a
+ * level's source and zeroes its state before anything reads them. */
 static cgrid_status load_levels(struct cgrid_mg *mg) {
   struct cgrid_smoother_s *f = mg->lev[0];
-  if (mg->nlev < 2) return CGRID_SUCCESS;
-  double *z;
-  CGRID_CALL(cgrid_calloc(mg->lev[1]->nnodes * (size_t)f->nrhs, sizeof(double), &z));
+  double *z = NULL;
   cgrid_status st = CGRID_SUCCESS;
   for (int l = 1; l < mg->nlev && !st; l++) {
-    mg->lev[l]->transpose = f->transpose;
-    st = f->ctx->backend->smoother_load(mg->lev[l], f->nrhs, z, f->layout);
+    struct cgrid_smoother_s *c = mg->lev[l];
+    c->transpose = f->transpose;
+    if (c->nrhs == f->nrhs && c->layout == f->layout) continue; /* shaped by an earlier solve */
+    if (!z) st = cgrid_calloc(mg->lev[1]->nnodes * (size_t)f->nrhs, sizeof(double), &z);
+    if (!st) st = f->ctx->backend->smoother_load(c, f->nrhs, z, f->layout);
   }
   free(z);
   return st;
@@ -240,15 +243,12 @@ cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *
                             cgrid_solve_info *info, double *rel) {
   if (!s->mg) CGRID_CALL(build(s));
   struct cgrid_mg *mg = s->mg;
-  int pre = o->mg_pre || o->mg_post ? o->mg_pre : 2,
-      post = o->mg_pre || o->mg_post ? o->mg_post : 2;
-  if (pre + post == 0) pre = post = 2;
+  int given = o->mg_pre || o->mg_post, pre = given ? o->mg_pre : 2, post = given ? o->mg_post : 2;
   info->levels = mg->nlev;
   CGRID_CALL(load_levels(mg));
   CGRID_CALL(cgrid_smoother_rel_residual(s, rel));
-  int cycles = 0, slow = 0,
-      max_cycles = o->rtol > 0 ? o->max_iters : (o->max_iters ? o->max_iters : 1);
-  while ((o->rtol == 0 || *rel > o->rtol) && cycles < max_cycles) {
+  int cycles = 0, slow = 0;
+  while ((o->rtol == 0 || *rel > o->rtol) && cycles < o->max_iters) {
     double prev = *rel;
     CGRID_CALL(vcycle(mg, 0, pre, post));
     cycles++;
