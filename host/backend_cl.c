@@ -134,8 +134,7 @@ static cgrid_status cl_smoother_load_src(struct cgrid_smoother_s *s, const doubl
  * on CPU devices, single nodes on others (pairs where a red-black sweep
  * needs an even count). */
 static cl_int row_seg(cgrid_context ctx, int n0, int even) {
-  int cpu = !strcmp(ctx->cl->dev.info.type, "cpu");
-  cl_int seg = cpu ? n0 : 1;
+  cl_int seg = ctx->cl->cpu ? n0 : 1;
   return even && seg % 2 ? seg + 1 : seg;
 }
 
@@ -146,7 +145,7 @@ static size_t row_items(const int *n, cl_int seg) {
 /* Work-group size of the row kernels: a few whole rows per group on a CPU
  * (so that every core gets groups even on a 2-D grid of 81 rows), 256 nodes
  * elsewhere. */
-static size_t row_wg(cgrid_context ctx) { return strcmp(ctx->cl->dev.info.type, "cpu") ? 256 : 4; }
+static size_t row_wg(cgrid_context ctx) { return ctx->cl->cpu ? 4 : 256; }
 
 /* Launch a row kernel whose arguments are set. */
 static cgrid_status row_launch(cgrid_context ctx, cl_kernel k, const int *n, cl_int seg,

@@ -87,7 +87,7 @@ cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int di
                               cgrid_buf *gcol) {
   cl_uint nn = (cl_uint)nnodes;
   cl_int nc = ncol, d = dim, nb = CGRID_FIELD_T_BLOCKS;
-  int rows = !strcmp(ctx->cl->dev.info.type, "cpu"); /* a CPU streams rows best */
+  int rows = ctx->cl->cpu; /* a CPU streams rows best */
   const char *name =
       rows ? (T->f32 ? "field_t_rows_f32" : "field_t_rows") : (T->f32 ? "field_t_f32" : "field_t");
   karg a[] = {{sizeof nn, &nn}, {sizeof nc, &nc}, {sizeof d, &d}, {sizeof nb, &nb},

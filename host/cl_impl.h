@@ -33,6 +33,7 @@ typedef struct {
 
 struct cgrid_cl_state {
   cgrid_cl_device dev;
+  int cpu; /* a CPU device: kernels take whole rows / node blocks per work-item */
   cl_context context;
   cl_command_queue queue;
   cgrid_cl_program_slot programs[CGRID_CL_MAX_PROGRAMS];

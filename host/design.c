@@ -322,7 +322,7 @@ static cgrid_status smooth_face(const struct cgrid_grid_s *g, int f, double **ou
                                                 ends, NULL, 0, &sm)
                         : CGRID_SUCCESS;
   if (!st && ndp) {
-    cgrid_solve_opts o = g->has_opts ? g->opts : g->model->opts; /* the grid's solver */
+    cgrid_solve_opts o = *cgrid_grid_opts(g); /* the grid's solver */
     o.rtol = 1e-13;
     o.layout = CGRID_LAYOUT_NODE_RHS;
     o.progress = NULL;

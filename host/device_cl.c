@@ -175,6 +175,7 @@ cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
     return st;
   }
   cl->dev = devs[index];
+  cl->cpu = !strcmp(cl->dev.info.type, "cpu");
   free(devs);
   ctx->cl = cl;
   snprintf(ctx->device_name, sizeof ctx->device_name, "%s", cl->dev.info.name);

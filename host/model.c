@@ -185,10 +185,6 @@ cgrid_status cgrid_model_set_solve_opts(cgrid_model m, const cgrid_solve_opts *o
   return CGRID_SUCCESS;
 }
 
-static const cgrid_solve_opts *grid_opts(cgrid_model m, const struct cgrid_grid_s *g) {
-  return g->has_opts ? &g->opts : &m->opts;
-}
-
 /* The smoother of g: its weights, ends and every Dirichlet node (design
  * faces, fixed points, interior variables). */
 static cgrid_status grid_smoother(cgrid_model m, const struct cgrid_grid_s *g, cgrid_smoother *s) {
@@ -216,7 +212,7 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   CGRID_CALL(cgrid_calloc(nn * (ncol ? ncol : 1), sizeof(double), &g->table));
   if (!ncol) return CGRID_SUCCESS;
   CGRID_CALL(cgrid_design_assemble(g, g->dirichlet, g->table));
-  const cgrid_solve_opts *opts = grid_opts(m, g);
+  const cgrid_solve_opts *opts = cgrid_grid_opts(g);
   uint64_t key[2] = {0, 0};
   int cache = cgrid_table_cache_enabled(m);
   if (cache) cgrid_table_key(g, opts, g->table, ncol, key);
@@ -310,7 +306,7 @@ static cgrid_status build_table_free(cgrid_model m, struct cgrid_grid_s *g) {
 /* Solve options of table-free mode: the grid's, tightened to 1e-12 so that
  * the answers match the table's (solved column by column) to 1e-8. */
 static cgrid_solve_opts free_opts(cgrid_model m, const struct cgrid_grid_s *g) {
-  cgrid_solve_opts o = *grid_opts(m, g);
+  cgrid_solve_opts o = *cgrid_grid_opts(g);
   o.layout = CGRID_LAYOUT_NODE_RHS;
   o.progress = NULL;
   if (o.rtol == 0 || o.rtol > 1e-12) o.rtol = 1e-12;
@@ -319,7 +315,7 @@ static cgrid_solve_opts free_opts(cgrid_model m, const struct cgrid_grid_s *g) {
 
 /* Perturbation field of a table-free grid for design-point values v: the
  * combined boundary data, one solve (dim right-hand sides), on the host. */
-static cgrid_status field_free(cgrid_model m, struct cgrid_grid_s *g, const double *v, int deform) {
+static cgrid_status field_free(cgrid_model m, struct cgrid_grid_s *g, const double *v) {
   const int dim = g->dim;
   double *u = g->tf_u;
   memset(u, 0, g->nnodes * dim * sizeof(double));
@@ -330,10 +326,6 @@ static cgrid_status field_free(cgrid_model m, struct cgrid_grid_s *g, const doub
   cgrid_solve_opts o = free_opts(m, g);
   cgrid_status st = cgrid_smoother_solve(g->sm, dim, u, g->nnodes * dim, &o, NULL);
   if (st) return cgrid_error_push(st, "table-free solve of control grid '%s'", g->name);
-  if (deform) { /* a JVP keeps the field of the last deform */
-    memcpy(g->field, u, g->nnodes * dim * sizeof(double));
-    g->field_stale = 0;
-  }
   return m->ctx->backend->buf_write(m->ctx, &g->dfield, u);
 }
 
@@ -648,11 +640,11 @@ static cgrid_status grid_fields(cgrid_model m, const double *D, int deform) {
   cgrid_link_values(m, D, m->vdp); /* design-point values v = L D */
   for (int i = 0; i < m->ngrids; i++) {
     struct cgrid_grid_s *g = m->grids[i];
+    if (deform) g->field_stale = 1; /* on the device; read when asked for */
     if (g->table_free) {
-      CGRID_CALL(field_free(m, g, m->vdp + g->dv0, deform));
+      CGRID_CALL(field_free(m, g, m->vdp + g->dv0));
       continue;
     }
-    if (deform) g->field_stale = 1; /* on the device; read when asked for */
     if (g->ndp)
       CGRID_CALL(b->buf_write(m->ctx, &g->dv, m->vdp + g->dv0));
     else {

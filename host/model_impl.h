@@ -148,6 +148,11 @@ struct cgrid_model_s {
   void *progress_user;
 };
 
+/* The solver settings of grid g: its own, else the model's. */
+static inline const cgrid_solve_opts *cgrid_grid_opts(const struct cgrid_grid_s *g) {
+  return g->has_opts ? &g->opts : &g->model->opts;
+}
+
 /* grid.c */
 size_t cgrid_grid_ncells(const struct cgrid_grid_s *g, int *nc);
 /* Corner nodes (2^dim) of linear cell index c, corner bit a = +1 on axis a. */
