@@ -3,7 +3,8 @@
  * path and OpenCL. JSON lines, medians of $CGRID_BENCH_SAMPLES (default 5);
  * Jacobi (and SOR on 101^3) run $CGRID_BENCH_SLOW_SAMPLES times (default 1:
  * Jacobi takes minutes on 201x81) and Jacobi is skipped on 101^3 (hours). Optional argument: the OpenCL
- * device; CGRID_BENCH_GRIDS=0,1,2 picks the cases. */
+ * device; CGRID_BENCH_GRIDS=0,1,2 picks the cases and CGRID_BENCH_SOLVERS
+ * (e.g. "sor,mg") the solvers, CGRID_BENCH_BACKENDS ("ref", "opencl") the backends. */
 #include <math.h>
 #include <string.h>
 
@@ -74,6 +75,16 @@ static int want(int which) {
   return strchr(e, c) != NULL;
 }
 
+static int want_solver(const char *name) {
+  const char *e = getenv("CGRID_BENCH_SOLVERS");
+  return !e || strstr(e, name) != NULL;
+}
+
+static int want_backend(const char *name) {
+  const char *e = getenv("CGRID_BENCH_BACKENDS");
+  return !e || strstr(e, name) != NULL;
+}
+
 int main(int argc, char **argv) {
   int samples = b_samples(), slow = 1;
   const char *se = getenv("CGRID_BENCH_SLOW_SAMPLES");
@@ -85,10 +96,11 @@ int main(int argc, char **argv) {
   static const char *const solvers[3] = {"jacobi", "sor", "mg"};
   for (int which = 0; which < 3; which++)
     for (int c = 0; c < 2; c++) {
-      if (!ctxs[c] || !want(which)) continue;
+      if (!ctxs[c] || !want(which) || !want_backend(cgrid_context_backend(ctxs[c]))) continue;
       double med[3] = {NAN, NAN, NAN};
       int ndv = 0, it;
       for (int sv = which == 2 ? 1 : 0; sv < 3; sv++) {
+        if (!want_solver(solvers[sv])) continue;
         int ns = sv == 0 || (which == 2 && sv == 1) ? slow : samples; /* the slow ones */
         double *t = malloc(ns * sizeof(double));
         for (int k = 0; k < ns; k++) t[k] = build_once(ctxs[c], which, (cgrid_solver)sv, &ndv, &it);

@@ -8,22 +8,15 @@
 
 #define NCHUNK 64 /* residual partial sums (node blocks) per rhs */
 
-typedef struct {
-  cl_mem mask, w, wadj, diag, u, v, src, res, part, part0;
-  size_t cap; /* doubles in u, v, src and res */
-  int pcap;   /* rhs capacity of part/part0 */
-  cl_kernel jacobi, residual, rb;
-  int inplace; /* red-black half-sweeps in place: no periodic axis of odd length */
-} cl_smoother;
-
-static int pack_ends(const struct cgrid_smoother_s *s) {
+int cgrid_cl_pack_ends(const struct cgrid_smoother_s *s) {
   int e = 0;
   for (int i = 0; i < 2 * CGRID_MAX_DIM; i++) e |= (int)s->ends[i] << (2 * i);
   return e;
 }
+#define pack_ends cgrid_cl_pack_ends
 
-static cgrid_status make_buffer(cgrid_context ctx, size_t bytes, const void *host, cl_mem *m,
-                                const char *what) {
+cgrid_status cgrid_cl_make_buffer(cgrid_context ctx, size_t bytes, const void *host, cl_mem *m,
+                                  const char *what) {
   cl_int err;
   *m = clCreateBuffer(ctx->cl->context,
                       host ? CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR : CL_MEM_READ_WRITE, bytes,
@@ -32,10 +25,12 @@ static cgrid_status make_buffer(cgrid_context ctx, size_t bytes, const void *hos
   return CGRID_SUCCESS;
 }
 
-static void release(cl_mem *m) {
+void cgrid_cl_release(cl_mem *m) {
   if (*m) clReleaseMemObject(*m);
   *m = NULL;
 }
+#define release cgrid_cl_release
+#define make_buffer cgrid_cl_make_buffer
 
 static void cl_smoother_free(struct cgrid_smoother_s *s) {
   cl_smoother *c = s->impl;
@@ -63,9 +58,7 @@ static cgrid_status cl_smoother_setup(struct cgrid_smoother_s *s) {
   CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "jacobi", &c->jacobi));
   CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "residual", &c->residual));
   CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "rb_sweep", &c->rb));
-  c->inplace = 1;
-  for (int a = 0; a < s->dim; a++)
-    if (s->ends[2 * a] == CGRID_END_PERIODIC && s->n[a] % 2) c->inplace = 0;
+  c->inplace = cgrid_mg_inplace(s);
   CGRID_CALL(make_buffer(s->ctx, s->nnodes, s->mask, &c->mask, "smoother mask"));
   CGRID_CALL(make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->w, &c->w,
                          "smoother weights"));
@@ -336,6 +329,10 @@ const cgrid_backend cgrid_backend_opencl = {
     .finish = cl_finish,
     .mg_restrict = cl_mg_restrict,
     .mg_prolong = cl_mg_prolong,
+    .mg_blk_load = cgrid_cl_mg_blk_load,
+    .mg_blk_store = cgrid_cl_mg_blk_store,
+    .mg_blk_cycle = cgrid_cl_mg_blk_cycle,
+    .mg_blk_free = cgrid_cl_mg_blk_free,
     .buf_alloc = cgrid_cl_buf_alloc,
     .buf_free = cgrid_cl_buf_free,
     .buf_write = cgrid_cl_buf_write,

@@ -87,27 +87,37 @@ static cgrid_status ref_load_src(struct cgrid_smoother_s *s, const double *src) 
   return CGRID_SUCCESS;
 }
 
-/* Strides of a node and of a rhs in the working arrays. */
-static void strides(const struct cgrid_smoother_s *s, size_t *sn, size_t *sr) {
-  if (s->layout == CGRID_LAYOUT_NODE_RHS) {
-    *sn = (size_t)s->nrhs;
-    *sr = 1;
-  } else {
-    *sn = 1;
-    *sr = s->nnodes;
-  }
+/* A state to work on: value (node n, rhs q) at u[n*sn + q*sr], likewise
+ * its source (NULL: none) and multigrid residual; par: loops may fork. */
+typedef struct {
+  double *u, *src, *res;
+  size_t sn, sr;
+  int nrhs, par;
+} ref_view;
+
+/* The loaded state of s. */
+static ref_view loaded(const struct cgrid_smoother_s *s) {
+  ref_smoother *r = s->impl;
+  int nm = s->layout == CGRID_LAYOUT_NODE_RHS;
+  ref_view v = {r->u, s->has_src ? r->src : NULL, r->res, nm ? (size_t)s->nrhs : 1,
+                nm ? 1 : s->nnodes, s->nrhs, 1};
+  return v;
 }
 
-/* One pass over the nodes from r->u into r->v: color -1 updates every
- * node (Jacobi), 0/1 only nodes with (i+j+k)%2 == color, relaxed by omega. */
-static void ref_pass(struct cgrid_smoother_s *s, int color, double omega) {
+static int par_loop(const struct cgrid_smoother_s *s, const ref_view *a) {
+  return a->par && s->nnodes * (size_t)a->nrhs >= REF_PAR_MIN;
+}
+
+/* One pass over the nodes from a->u into v (v may be a->u where no two
+ * nodes of one color are neighbours): color -1 updates every node
+ * (Jacobi), 0/1 only nodes with (i+j+k)%2 == color, relaxed by omega. */
+static void pass(const struct cgrid_smoother_s *s, const ref_view *a, double *v, int color,
+                 double omega) {
   ref_smoother *r = s->impl;
-  const int nd = 2 * s->dim, nrhs = s->nrhs;
-  size_t sn, sr;
-  strides(s, &sn, &sr);
-  const double *u = r->u, *src = s->has_src ? r->src : NULL;
-  double *v = r->v;
-#pragma omp parallel for schedule(static) if(s->nnodes * (size_t)nrhs >= REF_PAR_MIN)
+  const int nd = 2 * s->dim, nrhs = a->nrhs;
+  const size_t sn = a->sn, sr = a->sr;
+  const double *u = a->u, *src = a->src;
+#pragma omp parallel for schedule(static) if(par_loop(s, a))
   for (size_t node = 0; node < s->nnodes; node++) {
     const long *nb = r->nb + node * nd;
     const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
@@ -128,29 +138,38 @@ static void ref_pass(struct cgrid_smoother_s *s, int color, double omega) {
       v[node * sn + q * sr] = acc;
     }
   }
-  r->v = r->u;
-  r->u = v;
 }
 
 static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
-  for (int it = 0; it < iters; it++) {
-    if (omega == 0)
-      ref_pass(s, -1, 1.0);
-    else {
-      ref_pass(s, 0, omega);
-      ref_pass(s, 1, omega);
+  ref_smoother *r = s->impl;
+  for (int it = 0; it < iters; it++)
+    for (int h = 0; h < (omega == 0 ? 1 : 2); h++) { /* Jacobi, or red then black */
+      ref_view a = loaded(s);
+      pass(s, &a, r->v, omega == 0 ? -1 : h, omega == 0 ? 1.0 : omega);
+      r->u = r->v;
+      r->v = a.u;
     }
-  }
   return CGRID_SUCCESS;
 }
 
-static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double *r0) {
+/* Red-black sweeps of the blocked cycle: in place, or (a periodic axis of
+ * odd length) through the residual array and back. */
+static void blk_sweeps(const struct cgrid_smoother_s *s, const ref_view *a, int iters,
+                       double omega) {
+  int inpl = cgrid_mg_inplace(s);
+  ref_view b = *a;
+  b.u = a->res;
+  for (int it = 0; it < iters; it++) {
+    pass(s, a, inpl ? a->u : a->res, 0, omega);
+    pass(s, inpl ? a : &b, a->u, 1, omega);
+  }
+}
+
+/* 2-norms of the residual and of the residual at a zero interior start. */
+static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *rn, double *r0) {
   ref_smoother *r = s->impl;
-  const int nd = 2 * s->dim, nrhs = s->nrhs;
-  size_t sn, sr;
-  strides(s, &sn, &sr);
-  double *want = r0; /* the loop is the same either way: a scratch when not wanted */
-  if (!want) CGRID_CALL(cgrid_calloc((size_t)nrhs, sizeof(double), &r0));
+  const int nd = 2 * s->dim, nrhs = a->nrhs;
+  const size_t sn = a->sn, sr = a->sr;
   for (int q = 0; q < nrhs; q++) rn[q] = r0[q] = 0;
   for (size_t node = 0; node < s->nnodes; node++) {
     if (s->mask[node]) continue;
@@ -159,15 +178,15 @@ static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double 
     for (int q = 0; q < nrhs; q++) {
       double acc = 0, acc0 = 0;
       for (int d = 0; d < nd; d++) {
-        double un = r->u[(size_t)nb[d] * sn + q * sr];
+        double un = a->u[(size_t)nb[d] * sn + q * sr];
         acc += w[d] * un;
         if (s->mask[nb[d]]) acc0 += w[d] * un;
       }
-      if (s->has_src) {
-        acc += r->src[node * sn + q * sr];
-        acc0 += r->src[node * sn + q * sr];
+      if (a->src) {
+        acc += a->src[node * sn + q * sr];
+        acc0 += a->src[node * sn + q * sr];
       }
-      double res = acc - r->u[node * sn + q * sr];
+      double res = acc - a->u[node * sn + q * sr];
       rn[q] += res * res;
       r0[q] += acc0 * acc0;
     }
@@ -176,6 +195,13 @@ static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double 
     rn[q] = sqrt(rn[q]);
     r0[q] = sqrt(r0[q]);
   }
+}
+
+static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double *r0) {
+  double *want = r0; /* the loop is the same either way: a scratch when not wanted */
+  if (!want) CGRID_CALL(cgrid_calloc((size_t)s->nrhs, sizeof(double), &r0));
+  ref_view a = loaded(s);
+  norms(s, &a, rn, r0);
   if (!want) free(r0);
   return CGRID_SUCCESS;
 }
@@ -188,31 +214,33 @@ static void axis_offsets(const int *n, size_t *off) {
   off[2] = (size_t)n[0] + n[1];
 }
 
-static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
-                                    const struct cgrid_mg_xfer *x) {
-  ref_smoother *rf = f->impl, *rc = c->impl;
-  const int nd = 2 * f->dim, nrhs = f->nrhs;
-  size_t sn, sr, csn, csr, oc[3];
-  strides(f, &sn, &sr);
-  strides(c, &csn, &csr);
-#pragma omp parallel for schedule(static) if(f->nnodes * (size_t)nrhs >= REF_PAR_MIN)
-  for (size_t node = 0; node < f->nnodes; node++) { /* unnormalized residual */
+/* The fine residual (unnormalized) into fa->res, its restriction into the
+ * coarse source; the coarse state set to 0. */
+static void restrict_to(const struct cgrid_smoother_s *f, const ref_view *fa,
+                        const struct cgrid_smoother_s *c, const ref_view *ca,
+                        const struct cgrid_mg_xfer *x) {
+  ref_smoother *rf = f->impl;
+  const int nd = 2 * f->dim, nrhs = fa->nrhs;
+  const size_t sn = fa->sn, sr = fa->sr, csn = ca->sn, csr = ca->sr;
+  size_t oc[3];
+#pragma omp parallel for schedule(static) if(par_loop(f, fa))
+  for (size_t node = 0; node < f->nnodes; node++) {
     const long *nb = rf->nb + node * nd;
     const double *w = (f->transpose ? f->wadj : f->w) + node * nd;
     for (int q = 0; q < nrhs; q++) {
       double acc = 0;
       if (!f->mask[node]) {
-        for (int d = 0; d < nd; d++) acc += w[d] * rf->u[(size_t)nb[d] * sn + q * sr];
-        if (f->has_src) acc += rf->src[node * sn + q * sr];
-        acc = f->diag[node] * (acc - rf->u[node * sn + q * sr]);
+        for (int d = 0; d < nd; d++) acc += w[d] * fa->u[(size_t)nb[d] * sn + q * sr];
+        if (fa->src) acc += fa->src[node * sn + q * sr];
+        acc = f->diag[node] * (acc - fa->u[node * sn + q * sr]);
       }
-      rf->res[node * sn + q * sr] = acc;
+      fa->res[node * sn + q * sr] = acc;
     }
   }
   axis_offsets(x->nc, oc);
-  const int32_t *ri = x->r_idx.p;
-  const double *rw = x->r_w.p;
-#pragma omp parallel for schedule(static) if(f->nnodes * (size_t)nrhs >= REF_PAR_MIN)
+  const int32_t *ri = x->hr_idx;
+  const double *rw = x->hr_w;
+#pragma omp parallel for schedule(static) if(par_loop(f, fa))
   for (size_t cn = 0; cn < c->nnodes; cn++) {
     int I[3] = {(int)(cn % c->n[0]), (int)((cn / c->n[0]) % c->n[1]),
                 (int)(cn / ((size_t)c->n[0] * c->n[1]))};
@@ -231,27 +259,26 @@ static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smo
               double wt = rw[3 * (oc[0] + I[0]) + ii] * rw[3 * (oc[1] + I[1]) + jj] *
                           rw[3 * (oc[2] + I[2]) + kk];
               size_t fn = (size_t)i + (size_t)f->n[0] * ((size_t)j + (size_t)f->n[1] * k);
-              acc += wt * rf->res[fn * sn + q * sr];
+              acc += wt * fa->res[fn * sn + q * sr];
             }
           }
         }
-      rc->src[cn * csn + q * csr] = acc * (1.0 / c->diag[cn]);
-      rc->u[cn * csn + q * csr] = 0;
+      ca->src[cn * csn + q * csr] = acc * (1.0 / c->diag[cn]);
+      ca->u[cn * csn + q * csr] = 0;
     }
   }
-  return CGRID_SUCCESS;
 }
 
-static cgrid_status ref_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
-                                   const struct cgrid_mg_xfer *x) {
-  ref_smoother *rf = f->impl, *rc = c->impl;
-  size_t sn, sr, csn, csr, of[3];
-  strides(f, &sn, &sr);
-  strides(c, &csn, &csr);
+/* Fine unknowns += multilinear interpolation of the coarse state. */
+static void prolong_from(const struct cgrid_smoother_s *f, const ref_view *fa,
+                         const struct cgrid_smoother_s *c, const ref_view *ca,
+                         const struct cgrid_mg_xfer *x) {
+  const size_t sn = fa->sn, sr = fa->sr, csn = ca->sn, csr = ca->sr;
+  size_t of[3];
   axis_offsets(x->nf, of);
-  const int32_t *pi = x->p_idx.p;
-  const double *pt = x->p_t.p;
-#pragma omp parallel for schedule(static) if(f->nnodes * (size_t)f->nrhs >= REF_PAR_MIN)
+  const int32_t *pi = x->hp_idx;
+  const double *pt = x->hp_t;
+#pragma omp parallel for schedule(static) if(par_loop(f, fa))
   for (size_t node = 0; node < f->nnodes; node++) {
     if (f->mask[node]) continue;
     int ijk[3] = {(int)(node % f->n[0]), (int)((node / f->n[0]) % f->n[1]),
@@ -269,13 +296,122 @@ static cgrid_status ref_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoo
       }
       cn[k] = (size_t)I[0] + (size_t)c->n[0] * ((size_t)I[1] + (size_t)c->n[1] * I[2]);
     }
-    for (int q = 0; q < f->nrhs; q++) {
+    for (int q = 0; q < fa->nrhs; q++) {
       double acc = 0;
       for (int k = 0; k < 8; k++)
-        if (wt[k] != 0) acc += wt[k] * rc->u[cn[k] * csn + q * csr];
-      rf->u[node * sn + q * sr] += acc;
+        if (wt[k] != 0) acc += wt[k] * ca->u[cn[k] * csn + q * csr];
+      fa->u[node * sn + q * sr] += acc;
     }
   }
+}
+
+static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
+                                    const struct cgrid_mg_xfer *x) {
+  ref_view fa = loaded(f), ca = loaded(c);
+  ca.src = ((ref_smoother *)c->impl)->src;
+  restrict_to(f, &fa, c, &ca, x);
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status ref_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
+                                   const struct cgrid_mg_xfer *x) {
+  ref_view fa = loaded(f), ca = loaded(c);
+  prolong_from(f, &fa, c, &ca, x);
+  return CGRID_SUCCESS;
+}
+
+/* ---- blocked multigrid (see the backend table's mg_blk_*) -------------- */
+typedef struct {
+  double *st; /* nblk * bstride */
+  size_t cap;
+} ref_blk;
+
+/* Level l of block k. */
+static ref_view blk_view(const struct cgrid_mg *mg, int k, int l) {
+  double *b = ((ref_blk *)mg->blk)->st + (size_t)k * mg->bstride;
+  int src = l > 0 || mg->lev[0]->has_src;
+  ref_view v = {b + mg->boff[l][0], src ? b + mg->boff[l][1] : NULL, b + mg->boff[l][2],
+                (size_t)mg->bw, 1, mg->bw, 0};
+  return v;
+}
+
+static void ref_blk_free(struct cgrid_mg *mg) {
+  ref_blk *b = mg->blk;
+  if (b) free(b->st);
+  free(b);
+  mg->blk = NULL;
+}
+
+/* Between the loaded state (and source) and the blocks' level 0. */
+static void blk_copy(struct cgrid_mg *mg, int unpack) {
+  const struct cgrid_smoother_s *s = mg->lev[0];
+  ref_smoother *r = s->impl;
+  ref_view a = loaded(s);
+  for (int k = 0; k < mg->nblk; k++) {
+    ref_view b = blk_view(mg, k, 0);
+    for (size_t node = 0; node < s->nnodes; node++)
+      for (int j = 0; j < mg->bw; j++) {
+        int q = k * mg->bw + j;
+        double *bu = b.u + node * mg->bw + j;
+        if (unpack) {
+          if (q < s->nrhs) a.u[node * a.sn + q * a.sr] = *bu;
+          continue;
+        }
+        *bu = q < s->nrhs ? a.u[node * a.sn + q * a.sr] : 0;
+        if (b.src) b.src[node * mg->bw + j] = q < s->nrhs ? r->src[node * a.sn + q * a.sr] : 0;
+      }
+  }
+}
+
+static cgrid_status ref_blk_load(struct cgrid_mg *mg) {
+  size_t n = (size_t)mg->nblk * mg->bstride;
+  if (!mg->blk) CGRID_CALL(cgrid_calloc(1, sizeof(ref_blk), &mg->blk));
+  ref_blk *b = mg->blk;
+  if (n > b->cap) {
+    free(b->st);
+    b->st = NULL;
+    b->cap = 0;
+    CGRID_CALL(cgrid_calloc(n, sizeof(double), &b->st));
+    b->cap = n;
+  }
+  blk_copy(mg, 0);
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status ref_blk_store(struct cgrid_mg *mg) {
+  blk_copy(mg, 1);
+  return CGRID_SUCCESS;
+}
+
+static void blk_vcycle(struct cgrid_mg *mg, int k) {
+  ref_view v[CGRID_MG_MAX_LEVELS] = {{0}};
+  const int nl = mg->nlev;
+  for (int l = 0; l < nl; l++) v[l] = blk_view(mg, k, l);
+  for (int l = 0; l < nl - 1; l++) {
+    blk_sweeps(mg->lev[l], &v[l], mg->pre, 1.0);
+    restrict_to(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
+  }
+  blk_sweeps(mg->lev[nl - 1], &v[nl - 1], mg->csweeps, mg->comega);
+  for (int l = nl - 2; l >= 0; l--) {
+    prolong_from(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
+    blk_sweeps(mg->lev[l], &v[l], mg->post, 1.0);
+  }
+}
+
+static cgrid_status ref_blk_cycle(struct cgrid_mg *mg, int cycle, const int *active, double *rn,
+                                  double *rn0) {
+  const int bw = mg->bw;
+  double *scratch;
+  CGRID_CALL(cgrid_calloc((size_t)mg->nblk * bw, sizeof(double), &scratch));
+  int fork = mg->nblk > 1 && mg->lev[0]->nnodes * (size_t)bw * mg->nblk >= REF_PAR_MIN;
+#pragma omp parallel for schedule(dynamic, 1) if(fork)
+  for (int k = 0; k < mg->nblk; k++) {
+    if (cycle && !active[k]) continue;
+    if (cycle) blk_vcycle(mg, k);
+    ref_view v = blk_view(mg, k, 0);
+    norms(mg->lev[0], &v, rn + k * bw, (rn0 ? rn0 : scratch) + k * bw);
+  }
+  free(scratch);
   return CGRID_SUCCESS;
 }
 
@@ -478,6 +614,10 @@ const cgrid_backend cgrid_backend_ref = {
     .finish = ref_finish,
     .mg_restrict = ref_mg_restrict,
     .mg_prolong = ref_mg_prolong,
+    .mg_blk_load = ref_blk_load,
+    .mg_blk_store = ref_blk_store,
+    .mg_blk_cycle = ref_blk_cycle,
+    .mg_blk_free = ref_blk_free,
     .buf_alloc = ref_buf_alloc,
     .buf_free = ref_buf_free,
     .buf_write = ref_buf_write,

@@ -49,6 +49,7 @@ void cgrid_hash_str(cgrid_hash *h, const char *s);
 /* ---- backend: one table of operations per implementation -------------- */
 struct cgrid_smoother_s;
 struct cgrid_mg_xfer;
+struct cgrid_mg;
 
 /* Device memory: a host pointer on the reference path, a cl_mem on
  * OpenCL. The model sees only this handle. */
@@ -121,6 +122,19 @@ typedef struct cgrid_backend {
                               const struct cgrid_mg_xfer *x);
   cgrid_status (*mg_prolong)(struct cgrid_smoother_s *fine, struct cgrid_smoother_s *coarse,
                              const struct cgrid_mg_xfer *x);
+  /* Blocked multigrid (struct cgrid_mg; NULL where a backend has none):
+   * the fine level's loaded state (and source) packed into blocks of
+   * mg->bw rhs, each block cycled on its own so that its levels stay
+   * in cache. blk_load packs, blk_store unpacks into the loaded state;
+   * blk_cycle with cycle 0 gives the residual norms rn (and rn0 at a zero
+   * interior start) of every rhs (nblk*bw, padding rhs 0), with
+   * cycle 1 it runs one V-cycle on every block with active[blk] != 0 and
+   * then gives rn (rn0 untouched) for those blocks. */
+  cgrid_status (*mg_blk_load)(struct cgrid_mg *mg);
+  cgrid_status (*mg_blk_store)(struct cgrid_mg *mg);
+  cgrid_status (*mg_blk_cycle)(struct cgrid_mg *mg, int cycle, const int *active, double *rn,
+                               double *rn0);
+  void (*mg_blk_free)(struct cgrid_mg *mg);
 
   cgrid_status (*buf_alloc)(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init);
   void (*buf_free)(cgrid_context ctx, cgrid_buf *b);
@@ -161,12 +175,14 @@ struct cgrid_context_s {
   cgrid_kernel_cache_stats cache_stats;
   int debug;
   uint64_t mem_bytes;             /* device global memory (host memory for ref) */
+  int mg_blocks;                  /* multigrid by blocks of rhs (CGRID_MG_BLOCKS=0/1) */
 };
 
 /* ---- device layer (device_cl.c), free of OpenCL types ----------------- */
 /* All devices (malloc'd array, caller frees); on 0 *reason says why. */
 int cgrid_devices_list(cgrid_device_info **infos, const char **reason);
 cgrid_status cgrid_cl_open(cgrid_context ctx, int device_index);
+int cgrid_cl_is_cpu(cgrid_context ctx); /* an OpenCL CPU device */
 void cgrid_cl_close(cgrid_context ctx);
 /* CGRID_ERR_NO_FP64 unless the device info says fp64 (a separate function
  * so that the check is testable on any machine). */
@@ -212,7 +228,32 @@ struct cgrid_mg_xfer {
   cgrid_buf p_t;   /* double: per axis, 1 per fine index */
   cgrid_buf r_idx; /* int32: per axis, 3 per coarse index (-1: unused) */
   cgrid_buf r_w;   /* double: per axis, 3 per coarse index */
+  int32_t *hp_idx, *hr_idx; /* host copies of the same (small) */
+  double *hp_t, *hr_w;
 };
+
+/* The multigrid hierarchy (host/smooth_mg.c). The blocked cycle keeps,
+ * per block of bw rhs, every level's state, source and residual side by
+ * side (node-major, bw values per node) at offsets boff[l][0..2] (doubles)
+ * of the block's bstride; the level-0 source is used only where the fine
+ * level has one. */
+#define CGRID_MG_MAX_LEVELS 16
+#define CGRID_MG_BW_MAX 16
+struct cgrid_mg {
+  int nlev;
+  struct cgrid_smoother_s *lev[CGRID_MG_MAX_LEVELS]; /* lev[0] is the owner (not freed) */
+  struct cgrid_mg_xfer x[CGRID_MG_MAX_LEVELS];       /* x[l]: between lev[l] and lev[l+1] */
+  int *hidx[CGRID_MG_MAX_LEVELS][CGRID_MAX_DIM];     /* level-0 index of each node index */
+  int pre, post, csweeps; /* sweeps per level, SOR sweeps on the coarsest */
+  double comega;          /* SOR factor on the coarsest */
+  int nblk, bw;           /* blocks of the loaded state, rhs per block (4, 8 or 16) */
+  size_t boff[CGRID_MG_MAX_LEVELS][3], bstride;
+  void *blk;              /* backend data of the blocked cycle */
+};
+
+/* Red-black half-sweeps of s may run in place: no periodic axis of odd
+ * length joins two nodes of one color. */
+int cgrid_mg_inplace(const struct cgrid_smoother_s *s);
 
 /* Internal create with the index spacing of coarse levels: hidx[a][i] is
  * the level-0 index of node i along axis a (NULL: the identity). */
@@ -232,6 +273,8 @@ cgrid_status cgrid_sweep_solve(struct cgrid_smoother_s *s, const cgrid_solve_opt
 void cgrid_solve_progress(const cgrid_solve_opts *o, double rel);
 /* The SOR relaxation estimated for the index Laplacian of s. */
 double cgrid_sor_omega(const struct cgrid_smoother_s *s);
+/* Largest rn/r0 over the rhs (rn alone where r0 is 0). */
+double cgrid_max_rel(int nrhs, const double *rn, const double *r0);
 /* Max over rhs of rnorm/r0norm from the backend's residual. */
 cgrid_status cgrid_smoother_rel_residual(struct cgrid_smoother_s *s, double *rel);
 
@@ -253,6 +296,7 @@ cgrid_status cgrid_atomic_close(cgrid_atomic_file *af, int ok);
 
 /* ---- small utilities --------------------------------------------------- */
 int cgrid_debug_enabled(void);
+double cgrid_wtime(void); /* seconds on a monotonic clock */
 void cgrid_debug(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 int cgrid_all_finite(const double *x, size_t n, size_t *bad);
 

@@ -80,6 +80,27 @@ cgrid_status cgrid_cl_enqueue(cgrid_context ctx, cl_kernel k, size_t global, con
 cgrid_status cgrid_cl_enqueue_wg(cgrid_context ctx, cl_kernel k, size_t global, size_t wg,
                                  const char *name);
 
+/* A smoother's device data (backend_cl.c). */
+typedef struct {
+  cl_mem mask, w, wadj, diag, u, v, src, res, part, part0;
+  size_t cap; /* doubles in u, v, src and res */
+  int pcap;   /* rhs capacity of part/part0 */
+  cl_kernel jacobi, residual, rb;
+  int inplace; /* red-black half-sweeps in place: no periodic axis of odd length */
+} cl_smoother;
+int cgrid_cl_pack_ends(const struct cgrid_smoother_s *s); /* 2 bits per axis end */
+/* A buffer (host: copied in, read-only) or scratch; what names it in errors. */
+cgrid_status cgrid_cl_make_buffer(cgrid_context ctx, size_t bytes, const void *host, cl_mem *m,
+                                  const char *what);
+void cgrid_cl_release(cl_mem *m); /* NULL-safe; sets *m to NULL */
+
+/* Blocked multigrid (backend_cl_mg.c). */
+cgrid_status cgrid_cl_mg_blk_load(struct cgrid_mg *mg);
+cgrid_status cgrid_cl_mg_blk_store(struct cgrid_mg *mg);
+cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *active, double *rn,
+                                   double *rn0);
+void cgrid_cl_mg_blk_free(struct cgrid_mg *mg);
+
 /* Model operations of the OpenCL backend (backend_cl_interp.c). */
 cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init);
 void cgrid_cl_buf_free(cgrid_context ctx, cgrid_buf *b);

@@ -97,6 +97,11 @@ cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
     cgrid_context_destroy(&ctx);
     return st;
   }
+  /* Blocked multigrid cycles on OpenCL CPU devices (a few cores, each with
+   * its cache); GPUs want every node of a level in one launch, and the
+   * reference path's loops are faster level by level. */
+  const char *mb = getenv("CGRID_MG_BLOCKS");
+  ctx->mg_blocks = mb && *mb ? strcmp(mb, "0") != 0 : cgrid_cl_is_cpu(ctx);
   cgrid_debug("context on %s (%s backend)", ctx->device_name, ctx->backend->name);
   *out = ctx;
   return CGRID_SUCCESS;

@@ -209,9 +209,11 @@ static cgrid_status grid_smoother(cgrid_model m, const struct cgrid_grid_s *g, c
 static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   const int dim = g->dim;
   const size_t ncol = (size_t)g->ndp * dim, nn = g->nnodes;
+  double t0 = cgrid_wtime();
   CGRID_CALL(cgrid_calloc(nn * (ncol ? ncol : 1), sizeof(double), &g->table));
   if (!ncol) return CGRID_SUCCESS;
   CGRID_CALL(cgrid_design_assemble(g, g->dirichlet, g->table));
+  double t1 = cgrid_wtime();
   const cgrid_solve_opts *opts = cgrid_grid_opts(g);
   uint64_t key[2] = {0, 0};
   int cache = cgrid_table_cache_enabled(m);
@@ -220,12 +222,11 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
     return CGRID_SUCCESS; /* no solve */
   int *cols;
   CGRID_CALL(cgrid_calloc(ncol, sizeof(int), &cols));
+  for (size_t node = 0; node < nn; node++) /* row by row: the table is node-major */
+    for (size_t col = 0; col < ncol; col++) cols[col] |= g->table[node * ncol + col] != 0;
   int nnz = 0;
-  for (size_t col = 0; col < ncol; col++) {
-    int any = 0;
-    for (size_t node = 0; node < nn && !any; node++) any = g->table[node * ncol + col] != 0;
-    if (any) cols[nnz++] = (int)col; /* only components with data need a solve */
-  }
+  for (size_t col = 0; col < ncol; col++)
+    if (cols[col]) cols[nnz++] = (int)col; /* only components with data need a solve */
   cgrid_status st = CGRID_SUCCESS;
   double *u = NULL;
   cgrid_smoother s = NULL;
@@ -233,7 +234,9 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
     CGRID_TRY(st, cgrid_calloc(nn * nnz, sizeof(double), &u), done);
     for (size_t node = 0; node < nn; node++)
       for (int q = 0; q < nnz; q++) u[node * nnz + q] = g->table[node * ncol + cols[q]];
+    double t2 = cgrid_wtime();
     CGRID_TRY(st, grid_smoother(m, g, &s), done);
+    double t3 = cgrid_wtime();
     cgrid_solve_opts o = *opts;
     o.layout = CGRID_LAYOUT_NODE_RHS;
     if (m->progress) {
@@ -243,8 +246,11 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
     }
     cgrid_solve_info info;
     CGRID_TRY(st, cgrid_smoother_solve(s, nnz, u, nn * nnz, &o, &info), done);
-    cgrid_debug("grid %s: %d columns solved in %d iterations, residual %.2e", g->name, nnz,
-                info.iterations, info.rel_residual);
+    double t4 = cgrid_wtime();
+    cgrid_debug("grid %s: %d columns solved in %d iterations, residual %.2e; assembly %.1f ms, "
+                "columns %.1f ms, smoother %.1f ms, solve %.1f ms",
+                g->name, nnz, info.iterations, info.rel_residual, 1e3 * (t1 - t0), 1e3 * (t2 - t1),
+                1e3 * (t3 - t2), 1e3 * (t4 - t3));
     for (size_t node = 0; node < nn; node++)
       for (int q = 0; q < nnz; q++) g->table[node * ncol + cols[q]] = u[node * nnz + q];
   }

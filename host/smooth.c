@@ -280,7 +280,7 @@ double cgrid_sor_omega(const struct cgrid_smoother_s *s) {
   return fmin(om, 1.95);
 }
 
-static double max_rel(int nrhs, const double *rn, const double *r0) {
+double cgrid_max_rel(int nrhs, const double *rn, const double *r0) {
   double m = 0;
   for (int r = 0; r < nrhs; r++) {
     double rel = r0[r] > 0 ? rn[r] / r0[r] : rn[r];
@@ -303,7 +303,7 @@ cgrid_status cgrid_smoother_rel_residual(struct cgrid_smoother_s *s, double *rel
   if (!st) st = s->ctx->backend->smoother_residual(s, rn, s->r0_valid ? NULL : s->r0);
   if (!st) {
     s->r0_valid = 1;
-    *rel = max_rel(s->nrhs, rn, s->r0);
+    *rel = cgrid_max_rel(s->nrhs, rn, s->r0);
   }
   free(rn);
   return st;

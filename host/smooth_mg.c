@@ -12,14 +12,6 @@
 
 #include "cgrid_impl.h"
 
-#define MG_MAX_LEVELS 16
-
-struct cgrid_mg {
-  int nlev;
-  struct cgrid_smoother_s *lev[MG_MAX_LEVELS]; /* lev[0] is the owner (not freed) */
-  struct cgrid_mg_xfer x[MG_MAX_LEVELS];       /* x[l]: between lev[l] and lev[l+1] */
-  int *hidx[MG_MAX_LEVELS][CGRID_MAX_DIM];     /* level-0 index of each node index */
-};
 
 /* Coarse node count along an axis, or n if the axis is not halved. */
 static int coarse_count(int n, cgrid_end e) {
@@ -106,6 +98,11 @@ static cgrid_status build_xfer(cgrid_context ctx, struct cgrid_mg_xfer *x, int d
   CGRID_TRY(st, b->buf_alloc(ctx, &x->p_t, nfs * sizeof *pt, pt), done);
   CGRID_TRY(st, b->buf_alloc(ctx, &x->r_idx, 3 * ncs * sizeof *ri, ri), done);
   CGRID_TRY(st, b->buf_alloc(ctx, &x->r_w, 3 * ncs * sizeof *rw, rw), done);
+  x->hp_idx = pi; /* kept: the blocked cycle's backends gather them */
+  x->hp_t = pt;
+  x->hr_idx = ri;
+  x->hr_w = rw;
+  return CGRID_SUCCESS;
 done:
   free(pi);
   free(pt);
@@ -118,6 +115,7 @@ void cgrid_mg_free(struct cgrid_smoother_s *s) {
   struct cgrid_mg *mg = s->mg;
   if (!mg) return;
   const cgrid_backend *b = s->ctx->backend;
+  if (mg->blk) b->mg_blk_free(mg);
   for (int l = 0; l < mg->nlev; l++) {
     if (l > 0) cgrid_smoother_destroy(&mg->lev[l]);
     if (l < mg->nlev - 1) {
@@ -125,6 +123,10 @@ void cgrid_mg_free(struct cgrid_smoother_s *s) {
       b->buf_free(s->ctx, &mg->x[l].p_t);
       b->buf_free(s->ctx, &mg->x[l].r_idx);
       b->buf_free(s->ctx, &mg->x[l].r_w);
+      free(mg->x[l].hp_idx);
+      free(mg->x[l].hp_t);
+      free(mg->x[l].hr_idx);
+      free(mg->x[l].hr_w);
     }
     for (int a = 0; a < CGRID_MAX_DIM; a++) free(mg->hidx[l][a]);
   }
@@ -195,8 +197,12 @@ static cgrid_status build(struct cgrid_smoother_s *s) {
     for (int i = 0; i < s->n[a]; i++) mg->hidx[0][a][i] = i;
   }
   int added = 1;
-  while (added && mg->nlev < MG_MAX_LEVELS && mg->lev[mg->nlev - 1]->nnodes > 64)
+  while (added && mg->nlev < CGRID_MG_MAX_LEVELS && mg->lev[mg->nlev - 1]->nnodes > 64)
     CGRID_CALL(add_level(mg, &added));
+  struct cgrid_smoother_s *c = mg->lev[mg->nlev - 1];
+  int nmax = c->n[0] > c->n[1] ? c->n[0] : c->n[1];
+  mg->csweeps = 2 * (nmax > c->n[2] ? nmax : c->n[2]) + 8; /* enough for its longest axis */
+  mg->comega = cgrid_sor_omega(c);
   return CGRID_SUCCESS;
 }
 
@@ -218,20 +224,16 @@ static cgrid_status load_levels(struct cgrid_mg *mg) {
   return st;
 }
 
-static cgrid_status vcycle(struct cgrid_mg *mg, int l, int pre, int post) {
+static cgrid_status vcycle(struct cgrid_mg *mg, int l) {
   const cgrid_backend *b = mg->lev[0]->ctx->backend;
   struct cgrid_smoother_s *s = mg->lev[l];
-  if (l == mg->nlev - 1) { /* coarsest: SOR, enough sweeps for its longest axis */
-    int nmax = s->n[0] > s->n[1] ? s->n[0] : s->n[1];
-    nmax = nmax > s->n[2] ? nmax : s->n[2];
-    return b->smoother_sweep(s, 2 * nmax + 8, cgrid_sor_omega(s));
-  }
-  if (pre) CGRID_CALL(b->smoother_sweep(s, pre, 1.0));
+  if (l == mg->nlev - 1) return b->smoother_sweep(s, mg->csweeps, mg->comega);
+  if (mg->pre) CGRID_CALL(b->smoother_sweep(s, mg->pre, 1.0));
   CGRID_CALL(b->mg_restrict(s, mg->lev[l + 1], &mg->x[l]));
   mg->lev[l + 1]->has_src = 1; /* the restricted residual */
-  CGRID_CALL(vcycle(mg, l + 1, pre, post));
+  CGRID_CALL(vcycle(mg, l + 1));
   CGRID_CALL(b->mg_prolong(s, mg->lev[l + 1], &mg->x[l]));
-  if (post) CGRID_CALL(b->smoother_sweep(s, post, 1.0));
+  if (mg->post) CGRID_CALL(b->smoother_sweep(s, mg->post, 1.0));
   return CGRID_SUCCESS;
 }
 
@@ -239,18 +241,16 @@ static cgrid_status vcycle(struct cgrid_mg *mg, int l, int pre, int post) {
  * row counts as stalled. */
 #define MG_STALL 0.7
 
-cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
-                            cgrid_solve_info *info, double *rel) {
-  if (!s->mg) CGRID_CALL(build(s));
+/* Level by level: every launch takes all rhs of one level (GPUs). */
+static cgrid_status level_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
+                                cgrid_solve_info *info, double *rel, int *stalled) {
   struct cgrid_mg *mg = s->mg;
-  int given = o->mg_pre || o->mg_post, pre = given ? o->mg_pre : 2, post = given ? o->mg_post : 2;
-  info->levels = mg->nlev;
   CGRID_CALL(load_levels(mg));
   CGRID_CALL(cgrid_smoother_rel_residual(s, rel));
   int cycles = 0, slow = 0;
   while ((o->rtol == 0 || *rel > o->rtol) && cycles < o->max_iters) {
     double prev = *rel;
-    CGRID_CALL(vcycle(mg, 0, pre, post));
+    CGRID_CALL(vcycle(mg, 0));
     cycles++;
     CGRID_CALL(cgrid_smoother_rel_residual(s, rel));
     cgrid_solve_progress(o, *rel);
@@ -258,7 +258,121 @@ cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *
     if (slow == 3 && o->rtol > 0) break;
   }
   info->iterations = cycles;
-  if (o->rtol > 0 && *rel > o->rtol && slow == 3) /* stalled: SOR from here */
+  *stalled = slow == 3;
+  return CGRID_SUCCESS;
+}
+
+/* By blocks of bw rhs (CPU devices): each block cycles until its own rhs
+ * meet the tolerance (the criterion is per rhs, so the answer meets it as
+ * the level-by-level one does). Wider blocks spread the per-node work
+ * (indices, weights) over more rhs; at least 4 blocks keep the cores busy. */
+static void blk_shape(struct cgrid_mg *mg, int nrhs) {
+  mg->bw = nrhs >= 4 * 16 ? 16 : nrhs >= 4 * 8 ? 8 : 4;
+  mg->nblk = (nrhs + mg->bw - 1) / mg->bw;
+  size_t off = 0; /* a block's levels: state, source, residual */
+  for (int l = 0; l < mg->nlev; l++)
+    for (int k = 0; k < 3; k++) {
+      mg->boff[l][k] = off;
+      off += mg->lev[l]->nnodes * (size_t)mg->bw;
+    }
+  mg->bstride = (off + 7) / 8 * 8; /* blocks on separate cache lines */
+}
+
+typedef struct {
+  double *rn, *rn0, *rel, *prev;
+  int *active, *slow, *done;
+} blk_work;
+
+static void blk_rel(const struct cgrid_smoother_s *s, int k, const blk_work *w) {
+  int bw = s->mg->bw, q0 = k * bw, nq = s->nrhs - q0 < bw ? s->nrhs - q0 : bw;
+  w->rel[k] = cgrid_max_rel(nq, w->rn + q0, w->rn0 + q0);
+}
+
+static cgrid_status blk_loop(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
+                             const blk_work *w, int *cycles, int *stalled) {
+  struct cgrid_mg *mg = s->mg;
+  const cgrid_backend *b = s->ctx->backend;
+  CGRID_CALL(b->mg_blk_cycle(mg, 0, NULL, w->rn, w->rn0));
+  for (int k = 0; k < mg->nblk; k++) blk_rel(s, k, w);
+  for (*cycles = 0; *cycles < o->max_iters; ++*cycles) {
+    int any = 0;
+    double worst = 0;
+    for (int k = 0; k < mg->nblk; k++) {
+      w->active[k] = !w->done[k] && (o->rtol == 0 || w->rel[k] > o->rtol);
+      any |= w->active[k];
+      w->prev[k] = w->rel[k];
+    }
+    if (!any) break;
+    CGRID_CALL(b->mg_blk_cycle(mg, 1, w->active, w->rn, NULL));
+    for (int k = 0; k < mg->nblk; k++) {
+      if (!w->active[k]) continue;
+      blk_rel(s, k, w);
+      w->slow[k] = w->prev[k] > 0 && w->rel[k] > MG_STALL * w->prev[k] ? w->slow[k] + 1 : 0;
+      if (w->slow[k] == 3 && o->rtol > 0) w->done[k] = *stalled = 1;
+      worst = w->rel[k] > worst ? w->rel[k] : worst;
+    }
+    cgrid_solve_progress(o, worst);
+  }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status blk_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
+                              cgrid_solve_info *info, double *rel, int *stalled) {
+  struct cgrid_mg *mg = s->mg;
+  const cgrid_backend *b = s->ctx->backend;
+  blk_shape(mg, s->nrhs);
+  size_t nq = (size_t)mg->nblk * mg->bw;
+  for (int l = 1; l < mg->nlev; l++) mg->lev[l]->transpose = s->transpose;
+  double *d;
+  int *iw;
+  CGRID_CALL(cgrid_calloc(2 * nq + 2 * (size_t)mg->nblk, sizeof(double), &d));
+  cgrid_status st = cgrid_calloc(3 * (size_t)mg->nblk, sizeof(int), &iw);
+  if (st) {
+    free(d);
+    return st;
+  }
+  blk_work w = {d, d + nq, d + 2 * nq, d + 2 * nq + mg->nblk, iw, iw + mg->nblk, iw + 2 * mg->nblk};
+  CGRID_TRY(st, b->mg_blk_load(mg), done);
+  CGRID_TRY(st, blk_loop(s, o, &w, &info->iterations, stalled), done);
+  CGRID_TRY(st, b->mg_blk_store(mg), done);
+  free(s->r0); /* the zero-start norms, kept for later checks as a residual would */
+  s->r0 = NULL;
+  CGRID_TRY(st, cgrid_calloc((size_t)s->nrhs, sizeof(double), &s->r0), done);
+  memcpy(s->r0, w.rn0, (size_t)s->nrhs * sizeof(double));
+  s->r0_valid = 1;
+  *rel = cgrid_max_rel(s->nrhs, w.rn, w.rn0);
+done:
+  free(d);
+  free(iw);
+  return st;
+}
+
+int cgrid_mg_inplace(const struct cgrid_smoother_s *s) {
+  for (int a = 0; a < s->dim; a++)
+    if (s->ends[2 * a] == CGRID_END_PERIODIC && s->n[a] % 2) return 0;
+  return 1;
+}
+
+/* With fewer than 8 rhs one launch per level over all nodes uses the
+ * cores better. */
+static int use_blocks(const struct cgrid_smoother_s *s) {
+  return s->ctx->mg_blocks && s->ctx->backend->mg_blk_cycle && s->nrhs >= 8;
+}
+
+cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
+                            cgrid_solve_info *info, double *rel) {
+  if (!s->mg) CGRID_CALL(build(s));
+  struct cgrid_mg *mg = s->mg;
+  int given = o->mg_pre || o->mg_post;
+  mg->pre = given ? o->mg_pre : 2;
+  mg->post = given ? o->mg_post : 2;
+  info->levels = mg->nlev;
+  int stalled = 0;
+  if (use_blocks(s))
+    CGRID_CALL(blk_solve(s, o, info, rel, &stalled));
+  else
+    CGRID_CALL(level_solve(s, o, info, rel, &stalled));
+  if (o->rtol > 0 && *rel > o->rtol && stalled) /* stalled: SOR from here */
     CGRID_CALL(cgrid_sweep_solve(s, o, o->omega > 0 ? o->omega : cgrid_sor_omega(s),
                                  &info->fallback_sweeps, rel));
   return CGRID_SUCCESS;

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 static const char *const status_names[] = {
 #define CGRID_STATUS_NAME(code, msg) #code,
@@ -111,6 +112,12 @@ void cgrid_hash_str(cgrid_hash *h, const char *s) {
   size_t n = s ? strlen(s) : 0;
   cgrid_hash_bytes(h, &n, sizeof n); /* length first: "ab"+"c" != "a"+"bc" */
   if (n) cgrid_hash_bytes(h, s, n);
+}
+
+double cgrid_wtime(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
 int cgrid_debug_enabled(void) {

@@ -60,6 +60,7 @@ __attribute__((always_inline)) inline void stencil(int dim, int i, int j, int k,
     nb[5] = (node + s2) * sn;
   } else
     for (int d = 0; d < 2 * dim; d++) nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends) * sn;
+#pragma unroll
   for (int d = 0; d < 2 * dim; d++) wn[d] = w[node * 2 * dim + d];
 }
 
@@ -74,8 +75,10 @@ __attribute__((always_inline)) inline void relax_node(__global const double *u, 
                                                       int relax, double omega) {
   int q = 0;
   if (node_major) /* four rhs at a time: vector loads of contiguous values */
+#pragma unroll
     for (; q + 4 <= nrhs; q += 4) {
       double4 acc = (double4)(0.0);
+#pragma unroll
       for (int d = 0; d < nd; d++) acc += wn[d] * vload4(0, u + nb[d] + q);
       if (has_src) acc += vload4(0, src + node * sn + q);
       if (relax) {
@@ -383,5 +386,290 @@ __kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0,
   FOR_ROW_NODES(f0, f1, f2, seg, 1, 0) {
     uint node = (uint)i + (uint)f0 * ((uint)j + (uint)f1 * k);
     mg_prolong_node(f0, f1, f2, c0, c1, c2, nrhs, node_major, fmask, pi, pt, cu, u, i, j, k, node);
+  }
+}
+
+/* ---- Blocked multigrid (host/smooth_mg.c; the reference is ref_blk_* in
+ * host/backend_ref.c): a work-item per block of bw rhs (a multiple of 4, at most 16) runs whole
+ * V-cycles on its block, so that a block's levels stay in its core's
+ * cache. Level l's table lv[l*MGL_N + ...]: node counts, ends, offsets of
+ * its mask, weights and diagonal in the coarse-level arrays (level 0 has
+ * its own buffers), of its transfers to level l+1 in xi (ints) and xd
+ * (doubles), and of its state, source and residual in a block. */
+enum {
+  L_N0, L_N1, L_N2, L_ENDS, L_MASK, L_W, L_DIAG, L_PI, L_PT, L_RI, L_RW, L_X, L_S, L_R, L_INPL, MGL_N
+};
+
+typedef struct {
+  int n0, n1, n2, ends, bw, inpl; /* inpl: no periodic axis of odd length */
+  __global const uchar *mask;
+  __global const double *w, *diag;
+  __global double *u, *src, *res;
+} mg_level;
+
+__attribute__((always_inline)) inline mg_level blk_level(int l, __global const int *lv, __global const uchar *mask0,
+                          __global const uchar *maskc, __global const double *w0,
+                          __global const double *wc, __global const double *diag0,
+                          __global const double *diagc, __global double *b, int bw) {
+  __global const int *t = lv + l * MGL_N;
+  mg_level v;
+  v.n0 = t[L_N0];
+  v.n1 = t[L_N1];
+  v.n2 = t[L_N2];
+  v.ends = t[L_ENDS];
+  v.bw = bw;
+  v.inpl = t[L_INPL];
+  v.mask = l ? maskc + t[L_MASK] : mask0;
+  v.w = l ? wc + t[L_W] : w0;
+  v.diag = l ? diagc + t[L_DIAG] : diag0;
+  v.u = b + t[L_X];
+  v.src = b + t[L_S];
+  v.res = b + t[L_R];
+  return v;
+}
+
+/* The stencil sum (+ source) of interior node `node` for four rhs from
+ * h, in relax_node's order (i-1, i+1, j-1, j+1, k-1, k+1): plain offsets,
+ * no tables. */
+__attribute__((always_inline)) inline double4 blk_sum(int dim, __global const double *u,
+                                                      __global const double *src, int has_src,
+                                                      __global const double *w, uint node,
+                                                      uint s1, uint s2, int bw, int h) {
+  __global const double *p = u + node * bw + h, *wp = w + node * 2 * dim;
+  size_t o1 = bw, o2 = (size_t)s1 * bw, o3 = (size_t)s2 * bw;
+  double4 acc = (double4)(0.0);
+  acc += wp[0] * vload4(0, p - o1);
+  acc += wp[1] * vload4(0, p + o1);
+  acc += wp[2] * vload4(0, p - o2);
+  acc += wp[3] * vload4(0, p + o2);
+  if (dim == 3) {
+    acc += wp[4] * vload4(0, p - o3);
+    acc += wp[5] * vload4(0, p + o3);
+  }
+  if (has_src) acc += vload4(0, src + node * bw + h);
+  return acc;
+}
+
+/* Whether row (j, k) is away from the ends of axes 1 and 2. */
+inline int blk_inner_row(int dim, mg_level v, int j, int k) {
+  return j > 0 && j < v.n1 - 1 && (dim == 2 || (k > 0 && k < v.n2 - 1));
+}
+
+/* A red-black half-sweep from u into v (every node written), as the
+ * two-buffer jacobi kernel does it: for levels where a periodic axis of
+ * odd length joins nodes of one color. */
+void blk_pass(int dim, mg_level l, __global const double *u,
+                                                    __global double *v, int has_src, int color,
+                                                    double omega) {
+  for (int k = 0; k < l.n2; k++)
+    for (int j = 0; j < l.n1; j++)
+      for (int i = 0; i < l.n0; i++) {
+        uint node = (uint)i + (uint)l.n0 * ((uint)j + (uint)l.n1 * k);
+        if (l.mask[node] || ((i + j + k) & 1) != color) {
+          for (int h = 0; h < l.bw; h += 4)
+            vstore4(vload4(0, u + node * l.bw + h), 0, v + node * l.bw + h);
+          continue;
+        }
+        uint nb[6];
+        double wn[6];
+        stencil(dim, i, j, k, l.n0, l.n1, l.n2, l.ends, node, l.bw, l.w, nb, wn);
+        relax_node(u, v, node, l.bw, 1, l.bw, 1, nb, wn, 2 * dim, l.src, has_src, 1, omega);
+      }
+}
+
+/* Red-black sweeps: in place, or through the residual array and back. */
+void blk_sweeps(int dim, mg_level v, int has_src, int iters,
+                                                      double omega) {
+  uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
+  if (!v.inpl) {
+    for (int it = 0; it < iters; it++) {
+      blk_pass(dim, v, v.u, v.res, has_src, 0, omega);
+      blk_pass(dim, v, v.res, v.u, has_src, 1, omega);
+    }
+    return;
+  }
+  for (int it = 0; it < iters; it++)
+    for (int color = 0; color < 2; color++)
+      for (int k = 0; k < v.n2; k++)
+        for (int j = 0; j < v.n1; j++) {
+          int inner = blk_inner_row(dim, v, j, k);
+          for (int i = (color + j + k) & 1; i < v.n0; i += 2) {
+            uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
+            if (v.mask[node]) continue;
+            if (inner && i > 0 && i < v.n0 - 1) {
+              for (int h = 0; h < v.bw; h += 4) {
+                double4 acc = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h);
+                double4 old = vload4(0, v.u + node * v.bw + h);
+                vstore4(old + omega * (acc - old), 0, v.u + node * v.bw + h);
+              }
+              continue;
+            }
+            uint nb[6];
+            double wn[6];
+            stencil(dim, i, j, k, v.n0, v.n1, v.n2, v.ends, node, v.bw, v.w, nb, wn);
+            relax_node(v.u, v.u, node, v.bw, 1, v.bw, 1, nb, wn, 2 * dim, v.src, has_src, 1,
+                       omega);
+          }
+        }
+}
+
+/* res = diag (stencil sum + source - u) at unknown nodes, 0 elsewhere. */
+void blk_residual(int dim, mg_level v, int has_src) {
+  uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
+  for (int k = 0; k < v.n2; k++)
+    for (int j = 0; j < v.n1; j++) {
+      int inner = blk_inner_row(dim, v, j, k);
+      for (int i = 0; i < v.n0; i++) {
+        uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
+        if (inner && i > 0 && i < v.n0 - 1 && !v.mask[node]) {
+          double dg = v.diag[node];
+          for (int h = 0; h < v.bw; h += 4) {
+            double4 acc = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h);
+            vstore4(dg * (acc - vload4(0, v.u + node * v.bw + h)), 0, v.res + node * v.bw + h);
+          }
+          continue;
+        }
+        mg_residual_node(dim, v.n0, v.n1, v.n2, v.ends, v.bw, 1, v.mask, v.w, v.u, v.src, has_src,
+                         v.diag, v.res, i, j, k, node);
+      }
+    }
+}
+
+/* Squared 2-norms of the residual and (rn0 not NULL) of the zero-start
+ * residual, nodes in order (the host takes the roots). */
+void blk_norms(int dim, mg_level v, int has_src,
+                                                     __global double *rn, __global double *rn0) {
+  int nd = 2 * dim;
+  uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
+  for (int h = 0; h < v.bw; h += 4) { /* four rhs at a time */
+    double4 a = (double4)(0.0), a0 = (double4)(0.0);
+    for (int k = 0; k < v.n2; k++)
+      for (int j = 0; j < v.n1; j++) {
+        int inner = blk_inner_row(dim, v, j, k) && !rn0;
+        for (int i = 0; i < v.n0; i++) {
+          uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
+          if (v.mask[node]) continue;
+          if (inner && i > 0 && i < v.n0 - 1) {
+            double4 r = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h) -
+                        vload4(0, v.u + node * v.bw + h);
+            a += r * r;
+            continue;
+          }
+          double4 acc = (double4)(0.0), acc0 = (double4)(0.0);
+          for (int d = 0; d < nd; d++) {
+            uint nb = (uint)neighbor(d, i, j, k, v.n0, v.n1, v.n2, v.ends);
+            double wd = v.w[node * nd + d];
+            double4 un = vload4(0, v.u + nb * v.bw + h);
+            acc += wd * un;
+            if (v.mask[nb]) acc0 += wd * un;
+          }
+          if (has_src) {
+            double4 f = vload4(0, v.src + node * v.bw + h);
+            acc += f;
+            acc0 += f;
+          }
+          double4 r = acc - vload4(0, v.u + node * v.bw + h);
+          a += r * r;
+          a0 += acc0 * acc0;
+        }
+      }
+    vstore4(a, 0, rn + h);
+    if (rn0) vstore4(a0, 0, rn0 + h);
+  }
+}
+
+/* Fine unknowns += the interpolated coarse state: mg_prolong_node's
+ * arithmetic (weights (w_i w_j) w_k, nonzero corners in bit order) with
+ * the 1-D rules looked up once per axis index. */
+void blk_prolong(mg_level f, mg_level c,
+                                                       __global const int *pi,
+                                                       __global const double *pt) {
+  int o1 = f.n0, o2 = f.n0 + f.n1;
+  for (int k = 0; k < f.n2; k++) {
+    int K[2] = {pi[2 * (o2 + k)], pi[2 * (o2 + k) + 1]};
+    double wk[2] = {1.0 - pt[o2 + k], pt[o2 + k]};
+    for (int j = 0; j < f.n1; j++) {
+      int J[2] = {pi[2 * (o1 + j)], pi[2 * (o1 + j) + 1]};
+      double wj[2] = {1.0 - pt[o1 + j], pt[o1 + j]};
+      for (int i = 0; i < f.n0; i++) {
+        uint node = (uint)i + (uint)f.n0 * ((uint)j + (uint)f.n1 * k);
+        if (f.mask[node]) continue;
+        int I[2] = {pi[2 * i], pi[2 * i + 1]};
+        double wi[2] = {1.0 - pt[i], pt[i]};
+        double4 acc[4];
+        for (int h = 0; h < f.bw / 4; h++) acc[h] = (double4)(0.0);
+        for (int b = 0; b < 8; b++) {
+          double wt = 1.0 * wi[b & 1] * wj[(b >> 1) & 1] * wk[b >> 2];
+          if (wt == 0.0) continue;
+          uint cn = (uint)I[b & 1] + (uint)c.n0 * ((uint)J[(b >> 1) & 1] + (uint)c.n1 * K[b >> 2]);
+          for (int h = 0; h < f.bw / 4; h++) acc[h] += wt * vload4(0, c.u + cn * c.bw + 4 * h);
+        }
+        for (int h = 0; h < f.bw / 4; h++)
+          vstore4(vload4(0, f.u + node * f.bw + 4 * h) + acc[h], 0, f.u + node * f.bw + 4 * h);
+      }
+    }
+  }
+}
+
+__kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
+                     __global const uchar *mask0, __global const uchar *maskc,
+                     __global const double *w0, __global const double *wc,
+                     __global const double *diag0, __global const double *diagc,
+                     __global const int *xi, __global const double *xd, __global double *state,
+                     const ulong bstride, const int has_src0, const int pre, const int post,
+                     const int csweeps, const double comega, const int cycle,
+                     __global const int *active, __global double *rn, __global double *rn0,
+                     const int nblk, const int bw) {
+  int blk = get_global_id(0);
+  if (blk >= nblk || (cycle && !active[blk])) return;
+  __global double *b = state + (size_t)blk * bstride;
+#define LEVEL(l) blk_level((l), lv, mask0, maskc, w0, wc, diag0, diagc, b, bw)
+  if (cycle) {
+    for (int l = 0; l < nlev - 1; l++) {
+      mg_level f = LEVEL(l), c = LEVEL(l + 1);
+      int hs = l > 0 || has_src0;
+      blk_sweeps(dim, f, hs, pre, 1.0);
+      blk_residual(dim, f, hs);
+      __global const int *ri = xi + lv[l * MGL_N + L_RI];
+      __global const double *rw = xd + lv[l * MGL_N + L_RW];
+      for (int K = 0; K < c.n2; K++)
+        for (int J = 0; J < c.n1; J++)
+          for (int I = 0; I < c.n0; I++)
+            mg_restrict_node(f.n0, f.n1, f.n2, c.n0, c.n1, c.n2, f.bw, 1, c.mask, c.diag, ri, rw,
+                             f.res, c.src, c.u, I, J, K,
+                             (uint)I + (uint)c.n0 * ((uint)J + (uint)c.n1 * K));
+    }
+    blk_sweeps(dim, LEVEL(nlev - 1), nlev > 1 || has_src0, csweeps, comega);
+    for (int l = nlev - 2; l >= 0; l--) {
+      mg_level f = LEVEL(l);
+      blk_prolong(f, LEVEL(l + 1), xi + lv[l * MGL_N + L_PI], xd + lv[l * MGL_N + L_PT]);
+      blk_sweeps(dim, f, l > 0 || has_src0, post, 1.0);
+    }
+  }
+  blk_norms(dim, LEVEL(0), has_src0, rn + blk * bw, cycle ? (__global double *)0 : rn0 + blk * bw);
+#undef LEVEL
+}
+
+/* Between the loaded state (and source) and level 0 of the blocks:
+ * work-item per node. */
+__kernel void mg_blk_pack(const uint nn, const int nrhs, const int node_major,
+                          __global double *u, __global const double *src, const int has_src,
+                          __global double *state, const ulong bstride, const uint x0,
+                          const uint s0, const int nblk, const int bw, const int unpack) {
+  uint node = get_global_id(0);
+  if (node >= nn) return;
+  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  for (int k = 0; k < nblk; k++) {
+    __global double *b = state + (size_t)k * bstride;
+    for (int j = 0; j < bw; j++) {
+      int q = k * bw + j;
+      uint at = node * sn + (uint)q * sr;
+      if (unpack) {
+        if (q < nrhs) u[at] = b[x0 + node * bw + j];
+        continue;
+      }
+      b[x0 + node * bw + j] = q < nrhs ? u[at] : 0.0;
+      if (has_src) b[s0 + node * bw + j] = q < nrhs ? src[at] : 0.0;
+    }
   }
 }

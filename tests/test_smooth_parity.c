@@ -1,7 +1,10 @@
 /* OpenCL and the reference path agree to 1e-12 (relative to the largest
  * value) after the same number of Jacobi or SOR sweeps or multigrid cycles,
  * on every combination of dimension, weight rule, axis ends, internal nodes
- * and layout; in tolerance mode both stop at the same iteration. */
+ * and layout; in tolerance mode both stop at the same iteration. The same
+ * holds for the blocked multigrid cycle (CGRID_MG_BLOCKS=1 on both) with
+ * 9, 20 and 70 rhs (blocks of 4, 8 and 16, the last one partial), forward
+ * and adjoint. */
 #include "test_util.h"
 
 typedef struct {
@@ -58,6 +61,17 @@ static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_wei
   T_CHECK(ir.iterations == io.iterations, "tolerance mode: ref %d vs OpenCL %d iterations",
           ir.iterations, io.iterations);
   T_CHECK(ir.rel_residual <= 1e-6, "ref did not converge: %.3e", ir.rel_residual);
+  if (solver == CGRID_SOLVER_MG && nrhs > 5) { /* the adjoint: transposed stencil, a source */
+    o.rtol = 0;
+    o.max_iters = iters;
+    memcpy(ur, u0, nn * nrhs * sizeof(double));
+    memcpy(uo, u0, nn * nrhs * sizeof(double));
+    T_OK(cgrid_smoother_solve_adjoint(sr, nrhs, ur, nn * nrhs, &o, &ir));
+    T_OK(cgrid_smoother_solve_adjoint(so, nrhs, uo, nn * nrhs, &o, &io));
+    d = t_max_rel_diff(uo, ur, nn * nrhs);
+    T_CHECK(d <= 1e-12, "adjoint dim %d weight %d layout %d nrhs %d: OpenCL vs ref %.3e", c->dim,
+            (int)w, (int)layout, nrhs, d);
+  }
   cgrid_smoother_destroy(&sr);
   cgrid_smoother_destroy(&so);
   free(x);
@@ -86,6 +100,17 @@ int main(void) {
         for (int sv = 0; sv < 3; sv++) /* 5 rhs: the kernels' 4-wide path and a scalar tail */
           run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, (cgrid_solver)sv, 5,
               sv == CGRID_SOLVER_MG ? 3 : 137, &seed);
+  cgrid_context_destroy(&ocl);
+  cgrid_context_destroy(&ref);
+  setenv("CGRID_MG_BLOCKS", "1", 1); /* both backends cycle by blocks of rhs */
+  ocl = t_opencl_context();
+  T_OK(cgrid_context_create("ref", &ref));
+  static const int nrhs[] = {9, 20, 70};
+  for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++)
+    for (int w = 0; w < 3; w++)
+      for (int l = 0; l < 2; l++)
+        run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, CGRID_SOLVER_MG,
+            nrhs[(c + w + l) % 3], 3, &seed);
   cgrid_context_destroy(&ocl);
   cgrid_context_destroy(&ref);
   return t_finish("test_smooth_parity");

@@ -2,7 +2,9 @@
  * 3-D grid with a Neumann face, a periodic axis and internal Dirichlet
  * nodes, and in 2-D; SOR needs far fewer sweeps, multigrid far fewer
  * cycles; the adjoint solve passes the dot-product test with SOR and
- * multigrid on all three weight rules. */
+ * multigrid on all three weight rules. The blocked multigrid cycle
+ * (CGRID_MG_BLOCKS=1: blocks of 4 rhs cycled on their own, 10 rhs so that
+ * one block is partial) reaches the same answer to 1e-9. */
 #include "test_util.h"
 
 static void problem(int dim, const int *n, double **x, unsigned char **mask, double **u0,
@@ -62,8 +64,42 @@ static void check_adjoint(cgrid_smoother s, const cgrid_solve_opts *o, const dou
   free(g);
 }
 
+/* The Jacobi answer (2 rhs) scaled by 1..5 as 10 rhs, solved by blocks. */
+static void check_blocked(cgrid_context cb, int dim, const int *n, const double *x, int w,
+                          const cgrid_end *ends, const unsigned char *mask, const double *u0,
+                          const double *uj, size_t nn) {
+  cgrid_smoother s;
+  T_OK(cgrid_smoother_create(cb, dim, n, x, nn * dim, (cgrid_weight)w, ends, mask, nn, &s));
+  double *u = malloc(nn * 10 * sizeof(double));
+  for (size_t p = 0; p < nn; p++)
+    for (int q = 0; q < 10; q++) u[p * 10 + q] = (q / 2 + 1) * u0[2 * p + q % 2];
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 1e-13;
+  o.fail_unconverged = 1;
+  cgrid_solve_info info;
+  T_OK(cgrid_smoother_solve(s, 10, u, nn * 10, &o, &info));
+  double d = 0, scale = 0;
+  for (size_t p = 0; p < nn; p++)
+    for (int q = 0; q < 10; q++) {
+      double ref = (q / 2 + 1) * uj[2 * p + q % 2];
+      d = fmax(d, fabs(u[p * 10 + q] - ref));
+      scale = fmax(scale, fabs(ref));
+    }
+  T_CHECK(d <= 1e-9 * scale, "%d-D weight %d: blocked multigrid vs Jacobi differ by %.3e", dim, w,
+          d / scale);
+  T_CHECK(info.iterations <= 40 && info.fallback_sweeps == 0,
+          "%d-D weight %d: blocked multigrid %d cycles, %d fallback sweeps", dim, w,
+          info.iterations, info.fallback_sweeps);
+  cgrid_smoother_destroy(&s);
+  free(u);
+}
+
 int main(void) {
-  cgrid_context ctx = t_context();
+  cgrid_context ctx = t_context(), cb;
+  setenv("CGRID_MG_BLOCKS", "1", 1);
+  T_OK(cgrid_context_create(NULL, &cb));
+  unsetenv("CGRID_MG_BLOCKS");
   static const char *const names[] = {"Jacobi", "SOR", "multigrid"};
   for (int dim = 2; dim <= 3; dim++)
     for (int w = 0; w < 3; w++) {
@@ -112,6 +148,7 @@ int main(void) {
         o.solver = (cgrid_solver)k;
         check_adjoint(s, &o, u0, u[2], mask, nn, dim, w, names[k]);
       }
+      check_blocked(cb, dim, n, x, w, ends, mask, u0, u[0], nn);
       cgrid_smoother_destroy(&s);
       free(x);
       free(mask);
@@ -153,5 +190,6 @@ int main(void) {
   T_FAILS(cgrid_smoother_solve(s, 1, u, 25, &o, NULL), CGRID_ERR_INVALID_ARG, "omega must be in");
   cgrid_smoother_destroy(&s);
   cgrid_context_destroy(&ctx);
+  cgrid_context_destroy(&cb);
   return t_finish("test_solvers");
 }
