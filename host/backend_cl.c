@@ -13,7 +13,6 @@ int cgrid_cl_pack_ends(const struct cgrid_smoother_s *s) {
   for (int i = 0; i < 2 * CGRID_MAX_DIM; i++) e |= (int)s->ends[i] << (2 * i);
   return e;
 }
-#define pack_ends cgrid_cl_pack_ends
 
 cgrid_status cgrid_cl_make_buffer(cgrid_context ctx, size_t bytes, const void *host, cl_mem *m,
                                   const char *what) {
@@ -29,21 +28,19 @@ void cgrid_cl_release(cl_mem *m) {
   if (*m) clReleaseMemObject(*m);
   *m = NULL;
 }
-#define release cgrid_cl_release
-#define make_buffer cgrid_cl_make_buffer
 
 static void cl_smoother_free(struct cgrid_smoother_s *s) {
   cl_smoother *c = s->impl;
-  release(&c->mask);
-  release(&c->w);
-  release(&c->wadj);
-  release(&c->diag);
-  release(&c->u);
-  release(&c->v);
-  release(&c->src);
-  release(&c->res);
-  release(&c->part);
-  release(&c->part0);
+  cgrid_cl_release(&c->mask);
+  cgrid_cl_release(&c->w);
+  cgrid_cl_release(&c->wadj);
+  cgrid_cl_release(&c->diag);
+  cgrid_cl_release(&c->u);
+  cgrid_cl_release(&c->v);
+  cgrid_cl_release(&c->src);
+  cgrid_cl_release(&c->res);
+  cgrid_cl_release(&c->part);
+  cgrid_cl_release(&c->part0);
   if (c->jacobi) clReleaseKernel(c->jacobi);
   if (c->residual) clReleaseKernel(c->residual);
   if (c->rb) clReleaseKernel(c->rb);
@@ -59,13 +56,13 @@ static cgrid_status cl_smoother_setup(struct cgrid_smoother_s *s) {
   CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "residual", &c->residual));
   CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "rb_sweep", &c->rb));
   c->inplace = cgrid_mg_inplace(s);
-  CGRID_CALL(make_buffer(s->ctx, s->nnodes, s->mask, &c->mask, "smoother mask"));
-  CGRID_CALL(make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->w, &c->w,
-                         "smoother weights"));
-  CGRID_CALL(make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->wadj, &c->wadj,
-                         "adjoint weights"));
-  CGRID_CALL(
-      make_buffer(s->ctx, s->nnodes * sizeof(double), s->diag, &c->diag, "smoother diagonal"));
+  CGRID_CALL(cgrid_cl_make_buffer(s->ctx, s->nnodes, s->mask, &c->mask, "smoother mask"));
+  CGRID_CALL(cgrid_cl_make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->w, &c->w,
+                                  "smoother weights"));
+  CGRID_CALL(cgrid_cl_make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->wadj,
+                                  &c->wadj, "adjoint weights"));
+  CGRID_CALL(cgrid_cl_make_buffer(s->ctx, s->nnodes * sizeof(double), s->diag, &c->diag,
+                                  "smoother diagonal"));
   return CGRID_SUCCESS;
 }
 
@@ -81,19 +78,19 @@ static cgrid_status cl_smoother_load(struct cgrid_smoother_s *s, int nrhs, const
     static const char *const what[4] = {"smoother state", "smoother scratch", "smoother source",
                                         "multigrid residual"};
     c->cap = 0;
-    for (int k = 0; k < 4; k++) release(bufs[k]);
+    for (int k = 0; k < 4; k++) cgrid_cl_release(bufs[k]);
     for (int k = 0; k < 4; k++)
-      CGRID_CALL(make_buffer(s->ctx, n * sizeof(double), NULL, bufs[k], what[k]));
+      CGRID_CALL(cgrid_cl_make_buffer(s->ctx, n * sizeof(double), NULL, bufs[k], what[k]));
     c->cap = n;
   }
   if (nrhs > c->pcap) {
-    release(&c->part);
-    release(&c->part0);
+    cgrid_cl_release(&c->part);
+    cgrid_cl_release(&c->part0);
     c->pcap = 0;
-    CGRID_CALL(make_buffer(s->ctx, (size_t)nrhs * NCHUNK * sizeof(double), NULL, &c->part,
-                           "residual partials"));
-    CGRID_CALL(make_buffer(s->ctx, (size_t)nrhs * NCHUNK * sizeof(double), NULL, &c->part0,
-                           "residual partials"));
+    CGRID_CALL(cgrid_cl_make_buffer(s->ctx, (size_t)nrhs * NCHUNK * sizeof(double), NULL, &c->part,
+                                    "residual partials"));
+    CGRID_CALL(cgrid_cl_make_buffer(s->ctx, (size_t)nrhs * NCHUNK * sizeof(double), NULL, &c->part0,
+                                    "residual partials"));
     c->pcap = nrhs;
   }
   CGRID_CL_CHECK(clEnqueueWriteBuffer(s->ctx->cl->queue, c->u, CL_TRUE, 0, n * sizeof(double), u, 0,
@@ -167,7 +164,7 @@ static cl_mem *weights(struct cgrid_smoother_s *s) {
 
 /* The arguments jacobi and residual share, in their common order. */
 static cgrid_status set_grid_args(cl_kernel k, const struct cgrid_smoother_s *s, const char *what) {
-  cl_int dim = s->dim, n0 = s->n[0], n1 = s->n[1], n2 = s->n[2], ends = pack_ends(s),
+  cl_int dim = s->dim, n0 = s->n[0], n1 = s->n[1], n2 = s->n[2], ends = cgrid_cl_pack_ends(s),
          nrhs = s->nrhs, nm = s->layout == CGRID_LAYOUT_NODE_RHS;
   cl_int err = clSetKernelArg(k, 0, sizeof dim, &dim);
   err |= clSetKernelArg(k, 1, sizeof n0, &n0);
@@ -288,7 +285,7 @@ static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn,
 static cgrid_status cl_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
                                    const struct cgrid_mg_xfer *x) {
   cl_smoother *cf = f->impl, *cc = c->impl;
-  cl_int dim = f->dim, n0 = f->n[0], n1 = f->n[1], n2 = f->n[2], ends = pack_ends(f),
+  cl_int dim = f->dim, n0 = f->n[0], n1 = f->n[1], n2 = f->n[2], ends = cgrid_cl_pack_ends(f),
          nrhs = f->nrhs, nm = f->layout == CGRID_LAYOUT_NODE_RHS, hs = f->has_src;
   cl_int c0 = c->n[0], c1 = c->n[1], c2 = c->n[2], segf = row_seg(f->ctx, f->n[0], 0),
          segc = row_seg(f->ctx, c->n[0], 0);

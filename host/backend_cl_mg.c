@@ -31,7 +31,6 @@ typedef struct {
   cl_mem lv, maskc, wc, wadjc, diagc, xi, xd, state, active, rn, rn0;
   size_t cap;    /* doubles in state */
   int bcap;      /* blocks in active, rn, rn0 */
-  int bw;        /* the block width the level table's offsets are for */
   cl_kernel cyc; /* this hierarchy's own: its arguments stay set */
 } cl_blk;
 
@@ -65,9 +64,9 @@ static void gather(const struct cgrid_mg *mg, gathered *g) {
       t[L_N1] = s->n[1];
       t[L_N2] = s->n[2];
       t[L_ENDS] = cgrid_cl_pack_ends(s);
-      t[L_X] = (int)mg->boff[l][0];
-      t[L_S] = (int)mg->boff[l][1];
-      t[L_R] = (int)mg->boff[l][2];
+      t[L_X] = (int)(mg->boff[l][0] / mg->bw); /* in nodes: the kernel scales by bw */
+      t[L_S] = (int)(mg->boff[l][1] / mg->bw);
+      t[L_R] = (int)(mg->boff[l][2] / mg->bw);
       t[L_INPL] = cgrid_mg_inplace(s);
     }
     if (l > 0) {
@@ -145,7 +144,6 @@ static cgrid_status setup(struct cgrid_mg *mg) {
       cgrid_cl_make_buffer(ctx, (g.nxd + 1) * sizeof(double), g.xd, &c->xd, "multigrid transfers"),
       done);
   CGRID_TRY(st, cgrid_cl_kernel(ctx, "smooth", "mg_blk", &c->cyc), done);
-  c->bw = mg->bw;
 done:
   free(g.lv);
   free(g.mask);
@@ -200,7 +198,6 @@ static cgrid_status pack(struct cgrid_mg *mg, int unpack) {
 }
 
 cgrid_status cgrid_cl_mg_blk_load(struct cgrid_mg *mg) {
-  if (mg->blk && ((cl_blk *)mg->blk)->bw != mg->bw) cgrid_cl_mg_blk_free(mg); /* new offsets */
   if (!mg->blk) CGRID_CALL(setup(mg));
   CGRID_CALL(reserve(mg));
   return pack(mg, 0);

@@ -422,9 +422,9 @@ __attribute__((always_inline)) inline mg_level blk_level(int l, __global const i
   v.mask = l ? maskc + t[L_MASK] : mask0;
   v.w = l ? wc + t[L_W] : w0;
   v.diag = l ? diagc + t[L_DIAG] : diag0;
-  v.u = b + t[L_X];
-  v.src = b + t[L_S];
-  v.res = b + t[L_R];
+  v.u = b + (size_t)t[L_X] * bw; /* offsets in nodes of bw values */
+  v.src = b + (size_t)t[L_S] * bw;
+  v.res = b + (size_t)t[L_R] * bw;
   return v;
 }
 
