@@ -108,28 +108,49 @@ cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int di
   return launch(ctx, "field_t_sum", (size_t)ncol, s, 4);
 }
 
+/* Slots per work-item of the interpolation kernels: on a CPU device long
+ * runs in work-groups of one (scalar loads; at least 64 work-items so that
+ * every core gets some), on a GPU one point per work-item in work-groups of
+ * 256. ctx->interp_run > 0 overrides (CGRID_INTERP_RUN; 1 on a CPU is the
+ * work-item-per-point launch, for benchmarks). */
+static cl_uint interp_run(cgrid_context ctx, size_t npts) {
+  if (ctx->interp_run > 0) return (cl_uint)ctx->interp_run;
+  if (!ctx->cl->cpu) return 1;
+  size_t run = npts / 64;
+  return (cl_uint)(run < 64 ? 64 : run > 4096 ? 4096 : run);
+}
+
 cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
                               const cgrid_buf *x_in, cgrid_buf *x_out) {
-  cl_uint np = (cl_uint)ip->npts;
-  cl_int d = ip->dim, n0 = ip->n[0], n1 = ip->n[1], n2 = ip->n[2], per = ip->periodic;
-  karg a[] = {{sizeof np, &np}, {sizeof d, &d},   {sizeof n0, &n0}, {sizeof n1, &n1},
-              {sizeof n2, &n2}, {sizeof per, &per}, MEM(&ip->cell),  MEM(&ip->xi),
-              MEM(field),       MEM(x_in),          MEM(x_out)};
-  if (ip->base && ip->dim == 2) { /* npts, n0 and the buffers */
-    karg ab[7] = {a[0], a[2], a[6], a[7], a[8], a[9], a[10]};
-    return launch(ctx, "interp2_base", ip->npts, ab, 7);
+  cl_uint np = (cl_uint)ip->npts, run = interp_run(ctx, ip->npts);
+  cl_int srt = ip->sorted, slots = x_in == &ip->x0, d = ip->dim, n0 = ip->n[0], n1 = ip->n[1],
+         n2 = ip->n[2], per = ip->periodic;
+  const cgrid_buf *order = ip->sorted ? &ip->order : &ip->cell; /* never read unsorted */
+  karg a[15] = {
+      {sizeof np, &np}, {sizeof run, &run}, {sizeof srt, &srt}, {sizeof slots, &slots}, MEM(order)};
+  int na = 5;
+  const char *name;
+  if (ip->base) { /* no periodic axis: n0 (and n1 in 3-D) */
+    name = ip->dim == 2 ? "interp2_base" : "interp3_base";
+    a[na++] = (karg){sizeof n0, &n0};
+    if (ip->dim == 3) a[na++] = (karg){sizeof n1, &n1};
+  } else {
+    name = ip->dim == 3 ? "interp3" : "interp";
+    if (ip->dim != 3) a[na++] = (karg){sizeof d, &d};
+    a[na++] = (karg){sizeof n0, &n0};
+    a[na++] = (karg){sizeof n1, &n1};
+    a[na++] = (karg){sizeof n2, &n2};
+    a[na++] = (karg){sizeof per, &per};
   }
-  if (ip->base) { /* npts, n0, n1 and the buffers */
-    karg ab[8] = {a[0], a[2], a[3], a[6], a[7], a[8], a[9], a[10]};
-    return launch(ctx, "interp3_base", ip->npts, ab, 8);
-  }
-  if (ip->dim == 3) { /* the same arguments without dim */
-    karg a3[10];
-    a3[0] = a[0];
-    memcpy(a3 + 1, a + 2, 9 * sizeof(karg));
-    return launch(ctx, "interp3", ip->npts, a3, 10);
-  }
-  return launch(ctx, "interp", ip->npts, a, 11);
+  a[na++] = (karg)MEM(&ip->cell);
+  a[na++] = (karg)MEM(&ip->xi);
+  a[na++] = (karg)MEM(field);
+  a[na++] = (karg)MEM(x_in);
+  a[na++] = (karg)MEM(x_out);
+  CGRID_CALL(cgrid_cl_launch(ctx, "interp", name, 0, a, na)); /* arguments only */
+  cl_kernel k;
+  CGRID_CALL(cgrid_cl_shared_kernel(ctx, "interp", name, &k));
+  return cgrid_cl_enqueue_wg(ctx, k, (ip->npts + run - 1) / run, run > 1 ? 1 : 256, name);
 }
 
 cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,

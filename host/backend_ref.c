@@ -492,12 +492,14 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
   const int dim = ip->dim, n0 = ip->n[0], n1 = ip->n[1], n2 = ip->n[2];
   const int nc0 = (ip->periodic & 1) ? n0 : n0 - 1, nc1 = (ip->periodic & 2) ? n1 : n1 - 1;
   const int32_t *cell = ip->cell.p;
+  const uint32_t *order = ip->order.p;
   const double *xi = ip->xi.p, *f = field->p, *xin = x_in->p;
   double *xout = x_out->p;
 #pragma omp parallel for schedule(static) if(ip->npts >= REF_PAR_MIN / 8)
-  for (size_t p = 0; p < ip->npts; p++) {
+  for (size_t q = 0; q < ip->npts; q++) { /* slot q holds point p */
+    size_t p = ip->sorted ? order[q] : q, pin = x_in == &ip->x0 ? q : p;
     double acc[3] = {0.0, 0.0, 0.0};
-    int c = cell[p];
+    int c = cell[q];
     if (c >= 0) { /* the kernel's order: corners in bit order, weights by axis */
       int ci, cj, ck;
       if (ip->base) { /* c is the first corner node */
@@ -511,9 +513,9 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
       }
       int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
       int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
-      double w0[2] = {1.0 - xi[p * dim], xi[p * dim]},
-             w1[2] = {1.0 - xi[p * dim + 1], xi[p * dim + 1]};
-      double w2[2] = {dim == 3 ? 1.0 - xi[p * dim + 2] : 1.0, dim == 3 ? xi[p * dim + 2] : 0.0};
+      double w0[2] = {1.0 - xi[q * dim], xi[q * dim]},
+             w1[2] = {1.0 - xi[q * dim + 1], xi[q * dim + 1]};
+      double w2[2] = {dim == 3 ? 1.0 - xi[q * dim + 2] : 1.0, dim == 3 ? xi[q * dim + 2] : 0.0};
       for (int k = 0; k < (1 << dim); k++) {
         int a = k & 1, b = (k >> 1) & 1, e = (k >> 2) & 1;
         double w = w0[a] * w1[b];
@@ -522,7 +524,7 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
         for (int d = 0; d < dim; d++) acc[d] += w * f[node * dim + d];
       }
     }
-    for (int d = 0; d < dim; d++) xout[p * dim + d] = xin[p * dim + d] + acc[d];
+    for (int d = 0; d < dim; d++) xout[p * dim + d] = xin[pin * dim + d] + acc[d];
   }
   return CGRID_SUCCESS;
 }

@@ -64,9 +64,13 @@ typedef struct {
   int dim, n[3], periodic;  /* periodic: bit a set for a periodic axis */
   int base;                 /* 1: cell holds each cell's first corner node (no
                                periodic axis: corners at fixed offsets, no division) */
+  int sorted;               /* 1: slots in cell order, slot q holds point order[q] */
   size_t npts, nnodes;
-  cgrid_buf cell;           /* int32 per point: linear cell index, -1 outside */
-  cgrid_buf xi;             /* double, dim per point */
+  cgrid_buf order;          /* uint32 point of each slot (sorted only) */
+  cgrid_buf x0;             /* sorted only: the points' coordinates by slot;
+                               interp given it as x_in reads it by slot */
+  cgrid_buf cell;           /* int32 per slot: linear cell index, -1 outside */
+  cgrid_buf xi;             /* double, dim per slot */
   cgrid_buf tptr;           /* uint32, nnodes+1: node -> (point, weight) CSR */
   cgrid_buf tpt;            /* uint32 point indices, ascending per node */
   cgrid_buf tw;             /* double corner weights */
@@ -150,7 +154,7 @@ typedef struct cgrid_backend {
                           const cgrid_buf *g, cgrid_buf *part, cgrid_buf *gcol);
   /* x_out = x_in + W field (x_out may be x_in) */
   cgrid_status (*interp)(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
-                         const cgrid_buf *x_in, cgrid_buf *x_out);
+                         const cgrid_buf *x_in, cgrid_buf *x_out); /* x_in by point, or &ip->x0 */
   /* g = W^T u, by node, summing in ascending point order */
   cgrid_status (*interp_t)(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
                            cgrid_buf *g);
@@ -176,6 +180,10 @@ struct cgrid_context_s {
   int debug;
   uint64_t mem_bytes;             /* device global memory (host memory for ref) */
   int mg_blocks;                  /* multigrid by blocks of rhs (CGRID_MG_BLOCKS=0/1) */
+  int sort_points;                /* points by cell: -1 when it pays, 0 never, 1 always
+                                     (CGRID_SORT_POINTS) */
+  int interp_run;                 /* points per work-item of interpolation, 0: the
+                                     device's default (CGRID_INTERP_RUN) */
 };
 
 /* ---- device layer (device_cl.c), free of OpenCL types ----------------- */

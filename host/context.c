@@ -102,6 +102,10 @@ cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
    * reference path's loops are faster level by level. */
   const char *mb = getenv("CGRID_MG_BLOCKS");
   ctx->mg_blocks = mb && *mb ? strcmp(mb, "0") != 0 : cgrid_cl_is_cpu(ctx);
+  const char *sp = getenv("CGRID_SORT_POINTS");
+  ctx->sort_points = sp && *sp ? strcmp(sp, "0") != 0 : -1;
+  const char *ir = getenv("CGRID_INTERP_RUN");
+  ctx->interp_run = ir && *ir ? atoi(ir) : 0;
   cgrid_debug("context on %s (%s backend)", ctx->device_name, ctx->backend->name);
   *out = ctx;
   return CGRID_SUCCESS;

@@ -55,6 +55,8 @@ static void free_grid(cgrid_context ctx, struct cgrid_grid_s *g) {
 
 static void free_interp(cgrid_context ctx, cgrid_interp *ip) {
   const cgrid_backend *b = ctx->backend;
+  b->buf_free(ctx, &ip->order);
+  b->buf_free(ctx, &ip->x0);
   b->buf_free(ctx, &ip->cell);
   b->buf_free(ctx, &ip->xi);
   b->buf_free(ctx, &ip->tptr);
@@ -349,6 +351,85 @@ static cgrid_status vjp_free(cgrid_model m, struct cgrid_grid_s *g, double *gnod
   return CGRID_SUCCESS;
 }
 
+/* Sort an association's points by cell when its field is larger than a
+ * core's cache and the user's order jumps around the grid (more than a
+ * quarter of consecutive points a k-slab, in 2-D a row, of cells apart):
+ * then the corners a run of points reads are shared and in cache, at the
+ * price of reading and writing the coordinates out of order. */
+#define SORT_MIN_FIELD_BYTES (4u << 20)
+static int sort_pays(cgrid_model m, const cgrid_assoc *a) {
+  const struct cgrid_grid_s *g = a->g;
+  if (m->ctx->sort_points >= 0) return m->ctx->sort_points;
+  if ((double)g->nnodes * g->dim * sizeof(double) < SORT_MIN_FIELD_BYTES) return 0;
+  int nc[3];
+  cgrid_grid_ncells(g, nc);
+  long slab = (long)nc[0] * (g->dim == 3 ? nc[1] : 1);
+  size_t located = 0, jumps = 0;
+  long prev = -1;
+  for (size_t p = 0; p < a->geom->npts; p++) {
+    long c = (long)a->cell[p];
+    if (c < 0) continue;
+    if (located++ && labs(c - prev) > slab) jumps++;
+    prev = c;
+  }
+  return 4 * jumps > located;
+}
+
+/* order[q] = the point of slot q: points by cell (stable, so points of one
+ * cell keep the user's order), points outside every cell last. A counting
+ * sort: linear in points + cells. */
+static cgrid_status sort_by_cell(const cgrid_assoc *a, size_t ncells, uint32_t **order) {
+  size_t np = a->geom->npts, *start;
+  CGRID_CALL(cgrid_calloc(ncells + 2, sizeof(size_t), &start));
+  cgrid_status st = cgrid_calloc(np ? np : 1, sizeof(uint32_t), order);
+  if (st) {
+    free(start);
+    return st;
+  }
+  for (size_t p = 0; p < np; p++) start[(a->cell[p] < 0 ? ncells : (size_t)a->cell[p]) + 1]++;
+  for (size_t c = 0; c <= ncells; c++) start[c + 1] += start[c];
+  for (size_t p = 0; p < np; p++)
+    (*order)[start[a->cell[p] < 0 ? ncells : (size_t)a->cell[p]]++] = (uint32_t)p;
+  free(start);
+  return CGRID_SUCCESS;
+}
+
+/* Where sorting pays, put the association's points in cell order: the
+ * device order table, cell32 permuted in place, *xi_slot the local
+ * coordinates by slot (NULL: slots are points). */
+static cgrid_status slot_order(cgrid_model m, cgrid_assoc *a, int32_t *cell32, double **xi_slot) {
+  cgrid_interp *ip = &a->ip;
+  size_t np = ip->npts;
+  int dim = ip->dim, nc[3];
+  *xi_slot = NULL;
+  ip->sorted = np > 1 && sort_pays(m, a);
+  if (!ip->sorted) return CGRID_SUCCESS;
+  const cgrid_backend *b = m->ctx->backend;
+  uint32_t *order;
+  int32_t *tmp;
+  double *x0 = NULL;
+  CGRID_CALL(sort_by_cell(a, cgrid_grid_ncells(a->g, nc), &order));
+  cgrid_status st = cgrid_calloc(np, sizeof(int32_t), &tmp);
+  if (!st) st = cgrid_calloc(np * dim, sizeof(double), xi_slot);
+  if (!st) st = cgrid_calloc(np * dim, sizeof(double), &x0);
+  if (!st) {
+    size_t row = dim * sizeof(double);
+    for (size_t q = 0; q < np; q++) {
+      tmp[q] = cell32[order[q]];
+      memcpy(*xi_slot + q * dim, a->xi + (size_t)order[q] * dim, row);
+      memcpy(x0 + q * dim, a->geom->x0 + (size_t)order[q] * dim, row);
+    }
+    memcpy(cell32, tmp, np * sizeof(int32_t));
+    st = b->buf_alloc(m->ctx, &ip->order, np * sizeof(uint32_t), order);
+    if (!st) st = b->buf_alloc(m->ctx, &ip->x0, np * row, x0);
+  }
+  cgrid_debug("points of '%s' in grid '%s' sorted by cell", a->geom->name, a->g->name);
+  free(order);
+  free(tmp);
+  free(x0);
+  return st;
+}
+
 /* Device data of one association: cells, local coordinates and the
  * node -> (point, weight) lists for the transpose, in ascending point
  * order so that every reverse product sums in the same order. */
@@ -370,7 +451,7 @@ static cgrid_status setup_interp(cgrid_model m, cgrid_assoc *a) {
   ip->base = !ip->periodic;
   int32_t *cell32;
   uint32_t *ptr, *pt, *fill;
-  double *tw;
+  double *tw, *xi_slot = NULL;
   CGRID_CALL(cgrid_calloc(np, sizeof(int32_t), &cell32));
   CGRID_CALL(cgrid_calloc(nn + 1, sizeof(uint32_t), &ptr));
   size_t located = 0;
@@ -406,13 +487,16 @@ static cgrid_status setup_interp(cgrid_model m, cgrid_assoc *a) {
     }
   }
   (void)located;
+  CGRID_TRY(st, slot_order(m, a, cell32, &xi_slot), done);
   CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->cell, np * sizeof(int32_t), cell32), done);
-  CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->xi, np * dim * sizeof(double), a->xi), done);
+  CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->xi, np * dim * sizeof(double), xi_slot ? xi_slot : a->xi),
+            done);
   CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->tptr, (nn + 1) * sizeof(uint32_t), ptr), done);
   CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->tpt, (ne ? ne : 1) * sizeof(uint32_t), pt), done);
   CGRID_TRY(st, b->buf_alloc(m->ctx, &ip->tw, (ne ? ne : 1) * sizeof(double), tw), done);
 done:
   free(cell32);
+  free(xi_slot);
   free(ptr);
   free(pt);
   free(tw);
@@ -639,6 +723,10 @@ static cgrid_status check_dv(cgrid_model m, const double *D, size_t ndv) {
   return CGRID_SUCCESS;
 }
 
+const cgrid_buf *cgrid_assoc_base(const cgrid_assoc *a, const cgrid_buf *base) {
+  return a->ip.sorted && base == &a->geom->dx0 ? &a->ip.x0 : base;
+}
+
 /* Perturbation fields T_g v of every grid, on the device (deform: the
  * fields of a deformation, else of a JVP). */
 static cgrid_status grid_fields(cgrid_model m, const double *D, int deform) {
@@ -671,7 +759,8 @@ static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, con
   for (int i = 0; i < m->nassoc; i++) {
     cgrid_assoc *a = &m->assoc[i];
     if (a->geom != geom || !a->moves) continue;
-    CGRID_CALL(b->interp(m->ctx, &a->ip, &a->g->dfield, applied ? out : base, out));
+    const cgrid_buf *in = applied ? out : cgrid_assoc_base(a, base);
+    CGRID_CALL(b->interp(m->ctx, &a->ip, &a->g->dfield, in, out));
     applied++;
   }
   CGRID_CALL(cgrid_ffd_accumulate(m, geom, base, out, &applied));

@@ -154,6 +154,10 @@ static inline const cgrid_solve_opts *cgrid_grid_opts(const struct cgrid_grid_s 
 }
 
 /* grid.c */
+/* What an association's interpolation reads as x_in for base: its copy of
+ * x0 in slot order when base is the geometry's x0 and the points are
+ * sorted (read in order, not scattered), else base. */
+const cgrid_buf *cgrid_assoc_base(const cgrid_assoc *a, const cgrid_buf *base);
 size_t cgrid_grid_ncells(const struct cgrid_grid_s *g, int *nc);
 /* Corner nodes (2^dim) of linear cell index c, corner bit a = +1 on axis a. */
 void cgrid_grid_cell_corners(const struct cgrid_grid_s *g, size_t c, size_t *corner);

@@ -67,35 +67,51 @@ __kernel void field_t_sum(const int ncol, const int nblk, __global const double 
   gcol[p] = acc;
 }
 
+/* Every interpolation kernel takes a run of `run` slots per work-item (one
+ * on GPUs, thousands with work-groups of one on CPU devices, where a
+ * vectorized work-item loop would read the corners by slow gathers) and,
+ * where the association sorted its points by cell (`sorted`), slot q holds
+ * point order[q]: cell and xi are stored by slot, x_in and x_out by point,
+ * so the output keeps the user's order; x_in too, unless in_slots (the
+ * association's copy of the points by slot, read in order). */
+#define FOR_SLOTS(q)                                                 \
+  _Pragma("clang loop vectorize(disable) interleave(disable)")       \
+  for (uint q = get_global_id(0) * run, end_ = min(npts, q + run); q < end_; q++)
+#define SLOT_POINT(q) (sorted ? order[q] : (q))
+#define SLOT_ARGS const uint npts, const uint run, const int sorted, const int in_slots, \
+                  __global const uint *order
+
 /* x_out = x_in + sum_corners w_k field[corner_k]; x_out may alias x_in.
  * The cell's two node indices per axis (wrapped on periodic axes) and
  * weights are found once; corners in bit order, weights multiplied in axis
  * order, as in the reference path. */
-__kernel void interp(const uint npts, const int dim, const int n0, const int n1, const int n2,
-                     const int periodic, __global const int *cell, __global const double *xi,
+__kernel void interp(SLOT_ARGS,
+                     const int dim, const int n0, const int n1, const int n2, const int periodic,
+                     __global const int *cell, __global const double *xi,
                      __global const double *f, __global const double *x_in,
                      __global double *x_out) {
-  uint p = get_global_id(0);
-  if (p >= npts) return;
-  int c = cell[p];
-  double acc[3] = {0.0, 0.0, 0.0};
-  if (c >= 0) {
-    int nc0 = (periodic & 1) ? n0 : n0 - 1, nc1 = (periodic & 2) ? n1 : n1 - 1;
-    int ci = c % nc0, cj = (c / nc0) % nc1, ck = c / (nc0 * nc1);
-    int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
-    int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
-    double w0[2] = {1.0 - xi[p * dim], xi[p * dim]},
-           w1[2] = {1.0 - xi[p * dim + 1], xi[p * dim + 1]};
-    double w2[2] = {dim == 3 ? 1.0 - xi[p * dim + 2] : 1.0, dim == 3 ? xi[p * dim + 2] : 0.0};
-    for (int k = 0; k < (1 << dim); k++) {
-      int a = k & 1, b = (k >> 1) & 1, e = (k >> 2) & 1;
-      double w = w0[a] * w1[b];
-      if (dim == 3) w *= w2[e];
-      size_t node = (size_t)iv[a] + (size_t)n0 * ((size_t)jv[b] + (size_t)n1 * kv[e]);
-      for (int d = 0; d < dim; d++) acc[d] += w * f[node * dim + d];
+  FOR_SLOTS(q) {
+    const uint p = SLOT_POINT(q), pin = in_slots ? q : p;
+    int c = cell[q];
+    double acc[3] = {0.0, 0.0, 0.0};
+    if (c >= 0) {
+      int nc0 = (periodic & 1) ? n0 : n0 - 1, nc1 = (periodic & 2) ? n1 : n1 - 1;
+      int ci = c % nc0, cj = (c / nc0) % nc1, ck = c / (nc0 * nc1);
+      int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
+      int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
+      double w0[2] = {1.0 - xi[q * dim], xi[q * dim]},
+             w1[2] = {1.0 - xi[q * dim + 1], xi[q * dim + 1]};
+      double w2[2] = {dim == 3 ? 1.0 - xi[q * dim + 2] : 1.0, dim == 3 ? xi[q * dim + 2] : 0.0};
+      for (int k = 0; k < (1 << dim); k++) {
+        int a = k & 1, b = (k >> 1) & 1, e = (k >> 2) & 1;
+        double w = w0[a] * w1[b];
+        if (dim == 3) w *= w2[e];
+        size_t node = (size_t)iv[a] + (size_t)n0 * ((size_t)jv[b] + (size_t)n1 * kv[e]);
+        for (int d = 0; d < dim; d++) acc[d] += w * f[node * dim + d];
+      }
     }
+    for (int d = 0; d < dim; d++) x_out[p * dim + d] = x_in[pin * dim + d] + acc[d];
   }
-  for (int d = 0; d < dim; d++) x_out[p * dim + d] = x_in[p * dim + d] + acc[d];
 }
 
 /* Trilinear sum of the 3-vectors of f at corners i + j + k (i in {i0, i1},
@@ -118,59 +134,61 @@ __attribute__((always_inline)) inline double3 trilinear3(double3 t, __global con
 }
 
 /* The 3-D case of interp, straight-line: the same corners, weights and
- * summation order, with 3-vectors (the runtime can vectorize across
- * work-items; no loops of run-time length). */
-__kernel void interp3(const uint npts, const int n0, const int n1, const int n2, const int periodic,
+ * summation order, with 3-vectors (no loops of run-time length). */
+__kernel void interp3(SLOT_ARGS,
+                      const int n0, const int n1, const int n2, const int periodic,
                       __global const int *cell, __global const double *xi, __global const double *f,
                       __global const double *x_in, __global double *x_out) {
-  uint p = get_global_id(0);
-  if (p >= npts) return;
-  int c = cell[p];
-  double3 acc = (double3)(0.0);
-  if (c >= 0) {
-    int nc0 = (periodic & 1) ? n0 : n0 - 1, nc1 = (periodic & 2) ? n1 : n1 - 1;
-    int r = c / nc0, ci = c - r * nc0, ck = r / nc1, cj = r - ck * nc1;
-    uint i1 = ci + 1 == n0 ? 0 : ci + 1;
-    uint j0 = (uint)n0 * cj, j1 = (uint)n0 * (cj + 1 == n1 ? 0 : cj + 1);
-    uint k0 = (uint)n0 * n1 * ck, k1 = (uint)n0 * n1 * (ck + 1 == n2 ? 0 : ck + 1);
-    acc = trilinear3(vload3(p, xi), f, ci, i1, j0, j1, k0, k1);
+  FOR_SLOTS(q) {
+    const uint p = SLOT_POINT(q), pin = in_slots ? q : p;
+    int c = cell[q];
+    double3 acc = (double3)(0.0);
+    if (c >= 0) {
+      int nc0 = (periodic & 1) ? n0 : n0 - 1, nc1 = (periodic & 2) ? n1 : n1 - 1;
+      int r = c / nc0, ci = c - r * nc0, ck = r / nc1, cj = r - ck * nc1;
+      uint i1 = ci + 1 == n0 ? 0 : ci + 1;
+      uint j0 = (uint)n0 * cj, j1 = (uint)n0 * (cj + 1 == n1 ? 0 : cj + 1);
+      uint k0 = (uint)n0 * n1 * ck, k1 = (uint)n0 * n1 * (ck + 1 == n2 ? 0 : ck + 1);
+      acc = trilinear3(vload3(q, xi), f, ci, i1, j0, j1, k0, k1);
+    }
+    vstore3(vload3(pin, x_in) + acc, p, x_out);
   }
-  vstore3(vload3(p, x_in) + acc, p, x_out);
 }
 
-/* interp3 on a grid without periodic axes, cell[p] holding the cell's
+/* interp3 on a grid without periodic axes, cell[q] holding the cell's
  * first corner node: the corners are at fixed offsets (no division). */
-__kernel void interp3_base(const uint npts, const int n0, const int n1,
+__kernel void interp3_base(SLOT_ARGS, const int n0, const int n1,
                            __global const int *cell, __global const double *xi,
                            __global const double *f, __global const double *x_in,
                            __global double *x_out) {
-  uint p = get_global_id(0);
-  if (p >= npts) return;
-  int c = cell[p];
-  double3 acc = (double3)(0.0);
-  if (c >= 0)
-    acc = trilinear3(vload3(p, xi), f, c, c + 1, 0, n0, 0, (uint)n0 * n1);
-  vstore3(vload3(p, x_in) + acc, p, x_out);
+  FOR_SLOTS(q) {
+    const uint p = SLOT_POINT(q), pin = in_slots ? q : p;
+    int c = cell[q];
+    double3 acc = (double3)(0.0);
+    if (c >= 0) acc = trilinear3(vload3(q, xi), f, c, c + 1, 0, n0, 0, (uint)n0 * n1);
+    vstore3(vload3(pin, x_in) + acc, p, x_out);
+  }
 }
 
 /* The 2-D twin of interp3_base. */
-__kernel void interp2_base(const uint npts, const int n0, __global const int *cell,
+__kernel void interp2_base(SLOT_ARGS, const int n0, __global const int *cell,
                            __global const double *xi, __global const double *f,
                            __global const double *x_in, __global double *x_out) {
-  uint p = get_global_id(0);
-  if (p >= npts) return;
-  int c = cell[p];
-  double2 acc = (double2)(0.0);
-  if (c >= 0) {
-    uint b = c, s1 = n0;
-    double2 t = vload2(p, xi);
-    double a0 = 1.0 - t.x, b0 = 1.0 - t.y;
-    acc += a0 * b0 * vload2(b, f);
-    acc += t.x * b0 * vload2(b + 1, f);
-    acc += a0 * t.y * vload2(b + s1, f);
-    acc += t.x * t.y * vload2(b + s1 + 1, f);
+  FOR_SLOTS(q) {
+    const uint p = SLOT_POINT(q), pin = in_slots ? q : p;
+    int c = cell[q];
+    double2 acc = (double2)(0.0);
+    if (c >= 0) {
+      uint b = c, s1 = n0;
+      double2 t = vload2(q, xi);
+      double a0 = 1.0 - t.x, b0 = 1.0 - t.y;
+      acc += a0 * b0 * vload2(b, f);
+      acc += t.x * b0 * vload2(b + 1, f);
+      acc += a0 * t.y * vload2(b + s1, f);
+      acc += t.x * t.y * vload2(b + s1 + 1, f);
+    }
+    vstore2(vload2(pin, x_in) + acc, p, x_out);
   }
-  vstore2(vload2(p, x_in) + acc, p, x_out);
 }
 
 /* g[node*dim+c] = sum over the node's (point, weight) entries, in
