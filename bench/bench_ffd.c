@@ -79,7 +79,7 @@ int main(int argc, char **argv) {
       x[i] = lo[i % 3] + (hi[i % 3] - lo[i % 3]) * ((double)(r >> 11) / 9007199254740992.0);
     }
     for (int c = 0; c < 2; c++) {
-      if (!ctxs[c]) continue;
+      if (!ctxs[c] || !b_want_backend(cgrid_context_backend(ctxs[c]))) continue;
       double rate[3];
       for (int k = 0; k < 3; k++) {
         int ndv;

@@ -118,13 +118,12 @@ int main(int argc, char **argv) {
   cgrid_context ctxs[2] = {NULL, NULL};
   OK(cgrid_context_create("ref", &ctxs[0]));
   if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ctxs[1]));
-  const char *only = getenv("CGRID_BENCH_BACKENDS"); /* e.g. "opencl" */
   const size_t sizes[2] = {1000000, 10000000};
   const int small[3] = {21, 11, 11}, big[3] = {101, 101, 101};
   for (int s = 0; s < 2; s++)
     for (int c = 0; c < 2; c++) {
       cgrid_context ctx = ctxs[c];
-      if (!ctx || (only && !strstr(only, cgrid_context_backend(ctx)))) continue;
+      if (!ctx || !b_want_backend(cgrid_context_backend(ctx))) continue;
       run(ctx, small, sizes[s], 0, c == 1 && cgrid_cl_is_cpu(ctx), samples);
       run(ctx, big, sizes[s], 0, 0, samples);
       run(ctx, big, sizes[s], 1, 0, samples);

@@ -80,11 +80,6 @@ static int want_solver(const char *name) {
   return !e || strstr(e, name) != NULL;
 }
 
-static int want_backend(const char *name) {
-  const char *e = getenv("CGRID_BENCH_BACKENDS");
-  return !e || strstr(e, name) != NULL;
-}
-
 int main(int argc, char **argv) {
   int samples = b_samples(), slow = 1;
   const char *se = getenv("CGRID_BENCH_SLOW_SAMPLES");
@@ -96,7 +91,7 @@ int main(int argc, char **argv) {
   static const char *const solvers[3] = {"jacobi", "sor", "mg"};
   for (int which = 0; which < 3; which++)
     for (int c = 0; c < 2; c++) {
-      if (!ctxs[c] || !want(which) || !want_backend(cgrid_context_backend(ctxs[c]))) continue;
+      if (!ctxs[c] || !want(which) || !b_want_backend(cgrid_context_backend(ctxs[c]))) continue;
       double med[3] = {NAN, NAN, NAN};
       int ndv = 0, it;
       for (int sv = which == 2 ? 1 : 0; sv < 3; sv++) {

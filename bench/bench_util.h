@@ -4,6 +4,7 @@
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 static inline double b_now(void) {
@@ -27,6 +28,13 @@ static inline int b_samples(void) {
   const char *e = getenv("CGRID_BENCH_SAMPLES");
   int n = e ? atoi(e) : 5;
   return n > 0 ? n : 5;
+}
+
+/* Whether to run a backend ("ref", "opencl"): $CGRID_BENCH_BACKENDS names
+ * the ones wanted, all by default. */
+static inline int b_want_backend(const char *name) {
+  const char *e = getenv("CGRID_BENCH_BACKENDS");
+  return !e || strstr(e, name) != NULL;
 }
 
 #endif

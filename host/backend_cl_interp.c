@@ -16,10 +16,25 @@ cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, c
   return CGRID_SUCCESS;
 }
 
+/* On a CPU device the buffer uses the host array as its storage
+ * (CL_MEM_USE_HOST_PTR): kernels write it in place, reading it back is a
+ * map; a GPU gets an ordinary buffer. */
+cgrid_status cgrid_cl_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host) {
+  if (!ctx->cl->cpu || !bytes) return cgrid_cl_buf_alloc(ctx, b, bytes, host);
+  cl_int err;
+  b->p = clCreateBuffer(ctx->cl->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes, host,
+                        &err);
+  CGRID_CL_CHECK(err, "clCreateBuffer", "host-backed model buffer");
+  b->bytes = bytes;
+  b->host = host;
+  return CGRID_SUCCESS;
+}
+
 void cgrid_cl_buf_free(cgrid_context ctx, cgrid_buf *b) {
   (void)ctx;
   if (b->p) clReleaseMemObject((cl_mem)b->p);
   b->p = NULL;
+  b->host = NULL;
   b->bytes = 0;
 }
 
@@ -31,6 +46,16 @@ cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src
 }
 
 cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst) {
+  if (b->host && dst == b->host) { /* a map: the runtime syncs its storage with the array */
+    cl_int err;
+    void *q = clEnqueueMapBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE, CL_MAP_READ, 0, b->bytes,
+                                 0, NULL, NULL, &err);
+    CGRID_CL_CHECK(err, "clEnqueueMapBuffer", "host-backed model buffer");
+    if (q != dst) memcpy(dst, q, b->bytes); /* a runtime that kept its own copy */
+    CGRID_CL_CHECK(clEnqueueUnmapMemObject(ctx->cl->queue, (cl_mem)b->p, q, 0, NULL, NULL),
+                   "clEnqueueUnmapMemObject", "host-backed model buffer");
+    return CGRID_SUCCESS;
+  }
   CGRID_CL_CHECK(clEnqueueReadBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE, 0, b->bytes, dst, 0,
                                      NULL, NULL),
                  "clEnqueueReadBuffer", "model buffer");

@@ -424,9 +424,18 @@ static cgrid_status ref_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes,
   return CGRID_SUCCESS;
 }
 
+/* The reference path's memory is the host's: the buffer is the array. */
+static cgrid_status ref_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host) {
+  (void)ctx;
+  b->p = b->host = host;
+  b->bytes = bytes;
+  return CGRID_SUCCESS;
+}
+
 static void ref_buf_free(cgrid_context ctx, cgrid_buf *b) {
   (void)ctx;
-  free(b->p);
+  if (!b->host) free(b->p);
+  b->host = NULL;
   b->p = NULL;
   b->bytes = 0;
 }
@@ -439,7 +448,7 @@ static cgrid_status ref_buf_write(cgrid_context ctx, cgrid_buf *b, const void *s
 
 static cgrid_status ref_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst) {
   (void)ctx;
-  memcpy(dst, b->p, b->bytes);
+  if (dst != b->p) memcpy(dst, b->p, b->bytes);
   return CGRID_SUCCESS;
 }
 
@@ -624,6 +633,7 @@ const cgrid_backend cgrid_backend_ref = {
     .buf_free = ref_buf_free,
     .buf_write = ref_buf_write,
     .buf_read = ref_buf_read,
+    .buf_alloc_host = ref_buf_alloc_host,
     .field = ref_field,
     .field_t = ref_field_t,
     .interp = ref_interp,

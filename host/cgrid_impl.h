@@ -56,7 +56,8 @@ struct cgrid_mg;
 typedef struct {
   size_t bytes;
   void *p;
-  int f32; /* a table stored as float32 (field/field_t read it so) */
+  int f32;    /* a table stored as float32 (field/field_t read it so) */
+  void *host; /* buf_alloc_host: the host array that is (or mirrors) the storage */
 } cgrid_buf;
 
 /* Interpolation of a grid field to located points and its transpose. */
@@ -144,6 +145,10 @@ typedef struct cgrid_backend {
   void (*buf_free)(cgrid_context ctx, cgrid_buf *b);
   cgrid_status (*buf_write)(cgrid_context ctx, cgrid_buf *b, const void *src);
   cgrid_status (*buf_read)(cgrid_context ctx, const cgrid_buf *b, void *dst);
+  /* A buffer on the host array `host` (initial contents), which must outlive
+   * it: where the device shares host memory its storage is that array, and
+   * buf_read into `host` costs no copy; elsewhere an ordinary buffer. */
+  cgrid_status (*buf_alloc_host)(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host);
   /* field[node*dim+c] = sum_p T[(node*ncol+p)*dim+c] v[p] */
   cgrid_status (*field)(cgrid_context ctx, size_t nnodes, int ncol, int dim, const cgrid_buf *T,
                         const cgrid_buf *v, cgrid_buf *field);

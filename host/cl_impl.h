@@ -105,6 +105,7 @@ void cgrid_cl_mg_blk_free(struct cgrid_mg *mg);
 cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init);
 void cgrid_cl_buf_free(cgrid_context ctx, cgrid_buf *b);
 cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src);
+cgrid_status cgrid_cl_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host);
 cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst);
 cgrid_status cgrid_cl_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
                             const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field);

@@ -649,7 +649,8 @@ cgrid_status cgrid_model_build(cgrid_model m) {
     struct cgrid_geometry_s *g = m->geoms[i];
     size_t bytes = g->npts * g->dim * sizeof(double);
     CGRID_CALL(b->buf_alloc(m->ctx, &g->dx0, bytes, g->x0));
-    CGRID_CALL(b->buf_alloc(m->ctx, &g->dx, bytes, g->x0));
+    memcpy(g->x, g->x0, bytes);
+    CGRID_CALL(b->buf_alloc_host(m->ctx, &g->dx, bytes, g->x)); /* deform writes g->x in place */
     CGRID_CALL(b->buf_alloc(m->ctx, &g->du, bytes, NULL));
   }
   m->built = 1;
