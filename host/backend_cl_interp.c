@@ -145,6 +145,16 @@ static cl_uint interp_run(cgrid_context ctx, size_t npts) {
   return (cl_uint)(run < 64 ? 64 : run > 4096 ? 4096 : run);
 }
 
+/* Kernel `name` of interp.cl over n items in runs of `run` per work-item:
+ * work-groups of one for runs, of 256 for single items. */
+static cgrid_status launch_runs(cgrid_context ctx, const char *name, size_t n, cl_uint run,
+                                const karg *a, int na) {
+  CGRID_CALL(cgrid_cl_launch(ctx, "interp", name, 0, a, na)); /* arguments only */
+  cl_kernel k;
+  CGRID_CALL(cgrid_cl_shared_kernel(ctx, "interp", name, &k));
+  return cgrid_cl_enqueue_wg(ctx, k, (n + run - 1) / run, run > 1 ? 1 : 256, name);
+}
+
 cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
                               const cgrid_buf *x_in, cgrid_buf *x_out) {
   cl_uint np = (cl_uint)ip->npts, run = interp_run(ctx, ip->npts);
@@ -172,25 +182,19 @@ cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cg
   a[na++] = (karg)MEM(field);
   a[na++] = (karg)MEM(x_in);
   a[na++] = (karg)MEM(x_out);
-  CGRID_CALL(cgrid_cl_launch(ctx, "interp", name, 0, a, na)); /* arguments only */
-  cl_kernel k;
-  CGRID_CALL(cgrid_cl_shared_kernel(ctx, "interp", name, &k));
-  return cgrid_cl_enqueue_wg(ctx, k, (ip->npts + run - 1) / run, run > 1 ? 1 : 256, name);
+  return launch_runs(ctx, name, ip->npts, run, a, na);
 }
 
 cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
-                                cgrid_buf *g) {
-  cl_uint nn = (cl_uint)ip->nnodes;
+                               cgrid_buf *g) {
+  cl_uint nn = (cl_uint)ip->nnodes, run = interp_run(ctx, ip->nnodes);
   cl_int d = ip->dim;
-  karg a[] = {{sizeof nn, &nn}, {sizeof d, &d}, MEM(&ip->tptr), MEM(&ip->tpt),
-              MEM(&ip->tw),     MEM(u),         MEM(g)};
-  if (d == 3) {
-    karg a3[6] = {a[0], a[2], a[3], a[4], a[5], a[6]};
-    return launch(ctx, "interp_t3", ip->nnodes, a3, 6);
-  }
-  return launch(ctx, "interp_t", ip->nnodes, a, 7);
+  karg a[] = {{sizeof nn, &nn}, {sizeof run, &run}, {sizeof d, &d}, MEM(&ip->tptr),
+              MEM(&ip->tpt),    MEM(&ip->tw),       MEM(u),         MEM(g)};
+  const char *name = d == 3 ? "interp_t3" : "interp_t";
+  if (d == 3) memmove(a + 2, a + 3, 5 * sizeof(karg)); /* no dim */
+  return launch_runs(ctx, name, ip->nnodes, run, a, d == 3 ? 7 : 8);
 }
-
 
 cgrid_status cgrid_cl_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *P,
                                 const cgrid_buf *x_in, cgrid_buf *x_out) {

@@ -196,6 +196,7 @@ struct cgrid_context_s {
 int cgrid_devices_list(cgrid_device_info **infos, const char **reason);
 cgrid_status cgrid_cl_open(cgrid_context ctx, int device_index);
 int cgrid_cl_is_cpu(cgrid_context ctx); /* an OpenCL CPU device */
+int cgrid_host_memory(cgrid_context ctx); /* the reference path or an OpenCL CPU device */
 void cgrid_cl_close(cgrid_context ctx);
 /* CGRID_ERR_NO_FP64 unless the device info says fp64 (a separate function
  * so that the check is testable on any machine). */

@@ -191,6 +191,10 @@ cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
 
 int cgrid_cl_is_cpu(cgrid_context ctx) { return ctx->cl && ctx->cl->cpu; }
 
+int cgrid_host_memory(cgrid_context ctx) {
+  return !ctx->cl || ctx->cl->cpu;
+}
+
 void cgrid_cl_close(cgrid_context ctx) {
   struct cgrid_cl_state *cl = ctx->cl;
   if (!cl) return;

@@ -315,13 +315,14 @@ cgrid_status cgrid_ffd_accumulate(struct cgrid_model_s *m, struct cgrid_geometry
   return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geom, double *out) {
+cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geom, double *out,
+                           const cgrid_buf *seed) {
   for (int i = 0; i < m->nffd_assoc; i++) {
     cgrid_ffd_assoc *a = &m->ffd_assoc[i];
     if (a->geom != geom) continue;
     struct cgrid_ffd_s *f = a->f;
     size_t ncp = cgrid_ffd_ncp(f);
-    CGRID_CALL(m->ctx->backend->ffd_apply_t(m->ctx, &a->fp, &geom->du, &f->dG));
+    CGRID_CALL(m->ctx->backend->ffd_apply_t(m->ctx, &a->fp, seed, &f->dG));
     CGRID_CALL(m->ctx->backend->buf_read(m->ctx, &f->dG, f->P));
     for (size_t q = 0; q < ncp; q++) /* d/dmu = diag(L) R^T G */
       for (int c = 0; c < 3; c++) {

@@ -633,7 +633,10 @@ cgrid_status cgrid_model_set_progress(cgrid_model m, cgrid_progress_fn fn, void 
 cgrid_status cgrid_model_build(cgrid_model m) {
   CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
   CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is already built");
+  double t[5];
+  t[0] = cgrid_wtime();
   CGRID_CALL(cgrid_model_prepare(m));
+  t[1] = cgrid_wtime();
   const cgrid_backend *b = m->ctx->backend;
   for (int i = 0; i < m->ngrids; i++) {
     if (m->progress) m->progress(m->grids[i]->name, 0.0, m->progress_user);
@@ -643,7 +646,9 @@ cgrid_status cgrid_model_build(cgrid_model m) {
     CGRID_CALL(build_grid_buffers(m, g));
     if (m->progress) m->progress(m->grids[i]->name, 1.0, m->progress_user);
   }
+  t[2] = cgrid_wtime();
   for (int i = 0; i < m->nassoc; i++) CGRID_CALL(setup_interp(m, &m->assoc[i]));
+  t[3] = cgrid_wtime();
   CGRID_CALL(cgrid_ffd_build(m));
   for (int i = 0; i < m->ngeoms; i++) {
     struct cgrid_geometry_s *g = m->geoms[i];
@@ -653,6 +658,11 @@ cgrid_status cgrid_model_build(cgrid_model m) {
     CGRID_CALL(b->buf_alloc_host(m->ctx, &g->dx, bytes, g->x)); /* deform writes g->x in place */
     CGRID_CALL(b->buf_alloc(m->ctx, &g->du, bytes, NULL));
   }
+  t[4] = cgrid_wtime();
+  cgrid_debug(
+      "model built: preparation %.1f ms, tables %.1f ms, interpolation %.1f ms, "
+      "FFD and geometry buffers %.1f ms",
+      1e3 * (t[1] - t[0]), 1e3 * (t[2] - t[1]), 1e3 * (t[3] - t[2]), 1e3 * (t[4] - t[3]));
   m->built = 1;
   return CGRID_SUCCESS;
 }
@@ -855,12 +865,19 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
     else if (!cgrid_all_finite(u[i], geom->npts * geom->dim, &bad))
       st = CGRID_ERR(CGRID_ERR_NOT_FINITE, "seed of geometry '%s' at point %zu is not finite",
                      geom->name, bad / geom->dim);
-    if (!st) st = b->buf_write(m->ctx, &geom->du, u[i]);
+    /* the seed: read in place where the device shares the host's memory */
+    cgrid_buf wrap = {0}, *seed = &geom->du;
+    size_t bytes = geom->npts * geom->dim * sizeof(double);
+    if (!st && cgrid_host_memory(m->ctx) && bytes) {
+      st = b->buf_alloc_host(m->ctx, &wrap, bytes, (void *)u[i]); /* only read */
+      seed = &wrap;
+    } else if (!st)
+      st = b->buf_write(m->ctx, &geom->du, u[i]);
     for (int k = 0; k < m->nassoc && !st; k++) {
       cgrid_assoc *a = &m->assoc[k];
       struct cgrid_grid_s *g = a->g;
       if (a->geom != geom || !a->moves || !g->ndp) continue;
-      st = b->interp_t(m->ctx, &a->ip, &geom->du, &g->dgnode);
+      st = b->interp_t(m->ctx, &a->ip, seed, &g->dgnode);
       if (!st && g->table_free) {
         int gi = 0;
         while (m->grids[gi] != g) gi++;
@@ -876,7 +893,8 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
       if (!st) st = b->buf_read(m->ctx, &g->dgcol, gcol);
       if (!st) cgrid_link_transpose(m, g->dv0, g->ndp, gcol, out);
     }
-    if (!st) st = cgrid_ffd_vjp(m, geom, out);
+    if (!st) st = cgrid_ffd_vjp(m, geom, out, seed);
+    if (wrap.p) b->buf_free(m->ctx, &wrap); /* the queue has finished: results were read */
   }
   for (int gi = 0; gi < m->ngrids && !st; gi++) { /* one adjoint solve per table-free grid */
     struct cgrid_grid_s *g = m->grids[gi];

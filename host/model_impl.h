@@ -194,8 +194,9 @@ cgrid_status cgrid_ffd_fields(struct cgrid_model_s *m, const double *D);
 /* Apply every FFD associated with geom: in -> out; *applied counts them. */
 cgrid_status cgrid_ffd_accumulate(struct cgrid_model_s *m, struct cgrid_geometry_s *geom,
                                   const cgrid_buf *in, cgrid_buf *out, int *applied);
-/* out[k] += (J_ffd^T s)_k for the seeds already in geom->du. */
-cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geom, double *out);
+/* out[k] += (J_ffd^T s)_k for geom's seeds s in the buffer seed. */
+cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geom, double *out,
+                           const cgrid_buf *seed);
 /* table_cache.c */
 void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, const double *bdata,
                      size_t ncol, uint64_t *key);

@@ -135,11 +135,19 @@ void cgrid_debug(const char *fmt, ...) {
   va_end(ap);
 }
 
+/* By blocks without a branch per value (so the compiler vectorizes the
+ * scan of large seeds and coordinate sets); the first bad value's index. */
 int cgrid_all_finite(const double *x, size_t n, size_t *bad) {
-  for (size_t i = 0; i < n; i++)
-    if (!isfinite(x[i])) {
-      if (bad) *bad = i;
-      return 0;
-    }
+  for (size_t lo = 0; lo < n; lo += 1024) {
+    size_t hi = n - lo < 1024 ? n : lo + 1024;
+    int any = 0;
+    for (size_t i = lo; i < hi; i++) any |= !isfinite(x[i]);
+    if (!any) continue;
+    for (size_t i = lo; i < hi; i++)
+      if (!isfinite(x[i])) {
+        if (bad) *bad = i;
+        return 0;
+      }
+  }
   return 1;
 }

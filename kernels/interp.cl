@@ -192,25 +192,28 @@ __kernel void interp2_base(SLOT_ARGS, const int n0, __global const int *cell,
 }
 
 /* g[node*dim+c] = sum over the node's (point, weight) entries, in
- * ascending point order, of w * u[point*dim+c]: a gather, so no atomics. */
-__kernel void interp_t(const uint nnodes, const int dim, __global const uint *ptr,
+ * ascending point order, of w * u[point*dim+c]: a gather, so no atomics.
+ * Runs of `run` nodes per work-item, as the interpolation's slots. */
+__kernel void interp_t(const uint nnodes, const uint run, const int dim, __global const uint *ptr,
                        __global const uint *pt, __global const double *tw, __global const double *u,
                        __global double *g) {
-  uint node = get_global_id(0);
-  if (node >= nnodes) return;
-  double acc[3] = {0.0, 0.0, 0.0};
-  for (uint e = ptr[node]; e < ptr[node + 1]; e++)
-    for (int d = 0; d < dim; d++) acc[d] += tw[e] * u[(size_t)pt[e] * dim + d];
-  for (int d = 0; d < dim; d++) g[(size_t)node * dim + d] = acc[d];
+  const uint npts = nnodes; /* FOR_SLOTS' bound */
+  FOR_SLOTS(node) {
+    double acc[3] = {0.0, 0.0, 0.0};
+    for (uint e = ptr[node]; e < ptr[node + 1]; e++)
+      for (int d = 0; d < dim; d++) acc[d] += tw[e] * u[(size_t)pt[e] * dim + d];
+    for (int d = 0; d < dim; d++) g[(size_t)node * dim + d] = acc[d];
+  }
 }
 
 /* interp_t for dim 3 with 3-vectors (same order of summation). */
-__kernel void interp_t3(const uint nnodes, __global const uint *ptr, __global const uint *pt,
-                        __global const double *tw, __global const double *u,
-                        __global double *g) {
-  uint node = get_global_id(0);
-  if (node >= nnodes) return;
-  double3 acc = (double3)(0.0);
-  for (uint e = ptr[node], end = ptr[node + 1]; e < end; e++) acc += tw[e] * vload3(pt[e], u);
-  vstore3(acc, node, g);
+__kernel void interp_t3(const uint nnodes, const uint run, __global const uint *ptr,
+                        __global const uint *pt, __global const double *tw,
+                        __global const double *u, __global double *g) {
+  const uint npts = nnodes;
+  FOR_SLOTS(node) {
+    double3 acc = (double3)(0.0);
+    for (uint e = ptr[node], end = ptr[node + 1]; e < end; e++) acc += tw[e] * vload3(pt[e], u);
+    vstore3(acc, node, g);
+  }
 }
