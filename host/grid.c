@@ -378,9 +378,10 @@ void cgrid_cell_coords(const struct cgrid_grid_s *g, size_t c, double *cx) {
 /* Every cell's Jacobian at its corners must be nonzero and of one sign:
  * a zero-volume or folded cell would make point location and the fd/idw
  * weights meaningless. */
-/* Sign of the Jacobian of cell c at corner k (0: below 1e-12 of the cell's
- * size to the power dim); *det_out its value if asked for. */
-static int cell_corner_sign(const struct cgrid_grid_s *g, size_t c, int k, double *det_out) {
+/* Signs (+1, -1, 0 for degenerate) of the map's Jacobian at the corners
+ * of cell c, relative to the cell's size; the determinants in det (may be
+ * NULL). The cell's corners and scale are found once for all corners. */
+static void cell_corner_signs(const struct cgrid_grid_s *g, size_t c, int *sign, double *det) {
   double cx[24], x[3], J[9], diam = 0;
   cgrid_cell_coords(g, c, cx);
   int last = (1 << g->dim) - 1;
@@ -388,12 +389,14 @@ static int cell_corner_sign(const struct cgrid_grid_s *g, size_t c, int k, doubl
     double d = cx[last * g->dim + a] - cx[a];
     diam += d * d;
   }
-  double scale = pow(sqrt(diam), g->dim);
-  double xi[3] = {(double)(k & 1), (double)((k >> 1) & 1), (double)((k >> 2) & 1)};
-  cgrid_cell_map(g->dim, cx, xi, x, J);
-  double det = cgrid_det(g->dim, J);
-  if (det_out) *det_out = det;
-  return det > 1e-12 * scale ? 1 : det < -1e-12 * scale ? -1 : 0;
+  double scale = g->dim == 2 ? diam : diam * sqrt(diam); /* diameter^dim */
+  for (int k = 0; k <= last; k++) {
+    double xi[3] = {(double)(k & 1), (double)((k >> 1) & 1), (double)((k >> 2) & 1)};
+    cgrid_cell_map(g->dim, cx, xi, x, J);
+    double dk = cgrid_det(g->dim, J);
+    if (det) det[k] = dk;
+    sign[k] = dk > 1e-12 * scale ? 1 : dk < -1e-12 * scale ? -1 : 0;
+  }
 }
 
 cgrid_status cgrid_grid_check_cells(const struct cgrid_grid_s *g) {
@@ -405,27 +408,31 @@ cgrid_status cgrid_grid_check_cells(const struct cgrid_grid_s *g) {
               bad / g->dim);
   /* the orientation is that of cell 0's first corner; every corner of every
    * cell must share it (cells in parallel: the lowest bad cell is reported) */
-  int sign = cell_corner_sign(g, 0, 0, NULL);
+  int s0[8];
+  cell_corner_signs(g, 0, s0, NULL);
+  int sign = s0[0], nk = 1 << g->dim;
   size_t first_bad = ncell;
 #pragma omp parallel for schedule(static) reduction(min : first_bad) if (ncell >= 4096)
   for (size_t c = 0; c < ncell; c++) {
-    for (int k = 0; k < (1 << g->dim); k++) {
-      int s = cell_corner_sign(g, c, k, NULL);
-      if (s == 0 || s != sign) {
+    int s[8];
+    cell_corner_signs(g, c, s, NULL);
+    for (int k = 0; k < nk; k++)
+      if (s[k] == 0 || s[k] != sign) {
         if (c < first_bad) first_bad = c;
         break;
       }
-    }
   }
   if (first_bad == ncell) return CGRID_SUCCESS;
-  for (int k = 0; k < (1 << g->dim); k++) {
-    double det;
-    int s = cell_corner_sign(g, first_bad, k, &det), c = (int)first_bad;
-    if (s != 0 && s == sign) continue;
-    int ci[3] = {c % nc[0], (c / nc[0]) % nc[1], c / (nc[0] * nc[1])};
+  int s[8], c = (int)first_bad;
+  double det[8];
+  cell_corner_signs(g, first_bad, s, det);
+  int ci[3] = {c % nc[0], (c / nc[0]) % nc[1], c / (nc[0] * nc[1])};
+  for (int k = 0; k < nk; k++) {
+    if (s[k] != 0 && s[k] == sign) continue;
     return CGRID_ERR(CGRID_ERR_DEGENERATE,
                      "control grid '%s': cell (%d,%d,%d) is %s (Jacobian %.3e at corner %d)",
-                     g->name, ci[0], ci[1], ci[2], s == 0 ? "of zero volume" : "folded", det, k);
+                     g->name, ci[0], ci[1], ci[2], s[k] == 0 ? "of zero volume" : "folded", det[k],
+                     k);
   }
   return CGRID_SUCCESS;
 }

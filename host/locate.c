@@ -168,35 +168,38 @@ static cgrid_status bins_build(const struct cgrid_grid_s *g, bins *b, double *sc
     nbins *= (size_t)b->nb[a];
   }
   CGRID_CALL(cgrid_calloc(nbins + 1, sizeof(size_t), &b->start));
+  int *range; /* per cell: the bins its padded corner box covers, b0[3] b1[3] */
+  cgrid_status st = cgrid_calloc(6 * ncell, sizeof(int), &range);
+  if (st) {
+    free(b->start);
+    return st;
+  }
   double eps = 1e-9 * *scale;
-  for (int pass = 0; pass < 2; pass++) {
+#pragma omp parallel for schedule(static) if (ncell >= 4096)
+  for (size_t c = 0; c < ncell; c++) {
+    double cx[24], clo[3], chi[3];
+    cgrid_cell_coords(g, c, cx);
+    for (int a = 0; a < dim; a++) {
+      clo[a] = chi[a] = cx[a];
+      for (int k = 1; k < nk; k++) {
+        clo[a] = fmin(clo[a], cx[k * dim + a]);
+        chi[a] = fmax(chi[a], cx[k * dim + a]);
+      }
+      clo[a] -= eps;
+      chi[a] += eps;
+    }
+    bin_range(b, clo, chi, range + 6 * c, range + 6 * c + 3);
+  }
+  size_t *fill = NULL;
+  for (int pass = 0; pass < 2 && !st; pass++) { /* count, then list cells ascending */
     if (pass == 1) {
       for (size_t i = 0; i < nbins; i++) b->start[i + 1] += b->start[i];
-      cgrid_status st = cgrid_calloc(b->start[nbins] + 1, sizeof(size_t), &b->cells);
-      if (st) {
-        free(b->start);
-        return st;
-      }
-    }
-    size_t *fill = NULL;
-    if (pass == 1) {
-      cgrid_status st = cgrid_calloc(nbins, sizeof(size_t), &fill);
-      if (st) return st;
+      st = cgrid_calloc(b->start[nbins] + 1, sizeof(size_t), &b->cells);
+      if (!st) st = cgrid_calloc(nbins, sizeof(size_t), &fill);
+      if (st) break;
     }
     for (size_t c = 0; c < ncell; c++) {
-      double cx[24], clo[3], chi[3];
-      cgrid_cell_coords(g, c, cx);
-      for (int a = 0; a < dim; a++) {
-        clo[a] = chi[a] = cx[a];
-        for (int k = 1; k < nk; k++) {
-          clo[a] = fmin(clo[a], cx[k * dim + a]);
-          chi[a] = fmax(chi[a], cx[k * dim + a]);
-        }
-        clo[a] -= eps;
-        chi[a] += eps;
-      }
-      int b0[3], b1[3];
-      bin_range(b, clo, chi, b0, b1);
+      const int *b0 = range + 6 * c, *b1 = b0 + 3;
       for (int k = b0[2]; k <= b1[2]; k++)
         for (int j = b0[1]; j <= b1[1]; j++)
           for (int i = b0[0]; i <= b1[0]; i++) {
@@ -205,9 +208,14 @@ static cgrid_status bins_build(const struct cgrid_grid_s *g, bins *b, double *sc
             else b->cells[b->start[bi] + fill[bi]++] = c;
           }
     }
-    free(fill);
   }
-  return CGRID_SUCCESS;
+  free(fill);
+  free(range);
+  if (st) {
+    free(b->start);
+    free(b->cells);
+  }
+  return st;
 }
 
 static int on_outer_face(const struct cgrid_grid_s *g, size_t c, const double *xi) {

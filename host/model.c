@@ -519,8 +519,8 @@ static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
     free(tf);
     CGRID_CALL(st);
     g->dtable.f32 = 1;
-  } else
-    CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, nt * sizeof(double), g->table));
+  } else /* in place where the device shares the host's memory: no second copy */
+    CGRID_CALL(b->buf_alloc_host(m->ctx, &g->dtable, nt * sizeof(double), g->table));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dfield, nn * g->dim * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dgnode, nn * g->dim * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dv, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
