@@ -33,6 +33,8 @@ find_path(LAPACKE_INCLUDE_DIR lapacke.h REQUIRED)
 find_library(LAPACKE_LIB lapacke REQUIRED)
 find_path(NLOPT_INCLUDE_DIR nlopt.h REQUIRED)
 find_library(NLOPT_LIB nlopt REQUIRED)
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+find_library(XXHASH_LIB xxhash REQUIRED)
 
 set(warn -Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
 if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
@@ -71,7 +73,7 @@ target_include_directories(cgrid_obj PUBLIC
 target_compile_options(cgrid_obj PRIVATE ${warn})
 target_link_libraries(cgrid_obj PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C)
 target_include_directories(cgrid_obj PRIVATE ${CGNS_INCLUDE_DIR} ${YAML_INCLUDE_DIR} ${INIH_INCLUDE_DIR}
-  ${LAPACKE_INCLUDE_DIR} ${NLOPT_INCLUDE_DIR})
+  ${LAPACKE_INCLUDE_DIR} ${NLOPT_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})
 set_target_properties(cgrid_obj PROPERTIES C_VISIBILITY_PRESET default)
 
 add_library(cgrid SHARED $<TARGET_OBJECTS:cgrid_obj>)
@@ -82,7 +84,8 @@ foreach(t cgrid cgrid_static)
   target_include_directories(${t} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${t} PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C ${MATH_LIB})
-  target_link_libraries(${t} PRIVATE ${CGNS_LIB} ${YAML_LIB} ${INIH_LIB} ${LAPACKE_LIB} ${NLOPT_LIB})
+  target_link_libraries(${t} PRIVATE ${CGNS_LIB} ${YAML_LIB} ${INIH_LIB} ${LAPACKE_LIB} ${NLOPT_LIB}
+                        ${XXHASH_LIB})
 endforeach()
 
 # Command-line tool (front end: public API only, plus cairo for pictures).

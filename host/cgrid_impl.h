@@ -7,6 +7,8 @@
 
 #include <stdarg.h>
 #include <stddef.h>
+#define XXH_STATIC_LINKING_ONLY /* XXH3_state_t on the stack */
+#include <xxhash.h>
 
 /* ---- errors ------------------------------------------------------------ */
 cgrid_status cgrid_error_set(cgrid_status code, const char *file, int line,
@@ -40,11 +42,15 @@ cgrid_status cgrid_alloc_(size_t n, size_t size, void *out, const char *file,
 #define cgrid_calloc(n, size, out) \
   cgrid_alloc_((n), (size), (out), __FILE__, __LINE__, __func__)
 
-/* ---- hashing (cache keys, checksums) ---------------------------------- */
-typedef struct { uint64_t h; } cgrid_hash;
+/* ---- hashing (cache keys, checksums): XXH3 from Debian's libxxhash ---- */
+typedef struct {
+  XXH3_state_t st;
+} cgrid_hash;
 void cgrid_hash_init(cgrid_hash *h);
 void cgrid_hash_bytes(cgrid_hash *h, const void *p, size_t n);
 void cgrid_hash_str(cgrid_hash *h, const char *s);
+void cgrid_hash_final(const cgrid_hash *h, uint64_t key[2]); /* 128 bits */
+uint64_t cgrid_checksum(const void *p, size_t n);            /* 64 bits, one shot */
 
 /* ---- backend: one table of operations per implementation -------------- */
 struct cgrid_smoother_s;

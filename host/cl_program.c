@@ -110,14 +110,9 @@ static uint64_t cache_key(const struct cgrid_cl_state *cl, const char *name, con
   cgrid_hash_str(&h, cl->dev.info.name);
   cgrid_hash_str(&h, cl->dev.info.version);
   cgrid_hash_str(&h, cl->dev.info.driver);
-  return h.h;
-}
-
-static uint64_t checksum(const void *p, size_t n) {
-  cgrid_hash h;
-  cgrid_hash_init(&h);
-  cgrid_hash_bytes(&h, p, n);
-  return h.h;
+  uint64_t key[2];
+  cgrid_hash_final(&h, key);
+  return key[0] ^ key[1];
 }
 
 /* A program from a cache entry, or NULL (and rejected++) if it is absent,
@@ -135,7 +130,8 @@ static cl_program cache_load(cgrid_context ctx, const char *path, uint64_t key) 
     memcpy(hdr, buf + 8, sizeof hdr);
     if (hdr[0] != key) why = "key mismatch";
     else if (hdr[1] != len - 32) why = "truncated or overlong";
-    else if (hdr[2] != checksum(buf + 32, len - 32)) why = "checksum mismatch";
+    else if (hdr[2] != cgrid_checksum(buf + 32, len - 32))
+      why = "checksum mismatch";
   }
   if (!why) {
     const unsigned char *bin = (const unsigned char *)buf + 32;
@@ -183,7 +179,7 @@ static void cache_store(cgrid_context ctx, const char *path, uint64_t key, cl_pr
     cgrid_debug("kernel cache: cannot create %s: %s", tmp, strerror(errno));
     return;
   }
-  uint64_t hdr[3] = {key, bl, checksum(bin, bl)};
+  uint64_t hdr[3] = {key, bl, cgrid_checksum(bin, bl)};
   int ok = write(fd, magic, 8) == 8 && write(fd, hdr, sizeof hdr) == (ssize_t)sizeof hdr &&
            write(fd, bin, bl) == (ssize_t)bl && fsync(fd) == 0;
   ok = (close(fd) == 0) && ok;

@@ -86,26 +86,25 @@ cgrid_status cgrid_alloc_(size_t n, size_t size, void *out, const char *file, in
   return CGRID_SUCCESS;
 }
 
-/* FNV-1a, 64 bit: a cache key and a checksum against torn or flipped
- * bytes, not a defence against adversaries. */
-void cgrid_hash_init(cgrid_hash *h) { h->h = 14695981039346656037ULL; }
+/* XXH3 (libxxhash): cache keys and checksums against torn or flipped bytes,
+ * not a defence against adversaries; tens of GB/s, so a table of many
+ * megabytes is keyed and checked in a millisecond or two. */
+void cgrid_hash_init(cgrid_hash *h) {
+  XXH3_128bits_reset(&h->st);
+}
 
-/* FNV-1a over 8-byte words (then the tail bytes), with a shift that folds
- * the high bits back: tables of many megabytes are keyed in milliseconds. */
 void cgrid_hash_bytes(cgrid_hash *h, const void *p, size_t n) {
-  const unsigned char *b = p;
-  size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    uint64_t w;
-    memcpy(&w, b + i, 8);
-    h->h ^= w;
-    h->h *= 1099511628211ULL;
-    h->h ^= h->h >> 29;
-  }
-  for (; i < n; i++) {
-    h->h ^= b[i];
-    h->h *= 1099511628211ULL;
-  }
+  if (n) XXH3_128bits_update(&h->st, p, n);
+}
+
+void cgrid_hash_final(const cgrid_hash *h, uint64_t key[2]) {
+  XXH128_hash_t d = XXH3_128bits_digest(&h->st);
+  key[0] = d.high64;
+  key[1] = d.low64;
+}
+
+uint64_t cgrid_checksum(const void *p, size_t n) {
+  return XXH3_64bits(p, n);
 }
 
 void cgrid_hash_str(cgrid_hash *h, const char *s) {

@@ -7,12 +7,13 @@
 #include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "model_impl.h"
 
-#define TC_VERSION 2
+#define TC_VERSION 3 /* 3: XXH3 keys and checksums */
 static const char tmagic[8] = {'C', 'G', 'R', 'I', 'D', 'T', 'B', '1'};
 
 cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n) {
@@ -47,26 +48,22 @@ int cgrid_table_cache_enabled(const struct cgrid_model_s *m) {
 
 void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, const double *bdata,
                      size_t ncol, uint64_t *key) {
-  cgrid_hash h[2];
-  cgrid_hash_init(&h[0]);
-  cgrid_hash_init(&h[1]);
-  h[1].h ^= 0x9e3779b97f4a7c15ULL; /* a second, independent 64-bit stream */
-  for (int k = 0; k < 2; k++) {
-    int meta[14] = {TC_VERSION,     (int)sizeof(double), g->dim,         g->n[0],
-                    g->n[1],        g->n[2],             g->periodic[0], g->periodic[1],
-                    g->periodic[2], (int)g->weight,      (int)o->solver, o->max_iters,
-                    o->mg_pre,      o->mg_post};
-    cgrid_hash_bytes(&h[k], meta, sizeof meta);
-    cgrid_hash_bytes(&h[k], g->face, sizeof g->face); /* Neumann ends change the solve */
-    cgrid_hash_bytes(&h[k], &o->rtol, sizeof o->rtol);
-    cgrid_hash_bytes(&h[k], &o->omega, sizeof o->omega);
-    cgrid_hash_bytes(&h[k], &ncol, sizeof ncol);
-    cgrid_hash_bytes(&h[k], g->x, g->nnodes * g->dim * sizeof(double));
-    cgrid_hash_bytes(&h[k], g->dirichlet, g->nnodes);
-    if (g->imask) cgrid_hash_bytes(&h[k], g->imask, g->nnodes);
-    cgrid_hash_bytes(&h[k], bdata, g->nnodes * ncol * sizeof(double));
-    key[k] = h[k].h;
-  }
+  cgrid_hash h;
+  cgrid_hash_init(&h);
+  int meta[14] = {
+      TC_VERSION,     (int)sizeof(double), g->dim,         g->n[0],        g->n[1],
+      g->n[2],        g->periodic[0],      g->periodic[1], g->periodic[2], (int)g->weight,
+      (int)o->solver, o->max_iters,        o->mg_pre,      o->mg_post};
+  cgrid_hash_bytes(&h, meta, sizeof meta);
+  cgrid_hash_bytes(&h, g->face, sizeof g->face); /* Neumann ends change the solve */
+  cgrid_hash_bytes(&h, &o->rtol, sizeof o->rtol);
+  cgrid_hash_bytes(&h, &o->omega, sizeof o->omega);
+  cgrid_hash_bytes(&h, &ncol, sizeof ncol);
+  cgrid_hash_bytes(&h, g->x, g->nnodes * g->dim * sizeof(double));
+  cgrid_hash_bytes(&h, g->dirichlet, g->nnodes);
+  if (g->imask) cgrid_hash_bytes(&h, g->imask, g->nnodes);
+  cgrid_hash_bytes(&h, bdata, g->nnodes * ncol * sizeof(double));
+  cgrid_hash_final(&h, key);
 }
 
 static void entry_path(const uint64_t *key, char *path, size_t n) {
@@ -81,40 +78,54 @@ static void entry_path(const uint64_t *key, char *path, size_t n) {
 }
 
 static uint64_t sum(const double *t, size_t n) {
-  cgrid_hash h;
-  cgrid_hash_init(&h);
-  cgrid_hash_bytes(&h, t, n * sizeof(double));
-  return h.h;
+  return cgrid_checksum(t, n * sizeof(double));
 }
 
+/* An entry is checked on a read-only mapping of the file (no scratch copy)
+ * and copied into the caller's table only when every check passes: a
+ * damaged entry never touches the caller's data. */
 int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
                            double *table) {
   if (!cgrid_table_cache_enabled(m)) return 0;
   char path[4200];
   entry_path(key, path, sizeof path);
   if (!path[0]) return 0;
-  FILE *f = fopen(path, "rb");
-  if (!f) {
+  int fd = open(path, O_RDONLY);
+  if (fd < 0) {
     m->tc.misses++;
     return 0;
   }
-  char mg[8];
-  uint64_t hdr[5];
+  const size_t head = 8 + 5 * sizeof(uint64_t), count = nn * ncol;
   const char *why = NULL;
-  /* read into scratch: a damaged entry must not touch the caller's data */
-  size_t count = nn * ncol;
-  double *buf = malloc((count ? count : 1) * sizeof(double));
-  if (!buf) why = "out of memory";
-  else if (fread(mg, 1, 8, f) != 8 || memcmp(mg, tmagic, 8) || fread(hdr, 8, 5, f) != 5)
+  struct stat sb;
+  void *map = MAP_FAILED;
+  if (fstat(fd, &sb) != 0)
+    why = "cannot stat";
+  else if ((size_t)sb.st_size < head)
     why = "bad magic or short header";
-  else if (hdr[0] != key[0] || hdr[1] != key[1]) why = "key mismatch";
-  else if (hdr[2] != nn || hdr[3] != ncol) why = "shape mismatch";
-  else if (fread(buf, sizeof(double), nn * ncol, f) != nn * ncol) why = "truncated";
-  else if (fgetc(f) != EOF) why = "trailing bytes";
-  else if (sum(buf, nn * ncol) != hdr[4]) why = "checksum mismatch";
-  fclose(f);
-  if (!why) memcpy(table, buf, nn * ncol * sizeof(double));
-  free(buf);
+  else if ((map = mmap(NULL, (size_t)sb.st_size, PROT_READ, MAP_PRIVATE, fd, 0)) == MAP_FAILED)
+    why = "cannot map";
+  close(fd);
+  if (!why) {
+    const char *b = map;
+    uint64_t hdr[5];
+    memcpy(hdr, b + 8, sizeof hdr);
+    if (memcmp(b, tmagic, 8))
+      why = "bad magic or short header";
+    else if (hdr[0] != key[0] || hdr[1] != key[1])
+      why = "key mismatch";
+    else if (hdr[2] != nn || hdr[3] != ncol)
+      why = "shape mismatch";
+    else if ((size_t)sb.st_size < head + count * sizeof(double))
+      why = "truncated";
+    else if ((size_t)sb.st_size > head + count * sizeof(double))
+      why = "trailing bytes";
+    else if (cgrid_checksum(b + head, count * sizeof(double)) != hdr[4])
+      why = "checksum mismatch";
+    else
+      memcpy(table, b + head, count * sizeof(double));
+  }
+  if (map != MAP_FAILED) munmap(map, (size_t)sb.st_size);
   if (why) {
     m->tc.rejected++;
     m->tc.misses++;
