@@ -222,22 +222,28 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   if (cache) cgrid_table_key(g, opts, g->table, ncol, key);
   if (cache && cgrid_table_cache_load(m, key, nn, ncol, g->table))
     return CGRID_SUCCESS; /* no solve */
-  int *cols;
-  CGRID_CALL(cgrid_calloc(ncol, sizeof(int), &cols));
+  double tk = cgrid_wtime();
+  cgrid_status st = CGRID_SUCCESS;
+  cgrid_smoother s = NULL;
+  double *u = NULL;
+  int *cols = NULL;
+  CGRID_TRY(st, grid_smoother(m, g, &s), done);
+  double t2 = cgrid_wtime();
+  CGRID_TRY(st, cgrid_calloc(ncol, sizeof(int), &cols), done);
+  /* boundary data lives on Dirichlet nodes only (the assembly writes
+   * nothing else): the smoother's mask says which rows to read */
+  const unsigned char *dir = s->mask;
   for (size_t node = 0; node < nn; node++) /* row by row: the table is node-major */
-    for (size_t col = 0; col < ncol; col++) cols[col] |= g->table[node * ncol + col] != 0;
+    if (dir[node])
+      for (size_t col = 0; col < ncol; col++) cols[col] |= g->table[node * ncol + col] != 0;
   int nnz = 0;
   for (size_t col = 0; col < ncol; col++)
     if (cols[col]) cols[nnz++] = (int)col; /* only components with data need a solve */
-  cgrid_status st = CGRID_SUCCESS;
-  double *u = NULL;
-  cgrid_smoother s = NULL;
   if (nnz) {
     CGRID_TRY(st, cgrid_calloc(nn * nnz, sizeof(double), &u), done);
     for (size_t node = 0; node < nn; node++)
-      for (int q = 0; q < nnz; q++) u[node * nnz + q] = g->table[node * ncol + cols[q]];
-    double t2 = cgrid_wtime();
-    CGRID_TRY(st, grid_smoother(m, g, &s), done);
+      if (dir[node])
+        for (int q = 0; q < nnz; q++) u[node * nnz + q] = g->table[node * ncol + cols[q]];
     double t3 = cgrid_wtime();
     cgrid_solve_opts o = *opts;
     o.layout = CGRID_LAYOUT_NODE_RHS;
@@ -249,10 +255,11 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
     cgrid_solve_info info;
     CGRID_TRY(st, cgrid_smoother_solve(s, nnz, u, nn * nnz, &o, &info), done);
     double t4 = cgrid_wtime();
-    cgrid_debug("grid %s: %d columns solved in %d iterations, residual %.2e; assembly %.1f ms, "
-                "columns %.1f ms, smoother %.1f ms, solve %.1f ms",
-                g->name, nnz, info.iterations, info.rel_residual, 1e3 * (t1 - t0), 1e3 * (t2 - t1),
-                1e3 * (t3 - t2), 1e3 * (t4 - t3));
+    cgrid_debug(
+        "grid %s: %d columns solved in %d iterations, residual %.2e; assembly %.1f ms, "
+        "cache key %.1f ms, smoother %.1f ms, columns %.1f ms, solve %.1f ms",
+        g->name, nnz, info.iterations, info.rel_residual, 1e3 * (t1 - t0), 1e3 * (tk - t1),
+        1e3 * (t2 - tk), 1e3 * (t3 - t2), 1e3 * (t4 - t3));
     for (size_t node = 0; node < nn; node++)
       for (int q = 0; q < nnz; q++) g->table[node * ncol + cols[q]] = u[node * nnz + q];
   }
