@@ -1,6 +1,7 @@
 /* The model: associations, build (numbering, location, internal boundary
  * conditions, tables), deformation and its products. Device work goes
  * through the backend table; no OpenCL here. */
+#include <assert.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -236,6 +237,10 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   for (size_t node = 0; node < nn; node++) /* row by row: the table is node-major */
     if (dir[node])
       for (size_t col = 0; col < ncol; col++) cols[col] |= g->table[node * ncol + col] != 0;
+#ifndef NDEBUG /* debug builds (the sanitizer runs of the suites) hold the assembly to that */
+  for (size_t node = 0; node < nn; node++)
+    for (size_t col = 0; col < ncol && !dir[node]; col++) assert(g->table[node * ncol + col] == 0);
+#endif
   int nnz = 0;
   for (size_t col = 0; col < ncol; col++)
     if (cols[col]) cols[nnz++] = (int)col; /* only components with data need a solve */
