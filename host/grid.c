@@ -382,7 +382,7 @@ void cgrid_cell_coords(const struct cgrid_grid_s *g, size_t c, double *cx) {
  * of cell c, relative to the cell's size; the determinants in det (may be
  * NULL). The cell's corners and scale are found once for all corners. */
 static void cell_corner_signs(const struct cgrid_grid_s *g, size_t c, int *sign, double *det) {
-  double cx[24], x[3], J[9], diam = 0;
+  double cx[24], J[9], diam = 0;
   cgrid_cell_coords(g, c, cx);
   int last = (1 << g->dim) - 1;
   for (int a = 0; a < g->dim; a++) {
@@ -391,8 +391,14 @@ static void cell_corner_signs(const struct cgrid_grid_s *g, size_t c, int *sign,
   }
   double scale = g->dim == 2 ? diam : diam * sqrt(diam); /* diameter^dim */
   for (int k = 0; k <= last; k++) {
-    double xi[3] = {(double)(k & 1), (double)((k >> 1) & 1), (double)((k >> 2) & 1)};
-    cgrid_cell_map(g->dim, cx, xi, x, J);
+    /* the map's Jacobian at a corner: its edge vectors, column s along axis
+     * s (what cgrid_cell_map gives there, to the bit: the other shape
+     * functions' derivatives vanish exactly at a corner) */
+    for (int s = 0; s < g->dim; s++) {
+      int lo = k & ~(1 << s), hi = k | (1 << s);
+      for (int r = 0; r < g->dim; r++)
+        J[r * g->dim + s] = cx[hi * g->dim + r] - cx[lo * g->dim + r];
+    }
     double dk = cgrid_det(g->dim, J);
     if (det) det[k] = dk;
     sign[k] = dk > 1e-12 * scale ? 1 : dk < -1e-12 * scale ? -1 : 0;

@@ -146,7 +146,13 @@ static void bin_range(const bins *b, const double *lo, const double *hi, int *b0
   for (int a = b->dim; a < 3; a++) b0[a] = b1[a] = 0;
 }
 
-static cgrid_status bins_build(const struct cgrid_grid_s *g, bins *b, double *scale) {
+/* Bins over the grid's box, listing every cell whose padded corner box
+ * meets them (ascending). About two bins a cell along each axis when there
+ * are as many points as cells; coarser by up to 16x per axis for few
+ * points, where filling fine bins would cost more than the points' lookups
+ * (a 101^3 grid and one point: 8e6 bins before). Any binning finds the
+ * same cell for a point: the lowest-numbered one that holds it. */
+static cgrid_status bins_build(const struct cgrid_grid_s *g, size_t npts, bins *b, double *scale) {
   int nc[3], dim = g->dim, nk = 1 << dim;
   size_t ncell = cgrid_grid_ncells(g, nc);
   memset(b, 0, sizeof *b);
@@ -161,9 +167,11 @@ static cgrid_status bins_build(const struct cgrid_grid_s *g, bins *b, double *sc
   double diag = 0;
   for (int a = 0; a < dim; a++) diag += (hi[a] - b->lo[a]) * (hi[a] - b->lo[a]);
   *scale = sqrt(diag);
+  double coarse = pow((double)ncell / (double)(npts ? npts : 1), 1.0 / dim);
+  coarse = coarse < 1 ? 1 : coarse > 16 ? 16 : coarse;
   size_t nbins = 1;
   for (int a = 0; a < 3; a++) {
-    b->nb[a] = a < dim ? (nc[a] < 1 ? 1 : 2 * nc[a]) : 1; /* ~2^dim bins a cell: few candidates */
+    b->nb[a] = a < dim ? (int)ceil(2 * (nc[a] < 1 ? 1 : nc[a]) / coarse) : 1;
     b->h[a] = a < dim ? fmax((hi[a] - b->lo[a]) / b->nb[a], 1e-300) : 1;
     nbins *= (size_t)b->nb[a];
   }
@@ -233,7 +241,7 @@ cgrid_status cgrid_locate_points(const struct cgrid_grid_s *g, size_t npts, cons
                                  int64_t *cell, double *xi, cgrid_location_report *rep) {
   bins b;
   double scale;
-  CGRID_CALL(bins_build(g, &b, &scale));
+  CGRID_CALL(bins_build(g, npts, &b, &scale));
   int dim = g->dim;
   cgrid_location_report r = {0, 0, 0, 0};
   size_t n_in = 0, n_face = 0, n_out = 0;

@@ -227,6 +227,26 @@ static void test_location_roundtrip(cgrid_context ctx) {
     double err = 0;
     for (int i = 0; i < NP * dim; i++) err = fmax(err, fabs(x2[i] - x[i]));
     T_CHECK(err <= 1e-12, "grid %d: located point maps back with error %.3e > 1e-12", q, err);
+    /* the bins are coarser for fewer points; the answer must not change:
+     * 16 of the points and 16 grid nodes (ties between cells: the lowest
+     * cell wins) located one at a time against all at once */
+    static double xn[3 * 32];
+    int64_t c1;
+    double t1[3];
+    memcpy(xn, x, 16 * dim * sizeof(double));
+    for (int p = 0; p < 16; p++) { /* nodes: corner 0 of cells spread over the grid */
+      int64_t cc = (int64_t)(p * (ncell / 16));
+      double z[3] = {0, 0, 0};
+      T_OK(cgrid_grid_map(grids[q], 1, &cc, z, xn + (16 + p) * dim));
+    }
+    T_OK(cgrid_grid_locate(grids[q], 32, xn, cell2, xi2));
+    int differ = 0;
+    for (int p = 0; p < 32; p++) {
+      T_OK(cgrid_grid_locate(grids[q], 1, xn + p * dim, &c1, t1));
+      differ += c1 != cell2[p] || memcmp(t1, xi2 + p * dim, dim * sizeof(double)) != 0;
+    }
+    T_CHECK(differ == 0, "grid %d: %d of 32 points located differently alone than together", q,
+            differ);
   }
   cgrid_model_destroy(&m);
 }
