@@ -265,6 +265,8 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
         "cache key %.1f ms, smoother %.1f ms, columns %.1f ms, solve %.1f ms",
         g->name, nnz, info.iterations, info.rel_residual, 1e3 * (t1 - t0), 1e3 * (tk - t1),
         1e3 * (t2 - tk), 1e3 * (t3 - t2), 1e3 * (t4 - t3));
+    /* rows in parallel: most of the time is first-touch faults of the table */
+#pragma omp parallel for schedule(static) if (nn >= 4096)
     for (size_t node = 0; node < nn; node++)
       for (int q = 0; q < nnz; q++) g->table[node * ncol + cols[q]] = u[node * nnz + q];
   }

@@ -91,9 +91,35 @@ static int index_gap(const int *const *hidx, const int *n0, int a, int i, int j,
  * (average 1/h^2, fd 1/d^2, idw 1/(d h), h the index distance, so that a
  * coarse level discretizes the same operator as level 0), their sum diag
  * and w = a/diag. A zero distance to a neighbour is a degenerate grid. */
+/* Unnormalized weight of node's direction d (its neighbour nb); 0 where
+ * the weight rule needs distinct nodes and they coincide (or are not
+ * finite): build_weights reports it. */
+static double node_weight(const struct cgrid_smoother_s *s, const double *coords,
+                          const int *const *hidx, const int *n0, size_t node, const int *ijk, int d,
+                          long nb) {
+  int a = d / 2, nbi = (int)(a == 0   ? nb % s->n[0]
+                             : a == 1 ? (nb / s->n[0]) % s->n[1]
+                                      : nb / ((long)s->n[0] * s->n[1]));
+  double h = index_gap(hidx, n0, a, ijk[a], nbi, s->ends[2 * a] == CGRID_END_PERIODIC);
+  if (s->weight == CGRID_WEIGHT_AVERAGE) return 1.0 / (h * h);
+  double d2 = 0;
+  for (int c = 0; c < s->dim; c++) {
+    double dx = coords[(size_t)nb * s->dim + c] - coords[node * s->dim + c];
+    d2 += dx * dx;
+  }
+  if (!(d2 > 0 && isfinite(d2))) return 0;
+  return s->weight == CGRID_WEIGHT_FD ? 1.0 / d2 : 1.0 / (sqrt(d2) * h);
+}
+
+/* Normalized weights and diagonals of every unknown node, then the
+ * transposed stencil; nodes in parallel (each writes only its own slots, so
+ * any thread count gives the same bits). */
 static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coords,
                                   const int *const *hidx, const int *n0) {
   int nd = 2 * s->dim;
+  size_t bad = s->nnodes; /* the lowest node with coinciding neighbours */
+  int bad_d = 0;
+#pragma omp parallel for schedule(static) reduction(min : bad) if (s->nnodes >= 4096)
   for (size_t node = 0; node < s->nnodes; node++) {
     s->diag[node] = 1.0;
     if (s->mask[node]) continue;
@@ -101,50 +127,46 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
     node_ijk(s, node, ijk);
     double sum = 0, *w = s->w + node * nd;
     for (int d = 0; d < nd; d++) {
-      long nb = cgrid_smoother_neighbor(s, ijk, d);
-      int a = d / 2, nbi = (int)(a == 0   ? nb % s->n[0]
-                                 : a == 1 ? (nb / s->n[0]) % s->n[1]
-                                          : nb / ((long)s->n[0] * s->n[1]));
-      double h = index_gap(hidx, n0, a, ijk[a], nbi, s->ends[2 * a] == CGRID_END_PERIODIC);
-      double wd = 1.0 / (h * h);
-      if (s->weight != CGRID_WEIGHT_AVERAGE) {
-        double d2 = 0;
-        for (int c = 0; c < s->dim; c++) {
-          double dx = coords[(size_t)nb * s->dim + c] - coords[node * s->dim + c];
-          d2 += dx * dx;
-        }
-        CGRID_CHECK(d2 > 0 && isfinite(d2), CGRID_ERR_DEGENERATE,
-                    "nodes (%d,%d,%d) and its neighbour in direction %d coincide (or are not "
-                    "finite); weight rule '%s' needs distinct nodes",
-                    ijk[0], ijk[1], ijk[2], d, weight_name(s->weight));
-        wd = s->weight == CGRID_WEIGHT_FD ? 1.0 / d2 : 1.0 / (sqrt(d2) * h);
-      }
-      w[d] = wd;
-      sum += wd;
+      w[d] = node_weight(s, coords, hidx, n0, node, ijk, d, cgrid_smoother_neighbor(s, ijk, d));
+      if (w[d] == 0 && node < bad) bad = node;
+      sum += w[d];
     }
     s->diag[node] = sum;
     for (int d = 0; d < nd; d++) w[d] /= sum;
   }
-  /* The transpose: a_id of unknown node i goes to the first slot of its
-   * neighbour j that points back at i (a mirror end sends two directions
-   * to one slot). */
-  for (size_t node = 0; node < s->nnodes; node++) {
-    if (s->mask[node]) continue;
+  if (bad < s->nnodes) {
     int ijk[3];
-    node_ijk(s, node, ijk);
-    for (int d = 0; d < nd; d++) {
-      long j = cgrid_smoother_neighbor(s, ijk, d);
-      int jk[3];
-      node_ijk(s, (size_t)j, jk);
-      for (int e = 0; e < nd; e++)
-        if (cgrid_smoother_neighbor(s, jk, e) == (long)node) {
-          s->wadj[(size_t)j * nd + e] += s->w[node * nd + d] * s->diag[node];
-          break;
-        }
+    node_ijk(s, bad, ijk);
+    while (node_weight(s, coords, hidx, n0, bad, ijk, bad_d,
+                       cgrid_smoother_neighbor(s, ijk, bad_d)) != 0)
+      bad_d++;
+    return CGRID_ERR(CGRID_ERR_DEGENERATE,
+                     "nodes (%d,%d,%d) and its neighbour in direction %d coincide (or are not "
+                     "finite); weight rule '%s' needs distinct nodes",
+                     ijk[0], ijk[1], ijk[2], bad_d, weight_name(s->weight));
+  }
+  /* The transpose, gathered: slot e of node j holds the a_id of its
+   * neighbour i (unknown) over every direction d of i that points back at
+   * j, when e is the first slot of j pointing at i (a mirror end sends two
+   * directions to one slot). */
+#pragma omp parallel for schedule(static) if (s->nnodes >= 4096)
+  for (size_t j = 0; j < s->nnodes; j++) {
+    int jk[3];
+    node_ijk(s, j, jk);
+    for (int e = 0; e < nd; e++) {
+      long i = cgrid_smoother_neighbor(s, jk, e);
+      int first = 1;
+      for (int f = 0; f < e && first; f++) first = cgrid_smoother_neighbor(s, jk, f) != i;
+      double acc = 0;
+      if (first && !s->mask[i]) {
+        int ik[3];
+        node_ijk(s, (size_t)i, ik);
+        for (int d = 0; d < nd; d++)
+          if (cgrid_smoother_neighbor(s, ik, d) == (long)j) acc += s->w[i * nd + d] * s->diag[i];
+      }
+      s->wadj[j * nd + e] = acc / s->diag[j];
     }
   }
-  for (size_t node = 0; node < s->nnodes; node++)
-    for (int e = 0; e < nd; e++) s->wadj[node * nd + e] /= s->diag[node];
   return CGRID_SUCCESS;
 }
 
