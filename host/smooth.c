@@ -154,11 +154,11 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
     int jk[3];
     node_ijk(s, j, jk);
     for (int e = 0; e < nd; e++) {
-      long i = cgrid_smoother_neighbor(s, jk, e);
+      long i = cgrid_smoother_neighbor(s, jk, e); /* -1 past a Dirichlet end */
       int first = 1;
       for (int f = 0; f < e && first; f++) first = cgrid_smoother_neighbor(s, jk, f) != i;
       double acc = 0;
-      if (first && !s->mask[i]) {
+      if (i >= 0 && first && !s->mask[i]) {
         int ik[3];
         node_ijk(s, (size_t)i, ik);
         for (int d = 0; d < nd; d++)
