@@ -151,11 +151,13 @@ int main(int argc, char **argv) {
   cgrid_context ref, ocl = NULL;
   OK(cgrid_context_create("ref", &ref));
   if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ocl));
+  b_print_device(ref);
+  b_print_device(ocl);
   const size_t sizes[3] = {10000, 100000, 1000000};
   for (int dim = 2; dim <= 3; dim++)
     for (int s = 0; s < 3; s++) {
-      run(ref, dim, sizes[s], samples);
-      if (ocl) run(ocl, dim, sizes[s], samples);
+      if (b_want_backend("ref")) run(ref, dim, sizes[s], samples);
+      if (ocl && b_want_backend("opencl")) run(ocl, dim, sizes[s], samples);
     }
   cgrid_context_destroy(&ocl);
   cgrid_context_destroy(&ref);

@@ -68,6 +68,8 @@ int main(int argc, char **argv) {
   cgrid_context ctxs[2] = {NULL, NULL};
   OK(cgrid_context_create("ref", &ctxs[0]));
   if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ctxs[1]));
+  b_print_device(ctxs[0]);
+  b_print_device(ctxs[1]);
   const size_t sizes[2] = {100000, 1000000};
   const int kinds[3] = {0, 3, 10};
   for (int s = 0; s < 2; s++) {

@@ -61,12 +61,7 @@ int main(int argc, char **argv) {
     fprintf(stderr, "bench_smooth: %s\n", cgrid_last_error());
     return 1;
   }
-  unsigned cu = 0;
-  for (int i = 0; ocl && i < cgrid_device_count(); i++) {
-    cgrid_device_info d;
-    if (!cgrid_device_get_info(i, &d) && !strcmp(d.name, cgrid_context_device_name(ocl)))
-      cu = d.compute_units;
-  }
+  unsigned cu = b_compute_units(ocl);
   for (size_t p = 0; p < sizeof probs / sizeof probs[0]; p++) {
     size_t nn = (size_t)probs[p].n[0] * probs[p].n[1] * probs[p].n[2];
     double updates = (double)nn * probs[p].nrhs;

@@ -87,6 +87,8 @@ int main(int argc, char **argv) {
   cgrid_context ctxs[2] = {NULL, NULL};
   OK(cgrid_context_create("ref", &ctxs[0]));
   if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ctxs[1]));
+  b_print_device(ctxs[0]);
+  b_print_device(ctxs[1]);
   const char *names[3] = {"201x81", "21x11x11", "101x101x101"};
   static const char *const solvers[3] = {"jacobi", "sor", "mg"};
   for (int which = 0; which < 3; which++)

@@ -7,6 +7,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "cgrid.h"
+
 static inline double b_now(void) {
   struct timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
@@ -35,6 +37,26 @@ static inline int b_samples(void) {
 static inline int b_want_backend(const char *name) {
   const char *e = getenv("CGRID_BENCH_BACKENDS");
   return !e || strstr(e, name) != NULL;
+}
+
+/* Compute units of the context's OpenCL device (0 on the reference path). */
+static inline unsigned b_compute_units(cgrid_context ctx) {
+  unsigned cu = 0;
+  for (int i = 0; ctx && strcmp(cgrid_context_backend(ctx), "ref") && i < cgrid_device_count();
+       i++) {
+    cgrid_device_info d;
+    if (!cgrid_device_get_info(i, &d) && !strcmp(d.name, cgrid_context_device_name(ctx)))
+      cu = d.compute_units;
+  }
+  return cu;
+}
+
+/* One JSON line naming the device a benchmark's numbers come from. */
+static inline void b_print_device(cgrid_context ctx) {
+  if (!ctx) return;
+  printf("{\"bench\":\"device\",\"backend\":\"%s\",\"device\":\"%s\",\"compute_units\":%u}\n",
+         cgrid_context_backend(ctx), cgrid_context_device_name(ctx), b_compute_units(ctx));
+  fflush(stdout);
 }
 
 #endif

@@ -86,6 +86,7 @@ static void run(cgrid_context ctx, int nn, int ns, cgrid_table_mode mode, size_t
 int main(int argc, char **argv) {
   cgrid_context ctx;
   OK(cgrid_context_create(argc > 1 ? argv[1] : NULL, &ctx));
+  b_print_device(ctx);
   const char *e = getenv("CGRID_BENCH_N");
   int nn = e && atoi(e) >= 9 ? atoi(e) : 41, samples = b_samples();
   const int ns[4] = {2, 4, 8, 16}; /* 4 .. 256 design variables */
