@@ -50,8 +50,14 @@ static void run(cgrid_context ctx, int nn, int ns, cgrid_table_mode mode, size_t
   OK(cgrid_model_num_dvs(m, &ndv));
   double *D = calloc(ndv, sizeof(double)), *gd = calloc(ndv, sizeof(double));
   double *td = malloc(samples * sizeof(double)), *tv = malloc(samples * sizeof(double));
+  double *ta = malloc(samples * sizeof(double));
   for (int k = 0; k < ndv; k++) D[k] = 0.01 * sin(k);
   const double *seeds[1] = {u};
+  /* the same seed in page-aligned memory: read in place on CPU devices */
+  size_t ub = (np * 3 * sizeof(double) + 4095) / 4096 * 4096;
+  double *ua = aligned_alloc(4096, ub);
+  memcpy(ua, u, np * 3 * sizeof(double));
+  const double *aseeds[1] = {ua};
   OK(cgrid_model_deform(m, D, ndv)); /* warm-up */
   OK(cgrid_model_vjp(m, 1, &geom, seeds, gd, ndv));
   for (int k = 0; k < samples; k++) {
@@ -62,20 +68,26 @@ static void run(cgrid_context ctx, int nn, int ns, cgrid_table_mode mode, size_t
     a = b_now();
     OK(cgrid_model_vjp(m, 1, &geom, seeds, gd, ndv));
     tv[k] = b_now() - a;
+    a = b_now();
+    OK(cgrid_model_vjp(m, 1, &geom, aseeds, gd, ndv));
+    ta[k] = b_now() - a;
   }
-  double md = b_median(td, samples), mv = b_median(tv, samples);
+  double md = b_median(td, samples), mv = b_median(tv, samples), ma = b_median(ta, samples);
   printf(
       "{\"bench\":\"vjp_vs_ndv\",\"grid\":\"%dx%dx%d\",\"points\":%zu,\"ndv\":%d,"
       "\"mode\":\"%s\",\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,"
       "\"build_s\":%.4e,\"deform_median_s\":%.4e,\"vjp_median_s\":%.4e,"
-      "\"vjp_over_deform\":%.3f}\n",
+      "\"vjp_over_deform\":%.3f,\"vjp_aligned_seed_median_s\":%.4e,"
+      "\"vjp_aligned_over_deform\":%.3f}\n",
       n[0], n[1], n[2], np, ndv, mode == CGRID_TABLE_FREE ? "table_free" : "table",
-      cgrid_context_backend(ctx), cgrid_context_device_name(ctx), samples, t_build, md, mv,
-      mv / md);
+      cgrid_context_backend(ctx), cgrid_context_device_name(ctx), samples, t_build, md, mv, mv / md,
+      ma, ma / md);
   fflush(stdout);
   free(st);
   free(x);
   free(u);
+  free(ua);
+  free(ta);
   free(D);
   free(gd);
   free(td);

@@ -17,10 +17,11 @@ cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, c
 }
 
 /* On a CPU device the buffer uses the host array as its storage
- * (CL_MEM_USE_HOST_PTR): kernels write it in place, reading it back is a
- * map; a GPU gets an ordinary buffer. */
+ * (CL_MEM_USE_HOST_PTR) when the array has the device's base address
+ * alignment: kernels write it in place, reading it back is a map. A GPU,
+ * or a misaligned array (a caller's seed), gets an ordinary buffer. */
 cgrid_status cgrid_cl_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host) {
-  if (!ctx->cl->cpu || !bytes) return cgrid_cl_buf_alloc(ctx, b, bytes, host);
+  if (!bytes || !cgrid_host_memory(ctx, host)) return cgrid_cl_buf_alloc(ctx, b, bytes, host);
   cl_int err;
   b->p = clCreateBuffer(ctx->cl->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes, host,
                         &err);
@@ -42,6 +43,20 @@ cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src
   CGRID_CL_CHECK(clEnqueueWriteBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE, 0, b->bytes, src, 0,
                                       NULL, NULL),
                  "clEnqueueWriteBuffer", "model buffer");
+  return CGRID_SUCCESS;
+}
+
+/* Through a write map: on a CPU device the runtime's storage itself (no
+ * second copy), on a GPU a staging area sent at the unmap. */
+cgrid_status cgrid_cl_buf_write_finite(cgrid_context ctx, cgrid_buf *b, const double *src,
+                                       size_t *bad) {
+  cl_int err;
+  double *q = clEnqueueMapBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE,
+                                 CL_MAP_WRITE_INVALIDATE_REGION, 0, b->bytes, 0, NULL, NULL, &err);
+  CGRID_CL_CHECK(err, "clEnqueueMapBuffer", "model buffer");
+  *bad = cgrid_copy_finite(q, src, b->bytes / sizeof(double));
+  CGRID_CL_CHECK(clEnqueueUnmapMemObject(ctx->cl->queue, (cl_mem)b->p, q, 0, NULL, NULL),
+                 "clEnqueueUnmapMemObject", "model buffer");
   return CGRID_SUCCESS;
 }
 

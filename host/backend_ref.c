@@ -446,6 +446,13 @@ static cgrid_status ref_buf_write(cgrid_context ctx, cgrid_buf *b, const void *s
   return CGRID_SUCCESS;
 }
 
+static cgrid_status ref_buf_write_finite(cgrid_context ctx, cgrid_buf *b, const double *src,
+                                         size_t *bad) {
+  (void)ctx;
+  *bad = cgrid_copy_finite(b->p, src, b->bytes / sizeof(double));
+  return CGRID_SUCCESS;
+}
+
 static cgrid_status ref_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst) {
   (void)ctx;
   if (dst != b->p) memcpy(dst, b->p, b->bytes);
@@ -634,6 +641,7 @@ const cgrid_backend cgrid_backend_ref = {
     .buf_write = ref_buf_write,
     .buf_read = ref_buf_read,
     .buf_alloc_host = ref_buf_alloc_host,
+    .buf_write_finite = ref_buf_write_finite,
     .field = ref_field,
     .field_t = ref_field_t,
     .interp = ref_interp,

@@ -41,6 +41,11 @@ cgrid_status cgrid_alloc_(size_t n, size_t size, void *out, const char *file,
                           int line, const char *func);
 #define cgrid_calloc(n, size, out) \
   cgrid_alloc_((n), (size), (out), __FILE__, __LINE__, __func__)
+#define CGRID_HOST_ALIGN 4096 /* a page: any device's base address alignment */
+cgrid_status cgrid_alloc_aligned_(size_t n, size_t size, void *out, const char *file, int line,
+                                  const char *func);
+#define cgrid_calloc_aligned(n, size, out) \
+  cgrid_alloc_aligned_((n), (size), (out), __FILE__, __LINE__, __func__)
 
 /* ---- hashing (cache keys, checksums): XXH3 from Debian's libxxhash ---- */
 typedef struct {
@@ -155,6 +160,9 @@ typedef struct cgrid_backend {
    * it: where the device shares host memory its storage is that array, and
    * buf_read into `host` costs no copy; elsewhere an ordinary buffer. */
   cgrid_status (*buf_alloc_host)(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host);
+  /* b = src (b->bytes of doubles) checked in the same pass: *bad is the index
+   * of the first non-finite value, or the count when there is none */
+  cgrid_status (*buf_write_finite)(cgrid_context ctx, cgrid_buf *b, const double *src, size_t *bad);
   /* field[node*dim+c] = sum_p T[(node*ncol+p)*dim+c] v[p] */
   cgrid_status (*field)(cgrid_context ctx, size_t nnodes, int ncol, int dim, const cgrid_buf *T,
                         const cgrid_buf *v, cgrid_buf *field);
@@ -202,7 +210,9 @@ struct cgrid_context_s {
 int cgrid_devices_list(cgrid_device_info **infos, const char **reason);
 cgrid_status cgrid_cl_open(cgrid_context ctx, int device_index);
 int cgrid_cl_is_cpu(cgrid_context ctx); /* an OpenCL CPU device */
-int cgrid_host_memory(cgrid_context ctx); /* the reference path or an OpenCL CPU device */
+/* Whether buf_alloc_host would use the array `host` itself as the storage
+ * (the reference path; an OpenCL CPU device when the array is aligned). */
+int cgrid_host_memory(cgrid_context ctx, const void *host);
 void cgrid_cl_close(cgrid_context ctx);
 /* CGRID_ERR_NO_FP64 unless the device info says fp64 (a separate function
  * so that the check is testable on any machine). */
@@ -319,5 +329,6 @@ int cgrid_debug_enabled(void);
 double cgrid_wtime(void); /* seconds on a monotonic clock */
 void cgrid_debug(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 int cgrid_all_finite(const double *x, size_t n, size_t *bad);
+size_t cgrid_copy_finite(double *dst, const double *src, size_t n); /* first bad index, or n */
 
 #endif /* CGRID_IMPL_H */

@@ -34,6 +34,7 @@ typedef struct {
 struct cgrid_cl_state {
   cgrid_cl_device dev;
   int cpu; /* a CPU device: kernels take whole rows / node blocks per work-item */
+  size_t align; /* CL_DEVICE_MEM_BASE_ADDR_ALIGN in bytes: CL_MEM_USE_HOST_PTR arrays */
   cl_context context;
   cl_command_queue queue;
   cgrid_cl_program_slot programs[CGRID_CL_MAX_PROGRAMS];
@@ -106,6 +107,8 @@ cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, c
 void cgrid_cl_buf_free(cgrid_context ctx, cgrid_buf *b);
 cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src);
 cgrid_status cgrid_cl_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host);
+cgrid_status cgrid_cl_buf_write_finite(cgrid_context ctx, cgrid_buf *b, const double *src,
+                                       size_t *bad);
 cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst);
 cgrid_status cgrid_cl_field(cgrid_context ctx, size_t nnodes, int ncol, int dim,
                             const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field);

@@ -1,9 +1,10 @@
 /* OpenCL device layer: enumeration, naming of errors, context and queue. */
-#include "cl_impl.h"
-
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "cl_impl.h"
 
 const char *cgrid_cl_error_name(cl_int err) {
   switch (err) {
@@ -186,13 +187,19 @@ cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
   CGRID_CL_CHECK(err, "clCreateContext", cl->dev.info.name);
   cl->queue = clCreateCommandQueue(cl->context, cl->dev.device, 0, &err);
   CGRID_CL_CHECK(err, "clCreateCommandQueue", cl->dev.info.name);
+  cl_uint bits = 0;
+  if (clGetDeviceInfo(cl->dev.device, CL_DEVICE_MEM_BASE_ADDR_ALIGN, sizeof bits, &bits, NULL) !=
+          CL_SUCCESS ||
+      bits < 8)
+    bits = 8 * CGRID_HOST_ALIGN; /* unknown: ask for a page */
+  cl->align = bits / 8;
   return CGRID_SUCCESS;
 }
 
 int cgrid_cl_is_cpu(cgrid_context ctx) { return ctx->cl && ctx->cl->cpu; }
 
-int cgrid_host_memory(cgrid_context ctx) {
-  return !ctx->cl || ctx->cl->cpu;
+int cgrid_host_memory(cgrid_context ctx, const void *host) {
+  return !ctx->cl || (ctx->cl->cpu && (uintptr_t)host % ctx->cl->align == 0);
 }
 
 void cgrid_cl_close(cgrid_context ctx) {

@@ -28,7 +28,7 @@ cgrid_status cgrid_geometry_create(cgrid_model m, const char *name, int dim, siz
   struct cgrid_geometry_s *g;
   CGRID_CALL(cgrid_calloc(1, sizeof *g, &g));
   cgrid_status st = cgrid_calloc(ncoords, sizeof(double), &g->x0);
-  if (!st) st = cgrid_calloc(ncoords, sizeof(double), &g->x);
+  if (!st) st = cgrid_calloc_aligned(ncoords, sizeof(double), &g->x); /* device storage */
   void *grown = st ? NULL : realloc(m->geoms, (m->ngeoms + 1) * sizeof *m->geoms);
   if (!grown) {
     free(g->x0);

@@ -213,7 +213,7 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   const int dim = g->dim;
   const size_t ncol = (size_t)g->ndp * dim, nn = g->nnodes;
   double t0 = cgrid_wtime();
-  CGRID_CALL(cgrid_calloc(nn * (ncol ? ncol : 1), sizeof(double), &g->table));
+  CGRID_CALL(cgrid_calloc_aligned(nn * (ncol ? ncol : 1), sizeof(double), &g->table));
   if (!ncol) return CGRID_SUCCESS;
   CGRID_CALL(cgrid_design_assemble(g, g->dirichlet, g->table));
   double t1 = cgrid_wtime();
@@ -873,20 +873,23 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
   cgrid_status st = cgrid_calloc(m->ngrids ? m->ngrids : 1, sizeof(double *), &gfree);
   for (int i = 0; i < ngeom && !st; i++) {
     struct cgrid_geometry_s *geom = geoms[i];
-    size_t bad;
-    if (!geom || geom->model != m || !u[i])
+    if (!geom || geom->model != m || !u[i]) {
       st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "geometry %d or its seed is NULL", i);
-    else if (!cgrid_all_finite(u[i], geom->npts * geom->dim, &bad))
+      break;
+    }
+    /* the seed: read in place where the device shares the host's memory and
+     * the array is aligned for it, else copied and checked in one pass */
+    cgrid_buf wrap = {0}, *seed = &geom->du;
+    size_t nu = geom->npts * geom->dim, bad = nu;
+    if (nu && cgrid_host_memory(m->ctx, u[i])) {
+      if (cgrid_all_finite(u[i], nu, &bad))
+        st = b->buf_alloc_host(m->ctx, &wrap, nu * sizeof(double), (void *)u[i]); /* only read */
+      seed = &wrap;
+    } else if (nu)
+      st = b->buf_write_finite(m->ctx, &geom->du, u[i], &bad);
+    if (!st && bad < nu)
       st = CGRID_ERR(CGRID_ERR_NOT_FINITE, "seed of geometry '%s' at point %zu is not finite",
                      geom->name, bad / geom->dim);
-    /* the seed: read in place where the device shares the host's memory */
-    cgrid_buf wrap = {0}, *seed = &geom->du;
-    size_t bytes = geom->npts * geom->dim * sizeof(double);
-    if (!st && cgrid_host_memory(m->ctx) && bytes) {
-      st = b->buf_alloc_host(m->ctx, &wrap, bytes, (void *)u[i]); /* only read */
-      seed = &wrap;
-    } else if (!st)
-      st = b->buf_write(m->ctx, &geom->du, u[i]);
     for (int k = 0; k < m->nassoc && !st; k++) {
       cgrid_assoc *a = &m->assoc[k];
       struct cgrid_grid_s *g = a->g;

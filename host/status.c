@@ -86,6 +86,26 @@ cgrid_status cgrid_alloc_(size_t n, size_t size, void *out, const char *file, in
   return CGRID_SUCCESS;
 }
 
+/* Zeroed, CGRID_HOST_ALIGN-aligned memory (freed with free()): arrays that
+ * may become the storage of a device buffer (CL_MEM_USE_HOST_PTR needs the
+ * device's base address alignment, 128 bytes on PoCL). */
+cgrid_status cgrid_alloc_aligned_(size_t n, size_t size, void *out, const char *file, int line,
+                                  const char *func) {
+  void **p = (void **)out;
+  *p = NULL;
+  if (n == 0 || size == 0) n = size = 1;
+  if (n > SIZE_MAX / size)
+    return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func,
+                           "allocation of %zu x %zu bytes overflows", n, size);
+  if (posix_memalign(p, CGRID_HOST_ALIGN, n * size) != 0) {
+    *p = NULL;
+    return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func, "cannot allocate %zu bytes",
+                           n * size);
+  }
+  memset(*p, 0, n * size);
+  return CGRID_SUCCESS;
+}
+
 /* XXH3 (libxxhash): cache keys and checksums against torn or flipped bytes,
  * not a defence against adversaries; tens of GB/s, so a table of many
  * megabytes is keyed and checked in a millisecond or two. */
@@ -149,4 +169,24 @@ int cgrid_all_finite(const double *x, size_t n, size_t *bad) {
       }
   }
   return 1;
+}
+
+/* dst = src, and the index of the first non-finite value (n: none), in one
+ * pass: a seed is checked while it is copied to the device. */
+size_t cgrid_copy_finite(double *dst, const double *src, size_t n) {
+  size_t first = n, nblk = (n + 1023) / 1024;
+  for (size_t k = 0; k < nblk && first == n; k++) { /* one thread: PoCL's are busy next */
+    size_t lo = k * 1024, hi = n - lo < 1024 ? n : lo + 1024;
+    int any = 0;
+    for (size_t i = lo; i < hi; i++) {
+      dst[i] = src[i];
+      any |= !isfinite(src[i]);
+    }
+    for (size_t i = lo; any && i < hi; i++)
+      if (!isfinite(src[i])) {
+        if (i < first) first = i;
+        break;
+      }
+  }
+  return first;
 }

@@ -478,7 +478,10 @@ cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom,
                              const double *v, size_t ndv, double *out,
                              size_t nout);
 /** Reverse product: out = J^T u summed over the geometries given, seeds
- *  u[i] has npts*dim values per geometry geoms[i]. Deterministic. */
+ *  u[i] has npts*dim values per geometry geoms[i]. Deterministic. On the
+ *  reference path, and on OpenCL CPU devices for seeds aligned to the
+ *  device's base address alignment (a page is always enough), the seed is
+ *  read in place; otherwise it is copied to the device first. */
 cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom,
                              const cgrid_geometry *geoms,
                              const double *const *u, double *out, size_t ndv);

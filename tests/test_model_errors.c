@@ -81,6 +81,42 @@ int main(void) {
   T_FAILS(cgrid_model_find_grid(m, "nope", &found), CGRID_ERR_NOT_FOUND, "'nope'");
   cgrid_model_destroy(&m);
   T_CHECK(m == NULL, "destroy did not clear the handle");
+
+  /* a non-finite VJP seed is refused with its point, whether the seed is
+   * read in place (page-aligned) or copied (any other address); both ways
+   * give the same VJP */
+  T_OK(cgrid_model_create(ctx, &m));
+  T_OK(cgrid_grid_create_box(m, "box", 2, n, lo, hi, NULL, &g));
+  T_OK(cgrid_grid_set_face_even(g, CGRID_JMAX, 3));
+  enum { NS = 700 };
+  double *xs = malloc(2 * NS * sizeof(double)), *plain = malloc((2 * NS + 1) * sizeof(double));
+  double *aligned = aligned_alloc(4096, 4096 * ((2 * NS * sizeof(double) + 4095) / 4096));
+  unsigned long long seed = 21;
+  for (int i = 0; i < 2 * NS; i++) xs[i] = lo[i % 2] + (hi[i % 2] - lo[i % 2]) * t_rand(&seed);
+  T_OK(cgrid_geometry_create(m, "cloud", 2, NS, xs, 2 * NS, &geom));
+  T_OK(cgrid_model_associate(m, g, geom, 1));
+  T_OK(cgrid_model_build(m));
+  int ndv;
+  T_OK(cgrid_model_num_dvs(m, &ndv));
+  double out[16] = {0};
+  for (int i = 0; i < 2 * NS; i++) aligned[i] = plain[i + 1] = 0.25;
+  aligned[2 * 5 + 1] = NAN;
+  plain[1 + 2 * 650] = INFINITY; /* plain + 1: never page-aligned */
+  const double *sa[1] = {aligned}, *sp[1] = {plain + 1};
+  T_FAILS(cgrid_model_vjp(m, 1, &geom, sa, out, (size_t)ndv), CGRID_ERR_NOT_FINITE,
+          "seed of geometry 'cloud' at point 5 is not finite");
+  T_FAILS(cgrid_model_vjp(m, 1, &geom, sp, out, (size_t)ndv), CGRID_ERR_NOT_FINITE,
+          "seed of geometry 'cloud' at point 650 is not finite");
+  aligned[2 * 5 + 1] = plain[1 + 2 * 650] = 0.25;
+  double oa[16], op[16];
+  T_OK(cgrid_model_vjp(m, 1, &geom, sa, oa, (size_t)ndv));
+  T_OK(cgrid_model_vjp(m, 1, &geom, sp, op, (size_t)ndv));
+  T_CHECK(!memcmp(oa, op, ndv * sizeof(double)),
+          "VJP differs between an in-place and a copied seed");
+  free(xs);
+  free(plain);
+  free(aligned);
+  cgrid_model_destroy(&m);
   cgrid_context_destroy(&ctx);
   return t_finish("test_model_errors");
 }
