@@ -37,15 +37,12 @@ void cgrid_error_clear(void);
   } while (0)
 
 /* Allocation that reports, never aborts. */
-cgrid_status cgrid_alloc_(size_t n, size_t size, void *out, const char *file,
+cgrid_status cgrid_alloc_(size_t n, size_t size, size_t align, void *out, const char *file,
                           int line, const char *func);
-#define cgrid_calloc(n, size, out) \
-  cgrid_alloc_((n), (size), (out), __FILE__, __LINE__, __func__)
+#define cgrid_calloc(n, size, out) cgrid_alloc_((n), (size), 0, (out), __FILE__, __LINE__, __func__)
 #define CGRID_HOST_ALIGN 4096 /* a page: any device's base address alignment */
-cgrid_status cgrid_alloc_aligned_(size_t n, size_t size, void *out, const char *file, int line,
-                                  const char *func);
 #define cgrid_calloc_aligned(n, size, out) \
-  cgrid_alloc_aligned_((n), (size), (out), __FILE__, __LINE__, __func__)
+  cgrid_alloc_((n), (size), CGRID_HOST_ALIGN, (out), __FILE__, __LINE__, __func__)
 
 /* ---- hashing (cache keys, checksums): XXH3 from Debian's libxxhash ---- */
 typedef struct {

@@ -71,38 +71,26 @@ cgrid_status cgrid_error_push(cgrid_status code, const char *fmt, ...) {
   return code;
 }
 
-cgrid_status cgrid_alloc_(size_t n, size_t size, void *out, const char *file, int line,
-                          const char *func) {
+/* Zeroed memory of n x size bytes, freed with free(); align > 0: aligned
+ * to it (arrays that may become the storage of a device buffer:
+ * CL_MEM_USE_HOST_PTR needs the device's base address alignment). */
+cgrid_status cgrid_alloc_(size_t n, size_t size, size_t align, void *out, const char *file,
+                          int line, const char *func) {
   void **p = (void **)out;
   *p = NULL;
   if (n == 0 || size == 0) n = size = 1; /* a valid, freeable pointer */
   if (n > SIZE_MAX / size)
     return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func,
                            "allocation of %zu x %zu bytes overflows", n, size);
-  *p = calloc(n, size);
+  if (!align)
+    *p = calloc(n, size);
+  else if (posix_memalign(p, align, n * size) == 0)
+    memset(*p, 0, n * size);
+  else
+    *p = NULL;
   if (!*p)
     return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func,
                            "cannot allocate %zu bytes", n * size);
-  return CGRID_SUCCESS;
-}
-
-/* Zeroed, CGRID_HOST_ALIGN-aligned memory (freed with free()): arrays that
- * may become the storage of a device buffer (CL_MEM_USE_HOST_PTR needs the
- * device's base address alignment, 128 bytes on PoCL). */
-cgrid_status cgrid_alloc_aligned_(size_t n, size_t size, void *out, const char *file, int line,
-                                  const char *func) {
-  void **p = (void **)out;
-  *p = NULL;
-  if (n == 0 || size == 0) n = size = 1;
-  if (n > SIZE_MAX / size)
-    return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func,
-                           "allocation of %zu x %zu bytes overflows", n, size);
-  if (posix_memalign(p, CGRID_HOST_ALIGN, n * size) != 0) {
-    *p = NULL;
-    return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func, "cannot allocate %zu bytes",
-                           n * size);
-  }
-  memset(*p, 0, n * size);
   return CGRID_SUCCESS;
 }
 
@@ -154,39 +142,35 @@ void cgrid_debug(const char *fmt, ...) {
   va_end(ap);
 }
 
-/* By blocks without a branch per value (so the compiler vectorizes the
- * scan of large seeds and coordinate sets); the first bad value's index. */
-int cgrid_all_finite(const double *x, size_t n, size_t *bad) {
+/* The index of the first non-finite value of src (n: none), copying src to
+ * dst on the way when dst is given: by blocks of 1024 without a branch per
+ * value (so the compiler vectorizes the scan), a bad block scanned again
+ * for the index. One thread: PoCL's threads are busy right after. */
+static size_t scan_finite(double *dst, const double *src, size_t n) {
   for (size_t lo = 0; lo < n; lo += 1024) {
     size_t hi = n - lo < 1024 ? n : lo + 1024;
     int any = 0;
-    for (size_t i = lo; i < hi; i++) any |= !isfinite(x[i]);
-    if (!any) continue;
-    for (size_t i = lo; i < hi; i++)
-      if (!isfinite(x[i])) {
-        if (bad) *bad = i;
-        return 0;
+    if (dst)
+      for (size_t i = lo; i < hi; i++) {
+        dst[i] = src[i];
+        any |= !isfinite(src[i]);
       }
+    else
+      for (size_t i = lo; i < hi; i++) any |= !isfinite(src[i]);
+    for (size_t i = lo; any && i < hi; i++)
+      if (!isfinite(src[i])) return i;
   }
-  return 1;
+  return n;
 }
 
-/* dst = src, and the index of the first non-finite value (n: none), in one
- * pass: a seed is checked while it is copied to the device. */
+int cgrid_all_finite(const double *x, size_t n, size_t *bad) {
+  size_t i = scan_finite(NULL, x, n);
+  if (i < n && bad) *bad = i;
+  return i == n;
+}
+
+/* dst = src and the first non-finite index in one pass: a seed is checked
+ * while it is copied to the device. */
 size_t cgrid_copy_finite(double *dst, const double *src, size_t n) {
-  size_t first = n, nblk = (n + 1023) / 1024;
-  for (size_t k = 0; k < nblk && first == n; k++) { /* one thread: PoCL's are busy next */
-    size_t lo = k * 1024, hi = n - lo < 1024 ? n : lo + 1024;
-    int any = 0;
-    for (size_t i = lo; i < hi; i++) {
-      dst[i] = src[i];
-      any |= !isfinite(src[i]);
-    }
-    for (size_t i = lo; any && i < hi; i++)
-      if (!isfinite(src[i])) {
-        if (i < first) first = i;
-        break;
-      }
-  }
-  return first;
+  return scan_finite(dst, src, n);
 }

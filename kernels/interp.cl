@@ -77,7 +77,8 @@ __kernel void field_t_sum(const int ncol, const int nblk, __global const double 
 #define FOR_SLOTS(q)                                                 \
   _Pragma("clang loop vectorize(disable) interleave(disable)")       \
   for (uint q = get_global_id(0) * run, end_ = min(npts, q + run); q < end_; q++)
-#define SLOT_POINT(q) (sorted ? order[q] : (q))
+/* p: the point of slot q (where x_out is written), pin: where x_in is read */
+#define SLOT_POINTS(q, p, pin) const uint p = sorted ? order[q] : (q), pin = in_slots ? (q) : p
 #define SLOT_ARGS const uint npts, const uint run, const int sorted, const int in_slots, \
                   __global const uint *order
 
@@ -91,7 +92,7 @@ __kernel void interp(SLOT_ARGS,
                      __global const double *f, __global const double *x_in,
                      __global double *x_out) {
   FOR_SLOTS(q) {
-    const uint p = SLOT_POINT(q), pin = in_slots ? q : p;
+    SLOT_POINTS(q, p, pin);
     int c = cell[q];
     double acc[3] = {0.0, 0.0, 0.0};
     if (c >= 0) {
@@ -140,7 +141,7 @@ __kernel void interp3(SLOT_ARGS,
                       __global const int *cell, __global const double *xi, __global const double *f,
                       __global const double *x_in, __global double *x_out) {
   FOR_SLOTS(q) {
-    const uint p = SLOT_POINT(q), pin = in_slots ? q : p;
+    SLOT_POINTS(q, p, pin);
     int c = cell[q];
     double3 acc = (double3)(0.0);
     if (c >= 0) {
@@ -162,7 +163,7 @@ __kernel void interp3_base(SLOT_ARGS, const int n0, const int n1,
                            __global const double *f, __global const double *x_in,
                            __global double *x_out) {
   FOR_SLOTS(q) {
-    const uint p = SLOT_POINT(q), pin = in_slots ? q : p;
+    SLOT_POINTS(q, p, pin);
     int c = cell[q];
     double3 acc = (double3)(0.0);
     if (c >= 0) acc = trilinear3(vload3(q, xi), f, c, c + 1, 0, n0, 0, (uint)n0 * n1);
@@ -175,7 +176,7 @@ __kernel void interp2_base(SLOT_ARGS, const int n0, __global const int *cell,
                            __global const double *xi, __global const double *f,
                            __global const double *x_in, __global double *x_out) {
   FOR_SLOTS(q) {
-    const uint p = SLOT_POINT(q), pin = in_slots ? q : p;
+    SLOT_POINTS(q, p, pin);
     int c = cell[q];
     double2 acc = (double2)(0.0);
     if (c >= 0) {
