@@ -43,7 +43,6 @@ cgrid_status cgrid_alloc_(size_t n, size_t size, size_t align, void *out, const 
 #define CGRID_HOST_ALIGN 4096 /* a page: any device's base address alignment */
 #define cgrid_calloc_aligned(n, size, out) \
   cgrid_alloc_((n), (size), CGRID_HOST_ALIGN, (out), __FILE__, __LINE__, __func__)
-
 /* ---- hashing (cache keys, checksums): XXH3 from Debian's libxxhash ---- */
 typedef struct {
   XXH3_state_t st;
@@ -196,6 +195,8 @@ struct cgrid_context_s {
   int debug;
   uint64_t mem_bytes;             /* device global memory (host memory for ref) */
   int mg_blocks;                  /* multigrid by blocks of rhs (CGRID_MG_BLOCKS=0/1) */
+  int mg_wave;                    /* blocked cycles' stages as one pass over the rows
+                                     (CGRID_MG_WAVE=0: stage by stage, for tests) */
   int sort_points;                /* points by cell: -1 when it pays, 0 never, 1 always
                                      (CGRID_SORT_POINTS) */
   int interp_run;                 /* points per work-item of interpolation, 0: the
@@ -207,6 +208,12 @@ struct cgrid_context_s {
 int cgrid_devices_list(cgrid_device_info **infos, const char **reason);
 cgrid_status cgrid_cl_open(cgrid_context ctx, int device_index);
 int cgrid_cl_is_cpu(cgrid_context ctx); /* an OpenCL CPU device */
+/* Before long work on a CPU device: end the host's OpenMP thread pool
+ * (OpenMP 5.0 soft pause), whose idle workers would otherwise spin on the
+ * cores the device's threads need (libgomp spins for milliseconds after a
+ * parallel region unless OMP_WAIT_POLICY=passive). The next parallel region
+ * starts its threads again (tens of microseconds). */
+void cgrid_host_threads_pause(cgrid_context ctx);
 /* Whether buf_alloc_host would use the array `host` itself as the storage
  * (the reference path; an OpenCL CPU device when the array is aligned). */
 int cgrid_host_memory(cgrid_context ctx, const void *host);

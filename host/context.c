@@ -102,6 +102,8 @@ cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
    * reference path's loops are faster level by level. */
   const char *mb = getenv("CGRID_MG_BLOCKS");
   ctx->mg_blocks = mb && *mb ? strcmp(mb, "0") != 0 : cgrid_cl_is_cpu(ctx);
+  const char *mw = getenv("CGRID_MG_WAVE");
+  ctx->mg_wave = !(mw && !strcmp(mw, "0"));
   const char *sp = getenv("CGRID_SORT_POINTS");
   ctx->sort_points = sp && *sp ? strcmp(sp, "0") != 0 : -1;
   const char *ir = getenv("CGRID_INTERP_RUN");

@@ -1,4 +1,5 @@
 /* OpenCL device layer: enumeration, naming of errors, context and queue. */
+#include <omp.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -197,6 +198,10 @@ cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
 }
 
 int cgrid_cl_is_cpu(cgrid_context ctx) { return ctx->cl && ctx->cl->cpu; }
+
+void cgrid_host_threads_pause(cgrid_context ctx) {
+  if (cgrid_cl_is_cpu(ctx)) omp_pause_resource_all(omp_pause_soft);
+}
 
 int cgrid_host_memory(cgrid_context ctx, const void *host) {
   return !ctx->cl || (ctx->cl->cpu && (uintptr_t)host % ctx->cl->align == 0);

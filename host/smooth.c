@@ -381,6 +381,7 @@ static cgrid_status solve_loaded(struct cgrid_smoother_s *s, const cgrid_solve_o
   if (o->solver == CGRID_SOLVER_MG) {
     CGRID_CALL(cgrid_mg_solve(s, o, &inf, &rel));
   } else {
+    cgrid_host_threads_pause(s->ctx);
     double omega = 0; /* 0 means Jacobi to the backend */
     if (o->solver == CGRID_SOLVER_SOR) omega = o->omega > 0 ? o->omega : cgrid_sor_omega(s);
     CGRID_CALL(cgrid_sweep_solve(s, o, omega, &inf.iterations, &rel));

@@ -362,6 +362,7 @@ static int use_blocks(const struct cgrid_smoother_s *s) {
 cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
                             cgrid_solve_info *info, double *rel) {
   if (!s->mg) CGRID_CALL(build(s));
+  cgrid_host_threads_pause(s->ctx); /* after build's parallel loops */
   struct cgrid_mg *mg = s->mg;
   int given = o->mg_pre || o->mg_post;
   mg->pre = given ? o->mg_pre : 2;

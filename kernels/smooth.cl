@@ -477,47 +477,64 @@ void blk_pass(int dim, mg_level l, __global const double *u,
       }
 }
 
-/* Red-black sweeps: in place, or through the residual array and back. */
-void blk_sweeps(int dim, mg_level v, int has_src, int iters,
-                                                      double omega) {
+/* A part of a level: rows j in [jb, je) of planes k in [kb, ke). */
+typedef struct {
+  int kb, ke, jb, je;
+} blk_span;
+
+inline blk_span blk_all(mg_level v) {
+  blk_span p = {0, v.n2, 0, v.n1};
+  return p;
+}
+
+/* Row r of the last axis: a row j in 2-D, a plane k in 3-D. */
+inline blk_span blk_row(int dim, mg_level v, int r) {
+  blk_span p = {dim == 3 ? r : 0, dim == 3 ? r + 1 : 1, dim == 3 ? 0 : r, dim == 3 ? v.n1 : r + 1};
+  return p;
+}
+
+/* In-place red-black half-sweep of one color over a span. */
+void blk_half(int dim, mg_level v, int has_src, int color, double omega, blk_span p) {
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
-  if (!v.inpl) {
-    for (int it = 0; it < iters; it++) {
-      blk_pass(dim, v, v.u, v.res, has_src, 0, omega);
-      blk_pass(dim, v, v.res, v.u, has_src, 1, omega);
-    }
-    return;
-  }
-  for (int it = 0; it < iters; it++)
-    for (int color = 0; color < 2; color++)
-      for (int k = 0; k < v.n2; k++)
-        for (int j = 0; j < v.n1; j++) {
-          int inner = blk_inner_row(dim, v, j, k);
-          for (int i = (color + j + k) & 1; i < v.n0; i += 2) {
-            uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
-            if (v.mask[node]) continue;
-            if (inner && i > 0 && i < v.n0 - 1) {
-              for (int h = 0; h < v.bw; h += 4) {
-                double4 acc = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h);
-                double4 old = vload4(0, v.u + node * v.bw + h);
-                vstore4(old + omega * (acc - old), 0, v.u + node * v.bw + h);
-              }
-              continue;
-            }
-            uint nb[6];
-            double wn[6];
-            stencil(dim, i, j, k, v.n0, v.n1, v.n2, v.ends, node, v.bw, v.w, nb, wn);
-            relax_node(v.u, v.u, node, v.bw, 1, v.bw, 1, nb, wn, 2 * dim, v.src, has_src, 1,
-                       omega);
+  for (int k = p.kb; k < p.ke; k++)
+    for (int j = p.jb; j < p.je; j++) {
+      int inner = blk_inner_row(dim, v, j, k);
+      for (int i = (color + j + k) & 1; i < v.n0; i += 2) {
+        uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
+        if (v.mask[node]) continue;
+        if (inner && i > 0 && i < v.n0 - 1) {
+          for (int h = 0; h < v.bw; h += 4) {
+            double4 acc = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h);
+            double4 old = vload4(0, v.u + node * v.bw + h);
+            vstore4(old + omega * (acc - old), 0, v.u + node * v.bw + h);
           }
+          continue;
         }
+        uint nb[6];
+        double wn[6];
+        stencil(dim, i, j, k, v.n0, v.n1, v.n2, v.ends, node, v.bw, v.w, nb, wn);
+        relax_node(v.u, v.u, node, v.bw, 1, v.bw, 1, nb, wn, 2 * dim, v.src, has_src, 1, omega);
+      }
+    }
+}
+
+/* Red-black sweeps over the whole level: in place, or through the residual
+ * array and back. */
+void blk_sweeps(int dim, mg_level v, int has_src, int iters, double omega) {
+  for (int it = 0; it < iters; it++)
+    for (int color = 0; color < 2; color++) {
+      if (v.inpl)
+        blk_half(dim, v, has_src, color, omega, blk_all(v));
+      else
+        blk_pass(dim, v, color ? v.res : v.u, color ? v.u : v.res, has_src, color, omega);
+    }
 }
 
 /* res = diag (stencil sum + source - u) at unknown nodes, 0 elsewhere. */
-void blk_residual(int dim, mg_level v, int has_src) {
+void blk_residual(int dim, mg_level v, int has_src, blk_span p) {
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
-  for (int k = 0; k < v.n2; k++)
-    for (int j = 0; j < v.n1; j++) {
+  for (int k = p.kb; k < p.ke; k++)
+    for (int j = p.jb; j < p.je; j++) {
       int inner = blk_inner_row(dim, v, j, k);
       for (int i = 0; i < v.n0; i++) {
         uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
@@ -535,26 +552,27 @@ void blk_residual(int dim, mg_level v, int has_src) {
     }
 }
 
-/* Squared 2-norms of the residual and (rn0 not NULL) of the zero-start
- * residual, nodes in order (the host takes the roots). */
-void blk_norms(int dim, mg_level v, int has_src,
-                                                     __global double *rn, __global double *rn0) {
+/* Adds the squared residuals of a span to a[] and (want0) the squared
+ * zero-start residuals to a0[], four rhs per entry, nodes in order. */
+void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int want0,
+               blk_span p) {
   int nd = 2 * dim;
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
-  for (int h = 0; h < v.bw; h += 4) { /* four rhs at a time */
-    double4 a = (double4)(0.0), a0 = (double4)(0.0);
-    for (int k = 0; k < v.n2; k++)
-      for (int j = 0; j < v.n1; j++) {
-        int inner = blk_inner_row(dim, v, j, k) && !rn0;
-        for (int i = 0; i < v.n0; i++) {
-          uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
-          if (v.mask[node]) continue;
-          if (inner && i > 0 && i < v.n0 - 1) {
+  for (int k = p.kb; k < p.ke; k++)
+    for (int j = p.jb; j < p.je; j++) {
+      int inner = blk_inner_row(dim, v, j, k) && !want0;
+      for (int i = 0; i < v.n0; i++) {
+        uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
+        if (v.mask[node]) continue;
+        if (inner && i > 0 && i < v.n0 - 1) {
+          for (int h = 0; h < v.bw; h += 4) {
             double4 r = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h) -
                         vload4(0, v.u + node * v.bw + h);
-            a += r * r;
-            continue;
+            a[h / 4] += r * r;
           }
+          continue;
+        }
+        for (int h = 0; h < v.bw; h += 4) {
           double4 acc = (double4)(0.0), acc0 = (double4)(0.0);
           for (int d = 0; d < nd; d++) {
             uint nb = (uint)neighbor(d, i, j, k, v.n0, v.n1, v.n2, v.ends);
@@ -569,26 +587,23 @@ void blk_norms(int dim, mg_level v, int has_src,
             acc0 += f;
           }
           double4 r = acc - vload4(0, v.u + node * v.bw + h);
-          a += r * r;
-          a0 += acc0 * acc0;
+          a[h / 4] += r * r;
+          a0[h / 4] += acc0 * acc0;
         }
       }
-    vstore4(a, 0, rn + h);
-    if (rn0) vstore4(a0, 0, rn0 + h);
-  }
+    }
 }
 
-/* Fine unknowns += the interpolated coarse state: mg_prolong_node's
- * arithmetic (weights (w_i w_j) w_k, nonzero corners in bit order) with
- * the 1-D rules looked up once per axis index. */
-void blk_prolong(mg_level f, mg_level c,
-                                                       __global const int *pi,
-                                                       __global const double *pt) {
+/* Fine unknowns of a span += the interpolated coarse state:
+ * mg_prolong_node's arithmetic (weights (w_i w_j) w_k, nonzero corners in
+ * bit order) with the 1-D rules looked up once per axis index. */
+void blk_prolong(mg_level f, mg_level c, __global const int *pi, __global const double *pt,
+                 blk_span p) {
   int o1 = f.n0, o2 = f.n0 + f.n1;
-  for (int k = 0; k < f.n2; k++) {
+  for (int k = p.kb; k < p.ke; k++) {
     int K[2] = {pi[2 * (o2 + k)], pi[2 * (o2 + k) + 1]};
     double wk[2] = {1.0 - pt[o2 + k], pt[o2 + k]};
-    for (int j = 0; j < f.n1; j++) {
+    for (int j = p.jb; j < p.je; j++) {
       int J[2] = {pi[2 * (o1 + j)], pi[2 * (o1 + j) + 1]};
       double wj[2] = {1.0 - pt[o1 + j], pt[o1 + j]};
       for (int i = 0; i < f.n0; i++) {
@@ -611,6 +626,45 @@ void blk_prolong(mg_level f, mg_level c,
   }
 }
 
+/* Whether a level's stages can run as one pass over its rows (blk_wave):
+ * in-place sweeps, and the last axis not periodic (its rows' neighbours
+ * are then rows r - 1 and r + 1 only). */
+inline int blk_waves(int dim, mg_level v) {
+  return v.inpl && end_kind(v.ends, 2 * (dim - 1)) != 2;
+}
+
+enum { TAIL_NONE, TAIL_RESIDUAL, TAIL_NORMS };
+
+/* The stages of one side of a cycle on one level, as a wavefront over the
+ * rows of the last axis: the prolongation from c (prolong != 0), `iters`
+ * red-black sweeps, then the residual or the norms. Stage s of row r runs
+ * at step r + s, the stages of a step in order. A stage of row r reads rows
+ * r - 1 to r + 1, which the stage before has finished there (its row r + 1
+ * ran earlier in the same step) and the stage after has not yet touched, so
+ * every value is the one stage-by-stage passes over the whole level give,
+ * bit for bit, while each row goes through the cache once instead of once
+ * per stage. */
+void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int prolong, mg_level c,
+              __global const int *pi, __global const double *pt, int tail, double4 *a) {
+  int nrow = dim == 3 ? f.n2 : f.n1, np = prolong ? 1 : 0;
+  int ns = np + 2 * iters + (tail != TAIL_NONE);
+  double4 unused[4];
+  for (int t = 0; t < nrow + ns - 1; t++)
+    for (int s = 0; s < ns; s++) {
+      int r = t - s, h = s - np;
+      if (r < 0 || r >= nrow) continue;
+      blk_span p = blk_row(dim, f, r);
+      if (h < 0)
+        blk_prolong(f, c, pi, pt, p);
+      else if (h < 2 * iters)
+        blk_half(dim, f, has_src, h & 1, omega, p);
+      else if (tail == TAIL_RESIDUAL)
+        blk_residual(dim, f, has_src, p);
+      else
+        blk_norms(dim, f, has_src, a, unused, 0, p);
+    }
+}
+
 __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
                      __global const uchar *mask0, __global const uchar *maskc,
                      __global const double *w0, __global const double *wc,
@@ -619,17 +673,24 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
                      const ulong bstride, const int has_src0, const int pre, const int post,
                      const int csweeps, const double comega, const int cycle,
                      __global const int *active, __global double *rn, __global double *rn0,
-                     const int nblk, const int bw) {
+                     const int nblk, const int bw, const int wave) {
   int blk = get_global_id(0);
   if (blk >= nblk || (cycle && !active[blk])) return;
   __global double *b = state + (size_t)blk * bstride;
+  double4 a[4], a0[4];
+  for (int h = 0; h < 4; h++) a[h] = a0[h] = (double4)(0.0);
+  int normed = 0; /* the norms came with the last stage */
 #define LEVEL(l) blk_level((l), lv, mask0, maskc, w0, wc, diag0, diagc, b, bw)
   if (cycle) {
     for (int l = 0; l < nlev - 1; l++) {
       mg_level f = LEVEL(l), c = LEVEL(l + 1);
       int hs = l > 0 || has_src0;
-      blk_sweeps(dim, f, hs, pre, 1.0);
-      blk_residual(dim, f, hs);
+      if (wave && blk_waves(dim, f)) {
+        blk_wave(dim, f, hs, pre, 1.0, 0, c, xi, xd, TAIL_RESIDUAL, a);
+      } else {
+        blk_sweeps(dim, f, hs, pre, 1.0);
+        blk_residual(dim, f, hs, blk_all(f));
+      }
       __global const int *ri = xi + lv[l * MGL_N + L_RI];
       __global const double *rw = xd + lv[l * MGL_N + L_RW];
       for (int K = 0; K < c.n2; K++)
@@ -641,12 +702,24 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
     }
     blk_sweeps(dim, LEVEL(nlev - 1), nlev > 1 || has_src0, csweeps, comega);
     for (int l = nlev - 2; l >= 0; l--) {
-      mg_level f = LEVEL(l);
-      blk_prolong(f, LEVEL(l + 1), xi + lv[l * MGL_N + L_PI], xd + lv[l * MGL_N + L_PT]);
-      blk_sweeps(dim, f, l > 0 || has_src0, post, 1.0);
+      mg_level f = LEVEL(l), c = LEVEL(l + 1);
+      __global const int *pi = xi + lv[l * MGL_N + L_PI];
+      __global const double *pt = xd + lv[l * MGL_N + L_PT];
+      int hs = l > 0 || has_src0;
+      if (wave && blk_waves(dim, f)) {
+        blk_wave(dim, f, hs, post, 1.0, 1, c, pi, pt, l ? TAIL_NONE : TAIL_NORMS, a);
+        normed = !l;
+      } else {
+        blk_prolong(f, c, pi, pt, blk_all(f));
+        blk_sweeps(dim, f, hs, post, 1.0);
+      }
     }
   }
-  blk_norms(dim, LEVEL(0), has_src0, rn + blk * bw, cycle ? (__global double *)0 : rn0 + blk * bw);
+  if (!normed) blk_norms(dim, LEVEL(0), has_src0, a, a0, !cycle, blk_all(LEVEL(0)));
+  for (int h = 0; h < bw; h += 4) {
+    vstore4(a[h / 4], 0, rn + blk * bw + h);
+    if (!cycle) vstore4(a0[h / 4], 0, rn0 + blk * bw + h);
+  }
 #undef LEVEL
 }
 

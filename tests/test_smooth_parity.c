@@ -4,13 +4,56 @@
  * and layout; in tolerance mode both stop at the same iteration. The same
  * holds for the blocked multigrid cycle (CGRID_MG_BLOCKS=1 on both) with
  * 9, 20 and 70 rhs (blocks of 4, 8 and 16, the last one partial), forward
- * and adjoint. */
+ * and adjoint; there the OpenCL cycle's stages run as one pass over the
+ * rows (the wavefront, CGRID_MG_WAVE) and give the bits of the cycle that
+ * runs them stage by stage (CGRID_MG_WAVE=0). */
 #include "test_util.h"
 
 typedef struct {
   int dim, n[3];
   cgrid_end ends[6];
 } config;
+
+/* The same solve from u0 on two contexts into a and b. */
+static void solve_pair(cgrid_context ca, cgrid_context cb, const config *c, const double *x,
+                       const unsigned char *mask, size_t nn, cgrid_weight w, const double *u0,
+                       int nrhs, const cgrid_solve_opts *o, int adjoint, double *a, double *b,
+                       cgrid_solve_info *ia, cgrid_solve_info *ib) {
+  cgrid_smoother sa, sb;
+  T_OK(cgrid_smoother_create(ca, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &sa));
+  T_OK(cgrid_smoother_create(cb, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &sb));
+  memcpy(a, u0, nn * nrhs * sizeof(double));
+  memcpy(b, u0, nn * nrhs * sizeof(double));
+  if (adjoint) {
+    T_OK(cgrid_smoother_solve_adjoint(sa, nrhs, a, nn * nrhs, o, ia));
+    T_OK(cgrid_smoother_solve_adjoint(sb, nrhs, b, nn * nrhs, o, ib));
+  } else {
+    T_OK(cgrid_smoother_solve(sa, nrhs, a, nn * nrhs, o, ia));
+    T_OK(cgrid_smoother_solve(sb, nrhs, b, nn * nrhs, o, ib));
+  }
+  cgrid_smoother_destroy(&sa);
+  cgrid_smoother_destroy(&sb);
+}
+
+/* The same solve on `ocl` and on `flat` (the same device, stages one by
+ * one): bit for bit. */
+static void same_bits(cgrid_context ocl, cgrid_context flat, const config *c, const double *x,
+                      const unsigned char *mask, size_t nn, cgrid_weight w, const double *u0,
+                      int nrhs, const cgrid_solve_opts *o, int adjoint) {
+  double *a = malloc(nn * nrhs * sizeof(double)), *b = malloc(nn * nrhs * sizeof(double));
+  cgrid_solve_info ia, ib;
+  solve_pair(ocl, flat, c, x, mask, nn, w, u0, nrhs, o, adjoint, a, b, &ia, &ib);
+  T_CHECK(!memcmp(a, b, nn * nrhs * sizeof(double)) && ia.iterations == ib.iterations &&
+              ia.rel_residual == ib.rel_residual,
+          "dim %d weight %d nrhs %d adjoint %d rtol %g: wavefront vs stage by stage differ "
+          "(max rel %.3e, %d vs %d cycles)",
+          c->dim, (int)w, nrhs, adjoint, o->rtol, t_max_rel_diff(a, b, nn * nrhs), ia.iterations,
+          ib.iterations);
+  free(a);
+  free(b);
+}
+
+static cgrid_context flat_ctx; /* CGRID_MG_WAVE=0, in the blocked part only */
 
 static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_weight w,
                 cgrid_layout layout, cgrid_solver solver, int nrhs, int iters,
@@ -35,14 +78,9 @@ static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_wei
   o.max_iters = iters;
   o.layout = layout;
   o.solver = solver;
-  cgrid_smoother sr, so;
-  T_OK(cgrid_smoother_create(ref, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &sr));
-  T_OK(cgrid_smoother_create(ocl, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &so));
-  memcpy(ur, u0, nn * nrhs * sizeof(double));
-  memcpy(uo, u0, nn * nrhs * sizeof(double));
   cgrid_solve_info ir, io;
-  T_OK(cgrid_smoother_solve(sr, nrhs, ur, nn * nrhs, &o, &ir));
-  T_OK(cgrid_smoother_solve(so, nrhs, uo, nn * nrhs, &o, &io));
+  solve_pair(ref, ocl, c, x, mask, nn, w, u0, nrhs, &o, 0, ur, uo, &ir, &io);
+  if (flat_ctx) same_bits(ocl, flat_ctx, c, x, mask, nn, w, u0, nrhs, &o, 0);
   double d = t_max_rel_diff(uo, ur, nn * nrhs), moved = t_max_rel_diff(ur, u0, nn * nrhs);
   T_CHECK(d <= 1e-12, "solver %d dim %d weight %d layout %d ends %d%d%d%d%d%d: OpenCL vs ref %.3e",
           (int)solver, c->dim, (int)w, (int)layout, c->ends[0], c->ends[1], c->ends[2], c->ends[3],
@@ -54,26 +92,20 @@ static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_wei
   o.rtol = 1e-6;
   o.max_iters = 100000;
   o.check_every = 10;
-  memcpy(ur, u0, nn * nrhs * sizeof(double));
-  memcpy(uo, u0, nn * nrhs * sizeof(double));
-  T_OK(cgrid_smoother_solve(sr, nrhs, ur, nn * nrhs, &o, &ir));
-  T_OK(cgrid_smoother_solve(so, nrhs, uo, nn * nrhs, &o, &io));
+  solve_pair(ref, ocl, c, x, mask, nn, w, u0, nrhs, &o, 0, ur, uo, &ir, &io);
+  if (flat_ctx) same_bits(ocl, flat_ctx, c, x, mask, nn, w, u0, nrhs, &o, 0);
   T_CHECK(ir.iterations == io.iterations, "tolerance mode: ref %d vs OpenCL %d iterations",
           ir.iterations, io.iterations);
   T_CHECK(ir.rel_residual <= 1e-6, "ref did not converge: %.3e", ir.rel_residual);
   if (solver == CGRID_SOLVER_MG && nrhs > 5) { /* the adjoint: transposed stencil, a source */
     o.rtol = 0;
     o.max_iters = iters;
-    memcpy(ur, u0, nn * nrhs * sizeof(double));
-    memcpy(uo, u0, nn * nrhs * sizeof(double));
-    T_OK(cgrid_smoother_solve_adjoint(sr, nrhs, ur, nn * nrhs, &o, &ir));
-    T_OK(cgrid_smoother_solve_adjoint(so, nrhs, uo, nn * nrhs, &o, &io));
+    solve_pair(ref, ocl, c, x, mask, nn, w, u0, nrhs, &o, 1, ur, uo, &ir, &io);
+    if (flat_ctx) same_bits(ocl, flat_ctx, c, x, mask, nn, w, u0, nrhs, &o, 1);
     d = t_max_rel_diff(uo, ur, nn * nrhs);
     T_CHECK(d <= 1e-12, "adjoint dim %d weight %d layout %d nrhs %d: OpenCL vs ref %.3e", c->dim,
             (int)w, (int)layout, nrhs, d);
   }
-  cgrid_smoother_destroy(&sr);
-  cgrid_smoother_destroy(&so);
   free(x);
   free(mask);
   free(u0);
@@ -88,11 +120,14 @@ int main(void) {
   const config cfg[] = {
       {2, {13, 9, 1}, {0, 0, 0, 0, 0, 0}},
       {2, {13, 9, 1}, {CGRID_END_PERIODIC, CGRID_END_PERIODIC, 0, CGRID_END_NEUMANN, 0, 0}},
-      {2, {7, 11, 1}, {CGRID_END_NEUMANN, CGRID_END_NEUMANN, CGRID_END_PERIODIC,
-                       CGRID_END_PERIODIC, 0, 0}},
+      {2, {12, 9, 1}, {CGRID_END_PERIODIC, CGRID_END_PERIODIC, CGRID_END_NEUMANN, 0, 0, 0}},
+      {2,
+       {7, 11, 1},
+       {CGRID_END_NEUMANN, CGRID_END_NEUMANN, CGRID_END_PERIODIC, CGRID_END_PERIODIC, 0, 0}},
       {3, {7, 6, 5}, {0, 0, 0, 0, 0, 0}},
-      {3, {7, 6, 5}, {CGRID_END_NEUMANN, 0, CGRID_END_PERIODIC, CGRID_END_PERIODIC, 0,
-                      CGRID_END_NEUMANN}},
+      {3,
+       {7, 6, 5},
+       {CGRID_END_NEUMANN, 0, CGRID_END_PERIODIC, CGRID_END_PERIODIC, 0, CGRID_END_NEUMANN}},
   };
   for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++)
     for (int w = 0; w < 3; w++)
@@ -105,6 +140,9 @@ int main(void) {
   setenv("CGRID_MG_BLOCKS", "1", 1); /* both backends cycle by blocks of rhs */
   ocl = t_opencl_context();
   T_OK(cgrid_context_create("ref", &ref));
+  setenv("CGRID_MG_WAVE", "0", 1);
+  flat_ctx = t_opencl_context();
+  unsetenv("CGRID_MG_WAVE");
   static const int nrhs[] = {9, 20, 70};
   for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++)
     for (int w = 0; w < 3; w++)
@@ -113,5 +151,6 @@ int main(void) {
             nrhs[(c + w + l) % 3], 3, &seed);
   cgrid_context_destroy(&ocl);
   cgrid_context_destroy(&ref);
+  cgrid_context_destroy(&flat_ctx);
   return t_finish("test_smooth_parity");
 }
