@@ -335,6 +335,7 @@ const cgrid_backend cgrid_backend_opencl = {
     .buf_write = cgrid_cl_buf_write,
     .buf_read = cgrid_cl_buf_read,
     .buf_alloc_host = cgrid_cl_buf_alloc_host,
+    .buf_wrap_read = cgrid_cl_buf_wrap_read,
     .buf_write_finite = cgrid_cl_buf_write_finite,
     .field = cgrid_cl_field,
     .field_t = cgrid_cl_field_t,

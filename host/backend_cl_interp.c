@@ -31,12 +31,28 @@ cgrid_status cgrid_cl_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t byt
   return CGRID_SUCCESS;
 }
 
+/* The storage starts at the array's address rounded down to the device's
+ * base address alignment (same page: those bytes are mapped, and no kernel
+ * reads them), so that PoCL uses the array itself rather than a copy. */
+cgrid_status cgrid_cl_buf_wrap_read(cgrid_context ctx, cgrid_buf *b, size_t bytes,
+                                    const void *host) {
+  size_t lead = (uintptr_t)host % ctx->cl->align;
+  cl_int err;
+  b->p = clCreateBuffer(ctx->cl->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, lead + bytes,
+                        (char *)host - lead, &err);
+  CGRID_CL_CHECK(err, "clCreateBuffer", "seed read in place");
+  b->bytes = bytes;
+  b->off = lead / sizeof(double);
+  return CGRID_SUCCESS;
+}
+
 void cgrid_cl_buf_free(cgrid_context ctx, cgrid_buf *b) {
   (void)ctx;
   if (b->p) clReleaseMemObject((cl_mem)b->p);
   b->p = NULL;
   b->host = NULL;
   b->bytes = 0;
+  b->off = 0;
 }
 
 cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src) {
@@ -202,13 +218,14 @@ cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cg
 
 cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
                                cgrid_buf *g) {
-  cl_uint nn = (cl_uint)ip->nnodes, run = interp_run(ctx, ip->nnodes);
+  cl_uint nn = (cl_uint)ip->nnodes, run = interp_run(ctx, ip->nnodes), uo = (cl_uint)u->off;
   cl_int d = ip->dim;
-  karg a[] = {{sizeof nn, &nn}, {sizeof run, &run}, {sizeof d, &d}, MEM(&ip->tptr),
-              MEM(&ip->tpt),    MEM(&ip->tw),       MEM(u),         MEM(g)};
+  karg a[] = {{sizeof nn, &nn}, {sizeof run, &run}, {sizeof d, &d},
+              MEM(&ip->tptr),   MEM(&ip->tpt),      MEM(&ip->tw),
+              MEM(u),           {sizeof uo, &uo},   MEM(g)};
   const char *name = d == 3 ? "interp_t3" : "interp_t";
-  if (d == 3) memmove(a + 2, a + 3, 5 * sizeof(karg)); /* no dim */
-  return launch_runs(ctx, name, ip->nnodes, run, a, d == 3 ? 7 : 8);
+  if (d == 3) memmove(a + 2, a + 3, 6 * sizeof(karg)); /* no dim */
+  return launch_runs(ctx, name, ip->nnodes, run, a, d == 3 ? 8 : 9);
 }
 
 cgrid_status cgrid_cl_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *P,
@@ -223,10 +240,18 @@ cgrid_status cgrid_cl_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, c
 
 cgrid_status cgrid_cl_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
                                   const cgrid_buf *s, cgrid_buf *G) {
-  cl_uint np = (cl_uint)fp->npts;
+  cl_uint np = (cl_uint)fp->npts, so = (cl_uint)s->off;
   cl_int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], basis = fp->basis, deg = fp->degree;
-  karg a[] = {{sizeof np, &np}, {sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},
-              {sizeof basis, &basis}, {sizeof deg, &deg}, MEM(&fp->u), MEM(&fp->in), MEM(s),
+  karg a[] = {{sizeof np, &np},
+              {sizeof n0, &n0},
+              {sizeof n1, &n1},
+              {sizeof n2, &n2},
+              {sizeof basis, &basis},
+              {sizeof deg, &deg},
+              MEM(&fp->u),
+              MEM(&fp->in),
+              MEM(s),
+              {sizeof so, &so},
               MEM(G)};
-  return cgrid_cl_launch(ctx, "ffd", "ffd_apply_t", (size_t)n0 * n1 * n2, a, 10);
+  return cgrid_cl_launch(ctx, "ffd", "ffd_apply_t", (size_t)n0 * n1 * n2, a, 11);
 }

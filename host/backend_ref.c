@@ -432,6 +432,12 @@ static cgrid_status ref_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t b
   return CGRID_SUCCESS;
 }
 
+/* Only read: the array itself, as buf_alloc_host. */
+static cgrid_status ref_buf_wrap_read(cgrid_context ctx, cgrid_buf *b, size_t bytes,
+                                      const void *host) {
+  return ref_buf_alloc_host(ctx, b, bytes, (void *)host);
+}
+
 static void ref_buf_free(cgrid_context ctx, cgrid_buf *b) {
   (void)ctx;
   if (!b->host) free(b->p);
@@ -549,7 +555,7 @@ static cgrid_status ref_interp_t(cgrid_context ctx, const cgrid_interp *ip, cons
                                  cgrid_buf *g) {
   const int dim = ip->dim;
   const uint32_t *ptr = ip->tptr.p, *pt = ip->tpt.p;
-  const double *tw = ip->tw.p, *uu = u->p;
+  const double *tw = ip->tw.p, *uu = (const double *)u->p + u->off;
   double *out = g->p;
 #pragma omp parallel for schedule(static) if(ip->nnodes >= REF_PAR_MIN / 8)
   for (size_t node = 0; node < ip->nnodes; node++) {
@@ -600,7 +606,7 @@ static cgrid_status ref_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp,
 
 static cgrid_status ref_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
                                     const cgrid_buf *s, cgrid_buf *G) {
-  const double *u = fp->u.p, *ss = s->p;
+  const double *u = fp->u.p, *ss = (const double *)s->p + s->off;
   const int32_t *in = fp->in.p;
   double *g = G->p;
   const int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], ncp = n0 * n1 * n2;
@@ -641,6 +647,7 @@ const cgrid_backend cgrid_backend_ref = {
     .buf_write = ref_buf_write,
     .buf_read = ref_buf_read,
     .buf_alloc_host = ref_buf_alloc_host,
+    .buf_wrap_read = ref_buf_wrap_read,
     .buf_write_finite = ref_buf_write_finite,
     .field = ref_field,
     .field_t = ref_field_t,

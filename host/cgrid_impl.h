@@ -65,6 +65,7 @@ typedef struct {
   void *p;
   int f32;    /* a table stored as float32 (field/field_t read it so) */
   void *host; /* buf_alloc_host: the host array that is (or mirrors) the storage */
+  size_t off; /* buf_wrap_read: doubles of the storage before the array's first */
 } cgrid_buf;
 
 /* Interpolation of a grid field to located points and its transpose. */
@@ -156,6 +157,11 @@ typedef struct cgrid_backend {
    * it: where the device shares host memory its storage is that array, and
    * buf_read into `host` costs no copy; elsewhere an ordinary buffer. */
   cgrid_status (*buf_alloc_host)(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host);
+  /* A read-only buffer whose storage is the host array `host` (only where
+   * cgrid_host_readable says so): the storage may start up to the device's
+   * base address alignment earlier, and b->off doubles in is host[0]. For
+   * the VJP seed: interp_t and ffd_apply_t read their input from b->off. */
+  cgrid_status (*buf_wrap_read)(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *host);
   /* b = src (b->bytes of doubles) checked in the same pass: *bad is the index
    * of the first non-finite value, or the count when there is none */
   cgrid_status (*buf_write_finite)(cgrid_context ctx, cgrid_buf *b, const double *src, size_t *bad);
@@ -217,6 +223,9 @@ void cgrid_host_threads_pause(cgrid_context ctx);
 /* Whether buf_alloc_host would use the array `host` itself as the storage
  * (the reference path; an OpenCL CPU device when the array is aligned). */
 int cgrid_host_memory(cgrid_context ctx, const void *host);
+/* Whether buf_wrap_read can read the array `host` in place: the reference
+ * path; an OpenCL CPU device when the array holds aligned doubles. */
+int cgrid_host_readable(cgrid_context ctx, const void *host);
 void cgrid_cl_close(cgrid_context ctx);
 /* CGRID_ERR_NO_FP64 unless the device info says fp64 (a separate function
  * so that the check is testable on any machine). */

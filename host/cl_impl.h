@@ -107,6 +107,8 @@ cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, c
 void cgrid_cl_buf_free(cgrid_context ctx, cgrid_buf *b);
 cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src);
 cgrid_status cgrid_cl_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host);
+cgrid_status cgrid_cl_buf_wrap_read(cgrid_context ctx, cgrid_buf *b, size_t bytes,
+                                    const void *host);
 cgrid_status cgrid_cl_buf_write_finite(cgrid_context ctx, cgrid_buf *b, const double *src,
                                        size_t *bad);
 cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst);

@@ -199,6 +199,10 @@ cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
 
 int cgrid_cl_is_cpu(cgrid_context ctx) { return ctx->cl && ctx->cl->cpu; }
 
+int cgrid_host_readable(cgrid_context ctx, const void *host) {
+  return !ctx->cl || (ctx->cl->cpu && (uintptr_t)host % sizeof(double) == 0);
+}
+
 void cgrid_host_threads_pause(cgrid_context ctx) {
   if (cgrid_cl_is_cpu(ctx)) omp_pause_resource_all(omp_pause_soft);
 }

@@ -877,13 +877,13 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
       st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "geometry %d or its seed is NULL", i);
       break;
     }
-    /* the seed: read in place where the device shares the host's memory and
-     * the array is aligned for it, else copied and checked in one pass */
+    /* the seed: read in place where the device shares the host's memory,
+     * else copied and checked in one pass */
     cgrid_buf wrap = {0}, *seed = &geom->du;
     size_t nu = geom->npts * geom->dim, bad = nu;
-    if (nu && cgrid_host_memory(m->ctx, u[i])) {
+    if (nu && cgrid_host_readable(m->ctx, u[i])) {
       if (cgrid_all_finite(u[i], nu, &bad))
-        st = b->buf_alloc_host(m->ctx, &wrap, nu * sizeof(double), (void *)u[i]); /* only read */
+        st = b->buf_wrap_read(m->ctx, &wrap, nu * sizeof(double), u[i]);
       seed = &wrap;
     } else if (nu)
       st = b->buf_write_finite(m->ctx, &geom->du, u[i], &bad);

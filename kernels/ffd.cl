@@ -37,9 +37,10 @@ __kernel void ffd_apply(const uint npts, const int n0, const int n1, const int n
  * a gather per control point, so no atomics and the same bits every run. */
 __kernel void ffd_apply_t(const uint npts, const int n0, const int n1, const int n2,
                           const int basis, const int degree, __global const double *u,
-                          __global const int *in, __global const double *s,
+                          __global const int *in, __global const double *s, const uint soff,
                           __global double *G) {
   int cp = get_global_id(0);
+  s += soff; /* a seed read in place (buf_wrap_read) */
   if (cp >= n0 * n1 * n2) return;
   int i = cp / (n1 * n2), j = (cp / n2) % n1, k = cp % n2;
   double acc[3] = {0.0, 0.0, 0.0}, bx[CGRID_FFD_MAX_CP], by[CGRID_FFD_MAX_CP], bz[CGRID_FFD_MAX_CP];

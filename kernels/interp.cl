@@ -197,8 +197,9 @@ __kernel void interp2_base(SLOT_ARGS, const int n0, __global const int *cell,
  * Runs of `run` nodes per work-item, as the interpolation's slots. */
 __kernel void interp_t(const uint nnodes, const uint run, const int dim, __global const uint *ptr,
                        __global const uint *pt, __global const double *tw, __global const double *u,
-                       __global double *g) {
+                       const uint uoff, __global double *g) {
   const uint npts = nnodes; /* FOR_SLOTS' bound */
+  u += uoff; /* a seed read in place (buf_wrap_read) */
   FOR_SLOTS(node) {
     double acc[3] = {0.0, 0.0, 0.0};
     for (uint e = ptr[node]; e < ptr[node + 1]; e++)
@@ -210,8 +211,9 @@ __kernel void interp_t(const uint nnodes, const uint run, const int dim, __globa
 /* interp_t for dim 3 with 3-vectors (same order of summation). */
 __kernel void interp_t3(const uint nnodes, const uint run, __global const uint *ptr,
                         __global const uint *pt, __global const double *tw,
-                        __global const double *u, __global double *g) {
+                        __global const double *u, const uint uoff, __global double *g) {
   const uint npts = nnodes;
+  u += uoff;
   FOR_SLOTS(node) {
     double3 acc = (double3)(0.0);
     for (uint e = ptr[node], end = ptr[node + 1]; e < end; e++) acc += tw[e] * vload3(pt[e], u);

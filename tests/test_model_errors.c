@@ -83,8 +83,9 @@ int main(void) {
   T_CHECK(m == NULL, "destroy did not clear the handle");
 
   /* a non-finite VJP seed is refused with its point, whether the seed is
-   * read in place (page-aligned) or copied (any other address); both ways
-   * give the same VJP */
+   * page-aligned or not (on CPU devices both are read in place, the second
+   * from a storage that starts at the aligned address before it; GPUs copy
+   * them); both give the same VJP */
   T_OK(cgrid_model_create(ctx, &m));
   T_OK(cgrid_grid_create_box(m, "box", 2, n, lo, hi, NULL, &g));
   T_OK(cgrid_grid_set_face_even(g, CGRID_JMAX, 3));
@@ -99,7 +100,7 @@ int main(void) {
   int ndv;
   T_OK(cgrid_model_num_dvs(m, &ndv));
   double out[16] = {0};
-  for (int i = 0; i < 2 * NS; i++) aligned[i] = plain[i + 1] = 0.25;
+  for (int i = 0; i < 2 * NS; i++) aligned[i] = plain[i + 1] = sin(0.1 * i);
   aligned[2 * 5 + 1] = NAN;
   plain[1 + 2 * 650] = INFINITY; /* plain + 1: never page-aligned */
   const double *sa[1] = {aligned}, *sp[1] = {plain + 1};
@@ -107,12 +108,16 @@ int main(void) {
           "seed of geometry 'cloud' at point 5 is not finite");
   T_FAILS(cgrid_model_vjp(m, 1, &geom, sp, out, (size_t)ndv), CGRID_ERR_NOT_FINITE,
           "seed of geometry 'cloud' at point 650 is not finite");
-  aligned[2 * 5 + 1] = plain[1 + 2 * 650] = 0.25;
+  aligned[2 * 5 + 1] = sin(0.1 * (2 * 5 + 1));
+  plain[1 + 2 * 650] = sin(0.1 * (2 * 650));
   double oa[16], op[16];
   T_OK(cgrid_model_vjp(m, 1, &geom, sa, oa, (size_t)ndv));
   T_OK(cgrid_model_vjp(m, 1, &geom, sp, op, (size_t)ndv));
   T_CHECK(!memcmp(oa, op, ndv * sizeof(double)),
-          "VJP differs between an in-place and a copied seed");
+          "VJP differs between a page-aligned and an unaligned seed");
+  double dot = 0;
+  for (int i = 0; i < ndv; i++) dot += fabs(oa[i]);
+  T_CHECK(dot > 1e-3, "the VJP is empty (%.3e): the comparison would be too", dot);
   free(xs);
   free(plain);
   free(aligned);
