@@ -220,16 +220,16 @@ cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *ac
                    "clEnqueueWriteBuffer", "multigrid block flags");
   cl_int dim = s->dim, nlev = mg->nlev, hs = s->has_src, pre = mg->pre, post = mg->post,
          cs = mg->csweeps, cy = cycle, nblk = mg->nblk, bw = mg->bw, wave = s->ctx->mg_wave;
-  cl_double om = mg->comega;
+  cl_double om = mg->comega, mom = mg->omega;
   cl_ulong bs = mg->bstride;
   const cl_mem *w0 = s->transpose ? &f->wadj : &f->w, *wc = s->transpose ? &c->wadjc : &c->wc;
-  karg a[] = {{sizeof dim, &dim},  {sizeof nlev, &nlev}, MEM_CL(c->lv),        MEM_CL(f->mask),
-              MEM_CL(c->maskc),    MEM_CL(*w0),          MEM_CL(*wc),          MEM_CL(f->diag),
-              MEM_CL(c->diagc),    MEM_CL(c->xi),        MEM_CL(c->xd),        MEM_CL(c->state),
-              {sizeof bs, &bs},    {sizeof hs, &hs},     {sizeof pre, &pre},   {sizeof post, &post},
-              {sizeof cs, &cs},    {sizeof om, &om},     {sizeof cy, &cy},     MEM_CL(c->active),
-              MEM_CL(c->rn),       MEM_CL(c->rn0),       {sizeof nblk, &nblk}, {sizeof bw, &bw},
-              {sizeof wave, &wave}};
+  karg a[] = {{sizeof dim, &dim}, {sizeof nlev, &nlev}, MEM_CL(c->lv),      MEM_CL(f->mask),
+              MEM_CL(c->maskc),   MEM_CL(*w0),          MEM_CL(*wc),        MEM_CL(f->diag),
+              MEM_CL(c->diagc),   MEM_CL(c->xi),        MEM_CL(c->xd),      MEM_CL(c->state),
+              {sizeof bs, &bs},   {sizeof hs, &hs},     {sizeof pre, &pre}, {sizeof post, &post},
+              {sizeof cs, &cs},   {sizeof om, &om},     {sizeof mom, &mom}, {sizeof cy, &cy},
+              MEM_CL(c->active),  MEM_CL(c->rn),        MEM_CL(c->rn0),     {sizeof nblk, &nblk},
+              {sizeof bw, &bw},   {sizeof wave, &wave}};
   for (cl_uint i = 0; i < sizeof a / sizeof *a; i++)
     CGRID_CL_CHECK(clSetKernelArg(c->cyc, i, a[i].size, a[i].ptr), "clSetKernelArg", "mg_blk");
   size_t global = (size_t)mg->nblk, local = 1; /* a block per work-group: one core each */

@@ -388,13 +388,13 @@ static void blk_vcycle(struct cgrid_mg *mg, int k) {
   const int nl = mg->nlev;
   for (int l = 0; l < nl; l++) v[l] = blk_view(mg, k, l);
   for (int l = 0; l < nl - 1; l++) {
-    blk_sweeps(mg->lev[l], &v[l], mg->pre, 1.0);
+    blk_sweeps(mg->lev[l], &v[l], mg->pre, mg->omega);
     restrict_to(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
   }
   blk_sweeps(mg->lev[nl - 1], &v[nl - 1], mg->csweeps, mg->comega);
   for (int l = nl - 2; l >= 0; l--) {
     prolong_from(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
-    blk_sweeps(mg->lev[l], &v[l], mg->post, 1.0);
+    blk_sweeps(mg->lev[l], &v[l], mg->post, mg->omega);
   }
 }
 

@@ -51,8 +51,8 @@ static void resolve(const cgrid_case c, const char *file, char *out, size_t cap)
 }
 
 static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
-  static const char *const keys[] = {"method", "rtol",    "max_iters", "check_every",
-                                     "omega",  "mg_pre",  "mg_post",   NULL};
+  static const char *const keys[] = {"method", "rtol",    "max_iters", "check_every", "omega",
+                                     "mg_pre", "mg_post", "mg_omega",  NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f;
   cy_node v = cy_get(n, "method", &f);
@@ -71,6 +71,11 @@ static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
   if (f) {
     CGRID_CALL(cy_double(&v, &o->omega));
     if (o->omega <= 0 || o->omega >= 2) return cy_expect(&v, "a relaxation factor in (0, 2)");
+  }
+  v = cy_get(n, "mg_omega", &f);
+  if (f) {
+    CGRID_CALL(cy_double(&v, &o->mg_omega));
+    if (o->mg_omega <= 0 || o->mg_omega >= 2) return cy_expect(&v, "a relaxation factor in (0, 2)");
   }
   long l;
   v = cy_get(n, "max_iters", &f);

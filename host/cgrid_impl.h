@@ -289,10 +289,15 @@ struct cgrid_mg {
   int *hidx[CGRID_MG_MAX_LEVELS][CGRID_MAX_DIM];     /* level-0 index of each node index */
   int pre, post, csweeps; /* sweeps per level, SOR sweeps on the coarsest */
   double comega;          /* SOR factor on the coarsest */
+  double omega;           /* the sweeps' relaxation on the other levels */
   int nblk, bw;           /* blocks of the loaded state, rhs per block (4, 8 or 16) */
   size_t boff[CGRID_MG_MAX_LEVELS][3], bstride;
   void *blk;              /* backend data of the blocked cycle */
 };
+
+/* The multigrid smoother's relaxation when the options leave it 0. */
+#define CGRID_MG_OMEGA 1.2
+double cgrid_mg_omega(const cgrid_solve_opts *o);
 
 /* Red-black half-sweeps of s may run in place: no periodic axis of odd
  * length joins two nodes of one color. */

@@ -338,6 +338,9 @@ static cgrid_status check_opts(const cgrid_solve_opts *o) {
               "SOR relaxation omega must be in (0, 2) (0: estimated), got %g", o->omega);
   CGRID_CHECK(o->max_iters >= 0 && o->rtol >= 0, CGRID_ERR_INVALID_ARG,
               "max_iters (%d) and rtol (%g) must be >= 0", o->max_iters, o->rtol);
+  CGRID_CHECK(o->mg_omega >= 0 && o->mg_omega < 2, CGRID_ERR_INVALID_ARG,
+              "multigrid relaxation mg_omega must be in (0, 2) (0: %g), got %g", CGRID_MG_OMEGA,
+              o->mg_omega);
   CGRID_CHECK(o->mg_pre >= 0 && o->mg_post >= 0 && o->mg_pre + o->mg_post <= 64,
               CGRID_ERR_INVALID_ARG, "multigrid sweeps pre %d, post %d: need 0..64 in all",
               o->mg_pre, o->mg_post);

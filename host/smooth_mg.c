@@ -228,12 +228,12 @@ static cgrid_status vcycle(struct cgrid_mg *mg, int l) {
   const cgrid_backend *b = mg->lev[0]->ctx->backend;
   struct cgrid_smoother_s *s = mg->lev[l];
   if (l == mg->nlev - 1) return b->smoother_sweep(s, mg->csweeps, mg->comega);
-  if (mg->pre) CGRID_CALL(b->smoother_sweep(s, mg->pre, 1.0));
+  if (mg->pre) CGRID_CALL(b->smoother_sweep(s, mg->pre, mg->omega));
   CGRID_CALL(b->mg_restrict(s, mg->lev[l + 1], &mg->x[l]));
   mg->lev[l + 1]->has_src = 1; /* the restricted residual */
   CGRID_CALL(vcycle(mg, l + 1));
   CGRID_CALL(b->mg_prolong(s, mg->lev[l + 1], &mg->x[l]));
-  if (mg->post) CGRID_CALL(b->smoother_sweep(s, mg->post, 1.0));
+  if (mg->post) CGRID_CALL(b->smoother_sweep(s, mg->post, mg->omega));
   return CGRID_SUCCESS;
 }
 
@@ -347,6 +347,10 @@ done:
   return st;
 }
 
+double cgrid_mg_omega(const cgrid_solve_opts *o) {
+  return o->mg_omega > 0 ? o->mg_omega : CGRID_MG_OMEGA;
+}
+
 int cgrid_mg_inplace(const struct cgrid_smoother_s *s) {
   for (int a = 0; a < s->dim; a++)
     if (s->ends[2 * a] == CGRID_END_PERIODIC && s->n[a] % 2) return 0;
@@ -367,6 +371,7 @@ cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *
   int given = o->mg_pre || o->mg_post;
   mg->pre = given ? o->mg_pre : 2;
   mg->post = given ? o->mg_post : 2;
+  mg->omega = cgrid_mg_omega(o);
   info->levels = mg->nlev;
   int stalled = 0;
   if (use_blocks(s))

@@ -58,6 +58,8 @@ void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, co
   cgrid_hash_bytes(&h, g->face, sizeof g->face); /* Neumann ends change the solve */
   cgrid_hash_bytes(&h, &o->rtol, sizeof o->rtol);
   cgrid_hash_bytes(&h, &o->omega, sizeof o->omega);
+  double mg_omega = cgrid_mg_omega(o); /* 0 and its value are the same solve */
+  cgrid_hash_bytes(&h, &mg_omega, sizeof mg_omega);
   cgrid_hash_bytes(&h, &ncol, sizeof ncol);
   cgrid_hash_bytes(&h, g->x, g->nnodes * g->dim * sizeof(double));
   cgrid_hash_bytes(&h, g->dirichlet, g->nnodes);

@@ -165,6 +165,8 @@ typedef struct {
   double omega;         /* SOR relaxation in (0,2); 0: estimated from the grid */
   int mg_pre, mg_post;  /* multigrid red-black Gauss-Seidel sweeps per level
                            before/after the coarse correction (0: 2 and 2) */
+  double mg_omega;      /* multigrid smoother relaxation in (0, 2); 0: 1.2
+                           (fewer cycles than 1.0 on every grid measured) */
   cgrid_progress_fn progress; /* optional, called at each residual check */
   void *progress_user;
   const char *progress_stage;

@@ -671,7 +671,8 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
                      __global const double *diag0, __global const double *diagc,
                      __global const int *xi, __global const double *xd, __global double *state,
                      const ulong bstride, const int has_src0, const int pre, const int post,
-                     const int csweeps, const double comega, const int cycle,
+                     const int csweeps, const double comega, const double omega,
+                     const int cycle,
                      __global const int *active, __global double *rn, __global double *rn0,
                      const int nblk, const int bw, const int wave) {
   int blk = get_global_id(0);
@@ -686,9 +687,9 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
       mg_level f = LEVEL(l), c = LEVEL(l + 1);
       int hs = l > 0 || has_src0;
       if (wave && blk_waves(dim, f)) {
-        blk_wave(dim, f, hs, pre, 1.0, 0, c, xi, xd, TAIL_RESIDUAL, a);
+        blk_wave(dim, f, hs, pre, omega, 0, c, xi, xd, TAIL_RESIDUAL, a);
       } else {
-        blk_sweeps(dim, f, hs, pre, 1.0);
+        blk_sweeps(dim, f, hs, pre, omega);
         blk_residual(dim, f, hs, blk_all(f));
       }
       __global const int *ri = xi + lv[l * MGL_N + L_RI];
@@ -707,11 +708,11 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
       __global const double *pt = xd + lv[l * MGL_N + L_PT];
       int hs = l > 0 || has_src0;
       if (wave && blk_waves(dim, f)) {
-        blk_wave(dim, f, hs, post, 1.0, 1, c, pi, pt, l ? TAIL_NONE : TAIL_NORMS, a);
+        blk_wave(dim, f, hs, post, omega, 1, c, pi, pt, l ? TAIL_NONE : TAIL_NORMS, a);
         normed = !l;
       } else {
         blk_prolong(f, c, pi, pt, blk_all(f));
-        blk_sweeps(dim, f, hs, post, 1.0);
+        blk_sweeps(dim, f, hs, post, omega);
       }
     }
   }

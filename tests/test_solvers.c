@@ -7,6 +7,8 @@
  * one block is partial) reaches the same answer to 1e-9. */
 #include "test_util.h"
 
+#define CGRID_MG_OMEGA_TEST 1.2 /* the documented default of mg_omega */
+
 static void problem(int dim, const int *n, double **x, unsigned char **mask, double **u0,
                     cgrid_end *ends, size_t *nn) {
   *nn = (size_t)n[0] * n[1] * (dim == 3 ? n[2] : 1);
@@ -156,7 +158,7 @@ int main(void) {
       for (int k = 0; k < 3; k++) free(u[k]);
     }
   /* grid independence: 16x the nodes, at most 2 more cycles to 1e-10 */
-  int cyc[2];
+  int cyc[2], cyc1[2];
   for (int r = 0; r < 2; r++) {
     int n[2] = {r ? 201 : 51, r ? 81 : 21};
     size_t nn = (size_t)n[0] * n[1];
@@ -170,14 +172,26 @@ int main(void) {
     cgrid_solve_opts o;
     cgrid_solve_opts_default(&o);
     o.fail_unconverged = 1;
+    double *u1 = malloc(nn * sizeof(double));
+    memcpy(u1, u, nn * sizeof(double));
     cgrid_solve_info info;
     T_OK(cgrid_smoother_solve(s, 1, u, nn, &o, &info));
     cyc[r] = info.iterations;
+    o.mg_omega = 1.0; /* plain Gauss-Seidel sweeps: the same answer, more cycles */
+    T_OK(cgrid_smoother_solve(s, 1, u1, nn, &o, &info));
+    cyc1[r] = info.iterations;
+    double d = t_max_rel_diff(u1, u, nn);
+    T_CHECK(d <= 1e-9, "multigrid omega 1.0 vs %g: answers differ by %.3e", CGRID_MG_OMEGA_TEST, d);
     cgrid_smoother_destroy(&s);
     free(u);
+    free(u1);
   }
   T_CHECK(cyc[1] <= cyc[0] + 2, "multigrid: %d cycles on 51x21, %d on 201x81", cyc[0], cyc[1]);
-  printf("multigrid to 1e-10: %d cycles on 51x21, %d on 201x81\n", cyc[0], cyc[1]);
+  T_CHECK(cyc[0] < cyc1[0] && cyc[1] < cyc1[1],
+          "multigrid relaxation %g: %d and %d cycles, not fewer than Gauss-Seidel's %d and %d",
+          CGRID_MG_OMEGA_TEST, cyc[0], cyc[1], cyc1[0], cyc1[1]);
+  printf("multigrid to 1e-10: %d cycles on 51x21, %d on 201x81 (omega 1.0: %d and %d)\n", cyc[0],
+         cyc[1], cyc1[0], cyc1[1]);
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);
   o.solver = CGRID_SOLVER_SOR;
@@ -188,6 +202,11 @@ int main(void) {
   T_OK(cgrid_smoother_create(ctx, 2, n, NULL, 0, CGRID_WEIGHT_AVERAGE, e, NULL, 0, &s));
   double u[25] = {0};
   T_FAILS(cgrid_smoother_solve(s, 1, u, 25, &o, NULL), CGRID_ERR_INVALID_ARG, "omega must be in");
+  o.omega = 0;
+  o.solver = CGRID_SOLVER_MG;
+  o.mg_omega = 2.0;
+  T_FAILS(cgrid_smoother_solve(s, 1, u, 25, &o, NULL), CGRID_ERR_INVALID_ARG,
+          "mg_omega must be in (0, 2)");
   cgrid_smoother_destroy(&s);
   cgrid_context_destroy(&ctx);
   cgrid_context_destroy(&cb);
