@@ -181,7 +181,8 @@ int main(void) {
     T_OK(cgrid_smoother_solve(s, 1, u1, nn, &o, &info));
     cyc1[r] = info.iterations;
     double d = t_max_rel_diff(u1, u, nn);
-    T_CHECK(d <= 1e-9, "multigrid omega 1.0 vs %g: answers differ by %.3e", CGRID_MG_OMEGA_TEST, d);
+    /* both stop at a 1e-10 residual reduction: their errors are ~1e-9 */
+    T_CHECK(d <= 1e-8, "multigrid omega 1.0 vs %g: answers differ by %.3e", CGRID_MG_OMEGA_TEST, d);
     cgrid_smoother_destroy(&s);
     free(u);
     free(u1);
