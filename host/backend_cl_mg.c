@@ -182,29 +182,65 @@ static cgrid_status reserve(struct cgrid_mg *mg) {
   return CGRID_SUCCESS;
 }
 
-static cgrid_status pack(struct cgrid_mg *mg, int unpack) {
+/* Between the loaded state (and source), or the columns of t (a host
+ * array the device uses in place: only called where cgrid_host_memory
+ * says so), and the blocks' level 0. */
+static cgrid_status pack(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
   const struct cgrid_smoother_s *s = mg->lev[0];
+  cgrid_context ctx = s->ctx;
   cl_smoother *f = s->impl;
   cl_blk *c = mg->blk;
   cl_uint nn = (cl_uint)s->nnodes, x0 = (cl_uint)mg->boff[0][0], s0 = (cl_uint)mg->boff[0][1];
-  cl_int nrhs = s->nrhs, nm = s->layout == CGRID_LAYOUT_NODE_RHS, hs = s->has_src, nblk = mg->nblk,
-         bw = mg->bw, up = unpack;
+  cl_uint us = t ? (cl_uint)t->stride : (cl_uint)s->nrhs;
+  cl_int nrhs = s->nrhs, nm = t || s->layout == CGRID_LAYOUT_NODE_RHS, hs = s->has_src,
+         nblk = mg->nblk, bw = mg->bw, up = unpack, hc = t != NULL;
   cl_ulong bs = mg->bstride;
-  karg a[] = {{sizeof nn, &nn}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm},     MEM_CL(f->u),
-              MEM_CL(f->src),   {sizeof hs, &hs},     MEM_CL(c->state),     {sizeof bs, &bs},
-              {sizeof x0, &x0}, {sizeof s0, &s0},     {sizeof nblk, &nblk}, {sizeof bw, &bw},
-              {sizeof up, &up}};
-  return cgrid_cl_launch(s->ctx, "smooth", "mg_blk_pack", s->nnodes, a, 13);
+  cl_mem u = f->u, cols = c->lv; /* cols: any buffer when unused */
+  cgrid_status st = CGRID_SUCCESS;
+  if (t) {
+    size_t bytes = s->nnodes * t->stride * sizeof(double);
+    cl_int err, e2;
+    u = clCreateBuffer(ctx->cl->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes, t->a,
+                       &err);
+    cols = clCreateBuffer(ctx->cl->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                          (size_t)nrhs * sizeof(int), (void *)t->cols, &e2);
+    if (err || e2) {
+      st = CGRID_ERR(CGRID_ERR_OPENCL, "%s in clCreateBuffer(multigrid columns in place)",
+                     cgrid_cl_error_name(err ? err : e2));
+      goto done;
+    }
+  }
+  karg a[] = {{sizeof nn, &nn}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm}, MEM_CL(u),
+              {sizeof us, &us}, MEM_CL(cols),         {sizeof hc, &hc}, MEM_CL(f->src),
+              {sizeof hs, &hs}, MEM_CL(c->state),     {sizeof bs, &bs}, {sizeof x0, &x0},
+              {sizeof s0, &s0}, {sizeof nblk, &nblk}, {sizeof bw, &bw}, {sizeof up, &up}};
+  CGRID_TRY(st, cgrid_cl_launch(ctx, "smooth", "mg_blk_pack", s->nnodes, a, 16), done);
+  if (t && unpack) { /* the host sees the kernel's writes after a map */
+    cl_int err;
+    void *p = clEnqueueMapBuffer(ctx->cl->queue, u, CL_TRUE, CL_MAP_READ, 0,
+                                 s->nnodes * t->stride * sizeof(double), 0, NULL, NULL, &err);
+    if (!err) err = clEnqueueUnmapMemObject(ctx->cl->queue, u, p, 0, NULL, NULL);
+    if (!err) err = clFinish(ctx->cl->queue);
+    if (err)
+      st =
+          CGRID_ERR(CGRID_ERR_OPENCL, "%s mapping the multigrid columns", cgrid_cl_error_name(err));
+  }
+done:
+  if (t) { /* released once the queue is done with them */
+    if (u) clReleaseMemObject(u);
+    if (cols) clReleaseMemObject(cols);
+  }
+  return st;
 }
 
-cgrid_status cgrid_cl_mg_blk_load(struct cgrid_mg *mg) {
+cgrid_status cgrid_cl_mg_blk_load(struct cgrid_mg *mg, const cgrid_cols *t) {
   if (!mg->blk) CGRID_CALL(setup(mg));
   CGRID_CALL(reserve(mg));
-  return pack(mg, 0);
+  return pack(mg, 0, t);
 }
 
-cgrid_status cgrid_cl_mg_blk_store(struct cgrid_mg *mg) {
-  return pack(mg, 1);
+cgrid_status cgrid_cl_mg_blk_store(struct cgrid_mg *mg, const cgrid_cols *t) {
+  return pack(mg, 1, t);
 }
 
 cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *active, double *rn,

@@ -342,28 +342,32 @@ static void ref_blk_free(struct cgrid_mg *mg) {
   mg->blk = NULL;
 }
 
-/* Between the loaded state (and source) and the blocks' level 0. */
-static void blk_copy(struct cgrid_mg *mg, int unpack) {
+/* Between the loaded state (and source), or the columns of t, and the
+ * blocks' level 0. */
+static void blk_copy(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
   const struct cgrid_smoother_s *s = mg->lev[0];
   ref_smoother *r = s->impl;
-  ref_view a = loaded(s);
+  ref_view a = t ? (ref_view){0} : loaded(s);
   for (int k = 0; k < mg->nblk; k++) {
     ref_view b = blk_view(mg, k, 0);
     for (size_t node = 0; node < s->nnodes; node++)
       for (int j = 0; j < mg->bw; j++) {
         int q = k * mg->bw + j;
         double *bu = b.u + node * mg->bw + j;
+        double *at = q >= s->nrhs ? NULL
+                     : t          ? t->a + node * t->stride + t->cols[q]
+                                  : a.u + node * a.sn + q * a.sr;
         if (unpack) {
-          if (q < s->nrhs) a.u[node * a.sn + q * a.sr] = *bu;
+          if (at) *at = *bu;
           continue;
         }
-        *bu = q < s->nrhs ? a.u[node * a.sn + q * a.sr] : 0;
+        *bu = at ? *at : 0;
         if (b.src) b.src[node * mg->bw + j] = q < s->nrhs ? r->src[node * a.sn + q * a.sr] : 0;
       }
   }
 }
 
-static cgrid_status ref_blk_load(struct cgrid_mg *mg) {
+static cgrid_status ref_blk_load(struct cgrid_mg *mg, const cgrid_cols *t) {
   size_t n = (size_t)mg->nblk * mg->bstride;
   if (!mg->blk) CGRID_CALL(cgrid_calloc(1, sizeof(ref_blk), &mg->blk));
   ref_blk *b = mg->blk;
@@ -374,12 +378,12 @@ static cgrid_status ref_blk_load(struct cgrid_mg *mg) {
     CGRID_CALL(cgrid_calloc(n, sizeof(double), &b->st));
     b->cap = n;
   }
-  blk_copy(mg, 0);
+  blk_copy(mg, 0, t);
   return CGRID_SUCCESS;
 }
 
-static cgrid_status ref_blk_store(struct cgrid_mg *mg) {
-  blk_copy(mg, 1);
+static cgrid_status ref_blk_store(struct cgrid_mg *mg, const cgrid_cols *t) {
+  blk_copy(mg, 1, t);
   return CGRID_SUCCESS;
 }
 

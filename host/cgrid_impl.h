@@ -58,6 +58,14 @@ struct cgrid_smoother_s;
 struct cgrid_mg_xfer;
 struct cgrid_mg;
 
+/* Columns of a node-major host array that a solve works on in place (the
+ * table build's): value (node, q) is a[node * stride + cols[q]]. */
+typedef struct {
+  double *a;
+  size_t stride;
+  const int *cols;
+} cgrid_cols;
+
 /* Device memory: a host pointer on the reference path, a cl_mem on
  * OpenCL. The model sees only this handle. */
 typedef struct {
@@ -138,13 +146,14 @@ typedef struct cgrid_backend {
   /* Blocked multigrid (struct cgrid_mg; NULL where a backend has none):
    * the fine level's loaded state (and source) packed into blocks of
    * mg->bw rhs, each block cycled on its own so that its levels stay
-   * in cache. blk_load packs, blk_store unpacks into the loaded state;
+   * in cache. blk_load packs, blk_store unpacks into the loaded state, or
+   * (t not NULL: no state is loaded) from and into the columns of t;
    * blk_cycle with cycle 0 gives the residual norms rn (and rn0 at a zero
    * interior start) of every rhs (nblk*bw, padding rhs 0), with
    * cycle 1 it runs one V-cycle on every block with active[blk] != 0 and
    * then gives rn (rn0 untouched) for those blocks. */
-  cgrid_status (*mg_blk_load)(struct cgrid_mg *mg);
-  cgrid_status (*mg_blk_store)(struct cgrid_mg *mg);
+  cgrid_status (*mg_blk_load)(struct cgrid_mg *mg, const cgrid_cols *t);
+  cgrid_status (*mg_blk_store)(struct cgrid_mg *mg, const cgrid_cols *t);
   cgrid_status (*mg_blk_cycle)(struct cgrid_mg *mg, int cycle, const int *active, double *rn,
                                double *rn0);
   void (*mg_blk_free)(struct cgrid_mg *mg);
@@ -311,9 +320,21 @@ cgrid_status cgrid_smoother_create_level(cgrid_context ctx, int dim, const int *
                                          const int *const *hidx, const int *n0,
                                          struct cgrid_smoother_s **out);
 /* Multigrid (smooth_mg.c): V-cycles on the loaded state of s to opts'
- * tolerance, falling back to SOR if the cycles stall. */
+ * tolerance, falling back to SOR if the cycles stall. t not NULL (only
+ * where cgrid_mg_blocked): on the columns of t in place instead, nothing
+ * loaded (a stall's SOR loads them). */
 cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
-                            cgrid_solve_info *info, double *rel_out);
+                            cgrid_solve_info *info, double *rel_out, const cgrid_cols *t);
+/* Whether multigrid on s with nrhs rhs runs blocked cycles. */
+int cgrid_mg_blocked(const struct cgrid_smoother_s *s, int nrhs);
+/* Between the columns of t and the loaded state (smooth.c). */
+cgrid_status cgrid_cols_load(struct cgrid_smoother_s *s, int nrhs, const cgrid_cols *t);
+cgrid_status cgrid_cols_store(struct cgrid_smoother_s *s, const cgrid_cols *t);
+/* The columns of t (nrhs of them) solved in place: without a copy where
+ * the blocked cycle can read and write them (host memory), else through
+ * a state array. */
+cgrid_status cgrid_smoother_solve_cols(cgrid_smoother s, int nrhs, const cgrid_cols *t,
+                                       const cgrid_solve_opts *opts, cgrid_solve_info *info);
 void cgrid_mg_free(struct cgrid_smoother_s *s);
 /* Jacobi (omega 0) or SOR sweeps on the loaded state to o's tolerance. */
 cgrid_status cgrid_sweep_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,

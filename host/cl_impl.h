@@ -96,8 +96,8 @@ cgrid_status cgrid_cl_make_buffer(cgrid_context ctx, size_t bytes, const void *h
 void cgrid_cl_release(cl_mem *m); /* NULL-safe; sets *m to NULL */
 
 /* Blocked multigrid (backend_cl_mg.c). */
-cgrid_status cgrid_cl_mg_blk_load(struct cgrid_mg *mg);
-cgrid_status cgrid_cl_mg_blk_store(struct cgrid_mg *mg);
+cgrid_status cgrid_cl_mg_blk_load(struct cgrid_mg *mg, const cgrid_cols *t);
+cgrid_status cgrid_cl_mg_blk_store(struct cgrid_mg *mg, const cgrid_cols *t);
 cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *active, double *rn,
                                    double *rn0);
 void cgrid_cl_mg_blk_free(struct cgrid_mg *mg);

@@ -226,7 +226,6 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   double tk = cgrid_wtime();
   cgrid_status st = CGRID_SUCCESS;
   cgrid_smoother s = NULL;
-  double *u = NULL;
   int *cols = NULL;
   CGRID_TRY(st, grid_smoother(m, g, &s), done);
   double t2 = cgrid_wtime();
@@ -245,10 +244,6 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   for (size_t col = 0; col < ncol; col++)
     if (cols[col]) cols[nnz++] = (int)col; /* only components with data need a solve */
   if (nnz) {
-    CGRID_TRY(st, cgrid_calloc(nn * nnz, sizeof(double), &u), done);
-    for (size_t node = 0; node < nn; node++)
-      if (dir[node])
-        for (int q = 0; q < nnz; q++) u[node * nnz + q] = g->table[node * ncol + cols[q]];
     double t3 = cgrid_wtime();
     cgrid_solve_opts o = *opts;
     o.layout = CGRID_LAYOUT_NODE_RHS;
@@ -258,23 +253,19 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
       o.progress_stage = g->name;
     }
     cgrid_solve_info info;
-    CGRID_TRY(st, cgrid_smoother_solve(s, nnz, u, nn * nnz, &o, &info), done);
+    cgrid_cols t = {g->table, ncol, cols}; /* solved in the table's own columns */
+    CGRID_TRY(st, cgrid_smoother_solve_cols(s, nnz, &t, &o, &info), done);
     double t4 = cgrid_wtime();
     cgrid_debug(
         "grid %s: %d columns solved in %d iterations, residual %.2e; assembly %.1f ms, "
         "cache key %.1f ms, smoother %.1f ms, columns %.1f ms, solve %.1f ms",
         g->name, nnz, info.iterations, info.rel_residual, 1e3 * (t1 - t0), 1e3 * (tk - t1),
         1e3 * (t2 - tk), 1e3 * (t3 - t2), 1e3 * (t4 - t3));
-    /* rows in parallel: most of the time is first-touch faults of the table */
-#pragma omp parallel for schedule(static) if (nn >= 4096)
-    for (size_t node = 0; node < nn; node++)
-      for (int q = 0; q < nnz; q++) g->table[node * ncol + cols[q]] = u[node * nnz + q];
   }
   if (cache) cgrid_table_cache_store(m, key, nn, ncol, g->table);
 done:
   if (st) cgrid_error_push(st, "building the table of control grid '%s'", g->name);
   cgrid_smoother_destroy(&s);
-  free(u);
   free(cols);
   return st;
 }

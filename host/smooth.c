@@ -376,13 +376,14 @@ cgrid_status cgrid_sweep_solve(struct cgrid_smoother_s *s, const cgrid_solve_opt
   return CGRID_SUCCESS;
 }
 
-/* The chosen solver on the loaded state. */
+/* The chosen solver on the loaded state, or (multigrid only) on the
+ * columns of t. */
 static cgrid_status solve_loaded(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
-                                 cgrid_solve_info *info) {
+                                 cgrid_solve_info *info, const cgrid_cols *t) {
   cgrid_solve_info inf = {0, 0, 1, 0};
   double rel = 0;
   if (o->solver == CGRID_SOLVER_MG) {
-    CGRID_CALL(cgrid_mg_solve(s, o, &inf, &rel));
+    CGRID_CALL(cgrid_mg_solve(s, o, &inf, &rel, t));
   } else {
     cgrid_host_threads_pause(s->ctx);
     double omega = 0; /* 0 means Jacobi to the backend */
@@ -423,12 +424,67 @@ static cgrid_status load(struct cgrid_smoother_s *s, int nrhs, const double *u,
   return CGRID_SUCCESS;
 }
 
+/* The columns of t gathered into a state array, loaded; and back. */
+cgrid_status cgrid_cols_load(struct cgrid_smoother_s *s, int nrhs, const cgrid_cols *t) {
+  double *u;
+  CGRID_CALL(cgrid_calloc(s->nnodes * (size_t)nrhs, sizeof(double), &u));
+  for (size_t node = 0; node < s->nnodes; node++)
+    for (int q = 0; q < nrhs; q++) u[node * nrhs + q] = t->a[node * t->stride + t->cols[q]];
+  cgrid_status st = load(s, nrhs, u, CGRID_LAYOUT_NODE_RHS, NULL, 0);
+  free(u);
+  return st;
+}
+
+cgrid_status cgrid_cols_store(struct cgrid_smoother_s *s, const cgrid_cols *t) {
+  double *u;
+  size_t nn = s->nnodes;
+  int nrhs = s->nrhs;
+  CGRID_CALL(cgrid_calloc(nn * (size_t)nrhs, sizeof(double), &u));
+  cgrid_status st = s->ctx->backend->smoother_store(s, u);
+#pragma omp parallel for schedule(static) if (nn >= 4096 && !st)
+  for (size_t node = 0; node < nn; node++)
+    for (int q = 0; q < nrhs; q++) t->a[node * t->stride + t->cols[q]] = u[node * nrhs + q];
+  free(u);
+  return st;
+}
+
+cgrid_status cgrid_smoother_solve_cols(cgrid_smoother s, int nrhs, const cgrid_cols *t,
+                                       const cgrid_solve_opts *opts_in, cgrid_solve_info *info) {
+  cgrid_solve_opts opts;
+  CGRID_CHECK(s && t && t->a && nrhs >= 1, CGRID_ERR_INVALID_ARG, "no smoother or no columns");
+  if (opts_in)
+    opts = *opts_in;
+  else
+    cgrid_solve_opts_default(&opts);
+  if (opts.check_every <= 0) opts.check_every = 50;
+  CGRID_CALL(check_opts(&opts));
+  for (size_t node = 0; node < s->nnodes; node++) /* data sits on Dirichlet nodes only */
+    for (int q = 0; q < nrhs && s->mask[node]; q++)
+      CGRID_CHECK(isfinite(t->a[node * t->stride + t->cols[q]]), CGRID_ERR_NOT_FINITE,
+                  "boundary value of column %d at node %zu is not finite", t->cols[q], node);
+  cgrid_status st;
+  if (opts.solver == CGRID_SOLVER_MG && cgrid_mg_blocked(s, nrhs) &&
+      cgrid_host_memory(s->ctx, t->a)) { /* the blocks pack straight from t */
+    s->nrhs = nrhs;
+    s->layout = CGRID_LAYOUT_NODE_RHS;
+    s->transpose = s->has_src = s->r0_valid = 0;
+    return solve_loaded(s, &opts, info, t);
+  }
+  CGRID_CALL(cgrid_cols_load(s, nrhs, t));
+  st = solve_loaded(s, &opts, info, NULL);
+  if (st == CGRID_SUCCESS || st == CGRID_ERR_NOT_CONVERGED) {
+    cgrid_status st2 = cgrid_cols_store(s, t);
+    if (st2) return st2;
+  }
+  return st;
+}
+
 cgrid_status cgrid_smoother_solve(cgrid_smoother s, int nrhs, double *u, size_t len,
                                   const cgrid_solve_opts *opts_in, cgrid_solve_info *info) {
   cgrid_solve_opts opts;
   CGRID_CALL(prepare(s, nrhs, u, len, opts_in, &opts));
   CGRID_CALL(load(s, nrhs, u, opts.layout, NULL, 0));
-  cgrid_status st = solve_loaded(s, &opts, info);
+  cgrid_status st = solve_loaded(s, &opts, info, NULL);
   if (st == CGRID_SUCCESS || st == CGRID_ERR_NOT_CONVERGED) {
     cgrid_status st2 = s->ctx->backend->smoother_store(s, u);
     if (st2) return st2;
@@ -455,7 +511,7 @@ cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g,
         src[node * sn + q * sr] = g[node * sn + q * sr] / s->diag[node];
   cgrid_status st;
   CGRID_TRY(st, load(s, nrhs, mu, opts.layout, src, 1), done);
-  st = solve_loaded(s, &opts, info);
+  st = solve_loaded(s, &opts, info, NULL);
   if (st != CGRID_SUCCESS && st != CGRID_ERR_NOT_CONVERGED) goto done;
   cgrid_status st2 = s->ctx->backend->smoother_store(s, mu);
   if (st2) {

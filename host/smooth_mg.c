@@ -317,7 +317,8 @@ static cgrid_status blk_loop(struct cgrid_smoother_s *s, const cgrid_solve_opts 
 }
 
 static cgrid_status blk_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
-                              cgrid_solve_info *info, double *rel, int *stalled) {
+                              cgrid_solve_info *info, double *rel, int *stalled,
+                              const cgrid_cols *t) {
   struct cgrid_mg *mg = s->mg;
   const cgrid_backend *b = s->ctx->backend;
   blk_shape(mg, s->nrhs);
@@ -332,9 +333,9 @@ static cgrid_status blk_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts
     return st;
   }
   blk_work w = {d, d + nq, d + 2 * nq, d + 2 * nq + mg->nblk, iw, iw + mg->nblk, iw + 2 * mg->nblk};
-  CGRID_TRY(st, b->mg_blk_load(mg), done);
+  CGRID_TRY(st, b->mg_blk_load(mg, t), done);
   CGRID_TRY(st, blk_loop(s, o, &w, &info->iterations, stalled), done);
-  CGRID_TRY(st, b->mg_blk_store(mg), done);
+  CGRID_TRY(st, b->mg_blk_store(mg, t), done);
   free(s->r0); /* the zero-start norms, kept for later checks as a residual would */
   s->r0 = NULL;
   CGRID_TRY(st, cgrid_calloc((size_t)s->nrhs, sizeof(double), &s->r0), done);
@@ -359,12 +360,12 @@ int cgrid_mg_inplace(const struct cgrid_smoother_s *s) {
 
 /* With fewer than 8 rhs one launch per level over all nodes uses the
  * cores better. */
-static int use_blocks(const struct cgrid_smoother_s *s) {
-  return s->ctx->mg_blocks && s->ctx->backend->mg_blk_cycle && s->nrhs >= 8;
+int cgrid_mg_blocked(const struct cgrid_smoother_s *s, int nrhs) {
+  return s->ctx->mg_blocks && s->ctx->backend->mg_blk_cycle && nrhs >= 8;
 }
 
 cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
-                            cgrid_solve_info *info, double *rel) {
+                            cgrid_solve_info *info, double *rel, const cgrid_cols *t) {
   if (!s->mg) CGRID_CALL(build(s));
   cgrid_host_threads_pause(s->ctx); /* after build's parallel loops */
   struct cgrid_mg *mg = s->mg;
@@ -374,12 +375,13 @@ cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *
   mg->omega = cgrid_mg_omega(o);
   info->levels = mg->nlev;
   int stalled = 0;
-  if (use_blocks(s))
-    CGRID_CALL(blk_solve(s, o, info, rel, &stalled));
+  if (cgrid_mg_blocked(s, s->nrhs))
+    CGRID_CALL(blk_solve(s, o, info, rel, &stalled, t));
   else
     CGRID_CALL(level_solve(s, o, info, rel, &stalled));
-  if (o->rtol > 0 && *rel > o->rtol && stalled) /* stalled: SOR from here */
-    CGRID_CALL(cgrid_sweep_solve(s, o, o->omega > 0 ? o->omega : cgrid_sor_omega(s),
-                                 &info->fallback_sweeps, rel));
-  return CGRID_SUCCESS;
+  if (!(o->rtol > 0 && *rel > o->rtol && stalled)) return CGRID_SUCCESS;
+  if (t) CGRID_CALL(cgrid_cols_load(s, s->nrhs, t)); /* stalled: SOR from here */
+  CGRID_CALL(cgrid_sweep_solve(s, o, o->omega > 0 ? o->omega : cgrid_sor_omega(s),
+                               &info->fallback_sweeps, rel));
+  return t ? cgrid_cols_store(s, t) : CGRID_SUCCESS;
 }

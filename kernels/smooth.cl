@@ -724,20 +724,22 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
 #undef LEVEL
 }
 
-/* Between the loaded state (and source) and level 0 of the blocks:
- * work-item per node. */
+/* Between the loaded state (and source), or columns cols[] of a
+ * node-major array of ustride values a node (has_cols), and level 0 of the
+ * blocks: work-item per node. */
 __kernel void mg_blk_pack(const uint nn, const int nrhs, const int node_major,
-                          __global double *u, __global const double *src, const int has_src,
+                          __global double *u, const uint ustride, __global const int *cols,
+                          const int has_cols, __global const double *src, const int has_src,
                           __global double *state, const ulong bstride, const uint x0,
                           const uint s0, const int nblk, const int bw, const int unpack) {
   uint node = get_global_id(0);
   if (node >= nn) return;
-  uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
+  uint sn = node_major ? ustride : 1u, sr = node_major ? 1u : nn;
   for (int k = 0; k < nblk; k++) {
     __global double *b = state + (size_t)k * bstride;
     for (int j = 0; j < bw; j++) {
       int q = k * bw + j;
-      uint at = node * sn + (uint)q * sr;
+      size_t at = (size_t)node * sn + (q < nrhs ? (uint)(has_cols ? cols[q] : q) * sr : 0);
       if (unpack) {
         if (q < nrhs) u[at] = b[x0 + node * bw + j];
         continue;

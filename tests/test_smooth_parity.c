@@ -7,6 +7,7 @@
  * and adjoint; there the OpenCL cycle's stages run as one pass over the
  * rows (the wavefront, CGRID_MG_WAVE) and give the bits of the cycle that
  * runs them stage by stage (CGRID_MG_WAVE=0). */
+#include "cgrid_impl.h"
 #include "test_util.h"
 
 typedef struct {
@@ -113,6 +114,75 @@ static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_wei
   free(uo);
 }
 
+/* Columns of a wider node-major table solved in place
+ * (cgrid_smoother_solve_cols: the table build's path; blocks packed
+ * straight from the table where it is host memory) give the bits of the
+ * same columns gathered into a state array and solved, and leave the other
+ * columns alone; the same for a table at an unaligned address (gathered on
+ * OpenCL). */
+static void check_cols(cgrid_context ctx, const config *c, int nrhs, unsigned long long *seed) {
+  size_t nn = (size_t)c->n[0] * c->n[1] * (c->dim == 3 ? c->n[2] : 1), stride = nrhs + 3;
+  double *x = calloc(nn * c->dim, sizeof(double)), *u = malloc(nn * nrhs * sizeof(double));
+  double *tab = aligned_alloc(4096, 4096 * ((nn * stride * sizeof(double) + 4095) / 4096));
+  double *raw = malloc((nn * stride + 1) * sizeof(double)), *un = raw + 1; /* 8 past malloc's */
+  double *orig = malloc(nn * stride * sizeof(double));
+  unsigned char *mask = calloc(nn, 1);
+  int *cols = malloc(nrhs * sizeof(int));
+  for (int q = 0; q < nrhs; q++)
+    cols[q] = (int)((q * 5 + 2) % stride); /* distinct: 5 and stride are coprime */
+  for (size_t n = 0; n < nn; n++) {        /* a jittered lattice */
+    size_t ijk[3] = {n % c->n[0], n / c->n[0] % c->n[1], n / ((size_t)c->n[0] * c->n[1])};
+    for (int d = 0; d < c->dim; d++) x[n * c->dim + d] = ijk[d] + (d ? 0.0 : 0.2 * t_rand(seed));
+    mask[n] = t_rand(seed) < 0.05;
+  }
+  cgrid_smoother s;
+  T_OK(cgrid_smoother_create(ctx, c->dim, c->n, x, nn * c->dim, CGRID_WEIGHT_IDW, c->ends, mask, nn,
+                             &s));
+  for (size_t n = 0; n < nn; n++) /* data on Dirichlet nodes, zeros elsewhere; other columns 7 */
+    for (size_t k = 0; k < stride; k++) orig[n * stride + k] = 7.0;
+  for (size_t n = 0; n < nn; n++)
+    for (int q = 0; q < nrhs; q++)
+      orig[n * stride + cols[q]] = s->mask[n] ? 2.0 * t_rand(seed) - 1.0 : 0.0;
+  for (size_t v = 0; v < nn * nrhs; v++) u[v] = orig[v / nrhs * stride + cols[v % nrhs]];
+  memcpy(tab, orig, nn * stride * sizeof(double));
+  memcpy(un, orig, nn * stride * sizeof(double));
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 1e-8;
+  cgrid_solve_info i1, i2, i3;
+  cgrid_cols t = {tab, stride, cols}, tu = {un, stride, cols};
+  T_OK(cgrid_smoother_solve(s, nrhs, u, nn * nrhs, &o, &i1));
+  T_OK(cgrid_smoother_solve_cols(s, nrhs, &t, &o, &i2));
+  T_OK(cgrid_smoother_solve_cols(s, nrhs, &tu, &o, &i3));
+  size_t bad = 0, other = 0, moved = 0;
+  for (size_t n = 0; n < nn; n++) {
+    for (int q = 0; q < nrhs; q++) {
+      double a = u[n * nrhs + q], b = tab[n * stride + cols[q]], e = un[n * stride + cols[q]];
+      bad += memcmp(&a, &b, sizeof a) != 0 || memcmp(&a, &e, sizeof a) != 0;
+      moved += !s->mask[n] && a != 0.0;
+    }
+    for (size_t k = 0; k < stride; k++)
+      other +=
+          orig[n * stride + k] == 7.0 && (tab[n * stride + k] != 7.0 || un[n * stride + k] != 7.0);
+  }
+  T_CHECK(!bad && i1.iterations == i2.iterations && i1.iterations == i3.iterations,
+          "%s dim %d nrhs %d: %zu values of the in-place columns differ from the state's "
+          "(%d, %d, %d cycles)",
+          cgrid_context_backend(ctx), c->dim, nrhs, bad, i1.iterations, i2.iterations,
+          i3.iterations);
+  T_CHECK(!other, "%s: %zu values of the other columns changed", cgrid_context_backend(ctx), other);
+  T_CHECK(moved > nn / 2, "%s: only %zu unknowns moved: the comparison would be empty",
+          cgrid_context_backend(ctx), moved);
+  cgrid_smoother_destroy(&s);
+  free(x);
+  free(u);
+  free(tab);
+  free(raw);
+  free(orig);
+  free(mask);
+  free(cols);
+}
+
 int main(void) {
   cgrid_context ocl = t_opencl_context(), ref;
   T_OK(cgrid_context_create("ref", &ref));
@@ -149,6 +219,10 @@ int main(void) {
       for (int l = 0; l < 2; l++)
         run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, CGRID_SOLVER_MG,
             nrhs[(c + w + l) % 3], 3, &seed);
+  for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++) {
+    check_cols(ref, &cfg[c], nrhs[c % 3], &seed);
+    check_cols(ocl, &cfg[c], nrhs[c % 3], &seed);
+  }
   cgrid_context_destroy(&ocl);
   cgrid_context_destroy(&ref);
   cgrid_context_destroy(&flat_ctx);
