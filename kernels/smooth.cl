@@ -560,15 +560,22 @@ void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int wa
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
   for (int k = p.kb; k < p.ke; k++)
     for (int j = p.jb; j < p.je; j++) {
-      int inner = blk_inner_row(dim, v, j, k) && !want0;
+      int inner = blk_inner_row(dim, v, j, k);
       for (int i = 0; i < v.n0; i++) {
         uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
         if (v.mask[node]) continue;
         if (inner && i > 0 && i < v.n0 - 1) {
+          uint nb[6] = {node - 1, node + 1, node - s1, node + s1, node - s2, node + s2};
           for (int h = 0; h < v.bw; h += 4) {
             double4 r = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h) -
                         vload4(0, v.u + node * v.bw + h);
             a[h / 4] += r * r;
+            if (!want0) continue;
+            double4 acc0 = (double4)(0.0); /* the generic path's sum below, term by term */
+            for (int d = 0; d < nd; d++)
+              if (v.mask[nb[d]]) acc0 += v.w[node * nd + d] * vload4(0, v.u + nb[d] * v.bw + h);
+            if (has_src) acc0 += vload4(0, v.src + node * v.bw + h);
+            a0[h / 4] += acc0 * acc0;
           }
           continue;
         }
