@@ -60,7 +60,6 @@ __attribute__((always_inline)) inline void stencil(int dim, int i, int j, int k,
     nb[5] = (node + s2) * sn;
   } else
     for (int d = 0; d < 2 * dim; d++) nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends) * sn;
-#pragma unroll
   for (int d = 0; d < 2 * dim; d++) wn[d] = w[node * 2 * dim + d];
 }
 
@@ -75,10 +74,8 @@ __attribute__((always_inline)) inline void relax_node(__global const double *u, 
                                                       int relax, double omega) {
   int q = 0;
   if (node_major) /* four rhs at a time: vector loads of contiguous values */
-#pragma unroll
     for (; q + 4 <= nrhs; q += 4) {
       double4 acc = (double4)(0.0);
-#pragma unroll
       for (int d = 0; d < nd; d++) acc += wn[d] * vload4(0, u + nb[d] + q);
       if (has_src) acc += vload4(0, src + node * sn + q);
       if (relax) {
