@@ -37,6 +37,14 @@ typedef struct {
 void cgrid_cl_mg_blk_free(struct cgrid_mg *mg) {
   cl_blk *c = mg->blk;
   if (!c) return;
+  struct cgrid_cl_state *cl = mg->lev[0]->ctx->cl;
+  size_t bytes = c->cap * sizeof(double);
+  if (c->state && bytes <= CGRID_CL_SPARE_MAX && bytes > cl->spare_bytes) { /* kept for the next */
+    cgrid_cl_release(&cl->spare);
+    cl->spare = c->state;
+    cl->spare_bytes = bytes;
+    c->state = NULL;
+  }
   cl_mem *m[] = {&c->lv, &c->maskc, &c->wc,     &c->wadjc, &c->diagc, &c->xi,
                  &c->xd, &c->state, &c->active, &c->rn,    &c->rn0};
   for (size_t i = 0; i < sizeof m / sizeof *m; i++) cgrid_cl_release(m[i]);
@@ -155,18 +163,34 @@ done:
   return st;
 }
 
-/* State for nblk blocks, and the per-block flags and norms. */
+/* State for nblk blocks: the context's spare when it is large enough (the
+ * last solve's, its pages mapped), else a new buffer. */
+static cgrid_status reserve_state(struct cgrid_mg *mg) {
+  cgrid_context ctx = mg->lev[0]->ctx;
+  struct cgrid_cl_state *cl = ctx->cl;
+  cl_blk *c = mg->blk;
+  size_t n = (size_t)mg->nblk * mg->bstride;
+  if (n <= c->cap) return CGRID_SUCCESS;
+  cgrid_cl_release(&c->state);
+  c->cap = 0;
+  if (cl->spare && cl->spare_bytes >= n * sizeof(double)) {
+    c->state = cl->spare;
+    c->cap = cl->spare_bytes / sizeof(double);
+    cl->spare = NULL;
+    cl->spare_bytes = 0;
+    return CGRID_SUCCESS;
+  }
+  CGRID_CALL(
+      cgrid_cl_make_buffer(ctx, n * sizeof(double), NULL, &c->state, "multigrid block state"));
+  c->cap = n;
+  return CGRID_SUCCESS;
+}
+
+/* The state, and the per-block flags and norms. */
 static cgrid_status reserve(struct cgrid_mg *mg) {
   cgrid_context ctx = mg->lev[0]->ctx;
   cl_blk *c = mg->blk;
-  size_t n = (size_t)mg->nblk * mg->bstride;
-  if (n > c->cap) {
-    cgrid_cl_release(&c->state);
-    c->cap = 0;
-    CGRID_CALL(
-        cgrid_cl_make_buffer(ctx, n * sizeof(double), NULL, &c->state, "multigrid block state"));
-    c->cap = n;
-  }
+  CGRID_CALL(reserve_state(mg));
   if (mg->nblk > c->bcap) {
     cgrid_cl_release(&c->active);
     cgrid_cl_release(&c->rn);

@@ -41,7 +41,14 @@ struct cgrid_cl_state {
   int nprograms;
   cgrid_cl_kernel_slot kernels[CGRID_CL_MAX_KERNELS]; /* shared, context-owned */
   int nkernels;
+  /* The last freed blocked-multigrid state (up to CGRID_CL_SPARE_MAX
+   * bytes), for the next solve: its pages are already mapped, where a new
+   * buffer pays a page fault per 4 KB on first touch (a third of a 201x81
+   * table build's solve). NULL: none. */
+  cl_mem spare;
+  size_t spare_bytes;
 };
+#define CGRID_CL_SPARE_MAX ((size_t)128 << 20)
 
 const char *cgrid_cl_error_name(cl_int err);
 

@@ -214,6 +214,7 @@ int cgrid_host_memory(cgrid_context ctx, const void *host) {
 void cgrid_cl_close(cgrid_context ctx) {
   struct cgrid_cl_state *cl = ctx->cl;
   if (!cl) return;
+  if (cl->spare) clReleaseMemObject(cl->spare);
   for (int i = 0; i < cl->nkernels; i++) clReleaseKernel(cl->kernels[i].kernel);
   for (int i = 0; i < cl->nprograms; i++) clReleaseProgram(cl->programs[i].program);
   if (cl->queue) clReleaseCommandQueue(cl->queue);

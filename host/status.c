@@ -71,6 +71,22 @@ cgrid_status cgrid_error_push(cgrid_status code, const char *fmt, ...) {
   return code;
 }
 
+/* memset(p, 0, n) by both cores when large: the first touch of fresh pages
+ * is a page fault each, and a 16 MB table has 4,000 of them. */
+static void zero(void *p, size_t n) {
+  const size_t chunk = (size_t)1 << 20;
+  if (n < 4 * chunk) {
+    memset(p, 0, n);
+    return;
+  }
+  long nc = (long)((n + chunk - 1) / chunk);
+#pragma omp parallel for schedule(static)
+  for (long c = 0; c < nc; c++) {
+    size_t at = (size_t)c * chunk;
+    memset((char *)p + at, 0, n - at < chunk ? n - at : chunk);
+  }
+}
+
 /* Zeroed memory of n x size bytes, freed with free(); align > 0: aligned
  * to it (arrays that may become the storage of a device buffer:
  * CL_MEM_USE_HOST_PTR needs the device's base address alignment). */
@@ -85,7 +101,7 @@ cgrid_status cgrid_alloc_(size_t n, size_t size, size_t align, void *out, const 
   if (!align)
     *p = calloc(n, size);
   else if (posix_memalign(p, align, n * size) == 0)
-    memset(*p, 0, n * size);
+    zero(*p, n * size); /* calloc knows fresh pages are zero; posix_memalign does not */
   else
     *p = NULL;
   if (!*p)
