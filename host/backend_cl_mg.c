@@ -235,10 +235,10 @@ static cgrid_status pack(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
     }
   }
   karg a[] = {{sizeof nn, &nn}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm}, MEM_CL(u),
-              {sizeof us, &us}, MEM_CL(cols),         {sizeof hc, &hc}, MEM_CL(f->src),
+              {sizeof us, &us}, MEM_CL(cols),         {sizeof hc, &hc}, MEM_CL(f->mask), MEM_CL(f->src),
               {sizeof hs, &hs}, MEM_CL(c->state),     {sizeof bs, &bs}, {sizeof x0, &x0},
               {sizeof s0, &s0}, {sizeof nblk, &nblk}, {sizeof bw, &bw}, {sizeof up, &up}};
-  CGRID_TRY(st, cgrid_cl_launch(ctx, "smooth", "mg_blk_pack", s->nnodes, a, 16), done);
+  CGRID_TRY(st, cgrid_cl_launch(ctx, "smooth", "mg_blk_pack", s->nnodes, a, 17), done);
   if (t && unpack) { /* the host sees the kernel's writes after a map */
     cl_int err;
     void *p = clEnqueueMapBuffer(ctx->cl->queue, u, CL_TRUE, CL_MAP_READ, 0,

@@ -361,7 +361,7 @@ static void blk_copy(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
           if (at) *at = *bu;
           continue;
         }
-        *bu = at ? *at : 0;
+        *bu = at && (!t || s->mask[node]) ? *at : 0; /* t: zero at unknowns */
         if (b.src) b.src[node * mg->bw + j] = q < s->nrhs ? r->src[node * a.sn + q * a.sr] : 0;
       }
   }

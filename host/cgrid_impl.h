@@ -59,7 +59,9 @@ struct cgrid_mg_xfer;
 struct cgrid_mg;
 
 /* Columns of a node-major host array that a solve works on in place (the
- * table build's): value (node, q) is a[node * stride + cols[q]]. */
+ * table build's): value (node, q) is a[node * stride + cols[q]]; the
+ * columns hold the Dirichlet values and zeros at unknown nodes (the start,
+ * which the blocked cycle does not read). */
 typedef struct {
   double *a;
   size_t stride;

@@ -729,11 +729,13 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
 }
 
 /* Between the loaded state (and source), or columns cols[] of a
- * node-major array of ustride values a node (has_cols), and level 0 of the
- * blocks: work-item per node. */
+ * node-major array of ustride values a node (has_cols: zero at unknown
+ * nodes, so only the Dirichlet rows are read), and level 0 of the blocks:
+ * work-item per node. */
 __kernel void mg_blk_pack(const uint nn, const int nrhs, const int node_major,
                           __global double *u, const uint ustride, __global const int *cols,
-                          const int has_cols, __global const double *src, const int has_src,
+                          const int has_cols, __global const uchar *mask,
+                          __global const double *src, const int has_src,
                           __global double *state, const ulong bstride, const uint x0,
                           const uint s0, const int nblk, const int bw, const int unpack) {
   uint node = get_global_id(0);
@@ -748,7 +750,7 @@ __kernel void mg_blk_pack(const uint nn, const int nrhs, const int node_major,
         if (q < nrhs) u[at] = b[x0 + node * bw + j];
         continue;
       }
-      b[x0 + node * bw + j] = q < nrhs ? u[at] : 0.0;
+      b[x0 + node * bw + j] = q < nrhs && (!has_cols || mask[node]) ? u[at] : 0.0;
       if (has_src) b[s0 + node * bw + j] = q < nrhs ? src[at] : 0.0;
     }
   }
