@@ -478,13 +478,16 @@ static cgrid_status ref_field(cgrid_context ctx, size_t nnodes, int ncol, int di
                               const cgrid_buf *T, const cgrid_buf *v, cgrid_buf *field) {
   const double *vv = v->p;
   double *f = field->p;
+  const int fs = cgrid_field_stride(dim);
 #pragma omp parallel for schedule(static) if(nnodes * (size_t)ncol * dim >= REF_PAR_MIN)
-  for (size_t node = 0; node < nnodes; node++)
+  for (size_t node = 0; node < nnodes; node++) {
     for (int c = 0; c < dim; c++) {
       double acc = 0.0;
       for (int p = 0; p < ncol; p++) acc += tab(T, (node * ncol + p) * dim + c) * vv[p];
-      f[node * dim + c] = acc;
+      f[node * fs + c] = acc;
     }
+    for (int c = dim; c < fs; c++) f[node * fs + c] = 0.0;
+  }
   return CGRID_SUCCESS;
 }
 
@@ -547,7 +550,7 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
         double w = w0[a] * w1[b];
         if (dim == 3) w *= w2[e];
         size_t node = (size_t)iv[a] + (size_t)n0 * ((size_t)jv[b] + (size_t)n1 * kv[e]);
-        for (int d = 0; d < dim; d++) acc[d] += w * f[node * dim + d];
+        for (int d = 0; d < dim; d++) acc[d] += w * f[node * cgrid_field_stride(dim) + d];
       }
     }
     for (int d = 0; d < dim; d++) xout[p * dim + d] = xin[pin * dim + d] + acc[d];

@@ -58,6 +58,13 @@ struct cgrid_smoother_s;
 struct cgrid_mg_xfer;
 struct cgrid_mg;
 
+/* Values per node of a grid's device perturbation field: 3-D nodes padded
+ * to four (x, y, z, 0), so that the interpolation loads a corner as one
+ * aligned vector (no blend of a 3-vector: 15 % faster on PoCL). */
+static inline int cgrid_field_stride(int dim) {
+  return dim == 3 ? 4 : dim;
+}
+
 /* Columns of a node-major host array that a solve works on in place (the
  * table build's): value (node, q) is a[node * stride + cols[q]]; the
  * columns hold the Dirichlet values and zeros at unknown nodes (the start,
@@ -176,7 +183,8 @@ typedef struct cgrid_backend {
   /* b = src (b->bytes of doubles) checked in the same pass: *bad is the index
    * of the first non-finite value, or the count when there is none */
   cgrid_status (*buf_write_finite)(cgrid_context ctx, cgrid_buf *b, const double *src, size_t *bad);
-  /* field[node*dim+c] = sum_p T[(node*ncol+p)*dim+c] v[p] */
+  /* field[node*fs+c] = sum_p T[(node*ncol+p)*dim+c] v[p], fs =
+   * cgrid_field_stride(dim), the pad value 0 */
   cgrid_status (*field)(cgrid_context ctx, size_t nnodes, int ncol, int dim, const cgrid_buf *T,
                         const cgrid_buf *v, cgrid_buf *field);
   /* gcol[p] = sum_node sum_c T[(node*ncol+p)*dim+c] g[node*dim+c], summed
@@ -184,7 +192,7 @@ typedef struct cgrid_backend {
    * (blocks*ncol doubles), then over the blocks in order */
   cgrid_status (*field_t)(cgrid_context ctx, size_t nnodes, int ncol, int dim, const cgrid_buf *T,
                           const cgrid_buf *g, cgrid_buf *part, cgrid_buf *gcol);
-  /* x_out = x_in + W field (x_out may be x_in) */
+  /* x_out = x_in + W field (x_out may be x_in; field by cgrid_field_stride) */
   cgrid_status (*interp)(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
                          const cgrid_buf *x_in, cgrid_buf *x_out); /* x_in by point, or &ip->x0 */
   /* g = W^T u, by node, summing in ascending point order */

@@ -270,6 +270,31 @@ done:
   return st;
 }
 
+/* ---- the device field (cgrid_field_stride values a node) ---------------- */
+static cgrid_status write_field(cgrid_context ctx, struct cgrid_grid_s *g, const double *u) {
+  const int dim = g->dim, fs = cgrid_field_stride(dim);
+  if (fs == dim) return ctx->backend->buf_write(ctx, &g->dfield, u);
+  double *pad;
+  CGRID_CALL(cgrid_calloc(g->nnodes * fs, sizeof(double), &pad));
+  for (size_t node = 0; node < g->nnodes; node++)
+    memcpy(pad + node * fs, u + node * dim, dim * sizeof(double));
+  cgrid_status st = ctx->backend->buf_write(ctx, &g->dfield, pad);
+  free(pad);
+  return st;
+}
+
+static cgrid_status read_field(cgrid_context ctx, struct cgrid_grid_s *g, double *u) {
+  const int dim = g->dim, fs = cgrid_field_stride(dim);
+  if (fs == dim) return ctx->backend->buf_read(ctx, &g->dfield, u);
+  double *pad;
+  CGRID_CALL(cgrid_calloc(g->nnodes * fs, sizeof(double), &pad));
+  cgrid_status st = ctx->backend->buf_read(ctx, &g->dfield, pad);
+  for (size_t node = 0; node < g->nnodes && !st; node++)
+    memcpy(u + node * dim, pad + node * fs, dim * sizeof(double));
+  free(pad);
+  return st;
+}
+
 /* ---- table-free mode ---------------------------------------------------- */
 typedef struct {
   struct cgrid_grid_s *g;
@@ -339,7 +364,7 @@ static cgrid_status field_free(cgrid_model m, struct cgrid_grid_s *g, const doub
   cgrid_solve_opts o = free_opts(m, g);
   cgrid_status st = cgrid_smoother_solve(g->sm, dim, u, g->nnodes * dim, &o, NULL);
   if (st) return cgrid_error_push(st, "table-free solve of control grid '%s'", g->name);
-  return m->ctx->backend->buf_write(m->ctx, &g->dfield, u);
+  return write_field(m->ctx, g, u);
 }
 
 /* gcol[p] += sum over nodes and components of B[node, p, c] S^T gnode: the
@@ -526,7 +551,8 @@ static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
     g->dtable.f32 = 1;
   } else /* in place where the device shares the host's memory: no second copy */
     CGRID_CALL(b->buf_alloc_host(m->ctx, &g->dtable, nt * sizeof(double), g->table));
-  CGRID_CALL(b->buf_alloc(m->ctx, &g->dfield, nn * g->dim * sizeof(double), NULL));
+  CGRID_CALL(
+      b->buf_alloc(m->ctx, &g->dfield, nn * cgrid_field_stride(g->dim) * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dgnode, nn * g->dim * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dv, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
   CGRID_CALL(b->buf_alloc(m->ctx, &g->dgcol, (g->ndp ? g->ndp : 1) * sizeof(double), NULL));
@@ -806,7 +832,7 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
 static cgrid_status fetch_field(struct cgrid_grid_s *g) {
   if (!g->field_stale) return CGRID_SUCCESS;
   cgrid_context ctx = g->model->ctx;
-  CGRID_CALL(ctx->backend->buf_read(ctx, &g->dfield, g->field));
+  CGRID_CALL(read_field(ctx, g, g->field));
   g->field_stale = 0;
   return CGRID_SUCCESS;
 }

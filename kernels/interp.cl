@@ -5,8 +5,11 @@
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 #pragma OPENCL FP_CONTRACT OFF
 
-/* field[node*dim+c] = sum_p T[(node*ncol+p)*dim+c] * v[p]; TT is the
- * table's storage type (double, or float for float32 tables). */
+/* field[node*fs+c] = sum_p T[(node*ncol+p)*dim+c] * v[p], fs = FSTRIDE(dim)
+ * (3-D nodes padded to four, the pad 0: one aligned load a corner in
+ * interp3); TT is the table's storage type (double, or float for float32
+ * tables). */
+#define FSTRIDE(dim) ((dim) == 3 ? 4 : (dim))
 #define FIELD_KERNELS(SUFFIX, TT)                                                                 \
   __kernel void field##SUFFIX(const uint nnodes, const int ncol, const int dim,                   \
                               __global const TT *T, __global const double *v,                     \
@@ -17,8 +20,9 @@
     for (int c = 0; c < dim; c++) {                                                               \
       double acc = 0.0;                                                                           \
       for (int p = 0; p < ncol; p++) acc += (double)t[p * dim + c] * v[p];                        \
-      f[(size_t)node * dim + c] = acc;                                                            \
+      f[(size_t)node * FSTRIDE(dim) + c] = acc;                                                   \
     }                                                                                             \
+    if (dim == 3) f[(size_t)node * 4 + 3] = 0.0;                                                  \
   }                                                                                               \
   /* part[blk*ncol+p] = sum over the nodes of block blk (ascending) and c of */                   \
   /* T[(node*ncol+p)*dim+c] g[node*dim+c]; field_t_sum adds the blocks up. */                     \
@@ -108,30 +112,32 @@ __kernel void interp(SLOT_ARGS,
         double w = w0[a] * w1[b];
         if (dim == 3) w *= w2[e];
         size_t node = (size_t)iv[a] + (size_t)n0 * ((size_t)jv[b] + (size_t)n1 * kv[e]);
-        for (int d = 0; d < dim; d++) acc[d] += w * f[node * dim + d];
+        for (int d = 0; d < dim; d++) acc[d] += w * f[node * FSTRIDE(dim) + d];
       }
     }
     for (int d = 0; d < dim; d++) x_out[p * dim + d] = x_in[pin * dim + d] + acc[d];
   }
 }
 
-/* Trilinear sum of the 3-vectors of f at corners i + j + k (i in {i0, i1},
- * j in {j0, j1}, k in {k0, k1} node offsets), in interp's order: corners in
- * bit order, weights multiplied by axis. */
+/* Trilinear sum of the 3-vectors of f (padded to four) at corners
+ * i + j + k (i in {i0, i1}, j in {j0, j1}, k in {k0, k1} node offsets), in
+ * interp's order: corners in bit order, weights multiplied by axis; the
+ * pad lane is dropped. */
+#define F4(n) (((__global const double4 *)f)[n]) /* aligned: buffers are */
 __attribute__((always_inline)) inline double3 trilinear3(double3 t, __global const double *f,
                                                          uint i0, uint i1, uint j0, uint j1,
                                                          uint k0, uint k1) {
   double a0 = 1.0 - t.x, b0 = 1.0 - t.y, e0 = 1.0 - t.z;
-  double3 acc = (double3)(0.0);
-  acc += a0 * b0 * e0 * vload3(i0 + j0 + k0, f);
-  acc += t.x * b0 * e0 * vload3(i1 + j0 + k0, f);
-  acc += a0 * t.y * e0 * vload3(i0 + j1 + k0, f);
-  acc += t.x * t.y * e0 * vload3(i1 + j1 + k0, f);
-  acc += a0 * b0 * t.z * vload3(i0 + j0 + k1, f);
-  acc += t.x * b0 * t.z * vload3(i1 + j0 + k1, f);
-  acc += a0 * t.y * t.z * vload3(i0 + j1 + k1, f);
-  acc += t.x * t.y * t.z * vload3(i1 + j1 + k1, f);
-  return acc;
+  double4 acc = (double4)(0.0);
+  acc += a0 * b0 * e0 * F4(i0 + j0 + k0);
+  acc += t.x * b0 * e0 * F4(i1 + j0 + k0);
+  acc += a0 * t.y * e0 * F4(i0 + j1 + k0);
+  acc += t.x * t.y * e0 * F4(i1 + j1 + k0);
+  acc += a0 * b0 * t.z * F4(i0 + j0 + k1);
+  acc += t.x * b0 * t.z * F4(i1 + j0 + k1);
+  acc += a0 * t.y * t.z * F4(i0 + j1 + k1);
+  acc += t.x * t.y * t.z * F4(i1 + j1 + k1);
+  return acc.xyz;
 }
 
 /* The 3-D case of interp, straight-line: the same corners, weights and
