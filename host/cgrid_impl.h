@@ -233,11 +233,13 @@ struct cgrid_context_s {
 int cgrid_devices_list(cgrid_device_info **infos, const char **reason);
 cgrid_status cgrid_cl_open(cgrid_context ctx, int device_index);
 int cgrid_cl_is_cpu(cgrid_context ctx); /* an OpenCL CPU device */
-/* Before long work on a CPU device: end the host's OpenMP thread pool
+/* Before work on a CPU device: end the host's OpenMP thread pool
  * (OpenMP 5.0 soft pause), whose idle workers would otherwise spin on the
  * cores the device's threads need (libgomp spins for milliseconds after a
- * parallel region unless OMP_WAIT_POLICY=passive). The next parallel region
- * starts its threads again (tens of microseconds). */
+ * parallel region unless OMP_WAIT_POLICY=passive: the first deformations
+ * after a build ran at half speed). Nothing to do when no pool is alive;
+ * else the next parallel region starts its threads again (tens of
+ * microseconds). */
 void cgrid_host_threads_pause(cgrid_context ctx);
 /* Whether buf_alloc_host would use the array `host` itself as the storage
  * (the reference path; an OpenCL CPU device when the array is aligned). */

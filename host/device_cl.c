@@ -1,5 +1,9 @@
 /* OpenCL device layer: enumeration, naming of errors, context and queue. */
+#define _GNU_SOURCE /* sched_getaffinity, CPU_COUNT */
 #include <omp.h>
+#ifdef __linux__
+#include <sched.h>
+#endif
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -47,9 +51,29 @@ static void get_str(cl_device_id d, cl_device_info what, char *buf, size_t n) {
 
 static char reason_buf[512];
 
+/* PoCL's CPU driver starts its worker threads unpinned, and Linux first
+ * runs them on the core of the thread that made them: on 2 cores the first
+ * kernels of a process ran at half speed until the scheduler spread them
+ * (the first ten deformations of 10^6 points took 11 ms instead of 6).
+ * POCL_AFFINITY=1 pins worker i to CPU i: set it before PoCL starts, unless
+ * the user set it, and only where this process may run on CPUs 0 to n-1,
+ * the ones PoCL would pin to. */
+static void pocl_defaults(void) {
+#ifdef __linux__
+  static int done;
+  if (done++ || getenv("POCL_AFFINITY")) return;
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set)) return;
+  for (int i = 0, n = CPU_COUNT(&set); i < n; i++)
+    if (!CPU_ISSET(i, &set)) return;
+  setenv("POCL_AFFINITY", "1", 0);
+#endif
+}
+
 int cgrid_cl_enumerate(cgrid_cl_device **devs, const char **reason) {
   *devs = NULL;
   *reason = NULL;
+  pocl_defaults();
   cl_uint np = 0;
   cl_int err = clGetPlatformIDs(0, NULL, &np);
   if (err != CL_SUCCESS || np == 0) {

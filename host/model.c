@@ -813,6 +813,7 @@ static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, con
 cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
   CGRID_CALL(check_built(m));
   CGRID_CALL(check_dv(m, D, ndv));
+  cgrid_host_threads_pause(m->ctx); /* the build's idle OpenMP workers would halve the device */
   const cgrid_backend *b = m->ctx->backend;
   CGRID_CALL(grid_fields(m, D, 1));
   for (int i = 0; i < m->ngeoms; i++) {
@@ -867,6 +868,7 @@ cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v
               "JVP output has %zu values; geometry '%s' needs %zu", nout, geom->name,
               geom->npts * geom->dim);
   const cgrid_backend *b = m->ctx->backend;
+  cgrid_host_threads_pause(m->ctx);
   for (int i = 0; i < m->ngrids; i++) CGRID_CALL(fetch_field(m->grids[i])); /* JVP overwrites it */
   CGRID_CALL(grid_fields(m, v, 0));
   memset(out, 0, nout * sizeof(double));
@@ -884,6 +886,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
   CGRID_CHECK(ngeom >= 0 && (ngeom == 0 || (geoms && u)), CGRID_ERR_INVALID_ARG,
               "geometries or seeds are NULL");
   const cgrid_backend *b = m->ctx->backend;
+  cgrid_host_threads_pause(m->ctx);
   memset(out, 0, ndv * sizeof(double));
   double *gcol, **gfree; /* table-free grids: W^T u of every geometry, summed on the host */
   CGRID_CALL(cgrid_calloc(m->ndp_total ? m->ndp_total : 1, sizeof(double), &gcol));
