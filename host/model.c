@@ -813,7 +813,7 @@ static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, con
 cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
   CGRID_CALL(check_built(m));
   CGRID_CALL(check_dv(m, D, ndv));
-  cgrid_host_threads_pause(m->ctx); /* the build's idle OpenMP workers would halve the device */
+  cgrid_host_threads_pause(m->ctx); /* idle host OpenMP workers spin on the device's cores */
   const cgrid_backend *b = m->ctx->backend;
   CGRID_CALL(grid_fields(m, D, 1));
   for (int i = 0; i < m->ngeoms; i++) {
