@@ -481,9 +481,8 @@ cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom,
                              size_t nout);
 /** Reverse product: out = J^T u summed over the geometries given, seeds
  *  u[i] has npts*dim values per geometry geoms[i]. Deterministic. On the
- *  reference path, and on OpenCL CPU devices for seeds aligned to the
- *  device's base address alignment (a page is always enough), the seed is
- *  read in place; otherwise it is copied to the device first. */
+ *  reference path and on OpenCL CPU devices the seed is read in place
+ *  (any address of aligned doubles); a GPU copies it first. */
 cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom,
                              const cgrid_geometry *geoms,
                              const double *const *u, double *out, size_t ndv);

@@ -161,6 +161,10 @@ static void test_bad_cases(void) {
            grid);
   bad_case("solver.yaml", t, CGRID_ERR_PARSE,
            "control_grids[0].solver.method: expected one of jacobi, sor, multigrid, got 'amg'");
+  snprintf(t, sizeof t,
+           "geometries:\n  - {name: a, naca: \"0012\"}\n%s    solver: {mg_omega: 2.5}\n", grid);
+  bad_case("mgomega.yaml", t, CGRID_ERR_PARSE,
+           "control_grids[0].solver.mg_omega: expected a relaxation factor in (0, 2)");
 }
 
 /* ffd: blocks beside control grids; the PyGeM test through a case file */
