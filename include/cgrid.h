@@ -89,6 +89,10 @@ cgrid_status cgrid_device_get_info(int i, cgrid_device_info *info);
 const char *cgrid_opencl_unavailable_reason(void);
 
 /* ---- context: one device (or the reference path) ---------------------- */
+/* Threads: a context and the smoothers and models made on it share one
+ * command queue, its kernels and its scratch buffers, so one thread at a
+ * time may call into them; threads that work at once use a context each.
+ * The last error message (cgrid_last_error) is per thread. */
 typedef struct cgrid_context_s *cgrid_context;
 
 /** Create a context. `device` picks the backend: NULL or "" uses
