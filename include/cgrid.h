@@ -101,6 +101,7 @@ typedef struct cgrid_context_s *cgrid_context;
  *  reference path), or a case-insensitive substring of a device or
  *  platform name. An unknown name fails with the available ones listed. */
 cgrid_status cgrid_context_create(const char *device, cgrid_context *ctx);
+/** Destroy a context after the smoothers and models made on it. */
 cgrid_status cgrid_context_destroy(cgrid_context *ctx);
 /** Human-readable name of the context's device ("ref" for the C path). */
 const char *cgrid_context_device_name(cgrid_context ctx);
