@@ -615,16 +615,21 @@ void blk_prolong(mg_level f, mg_level c, __global const int *pi, __global const 
         if (f.mask[node]) continue;
         int I[2] = {pi[2 * i], pi[2 * i + 1]};
         double wi[2] = {1.0 - pt[i], pt[i]};
-        double4 acc[4];
-        for (int h = 0; h < f.bw / 4; h++) acc[h] = (double4)(0.0);
+        uint cn[8]; /* the corners that carry weight, in bit order */
+        double wt[8];
+        int m = 0;
         for (int b = 0; b < 8; b++) {
-          double wt = 1.0 * wi[b & 1] * wj[(b >> 1) & 1] * wk[b >> 2];
-          if (wt == 0.0) continue;
-          uint cn = (uint)I[b & 1] + (uint)c.n0 * ((uint)J[(b >> 1) & 1] + (uint)c.n1 * K[b >> 2]);
-          for (int h = 0; h < f.bw / 4; h++) acc[h] += wt * vload4(0, c.u + cn * c.bw + 4 * h);
+          double w = 1.0 * wi[b & 1] * wj[(b >> 1) & 1] * wk[b >> 2];
+          if (w == 0.0) continue;
+          wt[m] = w;
+          cn[m++] = ((uint)I[b & 1] + (uint)c.n0 * ((uint)J[(b >> 1) & 1] + (uint)c.n1 * K[b >> 2])) *
+                    c.bw;
         }
-        for (int h = 0; h < f.bw / 4; h++)
-          vstore4(vload4(0, f.u + node * f.bw + 4 * h) + acc[h], 0, f.u + node * f.bw + 4 * h);
+        for (int h = 0; h < f.bw; h += 4) { /* an accumulator in registers, rhs by rhs */
+          double4 acc = (double4)(0.0);
+          for (int e = 0; e < m; e++) acc += wt[e] * vload4(0, c.u + cn[e] + h);
+          vstore4(vload4(0, f.u + node * f.bw + h) + acc, 0, f.u + node * f.bw + h);
+        }
       }
     }
   }
