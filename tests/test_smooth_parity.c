@@ -183,6 +183,62 @@ static void check_cols(cgrid_context ctx, const config *c, int nrhs, unsigned lo
   free(cols);
 }
 
+/* A grid 100 times finer across than along stalls the point-smoother
+ * cycles, and SOR takes over: for table columns solved in place too, where
+ * the columns then go through the smoother's state. Both ways reach the
+ * tolerance and the same answer. */
+static void check_cols_stall(cgrid_context ctx) {
+  enum { N = 33, NR = 16 };
+  int n[2] = {N, N};
+  size_t nn = (size_t)N * N, stride = NR + 1;
+  double *x = malloc(nn * 2 * sizeof(double)), *u = calloc(nn * NR, sizeof(double));
+  double *tab = aligned_alloc(4096, 4096 * ((nn * stride * sizeof(double) + 4095) / 4096));
+  int cols[NR];
+  for (int q = 0; q < NR; q++) cols[q] = q + 1; /* column 0 stays 7 */
+  for (size_t p = 0; p < nn; p++) {
+    x[2 * p] = (double)(p % N);
+    x[2 * p + 1] = (double)(p / N) / 100.0;
+  }
+  for (size_t p = 0; p < nn * stride; p++) tab[p] = p % stride ? 0.0 : 7.0;
+  for (int q = 0; q < NR; q++)
+    for (int i = 0; i < N; i++) u[i * NR + q] = tab[i * stride + q + 1] = sin(0.3 * i * (q + 1));
+  cgrid_end e[4] = {0};
+  cgrid_smoother s, sc; /* one each: the in-place solve must not find the other's state */
+  T_OK(cgrid_smoother_create(ctx, 2, n, x, nn * 2, CGRID_WEIGHT_FD, e, NULL, 0, &s));
+  T_OK(cgrid_smoother_create(ctx, 2, n, x, nn * 2, CGRID_WEIGHT_FD, e, NULL, 0, &sc));
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 1e-8;
+  o.fail_unconverged = 1;
+  cgrid_solve_info i1, i2;
+  cgrid_cols t = {tab, stride, cols};
+  T_OK(cgrid_smoother_solve_cols(sc, NR, &t, &o, &i2));
+  T_OK(cgrid_smoother_solve(s, NR, u, nn * NR, &o, &i1));
+  double d = 0, scale = 0;
+  int other = 0;
+  for (size_t p = 0; p < nn; p++) {
+    for (int q = 0; q < NR; q++) {
+      d = fmax(d, fabs(u[p * NR + q] - tab[p * stride + q + 1]));
+      scale = fmax(scale, fabs(u[p * NR + q]));
+    }
+    other += tab[p * stride] != 7.0;
+  }
+  T_CHECK(i1.fallback_sweeps > 0 && i2.fallback_sweeps > 0,
+          "%s: the anisotropic grid did not stall the cycles (%d, %d SOR sweeps): nothing tested",
+          cgrid_context_backend(ctx), i1.fallback_sweeps, i2.fallback_sweeps);
+  T_CHECK(i2.rel_residual <= 1e-8 && d <= 1e-6 * scale && !other,
+          "%s: stalled columns in place: residual %.3e, %.3e from the state's answer, %d other "
+          "values changed",
+          cgrid_context_backend(ctx), i2.rel_residual, d / scale, other);
+  printf("%s: stalled after %d cycles, then %d SOR sweeps; in place %.2e from the state's\n",
+         cgrid_context_backend(ctx), i2.iterations, i2.fallback_sweeps, d / scale);
+  cgrid_smoother_destroy(&s);
+  cgrid_smoother_destroy(&sc);
+  free(x);
+  free(u);
+  free(tab);
+}
+
 int main(void) {
   cgrid_context ocl = t_opencl_context(), ref;
   T_OK(cgrid_context_create("ref", &ref));
@@ -223,6 +279,8 @@ int main(void) {
     check_cols(ref, &cfg[c], nrhs[c % 3], &seed);
     check_cols(ocl, &cfg[c], nrhs[c % 3], &seed);
   }
+  check_cols_stall(ref);
+  check_cols_stall(ocl);
   cgrid_context_destroy(&ocl);
   cgrid_context_destroy(&ref);
   cgrid_context_destroy(&flat_ctx);
