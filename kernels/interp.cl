@@ -22,7 +22,7 @@
       for (int p = 0; p < ncol; p++) acc += (double)t[p * dim + c] * v[p];                        \
       f[(size_t)node * FSTRIDE(dim) + c] = acc;                                                   \
     }                                                                                             \
-    if (dim == 3) f[(size_t)node * 4 + 3] = 0.0;                                                  \
+    for (int c = dim; c < FSTRIDE(dim); c++) f[(size_t)node * FSTRIDE(dim) + c] = 0.0;           \
   }                                                                                               \
   /* part[blk*ncol+p] = sum over the nodes of block blk (ascending) and c of */                   \
   /* T[(node*ncol+p)*dim+c] g[node*dim+c]; field_t_sum adds the blocks up. */                     \

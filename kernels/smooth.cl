@@ -592,7 +592,7 @@ void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int wa
           }
           double4 r = acc - vload4(0, v.u + node * v.bw + h);
           a[h / 4] += r * r;
-          a0[h / 4] += acc0 * acc0;
+          if (want0) a0[h / 4] += acc0 * acc0;
         }
       }
     }
@@ -657,7 +657,6 @@ void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int pro
               __global const int *pi, __global const double *pt, int tail, double4 *a) {
   int nrow = dim == 3 ? f.n2 : f.n1, np = prolong ? 1 : 0;
   int ns = np + 2 * iters + (tail != TAIL_NONE);
-  double4 unused[4];
   for (int t = 0; t < nrow + ns - 1; t++)
     for (int s = 0; s < ns; s++) {
       int r = t - s, h = s - np;
@@ -670,7 +669,7 @@ void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int pro
       else if (tail == TAIL_RESIDUAL)
         blk_residual(dim, f, has_src, p);
       else
-        blk_norms(dim, f, has_src, a, unused, 0, p);
+        blk_norms(dim, f, has_src, a, a, 0, p); /* a0 unused without want0 */
     }
 }
 

@@ -5,9 +5,8 @@
  * multigrid on all three weight rules. The blocked multigrid cycle
  * (CGRID_MG_BLOCKS=1: blocks of 4 rhs cycled on their own, 10 rhs so that
  * one block is partial) reaches the same answer to 1e-9. */
+#include "cgrid_impl.h" /* CGRID_MG_OMEGA: mg_omega's default */
 #include "test_util.h"
-
-#define CGRID_MG_OMEGA_TEST 1.2 /* the documented default of mg_omega */
 
 static void problem(int dim, const int *n, double **x, unsigned char **mask, double **u0,
                     cgrid_end *ends, size_t *nn) {
@@ -182,7 +181,7 @@ int main(void) {
     cyc1[r] = info.iterations;
     double d = t_max_rel_diff(u1, u, nn);
     /* both stop at a 1e-10 residual reduction: their errors are ~1e-9 */
-    T_CHECK(d <= 1e-8, "multigrid omega 1.0 vs %g: answers differ by %.3e", CGRID_MG_OMEGA_TEST, d);
+    T_CHECK(d <= 1e-8, "multigrid omega 1.0 vs %g: answers differ by %.3e", CGRID_MG_OMEGA, d);
     cgrid_smoother_destroy(&s);
     free(u);
     free(u1);
@@ -190,7 +189,7 @@ int main(void) {
   T_CHECK(cyc[1] <= cyc[0] + 2, "multigrid: %d cycles on 51x21, %d on 201x81", cyc[0], cyc[1]);
   T_CHECK(cyc[0] < cyc1[0] && cyc[1] < cyc1[1],
           "multigrid relaxation %g: %d and %d cycles, not fewer than Gauss-Seidel's %d and %d",
-          CGRID_MG_OMEGA_TEST, cyc[0], cyc[1], cyc1[0], cyc1[1]);
+          CGRID_MG_OMEGA, cyc[0], cyc[1], cyc1[0], cyc1[1]);
   printf("multigrid to 1e-10: %d cycles on 51x21, %d on 201x81 (omega 1.0: %d and %d)\n", cyc[0],
          cyc[1], cyc1[0], cyc1[1]);
   cgrid_solve_opts o;
