@@ -31,6 +31,7 @@ typedef struct {
   cl_mem lv, maskc, wc, wadjc, diagc, xi, xd, state, active, rn, rn0;
   size_t cap;    /* doubles in state */
   int bcap;      /* blocks in active, rn, rn0 */
+  int zs;        /* loaded from columns: zero at unknowns, no source */
   cl_kernel cyc; /* this hierarchy's own: its arguments stay set */
 } cl_blk;
 
@@ -260,6 +261,7 @@ done:
 cgrid_status cgrid_cl_mg_blk_load(struct cgrid_mg *mg, const cgrid_cols *t) {
   if (!mg->blk) CGRID_CALL(setup(mg));
   CGRID_CALL(reserve(mg));
+  ((cl_blk *)mg->blk)->zs = t != NULL && !mg->lev[0]->has_src;
   return pack(mg, 0, t);
 }
 
@@ -279,7 +281,8 @@ cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *ac
                                         0, NULL, NULL),
                    "clEnqueueWriteBuffer", "multigrid block flags");
   cl_int dim = s->dim, nlev = mg->nlev, hs = s->has_src, pre = mg->pre, post = mg->post,
-         cs = mg->csweeps, cy = cycle, nblk = mg->nblk, bw = mg->bw, wave = s->ctx->mg_wave;
+         cs = mg->csweeps, cy = cycle, nblk = mg->nblk, bw = mg->bw, wave = s->ctx->mg_wave,
+         zs = c->zs;
   cl_double om = mg->comega, mom = mg->omega;
   cl_ulong bs = mg->bstride;
   const cl_mem *w0 = s->transpose ? &f->wadj : &f->w, *wc = s->transpose ? &c->wadjc : &c->wc;
@@ -289,7 +292,7 @@ cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *ac
               {sizeof bs, &bs},   {sizeof hs, &hs},     {sizeof pre, &pre}, {sizeof post, &post},
               {sizeof cs, &cs},   {sizeof om, &om},     {sizeof mom, &mom}, {sizeof cy, &cy},
               MEM_CL(c->active),  MEM_CL(c->rn),        MEM_CL(c->rn0),     {sizeof nblk, &nblk},
-              {sizeof bw, &bw},   {sizeof wave, &wave}};
+              {sizeof bw, &bw},   {sizeof wave, &wave}, {sizeof zs, &zs}};
   for (cl_uint i = 0; i < sizeof a / sizeof *a; i++)
     CGRID_CL_CHECK(clSetKernelArg(c->cyc, i, a[i].size, a[i].ptr), "clSetKernelArg", "mg_blk");
   size_t global = (size_t)mg->nblk, local = 1; /* a block per work-group: one core each */

@@ -111,6 +111,14 @@ static double node_weight(const struct cgrid_smoother_s *s, const double *coords
   return s->weight == CGRID_WEIGHT_FD ? 1.0 / d2 : 1.0 / (sqrt(d2) * h);
 }
 
+/* Whether a node is at least two nodes away from the ends of every axis:
+ * its neighbours are then away from the ends too (no wrap, no mirror). */
+static int deep_inside(const struct cgrid_smoother_s *s, const int *ijk) {
+  for (int a = 0; a < s->dim; a++)
+    if (ijk[a] < 2 || ijk[a] > s->n[a] - 3) return 0;
+  return 1;
+}
+
 /* Normalized weights and diagonals of every unknown node, then the
  * transposed stencil; nodes in parallel (each writes only its own slots, so
  * any thread count gives the same bits). */
@@ -149,10 +157,19 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
    * neighbour i (unknown) over every direction d of i that points back at
    * j, when e is the first slot of j pointing at i (a mirror end sends two
    * directions to one slot). */
+  const size_t stride[3] = {1, (size_t)s->n[0], (size_t)s->n[0] * s->n[1]};
 #pragma omp parallel for schedule(static) if (s->nnodes >= 4096)
   for (size_t j = 0; j < s->nnodes; j++) {
     int jk[3];
     node_ijk(s, j, jk);
+    if (deep_inside(s, jk)) { /* the neighbours' own stencils are plain: only e^1 points back */
+      for (int e = 0; e < nd; e++) {
+        size_t i = j + (e & 1 ? stride[e / 2] : -stride[e / 2]);
+        double acc = s->mask[i] ? 0 : s->w[i * nd + (e ^ 1)] * s->diag[i];
+        s->wadj[j * nd + e] = acc / s->diag[j];
+      }
+      continue;
+    }
     for (int e = 0; e < nd; e++) {
       long i = cgrid_smoother_neighbor(s, jk, e); /* -1 past a Dirichlet end */
       int first = 1;

@@ -425,23 +425,46 @@ __attribute__((always_inline)) inline mg_level blk_level(int l, __global const i
   return v;
 }
 
+/* An interior node's stencil: its weights, read once for all its rhs (the
+ * compiler cannot keep them across the state's stores), and the offsets of
+ * its neighbours in values. */
+typedef struct {
+  double w0, w1, w2, w3, w4, w5;
+  size_t o1, o2, o3;
+} blk_stencil;
+
+__attribute__((always_inline)) inline blk_stencil blk_stencil_at(int dim, __global const double *w,
+                                                                 uint node, uint s1, uint s2,
+                                                                 int bw) {
+  blk_stencil c;
+  __global const double *wp = w + node * 2 * dim;
+  c.w0 = wp[0];
+  c.w1 = wp[1];
+  c.w2 = wp[2];
+  c.w3 = wp[3];
+  c.w4 = dim == 3 ? wp[4] : 0.0;
+  c.w5 = dim == 3 ? wp[5] : 0.0;
+  c.o1 = bw;
+  c.o2 = (size_t)s1 * bw;
+  c.o3 = (size_t)s2 * bw;
+  return c;
+}
+
 /* The stencil sum (+ source) of interior node `node` for four rhs from
  * h, in relax_node's order (i-1, i+1, j-1, j+1, k-1, k+1): plain offsets,
  * no tables. */
 __attribute__((always_inline)) inline double4 blk_sum(int dim, __global const double *u,
                                                       __global const double *src, int has_src,
-                                                      __global const double *w, uint node,
-                                                      uint s1, uint s2, int bw, int h) {
-  __global const double *p = u + node * bw + h, *wp = w + node * 2 * dim;
-  size_t o1 = bw, o2 = (size_t)s1 * bw, o3 = (size_t)s2 * bw;
+                                                      blk_stencil c, uint node, int bw, int h) {
+  __global const double *p = u + node * bw + h;
   double4 acc = (double4)(0.0);
-  acc += wp[0] * vload4(0, p - o1);
-  acc += wp[1] * vload4(0, p + o1);
-  acc += wp[2] * vload4(0, p - o2);
-  acc += wp[3] * vload4(0, p + o2);
+  acc += c.w0 * vload4(0, p - c.o1);
+  acc += c.w1 * vload4(0, p + c.o1);
+  acc += c.w2 * vload4(0, p - c.o2);
+  acc += c.w3 * vload4(0, p + c.o2);
   if (dim == 3) {
-    acc += wp[4] * vload4(0, p - o3);
-    acc += wp[5] * vload4(0, p + o3);
+    acc += c.w4 * vload4(0, p - c.o3);
+    acc += c.w5 * vload4(0, p + c.o3);
   }
   if (has_src) acc += vload4(0, src + node * bw + h);
   return acc;
@@ -490,8 +513,17 @@ inline blk_span blk_row(int dim, mg_level v, int r) {
   return p;
 }
 
-/* In-place red-black half-sweep of one color over a span. */
-void blk_half(int dim, mg_level v, int has_src, int color, double omega, blk_span p) {
+/* What follows a level's sweeps in the wavefront. */
+enum { TAIL_NONE, TAIL_RESIDUAL, TAIL_NORMS };
+
+/* In-place red-black half-sweep of one color over a span. res_out (the
+ * last half-sweep before the residual or the norms, wavefront only): each
+ * interior unknown node also leaves its residual in res, scaled by its
+ * diagonal (TAIL_RESIDUAL) or not (TAIL_NORMS): its neighbours are of the
+ * other color and no longer change, so this is the value the residual
+ * stage would compute, bit for bit, and that stage skips these nodes. */
+__attribute__((always_inline)) inline void blk_half(int dim, mg_level v, int has_src, int color, double omega, int res_out,
+              blk_span p) {
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
   for (int k = p.kb; k < p.ke; k++)
     for (int j = p.jb; j < p.je; j++) {
@@ -500,10 +532,14 @@ void blk_half(int dim, mg_level v, int has_src, int color, double omega, blk_spa
         uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
         if (v.mask[node]) continue;
         if (inner && i > 0 && i < v.n0 - 1) {
+          blk_stencil c = blk_stencil_at(dim, v.w, node, s1, s2, v.bw);
+          double dg = res_out == TAIL_RESIDUAL ? v.diag[node] : 1.0;
           for (int h = 0; h < v.bw; h += 4) {
-            double4 acc = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h);
-            double4 old = vload4(0, v.u + node * v.bw + h);
-            vstore4(old + omega * (acc - old), 0, v.u + node * v.bw + h);
+            double4 acc = blk_sum(dim, v.u, v.src, has_src, c, node, v.bw, h);
+            double4 old = vload4(0, v.u + node * v.bw + h), nw = old + omega * (acc - old);
+            vstore4(nw, 0, v.u + node * v.bw + h);
+            if (res_out == TAIL_RESIDUAL) vstore4(dg * (acc - nw), 0, v.res + node * v.bw + h);
+            if (res_out == TAIL_NORMS) vstore4(acc - nw, 0, v.res + node * v.bw + h);
           }
           continue;
         }
@@ -521,14 +557,14 @@ void blk_sweeps(int dim, mg_level v, int has_src, int iters, double omega) {
   for (int it = 0; it < iters; it++)
     for (int color = 0; color < 2; color++) {
       if (v.inpl)
-        blk_half(dim, v, has_src, color, omega, blk_all(v));
+        blk_half(dim, v, has_src, color, omega, 0, blk_all(v));
       else
         blk_pass(dim, v, color ? v.res : v.u, color ? v.u : v.res, has_src, color, omega);
     }
 }
 
 /* res = diag (stencil sum + source - u) at unknown nodes, 0 elsewhere. */
-void blk_residual(int dim, mg_level v, int has_src, blk_span p) {
+void blk_residual(int dim, mg_level v, int has_src, int done, blk_span p) {
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
   for (int k = p.kb; k < p.ke; k++)
     for (int j = p.jb; j < p.je; j++) {
@@ -536,9 +572,11 @@ void blk_residual(int dim, mg_level v, int has_src, blk_span p) {
       for (int i = 0; i < v.n0; i++) {
         uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
         if (inner && i > 0 && i < v.n0 - 1 && !v.mask[node]) {
+          if (((i + j + k) & 1) == done) continue; /* left by the last half-sweep */
           double dg = v.diag[node];
+          blk_stencil c = blk_stencil_at(dim, v.w, node, s1, s2, v.bw);
           for (int h = 0; h < v.bw; h += 4) {
-            double4 acc = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h);
+            double4 acc = blk_sum(dim, v.u, v.src, has_src, c, node, v.bw, h);
             vstore4(dg * (acc - vload4(0, v.u + node * v.bw + h)), 0, v.res + node * v.bw + h);
           }
           continue;
@@ -550,9 +588,11 @@ void blk_residual(int dim, mg_level v, int has_src, blk_span p) {
 }
 
 /* Adds the squared residuals of a span to a[] and (want0) the squared
- * zero-start residuals to a0[], four rhs per entry, nodes in order. */
-void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int want0,
-               blk_span p) {
+ * zero-start residuals to a0[], four rhs per entry, nodes in order. zs: the
+ * unknowns are zero and there is no source, so an interior node without a
+ * Dirichlet neighbour adds exact zeros to both and is skipped. */
+void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int want0, int zs,
+               int done, blk_span p) {
   int nd = 2 * dim;
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
   for (int k = p.kb; k < p.ke; k++)
@@ -563,8 +603,21 @@ void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int wa
         if (v.mask[node]) continue;
         if (inner && i > 0 && i < v.n0 - 1) {
           uint nb[6] = {node - 1, node + 1, node - s1, node + s1, node - s2, node + s2};
+          if (zs) {
+            int any = 0;
+            for (int d = 0; d < nd; d++) any |= v.mask[nb[d]];
+            if (!any) continue;
+          }
+          if (((i + j + k) & 1) == done) { /* left by the last half-sweep */
+            for (int h = 0; h < v.bw; h += 4) {
+              double4 r = vload4(0, v.res + node * v.bw + h);
+              a[h / 4] += r * r;
+            }
+            continue;
+          }
+          blk_stencil c = blk_stencil_at(dim, v.w, node, s1, s2, v.bw);
           for (int h = 0; h < v.bw; h += 4) {
-            double4 r = blk_sum(dim, v.u, v.src, has_src, v.w, node, s1, s2, v.bw, h) -
+            double4 r = blk_sum(dim, v.u, v.src, has_src, c, node, v.bw, h) -
                         vload4(0, v.u + node * v.bw + h);
             a[h / 4] += r * r;
             if (!want0) continue;
@@ -642,8 +695,6 @@ inline int blk_waves(int dim, mg_level v) {
   return v.inpl && end_kind(v.ends, 2 * (dim - 1)) != 2;
 }
 
-enum { TAIL_NONE, TAIL_RESIDUAL, TAIL_NORMS };
-
 /* The stages of one side of a cycle on one level, as a wavefront over the
  * rows of the last axis: the prolongation from c (prolong != 0), `iters`
  * red-black sweeps, then the residual or the norms. Stage s of row r runs
@@ -657,6 +708,7 @@ void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int pro
               __global const int *pi, __global const double *pt, int tail, double4 *a) {
   int nrow = dim == 3 ? f.n2 : f.n1, np = prolong ? 1 : 0;
   int ns = np + 2 * iters + (tail != TAIL_NONE);
+  int done = iters ? 1 : -1; /* the color of the last half-sweep, whose nodes left their residual */
   for (int t = 0; t < nrow + ns - 1; t++)
     for (int s = 0; s < ns; s++) {
       int r = t - s, h = s - np;
@@ -664,12 +716,17 @@ void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int pro
       blk_span p = blk_row(dim, f, r);
       if (h < 0)
         blk_prolong(f, c, pi, pt, p);
-      else if (h < 2 * iters)
-        blk_half(dim, f, has_src, h & 1, omega, p);
-      else if (tail == TAIL_RESIDUAL)
-        blk_residual(dim, f, has_src, p);
+      else if (h < 2 * iters) {
+        if (h < 2 * iters - 1 || tail == TAIL_NONE) /* constant res_out: one loop each */
+          blk_half(dim, f, has_src, h & 1, omega, TAIL_NONE, p);
+        else if (tail == TAIL_RESIDUAL)
+          blk_half(dim, f, has_src, 1, omega, TAIL_RESIDUAL, p);
+        else
+          blk_half(dim, f, has_src, 1, omega, TAIL_NORMS, p);
+      } else if (tail == TAIL_RESIDUAL)
+        blk_residual(dim, f, has_src, done, p);
       else
-        blk_norms(dim, f, has_src, a, a, 0, p); /* a0 unused without want0 */
+        blk_norms(dim, f, has_src, a, a, 0, 0, done, p); /* a0 unused without want0 */
     }
 }
 
@@ -682,7 +739,7 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
                      const int csweeps, const double comega, const double omega,
                      const int cycle,
                      __global const int *active, __global double *rn, __global double *rn0,
-                     const int nblk, const int bw, const int wave) {
+                     const int nblk, const int bw, const int wave, const int zs) {
   int blk = get_global_id(0);
   if (blk >= nblk || (cycle && !active[blk])) return;
   __global double *b = state + (size_t)blk * bstride;
@@ -698,7 +755,7 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
         blk_wave(dim, f, hs, pre, omega, 0, c, xi, xd, TAIL_RESIDUAL, a);
       } else {
         blk_sweeps(dim, f, hs, pre, omega);
-        blk_residual(dim, f, hs, blk_all(f));
+        blk_residual(dim, f, hs, -1, blk_all(f));
       }
       __global const int *ri = xi + lv[l * MGL_N + L_RI];
       __global const double *rw = xd + lv[l * MGL_N + L_RW];
@@ -724,7 +781,9 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
       }
     }
   }
-  if (!normed) blk_norms(dim, LEVEL(0), has_src0, a, a0, !cycle, blk_all(LEVEL(0)));
+  if (!normed)
+    blk_norms(dim, LEVEL(0), has_src0, a, a0, !cycle, zs && !cycle && !has_src0, -1,
+              blk_all(LEVEL(0)));
   for (int h = 0; h < bw; h += 4) {
     vstore4(a[h / 4], 0, rn + blk * bw + h);
     if (!cycle) vstore4(a0[h / 4], 0, rn0 + blk * bw + h);
