@@ -293,14 +293,20 @@ __attribute__((always_inline)) inline void mg_restrict_node(
   double wt[27];
   int m = 0;
   if (!cmask[cn])
-    for (int kk = 0; kk < 3; kk++)
-      for (int jj = 0; jj < 3; jj++)
+    for (int kk = 0; kk < 3; kk++) {
+      int k = ri[ok + kk];
+      if (k < 0) continue; /* an absent entry of one axis: its whole plane (2-D: two of three) */
+      for (int jj = 0; jj < 3; jj++) {
+        int j = ri[oj + jj];
+        if (j < 0) continue;
         for (int ii = 0; ii < 3; ii++) {
-          int i = ri[oi + ii], j = ri[oj + jj], k = ri[ok + kk];
-          if (i < 0 || j < 0 || k < 0) continue;
+          int i = ri[oi + ii];
+          if (i < 0) continue;
           wt[m] = rw[oi + ii] * rw[oj + jj] * rw[ok + kk];
           fn[m++] = ((uint)i + (uint)f0 * ((uint)j + (uint)f1 * (uint)k)) * sn;
         }
+      }
+    }
   double inv = 1.0 / cdiag[cn];
   int q = 0;
   if (node_major)
@@ -654,8 +660,8 @@ void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int wa
 /* Fine unknowns of a span += the interpolated coarse state:
  * mg_prolong_node's arithmetic (weights (w_i w_j) w_k, nonzero corners in
  * bit order) with the 1-D rules looked up once per axis index. */
-void blk_prolong(mg_level f, mg_level c, __global const int *pi, __global const double *pt,
-                 blk_span p) {
+void blk_prolong(int dim, mg_level f, mg_level c, __global const int *pi,
+                 __global const double *pt, blk_span p) {
   int o1 = f.n0, o2 = f.n0 + f.n1;
   for (int k = p.kb; k < p.ke; k++) {
     int K[2] = {pi[2 * (o2 + k)], pi[2 * (o2 + k) + 1]};
@@ -671,7 +677,7 @@ void blk_prolong(mg_level f, mg_level c, __global const int *pi, __global const 
         uint cn[8]; /* the corners that carry weight, in bit order */
         double wt[8];
         int m = 0;
-        for (int b = 0; b < 8; b++) {
+        for (int b = 0; b < (1 << dim); b++) { /* 2-D: wk = {1, 0}, the upper four weigh 0 */
           double w = 1.0 * wi[b & 1] * wj[(b >> 1) & 1] * wk[b >> 2];
           if (w == 0.0) continue;
           wt[m] = w;
@@ -715,7 +721,7 @@ void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int pro
       if (r < 0 || r >= nrow) continue;
       blk_span p = blk_row(dim, f, r);
       if (h < 0)
-        blk_prolong(f, c, pi, pt, p);
+        blk_prolong(dim, f, c, pi, pt, p);
       else if (h < 2 * iters) {
         if (h < 2 * iters - 1 || tail == TAIL_NONE) /* constant res_out: one loop each */
           blk_half(dim, f, has_src, h & 1, omega, TAIL_NONE, p);
@@ -776,7 +782,7 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
         blk_wave(dim, f, hs, post, omega, 1, c, pi, pt, l ? TAIL_NONE : TAIL_NORMS, a);
         normed = !l;
       } else {
-        blk_prolong(f, c, pi, pt, blk_all(f));
+        blk_prolong(dim, f, c, pi, pt, blk_all(f));
         blk_sweeps(dim, f, hs, post, omega);
       }
     }
