@@ -694,6 +694,25 @@ void blk_prolong(int dim, mg_level f, mg_level c, __global const int *pi,
   }
 }
 
+/* The restriction of f's residual into coarse rows [R0, R1) of c's last
+ * axis (planes in 3-D): mg_restrict_node's sums, coarse nodes in order. */
+void blk_restrict(int dim, mg_level f, mg_level c, __global const int *ri,
+                  __global const double *rw, int R0, int R1) {
+  for (int R = R0; R < R1; R++)
+    for (int K = dim == 3 ? R : 0; K < (dim == 3 ? R + 1 : c.n2); K++)
+      for (int J = dim == 3 ? 0 : R; J < (dim == 3 ? c.n1 : R + 1); J++)
+        for (int I = 0; I < c.n0; I++)
+          mg_restrict_node(f.n0, f.n1, f.n2, c.n0, c.n1, c.n2, f.bw, 1, c.mask, c.diag, ri, rw,
+                           f.res, c.src, c.u, I, J, K,
+                           (uint)I + (uint)c.n0 * ((uint)J + (uint)c.n1 * K));
+}
+
+/* The last fine row of the last axis that coarse row R's restriction reads. */
+inline int blk_last_fine(int dim, mg_level c, __global const int *ri, int R) {
+  __global const int *e = ri + 3 * (c.n0 + (dim == 3 ? c.n1 : 0) + R);
+  return max(e[0], max(e[1], e[2]));
+}
+
 /* Whether a level's stages can run as one pass over its rows (blk_wave):
  * in-place sweeps, and the last axis not periodic (its rows' neighbours
  * are then rows r - 1 and r + 1 only). */
@@ -703,7 +722,9 @@ inline int blk_waves(int dim, mg_level v) {
 
 /* The stages of one side of a cycle on one level, as a wavefront over the
  * rows of the last axis: the prolongation from c (prolong != 0), `iters`
- * red-black sweeps, then the residual or the norms. Stage s of row r runs
+ * red-black sweeps, then the residual (restricted into c row by row as
+ * soon as a coarse row's fine rows are done) or the norms. pi/pt: the
+ * prolongation's tables, or the restriction's with TAIL_RESIDUAL. Stage s of row r runs
  * at step r + s, the stages of a step in order. A stage of row r reads rows
  * r - 1 to r + 1, which the stage before has finished there (its row r + 1
  * ran earlier in the same step) and the stage after has not yet touched, so
@@ -712,7 +733,7 @@ inline int blk_waves(int dim, mg_level v) {
  * per stage. */
 void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int prolong, mg_level c,
               __global const int *pi, __global const double *pt, int tail, double4 *a) {
-  int nrow = dim == 3 ? f.n2 : f.n1, np = prolong ? 1 : 0;
+  int nrow = dim == 3 ? f.n2 : f.n1, np = prolong ? 1 : 0, R = 0;
   int ns = np + 2 * iters + (tail != TAIL_NONE);
   int done = iters ? 1 : -1; /* the color of the last half-sweep, whose nodes left their residual */
   for (int t = 0; t < nrow + ns - 1; t++)
@@ -729,9 +750,13 @@ void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int pro
           blk_half(dim, f, has_src, 1, omega, TAIL_RESIDUAL, p);
         else
           blk_half(dim, f, has_src, 1, omega, TAIL_NORMS, p);
-      } else if (tail == TAIL_RESIDUAL)
+      } else if (tail == TAIL_RESIDUAL) {
         blk_residual(dim, f, has_src, done, p);
-      else
+        int R1 = R; /* coarse rows whose fine rows are all done: restricted while in cache */
+        while (R1 < (dim == 3 ? c.n2 : c.n1) && blk_last_fine(dim, c, pi, R1) <= r) R1++;
+        blk_restrict(dim, f, c, pi, pt, R, R1);
+        R = R1;
+      } else
         blk_norms(dim, f, has_src, a, a, 0, 0, done, p); /* a0 unused without want0 */
     }
 }
@@ -757,20 +782,15 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
     for (int l = 0; l < nlev - 1; l++) {
       mg_level f = LEVEL(l), c = LEVEL(l + 1);
       int hs = l > 0 || has_src0;
-      if (wave && blk_waves(dim, f)) {
-        blk_wave(dim, f, hs, pre, omega, 0, c, xi, xd, TAIL_RESIDUAL, a);
+      __global const int *ri = xi + lv[l * MGL_N + L_RI];
+      __global const double *rw = xd + lv[l * MGL_N + L_RW];
+      if (wave && blk_waves(dim, f)) { /* the restriction comes with the residual's rows */
+        blk_wave(dim, f, hs, pre, omega, 0, c, ri, rw, TAIL_RESIDUAL, a);
       } else {
         blk_sweeps(dim, f, hs, pre, omega);
         blk_residual(dim, f, hs, -1, blk_all(f));
+        blk_restrict(dim, f, c, ri, rw, 0, dim == 3 ? c.n2 : c.n1);
       }
-      __global const int *ri = xi + lv[l * MGL_N + L_RI];
-      __global const double *rw = xd + lv[l * MGL_N + L_RW];
-      for (int K = 0; K < c.n2; K++)
-        for (int J = 0; J < c.n1; J++)
-          for (int I = 0; I < c.n0; I++)
-            mg_restrict_node(f.n0, f.n1, f.n2, c.n0, c.n1, c.n2, f.bw, 1, c.mask, c.diag, ri, rw,
-                             f.res, c.src, c.u, I, J, K,
-                             (uint)I + (uint)c.n0 * ((uint)J + (uint)c.n1 * K));
     }
     blk_sweeps(dim, LEVEL(nlev - 1), nlev > 1 || has_src0, csweeps, comega);
     for (int l = nlev - 2; l >= 0; l--) {
@@ -810,6 +830,12 @@ __kernel void mg_blk_pack(const uint nn, const int nrhs, const int node_major,
   uint node = get_global_id(0);
   if (node >= nn) return;
   uint sn = node_major ? ustride : 1u, sr = node_major ? 1u : nn;
+  if (has_cols && !unpack && !has_src && !mask[node]) { /* an unknown: zero in every block */
+    for (int k = 0; k < nblk; k++)
+      for (int j = 0; j < bw; j += 4)
+        vstore4((double4)(0.0), 0, state + (size_t)k * bstride + x0 + node * bw + j);
+    return;
+  }
   for (int k = 0; k < nblk; k++) {
     __global double *b = state + (size_t)k * bstride;
     for (int j = 0; j < bw; j++) {
