@@ -28,28 +28,36 @@ enum {
 };
 
 typedef struct {
-  cl_mem lv, maskc, wc, wadjc, diagc, xi, xd, state, active, rn, rn0;
-  size_t cap;    /* doubles in state */
-  int bcap;      /* blocks in active, rn, rn0 */
-  int zs;        /* loaded from columns: zero at unknowns, no source */
-  cl_kernel cyc; /* this hierarchy's own: its arguments stay set */
+  cl_mem lv, maskc, wc, wadjc, diagc, xi, xd, active, rn, rn0;
+  cl_mem state[2];   /* the blocks' double state; [1]: float (mixed precision) */
+  size_t cap[2];     /* values in state[] */
+  int bcap;          /* blocks in active, rn, rn0 */
+  int zs;            /* loaded from columns: zero at unknowns, no source */
+  cl_kernel cyc;     /* this hierarchy's own: its arguments stay set */
+  cl_kernel cycf, def; /* the float cycle and the defect pass (mixed precision) */
 } cl_blk;
+
+static const size_t state_value[2] = {sizeof(double), sizeof(float)};
 
 void cgrid_cl_mg_blk_free(struct cgrid_mg *mg) {
   cl_blk *c = mg->blk;
   if (!c) return;
   struct cgrid_cl_state *cl = mg->lev[0]->ctx->cl;
-  size_t bytes = c->cap * sizeof(double);
-  if (c->state && bytes <= CGRID_CL_SPARE_MAX && bytes > cl->spare_bytes) { /* kept for the next */
-    cgrid_cl_release(&cl->spare);
-    cl->spare = c->state;
-    cl->spare_bytes = bytes;
-    c->state = NULL;
+  for (int k = 0; k < 2; k++) { /* kept for the next solve */
+    size_t bytes = c->cap[k] * state_value[k];
+    if (c->state[k] && bytes <= CGRID_CL_SPARE_MAX && bytes > cl->spare_bytes[k]) {
+      cgrid_cl_release(&cl->spare[k]);
+      cl->spare[k] = c->state[k];
+      cl->spare_bytes[k] = bytes;
+      c->state[k] = NULL;
+    }
   }
-  cl_mem *m[] = {&c->lv, &c->maskc, &c->wc,     &c->wadjc, &c->diagc, &c->xi,
-                 &c->xd, &c->state, &c->active, &c->rn,    &c->rn0};
+  cl_mem *m[] = {&c->lv,     &c->maskc,    &c->wc,     &c->wadjc, &c->diagc, &c->xi,
+                 &c->xd,     &c->state[0], &c->state[1], &c->active, &c->rn, &c->rn0};
   for (size_t i = 0; i < sizeof m / sizeof *m; i++) cgrid_cl_release(m[i]);
-  if (c->cyc) clReleaseKernel(c->cyc);
+  cl_kernel *kk[] = {&c->cyc, &c->cycf, &c->def};
+  for (size_t i = 0; i < sizeof kk / sizeof *kk; i++)
+    if (*kk[i]) clReleaseKernel(*kk[i]);
   free(c);
   mg->blk = NULL;
 }
@@ -164,26 +172,26 @@ done:
   return st;
 }
 
-/* State for nblk blocks: the context's spare when it is large enough (the
- * last solve's, its pages mapped), else a new buffer. */
-static cgrid_status reserve_state(struct cgrid_mg *mg) {
+/* State k (0 double, 1 float) for nblk blocks: the context's spare when it
+ * is large enough (the last solve's, its pages mapped), else a new buffer. */
+static cgrid_status reserve_state(struct cgrid_mg *mg, int k) {
   cgrid_context ctx = mg->lev[0]->ctx;
   struct cgrid_cl_state *cl = ctx->cl;
   cl_blk *c = mg->blk;
-  size_t n = (size_t)mg->nblk * mg->bstride;
-  if (n <= c->cap) return CGRID_SUCCESS;
-  cgrid_cl_release(&c->state);
-  c->cap = 0;
-  if (cl->spare && cl->spare_bytes >= n * sizeof(double)) {
-    c->state = cl->spare;
-    c->cap = cl->spare_bytes / sizeof(double);
-    cl->spare = NULL;
-    cl->spare_bytes = 0;
+  size_t n = (size_t)mg->nblk * mg->bstride, v = state_value[k];
+  if (n <= c->cap[k]) return CGRID_SUCCESS;
+  cgrid_cl_release(&c->state[k]);
+  c->cap[k] = 0;
+  if (cl->spare[k] && cl->spare_bytes[k] >= n * v) {
+    c->state[k] = cl->spare[k];
+    c->cap[k] = cl->spare_bytes[k] / v;
+    cl->spare[k] = NULL;
+    cl->spare_bytes[k] = 0;
     return CGRID_SUCCESS;
   }
-  CGRID_CALL(
-      cgrid_cl_make_buffer(ctx, n * sizeof(double), NULL, &c->state, "multigrid block state"));
-  c->cap = n;
+  CGRID_CALL(cgrid_cl_make_buffer(ctx, n * v, NULL, &c->state[k],
+                                  k ? "multigrid float block state" : "multigrid block state"));
+  c->cap[k] = n;
   return CGRID_SUCCESS;
 }
 
@@ -191,7 +199,12 @@ static cgrid_status reserve_state(struct cgrid_mg *mg) {
 static cgrid_status reserve(struct cgrid_mg *mg) {
   cgrid_context ctx = mg->lev[0]->ctx;
   cl_blk *c = mg->blk;
-  CGRID_CALL(reserve_state(mg));
+  CGRID_CALL(reserve_state(mg, 0));
+  if (mg->mixed) {
+    CGRID_CALL(reserve_state(mg, 1));
+    if (!c->cycf) CGRID_CALL(cgrid_cl_kernel(ctx, "smooth_f32", "mg_blk", &c->cycf));
+    if (!c->def) CGRID_CALL(cgrid_cl_kernel(ctx, "smooth", "mg_blk_defect", &c->def));
+  }
   if (mg->nblk > c->bcap) {
     cgrid_cl_release(&c->active);
     cgrid_cl_release(&c->rn);
@@ -237,7 +250,7 @@ static cgrid_status pack(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
   }
   karg a[] = {{sizeof nn, &nn}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm}, MEM_CL(u),
               {sizeof us, &us}, MEM_CL(cols),         {sizeof hc, &hc}, MEM_CL(f->mask), MEM_CL(f->src),
-              {sizeof hs, &hs}, MEM_CL(c->state),     {sizeof bs, &bs}, {sizeof x0, &x0},
+              {sizeof hs, &hs}, MEM_CL(c->state[0]),  {sizeof bs, &bs}, {sizeof x0, &x0},
               {sizeof s0, &s0}, {sizeof nblk, &nblk}, {sizeof bw, &bw}, {sizeof up, &up}};
   CGRID_TRY(st, cgrid_cl_launch(ctx, "smooth", "mg_blk_pack", s->nnodes, a, 17), done);
   if (t && unpack) { /* the host sees the kernel's writes after a map */
@@ -269,6 +282,46 @@ cgrid_status cgrid_cl_mg_blk_store(struct cgrid_mg *mg, const cgrid_cols *t) {
   return pack(mg, 1, t);
 }
 
+static cgrid_status launch_blocks(struct cgrid_mg *mg, cl_kernel k, const karg *a, cl_uint na,
+                                  const char *name) {
+  cl_command_queue q = mg->lev[0]->ctx->cl->queue;
+  for (cl_uint i = 0; i < na; i++)
+    CGRID_CL_CHECK(clSetKernelArg(k, i, a[i].size, a[i].ptr), "clSetKernelArg", name);
+  size_t global = (size_t)mg->nblk, local = 1; /* a block per work-group: one core each */
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, k, 1, NULL, &global, &local, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel", name);
+  return CGRID_SUCCESS;
+}
+
+/* Mixed precision: the float V-cycle on the correction (cycle), then the
+ * double defect pass (the update, the norms, the next source). */
+static cgrid_status mixed_cycle(struct cgrid_mg *mg, int cycle) {
+  const struct cgrid_smoother_s *s = mg->lev[0];
+  cl_smoother *f = s->impl;
+  cl_blk *c = mg->blk;
+  cl_int dim = s->dim, nlev = mg->nlev, hs = s->has_src, one = 1, zero = 0, pre = mg->pre,
+         post = mg->post, cs = mg->csweeps, nblk = mg->nblk, bw = mg->bw,
+         wave = s->ctx->mg_wave, up = cycle, zs = c->zs;
+  cl_double om = mg->comega, mom = mg->omega;
+  cl_ulong bs = mg->bstride;
+  const cl_mem *w0 = s->transpose ? &f->wadj : &f->w, *wc = s->transpose ? &c->wadjc : &c->wc;
+  if (cycle) {
+    karg a[] = {{sizeof dim, &dim}, {sizeof nlev, &nlev}, MEM_CL(c->lv),      MEM_CL(f->mask),
+                MEM_CL(c->maskc),   MEM_CL(*w0),          MEM_CL(*wc),        MEM_CL(f->diag),
+                MEM_CL(c->diagc),   MEM_CL(c->xi),        MEM_CL(c->xd),      MEM_CL(c->state[1]),
+                {sizeof bs, &bs},   {sizeof one, &one},   {sizeof pre, &pre}, {sizeof post, &post},
+                {sizeof cs, &cs},   {sizeof om, &om},     {sizeof mom, &mom}, {sizeof one, &one},
+                MEM_CL(c->active),  MEM_CL(c->rn),        MEM_CL(c->rn0),     {sizeof nblk, &nblk},
+                {sizeof bw, &bw},   {sizeof wave, &wave}, {sizeof zero, &zero}};
+    CGRID_CALL(launch_blocks(mg, c->cycf, a, sizeof a / sizeof *a, "mg_blk (float)"));
+  }
+  karg d[] = {{sizeof dim, &dim}, MEM_CL(c->lv),       MEM_CL(f->mask),  MEM_CL(*w0),
+              MEM_CL(f->diag),    MEM_CL(c->state[0]), {sizeof bs, &bs}, MEM_CL(c->state[1]),
+              {sizeof hs, &hs},   {sizeof up, &up},    {sizeof zs, &zs}, MEM_CL(c->active),
+              MEM_CL(c->rn),      MEM_CL(c->rn0),      {sizeof nblk, &nblk}, {sizeof bw, &bw}};
+  return launch_blocks(mg, c->def, d, sizeof d / sizeof *d, "mg_blk_defect");
+}
+
 cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *active, double *rn,
                                    double *rn0) {
   const struct cgrid_smoother_s *s = mg->lev[0];
@@ -280,24 +333,24 @@ cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *ac
     CGRID_CL_CHECK(clEnqueueWriteBuffer(q, c->active, CL_FALSE, 0, mg->nblk * sizeof(int), active,
                                         0, NULL, NULL),
                    "clEnqueueWriteBuffer", "multigrid block flags");
-  cl_int dim = s->dim, nlev = mg->nlev, hs = s->has_src, pre = mg->pre, post = mg->post,
-         cs = mg->csweeps, cy = cycle, nblk = mg->nblk, bw = mg->bw, wave = s->ctx->mg_wave,
-         zs = c->zs;
-  cl_double om = mg->comega, mom = mg->omega;
-  cl_ulong bs = mg->bstride;
-  const cl_mem *w0 = s->transpose ? &f->wadj : &f->w, *wc = s->transpose ? &c->wadjc : &c->wc;
-  karg a[] = {{sizeof dim, &dim}, {sizeof nlev, &nlev}, MEM_CL(c->lv),      MEM_CL(f->mask),
-              MEM_CL(c->maskc),   MEM_CL(*w0),          MEM_CL(*wc),        MEM_CL(f->diag),
-              MEM_CL(c->diagc),   MEM_CL(c->xi),        MEM_CL(c->xd),      MEM_CL(c->state),
-              {sizeof bs, &bs},   {sizeof hs, &hs},     {sizeof pre, &pre}, {sizeof post, &post},
-              {sizeof cs, &cs},   {sizeof om, &om},     {sizeof mom, &mom}, {sizeof cy, &cy},
-              MEM_CL(c->active),  MEM_CL(c->rn),        MEM_CL(c->rn0),     {sizeof nblk, &nblk},
-              {sizeof bw, &bw},   {sizeof wave, &wave}, {sizeof zs, &zs}};
-  for (cl_uint i = 0; i < sizeof a / sizeof *a; i++)
-    CGRID_CL_CHECK(clSetKernelArg(c->cyc, i, a[i].size, a[i].ptr), "clSetKernelArg", "mg_blk");
-  size_t global = (size_t)mg->nblk, local = 1; /* a block per work-group: one core each */
-  CGRID_CL_CHECK(clEnqueueNDRangeKernel(q, c->cyc, 1, NULL, &global, &local, 0, NULL, NULL),
-                 "clEnqueueNDRangeKernel", "mg_blk");
+  if (mg->mixed) {
+    CGRID_CALL(mixed_cycle(mg, cycle));
+  } else {
+    cl_int dim = s->dim, nlev = mg->nlev, hs = s->has_src, pre = mg->pre, post = mg->post,
+           cs = mg->csweeps, cy = cycle, nblk = mg->nblk, bw = mg->bw, wave = s->ctx->mg_wave,
+           zs = c->zs;
+    cl_double om = mg->comega, mom = mg->omega;
+    cl_ulong bs = mg->bstride;
+    const cl_mem *w0 = s->transpose ? &f->wadj : &f->w, *wc = s->transpose ? &c->wadjc : &c->wc;
+    karg a[] = {{sizeof dim, &dim}, {sizeof nlev, &nlev}, MEM_CL(c->lv),      MEM_CL(f->mask),
+                MEM_CL(c->maskc),   MEM_CL(*w0),          MEM_CL(*wc),        MEM_CL(f->diag),
+                MEM_CL(c->diagc),   MEM_CL(c->xi),        MEM_CL(c->xd),      MEM_CL(c->state[0]),
+                {sizeof bs, &bs},   {sizeof hs, &hs},     {sizeof pre, &pre}, {sizeof post, &post},
+                {sizeof cs, &cs},   {sizeof om, &om},     {sizeof mom, &mom}, {sizeof cy, &cy},
+                MEM_CL(c->active),  MEM_CL(c->rn),        MEM_CL(c->rn0),     {sizeof nblk, &nblk},
+                {sizeof bw, &bw},   {sizeof wave, &wave}, {sizeof zs, &zs}};
+    CGRID_CALL(launch_blocks(mg, c->cyc, a, sizeof a / sizeof *a, "mg_blk"));
+  }
   double *p;
   CGRID_CALL(cgrid_calloc(2 * nq, sizeof(double), &p));
   cl_int err = clEnqueueReadBuffer(q, c->rn, CL_TRUE, 0, nq * sizeof(double), p, 0, NULL, NULL);

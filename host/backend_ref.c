@@ -87,13 +87,27 @@ static cgrid_status ref_load_src(struct cgrid_smoother_s *s, const double *src) 
   return CGRID_SUCCESS;
 }
 
-/* A state to work on: value (node n, rhs q) at u[n*sn + q*sr], likewise
- * its source (NULL: none) and multigrid residual; par: loops may fork. */
-typedef struct {
-  double *u, *src, *res;
-  size_t sn, sr;
-  int nrhs, par;
-} ref_view;
+/* Offsets of axis a in the per-axis transfer tables. */
+static void axis_offsets(const int *n, size_t *off) {
+  off[0] = 0;
+  off[1] = (size_t)n[0];
+  off[2] = (size_t)n[0] + n[1];
+}
+
+#define RT double
+#define RV ref_view
+#define RF(name) name
+#include "ref_mg_real.h"
+#undef RT
+#undef RV
+#undef RF
+#define RT float
+#define RV ref_fview
+#define RF(name) name##_f
+#include "ref_mg_real.h"
+#undef RT
+#undef RV
+#undef RF
 
 /* The loaded state of s. */
 static ref_view loaded(const struct cgrid_smoother_s *s) {
@@ -102,42 +116,6 @@ static ref_view loaded(const struct cgrid_smoother_s *s) {
   ref_view v = {r->u, s->has_src ? r->src : NULL, r->res, nm ? (size_t)s->nrhs : 1,
                 nm ? 1 : s->nnodes, s->nrhs, 1};
   return v;
-}
-
-static int par_loop(const struct cgrid_smoother_s *s, const ref_view *a) {
-  return a->par && s->nnodes * (size_t)a->nrhs >= REF_PAR_MIN;
-}
-
-/* One pass over the nodes from a->u into v (v may be a->u where no two
- * nodes of one color are neighbours): color -1 updates every node
- * (Jacobi), 0/1 only nodes with (i+j+k)%2 == color, relaxed by omega. */
-static void pass(const struct cgrid_smoother_s *s, const ref_view *a, double *v, int color,
-                 double omega) {
-  ref_smoother *r = s->impl;
-  const int nd = 2 * s->dim, nrhs = a->nrhs;
-  const size_t sn = a->sn, sr = a->sr;
-  const double *u = a->u, *src = a->src;
-#pragma omp parallel for schedule(static) if(par_loop(s, a))
-  for (size_t node = 0; node < s->nnodes; node++) {
-    const long *nb = r->nb + node * nd;
-    const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
-    int par =
-        (int)((node % s->n[0] + (node / s->n[0]) % s->n[1] + node / ((size_t)s->n[0] * s->n[1])) &
-              1);
-    int update = !s->mask[node] && (color < 0 || par == color);
-    for (int q = 0; q < nrhs; q++) {
-      double old = u[node * sn + q * sr], acc;
-      if (!update) {
-        acc = old;
-      } else {
-        acc = 0;
-        for (int d = 0; d < nd; d++) acc += w[d] * u[(size_t)nb[d] * sn + q * sr];
-        if (src) acc += src[node * sn + q * sr];
-        if (color >= 0) acc = old + omega * (acc - old);
-      }
-      v[node * sn + q * sr] = acc;
-    }
-  }
 }
 
 static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
@@ -152,26 +130,18 @@ static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters, double omeg
   return CGRID_SUCCESS;
 }
 
-/* Red-black sweeps of the blocked cycle: in place, or (a periodic axis of
- * odd length) through the residual array and back. */
-static void blk_sweeps(const struct cgrid_smoother_s *s, const ref_view *a, int iters,
-                       double omega) {
-  int inpl = cgrid_mg_inplace(s);
-  ref_view b = *a;
-  b.u = a->res;
-  for (int it = 0; it < iters; it++) {
-    pass(s, a, inpl ? a->u : a->res, 0, omega);
-    pass(s, inpl ? a : &b, a->u, 1, omega);
-  }
-}
-
-/* 2-norms of the residual and of the residual at a zero interior start. */
-static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *rn, double *r0) {
+/* 2-norms of the residual and of the residual at a zero interior start.
+ * ef/sf not NULL (mixed-precision blocked cycles, bw values a node): the
+ * residual also becomes the float correction's source sf, ef is set to 0
+ * (both 0 at Dirichlet nodes). */
+static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *rn, double *r0,
+                  float *ef, float *sf) {
   ref_smoother *r = s->impl;
   const int nd = 2 * s->dim, nrhs = a->nrhs;
   const size_t sn = a->sn, sr = a->sr;
   for (int q = 0; q < nrhs; q++) rn[q] = r0[q] = 0;
   for (size_t node = 0; node < s->nnodes; node++) {
+    for (int q = 0; sf && q < nrhs; q++) sf[node * sn + q * sr] = ef[node * sn + q * sr] = 0;
     if (s->mask[node]) continue;
     const long *nb = r->nb + node * nd;
     const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
@@ -188,6 +158,7 @@ static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *r
       }
       double res = acc - a->u[node * sn + q * sr];
       rn[q] += res * res;
+      if (sf) sf[node * sn + q * sr] = (float)res;
       r0[q] += acc0 * acc0;
     }
   }
@@ -201,109 +172,12 @@ static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double 
   double *want = r0; /* the loop is the same either way: a scratch when not wanted */
   if (!want) CGRID_CALL(cgrid_calloc((size_t)s->nrhs, sizeof(double), &r0));
   ref_view a = loaded(s);
-  norms(s, &a, rn, r0);
+  norms(s, &a, rn, r0, NULL, NULL);
   if (!want) free(r0);
   return CGRID_SUCCESS;
 }
 
 /* ---- multigrid transfers ---------------------------------------------- */
-/* Offsets of axis a in the per-axis transfer tables. */
-static void axis_offsets(const int *n, size_t *off) {
-  off[0] = 0;
-  off[1] = (size_t)n[0];
-  off[2] = (size_t)n[0] + n[1];
-}
-
-/* The fine residual (unnormalized) into fa->res, its restriction into the
- * coarse source; the coarse state set to 0. */
-static void restrict_to(const struct cgrid_smoother_s *f, const ref_view *fa,
-                        const struct cgrid_smoother_s *c, const ref_view *ca,
-                        const struct cgrid_mg_xfer *x) {
-  ref_smoother *rf = f->impl;
-  const int nd = 2 * f->dim, nrhs = fa->nrhs;
-  const size_t sn = fa->sn, sr = fa->sr, csn = ca->sn, csr = ca->sr;
-  size_t oc[3];
-#pragma omp parallel for schedule(static) if(par_loop(f, fa))
-  for (size_t node = 0; node < f->nnodes; node++) {
-    const long *nb = rf->nb + node * nd;
-    const double *w = (f->transpose ? f->wadj : f->w) + node * nd;
-    for (int q = 0; q < nrhs; q++) {
-      double acc = 0;
-      if (!f->mask[node]) {
-        for (int d = 0; d < nd; d++) acc += w[d] * fa->u[(size_t)nb[d] * sn + q * sr];
-        if (fa->src) acc += fa->src[node * sn + q * sr];
-        acc = f->diag[node] * (acc - fa->u[node * sn + q * sr]);
-      }
-      fa->res[node * sn + q * sr] = acc;
-    }
-  }
-  axis_offsets(x->nc, oc);
-  const int32_t *ri = x->hr_idx;
-  const double *rw = x->hr_w;
-#pragma omp parallel for schedule(static) if(par_loop(f, fa))
-  for (size_t cn = 0; cn < c->nnodes; cn++) {
-    int I[3] = {(int)(cn % c->n[0]), (int)((cn / c->n[0]) % c->n[1]),
-                (int)(cn / ((size_t)c->n[0] * c->n[1]))};
-    for (int q = 0; q < nrhs; q++) {
-      double acc = 0;
-      if (!c->mask[cn])
-        for (int kk = 0; kk < 3; kk++) {
-          int k = ri[3 * (oc[2] + I[2]) + kk];
-          if (k < 0) continue;
-          for (int jj = 0; jj < 3; jj++) {
-            int j = ri[3 * (oc[1] + I[1]) + jj];
-            if (j < 0) continue;
-            for (int ii = 0; ii < 3; ii++) {
-              int i = ri[3 * (oc[0] + I[0]) + ii];
-              if (i < 0) continue;
-              double wt = rw[3 * (oc[0] + I[0]) + ii] * rw[3 * (oc[1] + I[1]) + jj] *
-                          rw[3 * (oc[2] + I[2]) + kk];
-              size_t fn = (size_t)i + (size_t)f->n[0] * ((size_t)j + (size_t)f->n[1] * k);
-              acc += wt * fa->res[fn * sn + q * sr];
-            }
-          }
-        }
-      ca->src[cn * csn + q * csr] = acc * (1.0 / c->diag[cn]);
-      ca->u[cn * csn + q * csr] = 0;
-    }
-  }
-}
-
-/* Fine unknowns += multilinear interpolation of the coarse state. */
-static void prolong_from(const struct cgrid_smoother_s *f, const ref_view *fa,
-                         const struct cgrid_smoother_s *c, const ref_view *ca,
-                         const struct cgrid_mg_xfer *x) {
-  const size_t sn = fa->sn, sr = fa->sr, csn = ca->sn, csr = ca->sr;
-  size_t of[3];
-  axis_offsets(x->nf, of);
-  const int32_t *pi = x->hp_idx;
-  const double *pt = x->hp_t;
-#pragma omp parallel for schedule(static) if(par_loop(f, fa))
-  for (size_t node = 0; node < f->nnodes; node++) {
-    if (f->mask[node]) continue;
-    int ijk[3] = {(int)(node % f->n[0]), (int)((node / f->n[0]) % f->n[1]),
-                  (int)(node / ((size_t)f->n[0] * f->n[1]))};
-    size_t cn[8];
-    double wt[8];
-    for (int k = 0; k < 8; k++) { /* corners in bit order, weights by axis */
-      int I[3];
-      wt[k] = 1;
-      for (int a = 0; a < 3; a++) {
-        int bit = (k >> a) & 1;
-        size_t e = of[a] + ijk[a];
-        I[a] = pi[2 * e + bit];
-        wt[k] *= bit ? pt[e] : 1 - pt[e];
-      }
-      cn[k] = (size_t)I[0] + (size_t)c->n[0] * ((size_t)I[1] + (size_t)c->n[1] * I[2]);
-    }
-    for (int q = 0; q < fa->nrhs; q++) {
-      double acc = 0;
-      for (int k = 0; k < 8; k++)
-        if (wt[k] != 0) acc += wt[k] * ca->u[cn[k] * csn + q * csr];
-      fa->u[node * sn + q * sr] += acc;
-    }
-  }
-}
 
 static cgrid_status ref_mg_restrict(struct cgrid_smoother_s *f, struct cgrid_smoother_s *c,
                                     const struct cgrid_mg_xfer *x) {
@@ -323,7 +197,8 @@ static cgrid_status ref_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoo
 /* ---- blocked multigrid (see the backend table's mg_blk_*) -------------- */
 typedef struct {
   double *st; /* nblk * bstride */
-  size_t cap;
+  float *fst; /* the same for the float corrections (mixed precision) */
+  size_t cap, fcap;
 } ref_blk;
 
 /* Level l of block k. */
@@ -335,9 +210,21 @@ static ref_view blk_view(const struct cgrid_mg *mg, int k, int l) {
   return v;
 }
 
+/* Level l of block k's float correction (its source always set: level 0's
+ * is the double residual). */
+static ref_fview blk_fview(const struct cgrid_mg *mg, int k, int l) {
+  float *b = ((ref_blk *)mg->blk)->fst + (size_t)k * mg->bstride;
+  ref_fview v = {b + mg->boff[l][0], b + mg->boff[l][1], b + mg->boff[l][2], (size_t)mg->bw, 1,
+                 mg->bw, 0};
+  return v;
+}
+
 static void ref_blk_free(struct cgrid_mg *mg) {
   ref_blk *b = mg->blk;
-  if (b) free(b->st);
+  if (b) {
+    free(b->st);
+    free(b->fst);
+  }
   free(b);
   mg->blk = NULL;
 }
@@ -378,6 +265,13 @@ static cgrid_status ref_blk_load(struct cgrid_mg *mg, const cgrid_cols *t) {
     CGRID_CALL(cgrid_calloc(n, sizeof(double), &b->st));
     b->cap = n;
   }
+  if (mg->mixed && n > b->fcap) {
+    free(b->fst);
+    b->fst = NULL;
+    b->fcap = 0;
+    CGRID_CALL(cgrid_calloc(n, sizeof(float), &b->fst));
+    b->fcap = n;
+  }
   blk_copy(mg, 0, t);
   return CGRID_SUCCESS;
 }
@@ -402,6 +296,34 @@ static void blk_vcycle(struct cgrid_mg *mg, int k) {
   }
 }
 
+/* The float V-cycle of a mixed-precision cycle on block k's correction. */
+static void blk_vcycle_f(struct cgrid_mg *mg, int k) {
+  ref_fview v[CGRID_MG_MAX_LEVELS] = {{0}};
+  const int nl = mg->nlev;
+  for (int l = 0; l < nl; l++) v[l] = blk_fview(mg, k, l);
+  for (int l = 0; l < nl - 1; l++) {
+    blk_sweeps_f(mg->lev[l], &v[l], mg->pre, mg->omega);
+    restrict_to_f(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
+  }
+  blk_sweeps_f(mg->lev[nl - 1], &v[nl - 1], mg->csweeps, mg->comega);
+  for (int l = nl - 2; l >= 0; l--) {
+    prolong_from_f(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
+    blk_sweeps_f(mg->lev[l], &v[l], mg->post, mg->omega);
+  }
+}
+
+/* Mixed precision, after the float cycle (update): u += the correction at
+ * the unknowns, then the norms of the double residual, the next source. */
+static void blk_defect(struct cgrid_mg *mg, int k, int update, double *rn, double *rn0) {
+  const struct cgrid_smoother_s *s = mg->lev[0];
+  ref_view v = blk_view(mg, k, 0);
+  ref_fview e = blk_fview(mg, k, 0);
+  for (size_t node = 0; update && node < s->nnodes; node++)
+    for (int j = 0; j < mg->bw && !s->mask[node]; j++)
+      v.u[node * mg->bw + j] += (double)e.u[node * mg->bw + j];
+  norms(s, &v, rn, rn0, e.u, e.src);
+}
+
 static cgrid_status ref_blk_cycle(struct cgrid_mg *mg, int cycle, const int *active, double *rn,
                                   double *rn0) {
   const int bw = mg->bw;
@@ -411,9 +333,15 @@ static cgrid_status ref_blk_cycle(struct cgrid_mg *mg, int cycle, const int *act
 #pragma omp parallel for schedule(dynamic, 1) if(fork)
   for (int k = 0; k < mg->nblk; k++) {
     if (cycle && !active[k]) continue;
+    double *r0 = (rn0 ? rn0 : scratch) + k * bw;
+    if (mg->mixed) {
+      if (cycle) blk_vcycle_f(mg, k);
+      blk_defect(mg, k, cycle, rn + k * bw, r0);
+      continue;
+    }
     if (cycle) blk_vcycle(mg, k);
     ref_view v = blk_view(mg, k, 0);
-    norms(mg->lev[0], &v, rn + k * bw, (rn0 ? rn0 : scratch) + k * bw);
+    norms(mg->lev[0], &v, rn + k * bw, r0, NULL, NULL);
   }
   free(scratch);
   return CGRID_SUCCESS;

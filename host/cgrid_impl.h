@@ -233,6 +233,7 @@ struct cgrid_context_s {
 int cgrid_devices_list(cgrid_device_info **infos, const char **reason);
 cgrid_status cgrid_cl_open(cgrid_context ctx, int device_index);
 int cgrid_cl_is_cpu(cgrid_context ctx); /* an OpenCL CPU device */
+int cgrid_compute_units(cgrid_context ctx); /* the device's (the host's cores for ref) */
 /* Before work on a CPU device: end the host's OpenMP thread pool
  * (OpenMP 5.0 soft pause), whose idle workers would otherwise spin on the
  * cores the device's threads need (libgomp spins for milliseconds after a
@@ -312,6 +313,7 @@ struct cgrid_mg {
   double comega;          /* SOR factor on the coarsest */
   double omega;           /* the sweeps' relaxation on the other levels */
   int nblk, bw;           /* blocks of the loaded state, rhs per block (4, 8 or 16) */
+  int mixed;              /* blocked cycles in float on the correction, residuals in double */
   size_t boff[CGRID_MG_MAX_LEVELS][3], bstride;
   void *blk;              /* backend data of the blocked cycle */
 };

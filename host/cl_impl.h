@@ -44,9 +44,10 @@ struct cgrid_cl_state {
   /* The last freed blocked-multigrid state (up to CGRID_CL_SPARE_MAX
    * bytes), for the next solve: its pages are already mapped, where a new
    * buffer pays a page fault per 4 KB on first touch (a third of a 201x81
-   * table build's solve). NULL: none. */
-  cl_mem spare;
-  size_t spare_bytes;
+   * table build's solve). NULL: none. [0]: the double state, [1]: the
+   * float state of mixed-precision cycles. */
+  cl_mem spare[2];
+  size_t spare_bytes[2];
 };
 #define CGRID_CL_SPARE_MAX ((size_t)128 << 20)
 

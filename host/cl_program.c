@@ -59,20 +59,24 @@ static cgrid_status kernel_source(const char *name, const char **src, int *owned
 }
 
 /* Programs built from several files: shared code first (the host compiles
- * the same files as C). */
+ * the same files as C), or a file of definitions before another program's
+ * source (smooth_f32: smooth.cl in float). */
 static const struct {
-  const char *program, *prefix;
-} prefixes[] = {{"ffd", "ffd_basis"}};
+  const char *program, *prefix, *main;
+} prefixes[] = {{"ffd", "ffd_basis", "ffd"}, {"smooth_f32", "blk_f32", "smooth"}};
 
 static cgrid_status program_source(const char *name, const char **src, int *owned) {
-  const char *pre = NULL;
+  const char *pre = NULL, *main = name;
   for (size_t i = 0; i < sizeof prefixes / sizeof prefixes[0]; i++)
-    if (!strcmp(prefixes[i].program, name)) pre = prefixes[i].prefix;
+    if (!strcmp(prefixes[i].program, name)) {
+      pre = prefixes[i].prefix;
+      main = prefixes[i].main;
+    }
   if (!pre) return kernel_source(name, src, owned);
   const char *a, *b;
   int oa, ob;
   CGRID_CALL(kernel_source(pre, &a, &oa));
-  cgrid_status st = kernel_source(name, &b, &ob);
+  cgrid_status st = kernel_source(main, &b, &ob);
   char *cat = NULL;
   if (!st) st = cgrid_calloc(strlen(a) + strlen(b) + 2, 1, &cat);
   if (!st) {

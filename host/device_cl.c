@@ -227,6 +227,11 @@ int cgrid_host_readable(cgrid_context ctx, const void *host) {
   return !ctx->cl || (ctx->cl->cpu && (uintptr_t)host % sizeof(double) == 0);
 }
 
+int cgrid_compute_units(cgrid_context ctx) {
+  if (ctx->cl && ctx->cl->dev.info.compute_units) return (int)ctx->cl->dev.info.compute_units;
+  return omp_get_num_procs();
+}
+
 void cgrid_host_threads_pause(cgrid_context ctx) {
   if (cgrid_cl_is_cpu(ctx)) omp_pause_resource_all(omp_pause_soft);
 }
@@ -238,7 +243,8 @@ int cgrid_host_memory(cgrid_context ctx, const void *host) {
 void cgrid_cl_close(cgrid_context ctx) {
   struct cgrid_cl_state *cl = ctx->cl;
   if (!cl) return;
-  if (cl->spare) clReleaseMemObject(cl->spare);
+  for (int k = 0; k < 2; k++)
+    if (cl->spare[k]) clReleaseMemObject(cl->spare[k]);
   for (int i = 0; i < cl->nkernels; i++) clReleaseKernel(cl->kernels[i].kernel);
   for (int i = 0; i < cl->nprograms; i++) clReleaseProgram(cl->programs[i].program);
   if (cl->queue) clReleaseCommandQueue(cl->queue);

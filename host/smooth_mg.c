@@ -265,9 +265,19 @@ static cgrid_status level_solve(struct cgrid_smoother_s *s, const cgrid_solve_op
 /* By blocks of bw rhs (CPU devices): each block cycles until its own rhs
  * meet the tolerance (the criterion is per rhs, so the answer meets it as
  * the level-by-level one does). Wider blocks spread the per-node work
- * (indices, weights) over more rhs; at least 4 blocks keep the cores busy. */
-static void blk_shape(struct cgrid_mg *mg, int nrhs) {
-  mg->bw = nrhs >= 4 * 16 ? 16 : nrhs >= 4 * 8 ? 8 : 4;
+ * (indices, weights) over more rhs; at least 4 blocks keep the cores busy,
+ * or with float corrections (a vector is eight of them, so blocks of 8 at
+ * least) blocks of 32 where every core gets one: the per-node work is then
+ * spread over as many rhs as in double blocks of 16 (201x81, 64 rhs, two
+ * cores: 6.9 ms a cycle in double, 5 ms mixed with blocks of 32, about 6.3
+ * with blocks of 16). */
+static void blk_shape(struct cgrid_mg *mg, int nrhs, int mixed) {
+  int units = cgrid_compute_units(mg->lev[0]->ctx);
+  mg->mixed = mixed && nrhs >= 4 * 8;
+  mg->bw = mg->mixed && nrhs >= 32 * (units > 2 ? units : 2) ? 32
+           : nrhs >= 4 * 16                                       ? 16
+           : nrhs >= 4 * 8                                        ? 8
+                                                                  : 4;
   mg->nblk = (nrhs + mg->bw - 1) / mg->bw;
   size_t off = 0; /* a block's levels: state, source, residual */
   for (int l = 0; l < mg->nlev; l++)
@@ -321,7 +331,7 @@ static cgrid_status blk_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts
                               const cgrid_cols *t) {
   struct cgrid_mg *mg = s->mg;
   const cgrid_backend *b = s->ctx->backend;
-  blk_shape(mg, s->nrhs);
+  blk_shape(mg, s->nrhs, o->mg_f32 >= 0);
   size_t nq = (size_t)mg->nblk * mg->bw;
   for (int l = 1; l < mg->nlev; l++) mg->lev[l]->transpose = s->transpose;
   double *d;

@@ -172,6 +172,11 @@ typedef struct {
                            before/after the coarse correction (0: 2 and 2) */
   double mg_omega;      /* multigrid smoother relaxation in (0, 2); 0: 1.2
                            (fewer cycles than 1.0 on every grid measured) */
+  int mg_f32;           /* blocked multigrid (CPU devices, 32 rhs or more):
+                           V-cycles in float32 on the correction, the
+                           residual, update and norms in double (mixed
+                           precision; the answer meets rtol all the same).
+                           0: on (default), 1 on, -1 off: double throughout */
   cgrid_progress_fn progress; /* optional, called at each residual check */
   void *progress_user;
   const char *progress_stage;

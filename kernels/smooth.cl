@@ -4,6 +4,25 @@
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 #pragma OPENCL FP_CONTRACT OFF
 
+/* The value type of the blocked multigrid cycle and of the helpers it
+ * shares with the level kernels: double, or float in the program built
+ * with CGRID_BLK_F32 (smooth_f32: the corrections of mixed-precision
+ * cycles, eight rhs a vector). Weights, diagonals and transfer weights are
+ * read as doubles and rounded where they are used. */
+#ifdef CGRID_BLK_F32
+typedef float mg_real;
+typedef float8 mg_realv;
+#define MG_RV 8
+#define mg_vload vload8
+#define mg_vstore vstore8
+#else
+typedef double mg_real;
+typedef double4 mg_realv;
+#define MG_RV 4
+#define mg_vload vload4
+#define mg_vstore vstore4
+#endif
+
 /* Axis-end kinds, two bits per end in face order (imin, imax, jmin, ...):
  * 0 Dirichlet, 1 Neumann (mirror), 2 periodic (wrap). */
 inline int end_kind(int ends, int e) {
@@ -49,7 +68,7 @@ __attribute__((always_inline)) inline size_t neighbor(int d, int i, int j, int k
  * the node stride sn) and weights. */
 __attribute__((always_inline)) inline void stencil(int dim, int i, int j, int k, int n0, int n1,
                                                    int n2, int ends, uint node, uint sn,
-                                                   __global const double *w, uint *nb, double *wn) {
+                                                   __global const double *w, uint *nb, mg_real *wn) {
   if (i > 0 && i < n0 - 1 && j > 0 && j < n1 - 1 && (dim == 2 || (k > 0 && k < n2 - 1))) {
     uint s1 = (uint)n0, s2 = (uint)n0 * n1; /* away from the ends: plain offsets */
     nb[0] = (node - 1) * sn;
@@ -60,43 +79,45 @@ __attribute__((always_inline)) inline void stencil(int dim, int i, int j, int k,
     nb[5] = (node + s2) * sn;
   } else
     for (int d = 0; d < 2 * dim; d++) nb[d] = (uint)neighbor(d, i, j, k, n0, n1, n2, ends) * sn;
-  for (int d = 0; d < 2 * dim; d++) wn[d] = w[node * 2 * dim + d];
+  for (int d = 0; d < 2 * dim; d++) wn[d] = (mg_real)w[node * 2 * dim + d];
 }
 
 /* v = stencil sum of u (+ source), relaxed by omega when relax != 0, for
  * every rhs of one node; u and v may be the same buffer (in-place red-black:
  * the stencil then reads only nodes of the other color). */
-__attribute__((always_inline)) inline void relax_node(__global const double *u, __global double *v,
+__attribute__((always_inline)) inline void relax_node(__global const mg_real *u, __global mg_real *v,
                                                       uint node, uint sn, uint sr, int nrhs,
                                                       int node_major, const uint *nb,
-                                                      const double *wn, int nd,
-                                                      __global const double *src, int has_src,
+                                                      const mg_real *wn, int nd,
+                                                      __global const mg_real *src, int has_src,
                                                       int relax, double omega) {
   int q = 0;
-  if (node_major) /* four rhs at a time: vector loads of contiguous values */
-    for (; q + 4 <= nrhs; q += 4) {
-      double4 acc = (double4)(0.0);
-      for (int d = 0; d < nd; d++) acc += wn[d] * vload4(0, u + nb[d] + q);
-      if (has_src) acc += vload4(0, src + node * sn + q);
+  mg_real om = (mg_real)omega;
+  if (node_major) /* MG_RV rhs at a time: vector loads of contiguous values */
+    for (; q + MG_RV <= nrhs; q += MG_RV) {
+      mg_realv acc = (mg_realv)(0.0);
+      for (int d = 0; d < nd; d++) acc += wn[d] * mg_vload(0, u + nb[d] + q);
+      if (has_src) acc += mg_vload(0, src + node * sn + q);
       if (relax) {
-        double4 old = vload4(0, u + node * sn + q);
-        acc = old + omega * (acc - old);
+        mg_realv old = mg_vload(0, u + node * sn + q);
+        acc = old + om * (acc - old);
       }
-      vstore4(acc, 0, v + node * sn + q);
+      mg_vstore(acc, 0, v + node * sn + q);
     }
   for (; q < nrhs; q++) {
     uint off = q * sr;
-    double acc = 0.0;
+    mg_real acc = 0.0;
     for (int d = 0; d < nd; d++) acc += wn[d] * u[nb[d] + off];
     if (has_src) acc += src[node * sn + off];
     if (relax) {
-      double old = u[node * sn + off];
-      acc = old + omega * (acc - old);
+      mg_real old = u[node * sn + off];
+      acc = old + om * (acc - old);
     }
     v[node * sn + off] = acc;
   }
 }
 
+#ifndef CGRID_BLK_F32 /* the level kernels: double program only */
 /* One work-item per node, looping over the right-hand sides: the stencil
  * (neighbour indices, weights) is found once per node and reused for every
  * rhs, and with node_major the inner loop reads contiguous memory.
@@ -233,13 +254,15 @@ __kernel void residual_sum(const int nrhs, const uint nn, const int node_major, 
   part0[q * nblk + blk] = b;
 }
 
+#endif
+
 /* Multigrid (host/smooth_mg.c; the reference is host/backend_ref.c). */
 /* res = diag * (stencil sum + source - u) at unknown nodes, 0 elsewhere. */
 __attribute__((always_inline)) inline void mg_residual_node(
     const int dim, const int n0, const int n1, const int n2, const int ends, const int nrhs,
     const int node_major, __global const uchar *mask, __global const double *w,
-    __global const double *u, __global const double *src, const int has_src,
-    __global const double *diag, __global double *res, int i, int j, int k, uint node) {
+    __global const mg_real *u, __global const mg_real *src, const int has_src,
+    __global const double *diag, __global mg_real *res, int i, int j, int k, uint node) {
   uint nn = (uint)n0 * n1 * n2, sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : nn;
   if (mask[node]) {
     for (int q = 0; q < nrhs; q++) res[node * sn + q * sr] = 0.0;
@@ -247,26 +270,27 @@ __attribute__((always_inline)) inline void mg_residual_node(
   }
   int nd = 2 * dim;
   uint nb[6];
-  double wn[6];
+  mg_real wn[6];
   stencil(dim, i, j, k, n0, n1, n2, ends, node, sn, w, nb, wn);
-  double dg = diag[node];
+  mg_real dg = (mg_real)diag[node];
   int q = 0;
   if (node_major)
-    for (; q + 4 <= nrhs; q += 4) {
-      double4 acc = (double4)(0.0);
-      for (int d = 0; d < nd; d++) acc += wn[d] * vload4(0, u + nb[d] + q);
-      if (has_src) acc += vload4(0, src + node * sn + q);
-      vstore4(dg * (acc - vload4(0, u + node * sn + q)), 0, res + node * sn + q);
+    for (; q + MG_RV <= nrhs; q += MG_RV) {
+      mg_realv acc = (mg_realv)(0.0);
+      for (int d = 0; d < nd; d++) acc += wn[d] * mg_vload(0, u + nb[d] + q);
+      if (has_src) acc += mg_vload(0, src + node * sn + q);
+      mg_vstore(dg * (acc - mg_vload(0, u + node * sn + q)), 0, res + node * sn + q);
     }
   for (; q < nrhs; q++) {
     uint off = q * sr;
-    double acc = 0.0;
+    mg_real acc = 0.0;
     for (int d = 0; d < nd; d++) acc += wn[d] * u[nb[d] + off];
     if (has_src) acc += src[node * sn + off];
     res[node * sn + off] = dg * (acc - u[node * sn + off]);
   }
 }
 
+#ifndef CGRID_BLK_F32 /* the level kernels: double program only */
 __kernel void mg_residual(const int dim, const int n0, const int n1, const int n2, const int ends,
                           const int nrhs, const int node_major, __global const uchar *mask,
                           __global const double *w, __global const double *u,
@@ -279,18 +303,20 @@ __kernel void mg_residual(const int dim, const int n0, const int n1, const int n
   }
 }
 
+#endif
+
 /* Coarse node: source = weighted mean of the fine residuals / diag, state 0. */
 __attribute__((always_inline)) inline void mg_restrict_node(
     const int f0, const int f1, const int f2, const int c0, const int c1, const int c2,
     const int nrhs, const int node_major, __global const uchar *cmask, __global const double *cdiag,
-    __global const int *ri, __global const double *rw, __global const double *res,
-    __global double *csrc, __global double *cu, int I, int J, int K, uint cn) {
+    __global const int *ri, __global const double *rw, __global const mg_real *res,
+    __global mg_real *csrc, __global mg_real *cu, int I, int J, int K, uint cn) {
   uint cnn = (uint)c0 * c1 * c2, fnn = (uint)f0 * f1 * f2;
   uint csn = node_major ? (uint)nrhs : 1u, csr = node_major ? 1u : cnn;
   uint sn = node_major ? (uint)nrhs : 1u, sr = node_major ? 1u : fnn;
   int oi = 3 * I, oj = 3 * (c0 + J), ok = 3 * (c0 + c1 + K);
   uint fn[27];
-  double wt[27];
+  mg_real wt[27]; /* rounded from the double products */
   int m = 0;
   if (!cmask[cn])
     for (int kk = 0; kk < 3; kk++) {
@@ -307,23 +333,24 @@ __attribute__((always_inline)) inline void mg_restrict_node(
         }
       }
     }
-  double inv = 1.0 / cdiag[cn];
+  mg_real inv = (mg_real)(1.0 / cdiag[cn]);
   int q = 0;
   if (node_major)
-    for (; q + 4 <= nrhs; q += 4) {
-      double4 acc = (double4)(0.0);
-      for (int e = 0; e < m; e++) acc += wt[e] * vload4(0, res + fn[e] + q);
-      vstore4(acc * inv, 0, csrc + cn * csn + q);
-      vstore4((double4)(0.0), 0, cu + cn * csn + q);
+    for (; q + MG_RV <= nrhs; q += MG_RV) {
+      mg_realv acc = (mg_realv)(0.0);
+      for (int e = 0; e < m; e++) acc += wt[e] * mg_vload(0, res + fn[e] + q);
+      mg_vstore(acc * inv, 0, csrc + cn * csn + q);
+      mg_vstore((mg_realv)(0.0), 0, cu + cn * csn + q);
     }
   for (; q < nrhs; q++) {
-    double acc = 0.0;
+    mg_real acc = 0.0;
     for (int e = 0; e < m; e++) acc += wt[e] * res[fn[e] + q * sr];
     csrc[cn * csn + q * csr] = acc * inv;
     cu[cn * csn + q * csr] = 0.0;
   }
 }
 
+#ifndef CGRID_BLK_F32 /* the level kernels: double program only */
 __kernel void mg_restrict(const int f0, const int f1, const int f2, const int c0, const int c1,
                           const int c2, const int nrhs, const int node_major,
                           __global const uchar *cmask, __global const double *cdiag,
@@ -392,6 +419,8 @@ __kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0,
   }
 }
 
+#endif
+
 /* ---- Blocked multigrid (host/smooth_mg.c; the reference is ref_blk_* in
  * host/backend_ref.c): a work-item per block of bw rhs (a multiple of 4, at most 16) runs whole
  * V-cycles on its block, so that a block's levels stay in its core's
@@ -407,13 +436,13 @@ typedef struct {
   int n0, n1, n2, ends, bw, inpl; /* inpl: no periodic axis of odd length */
   __global const uchar *mask;
   __global const double *w, *diag;
-  __global double *u, *src, *res;
+  __global mg_real *u, *src, *res;
 } mg_level;
 
 __attribute__((always_inline)) inline mg_level blk_level(int l, __global const int *lv, __global const uchar *mask0,
                           __global const uchar *maskc, __global const double *w0,
                           __global const double *wc, __global const double *diag0,
-                          __global const double *diagc, __global double *b, int bw) {
+                          __global const double *diagc, __global mg_real *b, int bw) {
   __global const int *t = lv + l * MGL_N;
   mg_level v;
   v.n0 = t[L_N0];
@@ -435,7 +464,7 @@ __attribute__((always_inline)) inline mg_level blk_level(int l, __global const i
  * compiler cannot keep them across the state's stores), and the offsets of
  * its neighbours in values. */
 typedef struct {
-  double w0, w1, w2, w3, w4, w5;
+  mg_real w0, w1, w2, w3, w4, w5;
   size_t o1, o2, o3;
 } blk_stencil;
 
@@ -444,12 +473,12 @@ __attribute__((always_inline)) inline blk_stencil blk_stencil_at(int dim, __glob
                                                                  int bw) {
   blk_stencil c;
   __global const double *wp = w + node * 2 * dim;
-  c.w0 = wp[0];
-  c.w1 = wp[1];
-  c.w2 = wp[2];
-  c.w3 = wp[3];
-  c.w4 = dim == 3 ? wp[4] : 0.0;
-  c.w5 = dim == 3 ? wp[5] : 0.0;
+  c.w0 = (mg_real)wp[0];
+  c.w1 = (mg_real)wp[1];
+  c.w2 = (mg_real)wp[2];
+  c.w3 = (mg_real)wp[3];
+  c.w4 = dim == 3 ? (mg_real)wp[4] : 0.0f;
+  c.w5 = dim == 3 ? (mg_real)wp[5] : 0.0f;
   c.o1 = bw;
   c.o2 = (size_t)s1 * bw;
   c.o3 = (size_t)s2 * bw;
@@ -459,20 +488,20 @@ __attribute__((always_inline)) inline blk_stencil blk_stencil_at(int dim, __glob
 /* The stencil sum (+ source) of interior node `node` for four rhs from
  * h, in relax_node's order (i-1, i+1, j-1, j+1, k-1, k+1): plain offsets,
  * no tables. */
-__attribute__((always_inline)) inline double4 blk_sum(int dim, __global const double *u,
-                                                      __global const double *src, int has_src,
+__attribute__((always_inline)) inline mg_realv blk_sum(int dim, __global const mg_real *u,
+                                                      __global const mg_real *src, int has_src,
                                                       blk_stencil c, uint node, int bw, int h) {
-  __global const double *p = u + node * bw + h;
-  double4 acc = (double4)(0.0);
-  acc += c.w0 * vload4(0, p - c.o1);
-  acc += c.w1 * vload4(0, p + c.o1);
-  acc += c.w2 * vload4(0, p - c.o2);
-  acc += c.w3 * vload4(0, p + c.o2);
+  __global const mg_real *p = u + node * bw + h;
+  mg_realv acc = (mg_realv)(0.0);
+  acc += c.w0 * mg_vload(0, p - c.o1);
+  acc += c.w1 * mg_vload(0, p + c.o1);
+  acc += c.w2 * mg_vload(0, p - c.o2);
+  acc += c.w3 * mg_vload(0, p + c.o2);
   if (dim == 3) {
-    acc += c.w4 * vload4(0, p - c.o3);
-    acc += c.w5 * vload4(0, p + c.o3);
+    acc += c.w4 * mg_vload(0, p - c.o3);
+    acc += c.w5 * mg_vload(0, p + c.o3);
   }
-  if (has_src) acc += vload4(0, src + node * bw + h);
+  if (has_src) acc += mg_vload(0, src + node * bw + h);
   return acc;
 }
 
@@ -484,20 +513,19 @@ inline int blk_inner_row(int dim, mg_level v, int j, int k) {
 /* A red-black half-sweep from u into v (every node written), as the
  * two-buffer jacobi kernel does it: for levels where a periodic axis of
  * odd length joins nodes of one color. */
-void blk_pass(int dim, mg_level l, __global const double *u,
-                                                    __global double *v, int has_src, int color,
-                                                    double omega) {
+void blk_pass(int dim, mg_level l, __global const mg_real *u, __global mg_real *v, int has_src,
+              int color, double omega) {
   for (int k = 0; k < l.n2; k++)
     for (int j = 0; j < l.n1; j++)
       for (int i = 0; i < l.n0; i++) {
         uint node = (uint)i + (uint)l.n0 * ((uint)j + (uint)l.n1 * k);
         if (l.mask[node] || ((i + j + k) & 1) != color) {
-          for (int h = 0; h < l.bw; h += 4)
-            vstore4(vload4(0, u + node * l.bw + h), 0, v + node * l.bw + h);
+          for (int h = 0; h < l.bw; h += MG_RV)
+            mg_vstore(mg_vload(0, u + node * l.bw + h), 0, v + node * l.bw + h);
           continue;
         }
         uint nb[6];
-        double wn[6];
+        mg_real wn[6];
         stencil(dim, i, j, k, l.n0, l.n1, l.n2, l.ends, node, l.bw, l.w, nb, wn);
         relax_node(u, v, node, l.bw, 1, l.bw, 1, nb, wn, 2 * dim, l.src, has_src, 1, omega);
       }
@@ -531,6 +559,7 @@ enum { TAIL_NONE, TAIL_RESIDUAL, TAIL_NORMS };
 __attribute__((always_inline)) inline void blk_half(int dim, mg_level v, int has_src, int color, double omega, int res_out,
               blk_span p) {
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
+  mg_real om = (mg_real)omega;
   for (int k = p.kb; k < p.ke; k++)
     for (int j = p.jb; j < p.je; j++) {
       int inner = blk_inner_row(dim, v, j, k);
@@ -539,18 +568,18 @@ __attribute__((always_inline)) inline void blk_half(int dim, mg_level v, int has
         if (v.mask[node]) continue;
         if (inner && i > 0 && i < v.n0 - 1) {
           blk_stencil c = blk_stencil_at(dim, v.w, node, s1, s2, v.bw);
-          double dg = res_out == TAIL_RESIDUAL ? v.diag[node] : 1.0;
-          for (int h = 0; h < v.bw; h += 4) {
-            double4 acc = blk_sum(dim, v.u, v.src, has_src, c, node, v.bw, h);
-            double4 old = vload4(0, v.u + node * v.bw + h), nw = old + omega * (acc - old);
-            vstore4(nw, 0, v.u + node * v.bw + h);
-            if (res_out == TAIL_RESIDUAL) vstore4(dg * (acc - nw), 0, v.res + node * v.bw + h);
-            if (res_out == TAIL_NORMS) vstore4(acc - nw, 0, v.res + node * v.bw + h);
+          mg_real dg = res_out == TAIL_RESIDUAL ? (mg_real)v.diag[node] : 1.0f;
+          for (int h = 0; h < v.bw; h += MG_RV) {
+            mg_realv acc = blk_sum(dim, v.u, v.src, has_src, c, node, v.bw, h);
+            mg_realv old = mg_vload(0, v.u + node * v.bw + h), nw = old + om * (acc - old);
+            mg_vstore(nw, 0, v.u + node * v.bw + h);
+            if (res_out == TAIL_RESIDUAL) mg_vstore(dg * (acc - nw), 0, v.res + node * v.bw + h);
+            if (res_out == TAIL_NORMS) mg_vstore(acc - nw, 0, v.res + node * v.bw + h);
           }
           continue;
         }
         uint nb[6];
-        double wn[6];
+        mg_real wn[6];
         stencil(dim, i, j, k, v.n0, v.n1, v.n2, v.ends, node, v.bw, v.w, nb, wn);
         relax_node(v.u, v.u, node, v.bw, 1, v.bw, 1, nb, wn, 2 * dim, v.src, has_src, 1, omega);
       }
@@ -579,11 +608,11 @@ void blk_residual(int dim, mg_level v, int has_src, int done, blk_span p) {
         uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
         if (inner && i > 0 && i < v.n0 - 1 && !v.mask[node]) {
           if (((i + j + k) & 1) == done) continue; /* left by the last half-sweep */
-          double dg = v.diag[node];
+          mg_real dg = (mg_real)v.diag[node];
           blk_stencil c = blk_stencil_at(dim, v.w, node, s1, s2, v.bw);
-          for (int h = 0; h < v.bw; h += 4) {
-            double4 acc = blk_sum(dim, v.u, v.src, has_src, c, node, v.bw, h);
-            vstore4(dg * (acc - vload4(0, v.u + node * v.bw + h)), 0, v.res + node * v.bw + h);
+          for (int h = 0; h < v.bw; h += MG_RV) {
+            mg_realv acc = blk_sum(dim, v.u, v.src, has_src, c, node, v.bw, h);
+            mg_vstore(dg * (acc - mg_vload(0, v.u + node * v.bw + h)), 0, v.res + node * v.bw + h);
           }
           continue;
         }
@@ -593,12 +622,26 @@ void blk_residual(int dim, mg_level v, int has_src, int done, blk_span p) {
     }
 }
 
+#ifndef CGRID_BLK_F32
+/* Where ef/sf (mixed-precision cycles' float state) are given, an unknown's
+ * residual r also becomes the correction's source sf and ef is set to 0
+ * (both 0 at Dirichlet nodes): the next float cycle solves for u's error. */
+inline void blk_defect_out(__global float *ef, __global float *sf, uint at, double4 r) {
+  if (!sf) return;
+  vstore4(convert_float4(r), 0, sf + at);
+  vstore4((float4)(0.0f), 0, ef + at);
+}
+
+inline void blk_defect_zero(__global float *ef, __global float *sf, uint node, int bw) {
+  for (int h = 0; sf && h < bw; h += 4) blk_defect_out(ef, sf, node * bw + h, (double4)(0.0));
+}
+
 /* Adds the squared residuals of a span to a[] and (want0) the squared
  * zero-start residuals to a0[], four rhs per entry, nodes in order. zs: the
  * unknowns are zero and there is no source, so an interior node without a
  * Dirichlet neighbour adds exact zeros to both and is skipped. */
 void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int want0, int zs,
-               int done, blk_span p) {
+               int done, blk_span p, __global float *ef, __global float *sf) {
   int nd = 2 * dim;
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
   for (int k = p.kb; k < p.ke; k++)
@@ -606,13 +649,19 @@ void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int wa
       int inner = blk_inner_row(dim, v, j, k);
       for (int i = 0; i < v.n0; i++) {
         uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
-        if (v.mask[node]) continue;
+        if (v.mask[node]) {
+          blk_defect_zero(ef, sf, node, v.bw);
+          continue;
+        }
         if (inner && i > 0 && i < v.n0 - 1) {
           uint nb[6] = {node - 1, node + 1, node - s1, node + s1, node - s2, node + s2};
           if (zs) {
             int any = 0;
             for (int d = 0; d < nd; d++) any |= v.mask[nb[d]];
-            if (!any) continue;
+            if (!any) {
+              blk_defect_zero(ef, sf, node, v.bw);
+              continue;
+            }
           }
           if (((i + j + k) & 1) == done) { /* left by the last half-sweep */
             for (int h = 0; h < v.bw; h += 4) {
@@ -626,6 +675,7 @@ void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int wa
             double4 r = blk_sum(dim, v.u, v.src, has_src, c, node, v.bw, h) -
                         vload4(0, v.u + node * v.bw + h);
             a[h / 4] += r * r;
+            blk_defect_out(ef, sf, node * v.bw + h, r);
             if (!want0) continue;
             double4 acc0 = (double4)(0.0); /* the generic path's sum below, term by term */
             for (int d = 0; d < nd; d++)
@@ -651,11 +701,14 @@ void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int wa
           }
           double4 r = acc - vload4(0, v.u + node * v.bw + h);
           a[h / 4] += r * r;
+          blk_defect_out(ef, sf, node * v.bw + h, r);
           if (want0) a0[h / 4] += acc0 * acc0;
         }
       }
     }
 }
+
+#endif
 
 /* Fine unknowns of a span += the interpolated coarse state:
  * mg_prolong_node's arithmetic (weights (w_i w_j) w_k, nonzero corners in
@@ -675,7 +728,7 @@ void blk_prolong(int dim, mg_level f, mg_level c, __global const int *pi,
         int I[2] = {pi[2 * i], pi[2 * i + 1]};
         double wi[2] = {1.0 - pt[i], pt[i]};
         uint cn[8]; /* the corners that carry weight, in bit order */
-        double wt[8];
+        mg_real wt[8]; /* rounded from the double products */
         int m = 0;
         for (int b = 0; b < (1 << dim); b++) { /* 2-D: wk = {1, 0}, the upper four weigh 0 */
           double w = 1.0 * wi[b & 1] * wj[(b >> 1) & 1] * wk[b >> 2];
@@ -684,10 +737,10 @@ void blk_prolong(int dim, mg_level f, mg_level c, __global const int *pi,
           cn[m++] = ((uint)I[b & 1] + (uint)c.n0 * ((uint)J[(b >> 1) & 1] + (uint)c.n1 * K[b >> 2])) *
                     c.bw;
         }
-        for (int h = 0; h < f.bw; h += 4) { /* an accumulator in registers, rhs by rhs */
-          double4 acc = (double4)(0.0);
-          for (int e = 0; e < m; e++) acc += wt[e] * vload4(0, c.u + cn[e] + h);
-          vstore4(vload4(0, f.u + node * f.bw + h) + acc, 0, f.u + node * f.bw + h);
+        for (int h = 0; h < f.bw; h += MG_RV) { /* an accumulator in registers, rhs by rhs */
+          mg_realv acc = (mg_realv)(0.0);
+          for (int e = 0; e < m; e++) acc += wt[e] * mg_vload(0, c.u + cn[e] + h);
+          mg_vstore(mg_vload(0, f.u + node * f.bw + h) + acc, 0, f.u + node * f.bw + h);
         }
       }
     }
@@ -756,8 +809,11 @@ void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int pro
         while (R1 < (dim == 3 ? c.n2 : c.n1) && blk_last_fine(dim, c, pi, R1) <= r) R1++;
         blk_restrict(dim, f, c, pi, pt, R, R1);
         R = R1;
-      } else
-        blk_norms(dim, f, has_src, a, a, 0, 0, done, p); /* a0 unused without want0 */
+      } else {
+#ifndef CGRID_BLK_F32
+        blk_norms(dim, f, has_src, a, a, 0, 0, done, p, 0, 0); /* a0 unused without want0 */
+#endif
+      }
     }
 }
 
@@ -765,7 +821,7 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
                      __global const uchar *mask0, __global const uchar *maskc,
                      __global const double *w0, __global const double *wc,
                      __global const double *diag0, __global const double *diagc,
-                     __global const int *xi, __global const double *xd, __global double *state,
+                     __global const int *xi, __global const double *xd, __global mg_real *state,
                      const ulong bstride, const int has_src0, const int pre, const int post,
                      const int csweeps, const double comega, const double omega,
                      const int cycle,
@@ -773,7 +829,12 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
                      const int nblk, const int bw, const int wave, const int zs) {
   int blk = get_global_id(0);
   if (blk >= nblk || (cycle && !active[blk])) return;
-  __global double *b = state + (size_t)blk * bstride;
+  __global mg_real *b = state + (size_t)blk * bstride;
+#ifdef CGRID_BLK_F32
+  const int tail0 = TAIL_NONE; /* the norms come with the double defect pass */
+#else
+  const int tail0 = TAIL_NORMS;
+#endif
   double4 a[4], a0[4];
   for (int h = 0; h < 4; h++) a[h] = a0[h] = (double4)(0.0);
   int normed = 0; /* the norms came with the last stage */
@@ -799,24 +860,78 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
       __global const double *pt = xd + lv[l * MGL_N + L_PT];
       int hs = l > 0 || has_src0;
       if (wave && blk_waves(dim, f)) {
-        blk_wave(dim, f, hs, post, omega, 1, c, pi, pt, l ? TAIL_NONE : TAIL_NORMS, a);
-        normed = !l;
+        blk_wave(dim, f, hs, post, omega, 1, c, pi, pt, l ? TAIL_NONE : tail0, a);
+        normed = (l == 0) & (tail0 == TAIL_NORMS);
       } else {
         blk_prolong(dim, f, c, pi, pt, blk_all(f));
         blk_sweeps(dim, f, hs, post, omega);
       }
     }
   }
+#ifndef CGRID_BLK_F32
   if (!normed)
     blk_norms(dim, LEVEL(0), has_src0, a, a0, !cycle, zs && !cycle && !has_src0, -1,
-              blk_all(LEVEL(0)));
+              blk_all(LEVEL(0)), 0, 0);
   for (int h = 0; h < bw; h += 4) {
     vstore4(a[h / 4], 0, rn + blk * bw + h);
     if (!cycle) vstore4(a0[h / 4], 0, rn0 + blk * bw + h);
   }
+#endif
 #undef LEVEL
 }
 
+#ifndef CGRID_BLK_F32
+/* u += e (the float correction) at the unknowns of a span. */
+void blk_update(mg_level v, __global const float *ef, blk_span p) {
+  for (int k = p.kb; k < p.ke; k++)
+    for (int j = p.jb; j < p.je; j++)
+      for (int i = 0; i < v.n0; i++) {
+        uint node = (uint)i + (uint)v.n0 * ((uint)j + (uint)v.n1 * k);
+        if (v.mask[node]) continue;
+        for (int h = 0; h < v.bw; h += 4) {
+          __global double *u = v.u + node * v.bw + h;
+          vstore4(vload4(0, u) + convert_double4(vload4(0, ef + node * v.bw + h)), 0, u);
+        }
+      }
+}
+
+/* Mixed-precision cycles (the float V-cycle in smooth_f32 between two of
+ * these): level 0's u += the float correction e (update != 0), then the
+ * norms of the double residual, which becomes the next correction's source
+ * (e back to 0). The update of row r runs before the residual of row r - 1,
+ * which reads rows r - 2 to r: one pass over level 0 unless its last axis
+ * is periodic. */
+__kernel void mg_blk_defect(const int dim, __global const int *lv, __global const uchar *mask0,
+                            __global const double *w0, __global const double *diag0,
+                            __global double *state, const ulong bstride, __global float *fstate,
+                            const int has_src0, const int update, const int zs,
+                            __global const int *active, __global double *rn,
+                            __global double *rn0, const int nblk, const int bw) {
+  int blk = get_global_id(0);
+  if (blk >= nblk || (update && !active[blk])) return;
+  mg_level v = blk_level(0, lv, mask0, mask0, w0, w0, diag0, diag0,
+                         state + (size_t)blk * bstride, bw);
+  __global float *fb = fstate + (size_t)blk * bstride;
+  __global float *ef = fb + (size_t)lv[L_X] * bw, *sf = fb + (size_t)lv[L_S] * bw;
+  double4 a[8], a0[8];
+  for (int h = 0; h < 8; h++) a[h] = a0[h] = (double4)(0.0);
+  int nrow = dim == 3 ? v.n2 : v.n1, wave = end_kind(v.ends, 2 * (dim - 1)) != 2;
+  int want0 = !update, z = zs && !update && !has_src0;
+  for (int t = 0; t <= nrow; t++) {
+    if (update && (wave ? t < nrow : t == 0))
+      blk_update(v, ef, wave ? blk_row(dim, v, t) : blk_all(v));
+    if (wave && t > 0)
+      blk_norms(dim, v, has_src0, a, a0, want0, z, -1, blk_row(dim, v, t - 1), ef, sf);
+  }
+  if (!wave) blk_norms(dim, v, has_src0, a, a0, want0, z, -1, blk_all(v), ef, sf);
+  for (int h = 0; h < bw; h += 4) {
+    vstore4(a[h / 4], 0, rn + blk * bw + h);
+    if (!update) vstore4(a0[h / 4], 0, rn0 + blk * bw + h);
+  }
+}
+#endif
+
+#ifndef CGRID_BLK_F32
 /* Between the loaded state (and source), or columns cols[] of a
  * node-major array of ustride values a node (has_cols: zero at unknown
  * nodes, so only the Dirichlet rows are read), and level 0 of the blocks:
@@ -850,3 +965,4 @@ __kernel void mg_blk_pack(const uint nn, const int nrhs, const int node_major,
     }
   }
 }
+#endif

@@ -1,0 +1,154 @@
+/* The reference path's multigrid building blocks for one value type,
+ * included by backend_ref.c twice: RT double (the solvers; RV ref_view,
+ * names as they are) and RT float (the corrections of mixed-precision
+ * blocked cycles; RV ref_fview, names with _f), the same loops as
+ * kernels/smooth.cl's, which reads weights as doubles and rounds them
+ * where they are used, as here. */
+/* A state to work on: value (node n, rhs q) at u[n*sn + q*sr], likewise
+ * its source (NULL: none) and multigrid residual; par: loops may fork. */
+typedef struct {
+  RT *u, *src, *res;
+  size_t sn, sr;
+  int nrhs, par;
+} RV;
+
+static int RF(par_loop)(const struct cgrid_smoother_s *s, const RV *a) {
+  return a->par && s->nnodes * (size_t)a->nrhs >= REF_PAR_MIN;
+}
+
+/* One pass over the nodes from a->u into v (v may be a->u where no two
+ * nodes of one color are neighbours): color -1 updates every node
+ * (Jacobi), 0/1 only nodes with (i+j+k)%2 == color, relaxed by omega. */
+static void RF(pass)(const struct cgrid_smoother_s *s, const RV *a, RT *v, int color,
+                 double omega) {
+  ref_smoother *r = s->impl;
+  const int nd = 2 * s->dim, nrhs = a->nrhs;
+  const size_t sn = a->sn, sr = a->sr;
+  const RT *u = a->u, *src = a->src, om = (RT)omega;
+#pragma omp parallel for schedule(static) if(RF(par_loop)(s, a))
+  for (size_t node = 0; node < s->nnodes; node++) {
+    const long *nb = r->nb + node * nd;
+    const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
+    int par =
+        (int)((node % s->n[0] + (node / s->n[0]) % s->n[1] + node / ((size_t)s->n[0] * s->n[1])) &
+              1);
+    int update = !s->mask[node] && (color < 0 || par == color);
+    for (int q = 0; q < nrhs; q++) {
+      RT old = u[node * sn + q * sr], acc;
+      if (!update) {
+        acc = old;
+      } else {
+        acc = 0;
+        for (int d = 0; d < nd; d++) acc += (RT)w[d] * u[(size_t)nb[d] * sn + q * sr];
+        if (src) acc += src[node * sn + q * sr];
+        if (color >= 0) acc = old + om * (acc - old);
+      }
+      v[node * sn + q * sr] = acc;
+    }
+  }
+}
+
+/* Red-black sweeps of the blocked cycle: in place, or (a periodic axis of
+ * odd length) through the residual array and back. */
+static void RF(blk_sweeps)(const struct cgrid_smoother_s *s, const RV *a, int iters,
+                       double omega) {
+  int inpl = cgrid_mg_inplace(s);
+  RV b = *a;
+  b.u = a->res;
+  for (int it = 0; it < iters; it++) {
+    RF(pass)(s, a, inpl ? a->u : a->res, 0, omega);
+    RF(pass)(s, inpl ? a : &b, a->u, 1, omega);
+  }
+}
+
+/* The fine residual (unnormalized) into fa->res, its restriction into the
+ * coarse source; the coarse state set to 0. */
+static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
+                        const struct cgrid_smoother_s *c, const RV *ca,
+                        const struct cgrid_mg_xfer *x) {
+  ref_smoother *rf = f->impl;
+  const int nd = 2 * f->dim, nrhs = fa->nrhs;
+  const size_t sn = fa->sn, sr = fa->sr, csn = ca->sn, csr = ca->sr;
+  size_t oc[3];
+#pragma omp parallel for schedule(static) if(RF(par_loop)(f, fa))
+  for (size_t node = 0; node < f->nnodes; node++) {
+    const long *nb = rf->nb + node * nd;
+    const double *w = (f->transpose ? f->wadj : f->w) + node * nd;
+    for (int q = 0; q < nrhs; q++) {
+      RT acc = 0;
+      if (!f->mask[node]) {
+        for (int d = 0; d < nd; d++) acc += (RT)w[d] * fa->u[(size_t)nb[d] * sn + q * sr];
+        if (fa->src) acc += fa->src[node * sn + q * sr];
+        acc = (RT)f->diag[node] * (acc - fa->u[node * sn + q * sr]);
+      }
+      fa->res[node * sn + q * sr] = acc;
+    }
+  }
+  axis_offsets(x->nc, oc);
+  const int32_t *ri = x->hr_idx;
+  const double *rw = x->hr_w;
+#pragma omp parallel for schedule(static) if(RF(par_loop)(f, fa))
+  for (size_t cn = 0; cn < c->nnodes; cn++) {
+    int I[3] = {(int)(cn % c->n[0]), (int)((cn / c->n[0]) % c->n[1]),
+                (int)(cn / ((size_t)c->n[0] * c->n[1]))};
+    for (int q = 0; q < nrhs; q++) {
+      RT acc = 0;
+      if (!c->mask[cn])
+        for (int kk = 0; kk < 3; kk++) {
+          int k = ri[3 * (oc[2] + I[2]) + kk];
+          if (k < 0) continue;
+          for (int jj = 0; jj < 3; jj++) {
+            int j = ri[3 * (oc[1] + I[1]) + jj];
+            if (j < 0) continue;
+            for (int ii = 0; ii < 3; ii++) {
+              int i = ri[3 * (oc[0] + I[0]) + ii];
+              if (i < 0) continue;
+              RT wt = (RT)(rw[3 * (oc[0] + I[0]) + ii] * rw[3 * (oc[1] + I[1]) + jj] *
+                           rw[3 * (oc[2] + I[2]) + kk]);
+              size_t fn = (size_t)i + (size_t)f->n[0] * ((size_t)j + (size_t)f->n[1] * k);
+              acc += wt * fa->res[fn * sn + q * sr];
+            }
+          }
+        }
+      ca->src[cn * csn + q * csr] = acc * (RT)(1.0 / c->diag[cn]);
+      ca->u[cn * csn + q * csr] = 0;
+    }
+  }
+}
+
+/* Fine unknowns += multilinear interpolation of the coarse state. */
+static void RF(prolong_from)(const struct cgrid_smoother_s *f, const RV *fa,
+                         const struct cgrid_smoother_s *c, const RV *ca,
+                         const struct cgrid_mg_xfer *x) {
+  const size_t sn = fa->sn, sr = fa->sr, csn = ca->sn, csr = ca->sr;
+  size_t of[3];
+  axis_offsets(x->nf, of);
+  const int32_t *pi = x->hp_idx;
+  const double *pt = x->hp_t;
+#pragma omp parallel for schedule(static) if(RF(par_loop)(f, fa))
+  for (size_t node = 0; node < f->nnodes; node++) {
+    if (f->mask[node]) continue;
+    int ijk[3] = {(int)(node % f->n[0]), (int)((node / f->n[0]) % f->n[1]),
+                  (int)(node / ((size_t)f->n[0] * f->n[1]))};
+    size_t cn[8];
+    double wt[8];
+    for (int k = 0; k < 8; k++) { /* corners in bit order, weights by axis */
+      int I[3];
+      wt[k] = 1;
+      for (int a = 0; a < 3; a++) {
+        int bit = (k >> a) & 1;
+        size_t e = of[a] + ijk[a];
+        I[a] = pi[2 * e + bit];
+        wt[k] *= bit ? pt[e] : 1 - pt[e];
+      }
+      cn[k] = (size_t)I[0] + (size_t)c->n[0] * ((size_t)I[1] + (size_t)c->n[1] * I[2]);
+    }
+    for (int q = 0; q < fa->nrhs; q++) {
+      RT acc = 0;
+      for (int k = 0; k < 8; k++)
+        if (wt[k] != 0) acc += (RT)wt[k] * ca->u[cn[k] * csn + q * csr];
+      fa->u[node * sn + q * sr] += acc;
+    }
+  }
+}
+
