@@ -20,7 +20,8 @@ static void die(const char *what) {
 
 /* 0: 201x81, 64 hat functions on jmin (vertical); 1: 21x11x11, 72 DVs
  * (6x6 on kmin and kmax); 2: 101x101x101, 32 DVs (4x4 on kmin and kmax). */
-static double build_once(cgrid_context ctx, int which, cgrid_solver solver, int *ndv, int *iters) {
+static double build_once(cgrid_context ctx, int which, cgrid_solver solver, int mg_f32, int *ndv,
+                         int *iters) {
   cgrid_model m;
   OK(cgrid_model_create(ctx, &m));
   double up[3] = {0, 1, 0};
@@ -56,6 +57,7 @@ static double build_once(cgrid_context ctx, int which, cgrid_solver solver, int 
   cgrid_solve_opts_default(&o);
   o.rtol = 1e-6;
   o.solver = solver;
+  o.mg_f32 = mg_f32;
   o.check_every = 10;
   o.fail_unconverged = 1;
   OK(cgrid_model_set_solve_opts(m, &o));
@@ -90,28 +92,40 @@ int main(int argc, char **argv) {
   b_print_device(ctxs[0]);
   b_print_device(ctxs[1]);
   const char *names[3] = {"201x81", "21x11x11", "101x101x101"};
-  static const char *const solvers[3] = {"jacobi", "sor", "mg"};
+  /* mg: the default (mixed-precision cycles where blocked); mg_double: the
+   * same multigrid in double throughout. The fast ones take turns, sample
+   * by sample, so that a slow spell of the machine hits both. */
+  static const char *const solvers[4] = {"jacobi", "sor", "mg", "mg_double"};
   for (int which = 0; which < 3; which++)
     for (int c = 0; c < 2; c++) {
       if (!ctxs[c] || !want(which) || !b_want_backend(cgrid_context_backend(ctxs[c]))) continue;
-      double med[3] = {NAN, NAN, NAN};
-      int ndv = 0, it;
-      for (int sv = which == 2 ? 1 : 0; sv < 3; sv++) {
-        if (!want_solver(solvers[sv])) continue;
-        int ns = sv == 0 || (which == 2 && sv == 1) ? slow : samples; /* the slow ones */
-        double *t = malloc(ns * sizeof(double));
-        for (int k = 0; k < ns; k++) t[k] = build_once(ctxs[c], which, (cgrid_solver)sv, &ndv, &it);
-        med[sv] = b_median(t, ns);
-        free(t);
-        printf("{\"bench\":\"table_build\",\"grid\":\"%s\",\"ndv\":%d,\"rtol\":1e-6,\"solver\":\"%s\","
-               "\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,\"median_s\":%.6e}\n",
-               names[which], ndv, solvers[sv], cgrid_context_backend(ctxs[c]),
-               cgrid_context_device_name(ctxs[c]), ns, med[sv]);
-        fflush(stdout);
+      double med[4] = {NAN, NAN, NAN, NAN}, *t[4] = {NULL, NULL, NULL, NULL};
+      int ndv = 0, it, ns[4];
+      for (int sv = 0; sv < 4; sv++) {
+        ns[sv] = sv == 0 || (which == 2 && sv == 1) ? slow : samples; /* the slow ones */
+        if ((sv == 0 && which == 2) || !want_solver(solvers[sv])) ns[sv] = 0;
+        t[sv] = malloc((ns[sv] + 1) * sizeof(double));
+      }
+      for (int k = 0; k < samples || k < slow; k++)
+        for (int sv = 0; sv < 4; sv++)
+          if (k < ns[sv])
+            t[sv][k] = build_once(ctxs[c], which, sv == 3 ? CGRID_SOLVER_MG : (cgrid_solver)sv,
+                                  sv == 3 ? -1 : 0, &ndv, &it);
+      for (int sv = 0; sv < 4; sv++) {
+        if (ns[sv]) {
+          med[sv] = b_median(t[sv], ns[sv]);
+          printf("{\"bench\":\"table_build\",\"grid\":\"%s\",\"ndv\":%d,\"rtol\":1e-6,"
+                 "\"solver\":\"%s\",\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,"
+                 "\"median_s\":%.6e}\n",
+                 names[which], ndv, solvers[sv], cgrid_context_backend(ctxs[c]),
+                 cgrid_context_device_name(ctxs[c]), ns[sv], med[sv]);
+        }
+        free(t[sv]);
       }
       printf("{\"bench\":\"table_build_ratio\",\"grid\":\"%s\",\"backend\":\"%s\","
-             "\"jacobi_over_mg\":%.2f,\"sor_over_mg\":%.2f}\n", names[which],
-             cgrid_context_backend(ctxs[c]), med[0] / med[2], med[1] / med[2]);
+             "\"jacobi_over_mg\":%.2f,\"sor_over_mg\":%.2f,\"mg_double_over_mg\":%.3f}\n",
+             names[which], cgrid_context_backend(ctxs[c]), med[0] / med[2], med[1] / med[2],
+             med[3] / med[2]);
       fflush(stdout);
     }
   cgrid_context_destroy(&ctxs[0]);

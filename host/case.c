@@ -52,7 +52,7 @@ static void resolve(const cgrid_case c, const char *file, char *out, size_t cap)
 
 static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
   static const char *const keys[] = {"method", "rtol",    "max_iters", "check_every", "omega",
-                                     "mg_pre", "mg_post", "mg_omega",  NULL};
+                                     "mg_pre", "mg_post", "mg_omega",  "mg_precision", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f;
   cy_node v = cy_get(n, "method", &f);
@@ -76,6 +76,13 @@ static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
   if (f) {
     CGRID_CALL(cy_double(&v, &o->mg_omega));
     if (o->mg_omega <= 0 || o->mg_omega >= 2) return cy_expect(&v, "a relaxation factor in (0, 2)");
+  }
+  v = cy_get(n, "mg_precision", &f);
+  if (f) {
+    static const char *const prec[] = {"mixed", "double", NULL};
+    int idx;
+    CGRID_CALL(cy_enum(&v, prec, &idx));
+    o->mg_f32 = idx ? -1 : 1;
   }
   long l;
   v = cy_get(n, "max_iters", &f);

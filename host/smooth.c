@@ -361,6 +361,9 @@ static cgrid_status check_opts(const cgrid_solve_opts *o) {
   CGRID_CHECK(o->mg_pre >= 0 && o->mg_post >= 0 && o->mg_pre + o->mg_post <= 64,
               CGRID_ERR_INVALID_ARG, "multigrid sweeps pre %d, post %d: need 0..64 in all",
               o->mg_pre, o->mg_post);
+  CGRID_CHECK(o->mg_f32 >= -1 && o->mg_f32 <= 1, CGRID_ERR_INVALID_ARG,
+              "mg_f32 must be -1 (double cycles), 0 (default: mixed) or 1 (mixed), got %d",
+              o->mg_f32);
   return CGRID_SUCCESS;
 }
 
@@ -397,7 +400,7 @@ cgrid_status cgrid_sweep_solve(struct cgrid_smoother_s *s, const cgrid_solve_opt
  * columns of t. */
 static cgrid_status solve_loaded(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
                                  cgrid_solve_info *info, const cgrid_cols *t) {
-  cgrid_solve_info inf = {0, 0, 1, 0};
+  cgrid_solve_info inf = {0, 0, 1, 0, 0};
   double rel = 0;
   if (o->solver == CGRID_SOLVER_MG) {
     CGRID_CALL(cgrid_mg_solve(s, o, &inf, &rel, t));

@@ -332,6 +332,7 @@ static cgrid_status blk_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts
   struct cgrid_mg *mg = s->mg;
   const cgrid_backend *b = s->ctx->backend;
   blk_shape(mg, s->nrhs, o->mg_f32 >= 0);
+  info->mixed = mg->mixed;
   size_t nq = (size_t)mg->nblk * mg->bw;
   for (int l = 1; l < mg->nlev; l++) mg->lev[l]->transpose = s->transpose;
   double *d;

@@ -60,6 +60,8 @@ void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, co
   cgrid_hash_bytes(&h, &o->omega, sizeof o->omega);
   double mg_omega = cgrid_mg_omega(o); /* 0 and its value are the same solve */
   cgrid_hash_bytes(&h, &mg_omega, sizeof mg_omega);
+  int mixed = o->mg_f32 >= 0; /* float corrections: the same tolerance, other last digits */
+  cgrid_hash_bytes(&h, &mixed, sizeof mixed);
   cgrid_hash_bytes(&h, &ncol, sizeof ncol);
   cgrid_hash_bytes(&h, g->x, g->nnodes * g->dim * sizeof(double));
   cgrid_hash_bytes(&h, g->dirichlet, g->nnodes);

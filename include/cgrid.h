@@ -187,6 +187,7 @@ typedef struct {
   double rel_residual; /* max over rhs of ||r||/||r0|| at the end */
   int levels;          /* multigrid levels used (1 for Jacobi and SOR) */
   int fallback_sweeps; /* SOR sweeps after a stalled multigrid (0 normally) */
+  int mixed;           /* 1: the V-cycles ran in float on the correction */
 } cgrid_solve_info;
 
 

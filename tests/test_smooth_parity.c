@@ -3,7 +3,9 @@
  * on every combination of dimension, weight rule, axis ends, internal nodes
  * and layout; in tolerance mode both stop at the same iteration. The same
  * holds for the blocked multigrid cycle (CGRID_MG_BLOCKS=1 on both) with
- * 9, 20 and 70 rhs (blocks of 4, 8 and 16, the last one partial), forward
+ * 9, 20, 40 and 70 rhs (blocks of 4 in double, 8 and 16 or 32, the last
+ * one partial, with float corrections: mixed precision, the float V-cycle
+ * of both backends rounding alike; 40 and 70 again in double), forward
  * and adjoint; there the OpenCL cycle's stages run as one pass over the
  * rows (the wavefront, CGRID_MG_WAVE) and give the bits of the cycle that
  * runs them stage by stage (CGRID_MG_WAVE=0). */
@@ -55,6 +57,7 @@ static void same_bits(cgrid_context ocl, cgrid_context flat, const config *c, co
 }
 
 static cgrid_context flat_ctx; /* CGRID_MG_WAVE=0, in the blocked part only */
+static int mg_f32;              /* the blocked part's precision option */
 
 static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_weight w,
                 cgrid_layout layout, cgrid_solver solver, int nrhs, int iters,
@@ -75,6 +78,7 @@ static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_wei
   for (size_t q = 0; q < nn * nrhs; q++) u0[q] = 2.0 * t_rand(seed) - 1.0;
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);
+  o.mg_f32 = mg_f32;
   o.rtol = 0;
   o.max_iters = iters;
   o.layout = layout;
@@ -87,6 +91,9 @@ static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_wei
           (int)solver, c->dim, (int)w, (int)layout, c->ends[0], c->ends[1], c->ends[2], c->ends[3],
           c->ends[4], c->ends[5], d);
   T_CHECK(moved > 1e-3, "the sweeps changed nothing (%.3e): the comparison would be empty", moved);
+  int mixed = flat_ctx && nrhs >= 32 && mg_f32 >= 0; /* the blocked part: float corrections? */
+  T_CHECK(ir.mixed == mixed && io.mixed == mixed, "%d rhs, mg_f32 %d: mixed ref %d OpenCL %d, want %d",
+          nrhs, mg_f32, ir.mixed, io.mixed, mixed);
   T_CHECK(t_close(ir.rel_residual, io.rel_residual, 1e-10, 1e-300),
           "residuals differ: ref %.17g OpenCL %.17g", ir.rel_residual, io.rel_residual);
   /* tolerance mode stops at the same iteration on both */
@@ -269,15 +276,18 @@ int main(void) {
   setenv("CGRID_MG_WAVE", "0", 1);
   flat_ctx = t_opencl_context();
   unsetenv("CGRID_MG_WAVE");
-  static const int nrhs[] = {9, 20, 70};
-  for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++)
-    for (int w = 0; w < 3; w++)
-      for (int l = 0; l < 2; l++)
-        run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, CGRID_SOLVER_MG,
-            nrhs[(c + w + l) % 3], 3, &seed);
+  static const int nrhs[] = {9, 20, 40, 70};
+  for (mg_f32 = 0; mg_f32 >= -1; mg_f32--) /* float corrections (40, 70 rhs), then double */
+    for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++)
+      for (int w = 0; w < 3; w++)
+        for (int l = 0; l < 2; l++)
+          if (!mg_f32 || (c + w + l) % 4 >= 2)
+            run(ref, ocl, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, CGRID_SOLVER_MG,
+                nrhs[(c + w + l) % 4], 3, &seed);
+  mg_f32 = 0;
   for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++) {
-    check_cols(ref, &cfg[c], nrhs[c % 3], &seed);
-    check_cols(ocl, &cfg[c], nrhs[c % 3], &seed);
+    check_cols(ref, &cfg[c], nrhs[c % 4], &seed);
+    check_cols(ocl, &cfg[c], nrhs[c % 4], &seed);
   }
   check_cols_stall(ref);
   check_cols_stall(ocl);

@@ -65,33 +65,41 @@ static void check_adjoint(cgrid_smoother s, const cgrid_solve_opts *o, const dou
   free(g);
 }
 
-/* The Jacobi answer (2 rhs) scaled by 1..5 as 10 rhs, solved by blocks. */
+/* The Jacobi answer (2 rhs) scaled by 1..nrhs/2 as nrhs rhs, solved by
+ * blocks: 10 rhs (blocks of 4, double), 40 (blocks of 8) and 64 with float
+ * corrections (mixed precision, mg_f32 0) and in double (mg_f32 -1). The
+ * cycles to rtol; returned in *cycles. */
 static void check_blocked(cgrid_context cb, int dim, const int *n, const double *x, int w,
                           const cgrid_end *ends, const unsigned char *mask, const double *u0,
-                          const double *uj, size_t nn) {
+                          const double *uj, size_t nn, int nrhs, int mg_f32, int *cycles) {
   cgrid_smoother s;
   T_OK(cgrid_smoother_create(cb, dim, n, x, nn * dim, (cgrid_weight)w, ends, mask, nn, &s));
-  double *u = malloc(nn * 10 * sizeof(double));
+  double *u = malloc(nn * nrhs * sizeof(double));
   for (size_t p = 0; p < nn; p++)
-    for (int q = 0; q < 10; q++) u[p * 10 + q] = (q / 2 + 1) * u0[2 * p + q % 2];
+    for (int q = 0; q < nrhs; q++) u[p * nrhs + q] = (q / 2 + 1) * u0[2 * p + q % 2];
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);
   o.rtol = 1e-13;
   o.fail_unconverged = 1;
+  o.mg_f32 = mg_f32;
   cgrid_solve_info info;
-  T_OK(cgrid_smoother_solve(s, 10, u, nn * 10, &o, &info));
+  T_OK(cgrid_smoother_solve(s, nrhs, u, nn * nrhs, &o, &info));
   double d = 0, scale = 0;
   for (size_t p = 0; p < nn; p++)
-    for (int q = 0; q < 10; q++) {
+    for (int q = 0; q < nrhs; q++) {
       double ref = (q / 2 + 1) * uj[2 * p + q % 2];
-      d = fmax(d, fabs(u[p * 10 + q] - ref));
+      d = fmax(d, fabs(u[p * nrhs + q] - ref));
       scale = fmax(scale, fabs(ref));
     }
-  T_CHECK(d <= 1e-9 * scale, "%d-D weight %d: blocked multigrid vs Jacobi differ by %.3e", dim, w,
-          d / scale);
-  T_CHECK(info.iterations <= 40 && info.fallback_sweeps == 0,
-          "%d-D weight %d: blocked multigrid %d cycles, %d fallback sweeps", dim, w,
-          info.iterations, info.fallback_sweeps);
+  int mixed = nrhs >= 32 && mg_f32 >= 0; /* float vectors of 8: blocks of 8 rhs at least */
+  T_CHECK(d <= 1e-9 * scale,
+          "%d-D weight %d, %d rhs, mixed %d: blocked multigrid vs Jacobi differ by %.3e", dim, w,
+          nrhs, mixed, d / scale);
+  T_CHECK(info.iterations <= 40 && info.fallback_sweeps == 0 && info.mixed == mixed,
+          "%d-D weight %d, %d rhs: blocked multigrid %d cycles, %d fallback sweeps, mixed %d (want "
+          "%d)",
+          dim, w, nrhs, info.iterations, info.fallback_sweeps, info.mixed, mixed);
+  *cycles = info.iterations;
   cgrid_smoother_destroy(&s);
   free(u);
 }
@@ -149,7 +157,18 @@ int main(void) {
         o.solver = (cgrid_solver)k;
         check_adjoint(s, &o, u0, u[2], mask, nn, dim, w, names[k]);
       }
-      check_blocked(cb, dim, n, x, w, ends, mask, u0, u[0], nn);
+      int cyc10, cyc40, cycm, cycd;
+      check_blocked(cb, dim, n, x, w, ends, mask, u0, u[0], nn, 10, 0, &cyc10);
+      check_blocked(cb, dim, n, x, w, ends, mask, u0, u[0], nn, 40, 0, &cyc40);
+      check_blocked(cb, dim, n, x, w, ends, mask, u0, u[0], nn, 64, 0, &cycm);
+      check_blocked(cb, dim, n, x, w, ends, mask, u0, u[0], nn, 64, -1, &cycd);
+      /* float corrections, double residuals: the double cycle's convergence */
+      T_CHECK(cycm <= cycd + 1 && cyc40 <= cyc10 + 1,
+              "%d-D weight %d: mixed-precision cycles %d (64 rhs) and %d (40) vs double %d and %d",
+              dim, w, cycm, cyc40, cycd, cyc10);
+      printf("%d-D %s: blocked multigrid to 1e-13: %d cycles in double (10 rhs), %d mixed (40 rhs), "
+             "%d mixed and %d double (64 rhs)\n",
+             dim, w == 0 ? "average" : w == 1 ? "fd" : "idw", cyc10, cyc40, cycm, cycd);
       cgrid_smoother_destroy(&s);
       free(x);
       free(mask);
