@@ -640,7 +640,7 @@ inline void blk_defect_zero(__global float *ef, __global float *sf, uint node, i
  * zero-start residuals to a0[], four rhs per entry, nodes in order. zs: the
  * unknowns are zero and there is no source, so an interior node without a
  * Dirichlet neighbour adds exact zeros to both and is skipped. */
-void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int want0, int zs,
+__attribute__((always_inline)) inline void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int want0, int zs,
                int done, blk_span p, __global float *ef, __global float *sf) {
   int nd = 2 * dim;
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
@@ -916,14 +916,18 @@ __kernel void mg_blk_defect(const int dim, __global const int *lv, __global cons
   double4 a[8], a0[8];
   for (int h = 0; h < 8; h++) a[h] = a0[h] = (double4)(0.0);
   int nrow = dim == 3 ? v.n2 : v.n1, wave = end_kind(v.ends, 2 * (dim - 1)) != 2;
-  int want0 = !update, z = zs && !update && !has_src0;
+  int z = zs && !has_src0;
   for (int t = 0; t <= nrow; t++) {
     if (update && (wave ? t < nrow : t == 0))
       blk_update(v, ef, wave ? blk_row(dim, v, t) : blk_all(v));
-    if (wave && t > 0)
-      blk_norms(dim, v, has_src0, a, a0, want0, z, -1, blk_row(dim, v, t - 1), ef, sf);
+    if (!wave && t < nrow) continue;
+    blk_span p = wave ? blk_row(dim, v, t - 1) : blk_all(v);
+    if (wave && t == 0) continue;
+    if (update) /* constant flags: the cycles' norms without the zero-start sums */
+      blk_norms(dim, v, has_src0, a, a0, 0, 0, -1, p, ef, sf);
+    else
+      blk_norms(dim, v, has_src0, a, a0, 1, z, -1, p, ef, sf);
   }
-  if (!wave) blk_norms(dim, v, has_src0, a, a0, want0, z, -1, blk_all(v), ef, sf);
   for (int h = 0; h < bw; h += 4) {
     vstore4(a[h / 4], 0, rn + blk * bw + h);
     if (!update) vstore4(a0[h / 4], 0, rn0 + blk * bw + h);
