@@ -293,28 +293,38 @@ static cgrid_status launch_blocks(struct cgrid_mg *mg, cl_kernel k, const karg *
   return CGRID_SUCCESS;
 }
 
+/* The mg_blk kernel k (double or float) on the block state st: a cycle or
+ * (double, cycle 0) the zero-start norms; hs: level 0 has a source. */
+static cgrid_status launch_cycle(struct cgrid_mg *mg, cl_kernel k, cl_mem st, cl_int hs,
+                                 cl_int cycle, cl_int zs, const char *name) {
+  const struct cgrid_smoother_s *s = mg->lev[0];
+  cl_smoother *f = s->impl;
+  cl_blk *c = mg->blk;
+  cl_int dim = s->dim, nlev = mg->nlev, pre = mg->pre, post = mg->post, cs = mg->csweeps,
+         nblk = mg->nblk, bw = mg->bw, wave = s->ctx->mg_wave;
+  cl_double om = mg->comega, mom = mg->omega;
+  cl_ulong bs = mg->bstride;
+  const cl_mem *w0 = s->transpose ? &f->wadj : &f->w, *wc = s->transpose ? &c->wadjc : &c->wc;
+  karg a[] = {{sizeof dim, &dim}, {sizeof nlev, &nlev}, MEM_CL(c->lv),      MEM_CL(f->mask),
+              MEM_CL(c->maskc),   MEM_CL(*w0),          MEM_CL(*wc),        MEM_CL(f->diag),
+              MEM_CL(c->diagc),   MEM_CL(c->xi),        MEM_CL(c->xd),      MEM_CL(st),
+              {sizeof bs, &bs},   {sizeof hs, &hs},     {sizeof pre, &pre}, {sizeof post, &post},
+              {sizeof cs, &cs},   {sizeof om, &om},     {sizeof mom, &mom}, {sizeof cycle, &cycle},
+              MEM_CL(c->active),  MEM_CL(c->rn),        MEM_CL(c->rn0),     {sizeof nblk, &nblk},
+              {sizeof bw, &bw},   {sizeof wave, &wave}, {sizeof zs, &zs}};
+  return launch_blocks(mg, k, a, sizeof a / sizeof *a, name);
+}
+
 /* Mixed precision: the float V-cycle on the correction (cycle), then the
  * double defect pass (the update, the norms, the next source). */
 static cgrid_status mixed_cycle(struct cgrid_mg *mg, int cycle) {
   const struct cgrid_smoother_s *s = mg->lev[0];
   cl_smoother *f = s->impl;
   cl_blk *c = mg->blk;
-  cl_int dim = s->dim, nlev = mg->nlev, hs = s->has_src, one = 1, zero = 0, pre = mg->pre,
-         post = mg->post, cs = mg->csweeps, nblk = mg->nblk, bw = mg->bw,
-         wave = s->ctx->mg_wave, up = cycle, zs = c->zs;
-  cl_double om = mg->comega, mom = mg->omega;
+  if (cycle) CGRID_CALL(launch_cycle(mg, c->cycf, c->state[1], 1, 1, 0, "mg_blk (float)"));
+  cl_int dim = s->dim, hs = s->has_src, up = cycle, zs = c->zs, nblk = mg->nblk, bw = mg->bw;
   cl_ulong bs = mg->bstride;
-  const cl_mem *w0 = s->transpose ? &f->wadj : &f->w, *wc = s->transpose ? &c->wadjc : &c->wc;
-  if (cycle) {
-    karg a[] = {{sizeof dim, &dim}, {sizeof nlev, &nlev}, MEM_CL(c->lv),      MEM_CL(f->mask),
-                MEM_CL(c->maskc),   MEM_CL(*w0),          MEM_CL(*wc),        MEM_CL(f->diag),
-                MEM_CL(c->diagc),   MEM_CL(c->xi),        MEM_CL(c->xd),      MEM_CL(c->state[1]),
-                {sizeof bs, &bs},   {sizeof one, &one},   {sizeof pre, &pre}, {sizeof post, &post},
-                {sizeof cs, &cs},   {sizeof om, &om},     {sizeof mom, &mom}, {sizeof one, &one},
-                MEM_CL(c->active),  MEM_CL(c->rn),        MEM_CL(c->rn0),     {sizeof nblk, &nblk},
-                {sizeof bw, &bw},   {sizeof wave, &wave}, {sizeof zero, &zero}};
-    CGRID_CALL(launch_blocks(mg, c->cycf, a, sizeof a / sizeof *a, "mg_blk (float)"));
-  }
+  const cl_mem *w0 = s->transpose ? &f->wadj : &f->w;
   karg d[] = {{sizeof dim, &dim}, MEM_CL(c->lv),       MEM_CL(f->mask),  MEM_CL(*w0),
               MEM_CL(f->diag),    MEM_CL(c->state[0]), {sizeof bs, &bs}, MEM_CL(c->state[1]),
               {sizeof hs, &hs},   {sizeof up, &up},    {sizeof zs, &zs}, MEM_CL(c->active),
@@ -325,7 +335,6 @@ static cgrid_status mixed_cycle(struct cgrid_mg *mg, int cycle) {
 cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *active, double *rn,
                                    double *rn0) {
   const struct cgrid_smoother_s *s = mg->lev[0];
-  cl_smoother *f = s->impl;
   cl_blk *c = mg->blk;
   cl_command_queue q = s->ctx->cl->queue;
   size_t nq = (size_t)mg->nblk * mg->bw;
@@ -333,24 +342,10 @@ cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *ac
     CGRID_CL_CHECK(clEnqueueWriteBuffer(q, c->active, CL_FALSE, 0, mg->nblk * sizeof(int), active,
                                         0, NULL, NULL),
                    "clEnqueueWriteBuffer", "multigrid block flags");
-  if (mg->mixed) {
+  if (mg->mixed)
     CGRID_CALL(mixed_cycle(mg, cycle));
-  } else {
-    cl_int dim = s->dim, nlev = mg->nlev, hs = s->has_src, pre = mg->pre, post = mg->post,
-           cs = mg->csweeps, cy = cycle, nblk = mg->nblk, bw = mg->bw, wave = s->ctx->mg_wave,
-           zs = c->zs;
-    cl_double om = mg->comega, mom = mg->omega;
-    cl_ulong bs = mg->bstride;
-    const cl_mem *w0 = s->transpose ? &f->wadj : &f->w, *wc = s->transpose ? &c->wadjc : &c->wc;
-    karg a[] = {{sizeof dim, &dim}, {sizeof nlev, &nlev}, MEM_CL(c->lv),      MEM_CL(f->mask),
-                MEM_CL(c->maskc),   MEM_CL(*w0),          MEM_CL(*wc),        MEM_CL(f->diag),
-                MEM_CL(c->diagc),   MEM_CL(c->xi),        MEM_CL(c->xd),      MEM_CL(c->state[0]),
-                {sizeof bs, &bs},   {sizeof hs, &hs},     {sizeof pre, &pre}, {sizeof post, &post},
-                {sizeof cs, &cs},   {sizeof om, &om},     {sizeof mom, &mom}, {sizeof cy, &cy},
-                MEM_CL(c->active),  MEM_CL(c->rn),        MEM_CL(c->rn0),     {sizeof nblk, &nblk},
-                {sizeof bw, &bw},   {sizeof wave, &wave}, {sizeof zs, &zs}};
-    CGRID_CALL(launch_blocks(mg, c->cyc, a, sizeof a / sizeof *a, "mg_blk"));
-  }
+  else
+    CGRID_CALL(launch_cycle(mg, c->cyc, c->state[0], s->has_src, cycle, c->zs, "mg_blk"));
   double *p;
   CGRID_CALL(cgrid_calloc(2 * nq, sizeof(double), &p));
   cl_int err = clEnqueueReadBuffer(q, c->rn, CL_TRUE, 0, nq * sizeof(double), p, 0, NULL, NULL);

@@ -283,33 +283,15 @@ static cgrid_status ref_blk_store(struct cgrid_mg *mg, const cgrid_cols *t) {
 
 static void blk_vcycle(struct cgrid_mg *mg, int k) {
   ref_view v[CGRID_MG_MAX_LEVELS] = {{0}};
-  const int nl = mg->nlev;
-  for (int l = 0; l < nl; l++) v[l] = blk_view(mg, k, l);
-  for (int l = 0; l < nl - 1; l++) {
-    blk_sweeps(mg->lev[l], &v[l], mg->pre, mg->omega);
-    restrict_to(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
-  }
-  blk_sweeps(mg->lev[nl - 1], &v[nl - 1], mg->csweeps, mg->comega);
-  for (int l = nl - 2; l >= 0; l--) {
-    prolong_from(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
-    blk_sweeps(mg->lev[l], &v[l], mg->post, mg->omega);
-  }
+  for (int l = 0; l < mg->nlev; l++) v[l] = blk_view(mg, k, l);
+  blk_vcycle_on(mg, v);
 }
 
 /* The float V-cycle of a mixed-precision cycle on block k's correction. */
 static void blk_vcycle_f(struct cgrid_mg *mg, int k) {
   ref_fview v[CGRID_MG_MAX_LEVELS] = {{0}};
-  const int nl = mg->nlev;
-  for (int l = 0; l < nl; l++) v[l] = blk_fview(mg, k, l);
-  for (int l = 0; l < nl - 1; l++) {
-    blk_sweeps_f(mg->lev[l], &v[l], mg->pre, mg->omega);
-    restrict_to_f(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
-  }
-  blk_sweeps_f(mg->lev[nl - 1], &v[nl - 1], mg->csweeps, mg->comega);
-  for (int l = nl - 2; l >= 0; l--) {
-    prolong_from_f(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
-    blk_sweeps_f(mg->lev[l], &v[l], mg->post, mg->omega);
-  }
+  for (int l = 0; l < mg->nlev; l++) v[l] = blk_fview(mg, k, l);
+  blk_vcycle_on_f(mg, v);
 }
 
 /* Mixed precision, after the float cycle (update): u += the correction at

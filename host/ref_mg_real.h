@@ -152,3 +152,17 @@ static void RF(prolong_from)(const struct cgrid_smoother_s *f, const RV *fa,
   }
 }
 
+
+/* One V-cycle of the blocked path on a block's levels v[0..nlev-1]. */
+static void RF(blk_vcycle_on)(struct cgrid_mg *mg, RV *v) {
+  const int nl = mg->nlev;
+  for (int l = 0; l < nl - 1; l++) {
+    RF(blk_sweeps)(mg->lev[l], &v[l], mg->pre, mg->omega);
+    RF(restrict_to)(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
+  }
+  RF(blk_sweeps)(mg->lev[nl - 1], &v[nl - 1], mg->csweeps, mg->comega);
+  for (int l = nl - 2; l >= 0; l--) {
+    RF(prolong_from)(mg->lev[l], &v[l], mg->lev[l + 1], &v[l + 1], &mg->x[l]);
+    RF(blk_sweeps)(mg->lev[l], &v[l], mg->post, mg->omega);
+  }
+}

@@ -165,6 +165,11 @@ static void test_bad_cases(void) {
            "geometries:\n  - {name: a, naca: \"0012\"}\n%s    solver: {mg_omega: 2.5}\n", grid);
   bad_case("mgomega.yaml", t, CGRID_ERR_PARSE,
            "control_grids[0].solver.mg_omega: expected a relaxation factor in (0, 2)");
+  snprintf(t, sizeof t,
+           "geometries:\n  - {name: a, naca: \"0012\"}\n%s    solver: {mg_precision: half}\n",
+           grid);
+  bad_case("mgprec.yaml", t, CGRID_ERR_PARSE,
+           "control_grids[0].solver.mg_precision: expected one of mixed, double, got 'half'");
 }
 
 /* ffd: blocks beside control grids; the PyGeM test through a case file */

@@ -1,6 +1,6 @@
 /* The table cache: the second build is a load (no solve), a flipped byte or
- * a truncated file is detected and rebuilt, a changed station or tolerance
- * misses, two processes building the same table at once both succeed with
+ * a truncated file is detected and rebuilt, a changed station, tolerance
+ * or multigrid precision misses, two processes building the same table at once both succeed with
  * identical tables, and the least recently used entries are evicted. */
 #include <dirent.h>
 #include <fcntl.h>
@@ -25,12 +25,14 @@ static int entries(char *last, size_t n) {
 }
 
 /* Build the airfoil model; copy its table out; return the cache stats. */
-static cgrid_kernel_cache_stats build(cgrid_context ctx, int nvar, double rtol, double *T) {
+static cgrid_kernel_cache_stats build_prec(cgrid_context ctx, int nvar, double rtol, int mg_f32,
+                                           double *T) {
   cgrid_grid g;
   cgrid_model m = fx_airfoil(ctx, nvar, &g, NULL);
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);
   o.rtol = rtol;
+  o.mg_f32 = mg_f32;
   T_OK(cgrid_model_set_solve_opts(m, &o));
   T_OK(cgrid_model_build(m));
   const double *t;
@@ -42,6 +44,10 @@ static cgrid_kernel_cache_stats build(cgrid_context ctx, int nvar, double rtol, 
   T_OK(cgrid_model_table_cache_stats(m, &st));
   cgrid_model_destroy(&m);
   return st;
+}
+
+static cgrid_kernel_cache_stats build(cgrid_context ctx, int nvar, double rtol, double *T) {
+  return build_prec(ctx, nvar, rtol, 0, T);
 }
 
 int main(void) {
@@ -88,7 +94,11 @@ int main(void) {
   T_CHECK(st.hits == 0 && st.written == 1, "changed stations hit the cache");
   st = build(ctx, 8, 1e-9, NULL);
   T_CHECK(st.hits == 0 && st.written == 1, "changed tolerance hit the cache");
-  T_CHECK(entries(NULL, 0) == 3, "expected 3 entries, found %d", entries(NULL, 0));
+  st = build_prec(ctx, 8, 1e-10, -1, NULL); /* double cycles: other last digits */
+  T_CHECK(st.hits == 0 && st.written == 1, "double multigrid hit the mixed-precision entry");
+  st = build_prec(ctx, 8, 1e-10, 1, NULL); /* 1 and the default 0 are the same solve */
+  T_CHECK(st.hits == 1 && st.written == 0, "mg_f32 1 missed the default's entry");
+  T_CHECK(entries(NULL, 0) == 4, "expected 4 entries, found %d", entries(NULL, 0));
 
   /* two processes (the cgrid command) build one table at the same time in
    * an empty folder: both succeed, one entry, the same table */
