@@ -114,18 +114,20 @@ int main(int argc, char **argv) {
       for (int sv = 0; sv < 4; sv++) {
         if (ns[sv]) {
           med[sv] = b_median(t[sv], ns[sv]);
-          printf("{\"bench\":\"table_build\",\"grid\":\"%s\",\"ndv\":%d,\"rtol\":1e-6,"
-                 "\"solver\":\"%s\",\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,"
-                 "\"median_s\":%.6e}\n",
-                 names[which], ndv, solvers[sv], cgrid_context_backend(ctxs[c]),
-                 cgrid_context_device_name(ctxs[c]), ns[sv], med[sv]);
+          printf(
+              "{\"bench\":\"table_build\",\"grid\":\"%s\",\"ndv\":%d,\"rtol\":1e-6,"
+              "\"solver\":\"%s\",\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,"
+              "\"median_s\":%.6e}\n",
+              names[which], ndv, solvers[sv], cgrid_context_backend(ctxs[c]),
+              cgrid_context_device_name(ctxs[c]), ns[sv], med[sv]);
         }
         free(t[sv]);
       }
-      printf("{\"bench\":\"table_build_ratio\",\"grid\":\"%s\",\"backend\":\"%s\","
-             "\"jacobi_over_mg\":%.2f,\"sor_over_mg\":%.2f,\"mg_double_over_mg\":%.3f}\n",
-             names[which], cgrid_context_backend(ctxs[c]), med[0] / med[2], med[1] / med[2],
-             med[3] / med[2]);
+      printf(
+          "{\"bench\":\"table_build_ratio\",\"grid\":\"%s\",\"backend\":\"%s\","
+          "\"jacobi_over_mg\":%.2f,\"sor_over_mg\":%.2f,\"mg_double_over_mg\":%.3f}\n",
+          names[which], cgrid_context_backend(ctxs[c]), med[0] / med[2], med[1] / med[2],
+          med[3] / med[2]);
       fflush(stdout);
     }
   cgrid_context_destroy(&ctxs[0]);

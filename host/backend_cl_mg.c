@@ -29,11 +29,11 @@ enum {
 
 typedef struct {
   cl_mem lv, maskc, wc, wadjc, diagc, xi, xd, active, rn, rn0;
-  cl_mem state[2];   /* the blocks' double state; [1]: float (mixed precision) */
-  size_t cap[2];     /* values in state[] */
-  int bcap;          /* blocks in active, rn, rn0 */
-  int zs;            /* loaded from columns: zero at unknowns, no source */
-  cl_kernel cyc;     /* this hierarchy's own: its arguments stay set */
+  cl_mem state[2];     /* the blocks' double state; [1]: float (mixed precision) */
+  size_t cap[2];       /* values in state[] */
+  int bcap;            /* blocks in active, rn, rn0 */
+  int zs;              /* loaded from columns: zero at unknowns, no source */
+  cl_kernel cyc;       /* this hierarchy's own: its arguments stay set */
   cl_kernel cycf, def; /* the float cycle and the defect pass (mixed precision) */
 } cl_blk;
 
@@ -52,8 +52,8 @@ void cgrid_cl_mg_blk_free(struct cgrid_mg *mg) {
       c->state[k] = NULL;
     }
   }
-  cl_mem *m[] = {&c->lv,     &c->maskc,    &c->wc,     &c->wadjc, &c->diagc, &c->xi,
-                 &c->xd,     &c->state[0], &c->state[1], &c->active, &c->rn, &c->rn0};
+  cl_mem *m[] = {&c->lv, &c->maskc,    &c->wc,       &c->wadjc,  &c->diagc, &c->xi,
+                 &c->xd, &c->state[0], &c->state[1], &c->active, &c->rn,    &c->rn0};
   for (size_t i = 0; i < sizeof m / sizeof *m; i++) cgrid_cl_release(m[i]);
   cl_kernel *kk[] = {&c->cyc, &c->cycf, &c->def};
   for (size_t i = 0; i < sizeof kk / sizeof *kk; i++)
@@ -248,10 +248,11 @@ static cgrid_status pack(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
       goto done;
     }
   }
-  karg a[] = {{sizeof nn, &nn}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm}, MEM_CL(u),
-              {sizeof us, &us}, MEM_CL(cols),         {sizeof hc, &hc}, MEM_CL(f->mask), MEM_CL(f->src),
-              {sizeof hs, &hs}, MEM_CL(c->state[0]),  {sizeof bs, &bs}, {sizeof x0, &x0},
-              {sizeof s0, &s0}, {sizeof nblk, &nblk}, {sizeof bw, &bw}, {sizeof up, &up}};
+  karg a[] = {{sizeof nn, &nn}, {sizeof nrhs, &nrhs}, {sizeof nm, &nm},     MEM_CL(u),
+              {sizeof us, &us}, MEM_CL(cols),         {sizeof hc, &hc},     MEM_CL(f->mask),
+              MEM_CL(f->src),   {sizeof hs, &hs},     MEM_CL(c->state[0]),  {sizeof bs, &bs},
+              {sizeof x0, &x0}, {sizeof s0, &s0},     {sizeof nblk, &nblk}, {sizeof bw, &bw},
+              {sizeof up, &up}};
   CGRID_TRY(st, cgrid_cl_launch(ctx, "smooth", "mg_blk_pack", s->nnodes, a, 17), done);
   if (t && unpack) { /* the host sees the kernel's writes after a map */
     cl_int err;
@@ -325,9 +326,9 @@ static cgrid_status mixed_cycle(struct cgrid_mg *mg, int cycle) {
   cl_int dim = s->dim, hs = s->has_src, up = cycle, zs = c->zs, nblk = mg->nblk, bw = mg->bw;
   cl_ulong bs = mg->bstride;
   const cl_mem *w0 = s->transpose ? &f->wadj : &f->w;
-  karg d[] = {{sizeof dim, &dim}, MEM_CL(c->lv),       MEM_CL(f->mask),  MEM_CL(*w0),
-              MEM_CL(f->diag),    MEM_CL(c->state[0]), {sizeof bs, &bs}, MEM_CL(c->state[1]),
-              {sizeof hs, &hs},   {sizeof up, &up},    {sizeof zs, &zs}, MEM_CL(c->active),
+  karg d[] = {{sizeof dim, &dim}, MEM_CL(c->lv),       MEM_CL(f->mask),      MEM_CL(*w0),
+              MEM_CL(f->diag),    MEM_CL(c->state[0]), {sizeof bs, &bs},     MEM_CL(c->state[1]),
+              {sizeof hs, &hs},   {sizeof up, &up},    {sizeof zs, &zs},     MEM_CL(c->active),
               MEM_CL(c->rn),      MEM_CL(c->rn0),      {sizeof nblk, &nblk}, {sizeof bw, &bw}};
   return launch_blocks(mg, c->def, d, sizeof d / sizeof *d, "mg_blk_defect");
 }

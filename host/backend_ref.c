@@ -214,8 +214,8 @@ static ref_view blk_view(const struct cgrid_mg *mg, int k, int l) {
  * is the double residual). */
 static ref_fview blk_fview(const struct cgrid_mg *mg, int k, int l) {
   float *b = ((ref_blk *)mg->blk)->fst + (size_t)k * mg->bstride;
-  ref_fview v = {b + mg->boff[l][0], b + mg->boff[l][1], b + mg->boff[l][2], (size_t)mg->bw, 1,
-                 mg->bw, 0};
+  ref_fview v = {
+      b + mg->boff[l][0], b + mg->boff[l][1], b + mg->boff[l][2], (size_t)mg->bw, 1, mg->bw, 0};
   return v;
 }
 

@@ -51,7 +51,7 @@ static void resolve(const cgrid_case c, const char *file, char *out, size_t cap)
 }
 
 static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
-  static const char *const keys[] = {"method", "rtol",    "max_iters", "check_every", "omega",
+  static const char *const keys[] = {"method", "rtol",    "max_iters", "check_every",  "omega",
                                      "mg_pre", "mg_post", "mg_omega",  "mg_precision", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f;

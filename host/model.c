@@ -259,8 +259,8 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
     cgrid_debug(
         "grid %s: %d columns solved in %d iterations%s, residual %.2e; assembly %.1f ms, "
         "cache key %.1f ms, smoother %.1f ms, columns %.1f ms, solve %.1f ms",
-        g->name, nnz, info.iterations, info.mixed ? " (float corrections)" : "", info.rel_residual, 1e3 * (t1 - t0), 1e3 * (tk - t1),
-        1e3 * (t2 - tk), 1e3 * (t3 - t2), 1e3 * (t4 - t3));
+        g->name, nnz, info.iterations, info.mixed ? " (float corrections)" : "", info.rel_residual,
+        1e3 * (t1 - t0), 1e3 * (tk - t1), 1e3 * (t2 - tk), 1e3 * (t3 - t2), 1e3 * (t4 - t3));
   }
   if (cache) cgrid_table_cache_store(m, key, nn, ncol, g->table);
 done:

@@ -20,12 +20,12 @@ static int RF(par_loop)(const struct cgrid_smoother_s *s, const RV *a) {
  * nodes of one color are neighbours): color -1 updates every node
  * (Jacobi), 0/1 only nodes with (i+j+k)%2 == color, relaxed by omega. */
 static void RF(pass)(const struct cgrid_smoother_s *s, const RV *a, RT *v, int color,
-                 double omega) {
+                     double omega) {
   ref_smoother *r = s->impl;
   const int nd = 2 * s->dim, nrhs = a->nrhs;
   const size_t sn = a->sn, sr = a->sr;
   const RT *u = a->u, *src = a->src, om = (RT)omega;
-#pragma omp parallel for schedule(static) if(RF(par_loop)(s, a))
+#pragma omp parallel for schedule(static) if (RF(par_loop)(s, a))
   for (size_t node = 0; node < s->nnodes; node++) {
     const long *nb = r->nb + node * nd;
     const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
@@ -50,8 +50,7 @@ static void RF(pass)(const struct cgrid_smoother_s *s, const RV *a, RT *v, int c
 
 /* Red-black sweeps of the blocked cycle: in place, or (a periodic axis of
  * odd length) through the residual array and back. */
-static void RF(blk_sweeps)(const struct cgrid_smoother_s *s, const RV *a, int iters,
-                       double omega) {
+static void RF(blk_sweeps)(const struct cgrid_smoother_s *s, const RV *a, int iters, double omega) {
   int inpl = cgrid_mg_inplace(s);
   RV b = *a;
   b.u = a->res;
@@ -64,13 +63,13 @@ static void RF(blk_sweeps)(const struct cgrid_smoother_s *s, const RV *a, int it
 /* The fine residual (unnormalized) into fa->res, its restriction into the
  * coarse source; the coarse state set to 0. */
 static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
-                        const struct cgrid_smoother_s *c, const RV *ca,
-                        const struct cgrid_mg_xfer *x) {
+                            const struct cgrid_smoother_s *c, const RV *ca,
+                            const struct cgrid_mg_xfer *x) {
   ref_smoother *rf = f->impl;
   const int nd = 2 * f->dim, nrhs = fa->nrhs;
   const size_t sn = fa->sn, sr = fa->sr, csn = ca->sn, csr = ca->sr;
   size_t oc[3];
-#pragma omp parallel for schedule(static) if(RF(par_loop)(f, fa))
+#pragma omp parallel for schedule(static) if (RF(par_loop)(f, fa))
   for (size_t node = 0; node < f->nnodes; node++) {
     const long *nb = rf->nb + node * nd;
     const double *w = (f->transpose ? f->wadj : f->w) + node * nd;
@@ -87,7 +86,7 @@ static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
   axis_offsets(x->nc, oc);
   const int32_t *ri = x->hr_idx;
   const double *rw = x->hr_w;
-#pragma omp parallel for schedule(static) if(RF(par_loop)(f, fa))
+#pragma omp parallel for schedule(static) if (RF(par_loop)(f, fa))
   for (size_t cn = 0; cn < c->nnodes; cn++) {
     int I[3] = {(int)(cn % c->n[0]), (int)((cn / c->n[0]) % c->n[1]),
                 (int)(cn / ((size_t)c->n[0] * c->n[1]))};
@@ -118,14 +117,14 @@ static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
 
 /* Fine unknowns += multilinear interpolation of the coarse state. */
 static void RF(prolong_from)(const struct cgrid_smoother_s *f, const RV *fa,
-                         const struct cgrid_smoother_s *c, const RV *ca,
-                         const struct cgrid_mg_xfer *x) {
+                             const struct cgrid_smoother_s *c, const RV *ca,
+                             const struct cgrid_mg_xfer *x) {
   const size_t sn = fa->sn, sr = fa->sr, csn = ca->sn, csr = ca->sr;
   size_t of[3];
   axis_offsets(x->nf, of);
   const int32_t *pi = x->hp_idx;
   const double *pt = x->hp_t;
-#pragma omp parallel for schedule(static) if(RF(par_loop)(f, fa))
+#pragma omp parallel for schedule(static) if (RF(par_loop)(f, fa))
   for (size_t node = 0; node < f->nnodes; node++) {
     if (f->mask[node]) continue;
     int ijk[3] = {(int)(node % f->n[0]), (int)((node / f->n[0]) % f->n[1]),
@@ -151,7 +150,6 @@ static void RF(prolong_from)(const struct cgrid_smoother_s *f, const RV *fa,
     }
   }
 }
-
 
 /* One V-cycle of the blocked path on a block's levels v[0..nlev-1]. */
 static void RF(blk_vcycle_on)(struct cgrid_mg *mg, RV *v) {

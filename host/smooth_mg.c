@@ -275,9 +275,9 @@ static void blk_shape(struct cgrid_mg *mg, int nrhs, int mixed) {
   int units = cgrid_compute_units(mg->lev[0]->ctx);
   mg->mixed = mixed && nrhs >= 4 * 8;
   mg->bw = mg->mixed && nrhs >= 32 * (units > 2 ? units : 2) ? 32
-           : nrhs >= 4 * 16                                       ? 16
-           : nrhs >= 4 * 8                                        ? 8
-                                                                  : 4;
+           : nrhs >= 4 * 16                                  ? 16
+           : nrhs >= 4 * 8                                   ? 8
+                                                             : 4;
   mg->nblk = (nrhs + mg->bw - 1) / mg->bw;
   size_t off = 0; /* a block's levels: state, source, residual */
   for (int l = 0; l < mg->nlev; l++)

@@ -57,7 +57,7 @@ static void same_bits(cgrid_context ocl, cgrid_context flat, const config *c, co
 }
 
 static cgrid_context flat_ctx; /* CGRID_MG_WAVE=0, in the blocked part only */
-static int mg_f32;              /* the blocked part's precision option */
+static int mg_f32;             /* the blocked part's precision option */
 
 static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_weight w,
                 cgrid_layout layout, cgrid_solver solver, int nrhs, int iters,
@@ -92,8 +92,9 @@ static void run(cgrid_context ref, cgrid_context ocl, const config *c, cgrid_wei
           c->ends[4], c->ends[5], d);
   T_CHECK(moved > 1e-3, "the sweeps changed nothing (%.3e): the comparison would be empty", moved);
   int mixed = flat_ctx && nrhs >= 32 && mg_f32 >= 0; /* the blocked part: float corrections? */
-  T_CHECK(ir.mixed == mixed && io.mixed == mixed, "%d rhs, mg_f32 %d: mixed ref %d OpenCL %d, want %d",
-          nrhs, mg_f32, ir.mixed, io.mixed, mixed);
+  T_CHECK(ir.mixed == mixed && io.mixed == mixed,
+          "%d rhs, mg_f32 %d: mixed ref %d OpenCL %d, want %d", nrhs, mg_f32, ir.mixed, io.mixed,
+          mixed);
   T_CHECK(t_close(ir.rel_residual, io.rel_residual, 1e-10, 1e-300),
           "residuals differ: ref %.17g OpenCL %.17g", ir.rel_residual, io.rel_residual);
   /* tolerance mode stops at the same iteration on both */

@@ -166,9 +166,14 @@ int main(void) {
       T_CHECK(cycm <= cycd + 1 && cyc40 <= cyc10 + 1,
               "%d-D weight %d: mixed-precision cycles %d (64 rhs) and %d (40) vs double %d and %d",
               dim, w, cycm, cyc40, cycd, cyc10);
-      printf("%d-D %s: blocked multigrid to 1e-13: %d cycles in double (10 rhs), %d mixed (40 rhs), "
-             "%d mixed and %d double (64 rhs)\n",
-             dim, w == 0 ? "average" : w == 1 ? "fd" : "idw", cyc10, cyc40, cycm, cycd);
+      printf(
+          "%d-D %s: blocked multigrid to 1e-13: %d cycles in double (10 rhs), %d mixed (40 rhs), "
+          "%d mixed and %d double (64 rhs)\n",
+          dim,
+          w == 0   ? "average"
+          : w == 1 ? "fd"
+                   : "idw",
+          cyc10, cyc40, cycm, cycd);
       cgrid_smoother_destroy(&s);
       free(x);
       free(mask);
