@@ -68,7 +68,8 @@ __attribute__((always_inline)) inline size_t neighbor(int d, int i, int j, int k
  * the node stride sn) and weights. */
 __attribute__((always_inline)) inline void stencil(int dim, int i, int j, int k, int n0, int n1,
                                                    int n2, int ends, uint node, uint sn,
-                                                   __global const double *w, uint *nb, mg_real *wn) {
+                                                   __global const double *w, uint *nb,
+                                                   mg_real *wn) {
   if (i > 0 && i < n0 - 1 && j > 0 && j < n1 - 1 && (dim == 2 || (k > 0 && k < n2 - 1))) {
     uint s1 = (uint)n0, s2 = (uint)n0 * n1; /* away from the ends: plain offsets */
     nb[0] = (node - 1) * sn;
@@ -85,10 +86,10 @@ __attribute__((always_inline)) inline void stencil(int dim, int i, int j, int k,
 /* v = stencil sum of u (+ source), relaxed by omega when relax != 0, for
  * every rhs of one node; u and v may be the same buffer (in-place red-black:
  * the stencil then reads only nodes of the other color). */
-__attribute__((always_inline)) inline void relax_node(__global const mg_real *u, __global mg_real *v,
-                                                      uint node, uint sn, uint sr, int nrhs,
-                                                      int node_major, const uint *nb,
-                                                      const mg_real *wn, int nd,
+__attribute__((always_inline)) inline void relax_node(__global const mg_real *u,
+                                                      __global mg_real *v, uint node, uint sn,
+                                                      uint sr, int nrhs, int node_major,
+                                                      const uint *nb, const mg_real *wn, int nd,
                                                       __global const mg_real *src, int has_src,
                                                       int relax, double omega) {
   int q = 0;
@@ -556,8 +557,8 @@ enum { TAIL_NONE, TAIL_RESIDUAL, TAIL_NORMS };
  * diagonal (TAIL_RESIDUAL) or not (TAIL_NORMS): its neighbours are of the
  * other color and no longer change, so this is the value the residual
  * stage would compute, bit for bit, and that stage skips these nodes. */
-__attribute__((always_inline)) inline void blk_half(int dim, mg_level v, int has_src, int color, double omega, int res_out,
-              blk_span p) {
+__attribute__((always_inline)) inline void blk_half(int dim, mg_level v, int has_src, int color,
+                                                    double omega, int res_out, blk_span p) {
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
   mg_real om = (mg_real)omega;
   for (int k = p.kb; k < p.ke; k++)
@@ -640,8 +641,10 @@ inline void blk_defect_zero(__global float *ef, __global float *sf, uint node, i
  * zero-start residuals to a0[], four rhs per entry, nodes in order. zs: the
  * unknowns are zero and there is no source, so an interior node without a
  * Dirichlet neighbour adds exact zeros to both and is skipped. */
-__attribute__((always_inline)) inline void blk_norms(int dim, mg_level v, int has_src, double4 *a, double4 *a0, int want0, int zs,
-               int done, blk_span p, __global float *ef, __global float *sf) {
+__attribute__((always_inline)) inline void blk_norms(int dim, mg_level v, int has_src, double4 *a,
+                                                     double4 *a0, int want0, int zs, int done,
+                                                     blk_span p, __global float *ef,
+                                                     __global float *sf) {
   int nd = 2 * dim;
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
   for (int k = p.kb; k < p.ke; k++)
@@ -727,15 +730,16 @@ void blk_prolong(int dim, mg_level f, mg_level c, __global const int *pi,
         if (f.mask[node]) continue;
         int I[2] = {pi[2 * i], pi[2 * i + 1]};
         double wi[2] = {1.0 - pt[i], pt[i]};
-        uint cn[8]; /* the corners that carry weight, in bit order */
+        uint cn[8];    /* the corners that carry weight, in bit order */
         mg_real wt[8]; /* rounded from the double products */
         int m = 0;
         for (int b = 0; b < (1 << dim); b++) { /* 2-D: wk = {1, 0}, the upper four weigh 0 */
           double w = 1.0 * wi[b & 1] * wj[(b >> 1) & 1] * wk[b >> 2];
           if (w == 0.0) continue;
           wt[m] = w;
-          cn[m++] = ((uint)I[b & 1] + (uint)c.n0 * ((uint)J[(b >> 1) & 1] + (uint)c.n1 * K[b >> 2])) *
-                    c.bw;
+          cn[m++] =
+              ((uint)I[b & 1] + (uint)c.n0 * ((uint)J[(b >> 1) & 1] + (uint)c.n1 * K[b >> 2])) *
+              c.bw;
         }
         for (int h = 0; h < f.bw; h += MG_RV) { /* an accumulator in registers, rhs by rhs */
           mg_realv acc = (mg_realv)(0.0);
@@ -777,8 +781,8 @@ inline int blk_waves(int dim, mg_level v) {
  * rows of the last axis: the prolongation from c (prolong != 0), `iters`
  * red-black sweeps, then the residual (restricted into c row by row as
  * soon as a coarse row's fine rows are done) or the norms. pi/pt: the
- * prolongation's tables, or the restriction's with TAIL_RESIDUAL. Stage s of row r runs
- * at step r + s, the stages of a step in order. A stage of row r reads rows
+ * prolongation's tables, or the restriction's with TAIL_RESIDUAL. Stage s
+ * of row r runs at step r + s, the stages of a step in order. A stage of row r reads rows
  * r - 1 to r + 1, which the stage before has finished there (its row r + 1
  * ran earlier in the same step) and the stage after has not yet touched, so
  * every value is the one stage-by-stage passes over the whole level give,
