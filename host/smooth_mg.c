@@ -265,19 +265,23 @@ static cgrid_status level_solve(struct cgrid_smoother_s *s, const cgrid_solve_op
 /* By blocks of bw rhs (CPU devices): each block cycles until its own rhs
  * meet the tolerance (the criterion is per rhs, so the answer meets it as
  * the level-by-level one does). Wider blocks spread the per-node work
- * (indices, weights) over more rhs; at least 4 blocks keep the cores busy,
- * or with float corrections (a vector is eight of them, so blocks of 8 at
- * least) blocks of 32 where every core gets one: the per-node work is then
- * spread over as many rhs as in double blocks of 16 (201x81, 64 rhs, two
- * cores: 6.9 ms a cycle in double, 5 ms mixed with blocks of 32, about 6.3
- * with blocks of 16). */
+ * (indices, weights) over more rhs; at least 4 blocks keep the cores busy.
+ * With float corrections (a vector is eight rhs: blocks of 8 at least)
+ * and 64 rhs or more, blocks as equal as multiples of 8 allow, at most 32
+ * and one per compute unit at least where that leaves 8: with 16 floats a
+ * node the per-node work is spread over two vectors only (201x81, 64 rhs,
+ * two cores: 7.0-7.4 ms a cycle with blocks of 16, 4.8-5.2 with 32, 7.0-7.3
+ * in double; 21x11x11, 72 rhs: builds of 8.0, 7.0 and 8.1 ms with blocks of
+ * 16, 24 and 32). */
 static void blk_shape(struct cgrid_mg *mg, int nrhs, int mixed) {
   int units = cgrid_compute_units(mg->lev[0]->ctx);
   mg->mixed = mixed && nrhs >= 4 * 8;
-  mg->bw = mg->mixed && nrhs >= 32 * (units > 2 ? units : 2) ? 32
-           : nrhs >= 4 * 16                                  ? 16
-           : nrhs >= 4 * 8                                   ? 8
-                                                             : 4;
+  mg->bw = nrhs >= 4 * 16 ? 16 : nrhs >= 4 * 8 ? 8 : 4;
+  if (mg->mixed && nrhs >= 64) {
+    int nb = (nrhs + 31) / 32, most = nrhs / 8;
+    if (nb < (units < most ? units : most)) nb = units < most ? units : most;
+    mg->bw = ((nrhs + nb - 1) / nb + 7) / 8 * 8;
+  }
   mg->nblk = (nrhs + mg->bw - 1) / mg->bw;
   size_t off = 0; /* a block's levels: state, source, residual */
   for (int l = 0; l < mg->nlev; l++)
