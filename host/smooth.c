@@ -17,7 +17,9 @@ void cgrid_solve_opts_default(cgrid_solve_opts *o) {
   o->fail_unconverged = 0;
 }
 
-long cgrid_smoother_neighbor(const struct cgrid_smoother_s *s, const int *ijk, int dir) {
+/* The neighbour of node ijk in direction dir (-1 past a Dirichlet end);
+ * *moved: its index along the direction's axis. */
+static long neighbor_at(const struct cgrid_smoother_s *s, const int *ijk, int dir, int *moved) {
   int a = dir / 2, side = dir % 2;
   int idx[CGRID_MAX_DIM] = {ijk[0], ijk[1], ijk[2]};
   int na = s->n[a];
@@ -41,7 +43,13 @@ long cgrid_smoother_neighbor(const struct cgrid_smoother_s *s, const int *ijk, i
     else
       return -1;
   }
+  *moved = idx[a];
   return (long)idx[0] + (long)s->n[0] * ((long)idx[1] + (long)s->n[1] * idx[2]);
+}
+
+long cgrid_smoother_neighbor(const struct cgrid_smoother_s *s, const int *ijk, int dir) {
+  int moved;
+  return neighbor_at(s, ijk, dir, &moved);
 }
 
 static void node_ijk(const struct cgrid_smoother_s *s, size_t node, int *ijk) {
@@ -95,11 +103,9 @@ static int index_gap(const int *const *hidx, const int *n0, int a, int i, int j,
  * the weight rule needs distinct nodes and they coincide (or are not
  * finite): build_weights reports it. */
 static double node_weight(const struct cgrid_smoother_s *s, const double *coords,
-                          const int *const *hidx, const int *n0, size_t node, const int *ijk, int d,
-                          long nb) {
-  int a = d / 2, nbi = (int)(a == 0   ? nb % s->n[0]
-                             : a == 1 ? (nb / s->n[0]) % s->n[1]
-                                      : nb / ((long)s->n[0] * s->n[1]));
+                          const int *const *hidx, const int *n0, size_t node, const int *ijk, int d) {
+  int a = d / 2, nbi;
+  long nb = neighbor_at(s, ijk, d, &nbi);
   double h = index_gap(hidx, n0, a, ijk[a], nbi, s->ends[2 * a] == CGRID_END_PERIODIC);
   if (s->weight == CGRID_WEIGHT_AVERAGE) return 1.0 / (h * h);
   double d2 = 0;
@@ -135,7 +141,7 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
     node_ijk(s, node, ijk);
     double sum = 0, *w = s->w + node * nd;
     for (int d = 0; d < nd; d++) {
-      w[d] = node_weight(s, coords, hidx, n0, node, ijk, d, cgrid_smoother_neighbor(s, ijk, d));
+      w[d] = node_weight(s, coords, hidx, n0, node, ijk, d);
       if (w[d] == 0 && node < bad) bad = node;
       sum += w[d];
     }
@@ -145,8 +151,7 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
   if (bad < s->nnodes) {
     int ijk[3];
     node_ijk(s, bad, ijk);
-    while (node_weight(s, coords, hidx, n0, bad, ijk, bad_d,
-                       cgrid_smoother_neighbor(s, ijk, bad_d)) != 0)
+    while (node_weight(s, coords, hidx, n0, bad, ijk, bad_d) != 0)
       bad_d++;
     return CGRID_ERR(CGRID_ERR_DEGENERATE,
                      "nodes (%d,%d,%d) and its neighbour in direction %d coincide (or are not "
