@@ -548,8 +548,19 @@ inline blk_span blk_row(int dim, mg_level v, int r) {
   return p;
 }
 
-/* What follows a level's sweeps in the wavefront. */
+/* What precedes and follows a level's sweeps in the wavefront: the
+ * prolongation, or (the float correction's level 0) the state set to 0
+ * ahead of the first half-sweep; the residual or the norms. */
+enum { HEAD_NONE, HEAD_PROLONG, HEAD_ZERO };
 enum { TAIL_NONE, TAIL_RESIDUAL, TAIL_NORMS };
+
+/* The state of a span set to 0. */
+void blk_zero(mg_level v, blk_span p) {
+  for (int k = p.kb; k < p.ke; k++)
+    for (int j = p.jb; j < p.je; j++)
+      for (uint node = (uint)v.n0 * ((uint)j + (uint)v.n1 * k), e = node + v.n0; node < e; node++)
+        for (int h = 0; h < v.bw; h += MG_RV) mg_vstore((mg_realv)(0.0), 0, v.u + node * v.bw + h);
+}
 
 /* In-place red-black half-sweep of one color over a span. res_out (the
  * last half-sweep before the residual or the norms, wavefront only): each
@@ -624,17 +635,15 @@ void blk_residual(int dim, mg_level v, int has_src, int done, blk_span p) {
 }
 
 #ifndef CGRID_BLK_F32
-/* Where ef/sf (mixed-precision cycles' float state) are given, an unknown's
- * residual r also becomes the correction's source sf and ef is set to 0
- * (both 0 at Dirichlet nodes): the next float cycle solves for u's error. */
-inline void blk_defect_out(__global float *ef, __global float *sf, uint at, double4 r) {
-  if (!sf) return;
-  vstore4(convert_float4(r), 0, sf + at);
-  vstore4((float4)(0.0f), 0, ef + at);
+/* Where sf (the mixed-precision cycles' float source) is given, an
+ * unknown's residual r also becomes the correction's source (0 at Dirichlet
+ * nodes): the next float cycle, which starts from 0, solves for u's error. */
+inline void blk_defect_out(__global float *sf, uint at, double4 r) {
+  if (sf) vstore4(convert_float4(r), 0, sf + at);
 }
 
-inline void blk_defect_zero(__global float *ef, __global float *sf, uint node, int bw) {
-  for (int h = 0; sf && h < bw; h += 4) blk_defect_out(ef, sf, node * bw + h, (double4)(0.0));
+inline void blk_defect_zero(__global float *sf, uint node, int bw) {
+  for (int h = 0; sf && h < bw; h += 4) blk_defect_out(sf, node * bw + h, (double4)(0.0));
 }
 
 /* Adds the squared residuals of a span to a[] and (want0) the squared
@@ -643,8 +652,7 @@ inline void blk_defect_zero(__global float *ef, __global float *sf, uint node, i
  * Dirichlet neighbour adds exact zeros to both and is skipped. */
 __attribute__((always_inline)) inline void blk_norms(int dim, mg_level v, int has_src, double4 *a,
                                                      double4 *a0, int want0, int zs, int done,
-                                                     blk_span p, __global float *ef,
-                                                     __global float *sf) {
+                                                     blk_span p, __global float *sf) {
   int nd = 2 * dim;
   uint s1 = (uint)v.n0, s2 = (uint)v.n0 * v.n1;
   for (int k = p.kb; k < p.ke; k++)
@@ -653,7 +661,7 @@ __attribute__((always_inline)) inline void blk_norms(int dim, mg_level v, int ha
       for (int i = 0; i < v.n0; i++) {
         uint node = (uint)i + s1 * ((uint)j + (uint)v.n1 * k);
         if (v.mask[node]) {
-          blk_defect_zero(ef, sf, node, v.bw);
+          blk_defect_zero(sf, node, v.bw);
           continue;
         }
         if (inner && i > 0 && i < v.n0 - 1) {
@@ -662,7 +670,7 @@ __attribute__((always_inline)) inline void blk_norms(int dim, mg_level v, int ha
             int any = 0;
             for (int d = 0; d < nd; d++) any |= v.mask[nb[d]];
             if (!any) {
-              blk_defect_zero(ef, sf, node, v.bw);
+              blk_defect_zero(sf, node, v.bw);
               continue;
             }
           }
@@ -678,7 +686,7 @@ __attribute__((always_inline)) inline void blk_norms(int dim, mg_level v, int ha
             double4 r = blk_sum(dim, v.u, v.src, has_src, c, node, v.bw, h) -
                         vload4(0, v.u + node * v.bw + h);
             a[h / 4] += r * r;
-            blk_defect_out(ef, sf, node * v.bw + h, r);
+            blk_defect_out(sf, node * v.bw + h, r);
             if (!want0) continue;
             double4 acc0 = (double4)(0.0); /* the generic path's sum below, term by term */
             for (int d = 0; d < nd; d++)
@@ -704,7 +712,7 @@ __attribute__((always_inline)) inline void blk_norms(int dim, mg_level v, int ha
           }
           double4 r = acc - vload4(0, v.u + node * v.bw + h);
           a[h / 4] += r * r;
-          blk_defect_out(ef, sf, node * v.bw + h, r);
+          blk_defect_out(sf, node * v.bw + h, r);
           if (want0) a0[h / 4] += acc0 * acc0;
         }
       }
@@ -788,9 +796,9 @@ inline int blk_waves(int dim, mg_level v) {
  * every value is the one stage-by-stage passes over the whole level give,
  * bit for bit, while each row goes through the cache once instead of once
  * per stage. */
-void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int prolong, mg_level c,
+void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int head, mg_level c,
               __global const int *pi, __global const double *pt, int tail, double4 *a) {
-  int nrow = dim == 3 ? f.n2 : f.n1, np = prolong ? 1 : 0, R = 0;
+  int nrow = dim == 3 ? f.n2 : f.n1, np = head != HEAD_NONE, R = 0;
   int ns = np + 2 * iters + (tail != TAIL_NONE);
   int done = iters ? 1 : -1; /* the color of the last half-sweep, whose nodes left their residual */
   for (int t = 0; t < nrow + ns - 1; t++)
@@ -798,8 +806,10 @@ void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int pro
       int r = t - s, h = s - np;
       if (r < 0 || r >= nrow) continue;
       blk_span p = blk_row(dim, f, r);
-      if (h < 0)
+      if (h < 0 && head == HEAD_PROLONG)
         blk_prolong(dim, f, c, pi, pt, p);
+      else if (h < 0)
+        blk_zero(f, p);
       else if (h < 2 * iters) {
         if (h < 2 * iters - 1 || tail == TAIL_NONE) /* constant res_out: one loop each */
           blk_half(dim, f, has_src, h & 1, omega, TAIL_NONE, p);
@@ -815,7 +825,7 @@ void blk_wave(int dim, mg_level f, int has_src, int iters, double omega, int pro
         R = R1;
       } else {
 #ifndef CGRID_BLK_F32
-        blk_norms(dim, f, has_src, a, a, 0, 0, done, p, 0, 0); /* a0 unused without want0 */
+        blk_norms(dim, f, has_src, a, a, 0, 0, done, p, 0); /* a0 unused without want0 */
 #endif
       }
     }
@@ -836,8 +846,10 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
   __global mg_real *b = state + (size_t)blk * bstride;
 #ifdef CGRID_BLK_F32
   const int tail0 = TAIL_NONE; /* the norms come with the double defect pass */
+  const int head0 = HEAD_ZERO; /* the correction starts at 0 */
 #else
   const int tail0 = TAIL_NORMS;
+  const int head0 = HEAD_NONE;
 #endif
   double4 a[4], a0[4];
   for (int h = 0; h < 4; h++) a[h] = a0[h] = (double4)(0.0);
@@ -849,9 +861,11 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
       int hs = l > 0 || has_src0;
       __global const int *ri = xi + lv[l * MGL_N + L_RI];
       __global const double *rw = xd + lv[l * MGL_N + L_RW];
+      int head = l ? HEAD_NONE : head0;
       if (wave && blk_waves(dim, f)) { /* the restriction comes with the residual's rows */
-        blk_wave(dim, f, hs, pre, omega, 0, c, ri, rw, TAIL_RESIDUAL, a);
+        blk_wave(dim, f, hs, pre, omega, head, c, ri, rw, TAIL_RESIDUAL, a);
       } else {
+        if (head == HEAD_ZERO) blk_zero(f, blk_all(f));
         blk_sweeps(dim, f, hs, pre, omega);
         blk_residual(dim, f, hs, -1, blk_all(f));
         blk_restrict(dim, f, c, ri, rw, 0, dim == 3 ? c.n2 : c.n1);
@@ -864,7 +878,7 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
       __global const double *pt = xd + lv[l * MGL_N + L_PT];
       int hs = l > 0 || has_src0;
       if (wave && blk_waves(dim, f)) {
-        blk_wave(dim, f, hs, post, omega, 1, c, pi, pt, l ? TAIL_NONE : tail0, a);
+        blk_wave(dim, f, hs, post, omega, HEAD_PROLONG, c, pi, pt, l ? TAIL_NONE : tail0, a);
         normed = (l == 0) & (tail0 == TAIL_NORMS);
       } else {
         blk_prolong(dim, f, c, pi, pt, blk_all(f));
@@ -875,7 +889,7 @@ __kernel void mg_blk(const int dim, const int nlev, __global const int *lv,
 #ifndef CGRID_BLK_F32
   if (!normed)
     blk_norms(dim, LEVEL(0), has_src0, a, a0, !cycle, zs && !cycle && !has_src0, -1,
-              blk_all(LEVEL(0)), 0, 0);
+              blk_all(LEVEL(0)), 0);
   for (int h = 0; h < bw; h += 4) {
     vstore4(a[h / 4], 0, rn + blk * bw + h);
     if (!cycle) vstore4(a0[h / 4], 0, rn0 + blk * bw + h);
@@ -928,9 +942,9 @@ __kernel void mg_blk_defect(const int dim, __global const int *lv, __global cons
     blk_span p = wave ? blk_row(dim, v, t - 1) : blk_all(v);
     if (wave && t == 0) continue;
     if (update) /* constant flags: the cycles' norms without the zero-start sums */
-      blk_norms(dim, v, has_src0, a, a0, 0, 0, -1, p, ef, sf);
+      blk_norms(dim, v, has_src0, a, a0, 0, 0, -1, p, sf);
     else
-      blk_norms(dim, v, has_src0, a, a0, 1, z, -1, p, ef, sf);
+      blk_norms(dim, v, has_src0, a, a0, 1, z, -1, p, sf);
   }
   for (int h = 0; h < bw; h += 4) {
     vstore4(a[h / 4], 0, rn + blk * bw + h);
