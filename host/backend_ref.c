@@ -132,8 +132,9 @@ static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters, double omeg
 
 /* 2-norms of the residual and of the residual at a zero interior start.
  * ef/sf not NULL (mixed-precision blocked cycles, bw values a node): the
- * residual also becomes the float correction's source sf, ef is set to 0
- * (both 0 at Dirichlet nodes). */
+ * residual also becomes the float correction's source sf and the
+ * correction ef starts at 0 (both 0 at Dirichlet nodes; the OpenCL float
+ * cycle zeroes ef itself, row by row ahead of its first half-sweep). */
 static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *rn, double *r0,
                   float *ef, float *sf) {
   ref_smoother *r = s->impl;
