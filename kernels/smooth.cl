@@ -916,9 +916,9 @@ void blk_update(mg_level v, __global const float *ef, blk_span p) {
 /* Mixed-precision cycles (the float V-cycle in smooth_f32 between two of
  * these): level 0's u += the float correction e (update != 0), then the
  * norms of the double residual, which becomes the next correction's source
- * (e back to 0). The update of row r runs before the residual of row r - 1,
- * which reads rows r - 2 to r: one pass over level 0 unless its last axis
- * is periodic. */
+ * (the float cycle sets e back to 0 itself). The update of row r runs
+ * before the residual of row r - 1, which reads rows r - 2 to r: one pass
+ * over level 0 unless its last axis is periodic. */
 __kernel void mg_blk_defect(const int dim, __global const int *lv, __global const uchar *mask0,
                             __global const double *w0, __global const double *diag0,
                             __global double *state, const ulong bstride, __global float *fstate,
