@@ -67,15 +67,13 @@ static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
     CGRID_CALL(cy_double(&v, &o->rtol));
     if (o->rtol <= 0 || o->rtol >= 1) return cy_expect(&v, "a tolerance in (0, 1)");
   }
-  v = cy_get(n, "omega", &f);
-  if (f) {
-    CGRID_CALL(cy_double(&v, &o->omega));
-    if (o->omega <= 0 || o->omega >= 2) return cy_expect(&v, "a relaxation factor in (0, 2)");
-  }
-  v = cy_get(n, "mg_omega", &f);
-  if (f) {
-    CGRID_CALL(cy_double(&v, &o->mg_omega));
-    if (o->mg_omega <= 0 || o->mg_omega >= 2) return cy_expect(&v, "a relaxation factor in (0, 2)");
+  double *om[2] = {&o->omega, &o->mg_omega};
+  static const char *const omk[2] = {"omega", "mg_omega"};
+  for (int k = 0; k < 2; k++) {
+    v = cy_get(n, omk[k], &f);
+    if (!f) continue;
+    CGRID_CALL(cy_double(&v, om[k]));
+    if (*om[k] <= 0 || *om[k] >= 2) return cy_expect(&v, "a relaxation factor in (0, 2)");
   }
   v = cy_get(n, "mg_precision", &f);
   if (f) {

@@ -312,7 +312,8 @@ struct cgrid_mg {
   int pre, post, csweeps; /* sweeps per level, SOR sweeps on the coarsest */
   double comega;          /* SOR factor on the coarsest */
   double omega;           /* the sweeps' relaxation on the other levels */
-  int nblk, bw;           /* blocks of the loaded state, rhs per block (4, 8 or 16) */
+  int nblk, bw;           /* blocks of the loaded state, rhs per block (4, 8 or 16;
+                             mixed: a multiple of 8, at most 32) */
   int mixed;              /* blocked cycles in float on the correction, residuals in double */
   size_t boff[CGRID_MG_MAX_LEVELS][3], bstride;
   void *blk;              /* backend data of the blocked cycle */

@@ -21,6 +21,7 @@ void cgrid_solve_opts_default(cgrid_solve_opts *o) {
  * *moved: its index along the direction's axis. */
 static long neighbor_at(const struct cgrid_smoother_s *s, const int *ijk, int dir, int *moved) {
   int a = dir / 2, side = dir % 2;
+  *moved = -1;
   int idx[CGRID_MAX_DIM] = {ijk[0], ijk[1], ijk[2]};
   int na = s->n[a];
   cgrid_end e = s->ends[dir];

@@ -423,9 +423,9 @@ __kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0,
 #endif
 
 /* ---- Blocked multigrid (host/smooth_mg.c; the reference is ref_blk_* in
- * host/backend_ref.c): a work-item per block of bw rhs (a multiple of 4, at most 16) runs whole
- * V-cycles on its block, so that a block's levels stay in its core's
- * cache. Level l's table lv[l*MGL_N + ...]: node counts, ends, offsets of
+ * host/backend_ref.c): a work-item per block of bw rhs (a multiple of 4, at
+ * most 16; in smooth_f32 a multiple of 8, at most 32) runs whole V-cycles
+ * on its block, so that a block's levels stay in its core's cache. Level l's table lv[l*MGL_N + ...]: node counts, ends, offsets of
  * its mask, weights and diagonal in the coarse-level arrays (level 0 has
  * its own buffers), of its transfers to level l+1 in xi (ints) and xd
  * (doubles), and of its state, source and residual in a block. */
