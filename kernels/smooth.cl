@@ -935,12 +935,11 @@ __kernel void mg_blk_defect(const int dim, __global const int *lv, __global cons
   for (int h = 0; h < 8; h++) a[h] = a0[h] = (double4)(0.0);
   int nrow = dim == 3 ? v.n2 : v.n1, wave = end_kind(v.ends, 2 * (dim - 1)) != 2;
   int z = zs && !has_src0;
-  for (int t = 0; t <= nrow; t++) {
-    if (update && (wave ? t < nrow : t == 0))
-      blk_update(v, ef, wave ? blk_row(dim, v, t) : blk_all(v));
-    if (!wave && t < nrow) continue;
+  int nstep = wave ? nrow + 1 : 2; /* the rows as a wavefront, or the whole level twice */
+  for (int t = 0; t < nstep; t++) {
+    if (update && t < nstep - 1) blk_update(v, ef, wave ? blk_row(dim, v, t) : blk_all(v));
+    if (t == 0) continue;
     blk_span p = wave ? blk_row(dim, v, t - 1) : blk_all(v);
-    if (wave && t == 0) continue;
     if (update) /* constant flags: the cycles' norms without the zero-start sums */
       blk_norms(dim, v, has_src0, a, a0, 0, 0, -1, p, sf);
     else
