@@ -2,7 +2,7 @@
 # control grid; the far field and every other point stay where they are.
 geometries:
   - name: mesh
-    file: ../../shared/data/mesh_NACA0012_inv.su2
+    file: ../data/mesh_NACA0012_inv.su2
     markers: [airfoil]
 control_grids:
   - name: box

@@ -1,7 +1,7 @@
 # Each numerical test runs twice: on the reference path (CGRID_DEVICE=ref)
 # and on the OpenCL device (PoCL in CI). Exit 77 is a skip, never a pass.
 set(CGRID_TEST_DEVICE "cpu" CACHE STRING "OpenCL device the *_opencl tests use")
-set(CGRID_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Reference data folder")
+set(CGRID_DATA_DIR "${CMAKE_SOURCE_DIR}/data" CACHE PATH "Reference data folder (data/README.md)")
 
 function(cgrid_test name)
   cmake_parse_arguments(T "BOTH;HOST" "" "LIBS" ${ARGN})
