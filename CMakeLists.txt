@@ -4,7 +4,7 @@ project(cgrid VERSION 0.2.0 LANGUAGES C)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-option(CGRID_WERROR "Treat warnings as errors" ON)
+option(CGRID_WERROR "Treat warnings as errors (make check and CI turn it on)" OFF)
 option(CGRID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CGRID_BUILD_TESTS "Build the ctest suites" ON)
 option(CGRID_BUILD_BENCH "Build the benchmarks" ON)

@@ -5,8 +5,10 @@ ASAN_BUILD ?= build-asan
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEMO_OUT ?= demo-out
 CHECK_FUZZ_SECONDS ?= 10
+# -Werror is for the project's own checks (make check, CI), never a default.
+WERROR ?= OFF
 
-.PHONY: all deps build demo check test-asan fuzz bench install clean
+.PHONY: all deps build demo check release-check test-asan fuzz bench install clean
 
 all: build
 
@@ -14,23 +16,36 @@ deps:
 	@sh tools/deps.sh
 
 build: deps
-	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCGRID_WERROR=$(WERROR) >/dev/null
 	@cmake --build $(BUILD) -j $(JOBS)
 
 demo: build
 	./$(BUILD)/cgrid demo -o $(DEMO_OUT)
 
-# The full suite on the reference path and the OpenCL device, every parser
-# under libFuzzer for a bounded time, then the whole suite again under
-# AddressSanitizer + UBSan (PoCL included).
-check: build
+# The full suite on the reference path and the OpenCL device (warnings are
+# errors), the release builds, every parser under libFuzzer for a bounded
+# time, then the whole suite again under AddressSanitizer + UBSan (PoCL
+# included).
+check:
+	@$(MAKE) --no-print-directory build WERROR=ON
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	@$(MAKE) --no-print-directory release-check
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(CHECK_FUZZ_SECONDS)
 	@$(MAKE) --no-print-directory test-asan
 
+# The library and the CLI as a packager builds them: Release (-O3) with gcc
+# and with clang, default options plus -Werror.
+release-check: deps
+	@cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release -DCGRID_WERROR=ON \
+	  -DCGRID_BUILD_TESTS=OFF -DCGRID_BUILD_BENCH=OFF >/dev/null
+	cmake --build build-release -j $(JOBS) --target cgrid cgrid_cli
+	@CC=clang cmake -S . -B build-release-clang -DCMAKE_BUILD_TYPE=Release -DCGRID_WERROR=ON \
+	  -DCGRID_BUILD_TESTS=OFF -DCGRID_BUILD_BENCH=OFF >/dev/null
+	cmake --build build-release-clang -j $(JOBS) --target cgrid cgrid_cli
+
 test-asan: deps
 	@cmake -S . -B $(ASAN_BUILD) -DCGRID_SANITIZE=ON -DCGRID_BUILD_BENCH=OFF \
-	  -DCMAKE_BUILD_TYPE=Debug >/dev/null
+	  -DCGRID_WERROR=ON -DCMAKE_BUILD_TYPE=Debug >/dev/null
 	@cmake --build $(ASAN_BUILD) -j $(JOBS)
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tools/lsan.supp \
@@ -50,7 +65,7 @@ install: build
 	cmake --install $(BUILD)
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) $(DEMO_OUT)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(DEMO_OUT) build-release build-release-clang
 
 # Each parser under libFuzzer for FUZZ_SECONDS (bounded), from its seeds.
 FUZZ_BUILD ?= build-fuzz

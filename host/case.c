@@ -662,6 +662,7 @@ static cgrid_status load_ffd(cgrid_case c, const cy_node *n) {
 
 static cgrid_status find_geom(cgrid_case c, const cy_node *n, case_geom **out) {
   const char *name;
+  *out = NULL; /* defined on every path, as the optimizer cannot tell cy_expect fails */
   CGRID_CALL(cy_string(n, &name));
   for (int i = 0; i < c->ngeoms; i++)
     if (!strcmp(c->geoms[i].name, name)) {
