@@ -1,4 +1,4 @@
-/* Design grids and boundary assembly (DESIGN.md sections 2 and 3):
+/* Design grids and boundary assembly (docs/numerics.md sections 2 and 3):
  * numbering of design points, interpolation of their magnitudes to the
  * boundary nodes, directions, and the shared-node rule. */
 #include <math.h>

@@ -1,4 +1,4 @@
-/* Free-form deformation (DESIGN.md section 7) as PyGeM defines it, in the
+/* Free-form deformation (docs/numerics.md section 7) as PyGeM defines it, in the
  * model beside the control grids: its own design variables, the same
  * deformation, JVP and VJP paths, on the device and the reference path. */
 #include <ini.h>

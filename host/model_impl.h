@@ -163,7 +163,7 @@ size_t cgrid_grid_ncells(const struct cgrid_grid_s *g, int *nc);
 void cgrid_grid_cell_corners(const struct cgrid_grid_s *g, size_t c, size_t *corner);
 cgrid_status cgrid_grid_check_cells(const struct cgrid_grid_s *g);
 /* design.c */
-/* Number the design points of g (DESIGN.md section 2 order). */
+/* Number the design points of g (docs/numerics.md section 2 order). */
 cgrid_status cgrid_design_number(struct cgrid_grid_s *g);
 /* Boundary data of every design point: u[node*ncol + p*dim + c] (ncol =
  * ndp*dim) by the face interpolation, directions and the shared-node rule;

@@ -1,4 +1,4 @@
-/* The smoothing engine of DESIGN.md section 4: set-up (validation, stencil
+/* The smoothing engine of docs/numerics.md section 4: set-up (validation, stencil
  * weights, Dirichlet mask) and the solve loop; the sweeps and residuals run
  * in the context's backend. */
 #include <math.h>

@@ -9,7 +9,7 @@
  *  - input arrays are copied unless a comment says otherwise; pointers
  *    returned through `const double **` are borrowed and stay valid until
  *    the owning object changes or is destroyed;
- *  - numbers mean what shared/DESIGN.md says: node (i,j,k) has linear index
+ *  - numbers mean what docs/numerics.md says: node (i,j,k) has linear index
  *    n = i + ni*(j + nj*k), coordinates are float64, interleaved (x,y[,z]).
  */
 #ifndef CGRID_H
@@ -123,7 +123,7 @@ typedef struct {
 cgrid_status cgrid_context_kernel_cache_stats(cgrid_context ctx,
                                               cgrid_kernel_cache_stats *st);
 
-/* ---- smoothing engine (DESIGN.md section 4) --------------------------- */
+/* ---- smoothing engine (docs/numerics.md section 4) -------------------- */
 typedef enum {
   CGRID_WEIGHT_AVERAGE = 0, /* w = 1 */
   CGRID_WEIGHT_FD = 1,      /* w = 1/|dx|^2 */
@@ -231,7 +231,7 @@ cgrid_status cgrid_smoother_size(cgrid_smoother s, size_t *nnodes,
                                  size_t *ndirichlet);
 
 
-/* ---- control-grid model (DESIGN.md sections 2, 3, 5, 6) --------------- */
+/* ---- control-grid model (docs/numerics.md sections 2, 3, 5, 6) -------- */
 typedef struct cgrid_model_s *cgrid_model;
 /* Grids and geometries are made inside a model and owned by it: their
  * handles are valid until the model is destroyed (no destroy of their own). */
@@ -299,7 +299,7 @@ cgrid_status cgrid_grid_set_face_stations(cgrid_grid g, cgrid_face f, int n,
 /** 3-D: station list of index axis `axis`, shared by every face. */
 cgrid_status cgrid_grid_set_axis_stations(cgrid_grid g, int axis, int n,
                                           const double *s);
-/** Face smoothing (3-D, DESIGN.md section 3): face f's values come from
+/** Face smoothing (3-D, docs/numerics.md section 3): face f's values come from
  *  linear interpolation along its four edges from the design points on
  *  them, then a 2-D Laplace solve (index-space 'average' rule) on the face's
  *  own index grid for its interior; only the design points on the face's
@@ -418,7 +418,7 @@ cgrid_status cgrid_model_set_dv_bounds(cgrid_model m, const char *name, double l
 cgrid_status cgrid_model_dv_bounds(cgrid_model m, int k, double *lo, double *hi);
 /** CGRID_ERR_INVALID_ARG naming the first design value outside its bounds. */
 cgrid_status cgrid_model_check_bounds(cgrid_model m, const double *D, size_t ndv);
-/** Solver settings for the tables (default: SOR to rtol 1e-10). */
+/** Solver settings for the tables (default: multigrid to rtol 1e-10). */
 cgrid_status cgrid_model_set_solve_opts(cgrid_model m,
                                         const cgrid_solve_opts *opts);
 
@@ -440,7 +440,7 @@ cgrid_status cgrid_model_build(cgrid_model m);
 cgrid_status cgrid_model_set_table_cache(cgrid_model m, int enabled);
 /** Keep the tables on the device as float32 (half the memory and traffic of
  *  `T D`; sums stay float64). The host copy and the cache stay float64. The
- *  error this adds is about 2e-8 of the largest displacement (README). */
+ *  error this adds is about 2e-8 of the largest displacement (docs/numerics.md). */
 cgrid_status cgrid_model_set_table_float32(cgrid_model m, int on);
 
 /** Table mode of the grids. TABLE: the sensitivity table T (one solve per
@@ -570,7 +570,7 @@ cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x,
 cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
                             const double *xi, double *x);
 
-/* ---- free-form deformation (DESIGN.md section 7), for comparison ------- */
+/* ---- free-form deformation (docs/numerics.md section 7), for comparison */
 /* A trivariate lattice of n[0] x n[1] x n[2] control points in a box
  * (origin = control point (0,0,0), edge lengths along the box's own axes,
  * rotated by R = Rx Ry Rz about the origin, angles in degrees), as PyGeM

@@ -1,4 +1,4 @@
-/* Free-form deformation (DESIGN.md section 7): a trivariate Bernstein or
+/* Free-form deformation (docs/numerics.md section 7): a trivariate Bernstein or
  * clamped B-spline lattice. The host puts kernels/ffd_basis.cl (the 1-D
  * basis, shared with host/ffd.c) in front of this source. */
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable

@@ -1,5 +1,5 @@
 /* Perturbation field, interpolation to points and the transposes
- * (DESIGN.md section 6). Same arithmetic and summation order as the
+ * (docs/numerics.md section 6). Same arithmetic and summation order as the
  * reference path in host/backend_ref.c, so results agree to rounding and
  * every run gives the same bits. */
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable

@@ -1,4 +1,4 @@
-/* Smoothing kernels (DESIGN.md section 4): the same arithmetic, in the
+/* Smoothing kernels (docs/numerics.md section 4): the same arithmetic, in the
  * same order, as host/backend_ref.c. Indices are 32-bit: buffers are
  * limited to 2^32 values (checked on the host). */
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable

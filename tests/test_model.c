@@ -1,4 +1,4 @@
-/* The control-grid model end to end (DESIGN.md sections 2, 3, 5, 6) on the
+/* The control-grid model end to end (docs/numerics.md sections 2, 3, 5, 6) on the
  * backend chosen by $CGRID_DEVICE. */
 #include "model_fixtures.h"
 

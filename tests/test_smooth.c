@@ -1,4 +1,4 @@
-/* The smoothing engine's defining properties (DESIGN.md section 4), on the
+/* The smoothing engine's defining properties (docs/numerics.md section 4), on the
  * backend chosen by $CGRID_DEVICE. */
 #include "test_util.h"
 

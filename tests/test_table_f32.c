@@ -1,6 +1,6 @@
 /* float32 device tables: deformation and VJP stay within 1e-6 of the
  * float64 ones (relative to the largest value), and do differ (the float
- * path is the one used). The measured error goes to the README. */
+ * path is the one used). The measured error is in docs/numerics.md. */
 #include "model_fixtures.h"
 
 int main(void) {
