@@ -91,7 +91,7 @@ static void run(cgrid_context ctx, int dim, size_t np, int samples) {
 }
 
 /* Location of 10^6 points in a curvilinear 3-D grid (a 21x11x11 box swept
- * with a 30-degree twist and a sweep), the issue-7 target (< 2 s). */
+ * with a 30-degree twist and a sweep), the target (< 2 s). */
 static void locate_curvilinear(int samples) {
   cgrid_context ctx;
   OK(cgrid_context_create("ref", &ctx));

@@ -1,6 +1,6 @@
 /* The deformation kernel alone (buffers resident, no host copies) against a
  * STREAM-style copy on the same device, 10^6 and 10^7 random points in a
- * 3-D grid; the issue-7 yardstick: at least 1/3 of the copy-bound rate.
+ * 3-D grid; the yardstick: at least 1/3 of the copy-bound rate.
  * Side by side in each run: on OpenCL CPU devices the default launch (runs
  * of points per work-item) against a work-item per point; on a 101^3 grid
  * (a 24 MB field, larger than the caches) points in the user's random order

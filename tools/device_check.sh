@@ -1,5 +1,5 @@
 #!/bin/sh
-# One short GPU session: run on the lent machine from the repository root
+# One short GPU check: run on the GPU machine from the repository root
 # with the bundle of tools/device_bundle.sh carried (default
 # device-bundle/). Finds the NVIDIA OpenCL driver, points the ocl-icd loader
 # at it, then runs the OpenCL parity suites and the benchmarks on DEVICE
