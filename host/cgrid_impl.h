@@ -258,6 +258,7 @@ cgrid_status cgrid_require_fp64(const cgrid_device_info *info);
 struct cgrid_smoother_s {
   cgrid_context ctx;
   int dim;
+  int xdim;                       /* coordinates per node (dim, or 3 for a face) */
   int n[CGRID_MAX_DIM];           /* unused axes are 1 */
   size_t nnodes;
   size_t ndirichlet;
@@ -269,7 +270,7 @@ struct cgrid_smoother_s {
    * w = a/diag; wadj holds the transposed a divided by the receiving
    * node's diag (1 at Dirichlet nodes): the stencil of the adjoint. */
   double *diag;                   /* nnodes */
-  double *x;                      /* coordinates (NULL for average) */
+  double *x;                      /* nnodes * xdim coordinates (NULL for average) */
   double *wadj;                   /* nnodes * 2*dim */
   /* working state of the last load: */
   int nrhs;
@@ -327,10 +328,18 @@ double cgrid_mg_omega(const cgrid_solve_opts *o);
  * length joins two nodes of one color. */
 int cgrid_mg_inplace(const struct cgrid_smoother_s *s);
 
+/* cgrid_smoother_create for a grid whose nodes have xdim >= dim
+ * coordinates each (a face of a 3-D grid: dim 2, xdim 3), so that the
+ * weight rule measures distances in the space the nodes lie in. */
+cgrid_status cgrid_smoother_create_embedded(cgrid_context ctx, int dim, const int *n,
+                                            const double *coords, size_t ncoords, int xdim,
+                                            cgrid_weight weight, const cgrid_end *ends,
+                                            const unsigned char *mask, size_t nmask,
+                                            cgrid_smoother *out);
 /* Internal create with the index spacing of coarse levels: hidx[a][i] is
  * the level-0 index of node i along axis a (NULL: the identity). */
 cgrid_status cgrid_smoother_create_level(cgrid_context ctx, int dim, const int *n,
-                                         const double *coords, cgrid_weight weight,
+                                         const double *coords, int xdim, cgrid_weight weight,
                                          const cgrid_end *ends, const unsigned char *mask,
                                          const int *const *hidx, const int *n0,
                                          struct cgrid_smoother_s **out);

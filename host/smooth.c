@@ -110,8 +110,8 @@ static double node_weight(const struct cgrid_smoother_s *s, const double *coords
   double h = index_gap(hidx, n0, a, ijk[a], nbi, s->ends[2 * a] == CGRID_END_PERIODIC);
   if (s->weight == CGRID_WEIGHT_AVERAGE) return 1.0 / (h * h);
   double d2 = 0;
-  for (int c = 0; c < s->dim; c++) {
-    double dx = coords[(size_t)nb * s->dim + c] - coords[node * s->dim + c];
+  for (int c = 0; c < s->xdim; c++) {
+    double dx = coords[(size_t)nb * s->xdim + c] - coords[node * s->xdim + c];
     d2 += dx * dx;
   }
   if (!(d2 > 0 && isfinite(d2))) return 0;
@@ -196,27 +196,40 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
 cgrid_status cgrid_smoother_create(cgrid_context ctx, int dim, const int *n, const double *coords,
                                    size_t ncoords, cgrid_weight weight, const cgrid_end *ends,
                                    const unsigned char *mask, size_t nmask, cgrid_smoother *out) {
+  return cgrid_smoother_create_embedded(ctx, dim, n, coords, ncoords, dim, weight, ends, mask,
+                                        nmask, out);
+}
+
+cgrid_status cgrid_smoother_create_embedded(cgrid_context ctx, int dim, const int *n,
+                                            const double *coords, size_t ncoords, int xdim,
+                                            cgrid_weight weight, const cgrid_end *ends,
+                                            const unsigned char *mask, size_t nmask,
+                                            cgrid_smoother *out) {
   CGRID_CHECK(out != NULL, CGRID_ERR_INVALID_ARG, "smoother output handle is NULL");
   *out = NULL;
   CGRID_CHECK(ctx != NULL, CGRID_ERR_INVALID_ARG, "context is NULL");
   CGRID_CALL(validate(dim, n, coords, weight, ends));
+  CGRID_CHECK(xdim >= dim && xdim <= CGRID_MAX_DIM, CGRID_ERR_INVALID_ARG,
+              "a %d-D smoother's nodes need %d to %d coordinates, got %d", dim, dim, CGRID_MAX_DIM,
+              xdim);
   size_t nn = 1;
   for (int a = 0; a < dim; a++) nn *= (size_t)n[a];
-  CGRID_CHECK((coords && ncoords == nn * dim) || (!coords && !ncoords), CGRID_ERR_INVALID_ARG,
+  CGRID_CHECK((coords && ncoords == nn * xdim) || (!coords && !ncoords), CGRID_ERR_INVALID_ARG,
               "coordinate array has %zu values; a %dx%dx%d grid in %d-D needs %zu", ncoords, n[0],
-              n[1], dim == 3 ? n[2] : 1, dim, nn * dim);
+              n[1], dim == 3 ? n[2] : 1, xdim, nn * xdim);
   CGRID_CHECK((mask && nmask == nn) || (!mask && !nmask), CGRID_ERR_INVALID_ARG,
               "Dirichlet mask has %zu entries; the grid has %zu nodes", nmask, nn);
   if (coords) {
     size_t bad;
-    CGRID_CHECK(cgrid_all_finite(coords, nn * dim, &bad), CGRID_ERR_NOT_FINITE,
-                "smoother node %zu has a non-finite coordinate", bad / dim);
+    CGRID_CHECK(cgrid_all_finite(coords, nn * xdim, &bad), CGRID_ERR_NOT_FINITE,
+                "smoother node %zu has a non-finite coordinate", bad / xdim);
   }
-  return cgrid_smoother_create_level(ctx, dim, n, coords, weight, ends, mask, NULL, NULL, out);
+  return cgrid_smoother_create_level(ctx, dim, n, coords, xdim, weight, ends, mask, NULL, NULL,
+                                     out);
 }
 
 cgrid_status cgrid_smoother_create_level(cgrid_context ctx, int dim, const int *n,
-                                         const double *coords, cgrid_weight weight,
+                                         const double *coords, int xdim, cgrid_weight weight,
                                          const cgrid_end *ends, const unsigned char *mask,
                                          const int *const *hidx, const int *n0,
                                          struct cgrid_smoother_s **out) {
@@ -225,6 +238,7 @@ cgrid_status cgrid_smoother_create_level(cgrid_context ctx, int dim, const int *
   cgrid_status st = CGRID_SUCCESS;
   s->ctx = ctx;
   s->dim = dim;
+  s->xdim = xdim;
   s->weight = weight;
   s->nnodes = 1;
   for (int a = 0; a < CGRID_MAX_DIM; a++) {
@@ -238,8 +252,8 @@ cgrid_status cgrid_smoother_create_level(cgrid_context ctx, int dim, const int *
   CGRID_TRY(st, cgrid_calloc(s->nnodes * 2 * dim, sizeof(double), &s->wadj), fail);
   CGRID_TRY(st, cgrid_calloc(s->nnodes, sizeof(double), &s->diag), fail);
   if (coords) { /* kept for the coarse levels of multigrid */
-    CGRID_TRY(st, cgrid_calloc(s->nnodes * dim, sizeof(double), &s->x), fail);
-    memcpy(s->x, coords, s->nnodes * dim * sizeof(double));
+    CGRID_TRY(st, cgrid_calloc(s->nnodes * xdim, sizeof(double), &s->x), fail);
+    memcpy(s->x, coords, s->nnodes * xdim * sizeof(double));
   }
   for (size_t node = 0; node < s->nnodes; node++) {
     int ijk[3];

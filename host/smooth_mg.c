@@ -150,7 +150,7 @@ static cgrid_status add_level(struct cgrid_mg *mg, int *added) {
   double *cx = NULL;
   cgrid_status st;
   CGRID_TRY(st, cgrid_calloc(ncn, 1, &mask), done);
-  if (f->x) CGRID_TRY(st, cgrid_calloc(ncn * f->dim, sizeof(double), &cx), done);
+  if (f->x) CGRID_TRY(st, cgrid_calloc(ncn * f->xdim, sizeof(double), &cx), done);
   for (int a = 0; a < CGRID_MAX_DIM; a++) {
     CGRID_TRY(st, cgrid_calloc((size_t)nc[a], sizeof(int), &mg->hidx[l + 1][a]), done);
     for (int I = 0; I < nc[a]; I++)
@@ -163,7 +163,7 @@ static cgrid_status add_level(struct cgrid_mg *mg, int *added) {
                 (size_t)f->n[0] * ((size_t)fine_of(J, f->n[1], nc[1]) +
                                    (size_t)f->n[1] * fine_of(K, f->n[2], nc[2]));
     if (cx)
-      for (int d = 0; d < f->dim; d++) cx[c * f->dim + d] = f->x[fn * f->dim + d];
+      for (int d = 0; d < f->xdim; d++) cx[c * f->xdim + d] = f->x[fn * f->xdim + d];
   }
   int n0[CGRID_MAX_DIM] = {mg->lev[0]->n[0], mg->lev[0]->n[1], mg->lev[0]->n[2]};
   const int *const hidx[CGRID_MAX_DIM] = {mg->hidx[l + 1][0], mg->hidx[l + 1][1],
@@ -175,8 +175,8 @@ static cgrid_status add_level(struct cgrid_mg *mg, int *added) {
   }
   CGRID_TRY(st, build_xfer(f->ctx, x, f->dim, f->ends, f->mask, mask), done);
   CGRID_TRY(st,
-            cgrid_smoother_create_level(f->ctx, f->dim, nc, cx, f->weight, f->ends, mask, hidx, n0,
-                                        &mg->lev[l + 1]),
+            cgrid_smoother_create_level(f->ctx, f->dim, nc, cx, f->xdim, f->weight, f->ends, mask,
+                                        hidx, n0, &mg->lev[l + 1]),
             done);
   mg->nlev++;
   *added = 1;
