@@ -262,9 +262,30 @@ cgrid_status cgrid_design_direction(const struct cgrid_grid_s *g, int f, const i
   return CGRID_SUCCESS;
 }
 
+/* The 3-D coordinates of face f's nodes, face node (a, b) at xf[3*(a + na*b)]
+ * (NULL for 'average', whose weights need none). */
+static cgrid_status face_coords(const struct cgrid_grid_s *g, int f, const int *t, double **out) {
+  *out = NULL;
+  if (g->weight == CGRID_WEIGHT_AVERAGE) return CGRID_SUCCESS;
+  int na = g->n[t[0]], nb = g->n[t[1]];
+  double *xf;
+  CGRID_CALL(cgrid_calloc((size_t)na * nb * 3, sizeof(double), &xf));
+  int ijk[3];
+  ijk[f / 2] = f % 2 ? g->n[f / 2] - 1 : 0;
+  for (int b = 0; b < nb; b++)
+    for (int a = 0; a < na; a++) {
+      ijk[t[0]] = a;
+      ijk[t[1]] = b;
+      memcpy(xf + 3 * ((size_t)a + (size_t)na * b), g->x + node_of(g, ijk) * 3, 3 * sizeof(double));
+    }
+  *out = xf;
+  return CGRID_SUCCESS;
+}
+
 /* Face smoothing: mag[(a + na*b)*ndp + p], the magnitude of design point
  * p at face node (a, b): linear along the four edges from the design points
- * on them, a 2-D Laplace solve inside. */
+ * on them, a 2-D Laplace solve inside with the grid's weight rule on the
+ * face nodes' 3-D coordinates. */
 static cgrid_status smooth_face(const struct cgrid_grid_s *g, int f, double **out) {
   int t[2] = {0, 1};
   face_tangents(g, f, t);
@@ -318,9 +339,12 @@ static cgrid_status smooth_face(const struct cgrid_grid_s *g, int f, double **ou
                        g->periodic[t[1]] ? CGRID_END_PERIODIC : CGRID_END_DIRICHLET};
   cgrid_smoother sm = NULL;
   int n2[2] = {na, nb};
-  cgrid_status st = ndp ? cgrid_smoother_create(g->model->ctx, 2, n2, NULL, 0, CGRID_WEIGHT_AVERAGE,
-                                                ends, NULL, 0, &sm)
-                        : CGRID_SUCCESS;
+  double *xf = NULL;
+  cgrid_status st = ndp ? face_coords(g, f, t, &xf) : CGRID_SUCCESS;
+  if (!st && ndp)
+    st = cgrid_smoother_create_embedded(g->model->ctx, 2, n2, xf, xf ? nfn * 3 : 0, 3, g->weight,
+                                        ends, NULL, 0, &sm);
+  free(xf);
   if (!st && ndp) {
     cgrid_solve_opts o = *cgrid_grid_opts(g); /* the grid's solver */
     o.rtol = 1e-13;

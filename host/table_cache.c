@@ -13,7 +13,7 @@
 
 #include "model_impl.h"
 
-#define TC_VERSION 3 /* 3: XXH3 keys and checksums */
+#define TC_VERSION 4 /* 3: XXH3 keys and checksums; 4: face smoothing by the grid's weight rule */
 static const char tmagic[8] = {'C', 'G', 'R', 'I', 'D', 'T', 'B', '1'};
 
 cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n) {

@@ -301,8 +301,9 @@ cgrid_status cgrid_grid_set_axis_stations(cgrid_grid g, int axis, int n,
                                           const double *s);
 /** Face smoothing (3-D, DESIGN.md section 3): face f's values come from
  *  linear interpolation along its four edges from the design points on
- *  them, then a 2-D Laplace solve (index-space 'average' rule) on the face's
- *  own index grid for its interior; only the design points on the face's
+ *  them, then a 2-D Laplace solve on the face's own index grid for its
+ *  interior, with the grid's weight rule (cgrid_grid_set_weight) evaluated
+ *  on the face nodes' 3-D coordinates; only the design points on the face's
  *  perimeter are design variables. */
 cgrid_status cgrid_grid_set_face_smoothing(cgrid_grid g, cgrid_face f, int on);
 /** Helper: face f becomes a design face with nvars design variables evenly
