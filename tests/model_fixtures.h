@@ -49,6 +49,19 @@ static inline void fx_box_points(int np, double *x) {
   }
 }
 
+/* Build m with the model-wide solver tolerance rtol; its number of design
+ * variables. */
+static inline int fx_build(cgrid_model m, double rtol) {
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = rtol;
+  T_OK(cgrid_model_set_solve_opts(m, &o));
+  T_OK(cgrid_model_build(m));
+  int ndv;
+  T_OK(cgrid_model_num_dvs(m, &ndv));
+  return ndv;
+}
+
 static inline double fx_dot(const double *a, const double *b, size_t n) {
   double s = 0;
   for (size_t i = 0; i < n; i++) s += a[i] * b[i];

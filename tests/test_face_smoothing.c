@@ -56,13 +56,7 @@ static void stretched_face(cgrid_context ctx, cgrid_weight w, double **D, double
   cgrid_geometry geom;
   T_OK(cgrid_geometry_create(m, "p", 3, 1, pt, 3, &geom));
   T_OK(cgrid_model_associate(m, g, geom, 1));
-  cgrid_solve_opts o;
-  cgrid_solve_opts_default(&o);
-  o.rtol = 1e-13;
-  T_OK(cgrid_model_set_solve_opts(m, &o));
-  T_OK(cgrid_model_build(m));
-  int ndv;
-  T_OK(cgrid_model_num_dvs(m, &ndv));
+  int ndv = fx_build(m, 1e-13);
   T_CHECK(ndv == 12, "stretched face: %d design variables, expected the 12 perimeter points", ndv);
   if (!*D) {
     *D = calloc(12, sizeof(double));

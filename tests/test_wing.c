@@ -36,13 +36,7 @@ int main(void) {
     T_OK(cgrid_grid_set_direction(g, (cgrid_face)f, CGRID_DIR_VECTOR, up, NULL));
   }
   T_OK(cgrid_model_associate(m, g, geom, 1));
-  cgrid_solve_opts o;
-  cgrid_solve_opts_default(&o);
-  o.rtol = 1e-13;
-  T_OK(cgrid_model_set_solve_opts(m, &o));
-  T_OK(cgrid_model_build(m));
-  int ndv;
-  T_OK(cgrid_model_num_dvs(m, &ndv));
+  int ndv = fx_build(m, 1e-13);
   /* side-face points at s_k = 0 are on the fixed root; at s_k = 1 they
    * are the tip's: all 6x6 design variables are tip-face ones */
   T_CHECK(ndv == 36, "expected 36 tip design variables, got %d", ndv);
