@@ -1,7 +1,10 @@
 /* Inverse design: the least-squares design vector for target coordinates.
  * The deformation is exactly linear, x(D) = x0 + J D, so the problem is a
- * linear least-squares one: LAPACK's SVD solver (dgelsd) without bounds;
- * with bounds, NLopt's L-BFGS on the quadratic built from J^T J. */
+ * linear least-squares one, solved from the SVD of J (LAPACK dgesvd): a
+ * truncated or Tikhonov-filtered pseudo-inverse without bounds; with bounds,
+ * NLopt's L-BFGS on the quadratic built from J^T J. The SVD also gives the
+ * reported rank, condition and null space. */
+#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <nlopt.h>
@@ -12,6 +15,8 @@
 
 void cgrid_fit_opts_default(cgrid_fit_opts *o) {
   memset(o, 0, sizeof *o);
+  o->rcond = CGRID_FIT_RCOND_AUTO;
+  o->rms_slack = CGRID_FIT_RMS_SLACK;
   o->max_iters = 2000;
   o->tol = 1e-14;
 }
@@ -34,9 +39,90 @@ static double quad_obj(unsigned n, const double *x, double *grad, void *data) {
   return f;
 }
 
+/* The spectral part of info from the SVD (S descending, k = min(rows, n) of
+ * them, VT n x n); the null-space rows of VT are overwritten. */
+static cgrid_status fit_spectrum(size_t k, size_t n, const double *S, double *VT, double rcond,
+                                 int kept, cgrid_fit_info *info) {
+  const double smax = k ? S[0] : 0.0;
+  int rank = 0;
+  while ((size_t)rank < k && S[rank] > CGRID_FIT_EPS_RANK * smax) rank++;
+  info->rank = rank;
+  info->kept = kept;
+  info->rcond_used = rcond;
+  info->sigma_max = smax;
+  info->sigma_min = k == n && k ? S[k - 1] : 0.0;
+  info->sigma_kept = kept ? S[kept - 1] : 0.0;
+  info->cond = info->sigma_min > 0 ? smax / info->sigma_min : INFINITY;
+  info->cond_kept = info->sigma_kept > 0 ? smax / info->sigma_kept : INFINITY;
+  info->nnull = (int)n - rank;
+  memset(info->null_dv, 0, sizeof info->null_dv);
+  if (info->nnull == 0) return CGRID_SUCCESS;
+  /* pivoted QR of the null-space basis (rows rank..n-1 of V^T): its first
+   * pivots are the variables whose removal leaves no null direction */
+  const size_t nn = n - (size_t)rank;
+  lapack_int *jpvt = NULL;
+  double *tau = NULL;
+  cgrid_status st = cgrid_calloc(n, sizeof(lapack_int), &jpvt);
+  if (!st) st = cgrid_calloc(nn, sizeof(double), &tau);
+  if (!st) {
+    lapack_int il = LAPACKE_dgeqp3(LAPACK_ROW_MAJOR, (lapack_int)nn, (lapack_int)n,
+                                   VT + (size_t)rank * n, (lapack_int)n, jpvt, tau);
+    if (il != 0) st = CGRID_ERR(CGRID_ERR_NOT_CONVERGED, "LAPACK dgeqp3 failed (info %d)", (int)il);
+  }
+  for (size_t i = 0; !st && i < nn && i < CGRID_FIT_NULL_LIST; i++)
+    info->null_dv[i] = (int)jpvt[i] - 1;
+  free(jpvt);
+  free(tau);
+  return st;
+}
+
+/* How many singular values the unbounded solve keeps, from c_i = u_i^T b
+ * (written for i < rank): those above a fixed rcond, or by default the fewest
+ * whose truncated answer's residual is within (1 + rms_slack) of the one on
+ * every nonzero singular value. Residuals grow by the dropped c_i^2 (U is
+ * orthonormal), and |D| falls with each one dropped, so that is the
+ * smallest-norm truncated answer of nearly the best fit. *rcond: the relative
+ * cut-off that amounts to. */
+static int fit_truncation(size_t rows, size_t n, size_t k, const double *U, const double *S,
+                          const double *b, const cgrid_fit_opts *o, double *c, double *rcond) {
+  int rank = 0;
+  while ((size_t)rank < k && S[rank] > CGRID_FIT_EPS_RANK * S[0]) rank++;
+  double bb = 0;
+  for (size_t r = 0; r < rows; r++) bb += b[r] * b[r];
+  for (int i = 0; i < rank; i++) {
+    double s = 0;
+    for (size_t r = 0; r < rows; r++) s += U[r * n + i] * b[r];
+    c[i] = s;
+  }
+  int kept = rank;
+  *rcond = CGRID_FIT_EPS_RANK;
+  if (o->bounds || (o->rcond == CGRID_FIT_RCOND_AUTO && o->tikhonov > 0)) return kept;
+  if (o->rcond != CGRID_FIT_RCOND_AUTO) {
+    *rcond = fmax(o->rcond, CGRID_FIT_EPS_RANK);
+    while (kept > 0 && S[kept - 1] <= *rcond * S[0]) kept--;
+    return kept;
+  }
+  double res = 0; /* |b - U c|^2 on all rank directions, directly: no cancellation */
+  for (size_t r = 0; r < rows; r++) {
+    double e = b[r];
+    for (int i = 0; i < rank; i++) e -= U[r * n + i] * c[i];
+    res += e * e;
+  }
+  /* the allowed growth, and the rounding level of |b|^2 below which a
+   * direction carries nothing */
+  const double allow = (pow(1 + o->rms_slack, 2) - 1) * res + pow((double)n * DBL_EPSILON, 2) * bb;
+  double tail = 0;
+  while (kept > 0 && tail + c[kept - 1] * c[kept - 1] <= allow) {
+    kept--;
+    tail += c[kept] * c[kept];
+  }
+  if (kept < rank) *rcond = S[kept] / S[0];
+  return kept;
+}
+
 static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double *target,
-                               size_t ntarget, const cgrid_fit_opts *opts_in, double *D,
-                               size_t ndv, cgrid_fit_info *info) {
+                               size_t ntarget, const cgrid_fit_opts *opts_in, double *D, size_t ndv,
+                               cgrid_fit_info *info) {
   CGRID_CHECK(m && m->built, CGRID_ERR_STATE, "model is not built");
   CGRID_CHECK(geom && target && D && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
               "fit needs a geometry, its target and a design vector of %d values", m->ndv);
@@ -47,24 +133,41 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
   CGRID_CHECK(cgrid_all_finite(target, ntarget, &bad), CGRID_ERR_NOT_FINITE,
               "target point %zu of '%s' is not finite", bad / geom->dim, geom->name);
   cgrid_fit_opts o;
-  if (opts_in) o = *opts_in;
-  else cgrid_fit_opts_default(&o);
+  if (opts_in)
+    o = *opts_in;
+  else
+    cgrid_fit_opts_default(&o);
   CGRID_CHECK(o.tikhonov >= 0 && isfinite(o.tikhonov), CGRID_ERR_INVALID_ARG,
               "Tikhonov weight must be >= 0, got %g", o.tikhonov);
-  const size_t rows = ntarget, n = ndv, arows = rows + (o.tikhonov > 0 ? n : 0);
-  double *J = NULL, *A = NULL, *b = NULL, *H = NULL, *g = NULL, *sv = NULL;
+  CGRID_CHECK(o.rcond == CGRID_FIT_RCOND_AUTO || (o.rcond >= 0 && o.rcond < 1),
+              CGRID_ERR_INVALID_ARG, "rcond must be in [0, 1) (or CGRID_FIT_RCOND_AUTO), got %g",
+              o.rcond);
+  CGRID_CHECK(o.rms_slack >= 0 && isfinite(o.rms_slack), CGRID_ERR_INVALID_ARG,
+              "rms_slack must be >= 0, got %g", o.rms_slack);
+  const size_t rows = ntarget, n = ndv, k = rows < n ? rows : n;
+  double *J = NULL, *A = NULL, *b = NULL, *H = NULL, *g = NULL, *S = NULL, *VT = NULL, *w = NULL;
+  double *cu = NULL; /* u_i^T b */
   cgrid_status st = cgrid_calloc(rows * n + 1, sizeof(double), &J);
+  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &cu);
   if (!st) st = cgrid_model_jacobian(m, geom, J, rows * n);
-  if (!st) st = cgrid_calloc(arows * n + 1, sizeof(double), &A);
-  if (!st) st = cgrid_calloc((arows > n ? arows : n) + 1, sizeof(double), &b);
+  if (!st) st = cgrid_calloc(rows * n + 1, sizeof(double), &A);
+  if (!st) st = cgrid_calloc(rows + 1, sizeof(double), &b);
   if (!st) st = cgrid_calloc(n * n + 1, sizeof(double), &H);
   if (!st) st = cgrid_calloc(n + 1, sizeof(double), &g);
-  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &sv);
+  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &S);
+  if (!st) st = cgrid_calloc(n * n + 1, sizeof(double), &VT);
+  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &w);
   if (st) goto done;
-  double rr = 0; /* r = target - x0 */
-  for (size_t i = 0; i < rows; i++) {
-    b[i] = target[i] - geom->x0[i];
-    rr += b[i] * b[i];
+  double rr = 0, scale = 0; /* r = target - x0 */
+  for (size_t p = 0; p < geom->npts; p++) {
+    double d2 = 0;
+    for (int c = 0; c < geom->dim; c++) {
+      size_t i = p * geom->dim + c;
+      b[i] = target[i] - geom->x0[i];
+      d2 += b[i] * b[i];
+    }
+    rr += d2;
+    scale = fmax(scale, sqrt(d2));
   }
   for (size_t i = 0; i < n; i++)
     for (size_t j = 0; j < n; j++) {
@@ -77,26 +180,26 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
     for (size_t r = 0; r < rows; r++) s += J[r * n + i] * b[r];
     g[i] = s;
   }
+  /* J = U S V^T: U overwrites A (its first k columns), V^T is n x n */
+  memcpy(A, J, rows * n * sizeof(double));
+  lapack_int il = k ? LAPACKE_dgesvd(LAPACK_ROW_MAJOR, 'O', 'A', (lapack_int)rows, (lapack_int)n, A,
+                                     (lapack_int)n, S, NULL, 1, VT, (lapack_int)n, w)
+                    : 0;
+  if (il != 0) {
+    st = CGRID_ERR(CGRID_ERR_NOT_CONVERGED, "LAPACK dgesvd failed (info %d)", (int)il);
+    goto done;
+  }
+  double rcond;
+  int kept = fit_truncation(rows, n, k, A, S, b, &o, cu, &rcond);
   quad q = {(int)n, H, g, 0.5 * rr};
   int iters = 0;
   if (!o.bounds) {
-    memcpy(A, J, rows * n * sizeof(double));
-    for (size_t i = 0; rows < arows && i < n; i++) A[(rows + i) * n + i] = sqrt(o.tikhonov);
-    for (size_t i = rows; i < arows; i++) b[i] = 0;
-    lapack_int rank;
-    /* singular values below 1e-10 of the largest count as zero: design
-     * variables that barely reach the target (e.g. behind held points) get
-     * no value instead of a huge one */
-    lapack_int info_l = LAPACKE_dgelsd(LAPACK_ROW_MAJOR, (lapack_int)arows, (lapack_int)n, 1, A,
-                                       (lapack_int)n, b, 1, sv, 1e-10, &rank);
-    if (info_l != 0) {
-      st = CGRID_ERR(CGRID_ERR_NOT_CONVERGED, "LAPACK dgelsd failed (info %d)", (int)info_l);
-      goto done;
+    /* D = sum_i v_i f_i u_i^T b, f_i = sigma_i / (sigma_i^2 + lambda) */
+    memset(D, 0, n * sizeof(double));
+    for (int i = 0; i < kept; i++) {
+      double ci = cu[i] * S[i] / (S[i] * S[i] + o.tikhonov);
+      for (size_t j = 0; j < n; j++) D[j] += ci * VT[(size_t)i * n + j];
     }
-    memcpy(D, b, n * sizeof(double));
-    if ((size_t)rank < n)
-      cgrid_debug("fit: Jacobian rank %d of %zu (some variables move no target point)", (int)rank,
-                  n);
   } else {
     nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, (unsigned)n);
     if (!opt) {
@@ -121,27 +224,31 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
     }
   }
   if (info) {
-    double grad[4096], *gr = n <= 4096 ? grad : NULL, gs = 0;
+    double gs = 0, dmax = 0;
     info->obj0 = 0.5 * rr;
-    quad_obj((unsigned)n, D, gr ? gr : NULL, &q);
-    for (size_t i = 0; gr && i < n; i++) { /* projected: zero where a bound is active outward */
-      double gi = gr[i];
+    quad_obj((unsigned)n, D, w, &q); /* w: the gradient now */
+    for (size_t i = 0; i < n; i++) { /* projected: zero where a bound is active outward */
+      double gi = w[i];
       if ((D[i] <= m->dv_lo[i] && gi > 0) || (D[i] >= m->dv_hi[i] && gi < 0)) gi = 0;
       gs += gi * gi;
+      dmax = fmax(dmax, fabs(D[i]));
     }
     info->rms_grad = n ? sqrt(gs / n) : 0;
     double res = 0;
     for (size_t r = 0; r < rows; r++) {
       double jd = 0;
-      for (size_t k = 0; k < n; k++) jd += J[r * n + k] * D[k];
+      for (size_t j = 0; j < n; j++) jd += J[r * n + j] * D[j];
       res += pow(geom->x0[r] + jd - target[r], 2);
     }
     double dd = 0;
-    for (size_t k = 0; k < n; k++) dd += D[k] * D[k];
+    for (size_t j = 0; j < n; j++) dd += D[j] * D[j];
     info->obj = 0.5 * res + 0.5 * o.tikhonov * dd; /* from the residual: no cancellation */
     info->rms0 = sqrt(rr / geom->npts);
     info->rms = sqrt(res / geom->npts);
     info->iterations = iters;
+    info->max_abs_d = dmax;
+    info->target_scale = scale;
+    st = fit_spectrum(k, n, S, VT, rcond, kept, info);
   }
 done:
   free(J);
@@ -149,7 +256,10 @@ done:
   free(b);
   free(H);
   free(g);
-  free(sv);
+  free(S);
+  free(VT);
+  free(w);
+  free(cu);
   return st;
 }
 
@@ -194,16 +304,19 @@ cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *t
   CGRID_CALL(cgrid_calloc(rows, sizeof(double), &proj));
   cgrid_status st = cgrid_calloc(rows, sizeof(double), &x);
   memset(D, 0, ndv * sizeof(double));
-  cgrid_fit_info fi = {0, 0, 0, 0, 0, 0};
-  double first = -1;
+  cgrid_fit_info fi;
+  memset(&fi, 0, sizeof fi);
+  double first = -1, scale0 = 0;
   for (int round = 0; round < 50 && !st; round++) {
     /* the current shape, its closest points on the curve, and a fit to them */
-    if (round == 0) memcpy(x, geom->x0, rows * sizeof(double));
+    if (round == 0)
+      memcpy(x, geom->x0, rows * sizeof(double));
     else {
       st = cgrid_model_deform(m, D, ndv);
       if (!st) memcpy(x, geom->x, rows * sizeof(double));
     }
-    for (size_t p = 0; p < geom->npts && !st; p++) closest(dim, target, nt, x + p * dim, proj + p * dim);
+    for (size_t p = 0; p < geom->npts && !st; p++)
+      closest(dim, target, nt, x + p * dim, proj + p * dim);
     double dist = 0;
     for (size_t r = 0; r < rows; r++) dist += pow(x[r] - proj[r], 2);
     if (first < 0) first = dist;
@@ -211,6 +324,7 @@ cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *t
     int small = ndv <= 4096;
     if (small) memcpy(Dold, D, ndv * sizeof(double));
     if (!st) st = fit_points(m, geom, proj, rows, opts, D, ndv, &fi);
+    if (round == 0) scale0 = fi.target_scale; /* x0 to the curve */
     double change = 0, scale = 0;
     for (size_t k = 0; small && k < ndv; k++) {
       change = fmax(change, fabs(D[k] - Dold[k]));
@@ -232,6 +346,7 @@ cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *t
     info->obj = 0.5 * dist;
     info->rms0 = sqrt(first / geom->npts);
     info->rms = sqrt(dist / geom->npts);
+    info->target_scale = scale0;
   }
   free(proj);
   free(x);

@@ -503,8 +503,33 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom,
  *  (not from JVPs). n = npts*dim*ndv. */
 cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J, size_t n);
 /* ---- inverse design by least squares ------------------------------------ */
+/** Singular values sigma_i <= CGRID_FIT_EPS_RANK * sigma_max of the Jacobian
+ *  count as zero in the reported numerical rank: the tables come from
+ *  iterative solves (default rtol 1e-10), so J is not resolved below that. */
+#define CGRID_FIT_EPS_RANK 1e-10
+/** Default truncation (rcond = CGRID_FIT_RCOND_AUTO, no Tikhonov): the
+ *  smallest singular values are dropped while the RMS distance stays within
+ *  a factor 1 + rms_slack (default CGRID_FIT_RMS_SLACK) of the fit on every
+ *  nonzero one. Each dropped direction shrinks |D|, so this is the
+ *  smallest-norm truncated-SVD answer of (nearly) the best fit: directions
+ *  that move the geometry a millionth as much as the strongest one (e.g.
+ *  variables reaching the target only around held points) and buy a
+ *  fraction of a percent of RMS no longer give a D of 1e5 times the
+ *  displacements. */
+#define CGRID_FIT_RMS_SLACK 0.05
+/** rcond value meaning "the default": the rms_slack rule without Tikhonov;
+ *  with a Tikhonov weight only the numerically zero singular values go. */
+#define CGRID_FIT_RCOND_AUTO (-1.0)
+/** How many null-space variables cgrid_fit_info lists. */
+#define CGRID_FIT_NULL_LIST 32
 typedef struct {
   double tikhonov;   /* weight of 1/2 lambda |D|^2 (smoothness/regularization), >= 0 */
+  double rcond;      /* relative SVD cut-off: singular values sigma_i <= max(rcond,
+                        CGRID_FIT_EPS_RANK) * sigma_max are dropped (truncated SVD);
+                        0 keeps every nonzero one (the unregularized minimum-norm fit);
+                        default CGRID_FIT_RCOND_AUTO. Unbounded fits only. */
+  double rms_slack;  /* with CGRID_FIT_RCOND_AUTO: the RMS growth the truncation may
+                        cost, relative (default CGRID_FIT_RMS_SLACK) */
   int bounds;        /* 1: keep every DV in its bounds (NLopt L-BFGS-B-like) */
   int max_iters;     /* bounded solver iteration cap (default 2000) */
   double tol;        /* bounded solver relative tolerance (default 1e-14) */
@@ -516,15 +541,40 @@ typedef struct {
 typedef struct {
   double obj0, obj;  /* 1/2 |x(D) - target|^2 + 1/2 lambda |D|^2, at D = 0 and at the fit */
   double rms0, rms;  /* RMS point distance before and after */
-  double rms_grad;   /* RMS of the (projected) gradient at the fit */
+  double rms_grad;   /* RMS of the (projected) gradient of obj at the fit; a truncated
+                        fit leaves the dropped directions' part */
   int iterations;
+  /* The Jacobian J (npts*dim x ndv) of the (last) fitted point set, from its SVD: */
+  int rank;          /* numerical rank: singular values > CGRID_FIT_EPS_RANK * sigma_max */
+  int kept;          /* singular values the solve used; rank with bounds or Tikhonov
+                        (unless rcond is given) */
+  double rcond_used; /* the relative cut-off that amounts to: singular values <=
+                        rcond_used * sigma_max were dropped (CGRID_FIT_EPS_RANK: none
+                        above the rank threshold) */
+  double sigma_max, sigma_min; /* largest and smallest of the ndv singular values (0 when
+                                  there are fewer rows than variables) */
+  double sigma_kept;   /* smallest kept singular value */
+  double cond, cond_kept; /* sigma_max / sigma_min (inf when it is 0), sigma_max / sigma_kept */
+  double max_abs_d;    /* max_k |D_k| of the answer */
+  double target_scale; /* max point distance |target_p - x0_p| (curve: to the curve) */
+  int nnull;           /* ndv - rank: directions of D that move no point */
+  int null_dv[CGRID_FIT_NULL_LIST]; /* the first min(nnull, CGRID_FIT_NULL_LIST) variables
+                        that span the null space: column-pivoted QR (LAPACK dgeqp3) of the
+                        null-space right singular vectors, so fixing these variables at 0
+                        leaves no null direction; the most independent first */
 } cgrid_fit_info;
 void cgrid_fit_opts_default(cgrid_fit_opts *o);
 /** Find D minimizing 1/2 |x0 + J D - target|^2 + 1/2 lambda |D|^2 for
- *  geometry geom (target: npts*dim, point to point): LAPACK dgelsd without
- *  bounds, NLopt with them. Deformation is linear in D, so this is the exact
- *  least-squares problem. With opts->curve the target may have any number of
- *  points (ntarget = count*dim) and the distance to it is minimized. */
+ *  geometry geom (target: npts*dim, point to point). Deformation is linear in
+ *  D, so this is the exact least-squares problem. Without bounds: the SVD of
+ *  J (LAPACK dgesvd), D = sum over kept i of v_i sigma_i/(sigma_i^2 + lambda)
+ *  u_i^T (target - x0), the minimum-norm answer on the kept singular values
+ *  (see rcond: by default a truncated SVD, so a rank-deficient or badly
+ *  conditioned J gives a D of the size of the displacements, not 1e5 times
+ *  it). With bounds: NLopt L-BFGS on the full quadratic (no truncation);
+ *  the SVD is reported either way. With opts->curve the target may have any
+ *  number of points (ntarget = count*dim) and the distance to it is
+ *  minimized. */
 cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
                              size_t ntarget, const cgrid_fit_opts *opts, double *D, size_t ndv,
                              cgrid_fit_info *info);

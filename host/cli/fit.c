@@ -1,9 +1,66 @@
 /* cgrid fit: the design vector that best matches target coordinates. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
+
+/* A finite number >= 0 (below 1 when below1) for option opt; 0 when it is. */
+static int parse_number(const char *v, const char *opt, int below1, double *x) {
+  char *end;
+  *x = strtod(v, &end);
+  if (end == v || *end || !isfinite(*x) || *x < 0 || (below1 && *x >= 1)) {
+    fprintf(stderr, "cgrid fit: %s expects a number %s, got '%s'\n", opt,
+            below1 ? "in [0, 1)" : ">= 0", v);
+    return 1;
+  }
+  return 0;
+}
+
+/* The fit's numbers: what was solved, J's rank and condition, the answer's
+ * size beside the target's; a rank-deficient J is a warning naming the
+ * variables that span its null space. */
+static void print_report(cgrid_model m, const char *gname, const char *file, int ndv,
+                         const cgrid_fit_opts *o, const cgrid_fit_info *fi) {
+  char how[128];
+  if (o->bounds)
+    snprintf(how, sizeof how, "bounded (NLopt L-BFGS, no truncation)%s",
+             o->tikhonov > 0 ? ", Tikhonov" : "");
+  else if (o->rcond != CGRID_FIT_RCOND_AUTO)
+    snprintf(how, sizeof how, "SVD, singular values <= %g sigma_max dropped%s", fi->rcond_used,
+             o->tikhonov > 0 ? ", Tikhonov" : "");
+  else if (o->tikhonov > 0)
+    snprintf(how, sizeof how, "Tikhonov, no truncation");
+  else
+    snprintf(how, sizeof how, "truncated SVD (RMS within %g %% of the untruncated fit)",
+             100 * o->rms_slack);
+  printf("fit %s to %s: %d design variables; %s\n", gname, file, ndv, how);
+  printf(
+      "  Jacobian: rank %d of %d (singular values > %g sigma_max = %.3e); condition %.3e "
+      "over all, %.3e over the %d kept\n",
+      fi->rank, ndv, CGRID_FIT_EPS_RANK, fi->sigma_max, fi->cond, fi->cond_kept, fi->kept);
+  printf("  objective %.6e -> %.6e; RMS distance %.4e -> %.4e; RMS gradient %.2e\n", fi->obj0,
+         fi->obj, fi->rms0, fi->rms, fi->rms_grad);
+  printf("  max |D| %.4e; largest target displacement %.4e\n", fi->max_abs_d, fi->target_scale);
+  if (fi->kept < fi->rank)
+    printf("  dropped %d nonzero singular values (<= %.3e sigma_max; --rcond 0 keeps them)\n",
+           fi->rank - fi->kept, fi->rcond_used);
+  if (fi->nnull <= 0) return;
+  fflush(stdout); /* the warning after the numbers it is about */
+  fprintf(stderr,
+          "cgrid fit: warning: Jacobian rank %d < %d design variables: %d directions of D "
+          "move no point of '%s'; fixing these at 0 leaves none:",
+          fi->rank, ndv, fi->nnull, gname);
+  int nl = fi->nnull < CGRID_FIT_NULL_LIST ? fi->nnull : CGRID_FIT_NULL_LIST;
+  for (int i = 0; i < nl; i++) {
+    const char *name = "?";
+    cgrid_model_dv_name(m, fi->null_dv[i], &name);
+    fprintf(stderr, "%s %s", i ? "," : "", name);
+  }
+  if (fi->nnull > nl) fprintf(stderr, " (and %d more)", fi->nnull - nl);
+  fprintf(stderr, "\n");
+}
 
 int cli_fit(int argc, char **argv) {
   const char *case_path = NULL, *target = NULL, *out = "fit-out", *device = NULL, *v;
@@ -11,28 +68,53 @@ int cli_fit(int argc, char **argv) {
   cgrid_fit_opts_default(&o);
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-      printf("usage: cgrid fit CASE --target GEOMETRY=FILE [-o DIR] [--tikhonov W] [--bounds]\n"
-             "                 [--curve]\n\n"
-             "Finds the design vector whose deformation of GEOMETRY best matches the points of\n"
-             "FILE (same point count and order; any readable format), point to point, in the\n"
-             "least-squares sense, with an optional Tikhonov weight W on |D|^2 and the case's\n"
-             "design-variable bounds (--bounds). LAPACK without bounds, NLopt with them.\n"
-             "--curve: FILE is sampled differently (a 2-D polyline in point order, a 3-D\n"
-             "point cloud) and the distance of every point to it is minimized.\n"
-             "Writes DIR/fit.dv (name value) and the fitted geometries; prints the objective\n"
-             "before and after and the RMS gradient.\n");
+      printf(
+          "usage: cgrid fit CASE --target GEOMETRY=FILE [-o DIR] [--rcond R | --rms-slack S]\n"
+          "                 [--tikhonov W] [--bounds] [--curve]\n\n"
+          "Finds the design vector whose deformation of GEOMETRY best matches the points of\n"
+          "FILE (same point count and order; any readable format), point to point, in the\n"
+          "least-squares sense. The deformation is linear in D: this is the SVD of the\n"
+          "Jacobian J (LAPACK dgesvd), D the minimum-norm answer on the kept singular values.\n"
+          "Default: a truncated SVD that drops the smallest singular values while the RMS\n"
+          "  distance stays within 1 + S (S = %g) of the fit on all of them: the\n"
+          "  smallest-norm D of nearly the best fit, not a huge D from directions that barely\n"
+          "  move the geometry. Singular values <= %g sigma_max count as zero.\n"
+          "--rcond R: drop singular values <= R sigma_max instead (R in [0, 1); 0 keeps all\n"
+          "  nonzero ones: the unregularized answer, which may be huge).\n"
+          "--tikhonov W: minimize |x - target|^2 + W |D|^2; no truncation unless --rcond.\n"
+          "--bounds: keep the case's design-variable bounds (NLopt L-BFGS on the full\n"
+          "  quadratic, no truncation: give finite bounds or --tikhonov).\n"
+          "--curve: FILE is sampled differently (a 2-D polyline in point order, a 3-D\n"
+          "  point cloud) and the distance of every point to it is minimized.\n"
+          "Prints J's numerical rank (singular values > %g sigma_max), its condition number\n"
+          "over all and over the kept singular values, the objective, the RMS distance before\n"
+          "and after, the RMS gradient, and max |D| beside the largest target displacement\n"
+          "(max over points of |target - original|). Warns when the rank is below the number\n"
+          "of variables and names variables spanning the null space (column-pivoted QR of\n"
+          "its singular vectors: fixing those at 0 leaves no null direction).\n"
+          "Writes DIR/fit.dv (name value) and the fitted geometries.\n",
+          CGRID_FIT_RMS_SLACK, CGRID_FIT_EPS_RANK, CGRID_FIT_EPS_RANK);
       return CLI_OK;
     }
     if ((v = cli_opt(argc, argv, &i, "--target"))) target = v;
     else if ((v = cli_opt(argc, argv, &i, "-o")) || (v = cli_opt(argc, argv, &i, "--output"))) out = v;
     else if ((v = cli_opt(argc, argv, &i, "--device"))) device = v;
-    else if ((v = cli_opt(argc, argv, &i, "--tikhonov"))) o.tikhonov = atof(v);
-    else if (!strcmp(argv[i], "--bounds")) o.bounds = 1;
+    else if ((v = cli_opt(argc, argv, &i, "--tikhonov"))) {
+      if (parse_number(v, "--tikhonov", 0, &o.tikhonov)) return CLI_USAGE;
+    } else if ((v = cli_opt(argc, argv, &i, "--rcond"))) {
+      if (parse_number(v, "--rcond", 1, &o.rcond)) return CLI_USAGE;
+    } else if ((v = cli_opt(argc, argv, &i, "--rms-slack"))) {
+      if (parse_number(v, "--rms-slack", 0, &o.rms_slack)) return CLI_USAGE;
+    } else if (!strcmp(argv[i], "--bounds")) o.bounds = 1;
     else if (!strcmp(argv[i], "--curve")) o.curve = 1;
     else if (argv[i][0] == '-') {
       fprintf(stderr, "cgrid fit: unknown option '%s'\n", argv[i]);
       return CLI_USAGE;
     } else case_path = argv[i];
+  }
+  if (o.bounds && o.rcond != CGRID_FIT_RCOND_AUTO) {
+    fprintf(stderr, "cgrid fit: --rcond truncates the unbounded solve; --bounds has none\n");
+    return CLI_USAGE;
   }
   const char *eq = target ? strchr(target, '=') : NULL;
   if (!case_path || !eq || eq == target || !eq[1]) {
@@ -89,10 +171,7 @@ int cli_fit(int argc, char **argv) {
     rc = cli_fail("fit", out, st);
     goto done;
   }
-  printf("fit %s to %s: %d design variables%s%s\n", gname, eq + 1, ndv,
-         o.bounds ? ", bounded" : "", o.tikhonov > 0 ? ", Tikhonov" : "");
-  printf("  objective %.6e -> %.6e; RMS distance %.4e -> %.4e; RMS gradient %.2e\n", fi.obj0,
-         fi.obj, fi.rms0, fi.rms, fi.rms_grad);
+  print_report(m, gname, eq + 1, ndv, &o, &fi);
   printf("  wrote %s and the fitted geometries in %s\n", path, out);
 done:
   free(D);
