@@ -4,7 +4,6 @@
  * truncated or Tikhonov-filtered pseudo-inverse without bounds; with bounds,
  * NLopt's L-BFGS on the quadratic built from J^T J. The SVD also gives the
  * reported rank, condition and null space. */
-#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <nlopt.h>
@@ -16,7 +15,6 @@
 void cgrid_fit_opts_default(cgrid_fit_opts *o) {
   memset(o, 0, sizeof *o);
   o->rcond = CGRID_FIT_RCOND_AUTO;
-  o->rms_slack = CGRID_FIT_RMS_SLACK;
   o->max_iters = 2000;
   o->tol = 1e-14;
 }
@@ -76,47 +74,16 @@ static cgrid_status fit_spectrum(size_t k, size_t n, const double *S, double *VT
   return st;
 }
 
-/* How many singular values the unbounded solve keeps, from c_i = u_i^T b
- * (written for i < rank): those above a fixed rcond, or by default the fewest
- * whose truncated answer's residual is within (1 + rms_slack) of the one on
- * every nonzero singular value. Residuals grow by the dropped c_i^2 (U is
- * orthonormal), and |D| falls with each one dropped, so that is the
- * smallest-norm truncated answer of nearly the best fit. *rcond: the relative
- * cut-off that amounts to. */
-static int fit_truncation(size_t rows, size_t n, size_t k, const double *U, const double *S,
-                          const double *b, const cgrid_fit_opts *o, double *c, double *rcond) {
-  int rank = 0;
-  while ((size_t)rank < k && S[rank] > CGRID_FIT_EPS_RANK * S[0]) rank++;
-  double bb = 0;
-  for (size_t r = 0; r < rows; r++) bb += b[r] * b[r];
-  for (int i = 0; i < rank; i++) {
-    double s = 0;
-    for (size_t r = 0; r < rows; r++) s += U[r * n + i] * b[r];
-    c[i] = s;
-  }
-  int kept = rank;
-  *rcond = CGRID_FIT_EPS_RANK;
-  if (o->bounds || (o->rcond == CGRID_FIT_RCOND_AUTO && o->tikhonov > 0)) return kept;
-  if (o->rcond != CGRID_FIT_RCOND_AUTO) {
-    *rcond = fmax(o->rcond, CGRID_FIT_EPS_RANK);
-    while (kept > 0 && S[kept - 1] <= *rcond * S[0]) kept--;
-    return kept;
-  }
-  double res = 0; /* |b - U c|^2 on all rank directions, directly: no cancellation */
-  for (size_t r = 0; r < rows; r++) {
-    double e = b[r];
-    for (int i = 0; i < rank; i++) e -= U[r * n + i] * c[i];
-    res += e * e;
-  }
-  /* the allowed growth, and the rounding level of |b|^2 below which a
-   * direction carries nothing */
-  const double allow = (pow(1 + o->rms_slack, 2) - 1) * res + pow((double)n * DBL_EPSILON, 2) * bb;
-  double tail = 0;
-  while (kept > 0 && tail + c[kept - 1] * c[kept - 1] <= allow) {
-    kept--;
-    tail += c[kept] * c[kept];
-  }
-  if (kept < rank) *rcond = S[kept] / S[0];
+/* How many singular values the unbounded solve keeps: those above
+ * *rcond * sigma_max, *rcond = max(rcond, CGRID_FIT_EPS_RANK) where rcond by
+ * default is CGRID_FIT_RCOND without Tikhonov and 0 with it (the weight damps
+ * small singular values itself) or with bounds (L-BFGS sees the whole
+ * quadratic). */
+static int fit_kept(size_t k, const double *S, const cgrid_fit_opts *o, double *rcond) {
+  double r = o->rcond != CGRID_FIT_RCOND_AUTO ? o->rcond : o->tikhonov > 0 ? 0.0 : CGRID_FIT_RCOND;
+  *rcond = fmax(o->bounds ? 0.0 : r, CGRID_FIT_EPS_RANK);
+  int kept = 0;
+  while ((size_t)kept < k && S[kept] > *rcond * S[0]) kept++;
   return kept;
 }
 
@@ -142,13 +109,9 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
   CGRID_CHECK(o.rcond == CGRID_FIT_RCOND_AUTO || (o.rcond >= 0 && o.rcond < 1),
               CGRID_ERR_INVALID_ARG, "rcond must be in [0, 1) (or CGRID_FIT_RCOND_AUTO), got %g",
               o.rcond);
-  CGRID_CHECK(o.rms_slack >= 0 && isfinite(o.rms_slack), CGRID_ERR_INVALID_ARG,
-              "rms_slack must be >= 0, got %g", o.rms_slack);
   const size_t rows = ntarget, n = ndv, k = rows < n ? rows : n;
   double *J = NULL, *A = NULL, *b = NULL, *H = NULL, *g = NULL, *S = NULL, *VT = NULL, *w = NULL;
-  double *cu = NULL; /* u_i^T b */
   cgrid_status st = cgrid_calloc(rows * n + 1, sizeof(double), &J);
-  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &cu);
   if (!st) st = cgrid_model_jacobian(m, geom, J, rows * n);
   if (!st) st = cgrid_calloc(rows * n + 1, sizeof(double), &A);
   if (!st) st = cgrid_calloc(rows + 1, sizeof(double), &b);
@@ -190,15 +153,17 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
     goto done;
   }
   double rcond;
-  int kept = fit_truncation(rows, n, k, A, S, b, &o, cu, &rcond);
+  int kept = fit_kept(k, S, &o, &rcond);
   quad q = {(int)n, H, g, 0.5 * rr};
   int iters = 0;
   if (!o.bounds) {
     /* D = sum_i v_i f_i u_i^T b, f_i = sigma_i / (sigma_i^2 + lambda) */
     memset(D, 0, n * sizeof(double));
     for (int i = 0; i < kept; i++) {
-      double ci = cu[i] * S[i] / (S[i] * S[i] + o.tikhonov);
-      for (size_t j = 0; j < n; j++) D[j] += ci * VT[(size_t)i * n + j];
+      double c = 0;
+      for (size_t r = 0; r < rows; r++) c += A[r * n + i] * b[r];
+      c *= S[i] / (S[i] * S[i] + o.tikhonov);
+      for (size_t j = 0; j < n; j++) D[j] += c * VT[(size_t)i * n + j];
     }
   } else {
     nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, (unsigned)n);
@@ -259,7 +224,6 @@ done:
   free(S);
   free(VT);
   free(w);
-  free(cu);
   return st;
 }
 

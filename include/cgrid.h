@@ -507,17 +507,14 @@ cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J,
  *  count as zero in the reported numerical rank: the tables come from
  *  iterative solves (default rtol 1e-10), so J is not resolved below that. */
 #define CGRID_FIT_EPS_RANK 1e-10
-/** Default truncation (rcond = CGRID_FIT_RCOND_AUTO, no Tikhonov): the
- *  smallest singular values are dropped while the RMS distance stays within
- *  a factor 1 + rms_slack (default CGRID_FIT_RMS_SLACK) of the fit on every
- *  nonzero one. Each dropped direction shrinks |D|, so this is the
- *  smallest-norm truncated-SVD answer of (nearly) the best fit: directions
- *  that move the geometry a millionth as much as the strongest one (e.g.
- *  variables reaching the target only around held points) and buy a
- *  fraction of a percent of RMS no longer give a D of 1e5 times the
- *  displacements. */
-#define CGRID_FIT_RMS_SLACK 0.05
-/** rcond value meaning "the default": the rms_slack rule without Tikhonov;
+/** Default truncation without Tikhonov: singular values sigma_i <=
+ *  CGRID_FIT_RCOND * sigma_max are dropped from the solve. A direction of D
+ *  that moves the geometry less than a thousandth as much as the strongest
+ *  one costs a D of over a thousand times the displacement it makes; on the
+ *  paper's Fig. 4/5 set-ups (NACA 0012 lower surface, upper surface held or
+ *  in the cost) such directions fit only the target's noise (test_fit). */
+#define CGRID_FIT_RCOND 1e-3
+/** rcond value meaning "the default": CGRID_FIT_RCOND without Tikhonov;
  *  with a Tikhonov weight only the numerically zero singular values go. */
 #define CGRID_FIT_RCOND_AUTO (-1.0)
 /** How many null-space variables cgrid_fit_info lists. */
@@ -528,8 +525,6 @@ typedef struct {
                         CGRID_FIT_EPS_RANK) * sigma_max are dropped (truncated SVD);
                         0 keeps every nonzero one (the unregularized minimum-norm fit);
                         default CGRID_FIT_RCOND_AUTO. Unbounded fits only. */
-  double rms_slack;  /* with CGRID_FIT_RCOND_AUTO: the RMS growth the truncation may
-                        cost, relative (default CGRID_FIT_RMS_SLACK) */
   int bounds;        /* 1: keep every DV in its bounds (NLopt L-BFGS-B-like) */
   int max_iters;     /* bounded solver iteration cap (default 2000) */
   double tol;        /* bounded solver relative tolerance (default 1e-14) */
@@ -548,9 +543,8 @@ typedef struct {
   int rank;          /* numerical rank: singular values > CGRID_FIT_EPS_RANK * sigma_max */
   int kept;          /* singular values the solve used; rank with bounds or Tikhonov
                         (unless rcond is given) */
-  double rcond_used; /* the relative cut-off that amounts to: singular values <=
-                        rcond_used * sigma_max were dropped (CGRID_FIT_EPS_RANK: none
-                        above the rank threshold) */
+  double rcond_used; /* the relative cut-off applied: singular values <= rcond_used *
+                        sigma_max were dropped (>= CGRID_FIT_EPS_RANK) */
   double sigma_max, sigma_min; /* largest and smallest of the ndv singular values (0 when
                                   there are fewer rows than variables) */
   double sigma_kept;   /* smallest kept singular value */
@@ -570,8 +564,9 @@ void cgrid_fit_opts_default(cgrid_fit_opts *o);
  *  J (LAPACK dgesvd), D = sum over kept i of v_i sigma_i/(sigma_i^2 + lambda)
  *  u_i^T (target - x0), the minimum-norm answer on the kept singular values
  *  (see rcond: by default a truncated SVD, so a rank-deficient or badly
- *  conditioned J gives a D of the size of the displacements, not 1e5 times
- *  it). With bounds: NLopt L-BFGS on the full quadratic (no truncation);
+ *  conditioned J gives a usable D, not one 1e5 times the displacements it
+ *  makes; a target that is exactly some D needing singular values below
+ *  the cut-off is met exactly only with rcond 0). With bounds: NLopt L-BFGS on the full quadratic (no truncation);
  *  the SVD is reported either way. With opts->curve the target may have any
  *  number of points (ntarget = count*dim) and the distance to it is
  *  minimized. */

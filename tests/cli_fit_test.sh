@@ -60,9 +60,8 @@ rms_after() { sed -n 's/.*RMS distance [^ ]* -> \([^;]*\);.*/\1/p' "$work/out"; 
 # holds A OP K B: is A OP K*B, in numbers
 holds() { awk -v a="$1" -v k="$3" -v b="$4" "BEGIN { exit !(a $2 k * b) }"; }
 
-run 0 "fit --help" "Default: a truncated SVD" -- "$cgrid" fit --help
-grep -qF -- "--rcond R" "$work/out" && grep -qF "S = 0.05" "$work/out" ||
-  fail "fit --help does not state --rcond and the default slack"
+run 0 "fit --help" "--rcond R: drop singular values <= R sigma_max" -- "$cgrid" fit --help
+grep -qF "default 0.001" "$work/out" || fail "fit --help does not state the default cut-off"
 
 # Fig. 5: upper surface held; the upper face reaches the airfoil only around it
 for f in "" "--rcond 0"; do

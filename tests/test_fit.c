@@ -2,9 +2,9 @@
  * the geometry it produced; the paper's Fig. 4/5 set-up (NACA 0012, 201x81
  * grid, 32+32 vertical DVs, the lower surface perturbed by a fixed random
  * field, the upper surface held by internal boundary conditions) fits with a
- * reported residual and an untouched upper surface; on the 21x11 control grid
- * the default (truncated) answer is a usable design vector where the
- * unregularized one is not; rank, condition and null space are reported and
+ * reported residual and an untouched upper surface; there and on the 21x11
+ * control grid the default (truncated) answer is a usable design vector where
+ * the unregularized one is not; rank, condition and null space are reported and
  * checked against an SVD of the Jacobian here; bounds are kept. */
 #include <lapacke.h>
 
@@ -168,31 +168,40 @@ static void test_fig4(cgrid_context ctx) {
   int ndv;
   T_OK(cgrid_model_num_dvs(m, &ndv));
   T_CHECK(ndv == 64, "Fig. 4 case has %d design variables, expected 64", ndv);
-  double target[402], D[64];
-  memcpy(target, af, sizeof target);
-  /* a random but fixed field on the lower surface: six random sine modes
-   * in x plus a little white noise (which no smooth parameterization fits) */
-  unsigned long long seed = 4;
-  double amp[6];
-  for (int k = 0; k < 6; k++) amp[k] = 0.004 * (t_rand(&seed) - 0.5) / (k + 1);
-  for (int p = 101; p < 200; p++) {
-    double xx = af[2 * p], dy = 0.0002 * (t_rand(&seed) - 0.5);
-    for (int k = 0; k < 6; k++) dy += amp[k] * sin((k + 1) * M_PI * xx);
-    target[2 * p + 1] += dy;
-  }
-  cgrid_fit_info info;
-  T_OK(cgrid_model_fit(m, geom, target, 402, NULL, D, 64, &info));
+  double target[402], D[64], Du[64];
+  fig4_target(af, target);
+  double scale = 0;
+  for (int p = 101; p < 200; p++) /* max point displacement: only y moves */
+    scale = fmax(scale, fabs(target[2 * p + 1] - af[2 * p + 1]));
+  cgrid_fit_opts fo;
+  cgrid_fit_opts_default(&fo);
+  cgrid_fit_info info, iu;
+  T_OK(cgrid_model_fit(m, geom, target, 402, &fo, D, 64, &info));
+  fo.rcond = 0;
+  T_OK(cgrid_model_fit(m, geom, target, 402, &fo, Du, 64, &iu));
   T_OK(cgrid_model_deform(m, D, 64));
   const double *x;
   T_OK(cgrid_geometry_coords(geom, 1, &x, NULL));
   T_CHECK(!memcmp(x, af, 101 * 2 * sizeof(double)), "the held upper surface moved");
-  T_CHECK(info.rms < 0.3 * info.rms0 && info.rms_grad < 1e-8,
-          "fit did not reduce the residual enough: %.4e -> %.4e (gradient %.2e)", info.rms0,
-          info.rms, info.rms_grad);
+  T_CHECK(info.rms < 0.3 * info.rms0, "fit did not reduce the residual enough: %.4e -> %.4e",
+          info.rms0, info.rms);
+  /* the unregularized answer is the exact least-squares one (stationary) but
+   * buys its last 16 % of RMS, the white noise, with D of 1e8 times the
+   * displacements; the default gives that up for max|D| below 100 times */
+  T_CHECK(iu.rms_grad < 1e-8 && iu.rms <= info.rms,
+          "unregularized fit: RMS gradient %.2e, "
+          "RMS %.4e (default %.4e)",
+          iu.rms_grad, iu.rms, info.rms);
+  T_CHECK(info.max_abs_d < 100 * scale && info.rms <= 1.20 * iu.rms,
+          "default fit: max|D| %.3e (100 x scale %.3e), RMS %.4e (unregularized %.4e, 20 %% "
+          "allowed)",
+          info.max_abs_d, 100 * scale, info.rms, iu.rms);
   printf(
-      "Fig. 4/5 case (201x81, 64 DVs, upper surface held): RMS distance %.4e -> %.4e, "
-      "objective %.4e -> %.4e, RMS gradient %.2e\n",
-      info.rms0, info.rms, info.obj0, info.obj, info.rms_grad);
+      "Fig. 4/5 case (201x81, 64 DVs, upper surface held): RMS distance %.4e -> %.4e "
+      "(unregularized %.4e), rank %d, %d kept, condition %.3e (kept %.3e), max|D| %.3e "
+      "(unregularized %.3e), target scale %.3e\n",
+      info.rms0, info.rms, iu.rms, info.rank, info.kept, info.cond, info.cond_kept, info.max_abs_d,
+      iu.max_abs_d, scale);
   cgrid_model_destroy(&m);
 }
 
@@ -283,10 +292,9 @@ static void test_bounds(cgrid_context ctx) {
   o.rcond = 1.0;
   T_FAILS(cgrid_model_fit(m, geom, target, 402, &o, D, 8, NULL), CGRID_ERR_INVALID_ARG,
           "rcond must be in [0, 1)");
-  o.rcond = CGRID_FIT_RCOND_AUTO;
-  o.rms_slack = -0.1;
+  o.rcond = -0.5;
   T_FAILS(cgrid_model_fit(m, geom, target, 402, &o, D, 8, NULL), CGRID_ERR_INVALID_ARG,
-          "rms_slack must be >= 0");
+          "rcond must be in [0, 1)");
   cgrid_model_destroy(&m);
 }
 
@@ -328,6 +336,7 @@ int main(void) {
   test_recover(ctx);
   test_fig4(ctx);
   test_default_usable(ctx, 8, 1);
+  test_default_usable(ctx, 16, 1);
   test_default_usable(ctx, 16, 0);
   test_rank_deficient(ctx);
   test_bounds(ctx);

@@ -27,14 +27,12 @@ static void print_report(cgrid_model m, const char *gname, const char *file, int
   if (o->bounds)
     snprintf(how, sizeof how, "bounded (NLopt L-BFGS, no truncation)%s",
              o->tikhonov > 0 ? ", Tikhonov" : "");
-  else if (o->rcond != CGRID_FIT_RCOND_AUTO)
-    snprintf(how, sizeof how, "SVD, singular values <= %g sigma_max dropped%s", fi->rcond_used,
-             o->tikhonov > 0 ? ", Tikhonov" : "");
-  else if (o->tikhonov > 0)
+  else if (o->tikhonov > 0 && o->rcond == CGRID_FIT_RCOND_AUTO)
     snprintf(how, sizeof how, "Tikhonov, no truncation");
   else
-    snprintf(how, sizeof how, "truncated SVD (RMS within %g %% of the untruncated fit)",
-             100 * o->rms_slack);
+    snprintf(how, sizeof how, "%s SVD, singular values <= %g sigma_max dropped%s",
+             o->rcond == 0 ? "unregularized" : "truncated", fi->rcond_used,
+             o->tikhonov > 0 ? ", Tikhonov" : "");
   printf("fit %s to %s: %d design variables; %s\n", gname, file, ndv, how);
   printf(
       "  Jacobian: rank %d of %d (singular values > %g sigma_max = %.3e); condition %.3e "
@@ -69,18 +67,17 @@ int cli_fit(int argc, char **argv) {
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
       printf(
-          "usage: cgrid fit CASE --target GEOMETRY=FILE [-o DIR] [--rcond R | --rms-slack S]\n"
-          "                 [--tikhonov W] [--bounds] [--curve]\n\n"
+          "usage: cgrid fit CASE --target GEOMETRY=FILE [-o DIR] [--rcond R] [--tikhonov W]\n"
+          "                 [--bounds] [--curve]\n\n"
           "Finds the design vector whose deformation of GEOMETRY best matches the points of\n"
           "FILE (same point count and order; any readable format), point to point, in the\n"
           "least-squares sense. The deformation is linear in D: this is the SVD of the\n"
           "Jacobian J (LAPACK dgesvd), D the minimum-norm answer on the kept singular values.\n"
-          "Default: a truncated SVD that drops the smallest singular values while the RMS\n"
-          "  distance stays within 1 + S (S = %g) of the fit on all of them: the\n"
-          "  smallest-norm D of nearly the best fit, not a huge D from directions that barely\n"
-          "  move the geometry. Singular values <= %g sigma_max count as zero.\n"
-          "--rcond R: drop singular values <= R sigma_max instead (R in [0, 1); 0 keeps all\n"
-          "  nonzero ones: the unregularized answer, which may be huge).\n"
+          "--rcond R: drop singular values <= R sigma_max (a truncated SVD; R in [0, 1),\n"
+          "  default %g: a direction that moves the geometry a thousandth as much as the\n"
+          "  strongest one would need D a thousand times its effect). R = 0 keeps all\n"
+          "  nonzero ones (> %g sigma_max): the unregularized answer, which may be huge,\n"
+          "  and the one that meets a target made exactly by some D.\n"
           "--tikhonov W: minimize |x - target|^2 + W |D|^2; no truncation unless --rcond.\n"
           "--bounds: keep the case's design-variable bounds (NLopt L-BFGS on the full\n"
           "  quadratic, no truncation: give finite bounds or --tikhonov).\n"
@@ -93,7 +90,7 @@ int cli_fit(int argc, char **argv) {
           "of variables and names variables spanning the null space (column-pivoted QR of\n"
           "its singular vectors: fixing those at 0 leaves no null direction).\n"
           "Writes DIR/fit.dv (name value) and the fitted geometries.\n",
-          CGRID_FIT_RMS_SLACK, CGRID_FIT_EPS_RANK, CGRID_FIT_EPS_RANK);
+          CGRID_FIT_RCOND, CGRID_FIT_EPS_RANK, CGRID_FIT_EPS_RANK);
       return CLI_OK;
     }
     if ((v = cli_opt(argc, argv, &i, "--target"))) target = v;
@@ -103,8 +100,6 @@ int cli_fit(int argc, char **argv) {
       if (parse_number(v, "--tikhonov", 0, &o.tikhonov)) return CLI_USAGE;
     } else if ((v = cli_opt(argc, argv, &i, "--rcond"))) {
       if (parse_number(v, "--rcond", 1, &o.rcond)) return CLI_USAGE;
-    } else if ((v = cli_opt(argc, argv, &i, "--rms-slack"))) {
-      if (parse_number(v, "--rms-slack", 0, &o.rms_slack)) return CLI_USAGE;
     } else if (!strcmp(argv[i], "--bounds")) o.bounds = 1;
     else if (!strcmp(argv[i], "--curve")) o.curve = 1;
     else if (argv[i][0] == '-') {
