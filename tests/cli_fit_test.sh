@@ -63,38 +63,40 @@ holds() { awk -v a="$1" -v k="$3" -v b="$4" "BEGIN { exit !(a $2 k * b) }"; }
 run 0 "fit --help" "--rcond R: drop singular values <= R sigma_max" -- "$cgrid" fit --help
 grep -qF "default 0.001" "$work/out" || fail "fit --help does not state the default cut-off"
 
+# pair CASE NEEDLE: the default fit and --rcond 0 of CASE to the target, each
+# printing NEEDLE and the condition numbers; their outputs in
+# $work/CASE{,u}.{out,err}, RMS after in rms and rmsu, max |D| in d and du
+pair() {
+  for f in "" "--rcond 0"; do
+    o="$work/$1${f:+u}"
+    run 0 "$1 fit $f" "$2" -- "$cgrid" fit "$work/$1.yaml" --target "airfoil=$work/target.dat" -o "$o" $f
+    cat "$work/out"
+    grep -q "condition [0-9.e+-]* over all, [0-9.e+-]* over the [0-9]* kept" "$work/out" ||
+      fail "$1 fit $f prints no condition numbers"
+    cp "$work/out" "$o.out"; cp "$work/err" "$o.err"
+    eval "rms${f:+u}=\$(rms_after)"
+    eval "d${f:+u}=\$(maxd \$o/fit.dv)"
+  done
+  echo "$1: RMS $rms (unregularized $rmsu), max|D| $d (unregularized $du), scale $scale"
+  holds "$rms" "<=" 1.10 "$rmsu" || fail "$1: default RMS $rms more than 10 % above $rmsu"
+}
+
 # Fig. 5: upper surface held; the upper face reaches the airfoil only around it
-for f in "" "--rcond 0"; do
-  dir="$work/f5${f:+u}"
-  run 0 "Fig. 5 fit $f" "rank 10 of 16 (singular values > 1e-10 sigma_max" -- \
-    "$cgrid" fit "$work/fig5.yaml" --target "airfoil=$work/target.dat" -o "$dir" $f
-  grep -q "condition [0-9.e+-]* over all, [0-9.e+-]* over the [0-9]* kept" "$work/out" ||
-    fail "Fig. 5 fit $f prints no condition numbers"
-  cat "$work/out"
-  grep -q "warning: Jacobian rank 10 < 16 design variables: 6 directions" "$work/err" ||
-    fail "Fig. 5 fit $f: no rank warning"
-  n=$(sed -n 's/.*leaves none://p' "$work/err" | tr ',' '\n' | grep -c "box\.jmax\.")
-  [ "$n" = 6 ] || fail "Fig. 5 fit $f: $n upper-face variables named for the 6 null directions"
-  eval "rms${f:+u}=\$(rms_after)"
-  eval "d${f:+u}=\$(maxd \$dir/fit.dv)"
+pair fig5 "rank 10 of 16 (singular values > 1e-10 sigma_max"
+holds "$d" "<=" 0.01 "$du" || fail "fig5: default max|D| $d not 100x below the unregularized $du"
+for e in "$work/fig5.err" "$work/fig5u.err"; do
+  grep -q "warning: Jacobian rank 10 < 16 design variables: 6 directions" "$e" ||
+    fail "fig5: no rank warning in $e"
+  n=$(sed -n 's/.*leaves none://p' "$e" | tr ',' '\n' | grep -c "box\.jmax\.")
+  [ "$n" = 6 ] || fail "fig5: $n upper-face variables named for the 6 null directions in $e"
 done
-echo "Fig. 5: RMS $rms (unregularized $rmsu), max|D| $d (unregularized $du), scale $scale"
-holds "$rms" "<=" 1.10 "$rmsu" || fail "Fig. 5: default RMS $rms more than 10 % above $rmsu"
-holds "$d" "<=" 0.01 "$du" || fail "Fig. 5: default max|D| $d not 100x below the unregularized $du"
 
 # Fig. 4: upper surface in the cost function
-for f in "" "--rcond 0"; do
-  run 0 "Fig. 4 fit $f" "rank 31 of 32" -- \
-    "$cgrid" fit "$work/fig4.yaml" --target "airfoil=$work/target.dat" -o "$work/f4${f:+u}" $f
-  eval "rms${f:+u}=\$(rms_after)"
-  eval "d${f:+u}=\$(maxd \$work/f4${f:+u}/fit.dv)"
-done
-echo "Fig. 4: RMS $rms (unregularized $rmsu), max|D| $d (unregularized $du), scale $scale"
-holds "$rms" "<=" 1.10 "$rmsu" || fail "Fig. 4: default RMS $rms more than 10 % above $rmsu"
-holds "$d" "<" 100 "$scale" || fail "Fig. 4: default max|D| $d >= 100 x target scale $scale"
-holds "$du" ">" 100 "$scale" || fail "Fig. 4: unregularized max|D| $du below 100 x $scale: shows nothing"
-grep -q "max |D| $(awk -v v="$du" 'BEGIN { printf "%.4e", v }')" "$work/out" ||
-  fail "Fig. 4: printed max |D| is not fit.dv's $du"
+pair fig4 "rank 31 of 32"
+holds "$d" "<" 100 "$scale" || fail "fig4: default max|D| $d >= 100 x target scale $scale"
+holds "$du" ">" 100 "$scale" || fail "fig4: unregularized max|D| $du below 100 x $scale: shows nothing"
+grep -q "max |D| $(awk -v v="$du" 'BEGIN { printf "%.4e", v }')" "$work/fig4u.out" ||
+  fail "fig4: printed max |D| is not fit.dv's $du"
 
 # 23 stations on each 21-node face: rank 32 of 46, 14 null directions named
 run 0 "23+23 fit" "warning: Jacobian rank 32 < 46 design variables: 14 directions" -- \
