@@ -31,7 +31,7 @@ static void print_report(cgrid_model m, const char *gname, const char *file, int
     snprintf(how, sizeof how, "Tikhonov, no truncation");
   else
     snprintf(how, sizeof how, "%s SVD, singular values <= %g sigma_max dropped%s",
-             o->rcond == 0 ? "unregularized" : "truncated", fi->rcond_used,
+             o->rcond == 0 ? "untruncated" : "truncated", fi->rcond_used,
              o->tikhonov > 0 ? ", Tikhonov" : "");
   printf("fit %s to %s: %d design variables; %s\n", gname, file, ndv, how);
   printf(
