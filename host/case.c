@@ -37,6 +37,8 @@ struct cgrid_case_s {
   int ngeoms;
   case_geom *geoms;
   int vtk;
+  int ninputs;
+  char **inputs; /* every file read, for the callers' output sets */
 };
 
 #define CTX(n, call)                                                                  \
@@ -45,9 +47,20 @@ struct cgrid_case_s {
     if (s_) return cgrid_error_push(s_, "%s:%d: %s", (n)->d->file, cy_line(n), (n)->path); \
   } while (0)
 
-static void resolve(const cgrid_case c, const char *file, char *out, size_t cap) {
+static cgrid_status add_input(cgrid_case c, const char *path) {
+  char **grown = realloc(c->inputs, (c->ninputs + 1) * sizeof *grown);
+  CGRID_CHECK(grown != NULL, CGRID_ERR_OUT_OF_MEMORY, "case inputs");
+  c->inputs = grown;
+  CGRID_CHECK((grown[c->ninputs] = strdup(path)) != NULL, CGRID_ERR_OUT_OF_MEMORY, "case inputs");
+  c->ninputs++;
+  return CGRID_SUCCESS;
+}
+
+/* The path of a file the case names, recorded as one of its inputs. */
+static cgrid_status resolve(cgrid_case c, const char *file, char *out, size_t cap) {
   if (file[0] == '/') snprintf(out, cap, "%s", file);
   else snprintf(out, cap, "%s/%s", c->dir, file);
+  return add_input(c, out);
 }
 
 static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
@@ -211,7 +224,7 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
       if (d > 3) return cy_expect(&v, "2 or 3");
     }
     char path[4300];
-    resolve(c, fname, path, sizeof path);
+    CGRID_CALL(resolve(c, fname, path, sizeof path));
     CTX(&file, cgrid_mesh_read(path, fmt, (int)d, &g->mesh));
     const char *dot = strrchr(fname, '.');
     snprintf(g->ext, sizeof g->ext, "%s", dot && !strchr(dot, '/') ? dot + 1 : "dat");
@@ -445,7 +458,7 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
     const char *fname;
     CGRID_CALL(cy_string(&file, &fname));
     char path[4300];
-    resolve(c, fname, path, sizeof path);
+    CGRID_CALL(resolve(c, fname, path, sizeof path));
     cgrid_mesh mesh;
     CTX(&file, cgrid_mesh_read(path, CGRID_FMT_PLOT3D, 0, &mesh));
     cgrid_mesh_info in;
@@ -615,7 +628,7 @@ static cgrid_status load_ffd(cgrid_case c, const cy_node *n) {
     const char *file;
     char path[4300];
     CGRID_CALL(cy_string(&prm, &file));
-    resolve(c, file, path, sizeof path);
+    CGRID_CALL(resolve(c, file, path, sizeof path));
     CTX(&prm, cgrid_ffd_read_prm(c->model, name, path, &ffd, NULL, 0));
   } else {
     long cp[3];
@@ -993,7 +1006,9 @@ cgrid_status cgrid_case_load(const char *path, const char *device, cgrid_case *o
   snprintf(tmp, sizeof tmp, "%s", path);
   snprintf(c->dir, sizeof c->dir, "%s", dirname(tmp));
   cy_doc d;
-  cgrid_status st = cy_load(&d, path);
+  cgrid_status st = add_input(c, path);
+  if (!st) st = cy_load(&d, path);
+  else memset(&d, 0, sizeof d);
   if (!st) st = load_body(c, &d, device);
   cy_free(&d);
   if (st) {
@@ -1017,6 +1032,8 @@ cgrid_status cgrid_case_destroy(cgrid_case *cp) {
     free(c->gaps[i].b);
   }
   free(c->gaps);
+  for (int i = 0; i < c->ninputs; i++) free(c->inputs[i]);
+  free(c->inputs);
   cgrid_model_destroy(&c->model);
   cgrid_context_destroy(&c->ctx);
   free(c);
@@ -1027,84 +1044,116 @@ cgrid_status cgrid_case_destroy(cgrid_case *cp) {
 cgrid_model cgrid_case_model(cgrid_case c) { return c ? c->model : NULL; }
 cgrid_context cgrid_case_context(cgrid_case c) { return c ? c->ctx : NULL; }
 
-/* Refuse to replace an input file. */
-static cgrid_status not_an_input(cgrid_case c, const char *out) {
-  char ro[PATH_MAX], ri[PATH_MAX];
-  if (!realpath(out, ro)) return CGRID_SUCCESS; /* does not exist yet */
-  for (int i = 0; i < c->ngeoms; i++) {
-    cgrid_mesh_info in;
-    if (!c->geoms[i].mesh) continue;
-    cgrid_mesh_get_info(c->geoms[i].mesh, &in);
-    if (realpath(cgrid_mesh_path(c->geoms[i].mesh), ri) && !strcmp(ri, ro))
-      return CGRID_ERR(CGRID_ERR_IO, "output '%s' is the input file of geometry '%s'; choose "
-                       "another output folder", out, c->geoms[i].name);
-  }
-  if (realpath(c->path, ri) && !strcmp(ri, ro))
-    return CGRID_ERR(CGRID_ERR_IO, "output '%s' is the case file", out);
+cgrid_status cgrid_case_num_inputs(cgrid_case c, int *n) {
+  CGRID_CHECK(c && n, CGRID_ERR_INVALID_ARG, "case or result is NULL");
+  *n = c->ninputs;
   return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_case_input(cgrid_case c, int i, const char **path) {
+  CGRID_CHECK(c && path && i >= 0 && i < c->ninputs, CGRID_ERR_INVALID_ARG,
+              "input %d of %d", i, c ? c->ninputs : 0);
+  *path = c->inputs[i];
+  return CGRID_SUCCESS;
+}
+
+/* Geometry i's coordinates as its whole input mesh: the deformed points put
+ * back into the file's points (a marker subset moves only its points). */
+static cgrid_status full_coords(const case_geom *g, double **full) {
+  cgrid_geometry_info in;
+  cgrid_mesh_info mi;
+  const double *x, *x0;
+  cgrid_geometry_get_info(g->geom, &in);
+  cgrid_geometry_coords(g->geom, 1, &x, NULL);
+  cgrid_mesh_get_info(g->mesh, &mi);
+  cgrid_mesh_coords(g->mesh, &x0);
+  CGRID_CALL(cgrid_calloc(mi.npts * mi.dim, sizeof(double), full));
+  memcpy(*full, x0, mi.npts * mi.dim * sizeof(double));
+  for (size_t p = 0; p < in.npts; p++)
+    memcpy(*full + (g->map ? (size_t)g->map[p] : p) * mi.dim, x + p * mi.dim,
+           mi.dim * sizeof(double));
+  return CGRID_SUCCESS;
+}
+
+/* A generated geometry: a plain point file (Selig layout for a 2-D curve). */
+static cgrid_status write_generated(const case_geom *g, const char *path) {
+  cgrid_geometry_info in;
+  const double *x;
+  cgrid_geometry_get_info(g->geom, &in);
+  cgrid_geometry_coords(g->geom, 1, &x, NULL);
+  cgrid_atomic_file af;
+  CGRID_CALL(cgrid_atomic_open(&af, path));
+  fprintf(af.f, "%s\n", in.name);
+  for (size_t p = 0; p < in.npts; p++) {
+    for (int d = 0; d < in.dim; d++) fprintf(af.f, d ? " %.17g" : "%.17g", x[p * in.dim + d]);
+    fputc('\n', af.f);
+  }
+  return cgrid_atomic_close(&af, 1);
+}
+
+/* The outputs in order: per geometry its file and VTK, then every grid.
+ * write = 0 declares each in os, 1 writes each to its temporary. */
+static cgrid_status each_output(cgrid_case c, const char *dir, cgrid_outset os, int write) {
+  CGRID_CHECK(c && dir && os, CGRID_ERR_INVALID_ARG, "case, folder or output set is NULL");
+  int ngrids;
+  CGRID_CALL(cgrid_model_num_grids(c->model, &ngrids));
+  char path[4400];
+  const char *tmp;
+  for (int i = 0; i < c->ngeoms + ngrids; i++) {
+    case_geom *g = i < c->ngeoms ? &c->geoms[i] : NULL;
+    cgrid_grid grid = NULL;
+    cgrid_grid_info gi;
+    if (!g) {
+      CGRID_CALL(cgrid_model_grid_at(c->model, i - c->ngeoms, &grid));
+      CGRID_CALL(cgrid_grid_get_info(grid, &gi));
+    }
+    for (int vtk = 0; vtk < (g && c->vtk ? 2 : 1); vtk++) {
+      if (!g) snprintf(path, sizeof path, "%s/grid_%s.vtk", dir, gi.name);
+      else snprintf(path, sizeof path, "%s/%s.%s", dir, g->name, vtk ? "vtk" : g->ext);
+      if (!write) {
+        CGRID_CALL(cgrid_outset_add(os, path));
+        continue;
+      }
+      CGRID_CALL(cgrid_outset_temp(os, path, &tmp));
+      if (!g) CGRID_CALL(cgrid_write_vtk_grid(grid, tmp));
+      else if (!g->mesh && vtk) CGRID_CALL(cgrid_write_vtk_geometry(g->geom, 1, tmp));
+      else if (!g->mesh) CGRID_CALL(write_generated(g, tmp));
+      else {
+        double *full;
+        CGRID_CALL(full_coords(g, &full));
+        cgrid_status st = vtk ? cgrid_mesh_write_as(g->mesh, full, CGRID_FMT_VTK, -1, tmp)
+                              : cgrid_mesh_write(g->mesh, full, tmp);
+        free(full);
+        CGRID_CALL(st);
+      }
+    }
+  }
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_case_declare_outputs(cgrid_case c, const char *dir, cgrid_outset os) {
+  return each_output(c, dir, os, 0);
+}
+
+cgrid_status cgrid_case_write_into(cgrid_case c, const char *dir, cgrid_outset os) {
+  return each_output(c, dir, os, 1);
 }
 
 cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
                                       void (*written)(const char *path, void *user), void *user) {
   CGRID_CHECK(c && dir, CGRID_ERR_INVALID_ARG, "case or folder is NULL");
-  CGRID_CALL(cgrid_make_folder(dir));
-  char path[4400];
-  for (int i = 0; i < c->ngeoms; i++) {
-    case_geom *g = &c->geoms[i];
-    cgrid_geometry_info in;
-    cgrid_geometry_get_info(g->geom, &in);
-    const double *x;
-    cgrid_geometry_coords(g->geom, 1, &x, NULL);
-    snprintf(path, sizeof path, "%s/%s.%s", dir, g->name, g->ext);
-    CGRID_CALL(not_an_input(c, path));
-    if (g->mesh) {
-      cgrid_mesh_info mi;
-      cgrid_mesh_get_info(g->mesh, &mi);
-      const double *x0;
-      cgrid_mesh_coords(g->mesh, &x0);
-      double *full;
-      CGRID_CALL(cgrid_calloc(mi.npts * mi.dim, sizeof(double), &full));
-      memcpy(full, x0, mi.npts * mi.dim * sizeof(double));
-      for (size_t p = 0; p < in.npts; p++)
-        memcpy(full + (g->map ? (size_t)g->map[p] : p) * mi.dim, x + p * mi.dim,
-               mi.dim * sizeof(double));
-      cgrid_status st = cgrid_mesh_write(g->mesh, full, path);
-      if (!st && written) written(path, user);
-      if (!st && c->vtk) {
-        snprintf(path, sizeof path, "%s/%s.vtk", dir, g->name);
-        st = cgrid_mesh_write_as(g->mesh, full, CGRID_FMT_VTK, -1, path);
-        if (!st && written) written(path, user);
-      }
-      free(full);
-      CGRID_CALL(st);
-    } else {
-      /* generated: a plain point file (Selig layout for a 2-D curve) */
-      cgrid_atomic_file af;
-      CGRID_CALL(cgrid_atomic_open(&af, path));
-      fprintf(af.f, "%s\n", in.name);
-      for (size_t p = 0; p < in.npts; p++) {
-        for (int d = 0; d < in.dim; d++) fprintf(af.f, d ? " %.17g" : "%.17g", x[p * in.dim + d]);
-        fputc('\n', af.f);
-      }
-      CGRID_CALL(cgrid_atomic_close(&af, 1));
-      if (written) written(path, user);
-      if (c->vtk) {
-        snprintf(path, sizeof path, "%s/%s.vtk", dir, g->name);
-        CGRID_CALL(cgrid_write_vtk_geometry(g->geom, 1, path));
-        if (written) written(path, user);
-      }
-    }
-  }
-  int ngrids;
-  CGRID_CALL(cgrid_model_num_grids(c->model, &ngrids));
-  for (int i = 0; i < ngrids; i++) {
-    cgrid_grid g;
-    CGRID_CALL(cgrid_model_grid_at(c->model, i, &g));
-    cgrid_grid_info gi;
-    cgrid_grid_get_info(g, &gi);
-    snprintf(path, sizeof path, "%s/grid_%s.vtk", dir, gi.name);
-    CGRID_CALL(cgrid_write_vtk_grid(g, path));
-    if (written) written(path, user);
-  }
-  return CGRID_SUCCESS;
+  cgrid_outset os;
+  CGRID_CALL(cgrid_outset_create(&os));
+  cgrid_status st = CGRID_SUCCESS;
+  for (int i = 0; i < c->ninputs && !st; i++) st = cgrid_outset_add_input(os, c->inputs[i]);
+  if (!st) st = cgrid_case_declare_outputs(c, dir, os);
+  if (!st) st = cgrid_case_write_into(c, dir, os);
+  if (!st) st = cgrid_outset_commit(os);
+  size_t n = 0;
+  const char *p;
+  if (!st && written && !cgrid_outset_num(os, &n))
+    for (size_t i = 0; i < n; i++)
+      if (!cgrid_outset_path(os, i, &p)) written(p, user);
+  cgrid_outset_destroy(&os);
+  return st;
 }

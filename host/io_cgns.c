@@ -128,7 +128,7 @@ static cgrid_status copy_file(const char *from, FILE *to) {
   while ((n = fread(buf, 1, sizeof buf, f)) > 0)
     if (fwrite(buf, 1, n, to) != n) {
       fclose(f);
-      return CGRID_ERR(CGRID_ERR_IO, "copying '%s' failed", from);
+      return CGRID_ERR(CGRID_ERR_WRITE, "copying '%s' failed", from);
     }
   int err = ferror(f);
   fclose(f);
@@ -142,10 +142,10 @@ cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, con
   cgrid_atomic_file af;
   CGRID_CALL(cgrid_atomic_open(&af, path));
   cgrid_status st = copy_file(m->path, af.f);
-  if (!st && fflush(af.f) != 0) st = CGRID_ERR(CGRID_ERR_IO, "%s: flush failed", af.tmp);
+  if (!st && fflush(af.f) != 0) st = CGRID_ERR(CGRID_ERR_WRITE, "%s: flush failed", af.tmp);
   int fn = -1;
   if (!st && cg_open(af.tmp, CG_MODE_MODIFY, &fn) != CG_OK)
-    st = CGRID_ERR(CGRID_ERR_IO, "%s: cannot open the copy for writing: %s", path, cg_get_error());
+    st = CGRID_ERR(CGRID_ERR_WRITE, "%s: cannot open the copy for writing: %s", path, cg_get_error());
   size_t off = 0;
   double *tmp = NULL;
   for (int b = 0; b < m->nblocks && !st; b++) {
@@ -169,7 +169,7 @@ cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, con
       } else type = CGNS_ENUMV(RealDouble);
       if (!data || cg_coord_write(fn, m->cgz[b][0], m->cgz[b][1], type, coord_names[c], data, &C) !=
                        CG_OK)
-        st = CGRID_ERR(CGRID_ERR_IO, "%s: writing %s of block %d: %s", path, coord_names[c], b + 1,
+        st = CGRID_ERR(CGRID_ERR_WRITE, "%s: writing %s of block %d: %s", path, coord_names[c], b + 1,
                        cg_get_error());
       free(ftmp);
     }
@@ -177,7 +177,7 @@ cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, con
   }
   free(tmp);
   if (fn >= 0 && cg_close(fn) != CG_OK && !st)
-    st = CGRID_ERR(CGRID_ERR_IO, "%s: closing: %s", path, cg_get_error());
+    st = CGRID_ERR(CGRID_ERR_WRITE, "%s: closing: %s", path, cg_get_error());
   cgrid_status cst = cgrid_atomic_close(&af, st == CGRID_SUCCESS);
   return st ? st : cst;
 }

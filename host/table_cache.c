@@ -142,6 +142,22 @@ int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t 
   return 1;
 }
 
+/* The cache replaces or deletes only its own files: a regular file (not a
+ * link) named "<32 hex digits>.tbl" that starts with the magic, or a prefix
+ * of it (torn). Anything else, an input file placed there included, stays. */
+static int own_entry(const char *dir, const char *name) {
+  size_t n = strlen(name);
+  if (n != 36 || strcmp(name + 32, ".tbl") || strspn(name, "0123456789abcdef") != 32) return 0;
+  char p[4400], head[8];
+  snprintf(p, sizeof p, "%s/%s", dir, name);
+  int fd = open(p, O_RDONLY | O_NOFOLLOW);
+  if (fd < 0) return errno == ENOENT;
+  struct stat st;
+  ssize_t got = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) ? read(fd, head, sizeof head) : -1;
+  close(fd);
+  return got >= 0 && !memcmp(head, tmagic, (size_t)got);
+}
+
 typedef struct {
   char name[300];
   off_t size;
@@ -164,11 +180,10 @@ static void evict(const char *dir) {
   double total = 0;
   struct dirent *de;
   while ((de = readdir(d))) {
-    if (!strstr(de->d_name, ".tbl") || strstr(de->d_name, ".tmp")) continue;
     char p[4400];
     struct stat st;
     snprintf(p, sizeof p, "%s/%s", dir, de->d_name);
-    if (stat(p, &st) != 0) continue;
+    if (!own_entry(dir, de->d_name) || stat(p, &st) != 0) continue;
     if (n == capn) {
       capn = capn ? 2 * capn : 64;
       entry *nl = realloc(list, capn * sizeof *nl);
@@ -200,6 +215,14 @@ void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_
   char path[4200];
   entry_path(key, path, sizeof path);
   if (!path[0]) return;
+  char *slash = strrchr(path, '/');
+  *slash = '\0';
+  int own = own_entry(path, slash + 1);
+  *slash = '/';
+  if (!own) {
+    cgrid_debug("table cache: %s is not a cache entry; left alone", path);
+    return;
+  }
   cgrid_atomic_file af;
   if (cgrid_atomic_open(&af, path) != CGRID_SUCCESS) {
     cgrid_debug("table cache: %s", cgrid_last_error());
@@ -213,11 +236,8 @@ void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_
   if (cgrid_atomic_close(&af, 1) == CGRID_SUCCESS) {
     m->tc.written++;
     cgrid_debug("table cache: wrote %s", path);
-    char *slash = strrchr(path, '/');
-    if (slash) {
-      *slash = '\0';
-      evict(path);
-    }
+    *slash = '\0';
+    evict(path);
   } else {
     cgrid_debug("table cache: %s", cgrid_last_error());
     cgrid_error_clear();

@@ -45,7 +45,8 @@ extern "C" {
   X(CGRID_ERR_NO_POINTS, "geometry has no point inside its control grid")   \
   X(CGRID_ERR_DUPLICATE, "duplicate name")                                  \
   X(CGRID_ERR_NOT_FOUND, "name not found")                                  \
-  X(CGRID_ERR_PARSE, "input file is malformed")
+  X(CGRID_ERR_PARSE, "input file is malformed")                             \
+  X(CGRID_ERR_WRITE, "writing output failed (disk full, permission, I/O error)")
 
 typedef enum {
 #define CGRID_STATUS_ENUM(code, msg) code,
@@ -603,6 +604,42 @@ cgrid_status cgrid_ffd_first_dv(cgrid_ffd f, int *k0, int *count);
 cgrid_status cgrid_ffd_folding(cgrid_ffd f, const double *D, size_t ndv, size_t *nneg,
                                double *loc, double *min_det);
 
+/* ---- output sets: a command's files appear together or not at all ----- */
+/* Declare the files a job reads (add_input) and writes (add), before the
+ * work: an output that is an input (same device and inode: also through a
+ * link or another spelling) is refused with CGRID_ERR_INVALID_ARG naming
+ * both, unless in-place replacement is allowed; one file declared twice is
+ * CGRID_ERR_DUPLICATE. Each output is written to the temporary
+ * cgrid_outset_temp names, "<folder>/.cgrid-tmp.<pid>.<name>"; commit fsyncs
+ * every temporary and only then renames them all (folders locked with
+ * flock, so concurrent commits into a folder follow one another) and fsyncs
+ * the folders; abort, destroy without commit, or any failure removes the
+ * temporaries and renames nothing. The first temporary in a folder removes
+ * stale ones there: those of processes that no longer run (or whose pid now
+ * belongs to a process started after the file was written). What a kill in
+ * the middle of the renames leaves: docs/output-safety.md. */
+typedef struct cgrid_outset_s *cgrid_outset;
+cgrid_status cgrid_outset_create(cgrid_outset *os);
+/** Destroy; an uncommitted set is aborted first. */
+cgrid_status cgrid_outset_destroy(cgrid_outset *os);
+/** A file the job reads (a path that does not exist is ignored). */
+cgrid_status cgrid_outset_add_input(cgrid_outset os, const char *path);
+/** allow = 1: outputs may replace inputs (after the job has read them). */
+cgrid_status cgrid_outset_allow_in_place(cgrid_outset os, int allow);
+/** A file the job will write (its folder need not exist yet). */
+cgrid_status cgrid_outset_add(cgrid_outset os, const char *path);
+/** The temporary to write declared output `path` to (borrowed); creates the
+ *  folder and clears it of stale temporaries the first time. */
+cgrid_status cgrid_outset_temp(cgrid_outset os, const char *path, const char **tmp);
+/** Make every output appear: CGRID_ERR_STATE if one was not written,
+ *  CGRID_ERR_WRITE if the disk refuses. Ends the set either way. */
+cgrid_status cgrid_outset_commit(cgrid_outset os);
+/** Remove the temporaries, rename nothing; ends the set. */
+cgrid_status cgrid_outset_abort(cgrid_outset os);
+/** The declared outputs, in the order they are renamed. */
+cgrid_status cgrid_outset_num(cgrid_outset os, size_t *n);
+cgrid_status cgrid_outset_path(cgrid_outset os, size_t i, const char **path);
+
 /* ---- case files (YAML; docs/case-file.md) ------------------------------ */
 typedef struct cgrid_case_s *cgrid_case;
 /** Load a case: context (device: NULL uses the case's `device`, then
@@ -618,11 +655,22 @@ cgrid_context cgrid_case_context(cgrid_case c);
  *  vector D: CGRID_ERR_INVALID_ARG naming the first one violated. */
 cgrid_status cgrid_case_check(cgrid_case c, const double *D, size_t ndv);
 /** Write every deformed geometry in its input format and as VTK, and every
- *  control grid with its perturbation, into dir (created if missing).
+ *  control grid with its perturbation, into dir (created if missing), as
+ *  one output set (all files or none; an input file is never replaced).
  *  Lists the files written through `written` (may be NULL). */
 cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
                                       void (*written)(const char *path, void *user),
                                       void *user);
+/** The files the case read: the case file, then every geometry, grid and
+ *  .prm file in the order loaded (borrowed paths). */
+cgrid_status cgrid_case_num_inputs(cgrid_case c, int *n);
+cgrid_status cgrid_case_input(cgrid_case c, int i, const char **path);
+/** The two halves of cgrid_case_write_outputs for a caller's output set:
+ *  declare every file it would write into dir (before any work, so that a
+ *  clash is refused first), then, after the deform, write them to os's
+ *  temporaries; cgrid_outset_commit makes them appear. */
+cgrid_status cgrid_case_declare_outputs(cgrid_case c, const char *dir, cgrid_outset os);
+cgrid_status cgrid_case_write_into(cgrid_case c, const char *dir, cgrid_outset os);
 
 /* ---- meshes and geometry files ----------------------------------------- */
 /** What a file holds: points (all blocks/zones concatenated), optional

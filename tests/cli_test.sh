@@ -110,7 +110,7 @@ control_grids:
     faces: {jmax: {type: design, even: 2, direction: [0, 1]}}
 Y
 printf '0.1\n0.1\n' > "$work/in/up.dv"
-expect 2 "input not overwritten" "is the input file of geometry 'rae'" -- \
+expect 2 "input not overwritten" "is the input file" -- \
   "$cgrid" deform "$work/in/case.yaml" --dv "$work/in/up.dv" -o "$work/in"
 cmp -s "$data/rae2822.dat" "$work/in/rae.dat" || { echo "FAIL: the input was changed"; fails=$((fails + 1)); }
 

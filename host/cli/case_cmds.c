@@ -42,6 +42,7 @@ static void on_progress(const char *stage, double frac, void *user) {
 
 typedef struct {
   const char *cmd, *case_path, *device, *dv, *out;
+  int in_place;
 } args;
 
 static int parse(int argc, char **argv, args *a, int want_dv, const char *help) {
@@ -55,6 +56,7 @@ static int parse(int argc, char **argv, args *a, int want_dv, const char *help) 
     else if (want_dv && (v = cli_opt(argc, argv, &i, "--dv"))) a->dv = v;
     else if (want_dv && ((v = cli_opt(argc, argv, &i, "-o")) || (v = cli_opt(argc, argv, &i, "--output"))))
       a->out = v;
+    else if (want_dv && !strcmp(argv[i], "--in-place")) a->in_place = 1;
     else if (argv[i][0] == '-') {
       fprintf(stderr, "cgrid %s: unknown option '%s' (see cgrid %s --help)\n", a->cmd, argv[i],
               a->cmd);
@@ -73,7 +75,7 @@ static int parse(int argc, char **argv, args *a, int want_dv, const char *help) 
 }
 
 int cli_check(int argc, char **argv) {
-  args a = {"check", NULL, NULL, NULL, NULL};
+  args a = {"check", NULL, NULL, NULL, NULL, 0};
   int rc = parse(argc, argv, &a, 0,
                  "usage: cgrid check CASE [--device D]\n\nValidates the case file, locates every "
                  "geometry point and reports per grid and geometry:\npoints inside, on a face and "
@@ -164,31 +166,37 @@ int cli_check(int argc, char **argv) {
   return CLI_OK;
 }
 
-/* Load and build a case with progress; NULL on failure (rc set). */
-static cgrid_case load_built(const args *a, int *rc, double *t_build) {
+static cgrid_case load(const args *a, int *rc) {
   cgrid_case c;
   cgrid_status st = cgrid_case_load(a->case_path, a->device, &c);
-  if (st) {
-    *rc = cli_fail(a->cmd, NULL, st);
-    return NULL;
-  }
+  if (st) *rc = cli_fail(a->cmd, NULL, st);
+  return st ? NULL : c;
+}
+
+/* Build a loaded case with progress; 0 or the exit code (c destroyed). */
+static int build(const args *a, cgrid_case *c, double *t_build) {
   progress p = {isatty(2), "", -100};
-  cgrid_model m = cgrid_case_model(c);
+  cgrid_model m = cgrid_case_model(*c);
   cgrid_model_set_progress(m, on_progress, &p);
   double t0 = now();
-  st = cgrid_model_build(m);
+  cgrid_status st = cgrid_model_build(m);
   *t_build = now() - t0;
   cgrid_model_set_progress(m, NULL, NULL);
-  if (st) {
-    *rc = cli_fail(a->cmd, a->case_path, st);
-    cgrid_case_destroy(&c);
-    return NULL;
-  }
+  if (!st) return CLI_OK;
+  int rc = cli_fail(a->cmd, a->case_path, st);
+  cgrid_case_destroy(c);
+  return rc;
+}
+
+/* Load and build a case with progress; NULL on failure (rc set). */
+static cgrid_case load_built(const args *a, int *rc, double *t_build) {
+  cgrid_case c = load(a, rc);
+  if (c && (*rc = build(a, &c, t_build))) return NULL;
   return c;
 }
 
 int cli_build(int argc, char **argv) {
-  args a = {"build", NULL, NULL, NULL, NULL};
+  args a = {"build", NULL, NULL, NULL, NULL, 0};
   int rc = parse(argc, argv, &a, 0,
                  "usage: cgrid build CASE [--device D]\n\nBuilds the sensitivity tables of every "
                  "control grid (one batched smoothing\nsolve per grid), with a progress bar on a "
@@ -237,27 +245,50 @@ int cli_build(int argc, char **argv) {
   return CLI_OK;
 }
 
-static void print_written(const char *path, void *user) {
-  (void)user;
-  printf("  wrote %s\n", path);
+/* The output set of deform: the case's inputs and the DV file against every
+ * file it would write into a->out, refused before any work on a clash. */
+static int declare_outputs(const args *a, cgrid_case c, cgrid_outset *os) {
+  int rc = cli_outset_new(a->cmd, c, a->in_place, os);
+  if (rc) return rc;
+  cgrid_status st = cgrid_outset_add_input(*os, a->dv);
+  if (!st) st = cgrid_case_declare_outputs(c, a->out, *os);
+  if (!st) return CLI_OK;
+  cgrid_outset_destroy(os);
+  return cli_fail(a->cmd, a->out, st);
+}
+
+/* Every output to a temporary, then all renamed at once (or none). */
+static int write_outputs(const args *a, cgrid_case c, cgrid_outset *os) {
+  cgrid_status st = cgrid_case_write_into(c, a->out, *os);
+  if (!st) return cli_commit(a->cmd, os, 1);
+  cgrid_outset_destroy(os);
+  return cli_fail(a->cmd, a->out, st);
 }
 
 int cli_deform(int argc, char **argv) {
-  args a = {"deform", NULL, NULL, NULL, NULL};
+  args a = {"deform", NULL, NULL, NULL, NULL, 0};
   int rc = parse(argc, argv, &a, 1,
-                 "usage: cgrid deform CASE --dv FILE -o DIR [--device D]\n\nBuilds the tables, "
-                 "applies the design vector in FILE (one value per line, or\n'name value' per "
-                 "line; '#' comments) and writes every deformed geometry in\nits input format and "
-                 "as VTK, plus every control grid with its perturbation,\ninto DIR. Inputs are "
-                 "never overwritten.\n");
+                 "usage: cgrid deform CASE --dv FILE -o DIR [--device D] [--in-place]\n\nBuilds "
+                 "the tables, applies the design vector in FILE (one value per line, or\n'name "
+                 "value' per line; '#' comments) and writes every deformed geometry in\nits input "
+                 "format and as VTK, plus every control grid with its perturbation,\ninto DIR: all "
+                 "files or none (docs/output-safety.md). An output that is an\ninput file (case, "
+                 "geometry, grid, .prm, DV file) is refused with exit 2\nbefore any work, unless "
+                 "--in-place.\n");
   if (rc) return rc < 0 ? CLI_OK : rc;
   if (!a.dv || !a.out) {
     fprintf(stderr, "cgrid deform: needs --dv FILE and -o DIR (see cgrid deform --help)\n");
     return CLI_USAGE;
   }
   double tb;
-  cgrid_case c = load_built(&a, &rc, &tb);
+  cgrid_outset os = NULL;
+  cgrid_case c = load(&a, &rc);
   if (!c) return rc;
+  if ((rc = declare_outputs(&a, c, &os)) || (rc = build(&a, &c, &tb))) {
+    cgrid_outset_destroy(&os);
+    cgrid_case_destroy(&c);
+    return rc;
+  }
   cgrid_model m = cgrid_case_model(c);
   int ndv;
   cgrid_model_num_dvs(m, &ndv);
@@ -272,9 +303,9 @@ int cli_deform(int argc, char **argv) {
   else {
     printf("deformed %s with %s: %d design variables; build %.3f s, deform %.4f s\n",
            a.case_path, a.dv, ndv, tb, td);
-    st = cgrid_case_write_outputs(c, a.out, print_written, NULL);
-    if (st) rc = cli_fail("deform", a.out, st);
+    rc = write_outputs(&a, c, &os);
   }
+  cgrid_outset_destroy(&os);
   free(D);
   cgrid_case_destroy(&c);
   return rc;

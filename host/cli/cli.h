@@ -28,8 +28,15 @@ int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const ch
  * code (2 for bad input, 1 otherwise). */
 int cli_fail(const char *cmd, const char *what, cgrid_status st);
 /* Write D as a design-vector file ("name value" lines, a comment line
- * first), temp file + rename. 0 on success. */
+ * first) to path (an output set's temporary). 0 on success. */
 int cli_write_dv(const char *path, cgrid_model m, const double *D, const char *comment);
+/* Every command's output set (docs/output-safety.md): a new set holding the
+ * case's input files (c may be NULL), the temporary of a declared output,
+ * and the commit (listing "  wrote PATH" when list is 1; destroys the set).
+ * 0 or the exit code, the message printed. */
+int cli_outset_new(const char *cmd, cgrid_case c, int in_place, cgrid_outset *os);
+int cli_temp(const char *cmd, cgrid_outset os, const char *path, const char **tmp);
+int cli_commit(const char *cmd, cgrid_outset *os, int list);
 /* Value of "--name VALUE" / "--name=VALUE" at argv[*i]; advances *i. */
 const char *cli_opt(int argc, char **argv, int *i, const char *name);
 

@@ -28,6 +28,7 @@ static int demo_naca0012(const char *device, const char *out) {
   int rc = CLI_OK;
   cgrid_context ctx = NULL;
   cgrid_model m = NULL;
+  cgrid_outset os = NULL;
   double t0 = now();
   TRY("device", cgrid_context_create(device, &ctx));
   double t_ctx = now();
@@ -77,17 +78,20 @@ static int demo_naca0012(const char *device, const char *out) {
   }
   cgrid_location_report rep;
   TRY("report", cgrid_model_location_report(m, g, geom, &rep));
-  TRY("output folder", cgrid_make_folder(out));
   char p_orig[4096], p_def[4096], p_grid[4096], p_png[4096];
   snprintf(p_orig, sizeof p_orig, "%s/airfoil_original.vtk", out);
   snprintf(p_def, sizeof p_def, "%s/airfoil_deformed.vtk", out);
   snprintf(p_grid, sizeof p_grid, "%s/control_grid.vtk", out);
   snprintf(p_png, sizeof p_png, "%s/naca0012.png", out);
-  TRY("writing VTK", cgrid_write_vtk_geometry(geom, 0, p_orig));
-  TRY("writing VTK", cgrid_write_vtk_geometry(geom, 1, p_def));
-  TRY("writing VTK", cgrid_write_vtk_grid(g, p_grid));
-  rc = cli_picture_2d(p_png, g, geom, "cgrid demo: NACA 0012 in a 21x11 control grid, 16 vertical design variables");
-  if (rc) goto done;
+  const char *tmp[4], *paths[4] = {p_orig, p_def, p_grid, p_png};
+  TRY("output set", cgrid_outset_create(&os));
+  for (int i = 0; i < 4; i++) TRY("output", cgrid_outset_add(os, paths[i]));
+  for (int i = 0; i < 4; i++) TRY("output", cgrid_outset_temp(os, paths[i], &tmp[i]));
+  TRY("writing VTK", cgrid_write_vtk_geometry(geom, 0, tmp[0]));
+  TRY("writing VTK", cgrid_write_vtk_geometry(geom, 1, tmp[1]));
+  TRY("writing VTK", cgrid_write_vtk_grid(g, tmp[2]));
+  rc = cli_picture_2d(tmp[3], g, geom, "cgrid demo: NACA 0012 in a 21x11 control grid, 16 vertical design variables");
+  if (rc || (rc = cli_commit("demo", &os, 0))) goto done;
   const char *first, *last;
   TRY("names", cgrid_model_dv_name(m, 0, &first));
   TRY("names", cgrid_model_dv_name(m, ndv - 1, &last));
@@ -105,6 +109,7 @@ static int demo_naca0012(const char *device, const char *out) {
   printf("  wrote         %s\n                %s\n                %s\n                %s\n",
          p_orig, p_def, p_grid, p_png);
 done:
+  cgrid_outset_destroy(&os);
   cgrid_model_destroy(&m);
   cgrid_context_destroy(&ctx);
   return rc;

@@ -8,16 +8,20 @@
 
 int cli_ffd(int argc, char **argv) {
   const char *prm = NULL, *pts = NULL, *out = NULL, *device = NULL, *v;
+  int in_place = 0;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-      printf("usage: cgrid ffd PRM POINTS -o OUT [--device D]\n\n"
+      printf("usage: cgrid ffd PRM POINTS -o OUT [--device D] [--in-place]\n\n"
              "Applies the displacements of a PyGeM FFD parameter file (.prm) to the points\n"
              "of POINTS (.npy, point columns, STL, SU2, ...) and writes OUT in the format of\n"
-             "its extension (the input's format if they match). Reports lattice folding.\n");
+             "its extension (the input's format if they match). Reports lattice folding.\n"
+             "OUT is written to a temporary and renamed; PRM or POINTS as OUT is refused\n"
+             "(exit 2) unless --in-place.\n");
       return CLI_OK;
     }
     if ((v = cli_opt(argc, argv, &i, "-o")) || (v = cli_opt(argc, argv, &i, "--output"))) out = v;
     else if ((v = cli_opt(argc, argv, &i, "--device"))) device = v;
+    else if (!strcmp(argv[i], "--in-place")) in_place = 1;
     else if (argv[i][0] == '-') {
       fprintf(stderr, "cgrid ffd: unknown option '%s'\n", argv[i]);
       return CLI_USAGE;
@@ -32,12 +36,21 @@ int cli_ffd(int argc, char **argv) {
     fprintf(stderr, "cgrid ffd: needs PRM, POINTS and -o OUT (see cgrid ffd --help)\n");
     return CLI_USAGE;
   }
-  int rc = CLI_OK;
+  cgrid_outset os = NULL;
+  int rc = cli_outset_new("ffd", NULL, in_place, &os);
+  if (rc) return rc;
+  cgrid_status st = cgrid_outset_add_input(os, prm);
+  if (!st) st = cgrid_outset_add_input(os, pts);
+  if (!st) st = cgrid_outset_add(os, out);
+  if (st) {
+    cgrid_outset_destroy(&os);
+    return cli_fail("ffd", out, st);
+  }
   cgrid_context ctx = NULL;
   cgrid_model m = NULL;
   cgrid_mesh mesh = NULL;
   double *mu = NULL;
-  cgrid_status st = cgrid_mesh_read(pts, CGRID_FMT_AUTO, 3, &mesh);
+  st = cgrid_mesh_read(pts, CGRID_FMT_AUTO, 3, &mesh);
   cgrid_mesh_info in;
   const double *x = NULL;
   if (!st) {
@@ -70,17 +83,20 @@ int cli_ffd(int argc, char **argv) {
   if (!st) st = cgrid_model_deform(m, mu, ndv);
   const double *xn = NULL;
   if (!st) st = cgrid_geometry_coords(geom, 1, &xn, NULL);
+  const char *tmp;
+  if (!st) st = cgrid_outset_temp(os, out, &tmp);
   if (!st) {
     const char *dot = strrchr(out, '.');
     cgrid_format fo = cgrid_format_from_name(dot ? dot + 1 : "");
     cgrid_format fi = cgrid_format_from_name(strrchr(pts, '.') ? strrchr(pts, '.') + 1 : "");
-    st = (fo == CGRID_FMT_AUTO || fo == fi) ? cgrid_mesh_write(mesh, xn, out)
-                                            : cgrid_mesh_write_as(mesh, xn, fo, -1, out);
+    st = (fo == CGRID_FMT_AUTO || fo == fi) ? cgrid_mesh_write(mesh, xn, tmp)
+                                            : cgrid_mesh_write_as(mesh, xn, fo, -1, tmp);
   }
   if (st) {
     rc = cli_fail("ffd", NULL, st);
     goto done;
   }
+  if ((rc = cli_commit("ffd", &os, 0))) goto done;
   size_t nneg, moved = 0;
   double loc[3], mind;
   cgrid_ffd_folding(f, mu, ndv, &nneg, loc, &mind);
@@ -93,6 +109,7 @@ int cli_ffd(int argc, char **argv) {
            "%.3f; smallest Jacobian ratio %.3g)\n", nneg, loc[0], loc[1], loc[2], mind);
   else printf("lattice: no folding (smallest Jacobian ratio %.3g)\n", mind);
 done:
+  cgrid_outset_destroy(&os);
   free(mu);
   cgrid_mesh_destroy(&mesh);
   cgrid_model_destroy(&m);

@@ -23,7 +23,10 @@ static void usage(FILE *f) {
           "  help                               this text\n"
           "\n"
           "Each command takes --help. Device: --device or $CGRID_DEVICE (index, cpu, gpu,\n"
-          "ref, or part of a device name). Exit codes: 0 ok, 1 failure, 2 bad input.\n");
+          "ref, or part of a device name). Exit codes: 0 ok, 1 failure (disk full,\n"
+          "permission, device), 2 bad input. A command's output files appear together or\n"
+          "not at all, and never replace one of its input files unless --in-place is\n"
+          "given (docs/output-safety.md).\n");
 }
 
 int cli_fail(const char *cmd, const char *what, cgrid_status st) {
@@ -37,9 +40,10 @@ int cli_fail(const char *cmd, const char *what, cgrid_status st) {
     case CGRID_ERR_NO_POINTS:
     case CGRID_ERR_DUPLICATE:
     case CGRID_ERR_NOT_FOUND:
-    case CGRID_ERR_IO:
+    case CGRID_ERR_IO: /* an input file that cannot be read */
     case CGRID_ERR_PARSE:
       return CLI_USAGE;
+    case CGRID_ERR_WRITE: /* disk full, permission, I/O error: the environment */
     default:
       return CLI_FAIL;
   }
@@ -48,9 +52,7 @@ int cli_fail(const char *cmd, const char *what, cgrid_status st) {
 int cli_write_dv(const char *path, cgrid_model m, const double *D, const char *comment) {
   int ndv = 0;
   cgrid_model_num_dvs(m, &ndv);
-  char tmp[4200];
-  snprintf(tmp, sizeof tmp, "%s.tmp", path);
-  FILE *f = fopen(tmp, "w");
+  FILE *f = fopen(path, "w");
   if (!f) return -1;
   fprintf(f, "# %s\n", comment);
   for (int k = 0; k < ndv; k++) {
@@ -60,11 +62,36 @@ int cli_write_dv(const char *path, cgrid_model m, const double *D, const char *c
   }
   int bad = ferror(f);
   bad |= fclose(f) != 0;
-  if (bad || rename(tmp, path) != 0) {
-    remove(tmp);
-    return -1;
-  }
-  return 0;
+  return bad ? -1 : 0;
+}
+
+int cli_outset_new(const char *cmd, cgrid_case c, int in_place, cgrid_outset *os) {
+  cgrid_status st = cgrid_outset_create(os);
+  if (!st) st = cgrid_outset_allow_in_place(*os, in_place);
+  int n = 0;
+  const char *p;
+  if (!st && c) st = cgrid_case_num_inputs(c, &n);
+  for (int i = 0; i < n && !st; i++)
+    if (!(st = cgrid_case_input(c, i, &p))) st = cgrid_outset_add_input(*os, p);
+  if (!st) return CLI_OK;
+  cgrid_outset_destroy(os);
+  return cli_fail(cmd, NULL, st);
+}
+
+int cli_temp(const char *cmd, cgrid_outset os, const char *path, const char **tmp) {
+  cgrid_status st = cgrid_outset_temp(os, path, tmp);
+  return st ? cli_fail(cmd, path, st) : CLI_OK;
+}
+
+int cli_commit(const char *cmd, cgrid_outset *os, int list) {
+  cgrid_status st = cgrid_outset_commit(*os);
+  size_t n = 0;
+  const char *p;
+  if (!st && list && !cgrid_outset_num(*os, &n))
+    for (size_t i = 0; i < n; i++)
+      if (!cgrid_outset_path(*os, i, &p)) printf("  wrote %s\n", p);
+  cgrid_outset_destroy(os);
+  return st ? cli_fail(cmd, NULL, st) : CLI_OK;
 }
 
 const char *cli_opt(int argc, char **argv, int *i, const char *name) {

@@ -142,12 +142,9 @@ int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const ch
   cairo_move_to(cr, margin + 410, bar_y + 13);
   cairo_show_text(cr, label);
   cairo_destroy(cr);
-  char tmp[4200];
-  snprintf(tmp, sizeof tmp, "%s.tmp", path);
-  cairo_status_t cs = cairo_surface_write_to_png(surf, tmp);
+  cairo_status_t cs = cairo_surface_write_to_png(surf, path); /* an output set's temporary */
   cairo_surface_destroy(surf);
-  if (cs != CAIRO_STATUS_SUCCESS || rename(tmp, path) != 0) {
-    remove(tmp);
+  if (cs != CAIRO_STATUS_SUCCESS) {
     fprintf(stderr, "cgrid: cannot write %s: %s\n", path, cairo_status_to_string(cs));
     return CLI_FAIL;
   }

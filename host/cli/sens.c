@@ -1,4 +1,5 @@
 /* cgrid jacobian / cgrid vjp: sensitivities of a case's geometry. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -8,6 +9,7 @@
 
 typedef struct {
   const char *cmd, *case_path, *device, *out, *geometry, *seed, *format;
+  int in_place;
 } sargs;
 
 static int parse(int argc, char **argv, sargs *a, const char *help) {
@@ -23,6 +25,7 @@ static int parse(int argc, char **argv, sargs *a, const char *help) {
     else if ((v = cli_opt(argc, argv, &i, "--geometry"))) a->geometry = v;
     else if ((v = cli_opt(argc, argv, &i, "--seed"))) a->seed = v;
     else if ((v = cli_opt(argc, argv, &i, "--format"))) a->format = v;
+    else if (!strcmp(argv[i], "--in-place")) a->in_place = 1;
     else if (argv[i][0] == '-') {
       fprintf(stderr, "cgrid %s: unknown option '%s'\n", a->cmd, argv[i]);
       return CLI_USAGE;
@@ -39,11 +42,17 @@ static int parse(int argc, char **argv, sargs *a, const char *help) {
   return 0;
 }
 
-/* Load, build, and pick the geometry (the only one, or --geometry). */
-static int setup(const sargs *a, cgrid_case *c, cgrid_geometry *geom) {
+/* Load; declare the output against the case's inputs (and the seed) before
+ * any work; build; pick the geometry (the only one, or --geometry). */
+static int setup(const sargs *a, cgrid_case *c, cgrid_outset *os, cgrid_geometry *geom) {
   cgrid_status st = cgrid_case_load(a->case_path, a->device, c);
-  if (!st) st = cgrid_model_build(cgrid_case_model(*c));
   if (st) return cli_fail(a->cmd, NULL, st);
+  int rc = cli_outset_new(a->cmd, *c, a->in_place, os);
+  if (rc) return rc;
+  if (a->seed) st = cgrid_outset_add_input(*os, a->seed);
+  if (!st) st = cgrid_outset_add(*os, a->out);
+  if (st) return cli_fail(a->cmd, a->out, st);
+  if ((st = cgrid_model_build(cgrid_case_model(*c)))) return cli_fail(a->cmd, NULL, st);
   cgrid_model m = cgrid_case_model(*c);
   int ng;
   cgrid_model_num_geometries(m, &ng);
@@ -59,17 +68,21 @@ static int setup(const sargs *a, cgrid_case *c, cgrid_geometry *geom) {
 }
 
 int cli_jacobian(int argc, char **argv) {
-  sargs a = {"jacobian", NULL, NULL, NULL, NULL, NULL, NULL};
+  sargs a = {"jacobian", NULL, NULL, NULL, NULL, NULL, NULL, 0};
   int rc = parse(argc, argv, &a,
                  "usage: cgrid jacobian CASE -o FILE [--geometry NAME] [--format F]\n\n"
                  "Writes dx/dD of a geometry, one row per point coordinate (point-major), one\n"
                  "column per design variable. Formats (by --format or the extension): npy\n"
                  "(NumPy float64 matrix), csv (with DV names), sparse (.coo: 'row col value'\n"
-                 "for the nonzeros only, for points few variables touch).\n");
+                 "for the nonzeros only, for points few variables touch). Written to a\n"
+                 "temporary and renamed (docs/output-safety.md); an input file as FILE is\n"
+                 "refused (exit 2) unless --in-place.\n");
   if (rc) return rc < 0 ? CLI_OK : rc;
   cgrid_case c = NULL;
+  cgrid_outset os = NULL;
   cgrid_geometry geom;
-  if ((rc = setup(&a, &c, &geom))) {
+  if ((rc = setup(&a, &c, &os, &geom))) {
+    cgrid_outset_destroy(&os);
     cgrid_case_destroy(&c);
     return rc;
   }
@@ -88,12 +101,12 @@ int cli_jacobian(int argc, char **argv) {
   }
   size_t nnz = 0;
   for (size_t i = 0; i < n; i++) nnz += J[i] != 0;
-  if (!st && !strcmp(fmt, "npy")) st = cgrid_write_npy(a.out, rows, (size_t)ndv, J);
+  const char *tmp = NULL;
+  if (!st && (rc = cli_temp("jacobian", os, a.out, &tmp))) st = CGRID_ERR_WRITE;
+  if (!st && !strcmp(fmt, "npy")) st = cgrid_write_npy(tmp, rows, (size_t)ndv, J);
   else if (!st && (!strcmp(fmt, "csv") || !strcmp(fmt, "sparse"))) {
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%s.tmp", a.out);
     FILE *f = fopen(tmp, "w");
-    if (!f) st = CGRID_ERR_IO;
+    if (!f) st = CGRID_ERR_WRITE;
     else {
       int csv = !strcmp(fmt, "csv");
       if (csv) fprintf(f, "row,point,component");
@@ -116,40 +129,46 @@ int cli_jacobian(int argc, char **argv) {
       }
       int bad = ferror(f);
       bad |= fclose(f) != 0;
-      if (bad || rename(tmp, a.out) != 0) {
-        remove(tmp);
-        st = CGRID_ERR_IO;
-      }
+      if (bad) st = CGRID_ERR_WRITE;
     }
-    if (st) fprintf(stderr, "cgrid jacobian: cannot write %s\n", a.out);
+    if (st) {
+      fprintf(stderr, "cgrid jacobian: cannot write %s: %s\n", a.out, strerror(errno));
+      rc = CLI_FAIL;
+    }
   } else if (!st) {
     fprintf(stderr, "cgrid jacobian: unknown format '%s' (npy, csv, sparse)\n", fmt);
     rc = CLI_USAGE;
   }
+  if (!st && !rc) rc = cli_commit("jacobian", &os, 0);
   if (st && !rc) rc = cli_fail("jacobian", a.out, st);
   if (!rc)
     printf("jacobian of %s: %zu x %d, %zu nonzeros (%.1f %%), written to %s\n", in.name, rows, ndv,
            nnz, n ? 100.0 * nnz / n : 0.0, a.out);
   free(J);
+  cgrid_outset_destroy(&os);
   cgrid_case_destroy(&c);
   return rc;
 }
 
 int cli_vjp(int argc, char **argv) {
-  sargs a = {"vjp", NULL, NULL, NULL, NULL, NULL, NULL};
+  sargs a = {"vjp", NULL, NULL, NULL, NULL, NULL, NULL, 0};
   int rc = parse(argc, argv, &a,
                  "usage: cgrid vjp CASE --seed FILE -o FILE [--geometry NAME]\n\n"
                  "Reverse product dF/dD = J^T dF/dx for an adjoint solver: the seed has one\n"
                  "'dF/dx dF/dy [dF/dz]' row per geometry point ('#' comments); the output has\n"
-                 "one 'name value' line per design variable (a design-vector file).\n");
+                 "one 'name value' line per design variable (a design-vector file), written\n"
+                 "to a temporary and renamed; an input file as FILE is refused (exit 2)\n"
+                 "unless --in-place.\n");
   if (rc) return rc < 0 ? CLI_OK : rc;
   if (!a.seed) {
     fprintf(stderr, "cgrid vjp: needs --seed FILE\n");
     return CLI_USAGE;
   }
   cgrid_case c = NULL;
+  cgrid_outset os = NULL;
   cgrid_geometry geom;
-  if ((rc = setup(&a, &c, &geom))) {
+  if ((rc = setup(&a, &c, &os, &geom))) {
+    cgrid_outset_destroy(&os);
     cgrid_case_destroy(&c);
     return rc;
   }
@@ -167,6 +186,7 @@ int cli_vjp(int argc, char **argv) {
       fprintf(stderr, "cgrid vjp: %s has %zu rows of %d values; geometry '%s' needs %zu rows of %d\n",
               a.seed, si.npts, si.dim, in.name, in.npts, in.dim);
       cgrid_mesh_destroy(&seed);
+      cgrid_outset_destroy(&os);
       cgrid_case_destroy(&c);
       return CLI_USAGE;
     }
@@ -178,12 +198,17 @@ int cli_vjp(int argc, char **argv) {
   if (!st) {
     char comment[512];
     snprintf(comment, sizeof comment, "cgrid vjp: dF/dD for %s from %s", in.name, a.seed);
-    if (cli_write_dv(a.out, m, g, comment)) {
-      fprintf(stderr, "cgrid vjp: cannot write %s\n", a.out);
+    const char *tmp;
+    rc = cli_temp("vjp", os, a.out, &tmp);
+    if (!rc && cli_write_dv(tmp, m, g, comment)) {
+      fprintf(stderr, "cgrid vjp: cannot write %s: %s\n", a.out, strerror(errno));
       rc = CLI_FAIL;
-    } else printf("vjp of %s: %d design variables written to %s\n", in.name, ndv, a.out);
+    }
+    if (!rc && !(rc = cli_commit("vjp", &os, 0)))
+      printf("vjp of %s: %d design variables written to %s\n", in.name, ndv, a.out);
   } else rc = cli_fail("vjp", NULL, st);
   free(g);
+  cgrid_outset_destroy(&os);
   cgrid_mesh_destroy(&seed);
   cgrid_case_destroy(&c);
   return rc;
