@@ -1007,8 +1007,10 @@ cgrid_status cgrid_case_load(const char *path, const char *device, cgrid_case *o
   snprintf(c->dir, sizeof c->dir, "%s", dirname(tmp));
   cy_doc d;
   cgrid_status st = add_input(c, path);
-  if (!st) st = cy_load(&d, path);
-  else memset(&d, 0, sizeof d);
+  if (!st)
+    st = cy_load(&d, path);
+  else
+    memset(&d, 0, sizeof d);
   if (!st) st = load_body(c, &d, device);
   cy_free(&d);
   if (st) {
@@ -1051,8 +1053,8 @@ cgrid_status cgrid_case_num_inputs(cgrid_case c, int *n) {
 }
 
 cgrid_status cgrid_case_input(cgrid_case c, int i, const char **path) {
-  CGRID_CHECK(c && path && i >= 0 && i < c->ninputs, CGRID_ERR_INVALID_ARG,
-              "input %d of %d", i, c ? c->ninputs : 0);
+  CGRID_CHECK(c && path && i >= 0 && i < c->ninputs, CGRID_ERR_INVALID_ARG, "input %d of %d", i,
+              c ? c->ninputs : 0);
   *path = c->inputs[i];
   return CGRID_SUCCESS;
 }
@@ -1108,16 +1110,21 @@ static cgrid_status each_output(cgrid_case c, const char *dir, cgrid_outset os, 
       CGRID_CALL(cgrid_grid_get_info(grid, &gi));
     }
     for (int vtk = 0; vtk < (g && c->vtk ? 2 : 1); vtk++) {
-      if (!g) snprintf(path, sizeof path, "%s/grid_%s.vtk", dir, gi.name);
-      else snprintf(path, sizeof path, "%s/%s.%s", dir, g->name, vtk ? "vtk" : g->ext);
+      if (!g)
+        snprintf(path, sizeof path, "%s/grid_%s.vtk", dir, gi.name);
+      else
+        snprintf(path, sizeof path, "%s/%s.%s", dir, g->name, vtk ? "vtk" : g->ext);
       if (!write) {
         CGRID_CALL(cgrid_outset_add(os, path));
         continue;
       }
       CGRID_CALL(cgrid_outset_temp(os, path, &tmp));
-      if (!g) CGRID_CALL(cgrid_write_vtk_grid(grid, tmp));
-      else if (!g->mesh && vtk) CGRID_CALL(cgrid_write_vtk_geometry(g->geom, 1, tmp));
-      else if (!g->mesh) CGRID_CALL(write_generated(g, tmp));
+      if (!g)
+        CGRID_CALL(cgrid_write_vtk_grid(grid, tmp));
+      else if (!g->mesh && vtk)
+        CGRID_CALL(cgrid_write_vtk_geometry(g->geom, 1, tmp));
+      else if (!g->mesh)
+        CGRID_CALL(write_generated(g, tmp));
       else {
         double *full;
         CGRID_CALL(full_coords(g, &full));

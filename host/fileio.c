@@ -66,9 +66,9 @@ cgrid_status cgrid_make_folder(const char *dir) {
       *p = '/';
     }
   struct stat st;
-  CGRID_CHECK(mkdir(buf, 0755) == 0 || (errno == EEXIST && stat(buf, &st) == 0 && S_ISDIR(st.st_mode)),
-              CGRID_ERR_WRITE,
-              "cannot create folder '%s': %s", dir, strerror(errno));
+  CGRID_CHECK(
+      mkdir(buf, 0755) == 0 || (errno == EEXIST && stat(buf, &st) == 0 && S_ISDIR(st.st_mode)),
+      CGRID_ERR_WRITE, "cannot create folder '%s': %s", dir, strerror(errno));
   return CGRID_SUCCESS;
 }
 
@@ -78,7 +78,7 @@ cgrid_status cgrid_make_folder(const char *dir) {
 typedef struct {
   char *path, *tmp; /* tmp: set once the temporary's name was handed out */
   char *dir;        /* folder of path ("." for a bare name) */
-  const char *base;  /* file name inside dir (points into path) */
+  const char *base; /* file name inside dir (points into path) */
 } outset_file;
 
 typedef struct {
@@ -149,7 +149,16 @@ static cgrid_status clash(const cgrid_outset os, const outset_input *in, const c
     return CGRID_SUCCESS;
   return CGRID_ERR(CGRID_ERR_INVALID_ARG,
                    "output '%s' is the input file '%s'; choose another output, or replace the "
-                   "input on purpose (--in-place)", out, in->path);
+                   "input on purpose (--in-place)",
+                   out, in->path);
+}
+
+/* Output f against every input. Checked when declared, again once its
+ * folder exists (a spelling like "new/../x" resolves only then) and right
+ * before the renames. */
+static cgrid_status check_output(const cgrid_outset os, const char *out) {
+  for (size_t i = 0; i < os->nin; i++) CGRID_CALL(clash(os, &os->in[i], out));
+  return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_outset_add_input(cgrid_outset os, const char *path) {
@@ -188,7 +197,9 @@ cgrid_status cgrid_outset_add(cgrid_outset os, const char *path) {
   outset_file *f = &os->out[os->nout];
   memset(f, 0, sizeof *f);
   f->path = dup_str(path);
-  f->dir = slash == path ? dup_str("/") : slash ? strndup(path, (size_t)(slash - path)) : dup_str(".");
+  f->dir = slash == path ? dup_str("/")
+           : slash       ? strndup(path, (size_t)(slash - path))
+                         : dup_str(".");
   if (!f->path || !f->dir) {
     free(f->path);
     free(f->dir);
@@ -209,8 +220,7 @@ cgrid_status cgrid_outset_add(cgrid_outset os, const char *path) {
       return CGRID_ERR(CGRID_ERR_DUPLICATE, "outputs '%s' and '%s' are the same file",
                        os->out[i].path, path);
     }
-  for (size_t i = 0; i < os->nin; i++) CGRID_CALL(clash(os, &os->in[i], path));
-  return CGRID_SUCCESS;
+  return check_output(os, path);
 }
 
 /* Start of process pid in seconds since the epoch (Linux /proc), 0 if
@@ -226,8 +236,10 @@ static double process_start(long pid) {
   buf[n] = '\0';
   char *s = strrchr(buf, ')'); /* the command name may hold spaces */
   unsigned long long ticks = 0;
-  if (!s || sscanf(s + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %*u %*u %*d %*d %*d %*d "
-                          "%*d %*d %llu", &ticks) != 1)
+  if (!s || sscanf(s + 2,
+                   "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %*u %*u %*d %*d %*d %*d "
+                   "%*d %*d %llu",
+                   &ticks) != 1)
     return 0;
   f = fopen("/proc/stat", "r");
   if (!f) return 0;
@@ -286,6 +298,7 @@ cgrid_status cgrid_outset_temp(cgrid_outset os, const char *path, const char **t
                   "output set");
       os->nswept++;
     }
+    CGRID_CALL(check_output(os, f->path));
     size_t n = strlen(path) + 64;
     CGRID_CHECK((f->tmp = malloc(n)) != NULL, CGRID_ERR_OUT_OF_MEMORY, "output set");
     snprintf(f->tmp, n, "%.*s%s%ld.%s", (int)(f->base - f->path), f->path, OUTSET_PREFIX,
@@ -346,12 +359,14 @@ cgrid_status cgrid_outset_commit(cgrid_outset os) {
   for (size_t i = 0; i < os->nout && !st; i++) { /* every file whole on disk first */
     outset_file *f = &os->out[i];
     int fd = f->tmp ? open(f->tmp, O_RDONLY) : -1;
-    if (!f->tmp) st = CGRID_ERR(CGRID_ERR_STATE, "output '%s' was declared but not written", f->path);
+    if (!f->tmp)
+      st = CGRID_ERR(CGRID_ERR_STATE, "output '%s' was declared but not written", f->path);
     else if (fd < 0 || fsync(fd) != 0)
       st = CGRID_ERR(CGRID_ERR_WRITE, "'%s' (the temporary of '%s'): %s", f->tmp, f->path,
                      strerror(errno));
     if (fd >= 0) close(fd);
   }
+  for (size_t i = 0; i < os->nout && !st; i++) st = check_output(os, os->out[i].path);
   if (st) {
     cgrid_outset_abort(os);
     return st;
@@ -363,8 +378,10 @@ cgrid_status cgrid_outset_commit(cgrid_outset os) {
   /* the rename window: a kill in this loop leaves files 0..i-1 new, the rest old */
   for (size_t i = 0; i < os->nout && !st; i++)
     if (rename(os->out[i].tmp, os->out[i].path) != 0)
-      st = CGRID_ERR(CGRID_ERR_WRITE, "cannot rename '%s' to '%s' (%zu of %zu outputs already "
-                     "replaced): %s", os->out[i].tmp, os->out[i].path, i, os->nout, strerror(errno));
+      st = CGRID_ERR(CGRID_ERR_WRITE,
+                     "cannot rename '%s' to '%s' (%zu of %zu outputs already "
+                     "replaced): %s",
+                     os->out[i].tmp, os->out[i].path, i, os->nout, strerror(errno));
     else {
       free(os->out[i].tmp);
       os->out[i].tmp = NULL;

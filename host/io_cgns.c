@@ -145,7 +145,8 @@ cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, con
   if (!st && fflush(af.f) != 0) st = CGRID_ERR(CGRID_ERR_WRITE, "%s: flush failed", af.tmp);
   int fn = -1;
   if (!st && cg_open(af.tmp, CG_MODE_MODIFY, &fn) != CG_OK)
-    st = CGRID_ERR(CGRID_ERR_WRITE, "%s: cannot open the copy for writing: %s", path, cg_get_error());
+    st = CGRID_ERR(CGRID_ERR_WRITE, "%s: cannot open the copy for writing: %s", path,
+                   cg_get_error());
   size_t off = 0;
   double *tmp = NULL;
   for (int b = 0; b < m->nblocks && !st; b++) {
@@ -169,8 +170,8 @@ cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, con
       } else type = CGNS_ENUMV(RealDouble);
       if (!data || cg_coord_write(fn, m->cgz[b][0], m->cgz[b][1], type, coord_names[c], data, &C) !=
                        CG_OK)
-        st = CGRID_ERR(CGRID_ERR_WRITE, "%s: writing %s of block %d: %s", path, coord_names[c], b + 1,
-                       cg_get_error());
+        st = CGRID_ERR(CGRID_ERR_WRITE, "%s: writing %s of block %d: %s", path, coord_names[c],
+                       b + 1, cg_get_error());
       free(ftmp);
     }
     off += np;

@@ -25,7 +25,8 @@ static int parse(int argc, char **argv, sargs *a, const char *help) {
     else if ((v = cli_opt(argc, argv, &i, "--geometry"))) a->geometry = v;
     else if ((v = cli_opt(argc, argv, &i, "--seed"))) a->seed = v;
     else if ((v = cli_opt(argc, argv, &i, "--format"))) a->format = v;
-    else if (!strcmp(argv[i], "--in-place")) a->in_place = 1;
+    else if (!strcmp(argv[i], "--in-place"))
+      a->in_place = 1;
     else if (argv[i][0] == '-') {
       fprintf(stderr, "cgrid %s: unknown option '%s'\n", a->cmd, argv[i]);
       return CLI_USAGE;
@@ -103,10 +104,12 @@ int cli_jacobian(int argc, char **argv) {
   for (size_t i = 0; i < n; i++) nnz += J[i] != 0;
   const char *tmp = NULL;
   if (!st && (rc = cli_temp("jacobian", os, a.out, &tmp))) st = CGRID_ERR_WRITE;
-  if (!st && !strcmp(fmt, "npy")) st = cgrid_write_npy(tmp, rows, (size_t)ndv, J);
+  if (!st && !strcmp(fmt, "npy"))
+    st = cgrid_write_npy(tmp, rows, (size_t)ndv, J);
   else if (!st && (!strcmp(fmt, "csv") || !strcmp(fmt, "sparse"))) {
     FILE *f = fopen(tmp, "w");
-    if (!f) st = CGRID_ERR_WRITE;
+    if (!f)
+      st = CGRID_ERR_WRITE;
     else {
       int csv = !strcmp(fmt, "csv");
       if (csv) fprintf(f, "row,point,component");
