@@ -62,6 +62,7 @@ cgrid_test(test_case BOTH)
 add_test(NAME cli_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:cgrid_cli>
          ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache" LABELS "ref")
+cgrid_test(test_outset HOST)
 foreach(mode clash diskfull concurrent kill)
   add_test(NAME cli_output_safety_${mode}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_output_safety_test.sh $<TARGET_FILE:cgrid_cli>
