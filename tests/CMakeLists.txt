@@ -69,6 +69,9 @@ foreach(mode clash diskfull concurrent kill)
                    ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR} ${mode})
   set_tests_properties(cli_output_safety_${mode} PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref"
                        LABELS "ref" SKIP_RETURN_CODE 77 TIMEOUT 900)
+  if(mode STREQUAL "kill")
+    set_tests_properties(cli_output_safety_kill PROPERTIES LABELS "ref;slow") # ~2-3 min
+  endif()
 endforeach()
 cgrid_test(test_ffd BOTH)
 cgrid_test(test_solvers BOTH)
