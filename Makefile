@@ -50,7 +50,7 @@ test-asan: deps
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tools/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest --output-on-failure -j $(JOBS) -LE opencl
+	  ctest --output-on-failure -j $(JOBS) -LE 'opencl|slow'
 	@# LeakSanitizer itself can crash at exit beside PoCL's threads: the
 	@# OpenCL runs check memory errors and UB, the runs above also leaks.
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=0 \

@@ -65,6 +65,17 @@ set_tests_properties(cli_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE
 add_test(NAME cli_fit_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_fit_test.sh
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_fit_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache" LABELS "ref")
+cgrid_test(test_outset HOST)
+foreach(mode clash diskfull concurrent kill)
+  add_test(NAME cli_output_safety_${mode}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_output_safety_test.sh $<TARGET_FILE:cgrid_cli>
+                   ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR} ${mode})
+  set_tests_properties(cli_output_safety_${mode} PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref"
+                       LABELS "ref" SKIP_RETURN_CODE 77 TIMEOUT 900)
+  if(mode STREQUAL "kill")
+    set_tests_properties(cli_output_safety_kill PROPERTIES LABELS "ref;slow") # ~2-3 min
+  endif()
+endforeach()
 cgrid_test(test_ffd BOTH)
 cgrid_test(test_solvers BOTH)
 cgrid_test(test_table_cache BOTH)
