@@ -1,9 +1,6 @@
 /* cgrid fit: the design vector that best matches target coordinates. */
-<<<<<<< HEAD
-#include <math.h>
-=======
 #include <errno.h>
->>>>>>> outsafe
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -71,10 +68,9 @@ int cli_fit(int argc, char **argv) {
   cgrid_fit_opts_default(&o);
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-<<<<<<< HEAD
       printf(
           "usage: cgrid fit CASE --target GEOMETRY=FILE [-o DIR] [--rcond R] [--tikhonov W]\n"
-          "                 [--bounds] [--curve]\n\n"
+          "                 [--bounds] [--curve] [--in-place]\n\n"
           "Finds the design vector whose deformation of GEOMETRY best matches the points of\n"
           "FILE (same point count and order; any readable format), point to point, in the\n"
           "least-squares sense. The deformation is linear in D: this is the SVD of the\n"
@@ -95,22 +91,10 @@ int cli_fit(int argc, char **argv) {
           "(max over points of |target - original|). Warns when the rank is below the number\n"
           "of variables and names variables spanning the null space (column-pivoted QR of\n"
           "its singular vectors: fixing those at 0 leaves no null direction).\n"
-          "Writes DIR/fit.dv (name value) and the fitted geometries.\n",
+          "Writes DIR/fit.dv (name value) and the fitted geometries, all files or none\n"
+          "(docs/output-safety.md; an input file among them is refused with exit 2\n"
+          "unless --in-place).\n",
           CGRID_FIT_RCOND, CGRID_FIT_EPS_RANK, CGRID_FIT_EPS_RANK);
-=======
-      printf("usage: cgrid fit CASE --target GEOMETRY=FILE [-o DIR] [--tikhonov W] [--bounds]\n"
-             "                 [--curve] [--in-place]\n\n"
-             "Finds the design vector whose deformation of GEOMETRY best matches the points of\n"
-             "FILE (same point count and order; any readable format), point to point, in the\n"
-             "least-squares sense, with an optional Tikhonov weight W on |D|^2 and the case's\n"
-             "design-variable bounds (--bounds). LAPACK without bounds, NLopt with them.\n"
-             "--curve: FILE is sampled differently (a 2-D polyline in point order, a 3-D\n"
-             "point cloud) and the distance of every point to it is minimized.\n"
-             "Writes DIR/fit.dv (name value) and the fitted geometries, all files or none\n"
-             "(docs/output-safety.md; an input file among them is refused with exit 2\n"
-             "unless --in-place); prints the objective before and after and the RMS\n"
-             "gradient.\n");
->>>>>>> outsafe
       return CLI_OK;
     }
     if ((v = cli_opt(argc, argv, &i, "--target"))) target = v;
@@ -200,15 +184,8 @@ int cli_fit(int argc, char **argv) {
     rc = cli_fail("fit", out, st);
     goto done;
   }
-<<<<<<< HEAD
-  print_report(m, gname, eq + 1, ndv, &o, &fi);
-=======
   if ((rc = cli_commit("fit", &os, 0))) goto done;
-  printf("fit %s to %s: %d design variables%s%s\n", gname, eq + 1, ndv,
-         o.bounds ? ", bounded" : "", o.tikhonov > 0 ? ", Tikhonov" : "");
-  printf("  objective %.6e -> %.6e; RMS distance %.4e -> %.4e; RMS gradient %.2e\n", fi.obj0,
-         fi.obj, fi.rms0, fi.rms, fi.rms_grad);
->>>>>>> outsafe
+  print_report(m, gname, eq + 1, ndv, &o, &fi);
   printf("  wrote %s and the fitted geometries in %s\n", path, out);
 done:
   free(D);
