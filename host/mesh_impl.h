@@ -66,6 +66,20 @@ void cgrid_lines_close(cgrid_lines *r);
 int cgrid_parse_doubles(const char *s, double *v, int max, const char **bad);
 int cgrid_blank_or_comment(const char *s, const char *comment_chars);
 
+/* Cells as VTK cells (types 1 vertex, 3 line, 4 poly-line, 5 triangle,
+ * 9 quad, 10 tetra, 12 hexahedron, 13 wedge, 14 pyramid, 7 polygon). */
+typedef struct {
+  size_t n;
+  int *type;
+  size_t *off; /* n+1 */
+  int64_t *conn;
+} cgrid_cellset;
+/* SU2 elements, else uniform cells, else structured blocks as quads/hexes
+ * (Plot3D; any_blocks: CGNS zones too), else a poly-line (2-D curve) or
+ * vertices. Free with cgrid_cellset_free, also after a failure. */
+cgrid_status cgrid_mesh_cellset(const struct cgrid_mesh_s *m, int any_blocks, cgrid_cellset *c);
+void cgrid_cellset_free(cgrid_cellset *c);
+
 cgrid_status cgrid_mesh_alloc(cgrid_mesh *out, cgrid_format fmt, const char *path);
 cgrid_status cgrid_mesh_set_points(struct cgrid_mesh_s *m, int dim, size_t npts, double *x);
 
