@@ -164,10 +164,10 @@ static cgrid_status marker_subset(case_geom *g, const cy_node *markers, size_t *
 }
 
 static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) {
-  static const char *const keys[] = {"name", "file", "format", "markers", "dim", "naca",
-                                     "points", NULL};
+  static const char *const keys[] = {"name", "file", "format", "markers", "move",
+                                     "dim",  "naca", "points", NULL};
   CGRID_CALL(cy_keys(n, keys));
-  int f, ffile, fnaca;
+  int f, ffile, fnaca, fmk, fmove;
   cy_node v = cy_get(n, "name", &f);
   const char *name;
   if (!f) return cy_expect(n, "a geometry with a 'name'");
@@ -175,6 +175,19 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
   snprintf(g->name, sizeof g->name, "%s", name);
   cy_node file = cy_get(n, "file", &ffile), naca = cy_get(n, "naca", &fnaca);
   if (ffile == fnaca) return cy_expect(n, "exactly one of 'file' or 'naca'");
+  /* move: all (every point of the file) or markers (only the listed
+   * markers' points); the default follows whether 'markers' is given */
+  cy_node mk = cy_get(n, "markers", &fmk), mv = cy_get(n, "move", &fmove);
+  if (fmove) {
+    static const char *const moves[] = {"all", "markers", NULL};
+    int only_markers;
+    CGRID_CALL(cy_enum(&mv, moves, &only_markers));
+    if (only_markers && !fmk)
+      return cy_expect(&mv, "'move: markers' together with a 'markers: [...]' list");
+    if (!only_markers && fmk)
+      return cy_expect(&mk, "no 'markers' with 'move: all' (every point moves; drop one of them)");
+  }
+  if (fnaca && fmk) return cy_expect(&mk, "no 'markers' on a generated airfoil");
   int dim = 2;
   size_t npts = 0;
   const double *x = NULL;
@@ -220,8 +233,7 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
     dim = in.dim;
     cgrid_mesh_coords(g->mesh, &x);
     npts = in.npts;
-    cy_node mk = cy_get(n, "markers", &f);
-    if (f) CGRID_CALL(marker_subset(g, &mk, &npts));
+    if (fmk) CGRID_CALL(marker_subset(g, &mk, &npts));
   }
   double *sub = NULL;
   if (g->map) {
@@ -1044,6 +1056,45 @@ static cgrid_status not_an_input(cgrid_case c, const char *out) {
   return CGRID_SUCCESS;
 }
 
+/* The whole mesh of g with the deformed geometry points put back (a
+ * marker subset leaves every other point where the file has it). */
+static cgrid_status mesh_coords_of(const case_geom *g, double **full, size_t *n) {
+  cgrid_mesh_info mi;
+  cgrid_mesh_get_info(g->mesh, &mi);
+  cgrid_geometry_info in;
+  cgrid_geometry_get_info(g->geom, &in);
+  const double *x0, *x;
+  cgrid_mesh_coords(g->mesh, &x0);
+  cgrid_geometry_coords(g->geom, 1, &x, NULL);
+  CGRID_CALL(cgrid_calloc(mi.npts * mi.dim, sizeof(double), full));
+  memcpy(*full, x0, mi.npts * mi.dim * sizeof(double));
+  for (size_t p = 0; p < in.npts; p++)
+    memcpy(*full + (g->map ? (size_t)g->map[p] : p) * mi.dim, x + p * mi.dim,
+           mi.dim * sizeof(double));
+  if (n) *n = mi.npts * mi.dim;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_case_mesh_quality(cgrid_case c, cgrid_geometry geom, double max_step,
+                                     cgrid_mesh_quality_info *q) {
+  CGRID_CHECK(c && geom && q, CGRID_ERR_INVALID_ARG, "case, geometry or output is NULL");
+  const case_geom *g = NULL;
+  for (int i = 0; i < c->ngeoms && !g; i++)
+    if (c->geoms[i].geom == geom) g = &c->geoms[i];
+  CGRID_CHECK(g != NULL, CGRID_ERR_NOT_FOUND, "%s: the geometry is not one of this case's",
+              c->path);
+  if (!g->mesh) { /* generated: no elements */
+    cgrid_mesh_quality_reset(q, max_step);
+    return CGRID_SUCCESS;
+  }
+  double *full;
+  size_t n;
+  CGRID_CALL(mesh_coords_of(g, &full, &n));
+  cgrid_status st = cgrid_mesh_quality(g->mesh, full, n, max_step, q);
+  free(full);
+  return st;
+}
+
 cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
                                       void (*written)(const char *path, void *user), void *user) {
   CGRID_CHECK(c && dir, CGRID_ERR_INVALID_ARG, "case or folder is NULL");
@@ -1058,16 +1109,8 @@ cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
     snprintf(path, sizeof path, "%s/%s.%s", dir, g->name, g->ext);
     CGRID_CALL(not_an_input(c, path));
     if (g->mesh) {
-      cgrid_mesh_info mi;
-      cgrid_mesh_get_info(g->mesh, &mi);
-      const double *x0;
-      cgrid_mesh_coords(g->mesh, &x0);
       double *full;
-      CGRID_CALL(cgrid_calloc(mi.npts * mi.dim, sizeof(double), &full));
-      memcpy(full, x0, mi.npts * mi.dim * sizeof(double));
-      for (size_t p = 0; p < in.npts; p++)
-        memcpy(full + (g->map ? (size_t)g->map[p] : p) * mi.dim, x + p * mi.dim,
-               mi.dim * sizeof(double));
+      CGRID_CALL(mesh_coords_of(g, &full, NULL));
       cgrid_status st = cgrid_mesh_write(g->mesh, full, path);
       if (!st && written) written(path, user);
       if (!st && c->vtk) {

@@ -384,5 +384,7 @@ double cgrid_wtime(void); /* seconds on a monotonic clock */
 void cgrid_debug(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 int cgrid_all_finite(const double *x, size_t n, size_t *bad);
 size_t cgrid_copy_finite(double *dst, const double *src, size_t n); /* first bad index, or n */
+/* Element quality with nothing rated yet (mesh_quality.c). */
+void cgrid_mesh_quality_reset(cgrid_mesh_quality_info *q, double max_step);
 
 #endif /* CGRID_IMPL_H */

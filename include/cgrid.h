@@ -682,6 +682,56 @@ cgrid_status cgrid_mesh_write_as(cgrid_mesh mesh, const double *x, cgrid_format 
 /** Format from a name ("su2", "plot3d", ...) or CGRID_FMT_AUTO if unknown. */
 cgrid_format cgrid_format_from_name(const char *name);
 
+/** Element quality of a deformed mesh. The elements rated: SU2 volume
+ *  elements (not the markers' boundary elements), STL facets, the cells of
+ *  Plot3D blocks and CGNS structured zones (quads, hexahedra); lines,
+ *  vertices and polygons have no sign and are not rated, nor are CGNS
+ *  unstructured zones (no connectivity is read). An element's signed
+ *  measure is taken at each corner: the simplex of the corner and its edge
+ *  neighbours (the triangle or tetrahedron itself, a quad's 4 corner
+ *  triangles, a hexahedron's 8 corner tetrahedra, a prism's 6, a pyramid's
+ *  4 base corners); a surface element in 3-D uses its area along its
+ *  original corner normal. Its ratio is the smallest over its corners of
+ *  deformed / original measure: 1 for a rigid motion (of a surface
+ *  element: a motion without turning; a turn by more than 90 degrees reads
+ *  as inverted), <= 0 for an element turned inside out or flattened
+ *  (inverted). Corners of zero measure in
+ *  the original (relative to 1e-12 of the product of their edge lengths)
+ *  are skipped; an element with no other corner is degenerate. */
+typedef struct {
+  size_t nelem;           /* elements rated */
+  size_t ninverted;       /* rated elements with ratio <= 0 (or NaN) */
+  size_t ndegenerate;     /* elements flat in the original, not rated */
+  double worst;           /* smallest ratio (1 when nothing is rated) */
+  int64_t worst_elem;     /* its index in the mesh's element list (SU2 NELEM order,
+                             STL facet, block cells i fastest), -1 none */
+  const char *worst_kind; /* "triangle", "quadrilateral", "tetrahedron",
+                             "hexahedron", "prism", "pyramid" ("" none; static) */
+  double where[3];        /* its centroid in the original coordinates */
+  double step;            /* max_step > 0: the largest t <= max_step such that
+                             x0 + s (x - x0) inverts no element for s < t
+                             (max_step when none inverts); max_step 0: 0 */
+  int64_t step_elem;      /* the element that limits step (-1 none) */
+  const char *step_kind;  /* its kind and centroid, as for the worst */
+  double step_where[3];
+} cgrid_mesh_quality_info;
+/** Quality of coordinates x (nx = npts*dim) against the mesh's own, as
+ *  read. The step is exact: along x0 + t (x - x0) each corner measure is a
+ *  polynomial of degree 2 (2-D) or 3 (3-D) in t, whose first root is
+ *  bracketed between the roots of its derivative and bisected to 1e-15
+ *  relative (a root of multiplicity k, where the polynomial stays within
+ *  rounding of 0, to about 1e-16^(1/k)); the step returned is on the safe
+ *  side of it. Deformation is linear in the design vector, so for x = x(D)
+ *  the step is how far t D can go. */
+cgrid_status cgrid_mesh_quality(cgrid_mesh mesh, const double *x, size_t nx, double max_step,
+                                cgrid_mesh_quality_info *q);
+/** Element quality (cgrid_mesh_quality) of geometry geom's file after the
+ *  last deform: the whole mesh as cgrid_case_write_outputs writes it (the
+ *  points the geometry does not hold keep their place). A geometry that was
+ *  not read from a file with elements rates nothing (q->nelem = 0). */
+cgrid_status cgrid_case_mesh_quality(cgrid_case c, cgrid_geometry geom, double max_step,
+                                     cgrid_mesh_quality_info *q);
+
 /* ---- output ------------------------------------------------------------ */
 /** Legacy VTK of a geometry (original or deformed coordinates, its cells
  *  if any, else a poly-line in 2-D / vertices in 3-D). Written to a
