@@ -150,6 +150,26 @@ static void test_su2_2d(void) {
   cgrid_mesh_destroy(&m);
 }
 
+/* Node `node` of 3-D mesh m moved to `to`: element `elem` (`kind`) alone
+ * is inverted, with ratio `want`. */
+static void moved_node(cgrid_mesh m, int node, const double *to, int64_t elem, const char *kind,
+                       double want) {
+  const double *x;
+  cgrid_mesh_info in;
+  cgrid_mesh_coords(m, &x);
+  cgrid_mesh_get_info(m, &in);
+  double *y = malloc(in.npts * 3 * sizeof(double));
+  memcpy(y, x, in.npts * 3 * sizeof(double));
+  memcpy(y + 3 * node, to, 3 * sizeof(double));
+  cgrid_mesh_quality_info q;
+  T_OK(cgrid_mesh_quality(m, y, in.npts * 3, 0, &q));
+  T_CHECK(q.ninverted == 1 && q.worst_elem == elem && t_close(q.worst, want, 1e-12, 0) &&
+              !strcmp(q.worst_kind, kind),
+          "node %d moved: worst %.17g at %lld (%s), want %.17g at %lld (%s)", node, q.worst,
+          (long long)q.worst_elem, q.worst_kind, want, (long long)elem, kind);
+  free(y);
+}
+
 static void test_su2_3d(void) {
   /* a tetrahedron, a hexahedron, a prism and a pyramid side by side */
   cgrid_mesh m = read_text("solid.su2",
@@ -172,13 +192,15 @@ static void test_su2_3d(void) {
   cgrid_mesh_quality_info q;
   /* the pyramid's apex from height 1 to -0.5 through its base: every base
    * corner's volume goes with the height, ratio -0.5 */
-  memcpy(y, x, sizeof y);
-  y[22 * 3 + 2] = -0.5;
-  T_OK(cgrid_mesh_quality(m, y, 69, 0, &q));
-  T_CHECK(q.ninverted == 1 && q.worst_elem == 3 && t_close(q.worst, -0.5, 1e-12, 0) &&
-              !strcmp(q.worst_kind, "pyramid"),
-          "pyramid apex through the base: worst %.17g at %lld (%s)", q.worst,
-          (long long)q.worst_elem, q.worst_kind);
+  moved_node(m, 22, (const double[3]){6.5, 0.5, -0.5}, 3, "pyramid", -0.5);
+  /* the hexahedron's corner (3,1,1) pulled in to (2.3,0.3,0.3): its own
+   * corner tetrahedron (edges to (3,0,1), (2,1,1), (3,1,0)) goes from 1 to
+   * det((0.7,-0.3,0.7), (-0.3,0.7,0.7), (0.7,0.7,-0.3)) = -1.1, the three
+   * corners next to it to 0.3 */
+  moved_node(m, 10, (const double[3]){2.3, 0.3, 0.3}, 1, "hexahedron", -1.1);
+  /* the prism's top corner (5,0,1) to (4.3,0.3,0.3): its corner (edges to
+   * (4,0,1), (4,1,1), (5,0,0)) goes from 1 to -0.4 */
+  moved_node(m, 16, (const double[3]){4.3, 0.3, 0.3}, 2, "prism", -0.4);
   /* the tetrahedron mirrored through its vertex 0: volume (1 - 2t)^3,
    * a cubic root at 0.5; lowering its top 0.2: 1 - 0.2 t, root at 5 */
   memcpy(y, x, sizeof y);

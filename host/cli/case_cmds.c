@@ -42,8 +42,10 @@ static void on_progress(const char *stage, double frac, void *user) {
 
 typedef struct {
   const char *cmd, *case_path, *device, *dv, *out;
+  int allow_inverted;
 } args;
 
+/* want_dv: 0 neither, 1 --dv, -o and --allow-inverted (deform), 2 --dv only (check) */
 static int parse(int argc, char **argv, args *a, int want_dv, const char *help) {
   const char *v;
   for (int i = 1; i < argc; i++) {
@@ -53,8 +55,11 @@ static int parse(int argc, char **argv, args *a, int want_dv, const char *help) 
     }
     if ((v = cli_opt(argc, argv, &i, "--device"))) a->device = v;
     else if (want_dv && (v = cli_opt(argc, argv, &i, "--dv"))) a->dv = v;
-    else if (want_dv && ((v = cli_opt(argc, argv, &i, "-o")) || (v = cli_opt(argc, argv, &i, "--output"))))
+    else if (want_dv == 1 &&
+             ((v = cli_opt(argc, argv, &i, "-o")) || (v = cli_opt(argc, argv, &i, "--output"))))
       a->out = v;
+    else if (want_dv == 1 && !strcmp(argv[i], "--allow-inverted"))
+      a->allow_inverted = 1;
     else if (argv[i][0] == '-') {
       fprintf(stderr, "cgrid %s: unknown option '%s' (see cgrid %s --help)\n", a->cmd, argv[i],
               a->cmd);
@@ -73,12 +78,15 @@ static int parse(int argc, char **argv, args *a, int want_dv, const char *help) 
 }
 
 int cli_check(int argc, char **argv) {
-  args a = {"check", NULL, NULL, NULL, NULL};
-  int rc = parse(argc, argv, &a, 0,
-                 "usage: cgrid check CASE [--device D]\n\nValidates the case file, locates every "
-                 "geometry point and reports per grid and geometry:\npoints inside, on a face and "
-                 "outside, fixed nodes, design variables and the table\nsize. Warns about points "
-                 "outside every grid and nearly degenerate cells.\nExit 0: valid; 2: bad input; "
+  args a = {"check", NULL, NULL, NULL, NULL, 0};
+  int rc = parse(argc, argv, &a, 2,
+                 "usage: cgrid check CASE [--dv FILE] [--device D]\n\nValidates the case file, "
+                 "locates every geometry point and reports per grid and geometry:\npoints inside, "
+                 "on a face and outside, fixed nodes, design variables and the table\nsize. Warns "
+                 "about points outside every grid and nearly degenerate cells.\nWith --dv it also "
+                 "builds the tables and reports, per mesh with elements, the\nelement quality at "
+                 "the design vector D and the largest step t (up to 100)\nsuch that t D inverts "
+                 "no element (exact: deformation is linear in D).\nExit 0: valid; 2: bad input; "
                  "1: failure.\n");
   if (rc) return rc < 0 ? CLI_OK : rc;
   cgrid_case c;
@@ -159,6 +167,10 @@ int cli_check(int argc, char **argv) {
     warnings++;
   }
   free(blocked);
+  if (a.dv && (rc = cli_check_dv(c, a.dv, &warnings))) {
+    cgrid_case_destroy(&c);
+    return rc;
+  }
   printf("tables: %zu bytes in all; %d warning(s)\n", table_bytes, warnings);
   cgrid_case_destroy(&c);
   return CLI_OK;
@@ -188,7 +200,7 @@ static cgrid_case load_built(const args *a, int *rc, double *t_build) {
 }
 
 int cli_build(int argc, char **argv) {
-  args a = {"build", NULL, NULL, NULL, NULL};
+  args a = {"build", NULL, NULL, NULL, NULL, 0};
   int rc = parse(argc, argv, &a, 0,
                  "usage: cgrid build CASE [--device D]\n\nBuilds the sensitivity tables of every "
                  "control grid (one batched smoothing\nsolve per grid), with a progress bar on a "
@@ -243,13 +255,17 @@ static void print_written(const char *path, void *user) {
 }
 
 int cli_deform(int argc, char **argv) {
-  args a = {"deform", NULL, NULL, NULL, NULL};
+  args a = {"deform", NULL, NULL, NULL, NULL, 0};
   int rc = parse(argc, argv, &a, 1,
-                 "usage: cgrid deform CASE --dv FILE -o DIR [--device D]\n\nBuilds the tables, "
-                 "applies the design vector in FILE (one value per line, or\n'name value' per "
-                 "line; '#' comments) and writes every deformed geometry in\nits input format and "
-                 "as VTK, plus every control grid with its perturbation,\ninto DIR. Inputs are "
-                 "never overwritten.\n");
+                 "usage: cgrid deform CASE --dv FILE -o DIR [--allow-inverted] [--device D]\n\n"
+                 "Builds the tables, applies the design vector in FILE (one value per line, or\n"
+                 "'name value' per line; '#' comments) and writes every deformed geometry in\nits "
+                 "input format and as VTK, plus every control grid with its perturbation,\ninto "
+                 "DIR. Inputs are never overwritten.\n\nEvery element of every mesh is checked "
+                 "first: its signed area or volume at\neach corner, deformed over original. An "
+                 "element whose sign flips (ratio <= 0)\nis an error (exit 2) that names the "
+                 "geometry, the element, its place and the\nratio, and nothing is written; "
+                 "--allow-inverted writes anyway with a warning.\n");
   if (rc) return rc < 0 ? CLI_OK : rc;
   if (!a.dv || !a.out) {
     fprintf(stderr, "cgrid deform: needs --dv FILE and -o DIR (see cgrid deform --help)\n");
@@ -272,7 +288,8 @@ int cli_deform(int argc, char **argv) {
   else {
     printf("deformed %s with %s: %d design variables; build %.3f s, deform %.4f s\n",
            a.case_path, a.dv, ndv, tb, td);
-    st = cgrid_case_write_outputs(c, a.out, print_written, NULL);
+    rc = cli_mesh_quality(c, "deform", a.allow_inverted); /* before any file is written */
+    st = rc ? CGRID_SUCCESS : cgrid_case_write_outputs(c, a.out, print_written, NULL);
     if (st) rc = cli_fail("deform", a.out, st);
   }
   free(D);

@@ -24,6 +24,14 @@ int cli_fit(int argc, char **argv);
  * (dashed) and after (red). */
 int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title);
 
+/* Element quality of every mesh the case deformed (quality.c): a line per
+ * mesh; an inverted element is an error naming geometry, element, place
+ * and ratio (CLI_USAGE), or a warning with allow_inverted. */
+int cli_mesh_quality(cgrid_case c, const char *cmd, int allow_inverted);
+/* cgrid check --dv: build, deform by the file's vector and report per mesh
+ * the largest step t D before the first inversion; counts warnings. */
+int cli_check_dv(cgrid_case c, const char *dv, int *warnings);
+
 /* Print "cgrid <cmd>: <what>: <last error>" and map the status to an exit
  * code (2 for bad input, 1 otherwise). */
 int cli_fail(const char *cmd, const char *what, cgrid_status st);
