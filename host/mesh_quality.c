@@ -61,9 +61,10 @@ static double det3(const double *a, const double *b, const double *c) {
  * determinant is linear in each column, so the t^k coefficient sums the
  * determinants with k columns taken from b. 2-D: 2x2. A surface element in
  * 3-D (two edges) gets the original normal a_1 x a_2 as a constant third
- * column: its area along that normal. Returns the scale |a_1|..|a_n| that
+ * column: its area along that normal. Without full only q[0] = m(0) and
+ * q[1] = m(1) - m(0) (their sum is all a ratio needs). Returns the scale |a_1|..|a_n| that
  * q[0] is compared with to call the original corner degenerate. */
-static double corner_poly(int dim, int nn, const double a[3][3], const double b[3][3],
+static double corner_poly(int dim, int nn, int full, const double a[3][3], const double b[3][3],
                           double q[4]) {
   double A[3][3], B[3][3], scale = 1;
   memcpy(A, a, sizeof A);
@@ -83,6 +84,14 @@ static double corner_poly(int dim, int nn, const double a[3][3], const double b[
     ncol = 3;
   }
   for (int k = 0; k < 4; k++) q[k] = 0;
+  if (!full) { /* only m(0) and m(1) - m(0): 2 determinants, not 2^ncol */
+    double S[3][3];
+    for (int i = 0; i < 3; i++)
+      for (int d = 0; d < 3; d++) S[i][d] = A[i][d] + B[i][d];
+    q[0] = ncol == 2 ? A[0][0] * A[1][1] - A[0][1] * A[1][0] : det3(A[0], A[1], A[2]);
+    q[1] = (ncol == 2 ? S[0][0] * S[1][1] - S[0][1] * S[1][0] : det3(S[0], S[1], S[2])) - q[0];
+    return scale;
+  }
   for (int mask = 0; mask < (1 << ncol); mask++) {
     const double *col[3];
     int k = 0;
@@ -189,7 +198,7 @@ cgrid_status cgrid_mesh_quality(cgrid_mesh m, const double *x, size_t nx, double
           a[i][d] = x0[v[c[i + 1]] * dim + d] - x0[v[c[0]] * dim + d];
           b[i][d] = x[v[c[i + 1]] * dim + d] - x[v[c[0]] * dim + d] - a[i][d];
         }
-      double scale = corner_poly(dim, tb->nn, a, b, p);
+      double scale = corner_poly(dim, tb->nn, max_step > 0, a, b, p);
       if (!(fabs(p[0]) > 1e-12 * scale)) continue; /* flat in the original: no sign to keep */
       for (int i = 3; i >= 0; i--) p[i] /= p[0];
       double r = p[0] + p[1] + p[2] + p[3];
