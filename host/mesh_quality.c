@@ -19,32 +19,19 @@ typedef struct {
   signed char c[8][4];
 } corner_table;
 
+/* clang-format off */
 static const corner_table tables[] = {
     {5, 3, 1, 2, "triangle", {{0, 1, 2}}},
     {9, 4, 4, 2, "quadrilateral", {{0, 1, 3}, {1, 2, 0}, {2, 3, 1}, {3, 0, 2}}},
     {10, 4, 1, 3, "tetrahedron", {{0, 1, 2, 3}}},
-    {12,
-     8,
-     8,
-     3,
-     "hexahedron",
-     {{0, 1, 3, 4},
-      {1, 2, 0, 5},
-      {2, 3, 1, 6},
-      {3, 0, 2, 7},
-      {4, 7, 5, 0},
-      {5, 4, 6, 1},
-      {6, 5, 7, 2},
-      {7, 6, 4, 3}}},
-    {13,
-     6,
-     6,
-     3,
-     "prism",
-     {{0, 1, 2, 3}, {1, 2, 0, 4}, {2, 0, 1, 5}, {3, 5, 4, 0}, {4, 3, 5, 1}, {5, 4, 3, 2}}},
+    {12, 8, 8, 3, "hexahedron", {{0, 1, 3, 4}, {1, 2, 0, 5}, {2, 3, 1, 6}, {3, 0, 2, 7},
+                                 {4, 7, 5, 0}, {5, 4, 6, 1}, {6, 5, 7, 2}, {7, 6, 4, 3}}},
+    {13, 6, 6, 3, "prism", {{0, 1, 2, 3}, {1, 2, 0, 4}, {2, 0, 1, 5},
+                            {3, 5, 4, 0}, {4, 3, 5, 1}, {5, 4, 3, 2}}},
     /* the apex has four edges: its corner is no simplex */
     {14, 5, 4, 3, "pyramid", {{0, 1, 3, 4}, {1, 2, 0, 4}, {2, 3, 1, 4}, {3, 0, 2, 4}}},
 };
+/* clang-format on */
 
 static const corner_table *table_of(int type) {
   for (size_t i = 0; i < sizeof tables / sizeof tables[0]; i++)
@@ -202,7 +189,7 @@ cgrid_status cgrid_mesh_quality(cgrid_mesh m, const double *x, size_t nx, double
       if (!(fabs(p[0]) > 1e-12 * scale)) continue; /* flat in the original: no sign to keep */
       for (int i = 3; i >= 0; i--) p[i] /= p[0];
       double r = p[0] + p[1] + p[2] + p[3];
-      if (!(r >= ratio)) ratio = r; /* NaN wins */
+      if (isnan(r) || r < ratio) ratio = r; /* a NaN sticks: not finite is inverted */
       if (max_step > 0 && step > 0) {
         double pr[4] = {1, p[1], p[2], p[3]}; /* searched up to the best step so far only */
         double t = first_root(pr, fmin(step, q->step));
@@ -215,7 +202,7 @@ cgrid_status cgrid_mesh_quality(cgrid_mesh m, const double *x, size_t nx, double
     }
     q->nelem++;
     if (!(ratio > 0)) q->ninverted++;
-    if (q->nelem == 1 || !(ratio >= q->worst)) {
+    if (q->nelem == 1 || isnan(ratio) || ratio < q->worst) {
       q->worst = ratio;
       q->worst_elem = (int64_t)e;
       q->worst_kind = tb->name;

@@ -137,6 +137,13 @@ static void test_su2_2d(void) {
               t_close(q.worst, 1, 1e-12, 0),
           "double-root step %.17g, want 0.5 (%zu inverted at t = 1, worst %.17g)", q.step,
           q.ninverted, q.worst);
+  /* a coordinate that is not finite counts as inverted and stays the worst */
+  memcpy(y, x, sizeof y);
+  y[0] = NAN;
+  T_OK(cgrid_mesh_quality(m, y, 14, 0, &q));
+  T_CHECK(q.ninverted == 1 && isnan(q.worst) && q.worst_elem == 0,
+          "NaN point: %zu inverted, worst %g at %lld", q.ninverted, q.worst,
+          (long long)q.worst_elem);
   /* a flat triangle in the original is not rated */
   cgrid_mesh f =
       read_text("flat.su2", "NDIME= 2\nNELEM= 1\n5 0 1 2\nNPOIN= 3\n0 0\n1 0\n2 0\nNMARK= 0\n", 0);
