@@ -177,10 +177,10 @@ static cgrid_status marker_subset(case_geom *g, const cy_node *markers, size_t *
 }
 
 static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) {
-  static const char *const keys[] = {"name", "file", "format", "markers", "dim", "naca",
-                                     "points", NULL};
+  static const char *const keys[] = {"name", "file", "format", "markers", "move",
+                                     "dim",  "naca", "points", NULL};
   CGRID_CALL(cy_keys(n, keys));
-  int f, ffile, fnaca;
+  int f, ffile, fnaca, fmk, fmove;
   cy_node v = cy_get(n, "name", &f);
   const char *name;
   if (!f) return cy_expect(n, "a geometry with a 'name'");
@@ -188,6 +188,19 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
   snprintf(g->name, sizeof g->name, "%s", name);
   cy_node file = cy_get(n, "file", &ffile), naca = cy_get(n, "naca", &fnaca);
   if (ffile == fnaca) return cy_expect(n, "exactly one of 'file' or 'naca'");
+  /* move: all (every point of the file) or markers (only the listed
+   * markers' points); the default follows whether 'markers' is given */
+  cy_node mk = cy_get(n, "markers", &fmk), mv = cy_get(n, "move", &fmove);
+  if (fmove) {
+    static const char *const moves[] = {"all", "markers", NULL};
+    int only_markers;
+    CGRID_CALL(cy_enum(&mv, moves, &only_markers));
+    if (only_markers && !fmk)
+      return cy_expect(&mv, "'move: markers' together with a 'markers: [...]' list");
+    if (!only_markers && fmk)
+      return cy_expect(&mk, "no 'markers' with 'move: all' (every point moves; drop one of them)");
+  }
+  if (fnaca && fmk) return cy_expect(&mk, "no 'markers' on a generated airfoil");
   int dim = 2;
   size_t npts = 0;
   const double *x = NULL;
@@ -233,8 +246,7 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
     dim = in.dim;
     cgrid_mesh_coords(g->mesh, &x);
     npts = in.npts;
-    cy_node mk = cy_get(n, "markers", &f);
-    if (f) CGRID_CALL(marker_subset(g, &mk, &npts));
+    if (fmk) CGRID_CALL(marker_subset(g, &mk, &npts));
   }
   double *sub = NULL;
   if (g->map) {
@@ -1060,21 +1072,22 @@ cgrid_status cgrid_case_input(cgrid_case c, int i, const char **path) {
   return CGRID_SUCCESS;
 }
 
-/* Geometry i's coordinates as its whole input mesh: the deformed points put
- * back into the file's points (a marker subset moves only its points). */
-static cgrid_status full_coords(const case_geom *g, double **full) {
-  cgrid_geometry_info in;
+/* The whole mesh of g with the deformed geometry points put back (a
+ * marker subset leaves every other point where the file has it). */
+static cgrid_status mesh_coords_of(const case_geom *g, double **full, size_t *n) {
   cgrid_mesh_info mi;
-  const double *x, *x0;
-  cgrid_geometry_get_info(g->geom, &in);
-  cgrid_geometry_coords(g->geom, 1, &x, NULL);
   cgrid_mesh_get_info(g->mesh, &mi);
+  cgrid_geometry_info in;
+  cgrid_geometry_get_info(g->geom, &in);
+  const double *x0, *x;
   cgrid_mesh_coords(g->mesh, &x0);
+  cgrid_geometry_coords(g->geom, 1, &x, NULL);
   CGRID_CALL(cgrid_calloc(mi.npts * mi.dim, sizeof(double), full));
   memcpy(*full, x0, mi.npts * mi.dim * sizeof(double));
   for (size_t p = 0; p < in.npts; p++)
     memcpy(*full + (g->map ? (size_t)g->map[p] : p) * mi.dim, x + p * mi.dim,
            mi.dim * sizeof(double));
+  if (n) *n = mi.npts * mi.dim;
   return CGRID_SUCCESS;
 }
 
@@ -1128,7 +1141,7 @@ static cgrid_status each_output(cgrid_case c, const char *dir, cgrid_outset os, 
         CGRID_CALL(write_generated(g, tmp));
       else {
         double *full;
-        CGRID_CALL(full_coords(g, &full));
+        CGRID_CALL(mesh_coords_of(g, &full, NULL));
         cgrid_status st = vtk ? cgrid_mesh_write_as(g->mesh, full, CGRID_FMT_VTK, -1, tmp)
                               : cgrid_mesh_write(g->mesh, full, tmp);
         free(full);
@@ -1145,6 +1158,26 @@ cgrid_status cgrid_case_declare_outputs(cgrid_case c, const char *dir, cgrid_out
 
 cgrid_status cgrid_case_write_into(cgrid_case c, const char *dir, cgrid_outset os) {
   return each_output(c, dir, os, 1);
+}
+
+cgrid_status cgrid_case_mesh_quality(cgrid_case c, cgrid_geometry geom, double max_step,
+                                     cgrid_mesh_quality_info *q) {
+  CGRID_CHECK(c && geom && q, CGRID_ERR_INVALID_ARG, "case, geometry or output is NULL");
+  const case_geom *g = NULL;
+  for (int i = 0; i < c->ngeoms && !g; i++)
+    if (c->geoms[i].geom == geom) g = &c->geoms[i];
+  CGRID_CHECK(g != NULL, CGRID_ERR_NOT_FOUND, "%s: the geometry is not one of this case's",
+              c->path);
+  if (!g->mesh) { /* generated: no elements */
+    cgrid_mesh_quality_reset(q, max_step);
+    return CGRID_SUCCESS;
+  }
+  double *full;
+  size_t n;
+  CGRID_CALL(mesh_coords_of(g, &full, &n));
+  cgrid_status st = cgrid_mesh_quality(g->mesh, full, n, max_step, q);
+  free(full);
+  return st;
 }
 
 cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
