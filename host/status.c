@@ -1,11 +1,11 @@
 /* Status codes, the per-thread last-error message, checked allocation. */
-#include "cgrid_impl.h"
-
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#include "cgrid_impl.h"
 
 static const char *const status_names[] = {
 #define CGRID_STATUS_NAME(code, msg) #code,
@@ -30,27 +30,37 @@ const char *cgrid_status_string(cgrid_status s) {
   return (s >= 0 && s < CGRID_STATUS_COUNT) ? status_msgs[s] : "unknown status";
 }
 
-const char *cgrid_last_error(void) { return last_error; }
+const char *cgrid_last_error(void) {
+  return last_error;
+}
 
-const char *cgrid_version(void) { return CGRID_VERSION_STRING; }
+const char *cgrid_version(void) {
+  return CGRID_VERSION_STRING;
+}
 
-void cgrid_error_clear(void) { last_error[0] = '\0'; }
+void cgrid_error_clear(void) {
+  last_error[0] = '\0';
+}
 
 static const char *short_path(const char *file) {
   const char *p = strstr(file, "host/");
   return p ? p : file;
 }
 
-cgrid_status cgrid_error_set(cgrid_status code, const char *file, int line,
-                             const char *func, const char *fmt, ...) {
+cgrid_status cgrid_error_set(cgrid_status code, const char *file, int line, const char *func,
+                             const char *fmt, ...) {
   char msg[3072];
   va_list ap;
   va_start(ap, fmt);
   vsnprintf(msg, sizeof msg, fmt, ap);
   va_end(ap);
-  snprintf(last_error, sizeof last_error, "%.40s: %.3071s [%.60s; %.200s:%d in %.100s]", cgrid_status_name(code),
-           msg, cgrid_status_string(code), short_path(file), line, func);
-  if (cgrid_debug_enabled()) fprintf(stderr, "cgrid: error: %s\n", last_error);
+  /* the source location is for developers (CGRID_DEBUG=1), not users */
+  if (cgrid_debug_enabled()) {
+    snprintf(last_error, sizeof last_error, "%.40s: %.3071s [%.60s; %.200s:%d in %.100s]",
+             cgrid_status_name(code), msg, cgrid_status_string(code), short_path(file), line, func);
+    fprintf(stderr, "cgrid: error: %s\n", last_error);
+  } else
+    snprintf(last_error, sizeof last_error, "%.40s: %.3071s", cgrid_status_name(code), msg);
   return code;
 }
 
@@ -105,8 +115,8 @@ cgrid_status cgrid_alloc_(size_t n, size_t size, size_t align, void *out, const 
   else
     *p = NULL;
   if (!*p)
-    return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func,
-                           "cannot allocate %zu bytes", n * size);
+    return cgrid_error_set(CGRID_ERR_OUT_OF_MEMORY, file, line, func, "cannot allocate %zu bytes",
+                           n * size);
   return CGRID_SUCCESS;
 }
 

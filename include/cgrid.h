@@ -58,8 +58,11 @@ typedef enum {
 const char *cgrid_status_name(cgrid_status s);
 /** One-line description of a status code. */
 const char *cgrid_status_string(cgrid_status s);
-/** Message of the last error raised in this thread ("" if none): what
- *  failed, where (source file, line, function) and why. */
+/** Message of the last error raised in this thread ("" if none): the
+ *  status name, then what failed and why ("CGRID_ERR_PARSE: case.yaml:8:
+ *  ..."). With $CGRID_DEBUG=1 it ends with the status description and the
+ *  library's source location ("[parse error; host/case.c:120 in fn]"), and
+ *  every error is also logged to stderr. */
 const char *cgrid_last_error(void);
 /** Library version string. */
 const char *cgrid_version(void);

@@ -23,9 +23,9 @@ int main(void) {
   T_FAILS(cgrid_smoother_create(ctx, 2, n2, NULL, 0, CGRID_WEIGHT_AVERAGE, ends, mask, 19, &s),
           CGRID_ERR_INVALID_ARG, "mask has 19 entries");
   cgrid_end half_periodic[4] = {CGRID_END_PERIODIC, CGRID_END_DIRICHLET, 0, 0};
-  T_FAILS(cgrid_smoother_create(ctx, 2, n2, NULL, 0, CGRID_WEIGHT_AVERAGE, half_periodic, NULL,
-                                0, &s),
-          CGRID_ERR_INVALID_ARG, "periodic at one end only");
+  T_FAILS(
+      cgrid_smoother_create(ctx, 2, n2, NULL, 0, CGRID_WEIGHT_AVERAGE, half_periodic, NULL, 0, &s),
+      CGRID_ERR_INVALID_ARG, "periodic at one end only");
   /* all-zero coordinates: coincident nodes under fd */
   T_FAILS(cgrid_smoother_create(ctx, 2, n2, x, 40, CGRID_WEIGHT_FD, ends, NULL, 0, &s),
           CGRID_ERR_DEGENERATE, "coincide");
@@ -72,6 +72,20 @@ int main(void) {
   T_FAILS(cgrid_require_fp64(&fake), CGRID_ERR_NO_FP64, "device 'Fake GPU'");
   fake.fp64 = 1;
   T_OK(cgrid_require_fp64(&fake));
+
+  /* users see no source location; CGRID_DEBUG=1 adds it for developers */
+  unsetenv("CGRID_DEBUG");
+  T_FAILS(cgrid_smoother_create(ctx, 4, n2, NULL, 0, CGRID_WEIGHT_AVERAGE, ends, NULL, 0, &s),
+          CGRID_ERR_INVALID_ARG, "CGRID_ERR_INVALID_ARG: smoother dimension must be 2 or 3, got 4");
+  T_CHECK(!strstr(cgrid_last_error(), "host/") && !strstr(cgrid_last_error(), ".c:") &&
+              !strchr(cgrid_last_error(), '['),
+          "a user-facing message names a source location: %s", cgrid_last_error());
+  setenv("CGRID_DEBUG", "1", 1);
+  T_FAILS(cgrid_smoother_create(ctx, 4, n2, NULL, 0, CGRID_WEIGHT_AVERAGE, ends, NULL, 0, &s),
+          CGRID_ERR_INVALID_ARG, "got 4 [invalid argument; host/smooth.c:");
+  T_CHECK(strstr(cgrid_last_error(), ".c:") && strstr(cgrid_last_error(), " in "),
+          "CGRID_DEBUG=1: no source location: %s", cgrid_last_error());
+  unsetenv("CGRID_DEBUG");
 
   /* codes and messages come from one list */
   for (int c = 0; c < CGRID_STATUS_COUNT; c++) {
