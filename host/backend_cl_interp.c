@@ -231,27 +231,41 @@ cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const 
 cgrid_status cgrid_cl_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *P,
                                 const cgrid_buf *x_in, cgrid_buf *x_out) {
   cl_uint np = (cl_uint)fp->npts;
-  cl_int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], basis = fp->basis, deg = fp->degree;
-  karg a[] = {{sizeof np, &np}, {sizeof n0, &n0}, {sizeof n1, &n1}, {sizeof n2, &n2},
-              {sizeof basis, &basis}, {sizeof deg, &deg}, MEM(&fp->u), MEM(&fp->in), MEM(P),
-              MEM(x_in), MEM(x_out)};
-  return cgrid_cl_launch(ctx, "ffd", "ffd_apply", fp->npts, a, 11);
-}
-
-cgrid_status cgrid_cl_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
-                                  const cgrid_buf *s, cgrid_buf *G) {
-  cl_uint np = (cl_uint)fp->npts, so = (cl_uint)s->off;
-  cl_int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], basis = fp->basis, deg = fp->degree;
+  cl_int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], basis = fp->basis;
+  cl_int d0 = fp->degree[0], d1 = fp->degree[1], d2 = fp->degree[2];
   karg a[] = {{sizeof np, &np},
               {sizeof n0, &n0},
               {sizeof n1, &n1},
               {sizeof n2, &n2},
               {sizeof basis, &basis},
-              {sizeof deg, &deg},
+              {sizeof d0, &d0},
+              {sizeof d1, &d1},
+              {sizeof d2, &d2},
+              MEM(&fp->u),
+              MEM(&fp->in),
+              MEM(P),
+              MEM(x_in),
+              MEM(x_out)};
+  return cgrid_cl_launch(ctx, "ffd", "ffd_apply", fp->npts, a, 13);
+}
+
+cgrid_status cgrid_cl_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
+                                  const cgrid_buf *s, cgrid_buf *G) {
+  cl_uint np = (cl_uint)fp->npts, so = (cl_uint)s->off;
+  cl_int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], basis = fp->basis;
+  cl_int d0 = fp->degree[0], d1 = fp->degree[1], d2 = fp->degree[2];
+  karg a[] = {{sizeof np, &np},
+              {sizeof n0, &n0},
+              {sizeof n1, &n1},
+              {sizeof n2, &n2},
+              {sizeof basis, &basis},
+              {sizeof d0, &d0},
+              {sizeof d1, &d1},
+              {sizeof d2, &d2},
               MEM(&fp->u),
               MEM(&fp->in),
               MEM(s),
               {sizeof so, &so},
               MEM(G)};
-  return cgrid_cl_launch(ctx, "ffd", "ffd_apply_t", (size_t)n0 * n1 * n2, a, 11);
+  return cgrid_cl_launch(ctx, "ffd", "ffd_apply_t", (size_t)n0 * n1 * n2, a, 13);
 }

@@ -488,9 +488,7 @@ static cgrid_status ref_interp_t(cgrid_context ctx, const cgrid_interp *ip, cons
 /* ---- free-form deformation --------------------------------------------- */
 #define REF_FFD_MAX 64
 static void ffd_bases(const cgrid_ffd_points *fp, const double *u, double (*b)[REF_FFD_MAX]) {
-  for (int a = 0; a < 3; a++)
-    cgrid_ffd_basis1d(fp->basis, fp->n[a], fp->degree < fp->n[a] ? fp->degree : fp->n[a] - 1, u[a],
-                      b[a]);
+  for (int a = 0; a < 3; a++) cgrid_ffd_basis1d(fp->basis, fp->n[a], fp->degree[a], u[a], b[a]);
 }
 
 static cgrid_status ref_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *P,

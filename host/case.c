@@ -635,13 +635,21 @@ static cgrid_status load_ffd(cgrid_case c, const cy_node *n) {
     CTX(n, cgrid_ffd_create(c->model, name, ncp, o, L, rot, &ffd));
   }
   v = cy_get(n, "basis", &f);
-  if (f) {
-    static const char *const bases[] = {"bernstein", "bspline", NULL};
-    int b;
+  int b = CGRID_FFD_BERNSTEIN, fd;
+  static const char *const bases[] = {"bernstein", "bspline", NULL};
+  if (f) CGRID_CALL(cy_enum(&v, bases, &b));
+  cy_node dn = cy_get(n, "degree", &fd);
+  if (fd && b != CGRID_FFD_BSPLINE)
+    return CGRID_ERR(CGRID_ERR_PARSE, "%s:%d: %s: a degree needs 'basis: bspline' (%s)", dn.d->file,
+                     cy_line(&dn), dn.path, "Bernstein has degree n-1 per axis");
+  if (fd && cy_is_seq(&dn)) { /* one per axis, exact */
+    long d[3];
+    CGRID_CALL(cy_ints(&dn, d, 3, 3, 1, NULL));
+    int di[3] = {(int)d[0], (int)d[1], (int)d[2]};
+    CTX(&dn, cgrid_ffd_set_bspline_degrees(ffd, di));
+  } else if (f) { /* one for all axes, clamped to n-1 per axis */
     long deg = 2;
-    CGRID_CALL(cy_enum(&v, bases, &b));
-    cy_node dn = cy_get(n, "degree", &f);
-    if (f) CGRID_CALL(cy_int(&dn, 1, &deg));
+    if (fd) CGRID_CALL(cy_int(&dn, 1, &deg));
     CTX(&v, cgrid_ffd_set_basis(ffd, (cgrid_ffd_basis)b, (int)deg));
   }
   cy_node gl = cy_get(n, "geometries", &f);

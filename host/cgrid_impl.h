@@ -105,7 +105,7 @@ typedef struct {
 /* Free-form deformation of located points: local box coordinates u and an
  * inside flag per point; P holds physical control-point displacements. */
 typedef struct {
-  int n[3], basis, degree; /* basis: 0 Bernstein, 1 clamped B-spline */
+  int n[3], basis, degree[3]; /* basis: 0 Bernstein, 1 clamped B-spline of degree[a] */
   size_t npts;
   cgrid_buf u;             /* double, 3 per point */
   cgrid_buf in;            /* int32 per point: 1 inside the box */

@@ -74,6 +74,7 @@ cgrid_status cgrid_ffd_create(cgrid_model m, const char *name, const int *n, con
   memcpy(f->length, length, sizeof f->length);
   rotation(rot_deg ? rot_deg : zero, f->R);
   f->basis = CGRID_FFD_BERNSTEIN;
+  for (int a = 0; a < 3; a++) f->degree[a] = n[a] - 1;
   *out = f;
   return CGRID_SUCCESS;
 }
@@ -83,13 +84,26 @@ cgrid_status cgrid_ffd_set_basis(cgrid_ffd f, cgrid_ffd_basis basis, int degree)
   CGRID_CHECK(!f->model->prepared, CGRID_ERR_STATE, "model is built");
   CGRID_CHECK(basis == CGRID_FFD_BERNSTEIN || basis == CGRID_FFD_BSPLINE, CGRID_ERR_INVALID_ARG,
               "FFD '%s': unknown basis %d", f->name, (int)basis);
-  int mn = f->n[0] < f->n[1] ? f->n[0] : f->n[1];
-  mn = mn < f->n[2] ? mn : f->n[2];
-  CGRID_CHECK(basis == CGRID_FFD_BERNSTEIN || (degree >= 1 && degree < mn), CGRID_ERR_INVALID_ARG,
-              "FFD '%s': B-spline degree %d must be 1..%d (control points per axis - 1)", f->name,
-              degree, mn - 1);
+  CGRID_CHECK(basis == CGRID_FFD_BERNSTEIN || degree >= 1, CGRID_ERR_INVALID_ARG,
+              "FFD '%s': B-spline degree %d must be >= 1", f->name, degree);
+  /* one degree for every axis, at most n-1 on each (2 points: linear) */
+  int d[3];
+  for (int a = 0; a < 3; a++)
+    d[a] = basis == CGRID_FFD_BERNSTEIN || degree > f->n[a] - 1 ? f->n[a] - 1 : degree;
   f->basis = basis;
-  f->degree = basis == CGRID_FFD_BSPLINE ? degree : 0;
+  memcpy(f->degree, d, sizeof d);
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_ffd_set_bspline_degrees(cgrid_ffd f, const int *degree) {
+  CGRID_CHECK(f && degree, CGRID_ERR_INVALID_ARG, "FFD or degrees NULL");
+  CGRID_CHECK(!f->model->prepared, CGRID_ERR_STATE, "model is built");
+  for (int a = 0; a < 3; a++)
+    CGRID_CHECK(degree[a] >= 1 && degree[a] <= f->n[a] - 1, CGRID_ERR_INVALID_ARG,
+                "FFD '%s': B-spline degree %d on axis %d must be 1..%d (its control points - 1)",
+                f->name, degree[a], a, f->n[a] - 1);
+  f->basis = CGRID_FFD_BSPLINE;
+  memcpy(f->degree, degree, sizeof f->degree);
   return CGRID_SUCCESS;
 }
 
@@ -259,7 +273,7 @@ cgrid_status cgrid_ffd_build(struct cgrid_model_s *m) {
     cgrid_ffd_points *fp = &a->fp;
     memcpy(fp->n, a->f->n, sizeof fp->n);
     fp->basis = a->f->basis;
-    fp->degree = a->f->degree;
+    memcpy(fp->degree, a->f->degree, sizeof fp->degree);
     fp->npts = a->geom->npts;
     CGRID_CALL(b->buf_alloc(m->ctx, &fp->u, fp->npts * 3 * sizeof(double), a->u));
     CGRID_CALL(b->buf_alloc(m->ctx, &fp->in, fp->npts * sizeof(int32_t), a->in));
@@ -361,7 +375,7 @@ cgrid_status cgrid_ffd_folding(cgrid_ffd f, const double *D, size_t ndv, size_t 
           for (int side = 0; side < 2; side++) {
             double *uu = side ? um : up, *xx = side ? xm : xp;
             for (int c = 0; c < 3; c++)
-              cgrid_ffd_basis1d(f->basis, f->n[c], f->basis ? f->degree : f->n[c] - 1, uu[c], b[c]);
+              cgrid_ffd_basis1d(f->basis, f->n[c], f->degree[c], uu[c], b[c]);
             for (size_t q = 0; q < ncp; q++) {
               int qi = (int)(q / (f->n[1] * f->n[2])), qj = (int)((q / f->n[2]) % f->n[1]),
                   qk = (int)(q % f->n[2]);

@@ -71,8 +71,7 @@ cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J,
       if (!fa->in[p]) continue;
       double b[3][64];
       for (int c = 0; c < 3; c++)
-        cgrid_ffd_basis1d(f->basis, f->n[c], f->basis ? f->degree : f->n[c] - 1, fa->u[3 * p + c],
-                          b[c]);
+        cgrid_ffd_basis1d(f->basis, f->n[c], f->degree[c], fa->u[3 * p + c], b[c]);
       for (size_t q = 0; q < ncp; q++) {
         double B = b[0][q / (f->n[1] * f->n[2])] * b[1][(q / f->n[2]) % f->n[1]] * b[2][q % f->n[2]];
         for (int c = 0; c < 3; c++) /* d x_r / d mu_{c,q} = B R[r][c] L_c */

@@ -87,7 +87,7 @@ typedef struct {
 struct cgrid_ffd_s {
   struct cgrid_model_s *model;
   char name[CGRID_NAME_MAX];
-  int n[3], basis, degree;
+  int n[3], basis, degree[3];        /* per axis, as the basis uses it (Bernstein: n-1) */
   double origin[3], length[3], R[9]; /* columns: the box's unit axes */
   int dv0;
   double *P;                         /* ncp*3 physical displacements */

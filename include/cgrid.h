@@ -585,13 +585,20 @@ cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
 typedef struct cgrid_ffd_s *cgrid_ffd;
 typedef enum {
   CGRID_FFD_BERNSTEIN = 0, /* degree n-1 per axis (Sederberg-Parry, PyGeM) */
-  CGRID_FFD_BSPLINE = 1    /* uniform clamped B-spline of a chosen degree */
+  CGRID_FFD_BSPLINE = 1    /* uniform clamped B-spline of a chosen degree per axis */
 } cgrid_ffd_basis;
 
 cgrid_status cgrid_ffd_create(cgrid_model m, const char *name, const int *n,
                               const double *origin, const double *length,
                               const double *rot_deg, cgrid_ffd *ffd);
+/** Basis of the lattice (default Bernstein, degree n-1 on each axis; the
+ *  degree argument is then ignored). CGRID_FFD_BSPLINE: degree >= 1, used
+ *  on every axis and clamped to n-1 there (a 2-point axis is linear; degree
+ *  n-1 is the Bernstein basis of that axis). */
 cgrid_status cgrid_ffd_set_basis(cgrid_ffd f, cgrid_ffd_basis basis, int degree);
+/** B-spline basis with its own degree per axis, each in 1..n[a]-1 (not
+ *  clamped: a degree the axis cannot carry is an error). */
+cgrid_status cgrid_ffd_set_bspline_degrees(cgrid_ffd f, const int *degree);
 /** Read a PyGeM parameter file (.prm): the box, and the displacements into
  *  mu (3*n0*n1*n2 values in the DV order above, may be NULL). */
 cgrid_status cgrid_ffd_read_prm(cgrid_model m, const char *name, const char *path,

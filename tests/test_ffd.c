@@ -183,6 +183,165 @@ static void test_partition(cgrid_context ctx) {
   }
 }
 
+/* Closed forms of the clamped uniform B-spline bases the per-axis degrees
+ * select on n = p + 1 (Bernstein) and on n = 3, p = 1 (hat functions). */
+static double bern(int p, int i, double t) {
+  double c = 1;
+  for (int k = 0; k < i; k++) c = c * (p - k) / (k + 1);
+  return c * pow(t, i) * pow(1 - t, p - i);
+}
+static double hat3(int j, double t) { /* knots 0 0 .5 1 1 */
+  return j == 0 ? fmax(0, 1 - 2 * t) : j == 2 ? fmax(0, 2 * t - 1) : 1 - fabs(2 * t - 1);
+}
+
+/* B-spline degrees per axis [3, 1, 2] on a 4x3x3 lattice, from the API and
+ * from a case file: deformation, VJP and Jacobian against the closed
+ * forms; a scalar degree clamped to n-1 per axis; bad degrees refused. */
+static void test_degrees(cgrid_context ctx) {
+  enum { NP = 300, NCP = 36, NDV = 3 * NCP };
+  int n[3] = {4, 3, 3}, deg[3] = {3, 1, 2};
+  double o[3] = {0.5, -1, 2}, L[3] = {2, 1, 0.5}, x[3 * NP], u[3 * NP], D[NDV], seed_u[3 * NP];
+  unsigned long long seed = 5;
+  for (int p = 0; p < NP; p++)
+    for (int c = 0; c < 3; c++) {
+      u[3 * p + c] = t_rand(&seed);
+      x[3 * p + c] = o[c] + L[c] * u[3 * p + c];
+    }
+  for (int k = 0; k < NDV; k++) D[k] = 0.2 * (t_rand(&seed) - 0.5);
+  for (int i = 0; i < 3 * NP; i++) seed_u[i] = t_rand(&seed) - 0.5;
+  /* expected: dx_c = L_c sum_q B_q(u) D[c*ncp + q]; VJP_c,q = L_c sum_p B_q(u_p) s_pc */
+  static double B[NP][NCP], want_x[3 * NP], want_g[NDV];
+  memset(want_g, 0, sizeof want_g);
+  for (int p = 0; p < NP; p++)
+    for (int q = 0; q < NCP; q++) {
+      const double *up = u + 3 * p;
+      B[p][q] = bern(3, q / 9, up[0]) * hat3((q / 3) % 3, up[1]) * bern(2, q % 3, up[2]);
+    }
+  for (int p = 0; p < NP; p++)
+    for (int c = 0; c < 3; c++) {
+      double s = 0;
+      for (int q = 0; q < NCP; q++) {
+        s += B[p][q] * D[c * NCP + q];
+        want_g[c * NCP + q] += L[c] * B[p][q] * seed_u[3 * p + c];
+      }
+      want_x[3 * p + c] = x[3 * p + c] + L[c] * s;
+    }
+  char path[300];
+  snprintf(path, sizeof path, "/tmp/cgrid-deg-%d.npy", (int)getpid());
+  T_OK(cgrid_write_npy(path, NP, 3, x));
+  char ypath[300], text[1024];
+  snprintf(ypath, sizeof ypath, "/tmp/cgrid-deg-%d.yaml", (int)getpid());
+  snprintf(text, sizeof text,
+           "geometries:\n  - {name: cloud, file: %s}\nffd:\n  - name: lat\n"
+           "    control_points: [4, 3, 3]\n    origin: [0.5, -1, 2]\n    length: [2, 1, 0.5]\n"
+           "    basis: bspline\n    degree: [3, 1, 2]\n",
+           path);
+  FILE *fy = fopen(ypath, "w");
+  fputs(text, fy);
+  fclose(fy);
+  for (int from_case = 0; from_case < 2; from_case++) {
+    cgrid_model m;
+    cgrid_case cs = NULL;
+    cgrid_geometry geom;
+    if (from_case) {
+      T_OK(cgrid_case_load(ypath, NULL, &cs));
+      m = cgrid_case_model(cs);
+      T_OK(cgrid_model_find_geometry(m, "cloud", &geom));
+    } else {
+      cgrid_ffd f;
+      T_OK(cgrid_model_create(ctx, &m));
+      T_OK(cgrid_geometry_create(m, "cloud", 3, NP, x, 3 * NP, &geom));
+      T_OK(cgrid_ffd_create(m, "lat", n, o, L, NULL, &f));
+      T_OK(cgrid_ffd_set_bspline_degrees(f, deg));
+      T_OK(cgrid_model_associate_ffd(m, f, geom));
+    }
+    T_OK(cgrid_model_build(m));
+    int ndv;
+    T_OK(cgrid_model_num_dvs(m, &ndv));
+    T_CHECK(ndv == NDV, "degrees [3,1,2]: %d design variables, expected %d", ndv, NDV);
+    T_OK(cgrid_model_deform(m, D, NDV));
+    const double *xn;
+    T_OK(cgrid_geometry_coords(geom, 1, &xn, NULL));
+    double ex = 0, eg = 0, ej = 0, sg = 0;
+    for (int i = 0; i < 3 * NP; i++) ex = fmax(ex, fabs(xn[i] - want_x[i]));
+    double g[NDV] = {0};
+    const double *seeds[1] = {seed_u};
+    T_OK(cgrid_model_vjp(m, 1, &geom, seeds, g, NDV));
+    for (int k = 0; k < NDV; k++) {
+      eg = fmax(eg, fabs(g[k] - want_g[k]));
+      sg = fmax(sg, fabs(want_g[k]));
+    }
+    double *J = malloc(sizeof(double) * 3 * NP * NDV);
+    T_OK(cgrid_model_jacobian(m, geom, J, (size_t)3 * NP * NDV));
+    for (int p = 0; p < NP; p++)
+      for (int c = 0; c < 3; c++)
+        for (int k = 0; k < NDV; k++) {
+          double w = k / NCP == c ? L[c] * B[p][k % NCP] : 0;
+          ej = fmax(ej, fabs(J[(3 * p + c) * NDV + k] - w));
+        }
+    free(J);
+    T_CHECK(ex <= 1e-14, "degrees [3,1,2]%s: deformation off the closed form by %.3e > 1e-14",
+            from_case ? " (case file)" : "", ex);
+    T_CHECK(eg <= 1e-13 * sg, "degrees [3,1,2]%s: VJP off by %.3e > 1e-13 x %.3g",
+            from_case ? " (case file)" : "", eg, sg);
+    T_CHECK(ej <= 1e-14, "degrees [3,1,2]%s: Jacobian off by %.3e > 1e-14",
+            from_case ? " (case file)" : "", ej);
+    if (cs)
+      cgrid_case_destroy(&cs);
+    else
+      cgrid_model_destroy(&m);
+  }
+  /* a degree without the B-spline basis is a mistake, not silently dropped */
+  snprintf(text, sizeof text,
+           "geometries:\n  - {name: cloud, file: %s}\nffd:\n  - name: lat\n"
+           "    control_points: [4, 3, 3]\n    origin: [0.5, -1, 2]\n    length: [2, 1, 0.5]\n"
+           "    degree: 2\n",
+           path);
+  fy = fopen(ypath, "w");
+  fputs(text, fy);
+  fclose(fy);
+  cgrid_case bad_case = NULL;
+  T_FAILS(cgrid_case_load(ypath, NULL, &bad_case), CGRID_ERR_PARSE,
+          ":8: ffd[0].degree: a degree needs 'basis: bspline'");
+  remove(ypath);
+  remove(path);
+
+  /* scalar degree 2 on 3x2x2: clamped to [2,1,1], i.e. Bernstein on every axis */
+  int n2[3] = {3, 2, 2};
+  double xb[2][3 * NP], D2[36];
+  for (int k = 0; k < 36; k++) D2[k] = 0.2 * (t_rand(&seed) - 0.5);
+  for (int basis = 0; basis < 2; basis++) {
+    cgrid_model m;
+    cgrid_geometry geom;
+    cgrid_ffd f;
+    T_OK(cgrid_model_create(ctx, &m));
+    T_OK(cgrid_geometry_create(m, "cloud", 3, NP, x, 3 * NP, &geom));
+    T_OK(cgrid_ffd_create(m, "lat", n2, o, L, NULL, &f));
+    if (basis) T_OK(cgrid_ffd_set_basis(f, CGRID_FFD_BSPLINE, 2));
+    T_OK(cgrid_model_associate_ffd(m, f, geom));
+    T_OK(cgrid_model_build(m));
+    T_OK(cgrid_model_deform(m, D2, 36));
+    const double *xn;
+    T_OK(cgrid_geometry_coords(geom, 1, &xn, NULL));
+    memcpy(xb[basis], xn, sizeof xb[basis]);
+    cgrid_model_destroy(&m);
+  }
+  double eb = 0;
+  for (int i = 0; i < 3 * NP; i++) eb = fmax(eb, fabs(xb[0][i] - xb[1][i]));
+  T_CHECK(eb <= 1e-14, "B-spline degree 2 clamped on 3x2x2 vs Bernstein: %.3e > 1e-14", eb);
+
+  cgrid_model m;
+  cgrid_ffd f;
+  T_OK(cgrid_model_create(ctx, &m));
+  T_OK(cgrid_ffd_create(m, "lat", n2, o, L, NULL, &f));
+  T_FAILS(cgrid_ffd_set_basis(f, CGRID_FFD_BSPLINE, 0), CGRID_ERR_INVALID_ARG,
+          "B-spline degree 0 must be >= 1");
+  int bad[3] = {2, 2, 1};
+  T_FAILS(cgrid_ffd_set_bspline_degrees(f, bad), CGRID_ERR_INVALID_ARG,
+          "degree 2 on axis 1 must be 1..1");
+  cgrid_model_destroy(&m);
+}
+
 static void test_bad_input(cgrid_context ctx) {
   cgrid_model m;
   T_OK(cgrid_model_create(ctx, &m));
@@ -193,7 +352,7 @@ static void test_bad_input(cgrid_context ctx) {
           "1 control points on axis 1");
   n[1] = 2;
   T_OK(cgrid_ffd_create(m, "ok", n, o, L, NULL, &f));
-  T_FAILS(cgrid_ffd_set_basis(f, CGRID_FFD_BSPLINE, 2), CGRID_ERR_INVALID_ARG, "degree 2 must be");
+  T_OK(cgrid_ffd_set_basis(f, CGRID_FFD_BSPLINE, 2)); /* clamped to 1 on the 2-point axes */
   char p[300];
   snprintf(p, sizeof p, "/tmp/cgrid-bad-%d.prm", (int)getpid());
   FILE *fp = fopen(p, "w");
@@ -209,6 +368,7 @@ int main(void) {
   cgrid_context ctx = t_context();
   test_pygem(ctx);
   test_partition(ctx);
+  test_degrees(ctx);
   test_bad_input(ctx);
   cgrid_context_destroy(&ctx);
   return t_finish("test_ffd");
