@@ -228,44 +228,39 @@ cgrid_status cgrid_cl_interp_t(cgrid_context ctx, const cgrid_interp *ip, const 
   return launch_runs(ctx, name, ip->nnodes, run, a, d == 3 ? 8 : 9);
 }
 
+/* The arguments both FFD kernels start with: npts, n0..n2, basis, the
+ * degree per axis, u and the inside flags (10 entries of a). */
+typedef struct {
+  cl_uint np;
+  cl_int v[7];
+} ffd_head;
+
+static void ffd_args(const cgrid_ffd_points *fp, ffd_head *h, karg *a) {
+  const int v[7] = {fp->n[0],      fp->n[1],      fp->n[2],     fp->basis,
+                    fp->degree[0], fp->degree[1], fp->degree[2]};
+  h->np = (cl_uint)fp->npts;
+  a[0] = (karg){sizeof h->np, &h->np};
+  for (int i = 0; i < 7; i++) {
+    h->v[i] = v[i];
+    a[1 + i] = (karg){sizeof h->v[i], &h->v[i]};
+  }
+  a[8] = (karg)MEM(&fp->u);
+  a[9] = (karg)MEM(&fp->in);
+}
+
 cgrid_status cgrid_cl_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp, const cgrid_buf *P,
                                 const cgrid_buf *x_in, cgrid_buf *x_out) {
-  cl_uint np = (cl_uint)fp->npts;
-  cl_int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], basis = fp->basis;
-  cl_int d0 = fp->degree[0], d1 = fp->degree[1], d2 = fp->degree[2];
-  karg a[] = {{sizeof np, &np},
-              {sizeof n0, &n0},
-              {sizeof n1, &n1},
-              {sizeof n2, &n2},
-              {sizeof basis, &basis},
-              {sizeof d0, &d0},
-              {sizeof d1, &d1},
-              {sizeof d2, &d2},
-              MEM(&fp->u),
-              MEM(&fp->in),
-              MEM(P),
-              MEM(x_in),
-              MEM(x_out)};
+  ffd_head h;
+  karg a[13] = {[10] = MEM(P), [11] = MEM(x_in), [12] = MEM(x_out)};
+  ffd_args(fp, &h, a);
   return cgrid_cl_launch(ctx, "ffd", "ffd_apply", fp->npts, a, 13);
 }
 
 cgrid_status cgrid_cl_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *fp,
                                   const cgrid_buf *s, cgrid_buf *G) {
-  cl_uint np = (cl_uint)fp->npts, so = (cl_uint)s->off;
-  cl_int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], basis = fp->basis;
-  cl_int d0 = fp->degree[0], d1 = fp->degree[1], d2 = fp->degree[2];
-  karg a[] = {{sizeof np, &np},
-              {sizeof n0, &n0},
-              {sizeof n1, &n1},
-              {sizeof n2, &n2},
-              {sizeof basis, &basis},
-              {sizeof d0, &d0},
-              {sizeof d1, &d1},
-              {sizeof d2, &d2},
-              MEM(&fp->u),
-              MEM(&fp->in),
-              MEM(s),
-              {sizeof so, &so},
-              MEM(G)};
-  return cgrid_cl_launch(ctx, "ffd", "ffd_apply_t", (size_t)n0 * n1 * n2, a, 13);
+  ffd_head h;
+  cl_uint so = (cl_uint)s->off;
+  karg a[13] = {[10] = MEM(s), [11] = {sizeof so, &so}, [12] = MEM(G)};
+  ffd_args(fp, &h, a);
+  return cgrid_cl_launch(ctx, "ffd", "ffd_apply_t", (size_t)fp->n[0] * fp->n[1] * fp->n[2], a, 13);
 }
