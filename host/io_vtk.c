@@ -2,41 +2,35 @@
 #include <math.h>
 #include <stdio.h>
 
-#include "cgrid_impl.h"
+#include "mesh_impl.h"
 
+/* The same file as `cgrid deform` writes for a mesh: UNSTRUCTURED_GRID,
+ * the geometry's cells (a 2-D curve without cells: VTK_LINE segments) and
+ * the point vectors "displacement" (zero for the original). */
 cgrid_status cgrid_write_vtk_geometry(cgrid_geometry g, int deformed, const char *path) {
   cgrid_geometry_info in;
   CGRID_CALL(cgrid_geometry_get_info(g, &in));
-  const double *x;
+  const double *x, *x0;
   CGRID_CALL(cgrid_geometry_coords(g, deformed, &x, NULL));
+  CGRID_CALL(cgrid_geometry_coords(g, 0, &x0, NULL));
   int nper = 0;
   size_t nc = 0;
   const int64_t *conn = NULL;
   CGRID_CALL(cgrid_geometry_get_cells(g, &nper, &nc, &conn));
+  cgrid_vtk_cells c;
+  cgrid_status st = conn && nc ? cgrid_vtk_cells_uniform(&c, nper, nc, conn)
+                               : cgrid_vtk_cells_points(&c, in.npts, in.dim == 2);
   cgrid_atomic_file af;
-  CGRID_CALL(cgrid_atomic_open(&af, path));
-  FILE *f = af.f;
-  fprintf(f, "# vtk DataFile Version 3.0\ncgrid geometry %s (%s)\nASCII\nDATASET POLYDATA\n",
-          in.name, deformed ? "deformed" : "original");
-  fprintf(f, "POINTS %zu double\n", in.npts);
-  for (size_t p = 0; p < in.npts; p++)
-    fprintf(f, "%.17g %.17g %.17g\n", x[p * in.dim], x[p * in.dim + 1],
-            in.dim == 3 ? x[p * in.dim + 2] : 0.0);
-  if (conn && nc) {
-    fprintf(f, "%s %zu %zu\n", nper == 2 ? "LINES" : "POLYGONS", nc, nc * (nper + 1));
-    for (size_t c = 0; c < nc; c++) {
-      fprintf(f, "%d", nper);
-      for (int k = 0; k < nper; k++) fprintf(f, " %lld", (long long)conn[c * nper + k]);
-      fputc('\n', f);
-    }
-  } else if (in.dim == 2) {
-    fprintf(f, "LINES 1 %zu\n%zu", in.npts + 1, in.npts);
-    for (size_t p = 0; p < in.npts; p++) fprintf(f, " %zu", p);
-    fputc('\n', f);
-  } else {
-    fprintf(f, "VERTICES %zu %zu\n", in.npts, 2 * in.npts);
-    for (size_t p = 0; p < in.npts; p++) fprintf(f, "1 %zu\n", p);
+  if (!st) st = cgrid_atomic_open(&af, path);
+  if (st) {
+    cgrid_vtk_cells_free(&c);
+    return st;
   }
+  char title[300];
+  snprintf(title, sizeof title, "cgrid geometry %.200s (%s)", in.name,
+           deformed ? "deformed" : "original");
+  cgrid_vtk_legacy(af.f, title, in.dim, in.npts, x, x0, &c);
+  cgrid_vtk_cells_free(&c);
   return cgrid_atomic_close(&af, 1);
 }
 

@@ -7,26 +7,59 @@
 
 #include "mesh_impl.h"
 
-typedef struct {
-  size_t n;
-  int *type;
-  size_t *off; /* n+1 */
-  int64_t *conn;
-} cellset;
+typedef cgrid_vtk_cells cellset;
 
-static int vtk_type(int nper, int dim) {
+static int vtk_type(int nper) {
   switch (nper) {
-    case 1: return 1;            /* vertex */
-    case 2: return 3;            /* line */
-    case 3: return 5;            /* triangle */
-    case 4: return dim == 3 ? 9 : 9; /* quad (a 3-D mesh of 4-node cells here is a surface) */
-    case 8: return 12;           /* hexahedron */
-    default: return 7;           /* polygon */
+    case 1:
+      return 1; /* vertex */
+    case 2:
+      return 3; /* line */
+    case 3:
+      return 5; /* triangle */
+    case 4:
+      return 9; /* quad (a 3-D mesh of 4-node cells here is a surface) */
+    case 8:
+      return 12; /* hexahedron */
+    default:
+      return 7; /* polygon */
   }
 }
 
+cgrid_status cgrid_vtk_cells_uniform(cgrid_vtk_cells *c, int nper, size_t n, const int64_t *conn) {
+  memset(c, 0, sizeof *c);
+  c->n = n;
+  CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
+  CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
+  CGRID_CALL(cgrid_calloc(c->n * nper + 1, sizeof(int64_t), &c->conn));
+  for (size_t e = 0; e < c->n; e++) {
+    c->type[e] = vtk_type(nper);
+    c->off[e + 1] = c->off[e] + nper;
+  }
+  memcpy(c->conn, conn, c->n * nper * sizeof(int64_t));
+  return CGRID_SUCCESS;
+}
+
+/* Points without cells: a curve as npts-1 two-point lines (VTK_LINE, which
+ * every reader takes; meshio refuses the poly-line), else vertices. */
+cgrid_status cgrid_vtk_cells_points(cgrid_vtk_cells *c, size_t npts, int curve) {
+  memset(c, 0, sizeof *c);
+  int line = curve && npts >= 2;
+  c->n = line ? npts - 1 : npts;
+  CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
+  CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
+  CGRID_CALL(cgrid_calloc(line ? 2 * c->n + 1 : npts + 1, sizeof(int64_t), &c->conn));
+  for (size_t e = 0; e < c->n; e++) {
+    c->type[e] = line ? 3 : 1;
+    c->off[e + 1] = c->off[e] + (line ? 2 : 1);
+    c->conn[c->off[e]] = (int64_t)e;
+    if (line) c->conn[c->off[e] + 1] = (int64_t)e + 1;
+  }
+  return CGRID_SUCCESS;
+}
+
 /* Cells of a mesh: SU2 elements, else uniform cells, else structured
- * blocks as quads/hexes, else a poly-line (2-D curve) or vertices. */
+ * blocks as quads/hexes, else lines (a 2-D curve) or vertices. */
 static cgrid_status make_cells(const struct cgrid_mesh_s *m, cellset *c) {
   memset(c, 0, sizeof *c);
   if (m->nelem) {
@@ -39,18 +72,7 @@ static cgrid_status make_cells(const struct cgrid_mesh_s *m, cellset *c) {
     memcpy(c->conn, m->enodes, m->eoff[m->nelem] * sizeof(int64_t));
     return CGRID_SUCCESS;
   }
-  if (m->conn && m->ncells) {
-    c->n = m->ncells;
-    CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
-    CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
-    CGRID_CALL(cgrid_calloc(c->n * m->nper + 1, sizeof(int64_t), &c->conn));
-    for (size_t e = 0; e < c->n; e++) {
-      c->type[e] = vtk_type(m->nper, m->dim);
-      c->off[e + 1] = c->off[e] + m->nper;
-    }
-    memcpy(c->conn, m->conn, c->n * m->nper * sizeof(int64_t));
-    return CGRID_SUCCESS;
-  }
+  if (m->conn && m->ncells) return cgrid_vtk_cells_uniform(c, m->nper, m->ncells, m->conn);
   size_t cap = 0;
   if (m->nblocks && m->bdims && m->format == CGRID_FMT_PLOT3D) {
     for (int b = 0; b < m->nblocks; b++) {
@@ -89,32 +111,50 @@ static cgrid_status make_cells(const struct cgrid_mesh_s *m, cellset *c) {
     }
     return CGRID_SUCCESS;
   }
-  /* points only: a 2-D curve as one poly-line, else vertices */
-  int line = m->dim == 2 && (m->format == CGRID_FMT_AIRFOIL || m->format == CGRID_FMT_POINTS);
-  c->n = line ? 1 : m->npts;
-  CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
-  CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
-  CGRID_CALL(cgrid_calloc(m->npts + 1, sizeof(int64_t), &c->conn));
-  for (size_t p = 0; p < m->npts; p++) c->conn[p] = (int64_t)p;
-  if (line) {
-    c->type[0] = 4; /* poly-line */
-    c->off[1] = m->npts;
-  } else
-    for (size_t p = 0; p < m->npts; p++) {
-      c->type[p] = 1;
-      c->off[p + 1] = p + 1;
-    }
-  return CGRID_SUCCESS;
+  /* points only: a 2-D curve as lines, else vertices */
+  return cgrid_vtk_cells_points(
+      c, m->npts, m->dim == 2 && (m->format == CGRID_FMT_AIRFOIL || m->format == CGRID_FMT_POINTS));
 }
 
-static void free_cells(cellset *c) {
+void cgrid_vtk_cells_free(cgrid_vtk_cells *c) {
   free(c->type);
   free(c->off);
   free(c->conn);
+  memset(c, 0, sizeof *c);
+}
+
+static void xyz_d(int dim, const double *x, size_t p, double *o) {
+  for (int k = 0; k < 3; k++) o[k] = k < dim ? x[p * dim + k] : 0.0;
 }
 
 static void xyz(const struct cgrid_mesh_s *m, const double *x, size_t p, double *o) {
-  for (int k = 0; k < 3; k++) o[k] = k < m->dim ? x[p * m->dim + k] : 0.0;
+  xyz_d(m->dim, x, p, o);
+}
+
+void cgrid_vtk_legacy(FILE *f, const char *title, int dim, size_t npts, const double *x,
+                      const double *x0, const cgrid_vtk_cells *c) {
+  fprintf(f, "# vtk DataFile Version 3.0\n%.200s\nASCII\nDATASET UNSTRUCTURED_GRID\n", title);
+  fprintf(f, "POINTS %zu double\n", npts);
+  for (size_t p = 0; p < npts; p++) {
+    double o[3];
+    xyz_d(dim, x, p, o);
+    fprintf(f, "%.17g %.17g %.17g\n", o[0], o[1], o[2]);
+  }
+  fprintf(f, "CELLS %zu %zu\n", c->n, c->n + c->off[c->n]);
+  for (size_t q = 0; q < c->n; q++) {
+    fprintf(f, "%zu", c->off[q + 1] - c->off[q]);
+    for (size_t k = c->off[q]; k < c->off[q + 1]; k++) fprintf(f, " %lld", (long long)c->conn[k]);
+    fputc('\n', f);
+  }
+  fprintf(f, "CELL_TYPES %zu\n", c->n);
+  for (size_t q = 0; q < c->n; q++) fprintf(f, "%d\n", c->type[q]);
+  fprintf(f, "POINT_DATA %zu\nVECTORS displacement double\n", npts);
+  for (size_t p = 0; p < npts; p++) {
+    double a[3], b[3];
+    xyz_d(dim, x, p, a);
+    xyz_d(dim, x0, p, b);
+    fprintf(f, "%.17g %.17g %.17g\n", a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+  }
 }
 
 static void xml_points(FILE *f, const struct cgrid_mesh_s *m, const double *x) {
@@ -169,40 +209,20 @@ cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x,
   cellset c;
   cgrid_status st = vts ? CGRID_SUCCESS : make_cells(m, &c);
   if (st) {
-    free_cells(&c);
+    cgrid_vtk_cells_free(&c);
     return st;
   }
   cgrid_atomic_file af;
   st = cgrid_atomic_open(&af, path);
   if (st) {
-    if (!vts) free_cells(&c);
+    if (!vts) cgrid_vtk_cells_free(&c);
     return st;
   }
   FILE *f = af.f;
   if (leg) {
-    fprintf(f, "# vtk DataFile Version 3.0\ncgrid mesh from %s\nASCII\nDATASET UNSTRUCTURED_GRID\n",
-            m->path);
-    fprintf(f, "POINTS %zu double\n", m->npts);
-    for (size_t p = 0; p < m->npts; p++) {
-      double o[3];
-      xyz(m, x, p, o);
-      fprintf(f, "%.17g %.17g %.17g\n", o[0], o[1], o[2]);
-    }
-    fprintf(f, "CELLS %zu %zu\n", c.n, c.n + c.off[c.n]);
-    for (size_t q = 0; q < c.n; q++) {
-      fprintf(f, "%zu", c.off[q + 1] - c.off[q]);
-      for (size_t k = c.off[q]; k < c.off[q + 1]; k++) fprintf(f, " %lld", (long long)c.conn[k]);
-      fputc('\n', f);
-    }
-    fprintf(f, "CELL_TYPES %zu\n", c.n);
-    for (size_t q = 0; q < c.n; q++) fprintf(f, "%d\n", c.type[q]);
-    fprintf(f, "POINT_DATA %zu\nVECTORS displacement double\n", m->npts);
-    for (size_t p = 0; p < m->npts; p++) {
-      double a[3], b[3];
-      xyz(m, x, p, a);
-      xyz(m, m->x, p, b);
-      fprintf(f, "%.17g %.17g %.17g\n", a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-    }
+    char title[300];
+    snprintf(title, sizeof title, "cgrid mesh from %.250s", m->path);
+    cgrid_vtk_legacy(f, title, m->dim, m->npts, x, m->x, &c);
   } else {
     const char *kind = vtu ? "UnstructuredGrid" : vtp ? "PolyData" : "StructuredGrid";
     fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"%s\" version=\"1.0\" "
@@ -253,7 +273,7 @@ cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x,
     }
     fprintf(f, "</Piece>\n</%s>\n</VTKFile>\n", kind);
   }
-  if (!vts) free_cells(&c);
+  if (!vts) cgrid_vtk_cells_free(&c);
   cgrid_status cst = cgrid_atomic_close(&af, st == CGRID_SUCCESS);
   return st ? st : cst;
 }

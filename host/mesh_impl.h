@@ -87,6 +87,23 @@ cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out);
 cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, const char *path);
 cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x, const char *path);
 
+/* VTK cells: n cells, the VTK type of each, offsets (n+1) into conn. */
+typedef struct {
+  size_t n;
+  int *type;
+  size_t *off;
+  int64_t *conn;
+} cgrid_vtk_cells;
+/* n cells of nper points each (2: lines, 3: triangles, 4: quads, 8: hexes). */
+cgrid_status cgrid_vtk_cells_uniform(cgrid_vtk_cells *c, int nper, size_t n, const int64_t *conn);
+/* Points without cells: curve != 0: npts-1 lines through them in order. */
+cgrid_status cgrid_vtk_cells_points(cgrid_vtk_cells *c, size_t npts, int curve);
+void cgrid_vtk_cells_free(cgrid_vtk_cells *c);
+/* Legacy ASCII UNSTRUCTURED_GRID of points x (npts*dim) with the point
+ * vectors "displacement" = x - x0. */
+void cgrid_vtk_legacy(FILE *f, const char *title, int dim, size_t npts, const double *x,
+                      const double *x0, const cgrid_vtk_cells *c);
+
 #define CGRID_PARSE_ERR(r, ...) \
   cgrid_error_set(CGRID_ERR_PARSE, __FILE__, __LINE__, __func__, __VA_ARGS__)
 

@@ -1068,8 +1068,24 @@ cgrid_status cgrid_model_unmoved_points(cgrid_model m, cgrid_geometry geom, size
     int moved = 0;
     for (int i = 0; i < m->nassoc && !moved; i++)
       moved = m->assoc[i].geom == geom && m->assoc[i].moves && m->assoc[i].cell[p] >= 0;
+    for (int i = 0; i < m->nffd_assoc && !moved; i++)
+      moved = m->ffd_assoc[i].geom == geom && m->ffd_assoc[i].in[p];
     count += !moved;
   }
   *n = count;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_geometry_held(cgrid_model m, cgrid_geometry geom, int *held) {
+  CGRID_CALL(check_prepared(m));
+  CGRID_CHECK(geom && held, CGRID_ERR_INVALID_ARG, "geometry or output is NULL");
+  int any = 0, moving = 0; /* an optional pair dropped at prepare was meant to move */
+  for (int i = 0; i < m->nassoc; i++)
+    if (m->assoc[i].geom == geom) {
+      any = 1;
+      moving |= m->assoc[i].moves || m->assoc[i].optional;
+    }
+  for (int i = 0; i < m->nffd_assoc; i++) moving |= m->ffd_assoc[i].geom == geom;
+  *held = any && !moving;
   return CGRID_SUCCESS;
 }

@@ -562,8 +562,12 @@ typedef struct {
 cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g,
                                          cgrid_geometry geom,
                                          cgrid_location_report *r);
-/** Points of geom that lie in no grid that moves it (they never move). */
+/** Points of geom that lie in no grid that moves it and in the box of no
+ *  FFD lattice associated with it (they never move). */
 cgrid_status cgrid_model_unmoved_points(cgrid_model m, cgrid_geometry geom, size_t *n);
+/** 1 when geom is held still on purpose: associated with control grids,
+ *  every time with moves = 0, and with no FFD lattice. */
+cgrid_status cgrid_model_geometry_held(cgrid_model m, cgrid_geometry geom, int *held);
 
 /** Locate points in a grid without a model: cell (linear cell index,
  *  -1 outside) and local coordinates xi (npts*dim) per point. */
@@ -693,9 +697,12 @@ cgrid_status cgrid_mesh_write_as(cgrid_mesh mesh, const double *x, cgrid_format 
 cgrid_format cgrid_format_from_name(const char *name);
 
 /* ---- output ------------------------------------------------------------ */
-/** Legacy VTK of a geometry (original or deformed coordinates, its cells
- *  if any, else a poly-line in 2-D / vertices in 3-D). Written to a
- *  temporary file and renamed: a failure leaves no partial file. */
+/** Legacy VTK UNSTRUCTURED_GRID of a geometry (original or deformed
+ *  coordinates; its cells if any, else in 2-D a VTK_LINE cell per segment
+ *  of the curve, in 3-D vertices) with the point vectors "displacement"
+ *  (deformed - original; zero for the original), as `cgrid deform` writes
+ *  it. Written to a temporary file and renamed: a failure leaves no
+ *  partial file. */
 cgrid_status cgrid_write_vtk_geometry(cgrid_geometry g, int deformed,
                                       const char *path);
 /** Legacy VTK structured grid of a control grid with its perturbation

@@ -75,11 +75,14 @@ static int parse(int argc, char **argv, args *a, int want_dv, const char *help) 
 int cli_check(int argc, char **argv) {
   args a = {"check", NULL, NULL, NULL, NULL};
   int rc = parse(argc, argv, &a, 0,
-                 "usage: cgrid check CASE [--device D]\n\nValidates the case file, locates every "
-                 "geometry point and reports per grid and geometry:\npoints inside, on a face and "
-                 "outside, fixed nodes, design variables and the table\nsize. Warns about points "
-                 "outside every grid and nearly degenerate cells.\nExit 0: valid; 2: bad input; "
-                 "1: failure.\n");
+                 "usage: cgrid check CASE [--device D]\n\nValidates the case file, lists the "
+                 "design-variable names (a line per face or\nlattice index; more than 12 as "
+                 "ranges, e.g. box.jmin.{0, 2..29}), locates every\ngeometry point and reports per "
+                 "grid and geometry: points inside, on a face and\noutside, fixed nodes, design "
+                 "variables and the table size. Warns about points\nthat nothing moves (outside "
+                 "every grid and FFD box that moves them; not for\na geometry held with 'moves: "
+                 "false'), and nearly degenerate cells.\nExit 0: valid; 2: bad input; 1: "
+                 "failure.\n");
   if (rc) return rc < 0 ? CLI_OK : rc;
   cgrid_case c;
   cgrid_status st = cgrid_case_load(a.case_path, a.device, &c);
@@ -97,6 +100,7 @@ int cli_check(int argc, char **argv) {
   printf("case %s: %d control grid(s), %d geometr%s, %d design variables, device %s\n",
          a.case_path, ngrids, ngeoms, ngeoms == 1 ? "y" : "ies", ndv,
          cgrid_context_device_name(cgrid_case_context(c)));
+  cli_print_dv_names(stdout, m, 78);
   size_t table_bytes = 0;
   for (int i = 0; i < ngrids; i++) {
     cgrid_grid g;
@@ -136,10 +140,14 @@ int cli_check(int argc, char **argv) {
     cgrid_geometry_info in;
     cgrid_geometry_get_info(geom, &in);
     size_t un;
+    int held = 0; /* moves: false everywhere: the user's choice, no warning */
     cgrid_model_unmoved_points(m, geom, &un);
-    if (un) {
-      printf("  warning: geometry %s: %zu of %zu points lie outside every grid that moves it and "
-             "will not move\n", in.name, un, in.npts);
+    cgrid_model_geometry_held(m, geom, &held);
+    if (un && !held) {
+      printf(
+          "  warning: geometry %s: %zu of %zu points lie outside every grid and FFD box "
+          "that moves it and will not move\n",
+          in.name, un, in.npts);
       warnings++;
     }
   }

@@ -4,6 +4,8 @@
 #ifndef CGRID_CLI_H
 #define CGRID_CLI_H
 
+#include <stdio.h>
+
 #include "cgrid.h"
 
 #define CLI_OK 0
@@ -30,6 +32,11 @@ int cli_fail(const char *cmd, const char *what, cgrid_status st);
 /* Write D as a design-vector file ("name value" lines, a comment line
  * first), temp file + rename. 0 on success. */
 int cli_write_dv(const char *path, cgrid_model m, const double *D, const char *comment);
+/* The design-variable names, a line per group (a grid's face, an FFD
+ * lattice's first index, a linked name's stem) wrapped at width columns; a
+ * group of more than CLI_DV_GROUP_MAX names as "first .. last (count)". */
+#define CLI_DV_GROUP_MAX 12
+void cli_print_dv_names(FILE *out, cgrid_model m, int width);
 /* Value of "--name VALUE" / "--name=VALUE" at argv[*i]; advances *i. */
 const char *cli_opt(int argc, char **argv, int *i, const char *name);
 
