@@ -7,8 +7,40 @@
 
 #include "mesh_impl.h"
 
+typedef cgrid_cellset cellset;
+
+static void xyz_d(int dim, const double *x, size_t p, double *o) {
+  for (int k = 0; k < 3; k++) o[k] = k < dim ? x[p * dim + k] : 0.0;
+}
+
 static void xyz(const struct cgrid_mesh_s *m, const double *x, size_t p, double *o) {
-  for (int k = 0; k < 3; k++) o[k] = k < m->dim ? x[p * m->dim + k] : 0.0;
+  xyz_d(m->dim, x, p, o);
+}
+
+void cgrid_vtk_legacy(FILE *f, const char *title, int dim, size_t npts, const double *x,
+                      const double *x0, const cgrid_cellset *c) {
+  fprintf(f, "# vtk DataFile Version 3.0\n%.200s\nASCII\nDATASET UNSTRUCTURED_GRID\n", title);
+  fprintf(f, "POINTS %zu double\n", npts);
+  for (size_t p = 0; p < npts; p++) {
+    double o[3];
+    xyz_d(dim, x, p, o);
+    fprintf(f, "%.17g %.17g %.17g\n", o[0], o[1], o[2]);
+  }
+  fprintf(f, "CELLS %zu %zu\n", c->n, c->n + c->off[c->n]);
+  for (size_t q = 0; q < c->n; q++) {
+    fprintf(f, "%zu", c->off[q + 1] - c->off[q]);
+    for (size_t k = c->off[q]; k < c->off[q + 1]; k++) fprintf(f, " %lld", (long long)c->conn[k]);
+    fputc('\n', f);
+  }
+  fprintf(f, "CELL_TYPES %zu\n", c->n);
+  for (size_t q = 0; q < c->n; q++) fprintf(f, "%d\n", c->type[q]);
+  fprintf(f, "POINT_DATA %zu\nVECTORS displacement double\n", npts);
+  for (size_t p = 0; p < npts; p++) {
+    double a[3], b[3];
+    xyz_d(dim, x, p, a);
+    xyz_d(dim, x0, p, b);
+    fprintf(f, "%.17g %.17g %.17g\n", a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+  }
 }
 
 static void xml_points(FILE *f, const struct cgrid_mesh_s *m, const double *x) {
@@ -33,7 +65,7 @@ static void xml_pointdata(FILE *f, const struct cgrid_mesh_s *m, const double *x
   fprintf(f, "</DataArray></PointData>\n");
 }
 
-static void xml_cells(FILE *f, const cgrid_cellset *c, const char *tag, int with_types) {
+static void xml_cells(FILE *f, const cellset *c, const char *tag, int with_types) {
   fprintf(f, "<%s><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n", tag);
   for (size_t q = 0; q < c->off[c->n]; q++) fprintf(f, "%lld\n", (long long)c->conn[q]);
   fprintf(f, "</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
@@ -60,7 +92,7 @@ cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x,
               "%s: VTK output needs the extension .vtk, .vtu, .vtp or .vts", path);
   CGRID_CHECK(!vts || (m->nblocks == 1 && m->bdims), CGRID_ERR_INVALID_ARG,
               "%s: .vts holds one structured block; this mesh has %d (use .vtu)", path, m->nblocks);
-  cgrid_cellset c;
+  cellset c;
   cgrid_status st = vts ? CGRID_SUCCESS : cgrid_mesh_cellset(m, 0, &c);
   if (st) {
     cgrid_cellset_free(&c);
@@ -74,29 +106,9 @@ cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x,
   }
   FILE *f = af.f;
   if (leg) {
-    fprintf(f, "# vtk DataFile Version 3.0\ncgrid mesh from %s\nASCII\nDATASET UNSTRUCTURED_GRID\n",
-            m->path);
-    fprintf(f, "POINTS %zu double\n", m->npts);
-    for (size_t p = 0; p < m->npts; p++) {
-      double o[3];
-      xyz(m, x, p, o);
-      fprintf(f, "%.17g %.17g %.17g\n", o[0], o[1], o[2]);
-    }
-    fprintf(f, "CELLS %zu %zu\n", c.n, c.n + c.off[c.n]);
-    for (size_t q = 0; q < c.n; q++) {
-      fprintf(f, "%zu", c.off[q + 1] - c.off[q]);
-      for (size_t k = c.off[q]; k < c.off[q + 1]; k++) fprintf(f, " %lld", (long long)c.conn[k]);
-      fputc('\n', f);
-    }
-    fprintf(f, "CELL_TYPES %zu\n", c.n);
-    for (size_t q = 0; q < c.n; q++) fprintf(f, "%d\n", c.type[q]);
-    fprintf(f, "POINT_DATA %zu\nVECTORS displacement double\n", m->npts);
-    for (size_t p = 0; p < m->npts; p++) {
-      double a[3], b[3];
-      xyz(m, x, p, a);
-      xyz(m, m->x, p, b);
-      fprintf(f, "%.17g %.17g %.17g\n", a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-    }
+    char title[300];
+    snprintf(title, sizeof title, "cgrid mesh from %.250s", m->path);
+    cgrid_vtk_legacy(f, title, m->dim, m->npts, x, m->x, &c);
   } else {
     const char *kind = vtu ? "UnstructuredGrid" : vtp ? "PolyData" : "StructuredGrid";
     fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"%s\" version=\"1.0\" "
@@ -123,7 +135,7 @@ cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x,
     if (vtp) { /* split the cells by kind */
       const char *tags[3] = {"Verts", "Lines", "Polys"};
       for (int t = 0; t < 3; t++) {
-        cgrid_cellset s = {0, NULL, NULL, NULL};
+        cellset s = {0, NULL, NULL, NULL};
         s.off = calloc(c.n + 1, sizeof(size_t));
         s.conn = calloc(c.off[c.n] + 1, sizeof(int64_t));
         if (!s.off || !s.conn) {

@@ -5,7 +5,7 @@
 
 #include "mesh_impl.h"
 
-static int vtk_type(int nper, int dim) {
+static int vtk_type(int nper) {
   switch (nper) {
     case 1:
       return 1; /* vertex */
@@ -14,12 +14,44 @@ static int vtk_type(int nper, int dim) {
     case 3:
       return 5; /* triangle */
     case 4:
-      return dim == 3 ? 9 : 9; /* quad (a 3-D mesh of 4-node cells here is a surface) */
+      return 9; /* quad (a 3-D mesh of 4-node cells here is a surface) */
     case 8:
       return 12; /* hexahedron */
     default:
       return 7; /* polygon */
   }
+}
+
+cgrid_status cgrid_cellset_uniform(cgrid_cellset *c, int nper, size_t n, const int64_t *conn) {
+  memset(c, 0, sizeof *c);
+  c->n = n;
+  CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
+  CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
+  CGRID_CALL(cgrid_calloc(c->n * nper + 1, sizeof(int64_t), &c->conn));
+  for (size_t e = 0; e < c->n; e++) {
+    c->type[e] = vtk_type(nper);
+    c->off[e + 1] = c->off[e] + nper;
+  }
+  memcpy(c->conn, conn, c->n * nper * sizeof(int64_t));
+  return CGRID_SUCCESS;
+}
+
+/* A curve as npts-1 two-point lines (VTK_LINE, which every reader takes;
+ * meshio refuses the poly-line), else vertices. */
+cgrid_status cgrid_cellset_points(cgrid_cellset *c, size_t npts, int curve) {
+  memset(c, 0, sizeof *c);
+  int line = curve && npts >= 2;
+  c->n = line ? npts - 1 : npts;
+  CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
+  CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
+  CGRID_CALL(cgrid_calloc(line ? 2 * c->n + 1 : npts + 1, sizeof(int64_t), &c->conn));
+  for (size_t e = 0; e < c->n; e++) {
+    c->type[e] = line ? 3 : 1;
+    c->off[e + 1] = c->off[e] + (line ? 2 : 1);
+    c->conn[c->off[e]] = (int64_t)e;
+    if (line) c->conn[c->off[e] + 1] = (int64_t)e + 1;
+  }
+  return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_mesh_cellset(const struct cgrid_mesh_s *m, int any_blocks, cgrid_cellset *c) {
@@ -34,18 +66,7 @@ cgrid_status cgrid_mesh_cellset(const struct cgrid_mesh_s *m, int any_blocks, cg
     memcpy(c->conn, m->enodes, m->eoff[m->nelem] * sizeof(int64_t));
     return CGRID_SUCCESS;
   }
-  if (m->conn && m->ncells) {
-    c->n = m->ncells;
-    CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
-    CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
-    CGRID_CALL(cgrid_calloc(c->n * m->nper + 1, sizeof(int64_t), &c->conn));
-    for (size_t e = 0; e < c->n; e++) {
-      c->type[e] = vtk_type(m->nper, m->dim);
-      c->off[e + 1] = c->off[e] + m->nper;
-    }
-    memcpy(c->conn, m->conn, c->n * m->nper * sizeof(int64_t));
-    return CGRID_SUCCESS;
-  }
+  if (m->conn && m->ncells) return cgrid_cellset_uniform(c, m->nper, m->ncells, m->conn);
   size_t cap = 0;
   if (m->nblocks && m->bdims && (any_blocks || m->format == CGRID_FMT_PLOT3D)) {
     for (int b = 0; b < m->nblocks; b++) {
@@ -90,26 +111,14 @@ cgrid_status cgrid_mesh_cellset(const struct cgrid_mesh_s *m, int any_blocks, cg
     }
     return CGRID_SUCCESS;
   }
-  /* points only: a 2-D curve as one poly-line, else vertices */
-  int line = m->dim == 2 && (m->format == CGRID_FMT_AIRFOIL || m->format == CGRID_FMT_POINTS);
-  c->n = line ? 1 : m->npts;
-  CGRID_CALL(cgrid_calloc(c->n, sizeof(int), &c->type));
-  CGRID_CALL(cgrid_calloc(c->n + 1, sizeof(size_t), &c->off));
-  CGRID_CALL(cgrid_calloc(m->npts + 1, sizeof(int64_t), &c->conn));
-  for (size_t p = 0; p < m->npts; p++) c->conn[p] = (int64_t)p;
-  if (line) {
-    c->type[0] = 4; /* poly-line */
-    c->off[1] = m->npts;
-  } else
-    for (size_t p = 0; p < m->npts; p++) {
-      c->type[p] = 1;
-      c->off[p + 1] = p + 1;
-    }
-  return CGRID_SUCCESS;
+  /* points only: a 2-D curve as lines, else vertices */
+  return cgrid_cellset_points(
+      c, m->npts, m->dim == 2 && (m->format == CGRID_FMT_AIRFOIL || m->format == CGRID_FMT_POINTS));
 }
 
 void cgrid_cellset_free(cgrid_cellset *c) {
   free(c->type);
   free(c->off);
   free(c->conn);
+  memset(c, 0, sizeof *c);
 }

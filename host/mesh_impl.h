@@ -75,9 +75,13 @@ typedef struct {
   int64_t *conn;
 } cgrid_cellset;
 /* SU2 elements, else uniform cells, else structured blocks as quads/hexes
- * (Plot3D; any_blocks: CGNS zones too), else a poly-line (2-D curve) or
+ * (Plot3D; any_blocks: CGNS zones too), else lines (a 2-D curve) or
  * vertices. Free with cgrid_cellset_free, also after a failure. */
 cgrid_status cgrid_mesh_cellset(const struct cgrid_mesh_s *m, int any_blocks, cgrid_cellset *c);
+/* n cells of nper points each (2: lines, 3: triangles, 4: quads, 8: hexes). */
+cgrid_status cgrid_cellset_uniform(cgrid_cellset *c, int nper, size_t n, const int64_t *conn);
+/* Points without cells: curve != 0: npts-1 lines through them in order. */
+cgrid_status cgrid_cellset_points(cgrid_cellset *c, size_t npts, int curve);
 void cgrid_cellset_free(cgrid_cellset *c);
 
 cgrid_status cgrid_mesh_alloc(cgrid_mesh *out, cgrid_format fmt, const char *path);
@@ -100,6 +104,11 @@ cgrid_status cgrid_write_npy_mesh(const struct cgrid_mesh_s *m, const double *x,
 cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out);
 cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, const char *path);
 cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x, const char *path);
+
+/* Legacy ASCII UNSTRUCTURED_GRID of points x (npts*dim) with the point
+ * vectors "displacement" = x - x0. */
+void cgrid_vtk_legacy(FILE *f, const char *title, int dim, size_t npts, const double *x,
+                      const double *x0, const cgrid_cellset *c);
 
 #define CGRID_PARSE_ERR(r, ...) \
   cgrid_error_set(CGRID_ERR_PARSE, __FILE__, __LINE__, __func__, __VA_ARGS__)

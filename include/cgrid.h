@@ -59,8 +59,11 @@ typedef enum {
 const char *cgrid_status_name(cgrid_status s);
 /** One-line description of a status code. */
 const char *cgrid_status_string(cgrid_status s);
-/** Message of the last error raised in this thread ("" if none): what
- *  failed, where (source file, line, function) and why. */
+/** Message of the last error raised in this thread ("" if none): the
+ *  status name, then what failed and why ("CGRID_ERR_PARSE: case.yaml:8:
+ *  ..."). With $CGRID_DEBUG=1 it ends with the status description and the
+ *  library's source location ("[parse error; host/case.c:120 in fn]"), and
+ *  every error is also logged to stderr. */
 const char *cgrid_last_error(void);
 /** Library version string. */
 const char *cgrid_version(void);
@@ -606,8 +609,12 @@ typedef struct {
 cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g,
                                          cgrid_geometry geom,
                                          cgrid_location_report *r);
-/** Points of geom that lie in no grid that moves it (they never move). */
+/** Points of geom that lie in no grid that moves it and in the box of no
+ *  FFD lattice associated with it (they never move). */
 cgrid_status cgrid_model_unmoved_points(cgrid_model m, cgrid_geometry geom, size_t *n);
+/** 1 when geom is held still on purpose: associated with control grids,
+ *  every time with moves = 0, and with no FFD lattice. */
+cgrid_status cgrid_model_geometry_held(cgrid_model m, cgrid_geometry geom, int *held);
 
 /** Locate points in a grid without a model: cell (linear cell index,
  *  -1 outside) and local coordinates xi (npts*dim) per point. */
@@ -629,13 +636,20 @@ cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
 typedef struct cgrid_ffd_s *cgrid_ffd;
 typedef enum {
   CGRID_FFD_BERNSTEIN = 0, /* degree n-1 per axis (Sederberg-Parry, PyGeM) */
-  CGRID_FFD_BSPLINE = 1    /* uniform clamped B-spline of a chosen degree */
+  CGRID_FFD_BSPLINE = 1    /* uniform clamped B-spline of a chosen degree per axis */
 } cgrid_ffd_basis;
 
 cgrid_status cgrid_ffd_create(cgrid_model m, const char *name, const int *n,
                               const double *origin, const double *length,
                               const double *rot_deg, cgrid_ffd *ffd);
+/** Basis of the lattice (default Bernstein, degree n-1 on each axis; the
+ *  degree argument is then ignored). CGRID_FFD_BSPLINE: degree >= 1, used
+ *  on every axis and clamped to n-1 there (a 2-point axis is linear; degree
+ *  n-1 is the Bernstein basis of that axis). */
 cgrid_status cgrid_ffd_set_basis(cgrid_ffd f, cgrid_ffd_basis basis, int degree);
+/** B-spline basis with its own degree per axis, each in 1..n[a]-1 (not
+ *  clamped: a degree the axis cannot carry is an error). */
+cgrid_status cgrid_ffd_set_bspline_degrees(cgrid_ffd f, const int *degree);
 /** Read a PyGeM parameter file (.prm): the box, and the displacements into
  *  mu (3*n0*n1*n2 values in the DV order above, may be NULL). */
 cgrid_status cgrid_ffd_read_prm(cgrid_model m, const char *name, const char *path,
@@ -827,9 +841,12 @@ cgrid_status cgrid_case_mesh_quality(cgrid_case c, cgrid_geometry geom, double m
                                      cgrid_mesh_quality_info *q);
 
 /* ---- output ------------------------------------------------------------ */
-/** Legacy VTK of a geometry (original or deformed coordinates, its cells
- *  if any, else a poly-line in 2-D / vertices in 3-D). Written to a
- *  temporary file and renamed: a failure leaves no partial file. */
+/** Legacy VTK UNSTRUCTURED_GRID of a geometry (original or deformed
+ *  coordinates; its cells if any, else in 2-D a VTK_LINE cell per segment
+ *  of the curve, in 3-D vertices) with the point vectors "displacement"
+ *  (deformed - original; zero for the original), as `cgrid deform` writes
+ *  it. Written to a temporary file and renamed: a failure leaves no
+ *  partial file. */
 cgrid_status cgrid_write_vtk_geometry(cgrid_geometry g, int deformed,
                                       const char *path);
 /** Legacy VTK structured grid of a control grid with its perturbation

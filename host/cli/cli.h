@@ -4,6 +4,8 @@
 #ifndef CGRID_CLI_H
 #define CGRID_CLI_H
 
+#include <stdio.h>
+
 #include "cgrid.h"
 
 #define CLI_OK 0
@@ -45,6 +47,11 @@ int cli_write_dv(const char *path, cgrid_model m, const double *D, const char *c
 int cli_outset_new(const char *cmd, cgrid_case c, int in_place, cgrid_outset *os);
 int cli_temp(const char *cmd, cgrid_outset os, const char *path, const char **tmp);
 int cli_commit(const char *cmd, cgrid_outset *os, int list);
+/* The design-variable names, a line per group (a grid's face, an FFD
+ * lattice's first index, a linked name's stem) wrapped at width columns; a
+ * group of more than CLI_DV_GROUP_MAX names as "first .. last (count)". */
+#define CLI_DV_GROUP_MAX 12
+void cli_print_dv_names(FILE *out, cgrid_model m, int width);
 /* Value of "--name VALUE" / "--name=VALUE" at argv[*i]; advances *i. */
 const char *cli_opt(int argc, char **argv, int *i, const char *name);
 
