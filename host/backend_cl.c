@@ -52,9 +52,7 @@ static cgrid_status cl_smoother_setup(struct cgrid_smoother_s *s) {
   cl_smoother *c;
   CGRID_CALL(cgrid_calloc(1, sizeof *c, &c));
   s->impl = c; /* freed by the caller's destroy on failure */
-  CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "jacobi", &c->jacobi));
-  CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "residual", &c->residual));
-  CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "rb_sweep", &c->rb));
+  /* the kernels are made at their first use: a blocked solve needs none */
   c->inplace = cgrid_mg_inplace(s);
   CGRID_CALL(cgrid_cl_make_buffer(s->ctx, s->nnodes, s->mask, &c->mask, "smoother mask"));
   CGRID_CALL(cgrid_cl_make_buffer(s->ctx, s->nnodes * 2 * s->dim * sizeof(double), s->w, &c->w,
@@ -179,6 +177,7 @@ static cgrid_status set_grid_args(cl_kernel k, const struct cgrid_smoother_s *s,
 
 static cgrid_status cl_rb_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
   cl_smoother *c = s->impl;
+  if (!c->rb) CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "rb_sweep", &c->rb));
   CGRID_CALL(set_grid_args(c->rb, s, "rb_sweep"));
   cl_int hs = s->has_src;
   cl_double om = omega;
@@ -203,6 +202,7 @@ static cgrid_status cl_rb_sweep(struct cgrid_smoother_s *s, int iters, double om
 static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, double omega) {
   cl_smoother *c = s->impl;
   if (omega != 0 && c->inplace) return cl_rb_sweep(s, iters, omega);
+  if (!c->jacobi) CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "jacobi", &c->jacobi));
   CGRID_CALL(set_grid_args(c->jacobi, s, "jacobi"));
   cl_int hs = s->has_src;
   cl_int err = clSetKernelArg(c->jacobi, 7, sizeof(cl_mem), &c->mask);
@@ -236,6 +236,7 @@ static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn,
   cl_int hs = s->has_src, nblk = NCHUNK, nrhs = s->nrhs, nm = s->layout == CGRID_LAYOUT_NODE_RHS,
          want0 = r0 != NULL;
   cl_uint nn = (cl_uint)s->nnodes;
+  if (!c->residual) CGRID_CALL(cgrid_cl_kernel(s->ctx, "smooth", "residual", &c->residual));
   CGRID_CALL(set_grid_args(c->residual, s, "residual"));
   cl_int err = clSetKernelArg(c->residual, 7, sizeof(cl_mem), &c->mask);
   err |= clSetKernelArg(c->residual, 8, sizeof(cl_mem), weights(s));

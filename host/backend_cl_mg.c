@@ -160,7 +160,7 @@ static cgrid_status setup(struct cgrid_mg *mg) {
       st,
       cgrid_cl_make_buffer(ctx, (g.nxd + 1) * sizeof(double), g.xd, &c->xd, "multigrid transfers"),
       done);
-  CGRID_TRY(st, cgrid_cl_kernel(ctx, "smooth", "mg_blk", &c->cyc), done);
+  CGRID_TRY(st, cgrid_cl_kernel(ctx, "smooth_blk", "mg_blk", &c->cyc), done);
 done:
   free(g.lv);
   free(g.mask);
@@ -203,7 +203,7 @@ static cgrid_status reserve(struct cgrid_mg *mg) {
   if (mg->mixed) {
     CGRID_CALL(reserve_state(mg, 1));
     if (!c->cycf) CGRID_CALL(cgrid_cl_kernel(ctx, "smooth_f32", "mg_blk", &c->cycf));
-    if (!c->def) CGRID_CALL(cgrid_cl_kernel(ctx, "smooth", "mg_blk_defect", &c->def));
+    if (!c->def) CGRID_CALL(cgrid_cl_kernel(ctx, "smooth_blk", "mg_blk_defect", &c->def));
   }
   if (mg->nblk > c->bcap) {
     cgrid_cl_release(&c->active);
@@ -253,7 +253,7 @@ static cgrid_status pack(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
               MEM_CL(f->src),   {sizeof hs, &hs},     MEM_CL(c->state[0]),  {sizeof bs, &bs},
               {sizeof x0, &x0}, {sizeof s0, &s0},     {sizeof nblk, &nblk}, {sizeof bw, &bw},
               {sizeof up, &up}};
-  CGRID_TRY(st, cgrid_cl_launch(ctx, "smooth", "mg_blk_pack", s->nnodes, a, 17), done);
+  CGRID_TRY(st, cgrid_cl_launch(ctx, "smooth_blk", "mg_blk_pack", s->nnodes, a, 17), done);
   if (t && unpack) { /* the host sees the kernel's writes after a map */
     cl_int err;
     void *p = clEnqueueMapBuffer(ctx->cl->queue, u, CL_TRUE, CL_MAP_READ, 0,

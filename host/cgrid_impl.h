@@ -226,7 +226,20 @@ struct cgrid_context_s {
                                      (CGRID_SORT_POINTS) */
   int interp_run;                 /* points per work-item of interpolation, 0: the
                                      device's default (CGRID_INTERP_RUN) */
+  size_t host_tables;             /* node values (nodes x columns) up to which a CPU
+                                     device's tables are solved on the host
+                                     (CGRID_HOST_TABLES; 0: never) */
+  struct cgrid_context_s *host;   /* the reference path beside a CPU device
+                                     (cgrid_host_context), made on first use */
+  int units;                      /* compute units to report (0: the device's) */
 };
+
+/* The reference path on the host of an OpenCL CPU device, with the
+ * device's multigrid settings (blocked cycles, their shape): solves that
+ * are too small to pay for compiling the device's kernels on a first run
+ * run there. The context itself where it is not a CPU device (or the
+ * host context cannot be made). Owned by ctx. */
+cgrid_context cgrid_host_context(cgrid_context ctx);
 
 /* ---- device layer (device_cl.c), free of OpenCL types ----------------- */
 /* All devices (malloc'd array, caller frees); on 0 *reason says why. */
@@ -249,6 +262,9 @@ int cgrid_host_memory(cgrid_context ctx, const void *host);
  * path; an OpenCL CPU device when the array holds aligned doubles. */
 int cgrid_host_readable(cgrid_context ctx, const void *host);
 void cgrid_cl_close(cgrid_context ctx);
+/* Every program of the context's device built (or loaded) and written to
+ * the kernel-binary cache; *nprograms: how many (0 on the reference path). */
+cgrid_status cgrid_cl_build_all(cgrid_context ctx, int *nprograms);
 /* CGRID_ERR_NO_FP64 unless the device info says fp64 (a separate function
  * so that the check is testable on any machine). */
 cgrid_status cgrid_require_fp64(const cgrid_device_info *info);

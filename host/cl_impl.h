@@ -23,6 +23,8 @@ int cgrid_cl_enumerate(cgrid_cl_device **devs, const char **reason);
 typedef struct {
   char name[32];
   cl_program program;
+  uint64_t key; /* of its cache entry */
+  int cached;   /* loaded from or written to the cache */
 } cgrid_cl_program_slot;
 
 #define CGRID_CL_MAX_KERNELS 32
@@ -34,6 +36,7 @@ typedef struct {
 struct cgrid_cl_state {
   cgrid_cl_device dev;
   int cpu; /* a CPU device: kernels take whole rows / node blocks per work-item */
+  int pocl;     /* the PoCL platform (its own kernel cache, binaries that compile everything) */
   size_t align; /* CL_DEVICE_MEM_BASE_ADDR_ALIGN in bytes: CL_MEM_USE_HOST_PTR arrays */
   cl_context context;
   cl_command_queue queue;

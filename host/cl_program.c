@@ -58,21 +58,29 @@ static cgrid_status kernel_source(const char *name, const char **src, int *owned
   return CGRID_SUCCESS;
 }
 
-/* Programs built from several files: shared code first (the host compiles
- * the same files as C), or a file of definitions before another program's
- * source (smooth_f32: smooth.cl in float). */
+/* Every program: its name, the file of definitions or shared code put
+ * before its main source (the host compiles shared files as C too), and
+ * that source. A run builds only the programs its operations use: smooth
+ * (level kernels: GPUs, the SOR fallback), smooth_blk (the blocked cycle
+ * of CPU devices), smooth_f32 (its float twin, mixed precision), interp
+ * (the field and the interpolation, both ways) and ffd. */
 static const struct {
   const char *program, *prefix, *main;
-} prefixes[] = {{"ffd", "ffd_basis", "ffd"}, {"smooth_f32", "blk_f32", "smooth"}};
+} programs[] = {{"smooth", NULL, "smooth"},
+                {"smooth_blk", "blk_f64", "smooth"},
+                {"smooth_f32", "blk_f32", "smooth"},
+                {"interp", NULL, "interp"},
+                {"ffd", "ffd_basis", "ffd"}};
+#define NPROGRAMS ((int)(sizeof programs / sizeof programs[0]))
 
 static cgrid_status program_source(const char *name, const char **src, int *owned) {
   const char *pre = NULL, *main = name;
-  for (size_t i = 0; i < sizeof prefixes / sizeof prefixes[0]; i++)
-    if (!strcmp(prefixes[i].program, name)) {
-      pre = prefixes[i].prefix;
-      main = prefixes[i].main;
+  for (int i = 0; i < NPROGRAMS; i++)
+    if (!strcmp(programs[i].program, name)) {
+      pre = programs[i].prefix;
+      main = programs[i].main;
     }
-  if (!pre) return kernel_source(name, src, owned);
+  if (!pre) return kernel_source(main, src, owned);
   const char *a, *b;
   int oa, ob;
   CGRID_CALL(kernel_source(pre, &a, &oa));
@@ -164,7 +172,7 @@ static cl_program cache_load(cgrid_context ctx, const char *path, uint64_t key) 
 /* Write-to-temp, fsync, rename: readers never see a partial entry. A
  * failure to cache is logged, not fatal. */
 static void cache_store(cgrid_context ctx, const char *path, uint64_t key, cl_program prog) {
-  struct cgrid_cl_state *cl = ctx->cl;
+  double t0 = cgrid_wtime(); /* PoCL compiles every kernel here */
   size_t bl = 0;
   if (clGetProgramInfo(prog, CL_PROGRAM_BINARY_SIZES, sizeof bl, &bl, NULL) != CL_SUCCESS || !bl)
     return;
@@ -174,7 +182,6 @@ static void cache_store(cgrid_context ctx, const char *path, uint64_t key, cl_pr
     free(bin);
     return;
   }
-  (void)cl;
   char tmp[4200];
   snprintf(tmp, sizeof tmp, "%s.tmpXXXXXX", path);
   int fd = mkstemp(tmp);
@@ -189,7 +196,7 @@ static void cache_store(cgrid_context ctx, const char *path, uint64_t key, cl_pr
   ok = (close(fd) == 0) && ok;
   if (ok && rename(tmp, path) == 0) {
     ctx->cache_stats.written++;
-    cgrid_debug("kernel cache: wrote %s", path);
+    cgrid_debug("kernel cache: wrote %s (%.0f ms)", path, 1e3 * (cgrid_wtime() - t0));
   } else {
     unlink(tmp);
     cgrid_debug("kernel cache: cannot write %s", path);
@@ -223,38 +230,89 @@ static cgrid_status build_from_source(cgrid_context ctx, const char *name, const
   return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_cl_program(cgrid_context ctx, const char *name, cl_program *out) {
+/* Whether the driver keeps what it compiles in a cache of its own, which
+ * an entry of ours would only repeat: PoCL ($POCL_CACHE_DIR, unless
+ * POCL_KERNEL_CACHE=0). Its binary is dear besides: handing it out
+ * compiles every kernel of the program, where a run compiles only those
+ * it launches (seconds on a cold first run). There entries are written by
+ * cgrid_context_build_kernels (cgrid cache warm) alone. */
+static int driver_caches(const struct cgrid_cl_state *cl) {
+  const char *e = getenv("POCL_KERNEL_CACHE");
+  return cl->pocl && !(e && !strcmp(e, "0"));
+}
+
+/* Program `name` from the context, the cache or its source; store: write
+ * its cache entry even where the driver keeps its own. */
+static cgrid_status get_program(cgrid_context ctx, const char *name, int store, cl_program *out) {
   struct cgrid_cl_state *cl = ctx->cl;
   CGRID_CHECK(cl != NULL, CGRID_ERR_STATE, "context has no OpenCL device");
-  for (int i = 0; i < cl->nprograms; i++)
-    if (!strcmp(cl->programs[i].name, name)) {
-      *out = cl->programs[i].program;
-      return CGRID_SUCCESS;
-    }
+  cgrid_cl_program_slot *slot = NULL;
+  for (int i = 0; i < cl->nprograms && !slot; i++)
+    if (!strcmp(cl->programs[i].name, name)) slot = &cl->programs[i];
+  if (slot && (slot->cached || !store)) {
+    *out = slot->program;
+    return CGRID_SUCCESS;
+  }
+  char dir[4000], path[4100];
+  int use_cache = ctx->kernel_cache && cache_dir(dir, sizeof dir);
+  if (slot) { /* built here and left to the driver's cache: write it now */
+    snprintf(path, sizeof path, "%s/%016llx.clbin", dir, (unsigned long long)slot->key);
+    if (use_cache) cache_store(ctx, path, slot->key, slot->program);
+    slot->cached = use_cache;
+    *out = slot->program;
+    return CGRID_SUCCESS;
+  }
   CGRID_CHECK(cl->nprograms < CGRID_CL_MAX_PROGRAMS, CGRID_ERR_STATE, "too many programs");
   CGRID_CALL(cgrid_require_fp64(&cl->dev.info));
   const char *src;
   int owned;
   CGRID_CALL(program_source(name, &src, &owned));
   uint64_t key = cache_key(cl, name, src);
-  char dir[4000], path[4100];
-  int use_cache = ctx->kernel_cache && cache_dir(dir, sizeof dir);
   cl_program prog = NULL;
   if (use_cache) {
     snprintf(path, sizeof path, "%s/%016llx.clbin", dir, (unsigned long long)key);
     prog = cache_load(ctx, path, key);
   }
+  int cached = prog != NULL;
   cgrid_status st = CGRID_SUCCESS;
   if (!prog) {
     ctx->cache_stats.misses++;
+    double t0 = cgrid_wtime();
     st = build_from_source(ctx, name, src, &prog);
-    if (!st && use_cache) cache_store(ctx, path, key, prog);
+    if (!st)
+      cgrid_debug("kernel program %s built from source in %.0f ms", name,
+                  1e3 * (cgrid_wtime() - t0));
+    if (!st && use_cache && (store || !driver_caches(cl))) {
+      cache_store(ctx, path, key, prog);
+      cached = 1;
+    } else if (!st && use_cache) {
+      ctx->cache_stats.deferred++;
+      cgrid_debug("kernel cache: %s left to the driver's own cache", name);
+    }
   }
   if (owned) free((void *)src);
   if (st) return st;
-  snprintf(cl->programs[cl->nprograms].name, sizeof cl->programs[0].name, "%s", name);
-  cl->programs[cl->nprograms++].program = prog;
+  slot = &cl->programs[cl->nprograms++];
+  snprintf(slot->name, sizeof slot->name, "%s", name);
+  slot->program = prog;
+  slot->key = key;
+  slot->cached = cached;
   *out = prog;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_cl_program(cgrid_context ctx, const char *name, cl_program *out) {
+  return get_program(ctx, name, 0, out);
+}
+
+cgrid_status cgrid_cl_build_all(cgrid_context ctx, int *nprograms) {
+  *nprograms = 0;
+  if (!ctx->cl) return CGRID_SUCCESS; /* the reference path has no programs */
+  for (int i = 0; i < NPROGRAMS; i++) {
+    cl_program p;
+    CGRID_CALL(get_program(ctx, programs[i].program, 1, &p));
+    ++*nprograms;
+  }
   return CGRID_SUCCESS;
 }
 

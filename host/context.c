@@ -46,6 +46,14 @@ static int resolve(const char *want, const cgrid_device_info *d, int nd) {
   return -2;
 }
 
+/* Node values (nodes x columns) of a table solved on the host of a CPU
+ * device by default. There the reference path's blocked cycles are as
+ * fast as PoCL's (bench_solvers, multigrid, CGRID_MG_BLOCKS=1 on both, 2
+ * cores: 21x11x11 with 72 design variables, 0.55M values, 47 ms host, 56
+ * ms device; 201x81 with 64, 2.1M values, 131 vs 140 ms), and a first run
+ * then compiles no smoothing kernels (seconds). */
+#define CGRID_HOST_TABLES_DEFAULT ((size_t)1 << 20)
+
 cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
   CGRID_CHECK(out != NULL, CGRID_ERR_INVALID_ARG, "context output handle is NULL");
   *out = NULL;
@@ -108,6 +116,8 @@ cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
   ctx->sort_points = sp && *sp ? strcmp(sp, "0") != 0 : -1;
   const char *ir = getenv("CGRID_INTERP_RUN");
   ctx->interp_run = ir && *ir ? atoi(ir) : 0;
+  const char *ht = getenv("CGRID_HOST_TABLES");
+  ctx->host_tables = ht && *ht ? strtoull(ht, NULL, 10) : CGRID_HOST_TABLES_DEFAULT;
   cgrid_debug("context on %s (%s backend)", ctx->device_name, ctx->backend->name);
   *out = ctx;
   return CGRID_SUCCESS;
@@ -115,6 +125,7 @@ cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
 
 cgrid_status cgrid_context_destroy(cgrid_context *ctx) {
   if (!ctx || !*ctx) return CGRID_SUCCESS;
+  cgrid_context_destroy(&(*ctx)->host);
   cgrid_cl_close(*ctx);
   free(*ctx);
   *ctx = NULL;
@@ -135,4 +146,25 @@ cgrid_status cgrid_context_kernel_cache_stats(cgrid_context ctx, cgrid_kernel_ca
   CGRID_CHECK(ctx != NULL && st != NULL, CGRID_ERR_INVALID_ARG, "context or output is NULL");
   *st = ctx->cache_stats;
   return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_context_build_kernels(cgrid_context ctx, int *nprograms) {
+  CGRID_CHECK(ctx != NULL && nprograms != NULL, CGRID_ERR_INVALID_ARG, "context or output is NULL");
+  return cgrid_cl_build_all(ctx, nprograms);
+}
+
+cgrid_context cgrid_host_context(cgrid_context ctx) {
+  if (!cgrid_cl_is_cpu(ctx)) return ctx;
+  if (!ctx->host) {
+    cgrid_context h;
+    if (cgrid_context_create("ref", &h)) {
+      cgrid_error_clear();
+      return ctx;
+    }
+    h->mg_blocks = ctx->mg_blocks;
+    h->mg_wave = ctx->mg_wave;
+    h->units = cgrid_compute_units(ctx); /* the same blocks as on the device */
+    ctx->host = h;
+  }
+  return ctx->host;
 }

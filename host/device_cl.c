@@ -202,6 +202,7 @@ cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
   }
   cl->dev = devs[index];
   cl->cpu = !strcmp(cl->dev.info.type, "cpu");
+  cl->pocl = strstr(cl->dev.info.platform, "Portable Computing Language") != NULL;
   free(devs);
   ctx->cl = cl;
   snprintf(ctx->device_name, sizeof ctx->device_name, "%s", cl->dev.info.name);
@@ -228,6 +229,7 @@ int cgrid_host_readable(cgrid_context ctx, const void *host) {
 }
 
 int cgrid_compute_units(cgrid_context ctx) {
+  if (ctx->units) return ctx->units;
   if (ctx->cl && ctx->cl->dev.info.compute_units) return (int)ctx->cl->dev.info.compute_units;
   return omp_get_num_procs();
 }

@@ -190,7 +190,8 @@ cgrid_status cgrid_model_set_solve_opts(cgrid_model m, const cgrid_solve_opts *o
 
 /* The smoother of g: its weights, ends and every Dirichlet node (design
  * faces, fixed points, interior variables). */
-static cgrid_status grid_smoother(cgrid_model m, const struct cgrid_grid_s *g, cgrid_smoother *s) {
+static cgrid_status grid_smoother(cgrid_context ctx, const struct cgrid_grid_s *g,
+                                  cgrid_smoother *s) {
   const int dim = g->dim;
   const size_t nn = g->nnodes;
   cgrid_end ends[6];
@@ -202,7 +203,7 @@ static cgrid_status grid_smoother(cgrid_model m, const struct cgrid_grid_s *g, c
   CGRID_CALL(cgrid_calloc(nn, 1, &mask));
   for (size_t q = 0; q < nn; q++) mask[q] = g->dirichlet[q] | (g->imask ? g->imask[q] : 0);
   cgrid_status st =
-      cgrid_smoother_create(m->ctx, dim, g->n, g->x, nn * dim, g->weight, ends, mask, nn, s);
+      cgrid_smoother_create(ctx, dim, g->n, g->x, nn * dim, g->weight, ends, mask, nn, s);
   free(mask);
   return st;
 }
@@ -227,7 +228,9 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   cgrid_status st = CGRID_SUCCESS;
   cgrid_smoother s = NULL;
   int *cols = NULL;
-  CGRID_TRY(st, grid_smoother(m, g, &s), done);
+  /* a small table on a CPU device: on the host (cgrid_host_context) */
+  cgrid_context sctx = nn * ncol <= m->ctx->host_tables ? cgrid_host_context(m->ctx) : m->ctx;
+  CGRID_TRY(st, grid_smoother(sctx, g, &s), done);
   double t2 = cgrid_wtime();
   CGRID_TRY(st, cgrid_calloc(ncol, sizeof(int), &cols), done);
   /* boundary data lives on Dirichlet nodes only (the assembly writes
@@ -257,10 +260,12 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
     CGRID_TRY(st, cgrid_smoother_solve_cols(s, nnz, &t, &o, &info), done);
     double t4 = cgrid_wtime();
     cgrid_debug(
-        "grid %s: %d columns solved in %d iterations%s, residual %.2e; assembly %.1f ms, "
+        "grid %s: %d columns solved in %d iterations%s (%s backend), residual %.2e; assembly %.1f "
+        "ms, "
         "cache key %.1f ms, smoother %.1f ms, columns %.1f ms, solve %.1f ms",
-        g->name, nnz, info.iterations, info.mixed ? " (float corrections)" : "", info.rel_residual,
-        1e3 * (t1 - t0), 1e3 * (tk - t1), 1e3 * (t2 - tk), 1e3 * (t3 - t2), 1e3 * (t4 - t3));
+        g->name, nnz, info.iterations, info.mixed ? " (float corrections)" : "",
+        sctx->backend->name, info.rel_residual, 1e3 * (t1 - t0), 1e3 * (tk - t1), 1e3 * (t2 - tk),
+        1e3 * (t3 - t2), 1e3 * (t4 - t3));
   }
   if (cache) cgrid_table_cache_store(m, key, nn, ncol, g->table);
 done:
@@ -335,7 +340,7 @@ static cgrid_status build_table_free(cgrid_model m, struct cgrid_grid_s *g) {
               "grid '%s' is too large for table-free mode", g->name);
   CGRID_CALL(cgrid_design_assemble_rows(g, g->dirichlet, bd_add, &k));
   CGRID_CALL(cgrid_calloc(g->nnodes * g->dim, sizeof(double), &g->tf_u));
-  cgrid_status st = grid_smoother(m, g, &g->sm);
+  cgrid_status st = grid_smoother(m->ctx, g, &g->sm);
   if (st) return cgrid_error_push(st, "setting up table-free mode of control grid '%s'", g->name);
   cgrid_debug("grid %s: table-free, %zu boundary-data nonzeros", g->name, g->nbd);
   return CGRID_SUCCESS;

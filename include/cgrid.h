@@ -112,16 +112,37 @@ const char *cgrid_context_backend(cgrid_context ctx);
  *  ~/.cache/cgrid; $CGRID_KERNEL_CACHE=0 disables it, as does
  *  cgrid_context_set_kernel_cache(ctx, 0) before the first kernel is used.
  *  $CGRID_KERNEL_DIR loads .cl sources from a folder instead of the
- *  embedded copies (development). $CGRID_DEBUG=1 logs cache use to stderr. */
+ *  embedded copies (development). $CGRID_DEBUG=1 logs cache use to stderr.
+ *  A program is built when an operation first needs it, so a run compiles
+ *  only what it uses. On PoCL, which keeps what it compiles in its own
+ *  cache ($POCL_CACHE_DIR), runs write no entries here (handing out a
+ *  binary would make PoCL compile every kernel of the program first);
+ *  cgrid_context_build_kernels (`cgrid cache warm`) writes them all.
+ *  On an OpenCL CPU device a table of up to $CGRID_HOST_TABLES node values
+ *  (nodes x columns; default 2^20; 0: none) is solved on the host by the
+ *  reference path's blocked cycles, as fast there and with no kernels to
+ *  compile; deformations run on the device. */
 cgrid_status cgrid_context_set_kernel_cache(cgrid_context ctx, int enabled);
 typedef struct {
   int hits;      /* programs loaded from a cached binary */
   int misses;    /* programs built from source (no entry) */
   int rejected;  /* cache entries found unreadable/corrupt and rebuilt */
   int written;   /* cache entries written */
+  int deferred;  /* programs built from source and left to the driver's own
+                    cache (PoCL keeps what it compiles; handing out a binary
+                    would compile every kernel of the program first):
+                    cgrid_context_build_kernels writes their entries.
+                    Always 0 for tables. */
 } cgrid_kernel_cache_stats;
 cgrid_status cgrid_context_kernel_cache_stats(cgrid_context ctx,
                                               cgrid_kernel_cache_stats *st);
+/** Build every OpenCL program of the context's device now and write each
+ *  to the kernel-binary cache, also where ordinary runs leave programs to
+ *  the driver's own cache (PoCL): what `cgrid cache warm` does, so that a
+ *  later run compiles nothing. Runs otherwise build a program on first use,
+ *  and only the programs their operations need. *nprograms: how many (0 on
+ *  the reference path, which has none). */
+cgrid_status cgrid_context_build_kernels(cgrid_context ctx, int *nprograms);
 
 /* ---- smoothing engine (DESIGN.md section 4) --------------------------- */
 typedef enum {

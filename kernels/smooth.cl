@@ -1,6 +1,11 @@
 /* Smoothing kernels (DESIGN.md section 4): the same arithmetic, in the
  * same order, as host/backend_ref.c. Indices are 32-bit: buffers are
- * limited to 2^32 values (checked on the host). */
+ * limited to 2^32 values (checked on the host). Three programs are built
+ * from this file (host/cl_program.c), each only when a solve needs it:
+ * smooth, the level kernels (sweeps, residuals, multigrid level by level:
+ * GPUs, the SOR fallback); smooth_blk (CGRID_BLK), the blocked multigrid
+ * cycle (CPU devices); smooth_f32 (CGRID_BLK_F32 as well), that cycle in
+ * float. */
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 #pragma OPENCL FP_CONTRACT OFF
 
@@ -118,7 +123,7 @@ __attribute__((always_inline)) inline void relax_node(__global const mg_real *u,
   }
 }
 
-#ifndef CGRID_BLK_F32 /* the level kernels: double program only */
+#ifndef CGRID_BLK /* the level kernels: program smooth only */
 /* One work-item per node, looping over the right-hand sides: the stencil
  * (neighbour indices, weights) is found once per node and reused for every
  * rhs, and with node_major the inner loop reads contiguous memory.
@@ -291,7 +296,7 @@ __attribute__((always_inline)) inline void mg_residual_node(
   }
 }
 
-#ifndef CGRID_BLK_F32 /* the level kernels: double program only */
+#ifndef CGRID_BLK /* the level kernels: program smooth only */
 __kernel void mg_residual(const int dim, const int n0, const int n1, const int n2, const int ends,
                           const int nrhs, const int node_major, __global const uchar *mask,
                           __global const double *w, __global const double *u,
@@ -351,7 +356,7 @@ __attribute__((always_inline)) inline void mg_restrict_node(
   }
 }
 
-#ifndef CGRID_BLK_F32 /* the level kernels: double program only */
+#ifndef CGRID_BLK /* the level kernels: program smooth only */
 __kernel void mg_restrict(const int f0, const int f1, const int f2, const int c0, const int c1,
                           const int c2, const int nrhs, const int node_major,
                           __global const uchar *cmask, __global const double *cdiag,
@@ -422,6 +427,7 @@ __kernel void mg_prolong(const int f0, const int f1, const int f2, const int c0,
 
 #endif
 
+#ifdef CGRID_BLK /* the blocked cycle: programs smooth_blk and smooth_f32 */
 /* ---- Blocked multigrid (host/smooth_mg.c; the reference is ref_blk_* in
  * host/backend_ref.c): a work-item per block of bw rhs (a multiple of 4, at
  * most 16; in smooth_f32 a multiple of 8, at most 32) runs whole V-cycles
@@ -987,3 +993,4 @@ __kernel void mg_blk_pack(const uint nn, const int nrhs, const int node_major,
   }
 }
 #endif
+#endif /* CGRID_BLK */

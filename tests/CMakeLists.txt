@@ -14,13 +14,16 @@ function(cgrid_test name)
   # no table cache: every test solves its tables on its own backend
   # OpenMP threads sleep when idle: suites run side by side (ctest -j)
   set(cache_env "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;CGRID_TABLE_CACHE=0;OMP_WAIT_POLICY=passive")
+  # the OpenCL suites solve their (small) tables on the device, not on the
+  # host as a CPU device would by default (test_kernel_cache checks that)
+  set(device_env "CGRID_HOST_TABLES=0")
   if(T_BOTH)
     add_test(NAME ${name}_ref COMMAND ${name})
     set_tests_properties(${name}_ref PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;${cache_env}"
                          SKIP_RETURN_CODE 77 LABELS "ref")
     add_test(NAME ${name}_opencl COMMAND ${name})
     set_tests_properties(${name}_opencl PROPERTIES
-                         ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};${cache_env}"
+                         ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};${cache_env};${device_env}"
                          SKIP_RETURN_CODE 77 LABELS "opencl")
   elseif(T_HOST)
     add_test(NAME ${name} COMMAND ${name})
@@ -28,7 +31,7 @@ function(cgrid_test name)
   else()
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES
-                         ENVIRONMENT "CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE};${cache_env}"
+                         ENVIRONMENT "CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE};${cache_env};${device_env}"
                          SKIP_RETURN_CODE 77 LABELS "opencl")
   endif()
 endfunction()

@@ -214,7 +214,7 @@ expect 0 "build fills the table cache" "built" -- "$cgrid" build "$src/examples/
 expect 0 "cache list" "total 1 entries" -- "$cgrid" cache list
 expect 0 "cache clear" "removed 1 entries" -- "$cgrid" cache clear
 expect 0 "cache empty" "total 0 entries" -- "$cgrid" cache list
-expect 2 "cache bad verb" "expected 'list' or 'clear'" -- "$cgrid" cache purge
+expect 2 "cache bad verb" "expected 'list', 'clear' or 'warm'" -- "$cgrid" cache purge
 
 rm -rf "$work"
 [ "$fails" = 0 ] && echo "cli_test: all checks passed"

@@ -1,4 +1,4 @@
-/* cgrid cache list|clear: the kernel-binary and table caches on disk. */
+/* cgrid cache list|clear|warm: the kernel-binary and table caches on disk. */
 #include <dirent.h>
 #include <stdio.h>
 #include <string.h>
@@ -42,15 +42,23 @@ static int walk(int kind, int clear, size_t *count, double *bytes) {
 int cli_cache(int argc, char **argv) {
   const char *what = argc > 1 ? argv[1] : "";
   if (!strcmp(what, "--help") || !strcmp(what, "-h") || !*what) {
-    printf("usage: cgrid cache list|clear\n\n"
-           "Lists (size, last use, name) or removes the entries of the kernel-binary cache\n"
-           "and the table cache ($XDG_CACHE_HOME/cgrid, ~/.cache/cgrid; tables also\n"
-           "$CGRID_TABLE_CACHE_DIR).\n");
+    printf(
+        "usage: cgrid cache list|clear|warm [--device D]\n\n"
+        "list, clear: the entries (size, last use, name) of the kernel-binary cache and\n"
+        "the table cache ($XDG_CACHE_HOME/cgrid, ~/.cache/cgrid; tables also\n"
+        "$CGRID_TABLE_CACHE_DIR), or remove them.\n"
+        "warm: build every OpenCL program of device D (default: the default device)\n"
+        "and write it to the kernel-binary cache, then run small models on it so that\n"
+        "the driver compiles what their launches need (PoCL keeps that in its own\n"
+        "cache, $POCL_CACHE_DIR): later runs compile nothing. Runs build only the\n"
+        "programs they use, when first used; on PoCL, whose own cache keeps what a\n"
+        "run compiled, only warm writes entries here. `make build` runs it.\n");
     return *what ? CLI_OK : CLI_USAGE;
   }
+  if (!strcmp(what, "warm")) return cli_cache_warm(argc, argv);
   int clear = !strcmp(what, "clear");
   if (!clear && strcmp(what, "list")) {
-    fprintf(stderr, "cgrid cache: expected 'list' or 'clear', got '%s'\n", what);
+    fprintf(stderr, "cgrid cache: expected 'list', 'clear' or 'warm', got '%s'\n", what);
     return CLI_USAGE;
   }
   size_t n = 0;

@@ -17,6 +17,7 @@ int cli_build(int argc, char **argv);
 int cli_deform(int argc, char **argv);
 int cli_ffd(int argc, char **argv);
 int cli_cache(int argc, char **argv);
+int cli_cache_warm(int argc, char **argv); /* argv[1] is "warm" */
 int cli_jacobian(int argc, char **argv);
 int cli_vjp(int argc, char **argv);
 int cli_fit(int argc, char **argv);

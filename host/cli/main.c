@@ -14,7 +14,7 @@ static void usage(FILE *f) {
           "  build CASE                         build the sensitivity tables\n"
           "  deform CASE --dv FILE -o DIR       deform and write every geometry and grid\n"
           "  ffd PRM POINTS -o OUT              apply a PyGeM FFD parameter file\n"
-          "  cache list|clear                   the kernel and table caches on disk\n"
+          "  cache list|clear|warm              the kernel and table caches on disk\n"
           "  jacobian CASE -o FILE              dx/dD as .npy, .csv or sparse .coo\n"
           "  vjp CASE --seed FILE -o FILE       dF/dD = J^T dF/dx for adjoint solvers\n"
           "  fit CASE --target GEOM=FILE        least-squares design vector for a target\n"
