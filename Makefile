@@ -13,9 +13,13 @@ all: build
 deps:
 	@sh tools/deps.sh
 
+# Then the default device's kernels into the cache, so that the first
+# run compiles nothing (nothing to do without an OpenCL device; a failure
+# only means that first runs compile their kernels).
 build: deps
 	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 	@cmake --build $(BUILD) -j $(JOBS)
+	@./$(BUILD)/cgrid cache warm || echo "cgrid cache warm failed: first runs compile their kernels"
 
 demo: build
 	./$(BUILD)/cgrid demo -o $(DEMO_OUT)
@@ -43,11 +47,12 @@ test-asan: deps
 	  ctest --output-on-failure -j $(JOBS) -L opencl
 
 bench: build
-	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp; do \
+	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp bench_coldstart; do \
 	  ./$(BUILD)/bench/$$b || exit 1; done
 
 install: build
 	cmake --install $(BUILD)
+	@./$(BUILD)/cgrid cache warm || echo "cgrid cache warm failed: first runs compile their kernels"
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(DEMO_OUT)
