@@ -96,12 +96,13 @@ int main(int argc, char **argv) {
     nftw(dir, rm_entry, 16, FTW_DEPTH | FTW_PHYS);
   }
   double cold = b_median(cw, n), warm = b_median(ww, n);
-  printf("{\"bench\":\"coldstart\",\"command\":\"cgrid demo\",\"samples\":%d,"
-         "\"cold_median_s\":%.3f,\"warm_median_s\":%.3f,\"first_minus_warm_s\":%.3f,"
-         "\"target_s\":2,\"cold_table_build_s\":%.3f,\"cold_deform_s\":%.3f,"
-         "\"warm_table_build_s\":%.3f,\"warm_deform_s\":%.3f}\n",
-         n, cold, warm, cold - warm, b_median(ct, n), b_median(cd, n), b_median(wt, n),
-         b_median(wd, n));
+  printf(
+      "{\"bench\":\"coldstart\",\"command\":\"cgrid demo\",\"samples\":%d,"
+      "\"cold_median_s\":%.3f,\"warm_median_s\":%.3f,\"first_minus_warm_s\":%.3f,"
+      "\"target_s\":2,\"cold_table_build_s\":%.3f,\"cold_deform_s\":%.3f,"
+      "\"warm_table_build_s\":%.3f,\"warm_deform_s\":%.3f}\n",
+      n, cold, warm, cold - warm, b_median(ct, n), b_median(cd, n), b_median(wt, n),
+      b_median(wd, n));
   free(v);
   return 0;
 }
