@@ -14,13 +14,16 @@ function(cgrid_test name)
   # no table cache: every test solves its tables on its own backend
   # OpenMP threads sleep when idle: suites run side by side (ctest -j)
   set(cache_env "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;CGRID_TABLE_CACHE=0;OMP_WAIT_POLICY=passive")
+  # the OpenCL suites solve their (small) tables on the device, not on the
+  # host as a CPU device would by default (test_kernel_cache checks that)
+  set(device_env "CGRID_HOST_TABLES=0")
   if(T_BOTH)
     add_test(NAME ${name}_ref COMMAND ${name})
     set_tests_properties(${name}_ref PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;${cache_env}"
                          SKIP_RETURN_CODE 77 LABELS "ref")
     add_test(NAME ${name}_opencl COMMAND ${name})
     set_tests_properties(${name}_opencl PROPERTIES
-                         ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};${cache_env}"
+                         ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};${cache_env};${device_env}"
                          SKIP_RETURN_CODE 77 LABELS "opencl")
   elseif(T_HOST)
     add_test(NAME ${name} COMMAND ${name})
@@ -28,7 +31,7 @@ function(cgrid_test name)
   else()
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES
-                         ENVIRONMENT "CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE};${cache_env}"
+                         ENVIRONMENT "CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE};${cache_env};${device_env}"
                          SKIP_RETURN_CODE 77 LABELS "opencl")
   endif()
 endfunction()
@@ -59,29 +62,34 @@ endif()
 cgrid_test(test_formats HOST LIBS ${CGNS_LIB})
 target_include_directories(test_formats PRIVATE ${CGNS_INCLUDE_DIR})
 cgrid_test(test_case BOTH)
-add_test(NAME cli_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:cgrid_cli>
-         ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
-set_tests_properties(cli_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache" LABELS "ref")
-add_test(NAME cli_fit_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_fit_test.sh
-         $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
-set_tests_properties(cli_fit_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache" LABELS "ref")
+# A CLI script: the cgrid binary, the source and data folders (then ARGS),
+# on the reference path with the build's own cache folder.
+function(cgrid_cli_test name)
+  cmake_parse_arguments(T "" "SCRIPT" "ARGS" ${ARGN})
+  if(NOT T_SCRIPT)
+    set(T_SCRIPT ${name}.sh)
+  endif()
+  add_test(NAME ${name} COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/${T_SCRIPT} $<TARGET_FILE:cgrid_cli>
+           ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR} ${T_ARGS})
+  set_tests_properties(${name} PROPERTIES
+                       ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
+                       LABELS "ref")
+endfunction()
+cgrid_cli_test(cli_test)
+cgrid_cli_test(cli_fit_test)
 cgrid_test(test_outset HOST)
 foreach(mode clash diskfull concurrent kill)
-  add_test(NAME cli_output_safety_${mode}
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_output_safety_test.sh $<TARGET_FILE:cgrid_cli>
-                   ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR} ${mode})
-  set_tests_properties(cli_output_safety_${mode} PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref"
-                       LABELS "ref" SKIP_RETURN_CODE 77 TIMEOUT 900)
-  if(mode STREQUAL "kill")
-    set_tests_properties(cli_output_safety_kill PROPERTIES LABELS "ref;slow") # ~2-3 min
-  endif()
+  cgrid_cli_test(cli_output_safety_${mode} SCRIPT cli_output_safety_test.sh ARGS ${mode})
+  set_tests_properties(cli_output_safety_${mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endforeach()
-add_test(NAME cli_mesh_quality_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_mesh_quality_test.sh
-         $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
-set_tests_properties(cli_mesh_quality_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache" LABELS "ref")
-add_test(NAME cli_small_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_small_test.sh
-         $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
-set_tests_properties(cli_small_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache" LABELS "ref")
+set_tests_properties(cli_output_safety_kill PROPERTIES LABELS "ref;slow") # ~2-3 min
+cgrid_cli_test(cli_mesh_quality_test)
+cgrid_cli_test(cli_small_test)
+# compiles every kernel program on an empty cache: slow under the sanitizers
+cgrid_cli_test(cli_coldstart_test)
+set_tests_properties(cli_coldstart_test PROPERTIES
+                     ENVIRONMENT "CGRID_DEVICE=ref;CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE}"
+                     SKIP_RETURN_CODE 77 LABELS "opencl;slow")
 cgrid_test(test_ffd BOTH)
 cgrid_test(test_solvers BOTH)
 cgrid_test(test_table_cache BOTH)
