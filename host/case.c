@@ -85,12 +85,12 @@ static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
   long l;
   v = cy_get(n, "max_iters", &f);
   if (f) {
-    CGRID_CALL(cy_int(&v, 1, &l));
+    CGRID_CALL(cy_int_range(&v, 1, INT_MAX, &l));
     o->max_iters = (int)l;
   }
   v = cy_get(n, "check_every", &f);
   if (f) {
-    CGRID_CALL(cy_int(&v, 1, &l));
+    CGRID_CALL(cy_int_range(&v, 1, INT_MAX, &l));
     o->check_every = (int)l;
   }
   int *mg[2] = {&o->mg_pre, &o->mg_post};
@@ -184,7 +184,8 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
     long np = 201;
     CGRID_CALL(cy_string(&naca, &digits));
     v = cy_get(n, "points", &f);
-    if (f) CGRID_CALL(cy_int(&v, 5, &np));
+    if (f) CGRID_CALL(cy_int_range(&v, 5, INT_MAX, &np));
+    CTX(&v, cgrid_limit_check(CGRID_LIMIT_POINTS, (uint64_t)np, "geometry '%s'", g->name));
     CGRID_CALL(cgrid_calloc(2 * (size_t)np, sizeof(double), &gen));
     cgrid_status st = cgrid_naca4(digits, (int)np, gen);
     if (st) {
@@ -269,10 +270,13 @@ static cgrid_status load_face(cgrid_grid g, int dim, int face, const cy_node *n)
     else CGRID_CALL(cy_doubles(&st, s, 1, 4096, &ns));
     CTX(&st, cgrid_grid_set_face_stations(g, (cgrid_face)face, ns, s));
   }
+  int has_st;
+  cy_get(n, "stations", &has_st);
   cy_node ev = cy_get(n, "even", &f);
+  if (f && has_st) return cy_expect(&ev, "either 'stations' or 'even' on a face, not both");
   if (f) {
     long k;
-    CGRID_CALL(cy_int(&ev, 1, &k));
+    CGRID_CALL(cy_int_range(&ev, 1, INT_MAX, &k));
     CTX(&ev, cgrid_grid_set_face_even(g, (cgrid_face)face, (int)k));
   }
   CTX(n, cgrid_grid_set_face(g, (cgrid_face)face, (cgrid_face_type)t));
@@ -534,6 +538,8 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
         cy_node nq = cy_at(&nodes, q);
         long ijk[3] = {0, 0, 0};
         st = cy_ints(&nq, ijk, dim, dim, 0, NULL);
+        for (int a = 0; a < dim && !st; a++)
+          if (ijk[a] >= gi.n[a]) st = cy_expect(&nq, "node indices inside the grid");
         if (!st) idx[q] = ijk[0] + (int64_t)gi.n[0] * (ijk[1] + (int64_t)gi.n[1] * ijk[2]);
       }
       if (!st) st = cgrid_grid_add_interior_dv(g, iname, nn, idx, dir);
@@ -641,7 +647,7 @@ static cgrid_status load_ffd(cgrid_case c, const cy_node *n) {
     long deg = 2;
     CGRID_CALL(cy_enum(&v, bases, &b));
     cy_node dn = cy_get(n, "degree", &f);
-    if (f) CGRID_CALL(cy_int(&dn, 1, &deg));
+    if (f) CGRID_CALL(cy_int_range(&dn, 1, INT_MAX, &deg));
     CTX(&v, cgrid_ffd_set_basis(ffd, (cgrid_ffd_basis)b, (int)deg));
   }
   cy_node gl = cy_get(n, "geometries", &f);

@@ -378,6 +378,23 @@ cgrid_status cgrid_atomic_open(cgrid_atomic_file *af, const char *path);
 /* Commit (flush, fsync, rename) if ok and no write failed, else discard. */
 cgrid_status cgrid_atomic_close(cgrid_atomic_file *af, int ok);
 
+/* ---- limits (limits.c) ------------------------------------------------ */
+#define CGRID_LIMIT_NODES 0
+#define CGRID_LIMIT_POINTS 1
+/* CGRID_SUCCESS if n is within the limit of kind, else CGRID_ERR_INVALID_ARG
+ * "<what>: n nodes|points is too large (limit ...)"; what is a format. */
+cgrid_status cgrid_limit_check_(int kind, uint64_t n, const char *file, int line,
+                                const char *func, const char *fmt, ...)
+    __attribute__((format(printf, 6, 7)));
+#define cgrid_limit_check(kind, n, ...) \
+  cgrid_limit_check_((kind), (n), __FILE__, __LINE__, __func__, __VA_ARGS__)
+uint64_t cgrid_mul_sat(uint64_t a, uint64_t b); /* a*b, UINT64_MAX when it wraps */
+uint64_t cgrid_max_line(void);
+int cgrid_max_depth(void);
+int cgrid_allow_unconverged(void);
+/* CGRID_ERR_IO unless path is a regular file (not a pipe or a device). */
+cgrid_status cgrid_regular_file(const char *path);
+
 /* ---- small utilities --------------------------------------------------- */
 int cgrid_debug_enabled(void);
 double cgrid_wtime(void); /* seconds on a monotonic clock */

@@ -28,12 +28,14 @@ cgrid_status cgrid_model_add_grid(struct cgrid_model_s *m, const char *name, int
   CGRID_CHECK(dim == 2 || dim == 3, CGRID_ERR_INVALID_ARG,
               "control grid '%s': dimension must be 2 or 3, got %d", name, dim);
   CGRID_CHECK(n != NULL, CGRID_ERR_INVALID_ARG, "control grid '%s': node counts are NULL", name);
-  size_t nn = 1;
+  uint64_t nn = 1;
   for (int a = 0; a < dim; a++) {
     CGRID_CHECK(n[a] >= 2, CGRID_ERR_INVALID_ARG,
                 "control grid '%s': axis %c has %d nodes; need at least 2", name, "ijk"[a], n[a]);
-    nn *= (size_t)n[a];
+    nn = cgrid_mul_sat(nn, (uint64_t)n[a]);
   }
+  CGRID_CALL(cgrid_limit_check(CGRID_LIMIT_NODES, nn, "control grid '%s' (%dx%d%s%.0d)", name,
+                               n[0], n[1], dim == 3 ? "x" : "", dim == 3 ? n[2] : 0));
   struct cgrid_grid_s *g;
   CGRID_CALL(cgrid_calloc(1, sizeof *g, &g));
   cgrid_status st = cgrid_calloc(nn * dim, sizeof(double), &g->x);
@@ -282,9 +284,13 @@ cgrid_status cgrid_grid_set_face_even(cgrid_grid g, cgrid_face f, int nvars) {
   CGRID_CHECK(nvars >= 1, CGRID_ERR_INVALID_ARG,
               "control grid '%s': face %s: need at least 1 design variable, got %d", g->name,
               cgrid_face_name(f), nvars);
+  int t[2], nt = tangents(g, f, t);
+  for (int i = 0; i < nt; i++) /* more variables than nodes along the face means nothing */
+    CGRID_CHECK(nvars <= g->n[t[i]], CGRID_ERR_INVALID_ARG,
+                "control grid '%s': face %s: %d design variables is too large (more than the %d "
+                "nodes along %c)", g->name, cgrid_face_name(f), nvars, g->n[t[i]], "ijk"[t[i]]);
   double *s;
   CGRID_CALL(cgrid_calloc(nvars, sizeof(double), &s));
-  int t[2], nt = tangents(g, f, t);
   cgrid_status st = CGRID_SUCCESS;
   for (int i = 0; i < nt && !st; i++) {
     for (int l = 0; l < nvars; l++)
@@ -320,6 +326,11 @@ cgrid_status cgrid_grid_set_direction(cgrid_grid g, cgrid_face f, cgrid_directio
   }
   if (d == CGRID_DIR_GEOMETRY_NORMAL) {
     CGRID_CALL(check_name("direction geometry", geometry));
+    cgrid_geometry geom; /* named now, not first at the build */
+    CGRID_CHECK(cgrid_model_find_geometry(g->model, geometry, &geom) == CGRID_SUCCESS,
+                CGRID_ERR_NOT_FOUND,
+                "control grid '%s': face %s: direction geometry_normal names no geometry '%s' "
+                "(create it first)", g->name, cgrid_face_name(f), geometry);
     snprintf(g->dirgeom[f], sizeof g->dirgeom[f], "%s", geometry);
   }
   g->dir[f] = d;

@@ -4,8 +4,10 @@
  * (cg_coord_write in MODIFY mode), so everything else is preserved. */
 #include <cgnslib.h>
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "mesh_impl.h"
@@ -13,6 +15,9 @@
 static const char *const coord_names[3] = {"CoordinateX", "CoordinateY", "CoordinateZ"};
 
 cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out) {
+  struct stat sb;
+  CGRID_CHECK(stat(path, &sb) == 0, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
+  uint64_t fsize = (uint64_t)sb.st_size;
   int ftype;
   CGRID_CHECK(cg_is_cgns(path, &ftype) == CG_OK, CGRID_ERR_PARSE,
               "%s: not a CGNS file (libcgns: %s)", path, cg_get_error());
@@ -53,22 +58,36 @@ cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out) {
         break;
       }
       cgsize_t rmin[3] = {1, 1, 1}, rmax[3] = {1, 1, 1};
-      size_t nz_pts = 1;
-      int bd[3] = {1, 1, 1};
-      if (zt == CGNS_ENUMV(Structured)) {
-        for (int a = 0; a < idim; a++) {
-          rmax[a] = size[a];
-          bd[a] = (int)size[a];
-          nz_pts *= (size_t)size[a];
-        }
-      } else {
-        rmax[0] = size[0];
-        bd[0] = (int)size[0];
-        nz_pts = (size_t)size[0];
+      uint64_t nz_pts = 1;
+      int bd[3] = {1, 1, 1}, na = zt == CGNS_ENUMV(Structured) ? idim : 1;
+      if (na < 1 || na > 3) {
+        st = CGRID_ERR(CGRID_ERR_PARSE,
+                       "%s: base %d zone '%s': index dimension %d (expected 1 to 3)", path, B,
+                       zname, idim);
+        break;
       }
+      for (int a = 0; a < na && !st; a++) {
+        if (size[a] < 1)
+          st = CGRID_ERR(CGRID_ERR_PARSE, "%s: base %d zone '%s': %lld vertices on axis %d", path,
+                         B, zname, (long long)size[a], a + 1);
+        rmax[a] = size[a];
+        bd[a] = (int)size[a];
+        nz_pts = cgrid_mul_sat(nz_pts, (uint64_t)size[a]);
+      }
+      if (!st)
+        st = cgrid_limit_check(CGRID_LIMIT_POINTS, npts + nz_pts, "%s: base %d zone '%s'", path, B,
+                               zname);
+      /* the coordinates take 4 bytes a value at least (float32, not compressed) */
+      if (!st && cgrid_mul_sat(nz_pts, 4 * (uint64_t)dim) > fsize)
+        st = CGRID_ERR(CGRID_ERR_PARSE,
+                       "%s: base %d zone '%s' claims %llu vertices, more than "
+                       "the %llu-byte file holds",
+                       path, B, zname, (unsigned long long)nz_pts, (unsigned long long)fsize);
+      if (st) break;
       if (nblk == cap) {
         cap = cap ? 2 * cap : 8;
-        void *a = realloc(m->bdims, cap * sizeof *m->bdims), *b = realloc(m->cgz, cap * sizeof *m->cgz);
+        void *a = realloc(m->bdims, cap * sizeof *m->bdims),
+             *b = realloc(m->cgz, cap * sizeof *m->cgz);
         if (a) m->bdims = a;
         if (b) m->cgz = b;
         if (!a || !b) {
@@ -94,7 +113,12 @@ cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out) {
                 CG_OK)
           st = CGRID_ERR(CGRID_ERR_PARSE, "%s: base %d zone '%s': cannot read %s: %s", path, B,
                          zname, coord_names[c], cg_get_error());
-        for (size_t p = 0; p < nz_pts && !st; p++) x[(npts + p) * dim + c] = tmp[p];
+        for (size_t p = 0; p < nz_pts && !st; p++) {
+          if (!isfinite(tmp[p]))
+            st = CGRID_ERR(CGRID_ERR_PARSE, "%s: base %d zone '%s': %s of vertex %zu is not finite",
+                           path, B, zname, coord_names[c], p + 1);
+          x[(npts + p) * dim + c] = tmp[p];
+        }
       }
       if (!tmp) st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s", path);
       free(tmp);
@@ -166,9 +190,10 @@ cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, con
         if (ftmp)
           for (size_t p = 0; p < np; p++) ftmp[p] = (float)tmp[p];
         data = ftmp;
-      } else type = CGNS_ENUMV(RealDouble);
-      if (!data || cg_coord_write(fn, m->cgz[b][0], m->cgz[b][1], type, coord_names[c], data, &C) !=
-                       CG_OK)
+      } else
+        type = CGNS_ENUMV(RealDouble);
+      if (!data ||
+          cg_coord_write(fn, m->cgz[b][0], m->cgz[b][1], type, coord_names[c], data, &C) != CG_OK)
         st = CGRID_ERR(CGRID_ERR_IO, "%s: writing %s of block %d: %s", path, coord_names[c], b + 1,
                        cg_get_error());
       free(ftmp);

@@ -1,6 +1,8 @@
 /* NumPy .npy arrays (format versions 1 and 2): little-endian float64,
  * C order, shape (n, 2) or (n, 3). The header is a Python dict literal;
  * only its three standard keys are read. */
+#include <errno.h>
+#include <limits.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -29,7 +31,8 @@ cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out) {
     goto done;
   }
   size_t hlen;
-  if (pre[6] == 1) hlen = pre[8] | (pre[9] << 8);
+  if (pre[6] == 1)
+    hlen = pre[8] | (pre[9] << 8);
   else if (pre[6] == 2 || pre[6] == 3) {
     if (fread(pre + 10, 1, 2, f) != 2) {
       st = CGRID_ERR(CGRID_ERR_PARSE, "%s: truncated header", path);
@@ -47,25 +50,51 @@ cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out) {
   const char *descr = dict_value(hdr, "'descr'"), *fo = dict_value(hdr, "'fortran_order'"),
              *shape = dict_value(hdr, "'shape'");
   if (!descr || strncmp(descr, "'<f8'", 5) || !fo || strncmp(fo, "False", 5) || !shape) {
-    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: expected a little-endian float64 C-order array "
-                   "('<f8', fortran_order False), header: %.120s", path, hdr);
+    st = CGRID_ERR(CGRID_ERR_PARSE,
+                   "%s: expected a little-endian float64 C-order array "
+                   "('<f8', fortran_order False), header: %.120s",
+                   path, hdr);
     goto done;
   }
+  char *end;
+  errno = 0;
+  unsigned long long un = shape[0] == '(' && shape[1] != '-' ? strtoull(shape + 1, &end, 10) : 0;
   long n = -1, d = -1;
-  if (sscanf(shape, "(%ld, %ld)", &n, &d) != 2 || n < 1 || (d != 2 && d != 3)) {
-    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: expected shape (n, 2) or (n, 3), header: %.120s", path,
-                   hdr);
+  if (un && errno != ERANGE && sscanf(end, ", %ld)", &d) == 1 && (d == 2 || d == 3))
+    n = un > (unsigned long long)LONG_MAX ? LONG_MAX : (long)un;
+  if (n < 1) {
+    st = CGRID_ERR(CGRID_ERR_PARSE,
+                   "%s: expected shape (n, 2) or (n, 3) with n >= 1, header: "
+                   "%.120s",
+                   path, hdr);
+    goto done;
+  }
+  CGRID_TRY(
+      st, cgrid_limit_check(CGRID_LIMIT_POINTS, (uint64_t)n, "%s: shape (%llu, %ld)", path, un, d),
+      done);
+  long at = ftell(f), size = -1;
+  if (at >= 0 && fseek(f, 0, SEEK_END) == 0) size = ftell(f);
+  if (size < 0 || fseek(f, at, SEEK_SET) != 0) {
+    st = CGRID_ERR(CGRID_ERR_IO, "%s: cannot find the file's size", path);
+    goto done;
+  }
+  if ((uint64_t)(size - at) < (uint64_t)n * d * sizeof(double)) {
+    st = CGRID_ERR(CGRID_ERR_PARSE,
+                   "%s: shape (%ld, %ld) needs %llu bytes of data, the file has "
+                   "%ld after its header: truncated",
+                   path, n, d, (unsigned long long)n * d * sizeof(double), size - at);
     goto done;
   }
   CGRID_TRY(st, cgrid_calloc((size_t)n * d, sizeof(double), &x), done);
-  size_t got = fread(x, sizeof(double), (size_t)n * d, f);
+  size_t m_hdr = (size_t)at, got = fread(x, sizeof(double), (size_t)n * d, f);
   if (got != (size_t)n * d) {
     st = CGRID_ERR(CGRID_ERR_PARSE, "%s: %zu of %ld values present: truncated", path, got, n * d);
     goto done;
   }
   size_t bad;
   if (!cgrid_all_finite(x, (size_t)n * d, &bad)) {
-    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: row %zu is not finite", path, bad / d);
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: row %zu (byte offset %zu) is not finite", path, bad / d,
+                   (size_t)m_hdr + bad * sizeof(double));
     goto done;
   }
   struct cgrid_mesh_s *m;

@@ -3,6 +3,7 @@
  * 2-D or 3-D, with or without iblank. The layout is the one whose sizes
  * match the file exactly; a file no layout fits is reported as truncated
  * or malformed. Per block the x, then y [, then z] of all nodes, i fastest. */
+#include <errno.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -28,7 +29,9 @@ static size_t block_pts_cap(const int *d, int dim, size_t cap) {
   return n;
 }
 
-static size_t block_pts(const int *d, int dim) { return block_pts_cap(d, dim, SIZE_MAX); }
+static size_t block_pts(const int *d, int dim) {
+  return block_pts_cap(d, dim, SIZE_MAX);
+}
 
 /* Build the mesh from a layout and a reader of numbers. */
 static cgrid_status finish(struct cgrid_mesh_s *m, const layout *L, double *x, int *ib,
@@ -74,6 +77,9 @@ static cgrid_status finish(struct cgrid_mesh_s *m, const layout *L, double *x, i
 }
 
 /* ---- ASCII -------------------------------------------------------------- */
+/* Numbers separated by blanks, line breaks, ',' or ';', any number per
+ * line (the format fixes none); '#' starts a comment to the end of the
+ * line. Read token by token: memory is the values', whatever the lines. */
 static cgrid_status read_tokens(const char *path, double **v, size_t *n, int *is_text) {
   FILE *f = fopen(path, "rb");
   CGRID_CHECK(f != NULL, CGRID_ERR_IO, "cannot open '%s'", path);
@@ -84,37 +90,61 @@ static cgrid_status read_tokens(const char *path, double **v, size_t *n, int *is
     if (!(probe[i] == '\n' || probe[i] == '\r' || probe[i] == '\t' ||
           (probe[i] >= 32 && probe[i] < 127)))
       *is_text = 0;
-  fclose(f);
-  if (!*is_text) return CGRID_SUCCESS;
-  cgrid_lines r;
-  CGRID_CALL(cgrid_lines_open(&r, path));
-  size_t cap = 0;
   *v = NULL;
   *n = 0;
+  if (!*is_text) {
+    fclose(f);
+    return CGRID_SUCCESS;
+  }
+  rewind(f);
+  size_t cap = 0;
+  long line = 1;
   cgrid_status st = CGRID_SUCCESS;
-  while (cgrid_lines_next(&r)) {
-    if (cgrid_blank_or_comment(r.line, "#")) continue;
-    double t[64];
-    const char *bad;
-    int k = cgrid_parse_doubles(r.line, t, 64, &bad);
-    if (k < 0 || k > 64) {
-      st = CGRID_PARSE_ERR(r, "%s:%ld: expected numbers, got '%.40s'", path, r.lineno,
-                           k < 0 ? bad : r.line);
-      break;
-    }
-    if (*n + k > cap) {
-      cap = 2 * (*n + k) + 1024;
-      double *nv = realloc(*v, cap * sizeof(double));
-      if (!nv) {
-        st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s", path);
+  char tok[80];
+  size_t len = 0;
+  for (int c = 0, comment = 0; c != EOF && !st;) {
+    c = getc_unlocked(f);
+    int sep = c == EOF || c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ',' || c == ';';
+    if (comment) {
+      comment = c != '\n' && c != EOF;
+    } else if (c == '#' && len == 0) {
+      comment = 1;
+    } else if (!sep) {
+      if (c == '\0' || len + 1 >= sizeof tok)
+        st = CGRID_ERR(
+            CGRID_ERR_PARSE, "%s:%ld: %s", path, line,
+            c == '\0' ? "a NUL byte (a binary file?)" : "a number longer than 80 characters");
+      else
+        tok[len++] = (char)c;
+    } else if (len) {
+      tok[len] = '\0';
+      len = 0;
+      char *e;
+      errno = 0;
+      double d = strtod(tok, &e);
+      if (*e || errno == ERANGE || !isfinite(d)) {
+        st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: expected a finite number, got '%.40s'", path, line,
+                       tok);
         break;
       }
-      *v = nv;
+      if (*n == cap) {
+        if ((st = cgrid_limit_check(CGRID_LIMIT_POINTS, (uint64_t)(*n / 4 + 1),
+                                    "%s:%ld: the values hold at least", path, line)))
+          break;
+        cap = 2 * cap + 1024;
+        double *nv = realloc(*v, cap * sizeof(double));
+        if (!nv) {
+          st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s: %zu values", path, cap);
+          break;
+        }
+        *v = nv;
+      }
+      (*v)[(*n)++] = d;
     }
-    memcpy(*v + *n, t, k * sizeof(double));
-    *n += k;
+    line += c == '\n';
   }
-  cgrid_lines_close(&r);
+  if (!st && ferror(f)) st = CGRID_ERR(CGRID_ERR_IO, "%s: read error at line %ld", path, line);
+  fclose(f);
   if (st) {
     free(*v);
     *v = NULL;
@@ -122,7 +152,9 @@ static cgrid_status read_tokens(const char *path, double **v, size_t *n, int *is
   return st;
 }
 
-static int is_int(double d) { return d >= 1 && d == floor(d) && d < 1e9; }
+static int is_int(double d) {
+  return d >= 1 && d == floor(d) && d < 1e9;
+}
 
 /* Does the token stream fit this layout exactly? Fills dims. */
 static int fits_ascii(const double *v, size_t n, layout *L) {
@@ -167,23 +199,30 @@ static cgrid_status read_ascii(const char *path, int dim_hint, const double *v, 
   }
   CGRID_CHECK(found, CGRID_ERR_PARSE,
               "%s: %zu numbers fit no Plot3D layout (single/multi-block, 2-D/3-D, with or "
-              "without iblank): truncated or malformed", path, n);
+              "without iblank): truncated or malformed",
+              path, n);
   CGRID_CALL(cgrid_calloc(L.nblocks, sizeof *L.dims, &L.dims));
   size_t pos = L.multi ? 1 : 0;
   for (int b = 0; b < L.nblocks; b++)
     for (int a = 0; a < 3; a++) L.dims[b][a] = a < L.dim ? (int)v[pos + b * L.dim + a] : 1;
   pos += (size_t)L.nblocks * L.dim;
-  double *x;
+  double *x = NULL;
   int *ib = NULL;
-  cgrid_status st = cgrid_calloc(L.npts * L.dim, sizeof(double), &x);
+  cgrid_status st = cgrid_limit_check(CGRID_LIMIT_POINTS, L.npts, "%s", path);
+  if (!st) st = cgrid_calloc(L.npts * L.dim, sizeof(double), &x);
   if (!st && L.iblank) st = cgrid_calloc(L.npts, sizeof(int), &ib);
   size_t off = 0;
   for (int b = 0; b < L.nblocks && !st; b++) {
     size_t np = block_pts(L.dims[b], L.dim);
     for (int c = 0; c < L.dim; c++)
       for (size_t p = 0; p < np; p++) x[(off + p) * L.dim + c] = v[pos++];
-    if (L.iblank)
-      for (size_t p = 0; p < np; p++) ib[off + p] = (int)v[pos++];
+    for (size_t p = 0; L.iblank && p < np && !st; p++, pos++) {
+      if (v[pos] != floor(v[pos]) || fabs(v[pos]) > INT32_MAX) /* no out-of-range cast */
+        st = CGRID_ERR(CGRID_ERR_PARSE, "%s: block %d: iblank of node %zu is %g, not an integer",
+                       path, b + 1, p, v[pos]);
+      else
+        ib[off + p] = (int)v[pos];
+    }
     off += np;
   }
   if (!st) st = finish(m, &L, x, ib, L.multi ? "plot3d-ascii-multi" : "plot3d-ascii");
@@ -299,6 +338,13 @@ static cgrid_status read_binary(const char *path, int dim_hint, struct cgrid_mes
   fseek(f, 0, SEEK_END);
   long size = ftell(f);
   fseek(f, 0, SEEK_SET);
+  /* the fewest points a file of this size holds: 3-D float64 with iblank */
+  cgrid_status lst = cgrid_limit_check(CGRID_LIMIT_POINTS, size > 0 ? (uint64_t)size / 28 : 0,
+                                       "%s: a %ld-byte Plot3D file holds at least", path, size);
+  if (lst) {
+    fclose(f);
+    return lst;
+  }
   unsigned char *buf = malloc(size > 0 ? (size_t)size : 1);
   size_t got = buf ? fread(buf, 1, (size_t)size, f) : 0;
   fclose(f);
@@ -319,16 +365,20 @@ static cgrid_status read_binary(const char *path, int dim_hint, struct cgrid_mes
     free(buf);
     return CGRID_ERR(CGRID_ERR_PARSE,
                      "%s: %ld bytes fit no binary Plot3D layout (Fortran records or raw; "
-                     "single/multi-block; 2-D/3-D; iblank): truncated or malformed", path, size);
+                     "single/multi-block; 2-D/3-D; iblank): truncated or malformed",
+                     path, size);
   }
-  double *x;
+  double *x = NULL;
   int *ib = NULL;
-  cgrid_status st = cgrid_calloc(L.npts * L.dim, sizeof(double), &x);
+  cgrid_status st = cgrid_limit_check(CGRID_LIMIT_POINTS, L.npts, "%s", path);
+  if (!st) st = cgrid_calloc(L.npts * L.dim, sizeof(double), &x);
   if (!st && L.iblank) st = cgrid_calloc(L.npts, sizeof(int), &ib);
   /* position of the first block's coordinates */
   size_t pos = 0;
-  if (fortran) pos = (L.multi ? 12 : 0) + 8 + 4 * (size_t)L.nblocks * L.dim;
-  else pos = (L.multi ? 4 : 0) + 4 * (size_t)L.nblocks * L.dim;
+  if (fortran)
+    pos = (L.multi ? 12 : 0) + 8 + 4 * (size_t)L.nblocks * L.dim;
+  else
+    pos = (L.multi ? 4 : 0) + 4 * (size_t)L.nblocks * L.dim;
   size_t off = 0;
   for (int b = 0; b < L.nblocks && !st; b++) {
     size_t np = block_pts(L.dims[b], L.dim);
@@ -336,15 +386,19 @@ static cgrid_status read_binary(const char *path, int dim_hint, struct cgrid_mes
     for (int c = 0; c < L.dim; c++)
       for (size_t p = 0; p < np; p++) {
         double d;
-        if (L.prec == 8) memcpy(&d, buf + pos, 8);
+        if (L.prec == 8)
+          memcpy(&d, buf + pos, 8);
         else {
           float fl;
           memcpy(&fl, buf + pos, 4);
           d = fl;
         }
         pos += L.prec;
-        if (!isfinite(d)) st = CGRID_ERR(CGRID_ERR_PARSE, "%s: block %d has a non-finite "
-                                         "coordinate", path, b + 1);
+        if (!isfinite(d) && !st)
+          st = CGRID_ERR(CGRID_ERR_PARSE,
+                         "%s: block %d, node %zu: coordinate %c is not finite "
+                         "(byte offset %zu)",
+                         path, b + 1, p, "xyz"[c], pos - L.prec);
         x[(off + p) * L.dim + c] = d;
       }
     if (L.iblank)
@@ -386,7 +440,9 @@ cgrid_status cgrid_read_plot3d(const char *path, int dim_hint, cgrid_mesh *out) 
   return CGRID_SUCCESS;
 }
 
-static void put32(FILE *f, int32_t v) { fwrite(&v, 4, 1, f); }
+static void put32(FILE *f, int32_t v) {
+  fwrite(&v, 4, 1, f);
+}
 
 cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
   const char *v = m->variant;
@@ -418,8 +474,10 @@ cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, F
     for (int c = 0; c < dim; c++)
       for (size_t p = 0; p < np; p++) {
         double d = x[(off + p) * dim + c];
-        if (ascii) fprintf(f, "%.17g\n", d);
-        else if (prec == 8) fwrite(&d, 8, 1, f);
+        if (ascii)
+          fprintf(f, "%.17g\n", d);
+        else if (prec == 8)
+          fwrite(&d, 8, 1, f);
         else {
           float fl = (float)d;
           fwrite(&fl, 4, 1, f);
@@ -427,8 +485,10 @@ cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, F
       }
     if (m->iblank)
       for (size_t p = 0; p < np; p++) {
-        if (ascii) fprintf(f, "%d\n", m->iblank[off + p]);
-        else put32(f, m->iblank[off + p]);
+        if (ascii)
+          fprintf(f, "%d\n", m->iblank[off + p]);
+        else
+          put32(f, m->iblank[off + p]);
       }
     if (fortran) put32(f, rec);
     off += np;

@@ -9,7 +9,9 @@
 
 #include "mesh_impl.h"
 
-static int is_count(double v) { return v >= 2 && v == floor(v) && v < 1e7; }
+static int is_count(double v) {
+  return v >= 2 && v == floor(v) && v < 1e7;
+}
 
 cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out) {
   cgrid_lines r;
@@ -63,6 +65,8 @@ cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out) 
         goto done;
       }
     if (n == cap) {
+      if ((st = cgrid_limit_check(CGRID_LIMIT_POINTS, (uint64_t)n + 1, "%s:%ld", path, r.lineno)))
+        goto done;
       cap = cap ? 2 * cap : 256;
       double *nx = realloc(x, cap * 3 * sizeof(double));
       if (!nx) {
@@ -74,10 +78,7 @@ cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out) 
     for (int c = 0; c < dim; c++) x[n * dim + c] = v[c];
     n++;
   }
-  if (ferror(r.f)) {
-    st = CGRID_ERR(CGRID_ERR_IO, "%s: read error after line %ld", path, r.lineno);
-    goto done;
-  }
+  if ((st = cgrid_lines_end(&r))) goto done;
   if (lednicer && (size_t)(counts[0] + counts[1]) != n) {
     st = CGRID_PARSE_ERR(r, "%s:%ld: Lednicer counts say %g + %g points, the file has %zu", path,
                          first_data, counts[0], counts[1], n);
@@ -88,10 +89,13 @@ cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out) 
     goto done;
   }
   struct cgrid_mesh_s *m;
-  CGRID_TRY(st, cgrid_mesh_alloc(&m, header[0] || lednicer ? CGRID_FMT_AIRFOIL : CGRID_FMT_POINTS,
-                                 path), done);
+  CGRID_TRY(
+      st, cgrid_mesh_alloc(&m, header[0] || lednicer ? CGRID_FMT_AIRFOIL : CGRID_FMT_POINTS, path),
+      done);
   snprintf(m->variant, sizeof m->variant, "%s",
-           lednicer ? "lednicer" : header[0] ? "selig" : "points");
+           lednicer    ? "lednicer"
+           : header[0] ? "selig"
+                       : "points");
   snprintf(m->header, sizeof m->header, "%s", header);
   m->lednicer_nu = lednicer ? (int)counts[0] : 0;
   cgrid_mesh_set_points(m, dim, n, x);

@@ -3,6 +3,8 @@
  * types are VTK's. Text after the markers (e.g. FFD boxes) is kept
  * verbatim. Also SU2's SURFACE_FILE ("GlobalID x y [z]" per line). */
 #include <ctype.h>
+#include <limits.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -10,14 +12,22 @@
 
 static int nodes_of(int type) {
   switch (type) {
-    case 3: return 2;  /* line */
-    case 5: return 3;  /* triangle */
-    case 9: return 4;  /* quadrilateral */
-    case 10: return 4; /* tetrahedron */
-    case 12: return 8; /* hexahedron */
-    case 13: return 6; /* prism */
-    case 14: return 5; /* pyramid */
-    default: return 0;
+    case 3:
+      return 2; /* line */
+    case 5:
+      return 3; /* triangle */
+    case 9:
+      return 4; /* quadrilateral */
+    case 10:
+      return 4; /* tetrahedron */
+    case 12:
+      return 8; /* hexahedron */
+    case 13:
+      return 6; /* prism */
+    case 14:
+      return 5; /* pyramid */
+    default:
+      return 0;
   }
 }
 
@@ -34,6 +44,11 @@ static const char *keyword(const char *line, const char *key) {
   return line;
 }
 
+/* A point id: a whole number that fits an int64 (no out-of-range cast). */
+static int is_id(double v) {
+  return v >= 0 && v < 0x1p63 && v == floor(v);
+}
+
 static int next_data(cgrid_lines *r) {
   while (cgrid_lines_next(r))
     if (!cgrid_blank_or_comment(r->line, "%")) return 1;
@@ -41,12 +56,14 @@ static int next_data(cgrid_lines *r) {
 }
 
 static cgrid_status count_value(cgrid_lines *r, const char *key, long *v, long min) {
-  if (!next_data(r)) return CGRID_PARSE_ERR(r, "%s:%ld: expected '%s= N', got end of file",
-                                            r->path, r->lineno, key);
+  if (!next_data(r))
+    return r->err ? r->err
+                  : CGRID_PARSE_ERR(r, "%s:%ld: expected '%s= N', got end of file", r->path,
+                                    r->lineno, key);
   const char *s = keyword(r->line, key);
   char *end;
   *v = s ? strtol(s, &end, 10) : -1;
-  if (!s || end == s || *v < min)
+  if (!s || end == s || *v < min || *v == LONG_MAX)
     return CGRID_PARSE_ERR(r, "%s:%ld: expected '%s= N' with N >= %ld, got '%.60s'", r->path,
                            r->lineno, key, min, r->line);
   if (*v > r->size) /* each entry takes at least a byte: the file is too short */
@@ -58,14 +75,17 @@ static cgrid_status count_value(cgrid_lines *r, const char *key, long *v, long m
 /* n elements: "type n1 .. nk [id]" lines. */
 static cgrid_status read_elements(cgrid_lines *r, size_t n, size_t npoin_known, int **etype,
                                   size_t **eoff, int64_t **enodes, int64_t **eid) {
+  CGRID_CALL(cgrid_limit_check(CGRID_LIMIT_POINTS, n, "%s:%ld: elements (each of at least two)",
+                               r->path, r->lineno));
   CGRID_CALL(cgrid_calloc(n, sizeof(int), etype));
   CGRID_CALL(cgrid_calloc(n + 1, sizeof(size_t), eoff));
   CGRID_CALL(cgrid_calloc(n * 8 + 1, sizeof(int64_t), enodes));
   if (eid) CGRID_CALL(cgrid_calloc(n + 1, sizeof(int64_t), eid));
   for (size_t e = 0; e < n; e++) {
     if (!next_data(r))
-      return CGRID_PARSE_ERR(r, "%s:%ld: file ends after %zu of %zu elements", r->path, r->lineno,
-                             e, n);
+      return r->err ? r->err
+                    : CGRID_PARSE_ERR(r, "%s:%ld: file ends after %zu of %zu elements", r->path,
+                                      r->lineno, e, n);
     char *s = r->line, *end;
     long v[10];
     int k = 0;
@@ -77,8 +97,10 @@ static cgrid_status read_elements(cgrid_lines *r, size_t n, size_t npoin_known, 
     while (*s == ' ' || *s == '\t') s++;
     int nn = k > 0 ? nodes_of((int)v[0]) : 0;
     if (*s || nn == 0 || (k != nn + 1 && k != nn + 2))
-      return CGRID_PARSE_ERR(r, "%s:%ld: expected an element 'type node..[id]' (types 3 5 9 10 12 "
-                             "13 14), got '%.60s'", r->path, r->lineno, r->line);
+      return CGRID_PARSE_ERR(r,
+                             "%s:%ld: expected an element 'type node..[id]' (types 3 5 9 10 12 "
+                             "13 14), got '%.60s'",
+                             r->path, r->lineno, r->line);
     (*etype)[e] = (int)v[0];
     (*eoff)[e + 1] = (*eoff)[e] + nn;
     for (int q = 0; q < nn; q++) {
@@ -126,20 +148,26 @@ static cgrid_status read_body(cgrid_lines *r, struct cgrid_mesh_s *m) {
     m->npoin_domain = nd > 0 ? (size_t)nd : 0;
   }
   m->npts = (size_t)npoin;
+  CGRID_CALL(cgrid_limit_check(CGRID_LIMIT_POINTS, m->npts, "%s:%ld: NPOIN", r->path, r->lineno));
   CGRID_CALL(cgrid_calloc(m->npts * m->dim, sizeof(double), &m->x));
   CGRID_CALL(cgrid_calloc(m->npts, sizeof(int64_t), &m->pid));
   for (size_t p = 0; p < m->npts; p++) {
     if (!next_data(r))
-      return CGRID_PARSE_ERR(r, "%s:%ld: file ends after %zu of %zu points", r->path, r->lineno, p,
-                             m->npts);
+      return r->err ? r->err
+                    : CGRID_PARSE_ERR(r, "%s:%ld: file ends after %zu of %zu points", r->path,
+                                      r->lineno, p, m->npts);
     double v[5];
     const char *bad;
     int k = cgrid_parse_doubles(r->line, v, 5, &bad);
     if (k != m->dim && k != m->dim + 1)
       return CGRID_PARSE_ERR(r, "%s:%ld: expected a point '%s [id]', got '%.60s'", r->path,
                              r->lineno, m->dim == 2 ? "x y" : "x y z", r->line);
+    for (int c = 0; c < m->dim; c++)
+      if (!isfinite(v[c]))
+        return CGRID_PARSE_ERR(r, "%s:%ld: point %zu: coordinate %d is not a finite number",
+                               r->path, r->lineno, p, c + 1);
     for (int c = 0; c < m->dim; c++) m->x[p * m->dim + c] = v[c];
-    m->pid[p] = k == m->dim + 1 ? (int64_t)v[m->dim] : -1;
+    m->pid[p] = k == m->dim + 1 && is_id(v[m->dim]) ? (int64_t)v[m->dim] : -1;
   }
   for (size_t q = 0; q < m->eoff[m->nelem]; q++)
     if ((size_t)m->enodes[q] >= m->npts)
@@ -150,7 +178,9 @@ static cgrid_status read_body(cgrid_lines *r, struct cgrid_mesh_s *m) {
   CGRID_CALL(cgrid_calloc(nmark ? nmark : 1, sizeof(cgrid_marker), &m->marks));
   for (long k = 0; k < nmark; k++) {
     cgrid_marker *mk = &m->marks[k];
-    if (!next_data(r) || !keyword(r->line, "MARKER_TAG"))
+    int more = next_data(r);
+    if (!more && r->err) return r->err;
+    if (!more || !keyword(r->line, "MARKER_TAG"))
       return CGRID_PARSE_ERR(r, "%s:%ld: expected 'MARKER_TAG= name' for marker %ld of %ld",
                              r->path, r->lineno, k + 1, nmark);
     snprintf(mk->name, sizeof mk->name, "%s", keyword(r->line, "MARKER_TAG"));
@@ -177,6 +207,7 @@ static cgrid_status read_body(cgrid_lines *r, struct cgrid_mesh_s *m) {
     m->tail[len++] = '\n';
     m->tail[len] = '\0';
   }
+  CGRID_CALL(cgrid_lines_end(r));
   /* uniform volume/surface cells for output */
   int uniform = m->nelem > 0;
   for (size_t e = 1; e < m->nelem && uniform; e++) uniform = m->etype[e] == m->etype[0];
@@ -220,8 +251,10 @@ static void write_elements(FILE *f, size_t n, const int *etype, const size_t *eo
 cgrid_status cgrid_write_su2(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
   fprintf(f, "NDIME= %d\nNELEM= %zu\n", m->dim, m->nelem);
   write_elements(f, m->nelem, m->etype, m->eoff, m->enodes, m->eid);
-  if (m->npoin_domain) fprintf(f, "NPOIN= %zu\t%zu\n", m->npts, m->npoin_domain);
-  else fprintf(f, "NPOIN= %zu\n", m->npts);
+  if (m->npoin_domain)
+    fprintf(f, "NPOIN= %zu\t%zu\n", m->npts, m->npoin_domain);
+  else
+    fprintf(f, "NPOIN= %zu\n", m->npts);
   for (size_t p = 0; p < m->npts; p++) {
     for (int c = 0; c < m->dim; c++) fprintf(f, "\t%.17g", x[p * m->dim + c]);
     if (m->pid && m->pid[p] >= 0) fprintf(f, "\t%lld", (long long)m->pid[p]);
@@ -266,12 +299,16 @@ cgrid_status cgrid_read_su2_surface(const char *path, cgrid_mesh *out) {
     const char *bad;
     int k = cgrid_parse_doubles(r.line, v, 5, &bad);
     if (!dim) dim = k - 1;
-    if (k < 3 || k > 4 || k - 1 != dim || v[0] < 0 || v[0] != (double)(int64_t)v[0]) {
-      st = CGRID_PARSE_ERR(r, "%s:%ld: expected 'GlobalID x y [z]' like the first line, got "
-                           "'%.60s'", path, r.lineno, r.line);
+    if (k < 3 || k > 4 || k - 1 != dim || !is_id(v[0])) {
+      st = CGRID_PARSE_ERR(r,
+                           "%s:%ld: expected 'GlobalID x y [z]' like the first line, got "
+                           "'%.60s'",
+                           path, r.lineno, r.line);
       goto done;
     }
     if (n == cap) {
+      if ((st = cgrid_limit_check(CGRID_LIMIT_POINTS, (uint64_t)n + 1, "%s:%ld", path, r.lineno)))
+        goto done;
       cap = cap ? 2 * cap : 256;
       double *nx = realloc(x, cap * 3 * sizeof(double));
       int64_t *ni = nx ? realloc(id, cap * sizeof(int64_t)) : NULL;
@@ -283,9 +320,16 @@ cgrid_status cgrid_read_su2_surface(const char *path, cgrid_mesh *out) {
       }
     }
     id[n] = (int64_t)v[0];
+    for (int c = 0; c < dim; c++)
+      if (!isfinite(v[1 + c])) {
+        st = CGRID_PARSE_ERR(r, "%s:%ld: coordinate %d is not a finite number", path, r.lineno,
+                             c + 1);
+        goto done;
+      }
     for (int c = 0; c < dim; c++) x[n * dim + c] = v[1 + c];
     n++;
   }
+  if ((st = cgrid_lines_end(&r))) goto done;
   if (!n) {
     st = CGRID_PARSE_ERR(r, "%s: no 'GlobalID x y [z]' lines", path);
     goto done;

@@ -59,15 +59,24 @@ cgrid_format cgrid_format_from_name(const char *n) {
   static const struct {
     const char *name;
     cgrid_format f;
-  } names[] = {{"points", CGRID_FMT_POINTS},   {"xyz", CGRID_FMT_POINTS},
-               {"airfoil", CGRID_FMT_AIRFOIL}, {"selig", CGRID_FMT_AIRFOIL},
-               {"lednicer", CGRID_FMT_AIRFOIL}, {"dat", CGRID_FMT_AIRFOIL},
-               {"plot3d", CGRID_FMT_PLOT3D},   {"p3d", CGRID_FMT_PLOT3D},
-               {"stl", CGRID_FMT_STL},         {"su2", CGRID_FMT_SU2},
-               {"su2_surface", CGRID_FMT_SU2_SURFACE}, {"surface_file", CGRID_FMT_SU2_SURFACE},
-               {"cgns", CGRID_FMT_CGNS},       {"npy", CGRID_FMT_NPY},
-               {"vtk", CGRID_FMT_VTK},         {"vtu", CGRID_FMT_VTK},
-               {"vtp", CGRID_FMT_VTK},         {"vts", CGRID_FMT_VTK}};
+  } names[] = {{"points", CGRID_FMT_POINTS},
+               {"xyz", CGRID_FMT_POINTS},
+               {"airfoil", CGRID_FMT_AIRFOIL},
+               {"selig", CGRID_FMT_AIRFOIL},
+               {"lednicer", CGRID_FMT_AIRFOIL},
+               {"dat", CGRID_FMT_AIRFOIL},
+               {"plot3d", CGRID_FMT_PLOT3D},
+               {"p3d", CGRID_FMT_PLOT3D},
+               {"stl", CGRID_FMT_STL},
+               {"su2", CGRID_FMT_SU2},
+               {"su2_surface", CGRID_FMT_SU2_SURFACE},
+               {"surface_file", CGRID_FMT_SU2_SURFACE},
+               {"cgns", CGRID_FMT_CGNS},
+               {"npy", CGRID_FMT_NPY},
+               {"vtk", CGRID_FMT_VTK},
+               {"vtu", CGRID_FMT_VTK},
+               {"vtp", CGRID_FMT_VTK},
+               {"vts", CGRID_FMT_VTK}};
   if (!n) return CGRID_FMT_AUTO;
   for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
     if (!strcasecmp(n, names[i].name)) return names[i].f;
@@ -76,8 +85,8 @@ cgrid_format cgrid_format_from_name(const char *n) {
 
 static cgrid_format detect(const char *path) {
   const char *e = ext_of(path);
-  if (!strcasecmp(e, "x") || !strcasecmp(e, "g") || !strcasecmp(e, "p3d") || !strcasecmp(e, "xyz")
-      || !strcasecmp(e, "grd"))
+  if (!strcasecmp(e, "x") || !strcasecmp(e, "g") || !strcasecmp(e, "p3d") ||
+      !strcasecmp(e, "xyz") || !strcasecmp(e, "grd"))
     return CGRID_FMT_PLOT3D;
   if (!strcasecmp(e, "txt") || !strcasecmp(e, "pts") || !strcasecmp(e, "csv"))
     return CGRID_FMT_POINTS;
@@ -90,9 +99,7 @@ cgrid_status cgrid_mesh_read(const char *path, cgrid_format fmt, int dim_hint, c
   *out = NULL;
   CGRID_CHECK(dim_hint == 0 || dim_hint == 2 || dim_hint == 3, CGRID_ERR_INVALID_ARG,
               "%s: dimension hint must be 0, 2 or 3, got %d", path, dim_hint);
-  FILE *probe = fopen(path, "rb");
-  CGRID_CHECK(probe != NULL, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
-  fclose(probe);
+  CGRID_CALL(cgrid_regular_file(path));
   if (fmt == CGRID_FMT_AUTO) fmt = detect(path);
   switch (fmt) {
     case CGRID_FMT_POINTS:
@@ -144,8 +151,8 @@ cgrid_status cgrid_mesh_cells(cgrid_mesh m, int *nper, size_t *ncells, const int
 
 cgrid_status cgrid_mesh_marker(cgrid_mesh m, int i, const char **name, size_t *npts,
                                const int64_t **idx) {
-  CGRID_CHECK(m && i >= 0 && i < m->nmark, CGRID_ERR_INVALID_ARG, "marker %d out of range 0..%d",
-              i, m ? m->nmark - 1 : -1);
+  CGRID_CHECK(m && i >= 0 && i < m->nmark, CGRID_ERR_INVALID_ARG, "marker %d out of range 0..%d", i,
+              m ? m->nmark - 1 : -1);
   if (name) *name = m->marks[i].name;
   if (npts) *npts = m->marks[i].npts;
   if (idx) *idx = m->marks[i].pts;
@@ -227,12 +234,52 @@ cgrid_status cgrid_lines_open(cgrid_lines *r, const char *path) {
   return CGRID_SUCCESS;
 }
 
+/* A line of at most cgrid_max_line() bytes and without NUL bytes (which
+ * would end the string early: "0.\0 1" would read as 0); either stops
+ * the reading with r->err set. */
 int cgrid_lines_next(cgrid_lines *r) {
-  ssize_t n = getline(&r->line, &r->cap, r->f);
-  if (n < 0) return 0;
+  if (r->err) return 0;
+  size_t n = 0, max = (size_t)cgrid_max_line();
+  int c, nul = 0;
+  while ((c = getc_unlocked(r->f)) != EOF && c != '\n') {
+    if (n + 2 > r->cap) {
+      size_t cap = r->cap ? 2 * r->cap : 256;
+      if (n + 2 > max) {
+        r->err = CGRID_ERR(CGRID_ERR_PARSE,
+                           "%s:%ld: line longer than %zu bytes (a binary file, "
+                           "or no line breaks?)",
+                           r->path, r->lineno + 1, max);
+        return 0;
+      }
+      char *grown = realloc(r->line, cap < max ? cap : max);
+      if (!grown) {
+        r->err = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s:%ld: a line of %zu bytes", r->path,
+                           r->lineno + 1, cap);
+        return 0;
+      }
+      r->line = grown;
+      r->cap = cap < max ? cap : max;
+    }
+    nul |= c == '\0';
+    r->line[n++] = (char)c;
+  }
+  if (c == EOF && n == 0) return 0;
   r->lineno++;
-  while (n > 0 && (r->line[n - 1] == '\n' || r->line[n - 1] == '\r')) r->line[--n] = '\0';
+  r->line[n] = '\0';
+  while (n > 0 && r->line[n - 1] == '\r') r->line[--n] = '\0';
+  if (nul) {
+    r->err = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: a NUL byte in the line (a binary file?)", r->path,
+                       r->lineno);
+    return 0;
+  }
   return 1;
+}
+
+cgrid_status cgrid_lines_end(const cgrid_lines *r) {
+  if (r->err) return r->err;
+  if (ferror(r->f))
+    return CGRID_ERR(CGRID_ERR_IO, "%s: read error after line %ld", r->path, r->lineno);
+  return CGRID_SUCCESS;
 }
 
 void cgrid_lines_close(cgrid_lines *r) {
@@ -273,4 +320,6 @@ cgrid_status cgrid_mesh_block_dims(cgrid_mesh m, int b, int *dims) {
   return CGRID_SUCCESS;
 }
 
-const char *cgrid_mesh_path(cgrid_mesh m) { return m ? m->path : ""; }
+const char *cgrid_mesh_path(cgrid_mesh m) {
+  return m ? m->path : "";
+}

@@ -56,10 +56,13 @@ typedef struct {
   size_t cap;
   long lineno;
   long size; /* bytes in the file: no count in it can exceed this */
+  cgrid_status err; /* why the reading stopped early (a line too long, a NUL byte) */
 } cgrid_lines;
 cgrid_status cgrid_lines_open(cgrid_lines *r, const char *path);
-/* Next line; 0 at end of file. */
+/* Next line; 0 at end of file or on an error (r->err). */
 int cgrid_lines_next(cgrid_lines *r);
+/* After the last line: r->err, or CGRID_ERR_IO on a read error. */
+cgrid_status cgrid_lines_end(const cgrid_lines *r);
 void cgrid_lines_close(cgrid_lines *r);
 /* Parse up to max doubles from s; returns the count, -1 on a bad token
  * (*bad points at it). */

@@ -2,10 +2,139 @@
 #include "yaml_util.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+
+/* The first document of the stream, composed from libyaml's events here
+ * rather than by yaml_parser_load: the nesting depth is capped as the
+ * events arrive (libyaml's own composer takes minutes on a deeply nested
+ * file of a few hundred kilobytes). Nodes keep their start marks for the
+ * line numbers of messages; aliases refer to their anchored node. */
+typedef struct {
+  int node, is_map, key; /* key: a mapping's pending key node (0: none) */
+} frame;
+
+typedef struct {
+  yaml_document_t *doc;
+  frame *stack;
+  int depth, max_depth;
+  struct {
+    char *name;
+    int node;
+  } * anchors;
+  size_t nanchors;
+} composer;
+
+/* Attach node id to the open collection (or make it the root). */
+static int attach(composer *c, int id) {
+  if (!c->depth) return 1;
+  frame *f = &c->stack[c->depth - 1];
+  if (!f->is_map) return yaml_document_append_sequence_item(c->doc, f->node, id);
+  if (!f->key) {
+    f->key = id;
+    return 1;
+  }
+  int ok = yaml_document_append_mapping_pair(c->doc, f->node, f->key, id);
+  f->key = 0;
+  return ok;
+}
+
+static int remember(composer *c, const yaml_char_t *anchor, int id) {
+  if (!anchor) return 1;
+  void *grown = realloc(c->anchors, (c->nanchors + 1) * sizeof *c->anchors);
+  if (!grown) return 0;
+  c->anchors = grown;
+  c->anchors[c->nanchors].name = strdup((const char *)anchor);
+  c->anchors[c->nanchors].node = id;
+  return c->anchors[c->nanchors++].name != NULL;
+}
+
+static void set_mark(yaml_document_t *doc, int id, yaml_mark_t m) {
+  doc->nodes.start[id - 1].start_mark = m;
+}
+
+/* One event; 1 to go on, 0 done (the document ended), -1 error (st set). */
+static int compose_event(composer *c, yaml_event_t *e, const char *file, cgrid_status *st) {
+  int id = 0;
+  size_t line = e->start_mark.line + 1;
+  switch (e->type) {
+    case YAML_SCALAR_EVENT:
+      id = yaml_document_add_scalar(c->doc, NULL, e->data.scalar.value, (int)e->data.scalar.length,
+                                    e->data.scalar.style);
+      if (id) set_mark(c->doc, id, e->start_mark);
+      if (!id || !remember(c, e->data.scalar.anchor, id) || !attach(c, id)) break;
+      return 1;
+    case YAML_SEQUENCE_START_EVENT:
+    case YAML_MAPPING_START_EVENT: {
+      if (c->depth >= c->max_depth) {
+        *st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%zu: lists and mappings nested deeper than %d levels",
+                        file, line, c->max_depth);
+        return -1;
+      }
+      int map = e->type == YAML_MAPPING_START_EVENT;
+      id = map ? yaml_document_add_mapping(c->doc, NULL, e->data.mapping_start.style)
+               : yaml_document_add_sequence(c->doc, NULL, e->data.sequence_start.style);
+      if (id) set_mark(c->doc, id, e->start_mark);
+      const yaml_char_t *anchor =
+          map ? e->data.mapping_start.anchor : e->data.sequence_start.anchor;
+      if (!id || !remember(c, anchor, id) || !attach(c, id)) break;
+      frame f = {id, map, 0};
+      c->stack[c->depth++] = f;
+      return 1;
+    }
+    case YAML_SEQUENCE_END_EVENT:
+    case YAML_MAPPING_END_EVENT:
+      c->depth--;
+      return 1;
+    case YAML_ALIAS_EVENT:
+      for (size_t i = c->nanchors; i-- > 0;)
+        if (!strcmp(c->anchors[i].name, (const char *)e->data.alias.anchor))
+          id = c->anchors[i].node;
+      if (!id) {
+        *st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%zu: alias '*%.60s' names no anchor before it", file,
+                        line, (const char *)e->data.alias.anchor);
+        return -1;
+      }
+      if (!attach(c, id)) break;
+      return 1;
+    case YAML_DOCUMENT_END_EVENT:
+    case YAML_STREAM_END_EVENT:
+      return 0;
+    default: /* stream and document start */
+      return 1;
+  }
+  *st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s:%zu: out of memory composing the YAML document",
+                  file, line);
+  return -1;
+}
+
+static cgrid_status compose(yaml_parser_t *p, yaml_document_t *doc, const char *file) {
+  composer c = {doc, NULL, 0, cgrid_max_depth(), NULL, 0};
+  cgrid_status st = CGRID_SUCCESS;
+  if (!yaml_document_initialize(doc, NULL, NULL, NULL, 1, 1))
+    return CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s: cannot start a YAML document", file);
+  CGRID_TRY(st, cgrid_calloc((size_t)c.max_depth, sizeof *c.stack, &c.stack), done);
+  for (int more = 1; more > 0;) {
+    yaml_event_t e;
+    if (!yaml_parser_parse(p, &e)) {
+      st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%zu: YAML syntax error: %s%s%s", file,
+                     p->problem_mark.line + 1, p->problem ? p->problem : "unknown",
+                     p->context ? " " : "", p->context ? p->context : "");
+      break;
+    }
+    more = compose_event(&c, &e, file, &st);
+    yaml_event_delete(&e);
+  }
+done:
+  for (size_t i = 0; i < c.nanchors; i++) free(c.anchors[i].name);
+  free(c.anchors);
+  free(c.stack);
+  if (st) yaml_document_delete(doc);
+  return st;
+}
 
 cgrid_status cy_load(cy_doc *d, const char *file) {
   memset(d, 0, sizeof *d);
@@ -15,20 +144,14 @@ cgrid_status cy_load(cy_doc *d, const char *file) {
   yaml_parser_t p;
   yaml_parser_initialize(&p);
   yaml_parser_set_input_file(&p, f);
-  int ok = yaml_parser_load(&p, &d->doc);
-  cgrid_status st = CGRID_SUCCESS;
-  if (!ok)
-    st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%zu: YAML syntax error: %s%s%s", file,
-                   p.problem_mark.line + 1, p.problem ? p.problem : "unknown",
-                   p.context ? " " : "", p.context ? p.context : "");
-  else if (!yaml_document_get_root_node(&d->doc)) {
+  cgrid_status st = compose(&p, &d->doc, file);
+  if (!st && !yaml_document_get_root_node(&d->doc)) {
     yaml_document_delete(&d->doc);
     st = CGRID_ERR(CGRID_ERR_PARSE, "%s: the case file is empty", file);
-    ok = 0;
   }
   yaml_parser_delete(&p);
   fclose(f);
-  if (!ok) memset(&d->doc, 0, sizeof d->doc);
+  if (st) memset(&d->doc, 0, sizeof d->doc);
   return st;
 }
 
@@ -41,10 +164,18 @@ cy_node cy_root(cy_doc *d) {
   return n;
 }
 
-int cy_line(const cy_node *n) { return n->node ? (int)n->node->start_mark.line + 1 : 0; }
-int cy_is_map(const cy_node *n) { return n->node && n->node->type == YAML_MAPPING_NODE; }
-int cy_is_seq(const cy_node *n) { return n->node && n->node->type == YAML_SEQUENCE_NODE; }
-int cy_is_scalar(const cy_node *n) { return n->node && n->node->type == YAML_SCALAR_NODE; }
+int cy_line(const cy_node *n) {
+  return n->node ? (int)n->node->start_mark.line + 1 : 0;
+}
+int cy_is_map(const cy_node *n) {
+  return n->node && n->node->type == YAML_MAPPING_NODE;
+}
+int cy_is_seq(const cy_node *n) {
+  return n->node && n->node->type == YAML_SEQUENCE_NODE;
+}
+int cy_is_scalar(const cy_node *n) {
+  return n->node && n->node->type == YAML_SCALAR_NODE;
+}
 
 const char *cy_scalar(const cy_node *n) {
   return cy_is_scalar(n) ? (const char *)n->node->data.scalar.value : NULL;
@@ -72,9 +203,9 @@ cy_node cy_get(const cy_node *map, const char *key, int *found) {
 }
 
 size_t cy_len(const cy_node *seq) {
-  return cy_is_seq(seq) ? (size_t)(seq->node->data.sequence.items.top -
-                                   seq->node->data.sequence.items.start)
-                        : 0;
+  return cy_is_seq(seq)
+             ? (size_t)(seq->node->data.sequence.items.top - seq->node->data.sequence.items.start)
+             : 0;
 }
 
 cy_node cy_at(const cy_node *seq, size_t i) {
@@ -120,18 +251,26 @@ cgrid_status cy_keys(const cy_node *map, const char *const *allowed) {
   return CGRID_SUCCESS;
 }
 
-cgrid_status cy_int(const cy_node *n, long min, long *v) {
+cgrid_status cy_int_range(const cy_node *n, long min, long max, long *v) {
   const char *s = cy_scalar(n);
   char *end;
   errno = 0;
   long x = s ? strtol(s, &end, 10) : 0;
-  if (!s || end == s || *end || errno || x < min) {
+  int whole = s && end != s && !*end;
+  if (whole && ((errno == ERANGE && x == LONG_MAX) || (!errno && x > max)))
+    return CGRID_ERR(CGRID_ERR_INVALID_ARG, "%s:%d: %s: %.40s is too large (at most %ld)",
+                     n->d->file, cy_line(n), n->path, s, max);
+  if (!whole || errno || x < min) {
     char what[64];
     snprintf(what, sizeof what, min == 1 ? "a positive integer" : "an integer >= %ld", min);
     return cy_expect(n, what);
   }
   *v = x;
   return CGRID_SUCCESS;
+}
+
+cgrid_status cy_int(const cy_node *n, long min, long *v) {
+  return cy_int_range(n, min, LONG_MAX, v);
 }
 
 cgrid_status cy_double(const cy_node *n, double *v) {
@@ -145,9 +284,12 @@ cgrid_status cy_double(const cy_node *n, double *v) {
 
 cgrid_status cy_bool(const cy_node *n, int *v) {
   const char *s = cy_scalar(n);
-  if (s && (!strcasecmp(s, "true") || !strcasecmp(s, "yes") || !strcmp(s, "1"))) *v = 1;
-  else if (s && (!strcasecmp(s, "false") || !strcasecmp(s, "no") || !strcmp(s, "0"))) *v = 0;
-  else return cy_expect(n, "true or false");
+  if (s && (!strcasecmp(s, "true") || !strcasecmp(s, "yes") || !strcmp(s, "1")))
+    *v = 1;
+  else if (s && (!strcasecmp(s, "false") || !strcasecmp(s, "no") || !strcmp(s, "0")))
+    *v = 0;
+  else
+    return cy_expect(n, "true or false");
   return CGRID_SUCCESS;
 }
 
@@ -173,13 +315,13 @@ cgrid_status cy_doubles(const cy_node *seq, double *v, int nmin, int nmax, int *
 
 cgrid_status cy_ints(const cy_node *seq, long *v, int nmin, int nmax, long min, int *n) {
   char what[64];
-  snprintf(what, sizeof what, nmin == nmax ? "a list of %d integers" : "a list of %d to %d integers",
-           nmin, nmax);
+  snprintf(what, sizeof what,
+           nmin == nmax ? "a list of %d integers" : "a list of %d to %d integers", nmin, nmax);
   size_t len = cy_len(seq);
   if (!cy_is_seq(seq) || (int)len < nmin || (int)len > nmax) return cy_expect(seq, what);
   for (size_t i = 0; i < len; i++) {
     cy_node it = cy_at(seq, i);
-    CGRID_CALL(cy_int(&it, min, &v[i]));
+    CGRID_CALL(cy_int_range(&it, min, INT_MAX, &v[i]));
   }
   if (n) *n = (int)len;
   return CGRID_SUCCESS;

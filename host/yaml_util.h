@@ -34,11 +34,14 @@ cy_node cy_at(const cy_node *seq, size_t i);
 cgrid_status cy_keys(const cy_node *map, const char *const *allowed);
 cgrid_status cy_expect(const cy_node *n, const char *what); /* error "expected what, got ..." */
 cgrid_status cy_int(const cy_node *n, long min, long *v);
+/* An integer in [min, max]; above max: "too large". */
+cgrid_status cy_int_range(const cy_node *n, long min, long max, long *v);
 cgrid_status cy_double(const cy_node *n, double *v);
 cgrid_status cy_bool(const cy_node *n, int *v);
 cgrid_status cy_string(const cy_node *n, const char **s);
 /* A sequence of numbers of length in [nmin, nmax]; *n gets the count. */
 cgrid_status cy_doubles(const cy_node *seq, double *v, int nmin, int nmax, int *n);
+/* Integers in [min, INT_MAX]. */
 cgrid_status cy_ints(const cy_node *seq, long *v, int nmin, int nmax, long min, int *n);
 /* One of the words; *idx its position. */
 cgrid_status cy_enum(const cy_node *n, const char *const *words, int *idx);

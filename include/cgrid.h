@@ -64,6 +64,25 @@ const char *cgrid_last_error(void);
 /** Library version string. */
 const char *cgrid_version(void);
 
+/* ---- limits on sizes that come from input ------------------------------ */
+/** Upper bounds on sizes read from input (case files, counts in file
+ *  headers, node counts given to the API). A size above its limit fails
+ *  with CGRID_ERR_INVALID_ARG ("... is too large") before anything is
+ *  allocated for it. Process-wide: set them before loading; not for
+ *  concurrent change. In cgrid_limits_set a 0 leaves a limit as it is. */
+typedef struct {
+  uint64_t max_nodes;    /* nodes of one control grid or FFD lattice (default 2^28) */
+  uint64_t max_points;   /* points of one geometry (file or generator) or values of
+                            one array read (default 2^28) */
+  uint64_t max_line;     /* bytes of one line of a text file (default 2^24 = 16 MiB) */
+  int max_depth;         /* nesting of a case file's mappings and lists (default 64) */
+  int allow_unconverged; /* case files: 1 lets a smoothing solve that stops short
+                            of its tolerance warn on stderr instead of failing with
+                            CGRID_ERR_NOT_CONVERGED (default 0) */
+} cgrid_limits;
+cgrid_status cgrid_limits_get(cgrid_limits *limits);
+cgrid_status cgrid_limits_set(const cgrid_limits *limits);
+
 /* ---- devices ---------------------------------------------------------- */
 typedef struct {
   int index;             /* position in the listing, what CGRID_DEVICE=N picks */
