@@ -4,7 +4,7 @@ BUILD ?= build
 ASAN_BUILD ?= build-asan
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEMO_OUT ?= demo-out
-CHECK_FUZZ_SECONDS ?= 10
+CHECK_FUZZ_SECONDS ?= 8
 
 .PHONY: all deps build demo check test-asan fuzz bench install clean
 
@@ -59,7 +59,7 @@ fuzz: deps
 	@CC=clang cmake -S . -B $(FUZZ_BUILD) -DCGRID_FUZZ=ON -DCGRID_BUILD_TESTS=OFF \
 	  -DCGRID_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 	@cmake --build $(FUZZ_BUILD) -j $(JOBS)
-	@for t in points su2 su2_surface stl plot3d npy yaml dv; do \
+	@for t in points su2 su2_surface stl plot3d npy yaml dv cgns prm; do \
 	  mkdir -p $(FUZZ_BUILD)/corpus/$$t; \
 	  echo "fuzz $$t: $(FUZZ_SECONDS) s"; \
 	  ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \

@@ -20,7 +20,7 @@ static const char *scratch(const uint8_t *data, size_t size, const char *ext) {
   return path;
 }
 
-#if defined(FUZZ_YAML) || defined(FUZZ_DV)
+#if defined(FUZZ_YAML) || defined(FUZZ_DV) || defined(FUZZ_PRM)
 static cgrid_context ctx;
 #endif
 #ifdef FUZZ_DV
@@ -65,6 +65,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   read_mesh(data, size, CGRID_FMT_PLOT3D, "x");
 #elif defined(FUZZ_NPY)
   read_mesh(data, size, CGRID_FMT_NPY, "npy");
+#elif defined(FUZZ_CGNS)
+  read_mesh(data, size, CGRID_FMT_CGNS, "cgns");
+#elif defined(FUZZ_PRM)
+  if (!ctx && cgrid_context_create("ref", &ctx)) abort();
+  cgrid_model m = NULL;
+  if (cgrid_model_create(ctx, &m)) abort();
+  double mu[3 * 8];
+  cgrid_ffd f;
+  cgrid_ffd_read_prm(m, "box", scratch(data, size, "prm"), &f, NULL, 0);
+  cgrid_ffd_read_prm(m, "box2", path, &f, mu, sizeof mu / sizeof mu[0]);
+  cgrid_model_destroy(&m);
 #elif defined(FUZZ_YAML)
   cgrid_case c = NULL;
   if (cgrid_case_load(scratch(data, size, "yaml"), "ref", &c) == CGRID_SUCCESS)

@@ -393,7 +393,7 @@ uint64_t cgrid_max_line(void);
 int cgrid_max_depth(void);
 int cgrid_allow_unconverged(void);
 /* CGRID_ERR_IO unless path is a regular file (not a pipe or a device). */
-cgrid_status cgrid_regular_file(const char *path);
+cgrid_status cgrid_regular_file(const char *what, const char *path);
 
 /* ---- small utilities --------------------------------------------------- */
 int cgrid_debug_enabled(void);

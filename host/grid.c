@@ -7,7 +7,9 @@
 #include "model_impl.h"
 
 static const char *const face_names[6] = {"imin", "imax", "jmin", "jmax", "kmin", "kmax"};
-const char *cgrid_face_name(int f) { return (f >= 0 && f < 6) ? face_names[f] : "?"; }
+const char *cgrid_face_name(int f) {
+  return (f >= 0 && f < 6) ? face_names[f] : "?";
+}
 
 static cgrid_status check_name(const char *what, const char *name) {
   CGRID_CHECK(name && *name, CGRID_ERR_INVALID_ARG, "%s name is empty", what);
@@ -34,8 +36,8 @@ cgrid_status cgrid_model_add_grid(struct cgrid_model_s *m, const char *name, int
                 "control grid '%s': axis %c has %d nodes; need at least 2", name, "ijk"[a], n[a]);
     nn = cgrid_mul_sat(nn, (uint64_t)n[a]);
   }
-  CGRID_CALL(cgrid_limit_check(CGRID_LIMIT_NODES, nn, "control grid '%s' (%dx%d%s%.0d)", name,
-                               n[0], n[1], dim == 3 ? "x" : "", dim == 3 ? n[2] : 0));
+  CGRID_CALL(cgrid_limit_check(CGRID_LIMIT_NODES, nn, "control grid '%s' (%dx%d%s%.0d)", name, n[0],
+                               n[1], dim == 3 ? "x" : "", dim == 3 ? n[2] : 0));
   struct cgrid_grid_s *g;
   CGRID_CALL(cgrid_calloc(1, sizeof *g, &g));
   cgrid_status st = cgrid_calloc(nn * dim, sizeof(double), &g->x);
@@ -95,7 +97,8 @@ cgrid_status cgrid_grid_create_box(cgrid_model m, const char *name, int dim, con
     spacing(g->n[a], stretch ? stretch[a] : 1.0, t[a]);
   }
   for (size_t node = 0; node < g->nnodes; node++) {
-    size_t idx[3] = {node % g->n[0], (node / g->n[0]) % g->n[1], node / ((size_t)g->n[0] * g->n[1])};
+    size_t idx[3] = {node % g->n[0], (node / g->n[0]) % g->n[1],
+                     node / ((size_t)g->n[0] * g->n[1])};
     for (int a = 0; a < dim; a++) g->x[node * dim + a] = lo[a] + (hi[a] - lo[a]) * t[a][idx[a]];
   }
   for (int a = 0; a < dim; a++) free(t[a]);
@@ -271,8 +274,8 @@ cgrid_status cgrid_grid_set_axis_stations(cgrid_grid g, int axis, int n, const d
   CGRID_CHECK(g->dim == 3, CGRID_ERR_INVALID_ARG,
               "control grid '%s' is 2-D: stations are per face (cgrid_grid_set_face_stations)",
               g->name);
-  CGRID_CHECK(axis >= 0 && axis < 3, CGRID_ERR_INVALID_ARG, "control grid '%s': axis %d",
-              g->name, axis);
+  CGRID_CHECK(axis >= 0 && axis < 3, CGRID_ERR_INVALID_ARG, "control grid '%s': axis %d", g->name,
+              axis);
   char what[32];
   snprintf(what, sizeof what, "axis %c", "ijk"[axis]);
   return set_list(g, what, n, s, g->periodic[axis], &g->nst_axis[axis], &g->st_axis[axis]);
@@ -288,7 +291,8 @@ cgrid_status cgrid_grid_set_face_even(cgrid_grid g, cgrid_face f, int nvars) {
   for (int i = 0; i < nt; i++) /* more variables than nodes along the face means nothing */
     CGRID_CHECK(nvars <= g->n[t[i]], CGRID_ERR_INVALID_ARG,
                 "control grid '%s': face %s: %d design variables is too large (more than the %d "
-                "nodes along %c)", g->name, cgrid_face_name(f), nvars, g->n[t[i]], "ijk"[t[i]]);
+                "nodes along %c)",
+                g->name, cgrid_face_name(f), nvars, g->n[t[i]], "ijk"[t[i]]);
   double *s;
   CGRID_CALL(cgrid_calloc(nvars, sizeof(double), &s));
   cgrid_status st = CGRID_SUCCESS;
@@ -320,8 +324,8 @@ cgrid_status cgrid_grid_set_direction(cgrid_grid g, cgrid_face f, cgrid_directio
     for (int c = 0; c < g->dim; c++) nrm += vec[c] * vec[c];
     nrm = sqrt(nrm);
     CGRID_CHECK(nrm > 0 && isfinite(nrm), CGRID_ERR_INVALID_ARG,
-                "control grid '%s': face %s: direction vector must be finite and nonzero",
-                g->name, cgrid_face_name(f));
+                "control grid '%s': face %s: direction vector must be finite and nonzero", g->name,
+                cgrid_face_name(f));
     for (int c = 0; c < 3; c++) g->dirvec[f][c] = c < g->dim ? vec[c] / nrm : 0;
   }
   if (d == CGRID_DIR_GEOMETRY_NORMAL) {
@@ -330,7 +334,8 @@ cgrid_status cgrid_grid_set_direction(cgrid_grid g, cgrid_face f, cgrid_directio
     CGRID_CHECK(cgrid_model_find_geometry(g->model, geometry, &geom) == CGRID_SUCCESS,
                 CGRID_ERR_NOT_FOUND,
                 "control grid '%s': face %s: direction geometry_normal names no geometry '%s' "
-                "(create it first)", g->name, cgrid_face_name(f), geometry);
+                "(create it first)",
+                g->name, cgrid_face_name(f), geometry);
     snprintf(g->dirgeom[f], sizeof g->dirgeom[f], "%s", geometry);
   }
   g->dir[f] = d;
@@ -481,8 +486,8 @@ cgrid_status cgrid_grid_create_tube(cgrid_model m, const char *name, int n_theta
                                     const double *center, double r_in, double r_out, double z0,
                                     double z1, cgrid_grid *out) {
   CGRID_CHECK(center && r_in > 0 && r_out > r_in && isfinite(r_out), CGRID_ERR_INVALID_ARG,
-              "grid '%s': need 0 < r_in < r_out and a center (got %g, %g)", name ? name : "",
-              r_in, r_out);
+              "grid '%s': need 0 < r_in < r_out and a center (got %g, %g)", name ? name : "", r_in,
+              r_out);
   CGRID_CHECK(n_theta >= 3, CGRID_ERR_INVALID_ARG, "grid '%s': %d nodes around; need >= 3",
               name ? name : "", n_theta);
   int dim = n_z > 0 ? 3 : 2, n[3] = {n_theta, n_r, n_z > 0 ? n_z : 1};
@@ -514,9 +519,8 @@ cgrid_status cgrid_grid_add_algebraic_dv(cgrid_grid g, const char *name,
   CGRID_CALL(check_grid(g));
   CGRID_CHECK(dv && name && *name && strlen(name) < 2 * CGRID_NAME_MAX, CGRID_ERR_INVALID_ARG,
               "control grid '%s': an algebraic variable needs a name and a definition", g->name);
-  CGRID_CHECK(dv->kind >= CGRID_ALG_TRANSLATE && dv->kind <= CGRID_ALG_SCALE,
-              CGRID_ERR_INVALID_ARG, "control grid '%s': unknown algebraic kind %d", g->name,
-              (int)dv->kind);
+  CGRID_CHECK(dv->kind >= CGRID_ALG_TRANSLATE && dv->kind <= CGRID_ALG_SCALE, CGRID_ERR_INVALID_ARG,
+              "control grid '%s': unknown algebraic kind %d", g->name, (int)dv->kind);
   cgrid_algebraic_dv a = *dv;
   if (a.kind != CGRID_ALG_SCALE) { /* v is a unit direction */
     double n = sqrt(a.v[0] * a.v[0] + a.v[1] * a.v[1] + a.v[2] * a.v[2]);
@@ -541,8 +545,10 @@ cgrid_status cgrid_grid_add_interior_dv(cgrid_grid g, const char *name, size_t n
                                         const int64_t *nodes, const double *dir) {
   CGRID_CALL(check_grid(g));
   CGRID_CHECK(name && *name && strlen(name) < 2 * CGRID_NAME_MAX && n > 0 && nodes && dir,
-              CGRID_ERR_INVALID_ARG, "control grid '%s': an interior variable needs a name, "
-              "nodes and a direction", g->name);
+              CGRID_ERR_INVALID_ARG,
+              "control grid '%s': an interior variable needs a name, "
+              "nodes and a direction",
+              g->name);
   double nrm = 0;
   for (int c = 0; c < g->dim; c++) nrm += dir[c] * dir[c];
   nrm = sqrt(nrm);

@@ -70,12 +70,14 @@ int cgrid_allow_unconverged(void) {
   return limits.allow_unconverged;
 }
 
-cgrid_status cgrid_regular_file(const char *path) {
+cgrid_status cgrid_regular_file(const char *what, const char *path) {
   struct stat sb;
-  CGRID_CHECK(stat(path, &sb) == 0, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
+  const char *sp = what[0] ? " " : "";
+  CGRID_CHECK(stat(path, &sb) == 0, CGRID_ERR_IO, "cannot open %s%s'%s': %s", what, sp, path,
+              strerror(errno));
   CGRID_CHECK(S_ISREG(sb.st_mode), CGRID_ERR_IO,
-              "'%s' is not a regular file (pipes and devices are refused: reading needs the "
+              "%s%s'%s' is not a regular file (pipes and devices are refused: reading needs the "
               "file's size)",
-              path);
+              what, sp, path);
   return CGRID_SUCCESS;
 }

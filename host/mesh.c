@@ -99,7 +99,7 @@ cgrid_status cgrid_mesh_read(const char *path, cgrid_format fmt, int dim_hint, c
   *out = NULL;
   CGRID_CHECK(dim_hint == 0 || dim_hint == 2 || dim_hint == 3, CGRID_ERR_INVALID_ARG,
               "%s: dimension hint must be 0, 2 or 3, got %d", path, dim_hint);
-  CGRID_CALL(cgrid_regular_file(path));
+  CGRID_CALL(cgrid_regular_file("", path));
   if (fmt == CGRID_FMT_AUTO) fmt = detect(path);
   switch (fmt) {
     case CGRID_FMT_POINTS:

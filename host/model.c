@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mesh_impl.h" /* the line reader */
 #include "model_impl.h"
 
 cgrid_status cgrid_link_bounds(struct cgrid_model_s *m);
@@ -824,6 +825,11 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
       CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
     else
       memcpy(g->x, g->x0, g->npts * g->dim * sizeof(double)); /* in no moving grid */
+    size_t bad;
+    CGRID_CHECK(!moved || cgrid_all_finite(g->x, g->npts * g->dim, &bad), CGRID_ERR_NOT_FINITE,
+                "the design vector moves point %zu of geometry '%s' to a NaN or infinite "
+                "coordinate (design values too large?)",
+                bad / g->dim, g->name);
   }
   return CGRID_SUCCESS;
 }
@@ -989,16 +995,16 @@ cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, siz
   CGRID_CALL(check_prepared(m));
   CGRID_CHECK(path && D && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
               "design vector output has %zu values; the model has %d", ndv, m->ndv);
-  FILE *f = fopen(path, "r");
-  CGRID_CHECK(f != NULL, CGRID_ERR_IO, "cannot open design vector file '%s'", path);
-  char *line = NULL, *seen = NULL;
-  size_t cap = 0, count = 0;
+  cgrid_lines r; /* bounded lines without NUL bytes */
+  CGRID_CALL(cgrid_lines_open(&r, path));
+  char *line, *seen = NULL;
+  size_t count = 0;
   long lineno = 0;
   int named = -1; /* -1 unknown yet, 0 plain values, 1 "name value" */
   cgrid_status st = cgrid_calloc(ndv ? ndv : 1, 1, &seen);
-  ssize_t len;
-  while (!st && (len = getline(&line, &cap, f)) >= 0) {
-    lineno++;
+  while (!st && cgrid_lines_next(&r)) {
+    lineno = r.lineno;
+    line = r.line;
     char *h = strchr(line, '#');
     if (h) *h = '\0';
     char *tok = strtok(line, " \t\r\n,"), *tok2 = tok ? strtok(NULL, " \t\r\n,") : NULL;
@@ -1047,6 +1053,7 @@ cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, siz
     seen[k] = 1;
     count++;
   }
+  if (!st) st = cgrid_lines_end(&r);
   if (!st && count != ndv) {
     size_t miss = 0;
     while (miss < ndv && seen[miss]) miss++;
@@ -1054,9 +1061,8 @@ cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, siz
                    count, ndv, named == 1 && miss < ndv ? "; missing e.g. " : "",
                    named == 1 && miss < ndv ? m->dv_names[miss] : "");
   }
-  free(line);
   free(seen);
-  fclose(f);
+  cgrid_lines_close(&r);
   return st;
 }
 

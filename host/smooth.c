@@ -104,7 +104,8 @@ static int index_gap(const int *const *hidx, const int *n0, int a, int i, int j,
  * the weight rule needs distinct nodes and they coincide (or are not
  * finite): build_weights reports it. */
 static double node_weight(const struct cgrid_smoother_s *s, const double *coords,
-                          const int *const *hidx, const int *n0, size_t node, const int *ijk, int d) {
+                          const int *const *hidx, const int *n0, size_t node, const int *ijk,
+                          int d) {
   int a = d / 2, nbi;
   long nb = neighbor_at(s, ijk, d, &nbi);
   double h = index_gap(hidx, n0, a, ijk[a], nbi, s->ends[2 * a] == CGRID_END_PERIODIC);
@@ -152,8 +153,7 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
   if (bad < s->nnodes) {
     int ijk[3];
     node_ijk(s, bad, ijk);
-    while (node_weight(s, coords, hidx, n0, bad, ijk, bad_d) != 0)
-      bad_d++;
+    while (node_weight(s, coords, hidx, n0, bad, ijk, bad_d) != 0) bad_d++;
     return CGRID_ERR(CGRID_ERR_DEGENERATE,
                      "nodes (%d,%d,%d) and its neighbour in direction %d coincide (or are not "
                      "finite); weight rule '%s' needs distinct nodes",
@@ -419,9 +419,16 @@ static cgrid_status solve_loaded(struct cgrid_smoother_s *s, const cgrid_solve_o
   inf.rel_residual = rel;
   if (info) *info = inf;
   static const char *const names[] = {"Jacobi", "SOR", "multigrid"};
-  CGRID_CHECK(!(o->rtol > 0 && rel > o->rtol && o->fail_unconverged), CGRID_ERR_NOT_CONVERGED,
-              "%s reached relative residual %.3e after %d %s; tolerance %.3e", names[o->solver],
-              rel, inf.iterations, o->solver == CGRID_SOLVER_MG ? "cycles" : "iterations", o->rtol);
+  const char *unit = o->solver == CGRID_SOLVER_MG ? "cycles" : "iterations";
+  int short_of = o->rtol > 0 && rel > o->rtol;
+  CGRID_CHECK(!(short_of && o->fail_unconverged > 0), CGRID_ERR_NOT_CONVERGED,
+              "%s reached relative residual %.3e after %d %s; tolerance %.3e (raise max_iters)",
+              names[o->solver], rel, inf.iterations, unit, o->rtol);
+  if (short_of && o->fail_unconverged < 0)
+    fprintf(stderr,
+            "cgrid: warning: %s stopped at relative residual %.3e after %d %s, short of "
+            "the tolerance %.3e; the result is inexact\n",
+            names[o->solver], rel, inf.iterations, unit, o->rtol);
   return CGRID_SUCCESS;
 }
 
@@ -439,8 +446,8 @@ static cgrid_status prepare(cgrid_smoother s, int nrhs, const double *u, size_t 
 
 /* Load a state (and a source term, or none) for the forward stencil or its
  * transpose; the zero-start residual norms are found anew. */
-static cgrid_status load(struct cgrid_smoother_s *s, int nrhs, const double *u,
-                         cgrid_layout layout, const double *src, int transpose) {
+static cgrid_status load(struct cgrid_smoother_s *s, int nrhs, const double *u, cgrid_layout layout,
+                         const double *src, int transpose) {
   const cgrid_backend *b = s->ctx->backend;
   s->transpose = transpose;
   CGRID_CALL(b->smoother_load(s, nrhs, u, layout));

@@ -185,7 +185,8 @@ typedef struct {
   double rtol;       /* stop when every rhs has ||r||/||r0|| <= rtol; 0: none */
   int check_every;   /* residual check interval in sweeps (default 50;
                         multigrid checks after every cycle) */
-  int fail_unconverged; /* 1: CGRID_ERR_NOT_CONVERGED if rtol not reached */
+  int fail_unconverged; /* 1: CGRID_ERR_NOT_CONVERGED if rtol not reached;
+                           -1: a warning on stderr instead; 0: neither */
   double omega;         /* SOR relaxation in (0,2); 0: estimated from the grid */
   int mg_pre, mg_post;  /* multigrid red-black Gauss-Seidel sweeps per level
                            before/after the coarse correction (0: 2 and 2) */

@@ -1,5 +1,7 @@
 /* cgrid: command-line front end. */
+#include <limits.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
@@ -23,12 +25,21 @@ static void usage(FILE *f) {
           "  help                               this text\n"
           "\n"
           "Each command takes --help. Device: --device or $CGRID_DEVICE (index, cpu, gpu,\n"
-          "ref, or part of a device name). Exit codes: 0 ok, 1 failure, 2 bad input.\n");
+          "ref, or part of a device name). Exit codes: 0 ok, 1 failure, 2 bad input.\n"
+          "\n"
+          "options for every command:\n"
+          "  --max-nodes N        nodes of one control grid or FFD lattice (default 2^28)\n"
+          "  --max-points N       points of one geometry or values of one array read\n"
+          "                       (default 2^28); larger sizes fail at once as too large\n"
+          "  --allow-unconverged  a smoothing solve short of its tolerance warns (with the\n"
+          "                       residual reached) instead of failing with exit 2\n");
 }
 
 int cli_fail(const char *cmd, const char *what, cgrid_status st) {
-  if (what) fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
-  else fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());
+  if (what)
+    fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
+  else
+    fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());
   switch (st) {
     case CGRID_ERR_INVALID_ARG:
     case CGRID_ERR_NOT_FINITE:
@@ -39,6 +50,7 @@ int cli_fail(const char *cmd, const char *what, cgrid_status st) {
     case CGRID_ERR_NOT_FOUND:
     case CGRID_ERR_IO:
     case CGRID_ERR_PARSE:
+    case CGRID_ERR_NOT_CONVERGED: /* the case's solver settings */
       return CLI_USAGE;
     default:
       return CLI_FAIL;
@@ -76,7 +88,46 @@ const char *cli_opt(int argc, char **argv, int *i, const char *name) {
   return NULL;
 }
 
+/* The options every command takes, taken out of argv (after the command
+ * name) into the library's limits; 0, or the exit code of a bad value. */
+static int global_opts(int *argc, char **argv) {
+  cgrid_limits l;
+  cgrid_limits_get(&l);
+  int out = 2;
+  for (int i = 2; i < *argc; i++) {
+    const char *v = NULL, *name = argv[i];
+    uint64_t *dst = NULL;
+    if (!strcmp(argv[i], "--allow-unconverged"))
+      l.allow_unconverged = 1;
+    else if ((v = cli_opt(*argc, argv, &i, "--max-nodes")))
+      dst = &l.max_nodes;
+    else if ((v = cli_opt(*argc, argv, &i, "--max-points")))
+      dst = &l.max_points;
+    else {
+      argv[out++] = argv[i];
+      continue;
+    }
+    if (dst) {
+      char *end;
+      unsigned long long n = strtoull(v, &end, 10);
+      if (end == v || *end || !n || v[0] == '-' || n == ULLONG_MAX) {
+        fprintf(stderr, "cgrid: %.40s: expected a positive integer, got '%s'\n", name, v);
+        return CLI_USAGE;
+      }
+      *dst = n;
+    }
+  }
+  *argc = out;
+  argv[out] = NULL;
+  cgrid_limits_set(&l);
+  return 0;
+}
+
 int main(int argc, char **argv) {
+  if (argc > 2) {
+    int rc = global_opts(&argc, argv);
+    if (rc) return rc;
+  }
   const char *cmd = argc > 1 ? argv[1] : "demo"; /* the main job is the default */
   if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {
     usage(stdout);
