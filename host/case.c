@@ -13,10 +13,10 @@
 
 typedef struct {
   char name[64];
-  cgrid_mesh mesh; /* NULL for generated geometries */
+  cgrid_mesh mesh;  /* NULL for generated geometries */
   cgrid_geometry geom;
-  int64_t *map; /* geometry point i is mesh point map[i]; NULL: identity */
-  char ext[16]; /* extension of the input file */
+  int64_t *map;     /* geometry point i is mesh point map[i]; NULL: identity */
+  char ext[16];     /* extension of the input file */
 } case_geom;
 
 typedef struct {
@@ -39,17 +39,15 @@ struct cgrid_case_s {
   int vtk;
 };
 
-#define CTX(n, call)                                                                       \
-  do {                                                                                     \
-    cgrid_status s_ = (call);                                                              \
+#define CTX(n, call)                                                                  \
+  do {                                                                                \
+    cgrid_status s_ = (call);                                                         \
     if (s_) return cgrid_error_push(s_, "%s:%d: %s", (n)->d->file, cy_line(n), (n)->path); \
   } while (0)
 
 static void resolve(const cgrid_case c, const char *file, char *out, size_t cap) {
-  if (file[0] == '/')
-    snprintf(out, cap, "%s", file);
-  else
-    snprintf(out, cap, "%s/%s", c->dir, file);
+  if (file[0] == '/') snprintf(out, cap, "%s", file);
+  else snprintf(out, cap, "%s/%s", c->dir, file);
 }
 
 static cgrid_status load_solver(const cy_node *n, cgrid_solve_opts *o) {
@@ -166,8 +164,8 @@ static cgrid_status marker_subset(case_geom *g, const cy_node *markers, size_t *
 }
 
 static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) {
-  static const char *const keys[] = {"name", "file", "format", "markers",
-                                     "dim",  "naca", "points", NULL};
+  static const char *const keys[] = {"name", "file", "format", "markers", "dim", "naca",
+                                     "points", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f, ffile, fnaca;
   cy_node v = cy_get(n, "name", &f);
@@ -229,8 +227,7 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
   double *sub = NULL;
   if (g->map) {
     CGRID_CALL(cgrid_calloc(npts * dim, sizeof(double), &sub));
-    for (size_t i = 0; i < npts; i++)
-      memcpy(sub + i * dim, x + g->map[i] * dim, dim * sizeof(double));
+    for (size_t i = 0; i < npts; i++) memcpy(sub + i * dim, x + g->map[i] * dim, dim * sizeof(double));
     x = sub;
   }
   cgrid_status st = cgrid_geometry_create(c->model, g->name, dim, npts, x, npts * dim, &g->geom);
@@ -265,15 +262,12 @@ static cgrid_status load_face(cgrid_grid g, int dim, int face, const cy_node *n)
   cy_node st = cy_get(n, "stations", &f);
   if (f) {
     if (dim == 3)
-      return cy_expect(&st,
-                       "no per-face stations on a 3-D grid (use the grid's 'stations: "
-                       "{i: [...], j: [...], k: [...]}')");
+      return cy_expect(&st, "no per-face stations on a 3-D grid (use the grid's 'stations: "
+                            "{i: [...], j: [...], k: [...]}')");
     double s[4096];
     int ns;
-    if (cy_len(&st) == 0 && cy_is_seq(&st))
-      ns = 0;
-    else
-      CGRID_CALL(cy_doubles(&st, s, 1, 4096, &ns));
+    if (cy_len(&st) == 0 && cy_is_seq(&st)) ns = 0;
+    else CGRID_CALL(cy_doubles(&st, s, 1, 4096, &ns));
     CTX(&st, cgrid_grid_set_face_stations(g, (cgrid_face)face, ns, s));
   }
   int has_st;
@@ -309,8 +303,7 @@ static cgrid_status load_face(cgrid_grid g, int dim, int face, const cy_node *n)
       static const char *const words[] = {"normal", "tangent_a", "tangent_b", NULL};
       int w;
       CGRID_CALL(cy_enum(&dir, words, &w));
-      CTX(&dir,
-          cgrid_grid_set_direction(g, (cgrid_face)face, (cgrid_direction)(w + 1), NULL, NULL));
+      CTX(&dir, cgrid_grid_set_direction(g, (cgrid_face)face, (cgrid_direction)(w + 1), NULL, NULL));
     }
   }
   return CGRID_SUCCESS;
@@ -351,8 +344,7 @@ static cgrid_status load_algebraic(cgrid_grid g, int dim, const cy_node *n) {
   a.kind = (cgrid_algebraic)kind;
   a.v[2] = 1; /* default axis z */
   v = cy_get(n, kind == CGRID_ALG_TWIST ? "axis" : "direction", &f);
-  if (f)
-    CGRID_CALL(cy_doubles(&v, a.v, dim, dim, NULL));
+  if (f) CGRID_CALL(cy_doubles(&v, a.v, dim, dim, NULL));
   else if (kind == CGRID_ALG_TRANSLATE || kind == CGRID_ALG_SHEAR)
     return cy_expect(n, "a 'direction' for translate and shear");
   if (dim == 2) a.v[2] = kind == CGRID_ALG_TWIST ? 1 : 0; /* 2-D twists turn about z */
@@ -374,8 +366,8 @@ static cgrid_status load_algebraic(cgrid_grid g, int dim, const cy_node *n) {
 }
 
 static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
-  static const char *const keys[] = {"name",    "dims",      "box",      "file",   "extrude",
-                                     "annulus", "periodic",  "weights",  "solver", "stations",
+  static const char *const keys[] = {"name",    "dims",     "box",     "file",   "extrude",
+                                     "annulus", "periodic", "weights", "solver", "stations",
                                      "faces",   "algebraic", "interior", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f, fb, ff, fe;
@@ -384,8 +376,8 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
   if (!f) return cy_expect(n, "a control grid with a 'name'");
   CGRID_CALL(cy_string(&v, &name));
   int fan;
-  cy_node box = cy_get(n, "box", &fb), file = cy_get(n, "file", &ff),
-          ext = cy_get(n, "extrude", &fe), ann = cy_get(n, "annulus", &fan);
+  cy_node box = cy_get(n, "box", &fb), file = cy_get(n, "file", &ff), ext = cy_get(n, "extrude", &fe),
+          ann = cy_get(n, "annulus", &fan);
   if (fb + ff + fe + fan != 1)
     return cy_expect(n, "exactly one of 'box', 'file', 'extrude' or 'annulus'");
   cgrid_grid g = NULL;
@@ -410,8 +402,8 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
     v = cy_get(&ann, "z", &f);
     if (f) CGRID_CALL(cy_doubles(&v, z, 2, 2, NULL));
     dim = nd;
-    CTX(n, cgrid_grid_create_tube(c->model, name, (int)d[0], (int)d[1], nd == 3 ? (int)d[2] : 0,
-                                  ctr, rin, rout, z[0], z[1], &g));
+    CTX(n, cgrid_grid_create_tube(c->model, name, (int)d[0], (int)d[1], nd == 3 ? (int)d[2] : 0, ctr,
+                                  rin, rout, z[0], z[1], &g));
   } else if (fb || fe) {
     cy_node dn = cy_get(n, "dims", &f);
     if (!f) return cy_expect(n, "'dims' (node counts per axis) with 'box' or 'extrude'");
@@ -448,9 +440,8 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
       if (!st && f) st = cy_double(&v, &twist);
       v = cy_get(&ext, "center", &f);
       if (!st && f) st = cy_doubles(&v, center, 2, 2, NULL);
-      if (!st)
-        st = cgrid_grid_create_extrude(c->model, name, n2, b2, (size_t)n2[0] * n2[1] * 2, dims[2],
-                                       sweep, twist, center, &g);
+      if (!st) st = cgrid_grid_create_extrude(c->model, name, n2, b2, (size_t)n2[0] * n2[1] * 2,
+                                              dims[2], sweep, twist, center, &g);
       free(b2);
       if (st) return cgrid_error_push(st, "%s:%d: %s", n->d->file, cy_line(n), n->path);
     }
@@ -590,8 +581,7 @@ static cgrid_status load_dv(cgrid_case c, const cy_node *n) {
     for (size_t i = 0; i < nl && !st; i++) {
       cy_node it = cy_at(&link, i);
       scale[i] = 1.0;
-      if (cy_is_scalar(&it))
-        st = cy_string(&it, &targets[i]);
+      if (cy_is_scalar(&it)) st = cy_string(&it, &targets[i]);
       else {
         static const char *const lk[] = {"dv", "scale", NULL};
         st = cy_keys(&it, lk);
@@ -617,8 +607,8 @@ static cgrid_status load_dv(cgrid_case c, const cy_node *n) {
 /* ffd: a PyGeM .prm or the box given here; moves the listed geometries
  * (default: every 3-D geometry). */
 static cgrid_status load_ffd(cgrid_case c, const cy_node *n) {
-  static const char *const keys[] = {"name",     "prm",   "control_points", "origin",     "length",
-                                     "rotation", "basis", "degree",         "geometries", NULL};
+  static const char *const keys[] = {"name", "prm", "control_points", "origin", "length",
+                                     "rotation", "basis", "degree", "geometries", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f;
   cy_node v = cy_get(n, "name", &f);
@@ -691,8 +681,7 @@ static cgrid_status load_assoc(cgrid_case c, const cy_node *n) {
   static const char *const keys[] = {"grid", "geometry", "moves", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f1, f2, f3;
-  cy_node gn = cy_get(n, "grid", &f1), gm = cy_get(n, "geometry", &f2),
-          mv = cy_get(n, "moves", &f3);
+  cy_node gn = cy_get(n, "grid", &f1), gm = cy_get(n, "geometry", &f2), mv = cy_get(n, "moves", &f3);
   if (!f1 || !f2) return cy_expect(n, "'grid' and 'geometry'");
   const char *gname;
   CGRID_CALL(cy_string(&gn, &gname));
@@ -709,8 +698,8 @@ static cgrid_status load_assoc(cgrid_case c, const cy_node *n) {
 /* Fixed points (internal boundary conditions): indices, a range, a
  * marker, a box, or the points near a point. */
 static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
-  static const char *const keys[] = {"geometry", "all", "indices", "range",
-                                     "marker",   "box", "near",    NULL};
+  static const char *const keys[] = {"geometry", "all",  "indices", "range",
+                                     "marker",   "box",  "near",    NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f;
   cy_node gn = cy_get(n, "geometry", &f);
@@ -766,8 +755,7 @@ static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
       const int64_t *idx;
       cgrid_mesh_marker(cg->mesh, mi, NULL, &np, &idx);
       for (size_t i = 0; i < np; i++) { /* mesh point -> geometry point */
-        if (!cg->map)
-          sel[idx[i]] = 1;
+        if (!cg->map) sel[idx[i]] = 1;
         else {
           int64_t *hit = bsearch(&idx[i], cg->map, in.npts, sizeof(int64_t), cmp64);
           if (hit) sel[hit - cg->map] = 1;
@@ -809,8 +797,8 @@ static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
   if (!st) {
     for (size_t p = 0; p < in.npts; p++) count += sel[p];
     if (!count)
-      fprintf(stderr, "cgrid: warning: %s:%d: %s selects no point of geometry '%s'\n", n->d->file,
-              cy_line(n), n->path, in.name);
+      fprintf(stderr, "cgrid: warning: %s:%d: %s selects no point of geometry '%s'\n",
+              n->d->file, cy_line(n), n->path, in.name);
     st = cgrid_calloc(count ? count : 1, sizeof(int64_t), &idx);
   }
   if (!st) {
@@ -857,7 +845,7 @@ static cgrid_status load_subset(const cy_node *n, size_t npts, size_t *count, in
 /* checks: - {min_gap: {geometry, a: subset, b: subset, at_least: d}} */
 static cgrid_status load_gap(cgrid_case c, const cy_node *n) {
   static const char *const keys[] = {"min_gap", NULL}, *const gk[] = {"geometry", "a", "b",
-                                                                      "at_least", NULL};
+                                                                     "at_least", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f;
   cy_node g = cy_get(n, "min_gap", &f);
@@ -897,18 +885,9 @@ cgrid_status cgrid_case_check(cgrid_case c, const double *D, size_t ndv) {
 
 static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
   cy_node root = cy_root(d);
-  static const char *const keys[] = {"device",
-                                     "precision",
-                                     "solver",
-                                     "geometries",
-                                     "control_grids",
-                                     "ffd",
-                                     "design_variables",
-                                     "associations",
-                                     "fixed_points",
-                                     "checks",
-                                     "outputs",
-                                     "table",
+  static const char *const keys[] = {"device",        "precision", "solver",           "geometries",
+                                     "control_grids", "ffd",       "design_variables", "associations",
+                                     "fixed_points",  "checks",    "outputs",          "table",
                                      NULL};
   CGRID_CALL(cy_keys(&root, keys));
   int f;
@@ -1052,12 +1031,8 @@ cgrid_status cgrid_case_destroy(cgrid_case *cp) {
   return CGRID_SUCCESS;
 }
 
-cgrid_model cgrid_case_model(cgrid_case c) {
-  return c ? c->model : NULL;
-}
-cgrid_context cgrid_case_context(cgrid_case c) {
-  return c ? c->ctx : NULL;
-}
+cgrid_model cgrid_case_model(cgrid_case c) { return c ? c->model : NULL; }
+cgrid_context cgrid_case_context(cgrid_case c) { return c ? c->ctx : NULL; }
 
 /* Refuse to replace an input file. */
 static cgrid_status not_an_input(cgrid_case c, const char *out) {
@@ -1068,10 +1043,8 @@ static cgrid_status not_an_input(cgrid_case c, const char *out) {
     if (!c->geoms[i].mesh) continue;
     cgrid_mesh_get_info(c->geoms[i].mesh, &in);
     if (realpath(cgrid_mesh_path(c->geoms[i].mesh), ri) && !strcmp(ri, ro))
-      return CGRID_ERR(CGRID_ERR_IO,
-                       "output '%s' is the input file of geometry '%s'; choose "
-                       "another output folder",
-                       out, c->geoms[i].name);
+      return CGRID_ERR(CGRID_ERR_IO, "output '%s' is the input file of geometry '%s'; choose "
+                       "another output folder", out, c->geoms[i].name);
   }
   if (realpath(c->path, ri) && !strcmp(ri, ro))
     return CGRID_ERR(CGRID_ERR_IO, "output '%s' is the case file", out);

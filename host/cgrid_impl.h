@@ -383,9 +383,8 @@ cgrid_status cgrid_atomic_close(cgrid_atomic_file *af, int ok);
 #define CGRID_LIMIT_POINTS 1
 /* CGRID_SUCCESS if n is within the limit of kind, else CGRID_ERR_INVALID_ARG
  * "<what>: n nodes|points is too large (limit ...)"; what is a format. */
-cgrid_status cgrid_limit_check_(int kind, uint64_t n, const char *file, int line,
-                                const char *func, const char *fmt, ...)
-    __attribute__((format(printf, 6, 7)));
+cgrid_status cgrid_limit_check_(int kind, uint64_t n, const char *file, int line, const char *func,
+                                const char *fmt, ...) __attribute__((format(printf, 6, 7)));
 #define cgrid_limit_check(kind, n, ...) \
   cgrid_limit_check_((kind), (n), __FILE__, __LINE__, __func__, __VA_ARGS__)
 uint64_t cgrid_mul_sat(uint64_t a, uint64_t b); /* a*b, UINT64_MAX when it wraps */

@@ -9,6 +9,7 @@
 
 #include "model_impl.h"
 
+
 #define CGRID_FFD_FN static inline
 #include "../kernels/ffd_basis.cl"
 
@@ -16,9 +17,7 @@ void cgrid_ffd_basis1d(int basis, int n, int p, double t, double *b) {
   cgrid_ffd_basis1d_impl(basis, n, p, t, b);
 }
 
-size_t cgrid_ffd_ncp(const struct cgrid_ffd_s *f) {
-  return (size_t)f->n[0] * f->n[1] * f->n[2];
-}
+size_t cgrid_ffd_ncp(const struct cgrid_ffd_s *f) { return (size_t)f->n[0] * f->n[1] * f->n[2]; }
 
 /* R = Rx(a) Ry(b) Rz(c), angles in degrees; columns are the box axes. */
 static void rotation(const double *deg, double *R) {
@@ -51,11 +50,10 @@ cgrid_status cgrid_ffd_create(cgrid_model m, const char *name, const int *n, con
                 "an FFD lattice named '%s' already exists", name);
   for (int a = 0; a < 3; a++) {
     CGRID_CHECK(n[a] >= 2 && n[a] <= CGRID_FFD_MAX_CP, CGRID_ERR_INVALID_ARG,
-                "FFD '%s': %d control points on axis %d; need 2..%d", name, n[a], a,
-                CGRID_FFD_MAX_CP);
+                "FFD '%s': %d control points on axis %d; need 2..%d", name, n[a], a, CGRID_FFD_MAX_CP);
     CGRID_CHECK(isfinite(origin[a]) && isfinite(length[a]) && length[a] > 0, CGRID_ERR_INVALID_ARG,
-                "FFD '%s': origin and box lengths must be finite, lengths > 0 (axis %d: %g)", name,
-                a, length[a]);
+                "FFD '%s': origin and box lengths must be finite, lengths > 0 (axis %d: %g)",
+                name, a, length[a]);
     CGRID_CHECK(!rot_deg || isfinite(rot_deg[a]), CGRID_ERR_INVALID_ARG,
                 "FFD '%s': rotation angle %d is not finite", name, a);
   }
@@ -146,18 +144,18 @@ static int prm_handler(void *user, const char *section, const char *name, const 
       return 0;
     }
     if (end == value || v < 2 || v > CGRID_FFD_MAX_CP) {
-      snprintf(p->err, sizeof p->err, "'%s' must be an integer 2..%d, got '%s'", name,
-               CGRID_FFD_MAX_CP, value);
+      snprintf(p->err, sizeof p->err, "'%s' must be an integer 2..%d, got '%s'", name, CGRID_FFD_MAX_CP,
+               value);
       return 0;
     }
     p->n[a] = (int)v;
     p->have_n |= 1 << a;
     return 1;
   }
-  double *dst = (a = axis_of(name, "box length ")) >= 0       ? &p->length[a]
-                : (a = axis_of(name, "box origin ")) >= 0     ? &p->origin[a]
+  double *dst = (a = axis_of(name, "box length ")) >= 0   ? &p->length[a]
+                : (a = axis_of(name, "box origin ")) >= 0 ? &p->origin[a]
                 : (a = axis_of(name, "rotation angle ")) >= 0 ? &p->rot[a]
-                                                              : NULL;
+                                                               : NULL;
   if (dst) {
     *dst = strtod(value, &end);
     if (end == value || !isfinite(*dst)) {
@@ -179,10 +177,8 @@ static int prm_handler(void *user, const char *section, const char *name, const 
     int got = sscanf(value, "%ld %ld %ld %lf", &i, &j, &k, &v);
     if (got != 4 || i < 0 || j < 0 || k < 0 || i >= p->n[0] || j >= p->n[1] || k >= p->n[2] ||
         !isfinite(v)) {
-      snprintf(p->err, sizeof p->err,
-               "'%s' rows must be 'i j k value' inside the lattice, got "
-               "'%s'",
-               name, value);
+      snprintf(p->err, sizeof p->err, "'%s' rows must be 'i j k value' inside the lattice, got "
+               "'%s'", name, value);
       return 0;
     }
     p->mu[a * ncp + ((size_t)i * p->n[1] + j) * p->n[2] + k] = v;
@@ -202,8 +198,7 @@ cgrid_status cgrid_ffd_read_prm(cgrid_model m, const char *name, const char *pat
   memset(&p, 0, sizeof p);
   int line = ini_parse(path, prm_handler, &p);
   cgrid_status st = CGRID_SUCCESS;
-  if (line < 0)
-    st = CGRID_ERR(CGRID_ERR_IO, "cannot open PyGeM parameter file '%s'", path);
+  if (line < 0) st = CGRID_ERR(CGRID_ERR_IO, "cannot open PyGeM parameter file '%s'", path);
   else if (line > 0)
     st = CGRID_ERR(CGRID_ERR_PARSE, "%s:%d: %s", path, line, p.err[0] ? p.err : "syntax error");
   else if (p.have_n != 7)
@@ -212,14 +207,10 @@ cgrid_status cgrid_ffd_read_prm(cgrid_model m, const char *name, const char *pat
   size_t ncp = (size_t)p.n[0] * p.n[1] * p.n[2];
   if (!st && mu) {
     if (nmu != 3 * ncp)
-      st = CGRID_ERR(CGRID_ERR_INVALID_ARG,
-                     "%s: %zu displacement slots given; the lattice needs "
-                     "%zu",
-                     path, nmu, 3 * ncp);
-    else if (p.mu)
-      memcpy(mu, p.mu, 3 * ncp * sizeof(double));
-    else
-      memset(mu, 0, 3 * ncp * sizeof(double));
+      st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "%s: %zu displacement slots given; the lattice needs "
+                     "%zu", path, nmu, 3 * ncp);
+    else if (p.mu) memcpy(mu, p.mu, 3 * ncp * sizeof(double));
+    else memset(mu, 0, 3 * ncp * sizeof(double));
   }
   free(p.mu);
   return st;

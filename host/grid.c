@@ -7,9 +7,7 @@
 #include "model_impl.h"
 
 static const char *const face_names[6] = {"imin", "imax", "jmin", "jmax", "kmin", "kmax"};
-const char *cgrid_face_name(int f) {
-  return (f >= 0 && f < 6) ? face_names[f] : "?";
-}
+const char *cgrid_face_name(int f) { return (f >= 0 && f < 6) ? face_names[f] : "?"; }
 
 static cgrid_status check_name(const char *what, const char *name) {
   CGRID_CHECK(name && *name, CGRID_ERR_INVALID_ARG, "%s name is empty", what);
@@ -97,8 +95,7 @@ cgrid_status cgrid_grid_create_box(cgrid_model m, const char *name, int dim, con
     spacing(g->n[a], stretch ? stretch[a] : 1.0, t[a]);
   }
   for (size_t node = 0; node < g->nnodes; node++) {
-    size_t idx[3] = {node % g->n[0], (node / g->n[0]) % g->n[1],
-                     node / ((size_t)g->n[0] * g->n[1])};
+    size_t idx[3] = {node % g->n[0], (node / g->n[0]) % g->n[1], node / ((size_t)g->n[0] * g->n[1])};
     for (int a = 0; a < dim; a++) g->x[node * dim + a] = lo[a] + (hi[a] - lo[a]) * t[a][idx[a]];
   }
   for (int a = 0; a < dim; a++) free(t[a]);
@@ -274,8 +271,8 @@ cgrid_status cgrid_grid_set_axis_stations(cgrid_grid g, int axis, int n, const d
   CGRID_CHECK(g->dim == 3, CGRID_ERR_INVALID_ARG,
               "control grid '%s' is 2-D: stations are per face (cgrid_grid_set_face_stations)",
               g->name);
-  CGRID_CHECK(axis >= 0 && axis < 3, CGRID_ERR_INVALID_ARG, "control grid '%s': axis %d", g->name,
-              axis);
+  CGRID_CHECK(axis >= 0 && axis < 3, CGRID_ERR_INVALID_ARG, "control grid '%s': axis %d",
+              g->name, axis);
   char what[32];
   snprintf(what, sizeof what, "axis %c", "ijk"[axis]);
   return set_list(g, what, n, s, g->periodic[axis], &g->nst_axis[axis], &g->st_axis[axis]);
@@ -324,8 +321,8 @@ cgrid_status cgrid_grid_set_direction(cgrid_grid g, cgrid_face f, cgrid_directio
     for (int c = 0; c < g->dim; c++) nrm += vec[c] * vec[c];
     nrm = sqrt(nrm);
     CGRID_CHECK(nrm > 0 && isfinite(nrm), CGRID_ERR_INVALID_ARG,
-                "control grid '%s': face %s: direction vector must be finite and nonzero", g->name,
-                cgrid_face_name(f));
+                "control grid '%s': face %s: direction vector must be finite and nonzero",
+                g->name, cgrid_face_name(f));
     for (int c = 0; c < 3; c++) g->dirvec[f][c] = c < g->dim ? vec[c] / nrm : 0;
   }
   if (d == CGRID_DIR_GEOMETRY_NORMAL) {
@@ -486,8 +483,8 @@ cgrid_status cgrid_grid_create_tube(cgrid_model m, const char *name, int n_theta
                                     const double *center, double r_in, double r_out, double z0,
                                     double z1, cgrid_grid *out) {
   CGRID_CHECK(center && r_in > 0 && r_out > r_in && isfinite(r_out), CGRID_ERR_INVALID_ARG,
-              "grid '%s': need 0 < r_in < r_out and a center (got %g, %g)", name ? name : "", r_in,
-              r_out);
+              "grid '%s': need 0 < r_in < r_out and a center (got %g, %g)", name ? name : "",
+              r_in, r_out);
   CGRID_CHECK(n_theta >= 3, CGRID_ERR_INVALID_ARG, "grid '%s': %d nodes around; need >= 3",
               name ? name : "", n_theta);
   int dim = n_z > 0 ? 3 : 2, n[3] = {n_theta, n_r, n_z > 0 ? n_z : 1};
@@ -519,8 +516,9 @@ cgrid_status cgrid_grid_add_algebraic_dv(cgrid_grid g, const char *name,
   CGRID_CALL(check_grid(g));
   CGRID_CHECK(dv && name && *name && strlen(name) < 2 * CGRID_NAME_MAX, CGRID_ERR_INVALID_ARG,
               "control grid '%s': an algebraic variable needs a name and a definition", g->name);
-  CGRID_CHECK(dv->kind >= CGRID_ALG_TRANSLATE && dv->kind <= CGRID_ALG_SCALE, CGRID_ERR_INVALID_ARG,
-              "control grid '%s': unknown algebraic kind %d", g->name, (int)dv->kind);
+  CGRID_CHECK(dv->kind >= CGRID_ALG_TRANSLATE && dv->kind <= CGRID_ALG_SCALE,
+              CGRID_ERR_INVALID_ARG, "control grid '%s': unknown algebraic kind %d", g->name,
+              (int)dv->kind);
   cgrid_algebraic_dv a = *dv;
   if (a.kind != CGRID_ALG_SCALE) { /* v is a unit direction */
     double n = sqrt(a.v[0] * a.v[0] + a.v[1] * a.v[1] + a.v[2] * a.v[2]);
@@ -545,10 +543,8 @@ cgrid_status cgrid_grid_add_interior_dv(cgrid_grid g, const char *name, size_t n
                                         const int64_t *nodes, const double *dir) {
   CGRID_CALL(check_grid(g));
   CGRID_CHECK(name && *name && strlen(name) < 2 * CGRID_NAME_MAX && n > 0 && nodes && dir,
-              CGRID_ERR_INVALID_ARG,
-              "control grid '%s': an interior variable needs a name, "
-              "nodes and a direction",
-              g->name);
+              CGRID_ERR_INVALID_ARG, "control grid '%s': an interior variable needs a name, "
+              "nodes and a direction", g->name);
   double nrm = 0;
   for (int c = 0; c < g->dim; c++) nrm += dir[c] * dir[c];
   nrm = sqrt(nrm);

@@ -86,8 +86,7 @@ cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out) {
       if (st) break;
       if (nblk == cap) {
         cap = cap ? 2 * cap : 8;
-        void *a = realloc(m->bdims, cap * sizeof *m->bdims),
-             *b = realloc(m->cgz, cap * sizeof *m->cgz);
+        void *a = realloc(m->bdims, cap * sizeof *m->bdims), *b = realloc(m->cgz, cap * sizeof *m->cgz);
         if (a) m->bdims = a;
         if (b) m->cgz = b;
         if (!a || !b) {
@@ -190,10 +189,9 @@ cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, con
         if (ftmp)
           for (size_t p = 0; p < np; p++) ftmp[p] = (float)tmp[p];
         data = ftmp;
-      } else
-        type = CGNS_ENUMV(RealDouble);
-      if (!data ||
-          cg_coord_write(fn, m->cgz[b][0], m->cgz[b][1], type, coord_names[c], data, &C) != CG_OK)
+      } else type = CGNS_ENUMV(RealDouble);
+      if (!data || cg_coord_write(fn, m->cgz[b][0], m->cgz[b][1], type, coord_names[c], data, &C) !=
+                       CG_OK)
         st = CGRID_ERR(CGRID_ERR_IO, "%s: writing %s of block %d: %s", path, coord_names[c], b + 1,
                        cg_get_error());
       free(ftmp);

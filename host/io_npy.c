@@ -31,8 +31,7 @@ cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out) {
     goto done;
   }
   size_t hlen;
-  if (pre[6] == 1)
-    hlen = pre[8] | (pre[9] << 8);
+  if (pre[6] == 1) hlen = pre[8] | (pre[9] << 8);
   else if (pre[6] == 2 || pre[6] == 3) {
     if (fread(pre + 10, 1, 2, f) != 2) {
       st = CGRID_ERR(CGRID_ERR_PARSE, "%s: truncated header", path);
@@ -50,10 +49,8 @@ cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out) {
   const char *descr = dict_value(hdr, "'descr'"), *fo = dict_value(hdr, "'fortran_order'"),
              *shape = dict_value(hdr, "'shape'");
   if (!descr || strncmp(descr, "'<f8'", 5) || !fo || strncmp(fo, "False", 5) || !shape) {
-    st = CGRID_ERR(CGRID_ERR_PARSE,
-                   "%s: expected a little-endian float64 C-order array "
-                   "('<f8', fortran_order False), header: %.120s",
-                   path, hdr);
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: expected a little-endian float64 C-order array "
+                   "('<f8', fortran_order False), header: %.120s", path, hdr);
     goto done;
   }
   char *end;

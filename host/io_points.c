@@ -9,9 +9,7 @@
 
 #include "mesh_impl.h"
 
-static int is_count(double v) {
-  return v >= 2 && v == floor(v) && v < 1e7;
-}
+static int is_count(double v) { return v >= 2 && v == floor(v) && v < 1e7; }
 
 cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out) {
   cgrid_lines r;
@@ -89,13 +87,10 @@ cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out) 
     goto done;
   }
   struct cgrid_mesh_s *m;
-  CGRID_TRY(
-      st, cgrid_mesh_alloc(&m, header[0] || lednicer ? CGRID_FMT_AIRFOIL : CGRID_FMT_POINTS, path),
-      done);
+  CGRID_TRY(st, cgrid_mesh_alloc(&m, header[0] || lednicer ? CGRID_FMT_AIRFOIL : CGRID_FMT_POINTS,
+                                 path), done);
   snprintf(m->variant, sizeof m->variant, "%s",
-           lednicer    ? "lednicer"
-           : header[0] ? "selig"
-                       : "points");
+           lednicer ? "lednicer" : header[0] ? "selig" : "points");
   snprintf(m->header, sizeof m->header, "%s", header);
   m->lednicer_nu = lednicer ? (int)counts[0] : 0;
   cgrid_mesh_set_points(m, dim, n, x);

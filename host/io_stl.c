@@ -149,10 +149,8 @@ static cgrid_status read_ascii(const char *path, struct cgrid_mesh_s *m) {
   if ((st = cgrid_lines_end(&r))) goto done;
   if (!in_solid || !ended || nv % 3 || nv == 0) {
     st = CGRID_PARSE_ERR(r, "%s:%ld: ASCII STL %s", path, r.lineno,
-                         !in_solid ? "has no 'solid' line"
-                         : !ended  ? "ends without 'endsolid'"
-                         : nv == 0 ? "has no triangles"
-                                   : "has a facet without 3 vertices");
+                         !in_solid ? "has no 'solid' line" : !ended ? "ends without 'endsolid'"
+                         : nv == 0 ? "has no triangles" : "has a facet without 3 vertices");
     goto done;
   }
   st = merge(m, raw, nv / 3);
@@ -195,8 +193,7 @@ cgrid_status cgrid_read_stl(const char *path, cgrid_mesh *out) {
 
 static void facet_normal(const double *x, const int64_t *t, double *nrm) {
   const double *a = x + 3 * t[0], *b = x + 3 * t[1], *c = x + 3 * t[2];
-  double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]},
-         v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
   nrm[0] = u[1] * v[2] - u[2] * v[1];
   nrm[1] = u[2] * v[0] - u[0] * v[2];
   nrm[2] = u[0] * v[1] - u[1] * v[0];
@@ -212,8 +209,7 @@ cgrid_status cgrid_write_stl(const struct cgrid_mesh_s *m, const double *x, FILE
     uint32_t n = (uint32_t)m->ncells;
     fwrite(hdr, 1, 80, f);
     fwrite(&n, 4, 1, f);
-  } else
-    fprintf(f, "solid %s\n", m->header);
+  } else fprintf(f, "solid %s\n", m->header);
   for (size_t t = 0; t < m->ncells; t++) {
     const int64_t *tri = m->conn + 3 * t;
     double nrm[3];

@@ -59,24 +59,15 @@ cgrid_format cgrid_format_from_name(const char *n) {
   static const struct {
     const char *name;
     cgrid_format f;
-  } names[] = {{"points", CGRID_FMT_POINTS},
-               {"xyz", CGRID_FMT_POINTS},
-               {"airfoil", CGRID_FMT_AIRFOIL},
-               {"selig", CGRID_FMT_AIRFOIL},
-               {"lednicer", CGRID_FMT_AIRFOIL},
-               {"dat", CGRID_FMT_AIRFOIL},
-               {"plot3d", CGRID_FMT_PLOT3D},
-               {"p3d", CGRID_FMT_PLOT3D},
-               {"stl", CGRID_FMT_STL},
-               {"su2", CGRID_FMT_SU2},
-               {"su2_surface", CGRID_FMT_SU2_SURFACE},
-               {"surface_file", CGRID_FMT_SU2_SURFACE},
-               {"cgns", CGRID_FMT_CGNS},
-               {"npy", CGRID_FMT_NPY},
-               {"vtk", CGRID_FMT_VTK},
-               {"vtu", CGRID_FMT_VTK},
-               {"vtp", CGRID_FMT_VTK},
-               {"vts", CGRID_FMT_VTK}};
+  } names[] = {{"points", CGRID_FMT_POINTS},   {"xyz", CGRID_FMT_POINTS},
+               {"airfoil", CGRID_FMT_AIRFOIL}, {"selig", CGRID_FMT_AIRFOIL},
+               {"lednicer", CGRID_FMT_AIRFOIL}, {"dat", CGRID_FMT_AIRFOIL},
+               {"plot3d", CGRID_FMT_PLOT3D},   {"p3d", CGRID_FMT_PLOT3D},
+               {"stl", CGRID_FMT_STL},         {"su2", CGRID_FMT_SU2},
+               {"su2_surface", CGRID_FMT_SU2_SURFACE}, {"surface_file", CGRID_FMT_SU2_SURFACE},
+               {"cgns", CGRID_FMT_CGNS},       {"npy", CGRID_FMT_NPY},
+               {"vtk", CGRID_FMT_VTK},         {"vtu", CGRID_FMT_VTK},
+               {"vtp", CGRID_FMT_VTK},         {"vts", CGRID_FMT_VTK}};
   if (!n) return CGRID_FMT_AUTO;
   for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
     if (!strcasecmp(n, names[i].name)) return names[i].f;
@@ -85,8 +76,8 @@ cgrid_format cgrid_format_from_name(const char *n) {
 
 static cgrid_format detect(const char *path) {
   const char *e = ext_of(path);
-  if (!strcasecmp(e, "x") || !strcasecmp(e, "g") || !strcasecmp(e, "p3d") ||
-      !strcasecmp(e, "xyz") || !strcasecmp(e, "grd"))
+  if (!strcasecmp(e, "x") || !strcasecmp(e, "g") || !strcasecmp(e, "p3d") || !strcasecmp(e, "xyz")
+      || !strcasecmp(e, "grd"))
     return CGRID_FMT_PLOT3D;
   if (!strcasecmp(e, "txt") || !strcasecmp(e, "pts") || !strcasecmp(e, "csv"))
     return CGRID_FMT_POINTS;
@@ -151,8 +142,8 @@ cgrid_status cgrid_mesh_cells(cgrid_mesh m, int *nper, size_t *ncells, const int
 
 cgrid_status cgrid_mesh_marker(cgrid_mesh m, int i, const char **name, size_t *npts,
                                const int64_t **idx) {
-  CGRID_CHECK(m && i >= 0 && i < m->nmark, CGRID_ERR_INVALID_ARG, "marker %d out of range 0..%d", i,
-              m ? m->nmark - 1 : -1);
+  CGRID_CHECK(m && i >= 0 && i < m->nmark, CGRID_ERR_INVALID_ARG, "marker %d out of range 0..%d",
+              i, m ? m->nmark - 1 : -1);
   if (name) *name = m->marks[i].name;
   if (npts) *npts = m->marks[i].npts;
   if (idx) *idx = m->marks[i].pts;
@@ -320,6 +311,4 @@ cgrid_status cgrid_mesh_block_dims(cgrid_mesh m, int b, int *dims) {
   return CGRID_SUCCESS;
 }
 
-const char *cgrid_mesh_path(cgrid_mesh m) {
-  return m ? m->path : "";
-}
+const char *cgrid_mesh_path(cgrid_mesh m) { return m ? m->path : ""; }

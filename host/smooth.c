@@ -104,8 +104,7 @@ static int index_gap(const int *const *hidx, const int *n0, int a, int i, int j,
  * the weight rule needs distinct nodes and they coincide (or are not
  * finite): build_weights reports it. */
 static double node_weight(const struct cgrid_smoother_s *s, const double *coords,
-                          const int *const *hidx, const int *n0, size_t node, const int *ijk,
-                          int d) {
+                          const int *const *hidx, const int *n0, size_t node, const int *ijk, int d) {
   int a = d / 2, nbi;
   long nb = neighbor_at(s, ijk, d, &nbi);
   double h = index_gap(hidx, n0, a, ijk[a], nbi, s->ends[2 * a] == CGRID_END_PERIODIC);
@@ -153,7 +152,8 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
   if (bad < s->nnodes) {
     int ijk[3];
     node_ijk(s, bad, ijk);
-    while (node_weight(s, coords, hidx, n0, bad, ijk, bad_d) != 0) bad_d++;
+    while (node_weight(s, coords, hidx, n0, bad, ijk, bad_d) != 0)
+      bad_d++;
     return CGRID_ERR(CGRID_ERR_DEGENERATE,
                      "nodes (%d,%d,%d) and its neighbour in direction %d coincide (or are not "
                      "finite); weight rule '%s' needs distinct nodes",
@@ -446,8 +446,8 @@ static cgrid_status prepare(cgrid_smoother s, int nrhs, const double *u, size_t 
 
 /* Load a state (and a source term, or none) for the forward stencil or its
  * transpose; the zero-start residual norms are found anew. */
-static cgrid_status load(struct cgrid_smoother_s *s, int nrhs, const double *u, cgrid_layout layout,
-                         const double *src, int transpose) {
+static cgrid_status load(struct cgrid_smoother_s *s, int nrhs, const double *u,
+                         cgrid_layout layout, const double *src, int transpose) {
   const cgrid_backend *b = s->ctx->backend;
   s->transpose = transpose;
   CGRID_CALL(b->smoother_load(s, nrhs, u, layout));
