@@ -465,6 +465,8 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
     }
     dim = in.dim;
     if (!st) st = cgrid_grid_create_coords(c->model, name, dim, dims, x, in.npts * dim, &g);
+    if (!st && (st = cgrid_grid_check(g))) /* folded cells: name the file */
+      cgrid_error_push(st, "%s", path);
     cgrid_mesh_destroy(&mesh);
     if (st) return cgrid_error_push(st, "%s:%d: %s", file.d->file, cy_line(&file), file.path);
   }

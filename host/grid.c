@@ -446,12 +446,16 @@ cgrid_status cgrid_grid_check_cells(const struct cgrid_grid_s *g) {
   double det[8];
   cell_corner_signs(g, first_bad, s, det);
   int ci[3] = {c % nc[0], (c / nc[0]) % nc[1], c / (nc[0] * nc[1])};
+  double cx[24], mid[3] = {0, 0, 0}; /* where it is: the mean of its corners */
+  cgrid_cell_coords(g, first_bad, cx);
+  for (int k = 0; k < nk; k++)
+    for (int a = 0; a < g->dim; a++) mid[a] += cx[k * g->dim + a] / nk;
   for (int k = 0; k < nk; k++) {
     if (s[k] != 0 && s[k] == sign) continue;
     return CGRID_ERR(CGRID_ERR_DEGENERATE,
-                     "control grid '%s': cell (%d,%d,%d) is %s (Jacobian %.3e at corner %d)",
-                     g->name, ci[0], ci[1], ci[2], s[k] == 0 ? "of zero volume" : "folded", det[k],
-                     k);
+                     "control grid '%s': cell %zu (%d,%d,%d) at (%g, %g, %g) is %s (Jacobian "
+                     "%.3e at corner %d)", g->name, first_bad, ci[0], ci[1], ci[2], mid[0], mid[1],
+                     mid[2], s[k] == 0 ? "of zero volume" : "folded", det[k], k);
   }
   return CGRID_SUCCESS;
 }
@@ -578,4 +582,9 @@ cgrid_status cgrid_grid_add_interior_dv(cgrid_grid g, const char *name, size_t n
   snprintf(g->int_name[g->nint], sizeof g->int_name[0], "%s", name);
   g->nint++;
   return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_grid_check(cgrid_grid g) {
+  CGRID_CHECK(g != NULL, CGRID_ERR_INVALID_ARG, "grid is NULL");
+  return cgrid_grid_check_cells(g);
 }

@@ -231,15 +231,21 @@ cgrid_status cgrid_lines_open(cgrid_lines *r, const char *path) {
 int cgrid_lines_next(cgrid_lines *r) {
   if (r->err) return 0;
   size_t n = 0, max = (size_t)cgrid_max_line();
-  int c, nul = 0;
-  while ((c = getc_unlocked(r->f)) != EOF && c != '\n') {
-    if (n + 2 > r->cap) {
-      size_t cap = r->cap ? 2 * r->cap : 256;
-      if (n + 2 > max) {
-        r->err = CGRID_ERR(CGRID_ERR_PARSE,
-                           "%s:%ld: line longer than %zu bytes (a binary file, "
-                           "or no line breaks?)",
-                           r->path, r->lineno + 1, max);
+  int nul = 0, got = 0;
+  for (;;) { /* by chunks of the stream's buffer: memchr, not a call a byte */
+    if (r->bpos == r->blen) {
+      r->blen = fread(r->buf, 1, sizeof r->buf, r->f);
+      r->bpos = 0;
+      if (!r->blen) break;
+    }
+    const char *at = r->buf + r->bpos, *nl = memchr(at, '\n', r->blen - r->bpos);
+    size_t seg = nl ? (size_t)(nl - at) : r->blen - r->bpos;
+    got = 1;
+    if (n + seg + 1 > r->cap) {
+      size_t cap = 2 * (n + seg + 1);
+      if (n + seg + 1 > max) {
+        r->err = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: line longer than %zu bytes (a binary file, "
+                           "or no line breaks?)", r->path, r->lineno + 1, max);
         return 0;
       }
       char *grown = realloc(r->line, cap < max ? cap : max);
@@ -251,10 +257,13 @@ int cgrid_lines_next(cgrid_lines *r) {
       r->line = grown;
       r->cap = cap < max ? cap : max;
     }
-    nul |= c == '\0';
-    r->line[n++] = (char)c;
+    nul |= memchr(at, '\0', seg) != NULL;
+    memcpy(r->line + n, at, seg);
+    n += seg;
+    r->bpos += seg + (nl != NULL);
+    if (nl) break;
   }
-  if (c == EOF && n == 0) return 0;
+  if (!got) return 0;
   r->lineno++;
   r->line[n] = '\0';
   while (n > 0 && r->line[n - 1] == '\r') r->line[--n] = '\0';

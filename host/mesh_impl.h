@@ -57,6 +57,8 @@ typedef struct {
   long lineno;
   long size; /* bytes in the file: no count in it can exceed this */
   cgrid_status err; /* why the reading stopped early (a line too long, a NUL byte) */
+  char buf[16384];  /* read ahead */
+  size_t bpos, blen;
 } cgrid_lines;
 cgrid_status cgrid_lines_open(cgrid_lines *r, const char *path);
 /* Next line; 0 at end of file or on an error (r->err). */

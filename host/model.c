@@ -241,7 +241,7 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   for (size_t node = 0; node < nn; node++)
     for (size_t col = 0; col < ncol && !dir[node]; col++) assert(g->table[node * ncol + col] == 0);
 #endif
-  int nnz = 0;
+  int nnz = 0, exact = 1;
   for (size_t col = 0; col < ncol; col++)
     if (cols[col]) cols[nnz++] = (int)col; /* only components with data need a solve */
   if (nnz) {
@@ -256,6 +256,7 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
     cgrid_solve_info info;
     cgrid_cols t = {g->table, ncol, cols}; /* solved in the table's own columns */
     CGRID_TRY(st, cgrid_smoother_solve_cols(s, nnz, &t, &o, &info), done);
+    exact = !(o.rtol > 0 && info.rel_residual > o.rtol); /* an allowed short solve */
     double t4 = cgrid_wtime();
     cgrid_debug(
         "grid %s: %d columns solved in %d iterations%s, residual %.2e; assembly %.1f ms, "
@@ -263,7 +264,7 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
         g->name, nnz, info.iterations, info.mixed ? " (float corrections)" : "", info.rel_residual,
         1e3 * (t1 - t0), 1e3 * (tk - t1), 1e3 * (t2 - tk), 1e3 * (t3 - t2), 1e3 * (t4 - t3));
   }
-  if (cache) cgrid_table_cache_store(m, key, nn, ncol, g->table);
+  if (cache && exact) cgrid_table_cache_store(m, key, nn, ncol, g->table); /* no inexact reuse */
 done:
   if (st) cgrid_error_push(st, "building the table of control grid '%s'", g->name);
   cgrid_smoother_destroy(&s);

@@ -488,6 +488,10 @@ cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, siz
  *  the largest corner Jacobian (1 for parallelograms, -> 0 nearly
  *  degenerate) and the linear index of that cell. */
 cgrid_status cgrid_grid_quality(cgrid_grid g, double *min_ratio, size_t *cell);
+/** CGRID_ERR_DEGENERATE naming the first folded or zero-volume cell (its
+ *  index and location), CGRID_ERR_NOT_FINITE for a NaN node; the check
+ *  the build makes, available as soon as the grid is made. */
+cgrid_status cgrid_grid_check(cgrid_grid g);
 cgrid_status cgrid_model_num_dvs(cgrid_model m, int *ndv);
 /** Name of design variable k, e.g. "box.jmin.3" (borrowed). */
 cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name);
