@@ -37,7 +37,7 @@ int main(void) {
   x[2 * 6 + 1] = x[2 * 7 + 1];
   T_OK(cgrid_model_create(ctx, &m));
   T_OK(cgrid_grid_create_coords(m, "bent", 2, n, x, 40, &g));
-  T_FAILS(cgrid_model_build(m), CGRID_ERR_DEGENERATE, "control grid 'bent': cell (1,0,0) is of zero volume");
+  T_FAILS(cgrid_model_build(m), CGRID_ERR_DEGENERATE, "control grid 'bent': cell 1 (1,0,0) at (1.75, 0.5, 0) is of zero volume");
   cgrid_model_destroy(&m);
   x[2 * 6] = 2.6; /* past its neighbour: folded */
   T_OK(cgrid_model_create(ctx, &m));
