@@ -18,6 +18,18 @@ cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out) {
   struct stat sb;
   CGRID_CHECK(stat(path, &sb) == 0, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
   uint64_t fsize = (uint64_t)sb.st_size;
+  /* HDF5 only: libcgns's ADF reader overruns its buffers on damaged files
+   * (found by fuzz_cgns), so ADF files are refused before libcgns sees them */
+  unsigned char magic[16] = {0};
+  FILE *f = fopen(path, "rb");
+  CGRID_CHECK(f != NULL, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
+  size_t nm = fread(magic, 1, sizeof magic, f);
+  fclose(f);
+  CGRID_CHECK(nm < 16 || memcmp(magic + 4, "ADF Database", 12), CGRID_ERR_PARSE,
+              "%s: a CGNS file in the old ADF format is not read (libcgns's ADF reader is unsafe on "
+              "damaged files); convert it to HDF5 with adf2hdf", path);
+  CGRID_CHECK(nm >= 8 && !memcmp(magic, "\x89HDF\r\n\x1a\n", 8), CGRID_ERR_PARSE,
+              "%s: not a CGNS file (no HDF5 signature)", path);
   int ftype;
   CGRID_CHECK(cg_is_cgns(path, &ftype) == CG_OK, CGRID_ERR_PARSE,
               "%s: not a CGNS file (libcgns: %s)", path, cg_get_error());
