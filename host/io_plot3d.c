@@ -29,9 +29,7 @@ static size_t block_pts_cap(const int *d, int dim, size_t cap) {
   return n;
 }
 
-static size_t block_pts(const int *d, int dim) {
-  return block_pts_cap(d, dim, SIZE_MAX);
-}
+static size_t block_pts(const int *d, int dim) { return block_pts_cap(d, dim, SIZE_MAX); }
 
 /* Build the mesh from a layout and a reader of numbers. */
 static cgrid_status finish(struct cgrid_mesh_s *m, const layout *L, double *x, int *ib,
@@ -152,9 +150,7 @@ static cgrid_status read_tokens(const char *path, double **v, size_t *n, int *is
   return st;
 }
 
-static int is_int(double d) {
-  return d >= 1 && d == floor(d) && d < 1e9;
-}
+static int is_int(double d) { return d >= 1 && d == floor(d) && d < 1e9; }
 
 /* Does the token stream fit this layout exactly? Fills dims. */
 static int fits_ascii(const double *v, size_t n, layout *L) {
@@ -199,8 +195,7 @@ static cgrid_status read_ascii(const char *path, int dim_hint, const double *v, 
   }
   CGRID_CHECK(found, CGRID_ERR_PARSE,
               "%s: %zu numbers fit no Plot3D layout (single/multi-block, 2-D/3-D, with or "
-              "without iblank): truncated or malformed",
-              path, n);
+              "without iblank): truncated or malformed", path, n);
   CGRID_CALL(cgrid_calloc(L.nblocks, sizeof *L.dims, &L.dims));
   size_t pos = L.multi ? 1 : 0;
   for (int b = 0; b < L.nblocks; b++)
@@ -365,8 +360,7 @@ static cgrid_status read_binary(const char *path, int dim_hint, struct cgrid_mes
     free(buf);
     return CGRID_ERR(CGRID_ERR_PARSE,
                      "%s: %ld bytes fit no binary Plot3D layout (Fortran records or raw; "
-                     "single/multi-block; 2-D/3-D; iblank): truncated or malformed",
-                     path, size);
+                     "single/multi-block; 2-D/3-D; iblank): truncated or malformed", path, size);
   }
   double *x = NULL;
   int *ib = NULL;
@@ -375,10 +369,8 @@ static cgrid_status read_binary(const char *path, int dim_hint, struct cgrid_mes
   if (!st && L.iblank) st = cgrid_calloc(L.npts, sizeof(int), &ib);
   /* position of the first block's coordinates */
   size_t pos = 0;
-  if (fortran)
-    pos = (L.multi ? 12 : 0) + 8 + 4 * (size_t)L.nblocks * L.dim;
-  else
-    pos = (L.multi ? 4 : 0) + 4 * (size_t)L.nblocks * L.dim;
+  if (fortran) pos = (L.multi ? 12 : 0) + 8 + 4 * (size_t)L.nblocks * L.dim;
+  else pos = (L.multi ? 4 : 0) + 4 * (size_t)L.nblocks * L.dim;
   size_t off = 0;
   for (int b = 0; b < L.nblocks && !st; b++) {
     size_t np = block_pts(L.dims[b], L.dim);
@@ -386,8 +378,7 @@ static cgrid_status read_binary(const char *path, int dim_hint, struct cgrid_mes
     for (int c = 0; c < L.dim; c++)
       for (size_t p = 0; p < np; p++) {
         double d;
-        if (L.prec == 8)
-          memcpy(&d, buf + pos, 8);
+        if (L.prec == 8) memcpy(&d, buf + pos, 8);
         else {
           float fl;
           memcpy(&fl, buf + pos, 4);
@@ -440,9 +431,7 @@ cgrid_status cgrid_read_plot3d(const char *path, int dim_hint, cgrid_mesh *out) 
   return CGRID_SUCCESS;
 }
 
-static void put32(FILE *f, int32_t v) {
-  fwrite(&v, 4, 1, f);
-}
+static void put32(FILE *f, int32_t v) { fwrite(&v, 4, 1, f); }
 
 cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
   const char *v = m->variant;
@@ -474,10 +463,8 @@ cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, F
     for (int c = 0; c < dim; c++)
       for (size_t p = 0; p < np; p++) {
         double d = x[(off + p) * dim + c];
-        if (ascii)
-          fprintf(f, "%.17g\n", d);
-        else if (prec == 8)
-          fwrite(&d, 8, 1, f);
+        if (ascii) fprintf(f, "%.17g\n", d);
+        else if (prec == 8) fwrite(&d, 8, 1, f);
         else {
           float fl = (float)d;
           fwrite(&fl, 4, 1, f);
@@ -485,10 +472,8 @@ cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, F
       }
     if (m->iblank)
       for (size_t p = 0; p < np; p++) {
-        if (ascii)
-          fprintf(f, "%d\n", m->iblank[off + p]);
-        else
-          put32(f, m->iblank[off + p]);
+        if (ascii) fprintf(f, "%d\n", m->iblank[off + p]);
+        else put32(f, m->iblank[off + p]);
       }
     if (fortran) put32(f, rec);
     off += np;

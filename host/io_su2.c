@@ -12,22 +12,14 @@
 
 static int nodes_of(int type) {
   switch (type) {
-    case 3:
-      return 2; /* line */
-    case 5:
-      return 3; /* triangle */
-    case 9:
-      return 4; /* quadrilateral */
-    case 10:
-      return 4; /* tetrahedron */
-    case 12:
-      return 8; /* hexahedron */
-    case 13:
-      return 6; /* prism */
-    case 14:
-      return 5; /* pyramid */
-    default:
-      return 0;
+    case 3: return 2;  /* line */
+    case 5: return 3;  /* triangle */
+    case 9: return 4;  /* quadrilateral */
+    case 10: return 4; /* tetrahedron */
+    case 12: return 8; /* hexahedron */
+    case 13: return 6; /* prism */
+    case 14: return 5; /* pyramid */
+    default: return 0;
   }
 }
 
@@ -251,10 +243,8 @@ static void write_elements(FILE *f, size_t n, const int *etype, const size_t *eo
 cgrid_status cgrid_write_su2(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
   fprintf(f, "NDIME= %d\nNELEM= %zu\n", m->dim, m->nelem);
   write_elements(f, m->nelem, m->etype, m->eoff, m->enodes, m->eid);
-  if (m->npoin_domain)
-    fprintf(f, "NPOIN= %zu\t%zu\n", m->npts, m->npoin_domain);
-  else
-    fprintf(f, "NPOIN= %zu\n", m->npts);
+  if (m->npoin_domain) fprintf(f, "NPOIN= %zu\t%zu\n", m->npts, m->npoin_domain);
+  else fprintf(f, "NPOIN= %zu\n", m->npts);
   for (size_t p = 0; p < m->npts; p++) {
     for (int c = 0; c < m->dim; c++) fprintf(f, "\t%.17g", x[p * m->dim + c]);
     if (m->pid && m->pid[p] >= 0) fprintf(f, "\t%lld", (long long)m->pid[p]);

@@ -164,18 +164,10 @@ cy_node cy_root(cy_doc *d) {
   return n;
 }
 
-int cy_line(const cy_node *n) {
-  return n->node ? (int)n->node->start_mark.line + 1 : 0;
-}
-int cy_is_map(const cy_node *n) {
-  return n->node && n->node->type == YAML_MAPPING_NODE;
-}
-int cy_is_seq(const cy_node *n) {
-  return n->node && n->node->type == YAML_SEQUENCE_NODE;
-}
-int cy_is_scalar(const cy_node *n) {
-  return n->node && n->node->type == YAML_SCALAR_NODE;
-}
+int cy_line(const cy_node *n) { return n->node ? (int)n->node->start_mark.line + 1 : 0; }
+int cy_is_map(const cy_node *n) { return n->node && n->node->type == YAML_MAPPING_NODE; }
+int cy_is_seq(const cy_node *n) { return n->node && n->node->type == YAML_SEQUENCE_NODE; }
+int cy_is_scalar(const cy_node *n) { return n->node && n->node->type == YAML_SCALAR_NODE; }
 
 const char *cy_scalar(const cy_node *n) {
   return cy_is_scalar(n) ? (const char *)n->node->data.scalar.value : NULL;
@@ -203,9 +195,9 @@ cy_node cy_get(const cy_node *map, const char *key, int *found) {
 }
 
 size_t cy_len(const cy_node *seq) {
-  return cy_is_seq(seq)
-             ? (size_t)(seq->node->data.sequence.items.top - seq->node->data.sequence.items.start)
-             : 0;
+  return cy_is_seq(seq) ? (size_t)(seq->node->data.sequence.items.top -
+                                   seq->node->data.sequence.items.start)
+                        : 0;
 }
 
 cy_node cy_at(const cy_node *seq, size_t i) {
@@ -284,12 +276,9 @@ cgrid_status cy_double(const cy_node *n, double *v) {
 
 cgrid_status cy_bool(const cy_node *n, int *v) {
   const char *s = cy_scalar(n);
-  if (s && (!strcasecmp(s, "true") || !strcasecmp(s, "yes") || !strcmp(s, "1")))
-    *v = 1;
-  else if (s && (!strcasecmp(s, "false") || !strcasecmp(s, "no") || !strcmp(s, "0")))
-    *v = 0;
-  else
-    return cy_expect(n, "true or false");
+  if (s && (!strcasecmp(s, "true") || !strcasecmp(s, "yes") || !strcmp(s, "1"))) *v = 1;
+  else if (s && (!strcasecmp(s, "false") || !strcasecmp(s, "no") || !strcmp(s, "0"))) *v = 0;
+  else return cy_expect(n, "true or false");
   return CGRID_SUCCESS;
 }
 
