@@ -64,8 +64,15 @@ add_test(NAME cli_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARG
 set_tests_properties(cli_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache" LABELS "ref")
 add_test(NAME cli_limits_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_limits_test.sh
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
-set_tests_properties(cli_limits_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref" LABELS "ref"
-                     SKIP_RETURN_CODE 77)
+# refusals take under 1 s (5 s under the sanitizers, beside other suites)
+if(CGRID_SANITIZE)
+  set(limits_seconds 5)
+else()
+  set(limits_seconds 1)
+endif()
+set_tests_properties(cli_limits_test PROPERTIES
+                     ENVIRONMENT "CGRID_DEVICE=ref;CGRID_LIMITS_SECONDS=${limits_seconds}"
+                     LABELS "ref" SKIP_RETURN_CODE 77)
 cgrid_test(test_limits HOST LIBS ${CGNS_LIB})
 target_include_directories(test_limits PRIVATE ${CGNS_INCLUDE_DIR})
 cgrid_test(test_ffd BOTH)

@@ -11,7 +11,9 @@ fails=0
 TIME=/usr/bin/time
 [ -x "$TIME" ] || { echo "SKIP: no /usr/bin/time to measure the peak RSS"; exit 77; }
 # expect RC DESCRIPTION NEEDLE -- command...: exit code, message, and at most
-# 1 s and 200 MB (GNU time: elapsed seconds, peak RSS in KB)
+# $secs_max s (1; sanitizer builds 5) and 200 MB (GNU time: elapsed seconds,
+# peak RSS in KB)
+secs_max="${CGRID_LIMITS_SECONDS:-1}"
 expect() {
   want="$1"; what="$2"; needle="$3"; shift 4
   "$TIME" -f "%e %M" -o "$work/time" "$@" >"$work/out" 2>"$work/err"; rc=$?
@@ -23,8 +25,8 @@ expect() {
   if [ -n "$needle" ] && ! grep -qF -- "$needle" "$work/out" "$work/err"; then
     echo "FAIL: $what: output lacks '$needle'"; cat "$work/out" "$work/err"; fails=$((fails + 1)); return
   fi
-  if [ "$want" = 2 ] && ! awk -v s="$secs" -v k="$kb" 'BEGIN { exit !(s < 1.0 && k < 200 * 1024) }'; then
-    echo "FAIL: $what: took $secs s and $kb KB (limits 1 s, 200 MB)"; fails=$((fails + 1)); return
+  if [ "$want" = 2 ] && ! awk -v s="$secs" -v m="$secs_max" -v k="$kb" 'BEGIN { exit !(s < m && k < 200 * 1024) }'; then
+    echo "FAIL: $what: took $secs s and $kb KB (limits $secs_max s, 200 MB)"; fails=$((fails + 1)); return
   fi
   echo "ok: $what ($secs s, $kb KB)"
 }
