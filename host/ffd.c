@@ -153,6 +153,10 @@ static int prm_handler(void *user, const char *section, const char *name, const 
   (void)section;
   if ((a = axis_of(name, "n control points ")) >= 0) {
     long v = strtol(value, &end, 10);
+    if (p->mu) { /* the rows so far were placed for the old count */
+      snprintf(p->err, sizeof p->err, "'%s' comes after 'parameter' rows", name);
+      return 0;
+    }
     if (end == value || v < 2 || v > CGRID_FFD_MAX_CP) {
       snprintf(p->err, sizeof p->err, "'%s' must be an integer 2..%d, got '%s'", name, CGRID_FFD_MAX_CP,
                value);
@@ -202,6 +206,8 @@ static int prm_handler(void *user, const char *section, const char *name, const 
 cgrid_status cgrid_ffd_read_prm(cgrid_model m, const char *name, const char *path, cgrid_ffd *ffd,
                                 double *mu, size_t nmu) {
   CGRID_CHECK(m && path && ffd, CGRID_ERR_INVALID_ARG, "NULL argument");
+  CGRID_CALL(
+      cgrid_regular_file("PyGeM parameter file", path)); /* inih would read a device forever */
   prm p;
   memset(&p, 0, sizeof p);
   int line = ini_parse(path, prm_handler, &p);

@@ -28,12 +28,14 @@ cgrid_status cgrid_model_add_grid(struct cgrid_model_s *m, const char *name, int
   CGRID_CHECK(dim == 2 || dim == 3, CGRID_ERR_INVALID_ARG,
               "control grid '%s': dimension must be 2 or 3, got %d", name, dim);
   CGRID_CHECK(n != NULL, CGRID_ERR_INVALID_ARG, "control grid '%s': node counts are NULL", name);
-  size_t nn = 1;
+  uint64_t nn = 1;
   for (int a = 0; a < dim; a++) {
     CGRID_CHECK(n[a] >= 2, CGRID_ERR_INVALID_ARG,
                 "control grid '%s': axis %c has %d nodes; need at least 2", name, "ijk"[a], n[a]);
-    nn *= (size_t)n[a];
+    nn = cgrid_mul_sat(nn, (uint64_t)n[a]);
   }
+  CGRID_CALL(cgrid_limit_check(CGRID_LIMIT_NODES, nn, "control grid '%s' (%dx%d%s%.0d)", name, n[0],
+                               n[1], dim == 3 ? "x" : "", dim == 3 ? n[2] : 0));
   struct cgrid_grid_s *g;
   CGRID_CALL(cgrid_calloc(1, sizeof *g, &g));
   cgrid_status st = cgrid_calloc(nn * dim, sizeof(double), &g->x);
@@ -282,9 +284,17 @@ cgrid_status cgrid_grid_set_face_even(cgrid_grid g, cgrid_face f, int nvars) {
   CGRID_CHECK(nvars >= 1, CGRID_ERR_INVALID_ARG,
               "control grid '%s': face %s: need at least 1 design variable, got %d", g->name,
               cgrid_face_name(f), nvars);
+  int t[2], nt = tangents(g, f, t);
+  /* More variables than nodes along a face is allowed (a rank-deficient
+   * set-up that cgrid fit diagnoses); the bound is the table, one column of
+   * the grid's nodes per design point. */
+  uint64_t cols = nt == 2 ? cgrid_mul_sat((uint64_t)nvars, (uint64_t)nvars) : (uint64_t)nvars;
+  CGRID_CALL(cgrid_limit_check(CGRID_LIMIT_NODES, cgrid_mul_sat(cols, (uint64_t)g->nnodes),
+                               "control grid '%s': face %s: %d design variables (a table column "
+                               "of %zu nodes each)",
+                               g->name, cgrid_face_name(f), nvars, g->nnodes));
   double *s;
   CGRID_CALL(cgrid_calloc(nvars, sizeof(double), &s));
-  int t[2], nt = tangents(g, f, t);
   cgrid_status st = CGRID_SUCCESS;
   for (int i = 0; i < nt && !st; i++) {
     for (int l = 0; l < nvars; l++)
@@ -320,6 +330,12 @@ cgrid_status cgrid_grid_set_direction(cgrid_grid g, cgrid_face f, cgrid_directio
   }
   if (d == CGRID_DIR_GEOMETRY_NORMAL) {
     CGRID_CALL(check_name("direction geometry", geometry));
+    cgrid_geometry geom; /* named now, not first at the build */
+    CGRID_CHECK(cgrid_model_find_geometry(g->model, geometry, &geom) == CGRID_SUCCESS,
+                CGRID_ERR_NOT_FOUND,
+                "control grid '%s': face %s: direction geometry_normal names no geometry '%s' "
+                "(create it first)",
+                g->name, cgrid_face_name(f), geometry);
     snprintf(g->dirgeom[f], sizeof g->dirgeom[f], "%s", geometry);
   }
   g->dir[f] = d;
@@ -433,12 +449,16 @@ cgrid_status cgrid_grid_check_cells(const struct cgrid_grid_s *g) {
   double det[8];
   cell_corner_signs(g, first_bad, s, det);
   int ci[3] = {c % nc[0], (c / nc[0]) % nc[1], c / (nc[0] * nc[1])};
+  double cx[24], mid[3] = {0, 0, 0}; /* where it is: the mean of its corners */
+  cgrid_cell_coords(g, first_bad, cx);
+  for (int k = 0; k < nk; k++)
+    for (int a = 0; a < g->dim; a++) mid[a] += cx[k * g->dim + a] / nk;
   for (int k = 0; k < nk; k++) {
     if (s[k] != 0 && s[k] == sign) continue;
     return CGRID_ERR(CGRID_ERR_DEGENERATE,
-                     "control grid '%s': cell (%d,%d,%d) is %s (Jacobian %.3e at corner %d)",
-                     g->name, ci[0], ci[1], ci[2], s[k] == 0 ? "of zero volume" : "folded", det[k],
-                     k);
+                     "control grid '%s': cell %zu (%d,%d,%d) at (%g, %g, %g) is %s (Jacobian "
+                     "%.3e at corner %d)", g->name, first_bad, ci[0], ci[1], ci[2], mid[0], mid[1],
+                     mid[2], s[k] == 0 ? "of zero volume" : "folded", det[k], k);
   }
   return CGRID_SUCCESS;
 }
@@ -565,4 +585,9 @@ cgrid_status cgrid_grid_add_interior_dv(cgrid_grid g, const char *name, size_t n
   snprintf(g->int_name[g->nint], sizeof g->int_name[0], "%s", name);
   g->nint++;
   return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_grid_check(cgrid_grid g) {
+  CGRID_CHECK(g != NULL, CGRID_ERR_INVALID_ARG, "grid is NULL");
+  return cgrid_grid_check_cells(g);
 }

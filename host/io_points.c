@@ -63,6 +63,8 @@ cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out) 
         goto done;
       }
     if (n == cap) {
+      if ((st = cgrid_limit_check(CGRID_LIMIT_POINTS, (uint64_t)n + 1, "%s:%ld", path, r.lineno)))
+        goto done;
       cap = cap ? 2 * cap : 256;
       double *nx = realloc(x, cap * 3 * sizeof(double));
       if (!nx) {
@@ -74,10 +76,7 @@ cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out) 
     for (int c = 0; c < dim; c++) x[n * dim + c] = v[c];
     n++;
   }
-  if (ferror(r.f)) {
-    st = CGRID_ERR(CGRID_ERR_IO, "%s: read error after line %ld", path, r.lineno);
-    goto done;
-  }
+  if ((st = cgrid_lines_end(&r))) goto done;
   if (lednicer && (size_t)(counts[0] + counts[1]) != n) {
     st = CGRID_PARSE_ERR(r, "%s:%ld: Lednicer counts say %g + %g points, the file has %zu", path,
                          first_data, counts[0], counts[1], n);

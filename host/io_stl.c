@@ -76,6 +76,8 @@ static cgrid_status read_binary(const char *path, FILE *f, long size, struct cgr
               "%s: binary STL header says %u triangles (%ld bytes), the file has %ld bytes (%s)",
               path, n, want, size, size < want ? "truncated" : "trailing data");
   CGRID_CHECK(n > 0, CGRID_ERR_PARSE, "%s: binary STL with no triangles", path);
+  CGRID_CALL(cgrid_limit_check(CGRID_LIMIT_POINTS, 3 * (uint64_t)n, "%s: %u triangles' vertices",
+                               path, n));
   memcpy(m->header, hdr, 80);
   m->header[80] = '\0';
   double *raw;
@@ -123,6 +125,9 @@ static cgrid_status read_ascii(const char *path, struct cgrid_mesh_s *m) {
         goto done;
       }
       if (nv == cap) {
+        if ((st = cgrid_limit_check(CGRID_LIMIT_POINTS, (uint64_t)nv + 1, "%s:%ld: vertices", path,
+                                    r.lineno)))
+          goto done;
         cap = cap ? 2 * cap : 768;
         double *nr = realloc(raw, cap * 3 * sizeof(double));
         if (!nr) {
@@ -141,6 +146,7 @@ static cgrid_status read_ascii(const char *path, struct cgrid_mesh_s *m) {
       goto done;
     }
   }
+  if ((st = cgrid_lines_end(&r))) goto done;
   if (!in_solid || !ended || nv % 3 || nv == 0) {
     st = CGRID_PARSE_ERR(r, "%s:%ld: ASCII STL %s", path, r.lineno,
                          !in_solid ? "has no 'solid' line" : !ended ? "ends without 'endsolid'"

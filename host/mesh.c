@@ -90,9 +90,7 @@ cgrid_status cgrid_mesh_read(const char *path, cgrid_format fmt, int dim_hint, c
   *out = NULL;
   CGRID_CHECK(dim_hint == 0 || dim_hint == 2 || dim_hint == 3, CGRID_ERR_INVALID_ARG,
               "%s: dimension hint must be 0, 2 or 3, got %d", path, dim_hint);
-  FILE *probe = fopen(path, "rb");
-  CGRID_CHECK(probe != NULL, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
-  fclose(probe);
+  CGRID_CALL(cgrid_regular_file("", path));
   if (fmt == CGRID_FMT_AUTO) fmt = detect(path);
   switch (fmt) {
     case CGRID_FMT_POINTS:
@@ -227,12 +225,61 @@ cgrid_status cgrid_lines_open(cgrid_lines *r, const char *path) {
   return CGRID_SUCCESS;
 }
 
+/* A line of at most cgrid_max_line() bytes and without NUL bytes (which
+ * would end the string early: "0.\0 1" would read as 0); either stops
+ * the reading with r->err set. */
 int cgrid_lines_next(cgrid_lines *r) {
-  ssize_t n = getline(&r->line, &r->cap, r->f);
-  if (n < 0) return 0;
+  if (r->err) return 0;
+  size_t n = 0, max = (size_t)cgrid_max_line();
+  int nul = 0, got = 0;
+  for (;;) { /* by chunks of the stream's buffer: memchr, not a call a byte */
+    if (r->bpos == r->blen) {
+      r->blen = fread(r->buf, 1, sizeof r->buf, r->f);
+      r->bpos = 0;
+      if (!r->blen) break;
+    }
+    const char *at = r->buf + r->bpos, *nl = memchr(at, '\n', r->blen - r->bpos);
+    size_t seg = nl ? (size_t)(nl - at) : r->blen - r->bpos;
+    got = 1;
+    if (n + seg + 1 > r->cap) {
+      size_t cap = 2 * (n + seg + 1);
+      if (n + seg + 1 > max) {
+        r->err = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: line longer than %zu bytes (a binary file, "
+                           "or no line breaks?)", r->path, r->lineno + 1, max);
+        return 0;
+      }
+      char *grown = realloc(r->line, cap < max ? cap : max);
+      if (!grown) {
+        r->err = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s:%ld: a line of %zu bytes", r->path,
+                           r->lineno + 1, cap);
+        return 0;
+      }
+      r->line = grown;
+      r->cap = cap < max ? cap : max;
+    }
+    nul |= memchr(at, '\0', seg) != NULL;
+    memcpy(r->line + n, at, seg);
+    n += seg;
+    r->bpos += seg + (nl != NULL);
+    if (nl) break;
+  }
+  if (!got) return 0;
   r->lineno++;
-  while (n > 0 && (r->line[n - 1] == '\n' || r->line[n - 1] == '\r')) r->line[--n] = '\0';
+  r->line[n] = '\0';
+  while (n > 0 && r->line[n - 1] == '\r') r->line[--n] = '\0';
+  if (nul) {
+    r->err = CGRID_ERR(CGRID_ERR_PARSE, "%s:%ld: a NUL byte in the line (a binary file?)", r->path,
+                       r->lineno);
+    return 0;
+  }
   return 1;
+}
+
+cgrid_status cgrid_lines_end(const cgrid_lines *r) {
+  if (r->err) return r->err;
+  if (ferror(r->f))
+    return CGRID_ERR(CGRID_ERR_IO, "%s: read error after line %ld", r->path, r->lineno);
+  return CGRID_SUCCESS;
 }
 
 void cgrid_lines_close(cgrid_lines *r) {

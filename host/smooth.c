@@ -433,9 +433,16 @@ static cgrid_status solve_loaded(struct cgrid_smoother_s *s, const cgrid_solve_o
   inf.rel_residual = rel;
   if (info) *info = inf;
   static const char *const names[] = {"Jacobi", "SOR", "multigrid"};
-  CGRID_CHECK(!(o->rtol > 0 && rel > o->rtol && o->fail_unconverged), CGRID_ERR_NOT_CONVERGED,
-              "%s reached relative residual %.3e after %d %s; tolerance %.3e", names[o->solver],
-              rel, inf.iterations, o->solver == CGRID_SOLVER_MG ? "cycles" : "iterations", o->rtol);
+  const char *unit = o->solver == CGRID_SOLVER_MG ? "cycles" : "iterations";
+  int short_of = o->rtol > 0 && rel > o->rtol;
+  CGRID_CHECK(!(short_of && o->fail_unconverged > 0), CGRID_ERR_NOT_CONVERGED,
+              "%s reached relative residual %.3e after %d %s; tolerance %.3e (raise max_iters)",
+              names[o->solver], rel, inf.iterations, unit, o->rtol);
+  if (short_of && o->fail_unconverged < 0)
+    fprintf(stderr,
+            "cgrid: warning: %s stopped at relative residual %.3e after %d %s, short of "
+            "the tolerance %.3e; the result is inexact\n",
+            names[o->solver], rel, inf.iterations, unit, o->rtol);
   return CGRID_SUCCESS;
 }
 

@@ -68,6 +68,25 @@ const char *cgrid_last_error(void);
 /** Library version string. */
 const char *cgrid_version(void);
 
+/* ---- limits on sizes that come from input ------------------------------ */
+/** Upper bounds on sizes read from input (case files, counts in file
+ *  headers, node counts given to the API). A size above its limit fails
+ *  with CGRID_ERR_INVALID_ARG ("... is too large") before anything is
+ *  allocated for it. Process-wide: set them before loading; not for
+ *  concurrent change. In cgrid_limits_set a 0 leaves a limit as it is. */
+typedef struct {
+  uint64_t max_nodes;    /* nodes of one control grid or FFD lattice (default 2^28) */
+  uint64_t max_points;   /* points of one geometry (file or generator) or values of
+                            one array read (default 2^28) */
+  uint64_t max_line;     /* bytes of one line of a text file (default 2^24 = 16 MiB) */
+  int max_depth;         /* nesting of a case file's mappings and lists (default 64) */
+  int allow_unconverged; /* case files: 1 lets a smoothing solve that stops short
+                            of its tolerance warn on stderr instead of failing with
+                            CGRID_ERR_NOT_CONVERGED (default 0) */
+} cgrid_limits;
+cgrid_status cgrid_limits_get(cgrid_limits *limits);
+cgrid_status cgrid_limits_set(const cgrid_limits *limits);
+
 /* ---- devices ---------------------------------------------------------- */
 typedef struct {
   int index;             /* position in the listing, what CGRID_DEVICE=N picks */
@@ -191,7 +210,8 @@ typedef struct {
   double rtol;       /* stop when every rhs has ||r||/||r0|| <= rtol; 0: none */
   int check_every;   /* residual check interval in sweeps (default 50;
                         multigrid checks after every cycle) */
-  int fail_unconverged; /* 1: CGRID_ERR_NOT_CONVERGED if rtol not reached */
+  int fail_unconverged; /* 1: CGRID_ERR_NOT_CONVERGED if rtol not reached;
+                           -1: a warning on stderr instead; 0: neither */
   double omega;         /* SOR relaxation in (0,2); 0: estimated from the grid */
   int mg_pre, mg_post;  /* multigrid red-black Gauss-Seidel sweeps per level
                            before/after the coarse correction (0: 2 and 2) */
@@ -494,6 +514,10 @@ cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, siz
  *  the largest corner Jacobian (1 for parallelograms, -> 0 nearly
  *  degenerate) and the linear index of that cell. */
 cgrid_status cgrid_grid_quality(cgrid_grid g, double *min_ratio, size_t *cell);
+/** CGRID_ERR_DEGENERATE naming the first folded or zero-volume cell (its
+ *  index and location), CGRID_ERR_NOT_FINITE for a NaN node; the check
+ *  the build makes, available as soon as the grid is made. */
+cgrid_status cgrid_grid_check(cgrid_grid g);
 cgrid_status cgrid_model_num_dvs(cgrid_model m, int *ndv);
 /** Name of design variable k, e.g. "box.jmin.3" (borrowed). */
 cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name);

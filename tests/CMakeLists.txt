@@ -90,6 +90,18 @@ cgrid_cli_test(cli_coldstart_test)
 set_tests_properties(cli_coldstart_test PROPERTIES
                      ENVIRONMENT "CGRID_DEVICE=ref;CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE}"
                      SKIP_RETURN_CODE 77 LABELS "opencl;slow")
+cgrid_cli_test(cli_limits_test)
+# refusals take under 1 s (5 s under the sanitizers, beside other suites)
+if(CGRID_SANITIZE)
+  set(limits_seconds 5)
+else()
+  set(limits_seconds 1)
+endif()
+set_tests_properties(cli_limits_test PROPERTIES
+                     ENVIRONMENT "CGRID_DEVICE=ref;CGRID_LIMITS_SECONDS=${limits_seconds}"
+                     SKIP_RETURN_CODE 77)
+cgrid_test(test_limits HOST LIBS ${CGNS_LIB})
+target_include_directories(test_limits PRIVATE ${CGNS_INCLUDE_DIR})
 cgrid_test(test_ffd BOTH)
 cgrid_test(test_solvers BOTH)
 cgrid_test(test_table_cache BOTH)
