@@ -11,6 +11,11 @@ cgrid_status cgrid_geometry_create(cgrid_model m, const char *name, int dim, siz
   CGRID_CHECK(m && out, CGRID_ERR_INVALID_ARG, "model or output handle is NULL");
   *out = NULL;
   CGRID_CHECK(!m->prepared, CGRID_ERR_STATE, "model is built; add geometries before building");
+  return cgrid_geometry_new(m, name, dim, npts, coords, ncoords, out);
+}
+
+cgrid_status cgrid_geometry_new(struct cgrid_model_s *m, const char *name, int dim, size_t npts,
+                                const double *coords, size_t ncoords, cgrid_geometry *out) {
   CGRID_CHECK(name && *name && strlen(name) < CGRID_NAME_MAX, CGRID_ERR_INVALID_ARG,
               "geometry name must be 1..%d characters", CGRID_NAME_MAX - 1);
   for (int i = 0; i < m->ngeoms; i++)

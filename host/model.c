@@ -54,7 +54,7 @@ static void free_grid(cgrid_context ctx, struct cgrid_grid_s *g) {
   free(g);
 }
 
-static void free_interp(cgrid_context ctx, cgrid_interp *ip) {
+void cgrid_interp_free(cgrid_context ctx, cgrid_interp *ip) {
   const cgrid_backend *b = ctx->backend;
   b->buf_free(ctx, &ip->order);
   b->buf_free(ctx, &ip->x0);
@@ -65,14 +65,26 @@ static void free_interp(cgrid_context ctx, cgrid_interp *ip) {
   b->buf_free(ctx, &ip->tw);
 }
 
+void cgrid_geometry_free(cgrid_context ctx, struct cgrid_geometry_s *g) {
+  const cgrid_backend *b = ctx->backend;
+  b->buf_free(ctx, &g->dx0);
+  b->buf_free(ctx, &g->dx);
+  b->buf_free(ctx, &g->du);
+  free(g->x0);
+  free(g->x);
+  free(g->normals);
+  free(g->conn);
+  free(g->fixed);
+  free(g);
+}
+
 cgrid_status cgrid_model_destroy(cgrid_model *mp) {
   if (!mp || !*mp) return CGRID_SUCCESS;
   struct cgrid_model_s *m = *mp;
-  const cgrid_backend *b = m->ctx->backend;
   for (int i = 0; i < m->nassoc; i++) {
     free(m->assoc[i].cell);
     free(m->assoc[i].xi);
-    free_interp(m->ctx, &m->assoc[i].ip);
+    cgrid_interp_free(m->ctx, &m->assoc[i].ip);
   }
   for (int i = 0; i < m->ngrids; i++) free_grid(m->ctx, m->grids[i]);
   cgrid_ffd_free_all(m);
@@ -83,18 +95,7 @@ cgrid_status cgrid_model_destroy(cgrid_model *mp) {
   }
   free(m->defs);
   free(m->bounds);
-  for (int i = 0; i < m->ngeoms; i++) {
-    struct cgrid_geometry_s *g = m->geoms[i];
-    b->buf_free(m->ctx, &g->dx0);
-    b->buf_free(m->ctx, &g->dx);
-    b->buf_free(m->ctx, &g->du);
-    free(g->x0);
-    free(g->x);
-    free(g->normals);
-    free(g->conn);
-    free(g->fixed);
-    free(g);
-  }
+  for (int i = 0; i < m->ngeoms; i++) cgrid_geometry_free(m->ctx, m->geoms[i]);
   free(m->assoc);
   free(m->grids);
   free(m->geoms);
@@ -107,6 +108,10 @@ cgrid_status cgrid_model_destroy(cgrid_model *mp) {
 cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g, cgrid_geometry geom, int moves) {
   CGRID_CHECK(m && g && geom, CGRID_ERR_INVALID_ARG, "model, grid or geometry is NULL");
   CGRID_CHECK(!m->prepared, CGRID_ERR_STATE, "model is built; associate before building");
+  return cgrid_assoc_add(m, g, geom, moves);
+}
+
+cgrid_status cgrid_assoc_add(struct cgrid_model_s *m, cgrid_grid g, cgrid_geometry geom, int moves) {
   CGRID_CHECK(g->model == m && geom->model == m, CGRID_ERR_INVALID_ARG,
               "grid '%s' or geometry '%s' belongs to another model", g->name, geom->name);
   CGRID_CHECK(g->dim == geom->dim, CGRID_ERR_INVALID_ARG,
@@ -463,7 +468,7 @@ static cgrid_status slot_order(cgrid_model m, cgrid_assoc *a, int32_t *cell32, d
 /* Device data of one association: cells, local coordinates and the
  * node -> (point, weight) lists for the transpose, in ascending point
  * order so that every reverse product sums in the same order. */
-static cgrid_status setup_interp(cgrid_model m, cgrid_assoc *a) {
+cgrid_status cgrid_interp_setup(cgrid_model m, cgrid_assoc *a) {
   const cgrid_backend *b = m->ctx->backend;
   struct cgrid_grid_s *g = a->g;
   size_t np = a->geom->npts, nn = g->nnodes;
@@ -532,6 +537,15 @@ done:
   free(tw);
   free(fill);
   return st;
+}
+
+cgrid_status cgrid_geometry_buffers(cgrid_model m, struct cgrid_geometry_s *g) {
+  const cgrid_backend *b = m->ctx->backend;
+  size_t bytes = g->npts * g->dim * sizeof(double);
+  CGRID_CALL(b->buf_alloc(m->ctx, &g->dx0, bytes, g->x0));
+  memcpy(g->x, g->x0, bytes);
+  CGRID_CALL(b->buf_alloc_host(m->ctx, &g->dx, bytes, g->x)); /* deform writes g->x in place */
+  return b->buf_alloc(m->ctx, &g->du, bytes, NULL);
 }
 
 static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
@@ -668,8 +682,7 @@ cgrid_status cgrid_model_build(cgrid_model m) {
   t[0] = cgrid_wtime();
   CGRID_CALL(cgrid_model_prepare(m));
   t[1] = cgrid_wtime();
-  const cgrid_backend *b = m->ctx->backend;
-  for (int i = 0; i < m->ngrids; i++) {
+    for (int i = 0; i < m->ngrids; i++) {
     if (m->progress) m->progress(m->grids[i]->name, 0.0, m->progress_user);
     struct cgrid_grid_s *g = m->grids[i];
     g->table_free = pick_table_free(m, g);
@@ -678,17 +691,10 @@ cgrid_status cgrid_model_build(cgrid_model m) {
     if (m->progress) m->progress(m->grids[i]->name, 1.0, m->progress_user);
   }
   t[2] = cgrid_wtime();
-  for (int i = 0; i < m->nassoc; i++) CGRID_CALL(setup_interp(m, &m->assoc[i]));
+  for (int i = 0; i < m->nassoc; i++) CGRID_CALL(cgrid_interp_setup(m, &m->assoc[i]));
   t[3] = cgrid_wtime();
   CGRID_CALL(cgrid_ffd_build(m));
-  for (int i = 0; i < m->ngeoms; i++) {
-    struct cgrid_geometry_s *g = m->geoms[i];
-    size_t bytes = g->npts * g->dim * sizeof(double);
-    CGRID_CALL(b->buf_alloc(m->ctx, &g->dx0, bytes, g->x0));
-    memcpy(g->x, g->x0, bytes);
-    CGRID_CALL(b->buf_alloc_host(m->ctx, &g->dx, bytes, g->x)); /* deform writes g->x in place */
-    CGRID_CALL(b->buf_alloc(m->ctx, &g->du, bytes, NULL));
-  }
+  for (int i = 0; i < m->ngeoms; i++) CGRID_CALL(cgrid_geometry_buffers(m, m->geoms[i]));
   t[4] = cgrid_wtime();
   cgrid_debug(
       "model built: preparation %.1f ms, tables %.1f ms, interpolation %.1f ms, "

@@ -216,6 +216,15 @@ void cgrid_link_transpose(const struct cgrid_model_s *m, int dp0, int n, const d
                           double *out);
 /* geometry.c */
 cgrid_status cgrid_geometry_compute_normals(struct cgrid_geometry_s *g);
+/* cgrid_geometry_create without the state check (points added to a built model) */
+cgrid_status cgrid_geometry_new(struct cgrid_model_s *m, const char *name, int dim, size_t npts,
+                                const double *coords, size_t ncoords, cgrid_geometry *out);
+/* model.c: the steps of a build that one late geometry needs too */
+cgrid_status cgrid_assoc_add(struct cgrid_model_s *m, cgrid_grid g, cgrid_geometry geom, int moves);
+cgrid_status cgrid_interp_setup(struct cgrid_model_s *m, cgrid_assoc *a);
+void cgrid_interp_free(cgrid_context ctx, cgrid_interp *ip);
+cgrid_status cgrid_geometry_buffers(struct cgrid_model_s *m, struct cgrid_geometry_s *g);
+void cgrid_geometry_free(cgrid_context ctx, struct cgrid_geometry_s *g);
 
 
 /* Bi/trilinear map of a cell: X(xi) and its Jacobian J[r*dim+s] = dX_r/dxi_s

@@ -428,6 +428,17 @@ cgrid_status cgrid_model_prepare(cgrid_model m);
 /** Build: prepare if not done, then assemble boundary data and solve the
  *  tables. */
 cgrid_status cgrid_model_build(cgrid_model m);
+/** Point set added to a built model (a client's own points, e.g. a structural
+ *  model's nodes): a geometry of npts points (ncoords = npts*dim, copied)
+ *  located once in the grids given (ngrids of them; 0: every grid of its
+ *  dimension that holds one of its points), which move it. Deform, JVP, VJP
+ *  and the Jacobian then include it exactly as a geometry of the build (the
+ *  same points give the same bits). It has no fixed points and no FFD
+ *  lattice moves it. CGRID_ERR_NO_POINTS when a listed grid holds none of
+ *  its points or no grid does; on any error the model is unchanged. */
+cgrid_status cgrid_model_add_points(cgrid_model m, const char *name, int dim, size_t npts,
+                                    const double *coords, size_t ncoords, int ngrids,
+                                    const cgrid_grid *grids, cgrid_geometry *geom);
 /** Table cache on disk: a grid's table is stored under a 128-bit hash of
  *  everything it depends on (node coordinates, weights, axis ends, the
  *  assembled boundary data (stations, directions, face types), internal
