@@ -35,6 +35,8 @@ find_path(NLOPT_INCLUDE_DIR nlopt.h REQUIRED)
 find_library(NLOPT_LIB nlopt REQUIRED)
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_library(XXHASH_LIB xxhash REQUIRED)
+pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)  # cgrid serve
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 
 set(warn -Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
 if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
@@ -88,12 +90,25 @@ foreach(t cgrid cgrid_static)
                         ${XXHASH_LIB})
 endforeach()
 
-# Command-line tool (front end: public API only, plus cairo for pictures).
-file(GLOB CGRID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.c)
-add_executable(cgrid_cli ${CGRID_CLI_SOURCES})
+# Command-line tool (front end: public API only, plus cairo for pictures and
+# libmicrohttpd + jansson for `cgrid serve`, whose OpenAPI document and page
+# are embedded like the kernels).
+set(SERVE_ASSETS ${CMAKE_SOURCE_DIR}/docs/openapi.json ${CMAKE_SOURCE_DIR}/host/serve/page.html)
+set(SERVE_ASSETS_C ${CMAKE_BINARY_DIR}/serve_assets.c)
+string(REPLACE ";" "|" SERVE_ASSETS_ARG "${SERVE_ASSETS}")
+add_custom_command(OUTPUT ${SERVE_ASSETS_C}
+  COMMAND ${CMAKE_COMMAND} "-DSOURCES=${SERVE_ASSETS_ARG}" "-DNAMES=serve_openapi_json|serve_page_html"
+          -DOUT=${SERVE_ASSETS_C} -P ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${SERVE_ASSETS} ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Embedding the OpenAPI document and the page of cgrid serve" VERBATIM)
+file(GLOB CGRID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.c
+     ${CMAKE_SOURCE_DIR}/host/serve/*.c)
+add_executable(cgrid_cli ${CGRID_CLI_SOURCES} ${SERVE_ASSETS_C})
 set_target_properties(cgrid_cli PROPERTIES OUTPUT_NAME cgrid)
 target_compile_options(cgrid_cli PRIVATE ${warn})
-target_link_libraries(cgrid_cli PRIVATE cgrid_static PkgConfig::CAIRO ${MATH_LIB})
+find_package(Threads REQUIRED)
+target_link_libraries(cgrid_cli PRIVATE cgrid_static PkgConfig::CAIRO PkgConfig::MHD
+                      PkgConfig::JANSSON Threads::Threads ${MATH_LIB})
 
 install(TARGETS cgrid cgrid_static cgrid_cli EXPORT cgridTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -20,6 +20,7 @@ int cli_cache(int argc, char **argv);
 int cli_jacobian(int argc, char **argv);
 int cli_vjp(int argc, char **argv);
 int cli_fit(int argc, char **argv);
+int cli_serve(int argc, char **argv); /* host/serve/ */
 /* PNG of a deformed 2-D model: contours of |perturbation|, geometry before
  * (dashed) and after (red). */
 int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title);

@@ -18,6 +18,7 @@ static void usage(FILE *f) {
           "  jacobian CASE -o FILE              dx/dD as .npy, .csv or sparse .coo\n"
           "  vjp CASE --seed FILE -o FILE       dF/dD = J^T dF/dx for adjoint solvers\n"
           "  fit CASE --target GEOM=FILE        least-squares design vector for a target\n"
+          "  serve CASE [--port N]              the deformation service over HTTP\n"
           "  info                               list OpenCL devices and the default\n"
           "  version                            print the version\n"
           "  help                               this text\n"
@@ -27,8 +28,10 @@ static void usage(FILE *f) {
 }
 
 int cli_fail(const char *cmd, const char *what, cgrid_status st) {
-  if (what) fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
-  else fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());
+  if (what)
+    fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
+  else
+    fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());
   switch (st) {
     case CGRID_ERR_INVALID_ARG:
     case CGRID_ERR_NOT_FINITE:
@@ -98,6 +101,7 @@ int main(int argc, char **argv) {
   if (!strcmp(cmd, "jacobian")) return cli_jacobian(sub_argc, sub_argv);
   if (!strcmp(cmd, "vjp")) return cli_vjp(sub_argc, sub_argv);
   if (!strcmp(cmd, "fit")) return cli_fit(sub_argc, sub_argv);
+  if (!strcmp(cmd, "serve")) return cli_serve(sub_argc, sub_argv);
   fprintf(stderr, "cgrid: unknown command '%s'\n", cmd);
   usage(stderr);
   return CLI_USAGE;
