@@ -28,10 +28,8 @@ static void usage(FILE *f) {
 }
 
 int cli_fail(const char *cmd, const char *what, cgrid_status st) {
-  if (what)
-    fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
-  else
-    fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());
+  if (what) fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
+  else fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());
   switch (st) {
     case CGRID_ERR_INVALID_ARG:
     case CGRID_ERR_NOT_FINITE:
