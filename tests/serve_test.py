@@ -109,7 +109,7 @@ class Server:
                 if not line:
                     break
                 self.lines.append(line)
-                if "listening on http://" in line:
+                if "listening on http" in line:
                     self.base = line.split("listening on ")[1].strip()
                     self.lines.append(self.p.stdout.readline())  # what security is on
         if self.base is None:
@@ -267,40 +267,41 @@ def test_errors(base, ndv):
     def put(body, ctype="application/json"):
         return req(base, "PUT", "/v1/design", body, ctype)
     cases = [
-        (put(b'{"values": [1, 2'), 400, "malformed_json"),
-        (put(b'[1, 2]'), 400, "malformed_json"),
-        (put(b'{"values": [1, 2]}'), 422, "wrong_size"),
-        (put(b'{"set": {"box.nothing": 1}}'), 422, "unknown_name"),
-        (put(b'{"set": {"box.jmin.1": "x"}}'), 422, "invalid"),
-        (put(b'{"values": [NaN]}'), 400, "malformed_json"),
-        (put(npy(np.full(ndv, np.nan)), "application/x-npy"), 422, "not_finite"),
-        (put(npy(np.zeros((ndv, 2))), "application/x-npy"), 422, "wrong_size"),
-        (put(b"\x93NUMPY garbage", "application/x-npy"), 400, "malformed_npy"),
-        (put(b'{"values": []}', "text/plain"), 415, "unsupported_media_type"),
-        (put(b'{"set": {}, "if_revision": -3}'), 400, "bad_revision"),
-        (req(base, "GET", "/v1/design?revision=x1"), 400, "bad_revision"),
-        (req(base, "GET", "/v1/design?revision=999"), 404, "revision_not_found"),
-        (req(base, "GET", "/v1/geometries/nothing/points"), 404, "not_found"),
-        (req(base, "GET", "/v1/geometries/structure/points"), 404, "not_found"),
-        (req(base, "GET", "/v1/geometries/a%20b/points"), 404, "not_found"),
-        (req(base, "POST", "/v1/geometries/airfoil/vjp", npy(np.zeros((200, 2))),
+        (lambda: put(b'{"values": [1, 2'), 400, "malformed_json"),
+        (lambda: put(b'[1, 2]'), 400, "malformed_json"),
+        (lambda: put(b'{"values": [1, 2]}'), 422, "wrong_size"),
+        (lambda: put(b'{"set": {"box.nothing": 1}}'), 422, "unknown_name"),
+        (lambda: put(b'{"set": {"box.jmin.1": "x"}}'), 422, "invalid"),
+        (lambda: put(b'{"values": [NaN]}'), 400, "malformed_json"),
+        (lambda: put(npy(np.full(ndv, np.nan)), "application/x-npy"), 422, "not_finite"),
+        (lambda: put(npy(np.zeros((ndv, 2))), "application/x-npy"), 422, "wrong_size"),
+        (lambda: put(b"\x93NUMPY garbage", "application/x-npy"), 400, "malformed_npy"),
+        (lambda: put(b'{"values": []}', "text/plain"), 415, "unsupported_media_type"),
+        (lambda: put(b'{"set": {}, "if_revision": -3}'), 400, "bad_revision"),
+        (lambda: req(base, "GET", "/v1/design?revision=x1"), 400, "bad_revision"),
+        (lambda: req(base, "GET", "/v1/design?revision=999"), 404, "revision_not_found"),
+        (lambda: req(base, "GET", "/v1/geometries/nothing/points"), 404, "not_found"),
+        (lambda: req(base, "GET", "/v1/geometries/structure/points"), 404, "not_found"),
+        (lambda: req(base, "GET", "/v1/geometries/a%20b/points"), 404, "not_found"),
+        (lambda: req(base, "POST", "/v1/geometries/airfoil/vjp", npy(np.zeros((200, 2))),
              "application/x-npy"), 422, "wrong_size"),
-        (req(base, "POST", "/v1/geometries/airfoil/jvp", b'{"vector": [1]}',
+        (lambda: req(base, "POST", "/v1/geometries/airfoil/jvp", b'{"vector": [1]}',
              "application/json"), 422, "wrong_size"),
-        (req(base, "POST", "/v1/pointsets", b'{"name": "structure", "points": [[0, 0]]}',
+        (lambda: req(base, "POST", "/v1/pointsets", b'{"name": "structure", "points": [[0, 0]]}',
              "application/json"), 409, "duplicate"),
-        (req(base, "POST", "/v1/pointsets", b'{"name": "far", "points": [[5, 5]]}',
+        (lambda: req(base, "POST", "/v1/pointsets", b'{"name": "far", "points": [[5, 5]]}',
              "application/json"), 422, "invalid"),
-        (req(base, "POST", "/v1/pointsets", b'{"name": "../x", "points": [[0, 0]]}',
+        (lambda: req(base, "POST", "/v1/pointsets", b'{"name": "../x", "points": [[0, 0]]}',
              "application/json"), 422, "invalid"),
-        (req(base, "POST", "/v1/pointsets", b'{"name": "g", "grids": ["no"], "points": [[0, 0]]}',
+        (lambda: req(base, "POST", "/v1/pointsets", b'{"name": "g", "grids": ["no"], "points": [[0, 0]]}',
              "application/json"), 422, "unknown_name"),
     ]
-    for (s, _, body), want, code in cases:
+    for call, want, code in cases:
+        s, _, body = call()
         check(s == want and err_code(body) == code,
               "expected %d %s, got %d %s" % (want, code, s, body[:160]))
-    s, _, body = req(base, "GET", "/v1/health")
-    check(s == 200, "health after the errors: %d" % s)
+        s, _, body = req(base, "GET", "/v1/design")  # each refused input is followed by a success
+        check(s == 200, "GET /v1/design after a refused request: %d" % s)
 
 
 def raw(port, data, timeout=10):
@@ -435,6 +436,65 @@ def test_security(cgrid, src, work):
         check(srv.stop() == 0, "exit status after SIGTERM")
 
 
+def test_unix(cgrid, src, work):
+    """A Unix socket (mode 0600) needs no token; it is removed at exit."""
+    path = os.path.join(work, "cgrid.sock")
+    p = subprocess.Popen([cgrid, "serve", os.path.join(src, "examples", "naca0012.yaml"),
+                          "--unix", path], stdout=subprocess.PIPE, text=True)
+    try:
+        line = ""
+        deadline = time.time() + 120
+        while time.time() < deadline and "listening" not in line:
+            if select.select([p.stdout], [], [], 1.0)[0]:
+                line = p.stdout.readline()
+        check(os.path.exists(path) and (os.stat(path).st_mode & 0o777) == 0o600,
+              "Unix socket missing or not mode 0600")
+        c = socket.socket(socket.AF_UNIX)
+        c.settimeout(30)
+        c.connect(path)
+        c.sendall(b"GET /v1/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        data = read_all(c, time.time() + 30)
+        c.close()
+        check(data.startswith(b"HTTP/1.1 200") and data.endswith(b'{"status":"ok"}'),
+              "health over the Unix socket: %r" % data[:100])
+    finally:
+        p.send_signal(signal.SIGTERM)
+        check(p.wait(30) == 0, "exit status of the Unix socket server")
+    check(not os.path.exists(path), "the Unix socket is left behind")
+
+
+def test_tls(cgrid, src, work):
+    """127.0.0.2 with a token and a self-made certificate: HTTPS only."""
+    import ssl
+    cert, key, tok = (os.path.join(work, n) for n in ("cert.pem", "key.pem", "token"))
+    r = subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "1",
+                        "-subj", "/CN=127.0.0.2", "-addext", "subjectAltName=IP:127.0.0.2",
+                        "-keyout", key, "-out", cert], capture_output=True, timeout=120)
+    check(r.returncode == 0, "openssl req: %s" % r.stderr)
+    srv = Server(cgrid, os.path.join(src, "examples", "naca0012.yaml"), "--host", "127.0.0.2",
+                 "--token-file", tok, "--tls-cert", cert, "--tls-key", key)
+    try:
+        check(srv.base.startswith("https://127.0.0.2:") and "TLS" in srv.lines[-1],
+              "start-up: %s" % srv.lines)
+        ctx = ssl.create_default_context(cafile=cert)
+        hdr = {"Authorization": "Bearer 0123456789abcdef0123"}
+        with urllib.request.urlopen(urllib.request.Request(srv.base + "/v1/info", headers=hdr),
+                                    context=ctx, timeout=30) as f:
+            check(f.status == 200 and json.loads(f.read())["revision"] == 0, "info over TLS")
+        try:
+            urllib.request.urlopen(srv.base + "/v1/health", context=ctx, timeout=30)
+            check(False, "no token accepted over TLS")
+        except urllib.error.HTTPError as e:
+            check(e.code == 401, "no token over TLS: %d" % e.code)
+        try:  # plain HTTP to the TLS port gets no answer
+            urllib.request.urlopen(srv.base.replace("https", "http") + "/v1/health", timeout=30)
+            check(False, "plain HTTP answered on the TLS port")
+        except (urllib.error.URLError, ConnectionError, OSError):
+            pass
+    finally:
+        check(srv.stop() == 0, "exit status of the TLS server")
+
+
 def main():
     if sys.argv[1] == "--role":
         role(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5])
@@ -451,6 +511,8 @@ def main():
     check(rc == 0, "exit status after SIGTERM: %s" % rc)
     test_faults(cgrid, src)
     test_security(cgrid, src, work)
+    test_unix(cgrid, src, work)
+    test_tls(cgrid, src, work)
     print("serve_test: %d failure(s)" % len(FAILS))
     return 1 if FAILS else 0
 

@@ -253,6 +253,7 @@ int cli_serve(int argc, char **argv) {
     return rc < 0 ? CLI_OK : rc;
   }
   if ((rc = security(s, &cert, &key)) || (rc = load(s))) goto done;
+  json_object_seed(0); /* jansson's hash seed, once, before the threads */
   /* signals go to sigwait only: the daemon's threads inherit the mask */
   sigset_t set;
   sigemptyset(&set);
