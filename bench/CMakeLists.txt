@@ -5,3 +5,12 @@ foreach(b bench_smooth bench_deform bench_ffd bench_solvers bench_interp bench_v
   target_include_directories(${b} PRIVATE ${CMAKE_SOURCE_DIR}/host)
   target_compile_options(${b} PRIVATE ${warn})
 endforeach()
+# cgrid serve under load against the same work in process (not part of make bench's list:
+# it starts the service and uses the loopback network).
+add_executable(bench_serve bench_serve.c)
+find_package(Threads REQUIRED)
+target_link_libraries(bench_serve PRIVATE cgrid_static Threads::Threads ${MATH_LIB})
+target_include_directories(bench_serve PRIVATE ${CMAKE_SOURCE_DIR}/host)
+target_compile_options(bench_serve PRIVATE ${warn})
+target_compile_definitions(bench_serve PRIVATE CGRID_CLI="$<TARGET_FILE:cgrid_cli>"
+                                               CGRID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -55,7 +55,8 @@ typedef struct {
   char token[512];
   size_t token_len; /* 0: no token */
   atomic_int draining, inflight;
-  pthread_mutex_t conn_mu; /* the connection list of the request timeout */
+  atomic_long deforms, requests; /* deformations done, requests answered */
+  pthread_mutex_t conn_mu;       /* the connection list of the request timeout */
   serve_conn *conns;
   pthread_t watchdog;
   int has_watchdog;

@@ -88,6 +88,7 @@ int serve_deform_at(serve_state *s, long rev, serve_resp *r) {
     return serve_error(r, 404, "revision_not_found", "revision %ld is no longer kept", rev);
   }
   cgrid_status st = cgrid_model_deform(s->m, D, (size_t)s->ndv);
+  atomic_fetch_add(&s->deforms, 1);
   free(D);
   s->model_rev = st ? -1 : rev;
   return st ? serve_lib_error(r, st) : 0;

@@ -76,11 +76,13 @@ int serve_h_info(serve_req *q, const char *name, serve_resp *r) {
   r->revision = rev;
   return serve_json(
       r, 200,
-      json_pack("{s:s,s:s,s:s,s:I,s:i,s:o,s:o,s:o,s:o,s:{s:I,s:I}}", "version", cgrid_version(),
-                "device", dev, "backend", backend, "revision", (json_int_t)rev, "revisions_kept",
-                SERVE_KEEP, "grids", grids, "geometries", geoms, "pointsets", pss,
+      json_pack("{s:s,s:s,s:s,s:I,s:i,s:o,s:o,s:o,s:o,s:{s:I,s:I},s:{s:I,s:I}}", "version",
+                cgrid_version(), "device", dev, "backend", backend, "revision", (json_int_t)rev,
+                "revisions_kept", SERVE_KEEP, "grids", grids, "geometries", geoms, "pointsets", pss,
                 "design_variables", dvs, "limits", "max_body", (json_int_t)s->o.max_body,
-                "max_points", (json_int_t)s->o.max_points));
+                "max_points", (json_int_t)s->o.max_points, "stats", "requests",
+                (json_int_t)atomic_load(&s->requests), "deformations",
+                (json_int_t)atomic_load(&s->deforms)));
 }
 
 int serve_h_design_get(serve_req *q, const char *name, serve_resp *r) {

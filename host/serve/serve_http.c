@@ -186,6 +186,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     serve_error(&r, 413, "body_too_large", "the body is larger than --max-body %zu", s->o.max_body);
   else
     serve_dispatch(q, &r);
+  atomic_fetch_add(&s->requests, 1);
   return answer(c, &r);
 }
 
