@@ -332,6 +332,15 @@ def test_faults(cgrid, src):
         big = npy(np.zeros((10000, 2)))
         s, _, body = req(base, "POST", "/v1/pointsets?name=big", big, "application/x-npy")
         check(s == 413 and err_code(body) == "body_too_large", "over --max-body: %d %s" % (s, body))
+        # the same without a length (chunked): read, dropped, 413 at its end
+        chunk = b" " * 70000
+        c = raw(port, b"PUT /v1/design HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                b"Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n"
+                + b"%x\r\n" % len(chunk) + chunk + b"\r\n0\r\n\r\n")
+        data = read_all(c, time.time() + 20)
+        c.close()
+        check(data.startswith(b"HTTP/1.1 413") and b"body_too_large" in data,
+              "chunked body over --max-body: %r" % data[:100])
         # client gone in the middle of an upload
         c = raw(port, b"PUT /v1/design HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
                 b"Content-Length: 50000\r\n\r\n" + b"{\"values\": [" + b"0, " * 1000)

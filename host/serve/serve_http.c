@@ -162,7 +162,9 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     size_t n = *upload_size;
     *upload_size = 0;
     if (q->too_big || q->len + n > s->o.max_body) {
-      q->too_big = 1; /* chunked without a length: read on, answer at the end */
+      /* chunked, without a length: libmicrohttpd answers only after the
+       * body, so it is read and dropped (--request-timeout bounds it) */
+      q->too_big = 1;
       return MHD_YES;
     }
     if (q->len + n > q->cap) {
