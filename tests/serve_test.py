@@ -515,6 +515,10 @@ def main():
         ndv = test_clients(cgrid, src, work, srv.base)
         test_routes(cgrid, src, srv.base)
         test_errors(srv.base, ndv)
+        r = subprocess.run([sys.executable, os.path.join(src, "examples", "serve_client.py"),
+                            srv.base], capture_output=True, text=True, timeout=120)
+        check(r.returncode == 0 and "points (201, 2)" in r.stdout,
+              "examples/serve_client.py: %s %s" % (r.stdout, r.stderr))
     finally:
         rc = srv.stop()
     check(rc == 0, "exit status after SIGTERM: %s" % rc)
