@@ -164,6 +164,10 @@ def test_routes(cgrid, src, base):
                          "application/json" if method in ("PUT", "POST") else None)
         check(err_code(body) not in ("no_route", "method_not_allowed") and s != 405,
               "%s %s is in the table but answers %d %s" % (method, p, s, body[:100]))
+    s, h, body = req(base, "GET", "/")
+    check(s == 200 and h.get("Content-Type", "").startswith("text/html") and b"<canvas" in body
+          and b"://" not in body, "the page: %d %s, or it loads something from elsewhere"
+          % (s, h.get("Content-Type")))
     s, _, body = req(base, "GET", "/v1/nothing")
     check(s == 404 and err_code(body) == "no_route", "unknown route answers %d %s" % (s, body))
 
