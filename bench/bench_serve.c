@@ -219,18 +219,22 @@ int main(int argc, char **argv) {
   int fd = connect_local(), errors = 0;
   char *buf = NULL, head[512];
   size_t cap = 0, n;
-  char hdr[160]; /* the point set as .npy */
-  int hn = snprintf(hdr, sizeof hdr,
-                    "{'descr': '<f8', 'fortran_order': False, 'shape': (%zu, 2), }", npts);
-  size_t hl = ((10 + (size_t)hn + 1 + 63) / 64) * 64 - 10, nb = 10 + hl + npts * 16;
-  char *body = malloc(nb);
-  memcpy(body, "\x93NUMPY\x01\x00", 8);
-  body[8] = (char)(hl & 0xff);
-  body[9] = (char)(hl >> 8);
-  memset(body + 10, ' ', hl);
-  memcpy(body + 10, hdr, (size_t)hn);
-  body[10 + hl - 1] = '\n';
-  memcpy(body + 10 + hl, x, npts * 16);
+  /* the point set as .npy, written by the library */
+  char tmp[] = "/tmp/bench_serve_XXXXXX";
+  int tfd = mkstemp(tmp);
+  if (tfd >= 0) close(tfd);
+  size_t nb = 0;
+  char *body = NULL;
+  FILE *tf = tfd >= 0 && !cgrid_write_npy(tmp, npts, 2, x) ? fopen(tmp, "rb") : NULL;
+  if (tf) {
+    fseek(tf, 0, SEEK_END);
+    nb = (size_t)ftell(tf);
+    rewind(tf);
+    body = malloc(nb);
+    if (!body || fread(body, 1, nb, tf) != nb) nb = 0;
+    fclose(tf);
+  }
+  remove(tmp);
   snprintf(
       head, sizeof head,
       "POST /v1/pointsets?name=bench HTTP/1.1\r\nHost: b\r\nContent-Type: application/x-npy\r\n"

@@ -27,6 +27,25 @@ static int find(serve_state *s, const char *name, int pointset, cgrid_geometry *
                      name);
 }
 
+/* The geometry or point set and its sizes (dev taken and released). */
+static int target(serve_state *s, const char *name, int ps, cgrid_geometry *g,
+                  cgrid_geometry_info *in, serve_resp *r) {
+  pthread_mutex_lock(&s->dev);
+  int rc = find(s, name, ps, g, r);
+  if (!rc) cgrid_geometry_get_info(*g, in);
+  pthread_mutex_unlock(&s->dev); /* the geometry stays: nothing is ever removed */
+  return rc;
+}
+
+/* The route handlers of both kinds: /v1/geometries/... and /v1/pointsets/... */
+#define SERVE_BOTH(op)                                                   \
+  int serve_h_geom_##op(serve_req *q, const char *name, serve_resp *r) { \
+    return op(q, name, 0, r);                                            \
+  }                                                                      \
+  int serve_h_ps_##op(serve_req *q, const char *name, serve_resp *r) {   \
+    return op(q, name, 1, r);                                            \
+  }
+
 /* Answer with n x dim values read under dev: .npy straight from x (one
  * copy), JSON from a copy made before dev is released. Releases dev. */
 static int out_locked(serve_req *q, serve_resp *r, const char *key, const double *x, size_t n,
@@ -65,12 +84,7 @@ static int points(serve_req *q, const char *name, int ps, serve_resp *r) {
   return out_locked(q, r, "points", x, n, (size_t)in.dim, 2, rev);
 }
 
-int serve_h_geom_points(serve_req *q, const char *name, serve_resp *r) {
-  return points(q, name, 0, r);
-}
-int serve_h_ps_points(serve_req *q, const char *name, serve_resp *r) {
-  return points(q, name, 1, r);
-}
+SERVE_BOTH(points)
 
 /* The array of a product's body with the expected shape: n values (cols
  * 0) or n x cols. 0 or an answer. */
@@ -96,19 +110,14 @@ static int product_in(serve_req *q, const char *key, size_t n, size_t cols, serv
 
 static int jvp(serve_req *q, const char *name, int ps, serve_resp *r) {
   serve_state *s = q->s;
-  serve_array v;
-  if (product_in(q, "vector", (size_t)s->ndv, 0, &v, r)) return -1;
   cgrid_geometry g;
   cgrid_geometry_info in;
-  pthread_mutex_lock(&s->dev);
-  if (find(s, name, ps, &g, r)) {
-    pthread_mutex_unlock(&s->dev);
-    free(v.v);
+  serve_array v;
+  if (target(s, name, ps, &g, &in, r) || product_in(q, "vector", (size_t)s->ndv, 0, &v, r))
     return -1;
-  }
-  cgrid_geometry_get_info(g, &in);
   size_t nout = in.npts * in.dim;
   double *out = malloc(nout * sizeof(double));
+  pthread_mutex_lock(&s->dev);
   cgrid_status st =
       out ? cgrid_model_jvp(s->m, g, v.v, (size_t)s->ndv, out, nout) : CGRID_ERR_OUT_OF_MEMORY;
   pthread_mutex_unlock(&s->dev);
@@ -119,24 +128,15 @@ static int jvp(serve_req *q, const char *name, int ps, serve_resp *r) {
   return rc;
 }
 
-int serve_h_geom_jvp(serve_req *q, const char *name, serve_resp *r) {
-  return jvp(q, name, 0, r);
-}
-int serve_h_ps_jvp(serve_req *q, const char *name, serve_resp *r) {
-  return jvp(q, name, 1, r);
-}
+SERVE_BOTH(jvp)
 
 static int vjp(serve_req *q, const char *name, int ps, serve_resp *r) {
   serve_state *s = q->s;
   cgrid_geometry g;
   cgrid_geometry_info in;
-  pthread_mutex_lock(&s->dev);
-  int rc = find(s, name, ps, &g, r);
-  if (!rc) cgrid_geometry_get_info(g, &in);
-  pthread_mutex_unlock(&s->dev); /* the geometry stays: nothing is ever removed */
-  if (rc) return rc;
   serve_array u;
-  if (product_in(q, "seed", in.npts, (size_t)in.dim, &u, r)) return -1;
+  if (target(s, name, ps, &g, &in, r) || product_in(q, "seed", in.npts, (size_t)in.dim, &u, r))
+    return -1;
   double *out = malloc((s->ndv ? s->ndv : 1) * sizeof(double));
   const double *seeds[1] = {u.v};
   pthread_mutex_lock(&s->dev);
@@ -144,37 +144,26 @@ static int vjp(serve_req *q, const char *name, int ps, serve_resp *r) {
       out ? cgrid_model_vjp(s->m, 1, &g, seeds, out, (size_t)s->ndv) : CGRID_ERR_OUT_OF_MEMORY;
   pthread_mutex_unlock(&s->dev);
   free(u.v);
-  rc = st ? serve_lib_error(r, st)
-          : serve_array_out(q, r, NULL, "gradient", out, (size_t)s->ndv, 1, 1, -1);
+  int rc = st ? serve_lib_error(r, st)
+              : serve_array_out(q, r, NULL, "gradient", out, (size_t)s->ndv, 1, 1, -1);
   free(out);
   return rc;
 }
 
-int serve_h_geom_vjp(serve_req *q, const char *name, serve_resp *r) {
-  return vjp(q, name, 0, r);
-}
-int serve_h_ps_vjp(serve_req *q, const char *name, serve_resp *r) {
-  return vjp(q, name, 1, r);
-}
+SERVE_BOTH(vjp)
 
 static int jacobian(serve_req *q, const char *name, int ps, serve_resp *r) {
   serve_state *s = q->s;
   cgrid_geometry g;
   cgrid_geometry_info in;
-  pthread_mutex_lock(&s->dev);
-  if (find(s, name, ps, &g, r)) {
-    pthread_mutex_unlock(&s->dev);
-    return -1;
-  }
-  cgrid_geometry_get_info(g, &in);
+  if (target(s, name, ps, &g, &in, r)) return -1;
   size_t rows = in.npts * in.dim, n = rows * (size_t)s->ndv;
-  if (n > SERVE_MAX_JACOBIAN) {
-    pthread_mutex_unlock(&s->dev);
+  if (n > SERVE_MAX_JACOBIAN)
     return serve_error(r, 413, "too_large",
                        "the Jacobian of '%s' has %zu x %d entries, more than %zu: use vjp or jvp",
                        name, rows, s->ndv, SERVE_MAX_JACOBIAN);
-  }
   double *J = malloc((n ? n : 1) * sizeof(double));
+  pthread_mutex_lock(&s->dev);
   cgrid_status st = J ? cgrid_model_jacobian(s->m, g, J, n) : CGRID_ERR_OUT_OF_MEMORY;
   pthread_mutex_unlock(&s->dev);
   int rc = st ? serve_lib_error(r, st)
@@ -183,12 +172,7 @@ static int jacobian(serve_req *q, const char *name, int ps, serve_resp *r) {
   return rc;
 }
 
-int serve_h_geom_jacobian(serve_req *q, const char *name, serve_resp *r) {
-  return jacobian(q, name, 0, r);
-}
-int serve_h_ps_jacobian(serve_req *q, const char *name, serve_resp *r) {
-  return jacobian(q, name, 1, r);
-}
+SERVE_BOTH(jacobian)
 
 /* Grid names of a point set: JSON list or ?grids=a,b; none: every grid. */
 static int grid_list(serve_req *q, json_t *body, cgrid_grid *grids, int *ng, serve_resp *r) {

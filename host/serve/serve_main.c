@@ -46,8 +46,9 @@ static const char *help =
     "  --request-timeout S  a request must arrive whole within S seconds of the\n"
     "                       connection opening or of its previous answer, else\n"
     "                       the connection is cut (default 30)\n"
-    "  --idle-timeout S     an idle connection is closed after S seconds\n"
-    "                       (default 60)\n"
+    "  --idle-timeout S     a connection without traffic either way for S seconds\n"
+    "                       is closed, also one whose client stops reading its\n"
+    "                       answer (default 15)\n"
     "  --drain-timeout S    on SIGTERM, wait at most S seconds for requests in\n"
     "                       flight (default 10)\n"
     "\n"
@@ -241,7 +242,7 @@ int cli_serve(int argc, char **argv) {
   o->max_conn = 64;
   o->threads = 4;
   o->request_timeout = 30;
-  o->idle_timeout = 60;
+  o->idle_timeout = 15;
   o->drain_timeout = 10;
   int routes = 0, rc = parse(argc, argv, o, &routes), port = o->port, fd = -1;
   char *cert = NULL, *key = NULL;
