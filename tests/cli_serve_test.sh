@@ -1,8 +1,11 @@
 #!/bin/sh
-# cgrid serve end to end (tests/serve_test.py): needs a python3 with numpy;
-# without one the test is skipped (77), never passed.
-# usage: cli_serve_test.sh CGRID SOURCE_DIR DATA_DIR
+# cgrid serve end to end (tests/serve_test.py; with --page, the page in a
+# browser: tests/serve_page_test.py): needs a python3 with numpy (and
+# selenium); without one the test is skipped (77), never passed.
+# usage: cli_serve_test.sh [--page] CGRID SOURCE_DIR DATA_DIR
 set -e
+SCRIPT=serve_test.py
+if [ "$1" = "--page" ]; then SCRIPT=serve_page_test.py; shift; fi
 CGRID=$1
 SRC=$2
 PY=""
@@ -15,4 +18,4 @@ if [ -z "$PY" ]; then
 fi
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
-"$PY" "$SRC/tests/serve_test.py" "$CGRID" "$SRC" "$WORK"
+"$PY" "$SRC/tests/$SCRIPT" "$CGRID" "$SRC" "$WORK"

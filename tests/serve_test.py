@@ -267,6 +267,41 @@ def test_clients(cgrid, src, work, base):
     return ndv
 
 
+def test_atomic(base, ndv):
+    """Writers replace the whole design while readers read it: every answer
+    is one revision's vector, whole (bounded: 40 writes, 4 x 60 reads)."""
+    wrote, seen, lock = {}, [], threading.Lock()
+
+    def writer():
+        for c in range(40):
+            v = 1e-4 * (c + 1)
+            s, h, body = req(base, "PUT", "/v1/design",
+                             json.dumps({"values": [v] * ndv}).encode(), "application/json")
+            if s == 200:
+                with lock:
+                    wrote[json.loads(body)["revision"]] = v
+
+    def reader():
+        for _ in range(60):
+            s, h, body = req(base, "GET", "/v1/design")
+            j = json.loads(body)
+            with lock:
+                seen.append((j["revision"], h.get("Cgrid-Revision"), j["values"]))
+    ts = [threading.Thread(target=writer)] + [threading.Thread(target=reader) for _ in range(4)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join(120)
+    check(len(wrote) == 40, "%d of 40 writes answered" % len(wrote))
+    first = min(wrote) if wrote else 0  # reads before it see the revision before the writes
+    mixed = [x for x in seen if str(x[0]) != x[1] or
+             (x[0] in wrote and x[2] != [wrote[x[0]]] * ndv) or (x[0] not in wrote and
+                                                                  x[0] >= first)]
+    check(len(seen) == 240 and not mixed,
+          "%d reads, %d of them not one revision's whole vector: %s" % (len(seen), len(mixed),
+                                                                       mixed[:2]))
+
+
 def test_errors(base, ndv):
     def put(body, ctype="application/json"):
         return req(base, "PUT", "/v1/design", body, ctype)
@@ -519,6 +554,7 @@ def main():
         ndv = test_clients(cgrid, src, work, srv.base)
         test_routes(cgrid, src, srv.base)
         test_errors(srv.base, ndv)
+        test_atomic(srv.base, ndv)
         r = subprocess.run([sys.executable, os.path.join(src, "examples", "serve_client.py"),
                             srv.base], capture_output=True, text=True, timeout=120)
         check(r.returncode == 0 and "points (201, 2)" in r.stdout,
