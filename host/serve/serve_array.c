@@ -150,7 +150,9 @@ int serve_body_json(const serve_req *q, json_t **out, serve_resp *r) {
                        "Content-Type must be application/json or application/x-npy, got '%s'",
                        ct ? ct : "(none)");
   json_error_t e;
-  *out = json_loadb(q->body ? q->body : "", q->len, JSON_REJECT_DUPLICATES, &e);
+  /* integers as doubles: any JSON number is a value (if_revision checks its own) */
+  *out = json_loadb(q->body ? q->body : "", q->len, JSON_REJECT_DUPLICATES | JSON_DECODE_INT_AS_REAL,
+                    &e);
   if (!*out)
     return serve_error(r, 400, "malformed_json", "line %d, column %d: %s", e.line, e.column,
                        e.text);

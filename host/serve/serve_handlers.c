@@ -109,10 +109,11 @@ static int if_revision(serve_req *q, json_t *body, long *want, serve_resp *r) {
   if (a && serve_parse_revision(a, want))
     return serve_error(r, 400, "bad_revision",
                        "if_revision must be a non-negative integer, got '%s'", a);
-  if (j) {
-    if (!json_is_integer(j) || json_integer_value(j) < 0)
+  if (j) { /* a number (integers are read as doubles): integral, 0..1e18 */
+    double v = json_is_number(j) ? json_number_value(j) : -1;
+    if (!(v >= 0 && v <= 1e18 && v == floor(v)))
       return serve_error(r, 400, "bad_revision", "if_revision must be a non-negative integer");
-    *want = (long)json_integer_value(j);
+    *want = (long)v;
   }
   return 0;
 }
