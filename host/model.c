@@ -111,7 +111,8 @@ cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g, cgrid_geometry g
   return cgrid_assoc_add(m, g, geom, moves);
 }
 
-cgrid_status cgrid_assoc_add(struct cgrid_model_s *m, cgrid_grid g, cgrid_geometry geom, int moves) {
+cgrid_status cgrid_assoc_add(struct cgrid_model_s *m, cgrid_grid g, cgrid_geometry geom,
+                             int moves) {
   CGRID_CHECK(g->model == m && geom->model == m, CGRID_ERR_INVALID_ARG,
               "grid '%s' or geometry '%s' belongs to another model", g->name, geom->name);
   CGRID_CHECK(g->dim == geom->dim, CGRID_ERR_INVALID_ARG,
@@ -682,7 +683,7 @@ cgrid_status cgrid_model_build(cgrid_model m) {
   t[0] = cgrid_wtime();
   CGRID_CALL(cgrid_model_prepare(m));
   t[1] = cgrid_wtime();
-    for (int i = 0; i < m->ngrids; i++) {
+  for (int i = 0; i < m->ngrids; i++) {
     if (m->progress) m->progress(m->grids[i]->name, 0.0, m->progress_user);
     struct cgrid_grid_s *g = m->grids[i];
     g->table_free = pick_table_free(m, g);
