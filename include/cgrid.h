@@ -28,23 +28,23 @@ extern "C" {
 #define CGRID_VERSION_STRING "0.2.0"
 
 /* ---- status codes: one list gives codes, names and messages ---------- */
-#define CGRID_STATUS_LIST(X)                                              \
-  X(CGRID_SUCCESS, "success")                                             \
-  X(CGRID_ERR_INVALID_ARG, "invalid argument")                            \
-  X(CGRID_ERR_OUT_OF_MEMORY, "out of host memory")                        \
-  X(CGRID_ERR_OPENCL, "OpenCL call failed")                               \
-  X(CGRID_ERR_NO_OPENCL, "OpenCL is unavailable")                         \
-  X(CGRID_ERR_NO_DEVICE, "no such device")                                \
-  X(CGRID_ERR_NO_FP64, "device has no double precision (cl_khr_fp64)")    \
-  X(CGRID_ERR_BUILD, "kernel build failed")                               \
-  X(CGRID_ERR_IO, "file input/output failed")                             \
-  X(CGRID_ERR_NOT_FINITE, "value is NaN or infinite")                     \
-  X(CGRID_ERR_NOT_CONVERGED, "solver did not reach its tolerance")        \
-  X(CGRID_ERR_STATE, "call out of order")                                 \
-  X(CGRID_ERR_DEGENERATE, "degenerate or folded control-grid cell")       \
-  X(CGRID_ERR_NO_POINTS, "geometry has no point inside its control grid") \
-  X(CGRID_ERR_DUPLICATE, "duplicate name")                                \
-  X(CGRID_ERR_NOT_FOUND, "name not found")                                \
+#define CGRID_STATUS_LIST(X)                                                \
+  X(CGRID_SUCCESS, "success")                                               \
+  X(CGRID_ERR_INVALID_ARG, "invalid argument")                              \
+  X(CGRID_ERR_OUT_OF_MEMORY, "out of host memory")                          \
+  X(CGRID_ERR_OPENCL, "OpenCL call failed")                                 \
+  X(CGRID_ERR_NO_OPENCL, "OpenCL is unavailable")                           \
+  X(CGRID_ERR_NO_DEVICE, "no such device")                                  \
+  X(CGRID_ERR_NO_FP64, "device has no double precision (cl_khr_fp64)")      \
+  X(CGRID_ERR_BUILD, "kernel build failed")                                 \
+  X(CGRID_ERR_IO, "file input/output failed")                               \
+  X(CGRID_ERR_NOT_FINITE, "value is NaN or infinite")                       \
+  X(CGRID_ERR_NOT_CONVERGED, "solver did not reach its tolerance")          \
+  X(CGRID_ERR_STATE, "call out of order")                                   \
+  X(CGRID_ERR_DEGENERATE, "degenerate or folded control-grid cell")         \
+  X(CGRID_ERR_NO_POINTS, "geometry has no point inside its control grid")   \
+  X(CGRID_ERR_DUPLICATE, "duplicate name")                                  \
+  X(CGRID_ERR_NOT_FOUND, "name not found")                                  \
   X(CGRID_ERR_PARSE, "input file is malformed")
 
 typedef enum {
@@ -632,7 +632,8 @@ cgrid_status cgrid_case_check(cgrid_case c, const double *D, size_t ndv);
  *  control grid with its perturbation, into dir (created if missing).
  *  Lists the files written through `written` (may be NULL). */
 cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
-                                      void (*written)(const char *path, void *user), void *user);
+                                      void (*written)(const char *path, void *user),
+                                      void *user);
 
 /* ---- meshes and geometry files ----------------------------------------- */
 /** What a file holds: points (all blocks/zones concatenated), optional
