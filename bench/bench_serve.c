@@ -203,10 +203,11 @@ int main(int argc, char **argv) {
     memcpy(copy, xd, npts * 2 * sizeof(double));
   }
   double t_in = b_now() - t0, rate_in = iters / t_in;
+  const char *omp = getenv("OMP_NUM_THREADS"); /* both sides; it matters on a shared machine */
   printf(
-      "{\"bench\":\"serve_inprocess\",\"points\":%zu,\"iterations\":%d,\"ms_per_deform\":%.4f,"
-      "\"per_s\":%.1f}\n",
-      npts, iters, 1e3 * t_in / iters, rate_in);
+      "{\"bench\":\"serve_inprocess\",\"points\":%zu,\"iterations\":%d,"
+      "\"ms_per_deform\":%.4f,\"per_s\":%.1f,\"omp_num_threads\":\"%s\"}\n",
+      npts, iters, 1e3 * t_in / iters, rate_in, omp ? omp : "default");
   fflush(stdout);
   cgrid_case_destroy(&c);
 
@@ -273,20 +274,24 @@ int main(int argc, char **argv) {
   qsort(lat, total, sizeof(double), b_cmp);
   double rate = total / t_srv;
   long deforms = -1; /* the service's count, to show the requests did deform */
+  double deform_s = 0;
   fd = connect_local();
   if (fd >= 0 &&
       http(fd, "GET /v1/info HTTP/1.1\r\nHost: b\r\n\r\n", NULL, 0, &buf, &cap, &n) == 200) {
     buf[n < cap ? n : cap - 1] = '\0';
     char *d = strstr(buf, "\"deformations\":");
     if (d) deforms = atol(d + 15);
+    d = strstr(buf, "\"deform_seconds\":");
+    if (d) deform_s = atof(d + 17);
   }
   if (fd >= 0) close(fd);
   printf(
       "{\"bench\":\"serve\",\"clients\":%d,\"requests\":%d,\"points\":%zu,\"errors\":%d,"
-      "\"deformations\":%ld,\"p50_ms\":%.3f,\"p99_ms\":%.3f,\"req_per_s\":%.1f,"
+      "\"deformations\":%ld,\"service_ms_per_deform\":%.4f,\"p50_ms\":%.3f,\"p99_ms\":%.3f,\"req_"
+      "per_s\":%.1f,"
       "\"ratio_to_inprocess\":%.3f}\n",
-      clients, total, npts, errors, deforms, 1e3 * lat[total / 2],
-      1e3 * lat[(size_t)(0.99 * total)], rate, rate / rate_in);
+      clients, total, npts, errors, deforms, deforms > 0 ? 1e3 * deform_s / deforms : 0.0,
+      1e3 * lat[total / 2], 1e3 * lat[(size_t)(0.99 * total)], rate, rate / rate_in);
   kill(pid, SIGTERM);
   int ws;
   waitpid(pid, &ws, 0);

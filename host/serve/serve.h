@@ -56,6 +56,7 @@ typedef struct {
   size_t token_len; /* 0: no token */
   atomic_int draining, inflight;
   atomic_long deforms, requests; /* deformations done, requests answered */
+  double deform_s;                /* time in cgrid_model_deform (under dev) */
   pthread_mutex_t conn_mu;       /* the connection list of the request timeout */
   serve_conn *conns;
   pthread_t watchdog;

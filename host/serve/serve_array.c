@@ -151,8 +151,8 @@ int serve_body_json(const serve_req *q, json_t **out, serve_resp *r) {
                        ct ? ct : "(none)");
   json_error_t e;
   /* integers as doubles: any JSON number is a value (if_revision checks its own) */
-  *out = json_loadb(q->body ? q->body : "", q->len, JSON_REJECT_DUPLICATES | JSON_DECODE_INT_AS_REAL,
-                    &e);
+  *out = json_loadb(q->body ? q->body : "", q->len,
+                    JSON_REJECT_DUPLICATES | JSON_DECODE_INT_AS_REAL, &e);
   if (!*out)
     return serve_error(r, 400, "malformed_json", "line %d, column %d: %s", e.line, e.column,
                        e.text);

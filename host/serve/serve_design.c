@@ -5,6 +5,7 @@
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "serve.h"
 
@@ -87,7 +88,11 @@ int serve_deform_at(serve_state *s, long rev, serve_resp *r) {
     free(D);
     return serve_error(r, 404, "revision_not_found", "revision %ld is no longer kept", rev);
   }
+  struct timespec t0, t1;
+  clock_gettime(CLOCK_MONOTONIC, &t0);
   cgrid_status st = cgrid_model_deform(s->m, D, (size_t)s->ndv);
+  clock_gettime(CLOCK_MONOTONIC, &t1);
+  s->deform_s += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
   atomic_fetch_add(&s->deforms, 1);
   free(D);
   s->model_rev = st ? -1 : rev;

@@ -71,18 +71,19 @@ int serve_h_info(serve_req *q, const char *name, serve_resp *r) {
   }
   const char *dev = cgrid_context_device_name(cgrid_case_context(s->c));
   const char *backend = cgrid_context_backend(cgrid_case_context(s->c));
+  double deform_s = s->deform_s;
   pthread_mutex_unlock(&s->dev);
   long rev = serve_design_current(&s->design, NULL);
   r->revision = rev;
   return serve_json(
       r, 200,
-      json_pack("{s:s,s:s,s:s,s:I,s:i,s:o,s:o,s:o,s:o,s:{s:I,s:I},s:{s:I,s:I}}", "version",
+      json_pack("{s:s,s:s,s:s,s:I,s:i,s:o,s:o,s:o,s:o,s:{s:I,s:I},s:{s:I,s:I,s:f}}", "version",
                 cgrid_version(), "device", dev, "backend", backend, "revision", (json_int_t)rev,
                 "revisions_kept", SERVE_KEEP, "grids", grids, "geometries", geoms, "pointsets", pss,
                 "design_variables", dvs, "limits", "max_body", (json_int_t)s->o.max_body,
                 "max_points", (json_int_t)s->o.max_points, "stats", "requests",
                 (json_int_t)atomic_load(&s->requests), "deformations",
-                (json_int_t)atomic_load(&s->deforms)));
+                (json_int_t)atomic_load(&s->deforms), "deform_seconds", deform_s));
 }
 
 int serve_h_design_get(serve_req *q, const char *name, serve_resp *r) {
