@@ -145,6 +145,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     q->url = url;
     *con_cls = q;
     atomic_fetch_add(&s->inflight, 1);
+    q->started = 1; /* until the checks pass: a refused request is answered once */
     if (atomic_load(&s->draining))
       return refuse(c, 503, "shutting_down", "the service is shutting down");
     if (!authorized(s, c))
@@ -156,11 +157,13 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
       snprintf(msg, sizeof msg, "the body has %s bytes; --max-body is %zu", cl, s->o.max_body);
       return refuse(c, 413, "body_too_large", msg);
     }
+    q->started = 0;
     return MHD_YES;
   }
   if (*upload_size) { /* a piece of the body */
     size_t n = *upload_size;
     *upload_size = 0;
+    if (q->started) return MHD_YES; /* refused already: the body is dropped */
     if (q->too_big || q->len + n > s->o.max_body) {
       /* chunked, without a length: libmicrohttpd answers only after the
        * body, so it is read and dropped (--request-timeout bounds it) */
