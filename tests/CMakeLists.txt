@@ -66,6 +66,11 @@ add_test(NAME cli_serve_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_te
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_serve_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
                      LABELS "ref" SKIP_RETURN_CODE 77 TIMEOUT 600)
+add_test(NAME cli_serve_test_opencl COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh
+         $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
+set_tests_properties(cli_serve_test_opencl PROPERTIES
+                     ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
+                     LABELS "opencl" SKIP_RETURN_CODE 77 TIMEOUT 600)
 add_test(NAME cli_serve_page_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh --page
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_serve_page_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
