@@ -481,7 +481,8 @@ def test_security(cgrid, src, work):
         with urllib.request.urlopen(r2, timeout=30) as f:
             check(f.status == 200, "right token: %d" % f.status)
     finally:
-        check(srv.stop() == 0, "exit status after SIGTERM")
+        rc = srv.stop()
+        check(rc == 0, "exit status after SIGTERM: %s %s" % (rc, srv.p.stderr.read()[-2000:]))
 
 
 def test_unix(cgrid, src, work):
@@ -543,6 +544,30 @@ def test_tls(cgrid, src, work):
         check(srv.stop() == 0, "exit status of the TLS server")
 
 
+def test_signal_in_build(cgrid, work):
+    """SIGTERM while the case builds (threads of the build included) waits for
+    the build, then drains and exits 0."""
+    case = os.path.join(work, "slow.yaml")
+    with open(case, "w") as f:
+        f.write("geometries:\n  - {name: airfoil, naca: \"0012\", points: 201}\n"
+                "control_grids:\n  - name: box\n    dims: [161, 81]\n"
+                "    box: {lo: [-0.25, -0.3], hi: [1.25, 0.3]}\n    faces:\n"
+                "      jmin: {type: design, even: 12, direction: [0, 1]}\n"
+                "      jmax: {type: design, even: 12, direction: [0, 1]}\n")
+    env = dict(os.environ, CGRID_TABLE_CACHE="0")
+    p = subprocess.Popen([cgrid, "serve", case, "--port", "0"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=env)
+    time.sleep(0.5)
+    p.send_signal(signal.SIGTERM)
+    try:
+        out, err = p.communicate(timeout=300)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+    check(p.returncode == 0 and "stopped" in out,
+          "SIGTERM during the build: exit %s, %s %s" % (p.returncode, out[-300:], err[-300:]))
+
+
 def main():
     if sys.argv[1] == "--role":
         role(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5])
@@ -565,6 +590,7 @@ def main():
     test_faults(cgrid, src)
     test_security(cgrid, src, work)
     test_unix(cgrid, src, work)
+    test_signal_in_build(cgrid, work)
     test_tls(cgrid, src, work)
     print("serve_test: %d failure(s)" % len(FAILS))
     return 1 if FAILS else 0

@@ -22,7 +22,8 @@ static const char *help =
     "np.load(io.BytesIO(body))) or JSON lists, by Accept and Content-Type.\n"
     "Every PUT /v1/design makes a revision; the last 64 stay answerable with\n"
     "?revision=R. Prints 'listening on URL' when ready; SIGTERM or SIGINT let\n"
-    "the requests in flight finish, then it exits 0.\n"
+    "the requests in flight finish, then it exits 0 (during the build, once the\n"
+    "build is done).\n"
     "\n"
     "address and security:\n"
     "  --host ADDR          numeric IPv4/IPv6 address (default 127.0.0.1)\n"
@@ -253,15 +254,17 @@ int cli_serve(int argc, char **argv) {
     free(s);
     return rc < 0 ? CLI_OK : rc;
   }
-  if ((rc = security(s, &cert, &key)) || (rc = load(s))) goto done;
-  json_object_seed(0); /* jansson's hash seed, once, before the threads */
-  /* signals go to sigwait only: the daemon's threads inherit the mask */
+  /* signals go to sigwait only: blocked before any thread starts (the
+   * device's and OpenMP's during the build, the daemon's), which inherit
+   * the mask; a thread without it would take SIGTERM and end the process */
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGINT);
   pthread_sigmask(SIG_BLOCK, &set, NULL);
   signal(SIGPIPE, SIG_IGN);
+  if ((rc = security(s, &cert, &key)) || (rc = load(s))) goto done;
+  json_object_seed(0); /* jansson's hash seed, once, before the threads */
   if ((fd = serve_listen(o, &port)) < 0) {
     rc = CLI_FAIL;
     goto done;
