@@ -31,6 +31,7 @@ demo: build
 # time, then the whole suite again under AddressSanitizer + UBSan (PoCL
 # included).
 check:
+	@sh tools/deps.sh test
 	@$(MAKE) --no-print-directory build WERROR=ON
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 	@$(MAKE) --no-print-directory release-check

@@ -102,6 +102,19 @@ set_tests_properties(cli_limits_test PROPERTIES
                      SKIP_RETURN_CODE 77)
 cgrid_test(test_limits HOST LIBS ${CGNS_LIB})
 target_include_directories(test_limits PRIVATE ${CGNS_INCLUDE_DIR})
+add_test(NAME cli_serve_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh
+         $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
+set_tests_properties(cli_serve_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
+                     LABELS "ref" SKIP_RETURN_CODE 77 TIMEOUT 600)
+add_test(NAME cli_serve_test_opencl COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh
+         $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
+set_tests_properties(cli_serve_test_opencl PROPERTIES
+                     ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
+                     LABELS "opencl" SKIP_RETURN_CODE 77 TIMEOUT 600)
+add_test(NAME cli_serve_page_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh --page
+         $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
+set_tests_properties(cli_serve_page_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
+                     LABELS "ref" SKIP_RETURN_CODE 77 TIMEOUT 300)
 cgrid_test(test_ffd BOTH)
 cgrid_test(test_solvers BOTH)
 cgrid_test(test_table_cache BOTH)
@@ -117,3 +130,4 @@ cgrid_test(test_table_f32 BOTH)
 cgrid_test(test_table_free BOTH)
 cgrid_test(test_mesh_quality BOTH LIBS ${CGNS_LIB})
 target_include_directories(test_mesh_quality PRIVATE ${CGNS_INCLUDE_DIR})
+cgrid_test(test_pointset BOTH)
