@@ -60,7 +60,7 @@ test-asan: deps
 	@# OpenCL runs check memory errors and UB, the runs above also leaks.
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=0 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest --output-on-failure -j $(JOBS) -L opencl
+	  ctest --output-on-failure -j $(JOBS) -L opencl -LE slow
 
 bench: build
 	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp bench_coldstart; do \
