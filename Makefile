@@ -61,6 +61,29 @@ test-asan: deps
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=0 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --output-on-failure -j $(JOBS) -L opencl
+	@$(MAKE) --no-print-directory test-api-fuzz
+
+# `cgrid serve` fuzzed from its OpenAPI document by schemathesis (pinned, in
+# a venv under the ASan build) against the ASan build's cgrid: a 5xx, an
+# undocumented status or content type, a schema mismatch or a sanitizer
+# report fails. Bounded: API_FUZZ_EXAMPLES per operation (about 40 s),
+# API_FUZZ_SECONDS in all.
+SCHEMATHESIS_PIN ?= schemathesis==4.32.5 hypothesis==6.175.0
+API_FUZZ_EXAMPLES ?= 20
+API_FUZZ_SECONDS ?= 90
+ST_VENV = $(ASAN_BUILD)/st-venv
+.PHONY: test-api-fuzz
+test-api-fuzz: deps
+	@[ -f $(ASAN_BUILD)/CMakeCache.txt ] || { echo "test-api-fuzz: configure $(ASAN_BUILD) first (make test-asan)"; exit 1; }
+	@cmake --build $(ASAN_BUILD) -j $(JOBS) --target cgrid_cli
+	@[ "$$(cat $(ST_VENV)/pin 2>/dev/null)" = "$(SCHEMATHESIS_PIN)" ] || { \
+	  rm -rf $(ST_VENV) && python3 -m venv $(ST_VENV) && \
+	  $(ST_VENV)/bin/pip install -q $(SCHEMATHESIS_PIN) && \
+	  echo "$(SCHEMATHESIS_PIN)" >$(ST_VENV)/pin; }
+	PATH=$(CURDIR)/$(ST_VENV)/bin:$$PATH ASAN_OPTIONS=detect_leaks=0:halt_on_error=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  timeout $(API_FUZZ_SECONDS) sh tools/serve_fuzz.sh $(ASAN_BUILD)/cgrid \
+	  examples/naca0012.yaml $(API_FUZZ_EXAMPLES)
 
 bench: build
 	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp bench_coldstart; do \
