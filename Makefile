@@ -8,7 +8,7 @@ CHECK_FUZZ_SECONDS ?= 8
 # -Werror is for the project's own checks (make check, CI), never a default.
 WERROR ?= OFF
 
-.PHONY: all deps build demo check release-check test-asan fuzz bench install clean
+.PHONY: all deps build demo check release-check test-asan test-python fuzz bench install clean
 
 all: build
 
@@ -33,6 +33,7 @@ demo: build
 check:
 	@$(MAKE) --no-print-directory build WERROR=ON
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	@$(MAKE) --no-print-directory test-python
 	@$(MAKE) --no-print-directory release-check
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(CHECK_FUZZ_SECONDS)
 	@$(MAKE) --no-print-directory test-asan
@@ -61,6 +62,20 @@ test-asan: deps
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --output-on-failure -j $(JOBS) -L opencl
 
+# The Python package (python/, scikit-build-core over this CMake project)
+# installed into a venv and its pytest suite; the wheel's CMake build folder
+# is kept in $(PY_BUILD)/cmake, so a second run recompiles only what changed.
+# pytest's exit 5 (no tests collected) fails like any other.
+PY_BUILD ?= build-py
+PYTHON ?= python3
+test-python: deps
+	@test -x $(PY_BUILD)/venv/bin/python || $(PYTHON) -m venv $(PY_BUILD)/venv
+	$(PY_BUILD)/venv/bin/pip install -q --disable-pip-version-check pytest numpy scipy openmdao
+	$(PY_BUILD)/venv/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps \
+	  --config-settings=build-dir=$(CURDIR)/$(PY_BUILD)/cmake ./python
+	cd python/tests && CGRID_SOURCE_DIR=$(CURDIR) ../../$(PY_BUILD)/venv/bin/python -m pytest -q \
+	  -p no:cacheprovider . || { rc=$$?; [ $$rc != 5 ] || echo "test-python: no tests collected" >&2; exit $$rc; }
+
 bench: build
 	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp bench_coldstart; do \
 	  ./$(BUILD)/bench/$$b || exit 1; done
@@ -70,7 +85,7 @@ install: build
 	@./$(BUILD)/cgrid cache warm || echo "cgrid cache warm failed: first runs compile their kernels"
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) $(DEMO_OUT) build-release build-release-clang
+	rm -rf $(BUILD) $(ASAN_BUILD) $(DEMO_OUT) build-release build-release-clang $(PY_BUILD)
 
 # Each parser under libFuzzer for FUZZ_SECONDS (bounded), from its seeds.
 FUZZ_BUILD ?= build-fuzz

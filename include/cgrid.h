@@ -430,7 +430,10 @@ typedef struct {
 cgrid_status cgrid_geometry_get_info(cgrid_geometry g, cgrid_geometry_info *info);
 cgrid_status cgrid_model_num_geometries(cgrid_model m, int *n);
 cgrid_status cgrid_model_geometry_at(cgrid_model m, int i, cgrid_geometry *g);
-/** Original (deformed = 0) or last deformed (1) coordinates, borrowed. */
+/** Original (deformed = 0) or last deformed (1) coordinates, borrowed.
+ *  Both arrays are allocated with the geometry and keep their address
+ *  until the model is destroyed; every deform overwrites the deformed one
+ *  in place (the Python package's no-copy views rely on it). */
 cgrid_status cgrid_geometry_coords(cgrid_geometry g, int deformed,
                                    const double **x, size_t *npts);
 /** Unit normals at the points (2-D curves from neighbours, 3-D surfaces

@@ -3,7 +3,7 @@
 # missing. Needs root (or sudo) when something is missing; prints the list
 # otherwise.
 set -e
-PKGS="cmake make gcc clang libclang-rt-14-dev libomp-dev pkg-config pocl-opencl-icd ocl-icd-opencl-dev opencl-headers libcairo2-dev libyaml-dev libcgns-dev libinih-dev liblapacke-dev libnlopt-dev libxxhash-dev"
+PKGS="cmake make gcc clang libclang-rt-14-dev libomp-dev pkg-config pocl-opencl-icd ocl-icd-opencl-dev opencl-headers libcairo2-dev libyaml-dev libcgns-dev libinih-dev liblapacke-dev libnlopt-dev libxxhash-dev python3-venv"
 missing=""
 for p in $PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

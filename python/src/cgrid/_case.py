@@ -1,0 +1,425 @@
+"""cgrid.Case: a case file loaded, built and deformed through the C API."""
+
+from __future__ import annotations
+
+import os
+import threading
+from dataclasses import dataclass
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from ._lib import Error, InputError, check, cstr, fail, ffi, lib
+
+ArrayLike = Union[np.ndarray, Sequence[float]]
+
+
+def _f64(a, what: str, size: Optional[int] = None) -> np.ndarray:
+    """a as a C-contiguous float64 array: the same array (no copy) when it is
+    one already, else one conversion copy."""
+    arr = np.ascontiguousarray(a, dtype=np.float64)
+    if size is not None and arr.size != size:
+        raise fail("CGRID_ERR_INVALID_ARG", f"{what} has {arr.size} values, expected {size}")
+    return arr
+
+
+def _out(out: Optional[np.ndarray], shape: Tuple[int, ...], what: str) -> np.ndarray:
+    """A caller's output array (written in place; must be C-contiguous
+    float64 of the right size and writable) or a new one."""
+    if out is None:
+        return np.empty(shape, dtype=np.float64)
+    if (
+        not isinstance(out, np.ndarray)
+        or out.dtype != np.float64
+        or not out.flags.c_contiguous
+        or not out.flags.writeable
+        or out.size != int(np.prod(shape))
+    ):
+        raise fail("CGRID_ERR_INVALID_ARG", f"{what}: out must be a writable C-contiguous float64 "
+            f"array of {int(np.prod(shape))} values",
+        )
+    return out
+
+
+class _LibraryView:
+    """Exposes library memory to NumPy and keeps its owner (the Case) alive
+    as long as an array views it."""
+
+    def __init__(self, owner: "Case", address: int, shape: Tuple[int, ...]):
+        self._owner = owner
+        self.__array_interface__ = {
+            "data": (address, True),  # read-only
+            "shape": shape,
+            "typestr": "<f8",
+            "version": 3,
+        }
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """What Case.fit returns: the design vector and cgrid_fit_info's numbers."""
+
+    D: np.ndarray
+    obj0: float
+    obj: float
+    rms0: float
+    rms: float
+    rms_grad: float
+    iterations: int
+    rank: int
+    kept: int
+    rcond_used: float
+    sigma_max: float
+    sigma_min: float
+    cond: float
+    nnull: int
+
+
+@dataclass(frozen=True)
+class Quality:
+    """Element quality of a geometry's mesh after the last deform
+    (cgrid_case_mesh_quality): elements rated, inverted ones, the worst
+    deformed/original signed measure and that element's index."""
+
+    nelem: int
+    ninverted: int
+    worst: float
+    worst_elem: int
+    worst_kind: str
+
+
+class Case:
+    """A case file (docs/case-file.md) loaded with cgrid_case_load and built.
+
+    >>> c = cgrid.Case("examples/naca0012.yaml", device="ref")
+    >>> x = c.deform([0.01] * c.ndv)["airfoil"]     # (npts, dim) float64
+
+    Every method maps a failed C call to cgrid.Error (cgrid.InputError for
+    bad input) carrying cgrid_last_error()'s message. The calls into the
+    library release the GIL; one Case serializes its own calls with a lock
+    (a case's context is one command queue), so use a Case per thread for
+    concurrent work.
+
+    Memory: input arrays that are C-contiguous float64 are passed to the
+    library as they are (no copy); others are converted once. Outputs of
+    jvp, vjp and jacobian are written by the library straight into the
+    NumPy array returned (or into ``out=``). deform returns copies by
+    default; ``deform(D, copy=False)`` and ``deformed()`` return read-only
+    views of the library's own deformed coordinates, which keep the Case
+    alive and are overwritten in place by the next deform.
+    """
+
+    def __init__(self, path: Union[str, os.PathLike], device: Optional[str] = None, *, build: bool = True):
+        """Load the case file `path`. device: a listing index, "cpu", "gpu",
+        "ref" or a name substring (None: the case's `device`, then
+        $CGRID_DEVICE, then the default). build=False leaves the tables
+        unbuilt so that add_pointset can add geometries; call build()."""
+        self._lock = threading.RLock()
+        self._case = ffi.NULL
+        self._path = os.fspath(path)
+        p = ffi.new("cgrid_case *")
+        check(lib.cgrid_case_load(self._path.encode(), device.encode() if device else ffi.NULL, p))
+        self._case = p[0]
+        self._model = lib.cgrid_case_model(self._case)
+        self._built = False
+        self._deformed = False
+        if build:
+            self.build()
+
+    # ---- life cycle -------------------------------------------------------
+    def close(self) -> None:
+        """Free the library objects now (also done when the Case is collected)."""
+        with self._lock:
+            if self._case != ffi.NULL:
+                p = ffi.new("cgrid_case *", self._case)
+                lib.cgrid_case_destroy(p)
+                self._case = ffi.NULL
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    def __enter__(self) -> "Case":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _live(self):
+        if self._case == ffi.NULL:
+            raise fail("CGRID_ERR_STATE", "the case is closed")
+        return self._model
+
+    def build(self) -> None:
+        """Build the sensitivity tables (cgrid_model_build); done by the
+        constructor unless build=False."""
+        with self._lock:
+            check(lib.cgrid_model_build(self._live()))
+            self._built = True
+            n = ffi.new("int *")
+            check(lib.cgrid_model_num_dvs(self._model, n))
+            self._ndv = n[0]
+            names, lo, hi = [], np.empty(self._ndv), np.empty(self._ndv)
+            s = ffi.new("const char **")
+            plo, phi = ffi.new("double *"), ffi.new("double *")
+            for k in range(self._ndv):
+                check(lib.cgrid_model_dv_name(self._model, k, s))
+                names.append(cstr(s[0]))
+                check(lib.cgrid_model_dv_bounds(self._model, k, plo, phi))
+                lo[k], hi[k] = plo[0], phi[0]
+            lo.flags.writeable = hi.flags.writeable = False
+            self._names, self._lo, self._hi = tuple(names), lo, hi
+            self._geoms = self._list_geometries()
+
+    def _list_geometries(self) -> Dict[str, Tuple[object, int, int]]:
+        n = ffi.new("int *")
+        check(lib.cgrid_model_num_geometries(self._model, n))
+        out = {}
+        g = ffi.new("cgrid_geometry *")
+        info = ffi.new("cgrid_geometry_info *")
+        for i in range(n[0]):
+            check(lib.cgrid_model_geometry_at(self._model, i, g))
+            check(lib.cgrid_geometry_get_info(g[0], info))
+            out[cstr(info.name)] = (g[0], int(info.npts), int(info.dim))
+        return out
+
+    def _need_built(self):
+        model = self._live()
+        if not self._built:
+            raise fail("CGRID_ERR_STATE", "the case is not built (call build())")
+        return model
+
+    def add_pointset(self, name: str, points: ArrayLike) -> None:
+        """Add a geometry of points (npts, 2|3) before build (Case(...,
+        build=False)); it is moved by every control grid that holds one of
+        its points (cgrid_model_associate_if_inside)."""
+        pts = _f64(points, name)
+        if pts.ndim != 2 or pts.shape[1] not in (2, 3):
+            raise fail("CGRID_ERR_INVALID_ARG", f"{name}: points must have shape (npts, 2|3)")
+        with self._lock:
+            model = self._live()
+            g = ffi.new("cgrid_geometry *")
+            check(lib.cgrid_geometry_create(model, name.encode(), pts.shape[1], pts.shape[0],
+                                            ffi.from_buffer("double[]", pts), pts.size, g))
+            n = ffi.new("int *")
+            check(lib.cgrid_model_num_grids(model, n))
+            grid = ffi.new("cgrid_grid *")
+            for i in range(n[0]):
+                check(lib.cgrid_model_grid_at(model, i, grid))
+                check(lib.cgrid_model_associate_if_inside(model, grid[0], g[0]))
+
+    # ---- description ------------------------------------------------------
+    @property
+    def device(self) -> str:
+        """Name of the case's device ("ref" for the plain C path)."""
+        return cstr(lib.cgrid_context_device_name(lib.cgrid_case_context(self._case)))
+
+    @property
+    def backend(self) -> str:
+        """"opencl" or "ref"."""
+        return cstr(lib.cgrid_context_backend(lib.cgrid_case_context(self._case)))
+
+    @property
+    def ndv(self) -> int:
+        """Number of design variables."""
+        self._need_built()
+        return self._ndv
+
+    @property
+    def design_variables(self) -> Tuple[str, ...]:
+        """Design-variable names in the order of D ("box.jmin.3", ...)."""
+        self._need_built()
+        return self._names
+
+    @property
+    def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) bounds per design variable (read-only arrays;
+        -inf/inf where the case sets none)."""
+        self._need_built()
+        return self._lo, self._hi
+
+    @property
+    def geometries(self) -> Dict[str, Tuple[int, int]]:
+        """{name: (npts, dim)} of every geometry, in the case's order."""
+        self._need_built()
+        return {k: (v[1], v[2]) for k, v in self._geoms.items()}
+
+    def _geom(self, name: str):
+        self._need_built()
+        try:
+            return self._geoms[name]
+        except KeyError:
+            raise fail("CGRID_ERR_NOT_FOUND", f"no geometry '{name}' (have: {', '.join(self._geoms)})"
+            ) from None
+
+    def _D(self, D: ArrayLike) -> np.ndarray:
+        return _f64(D, "design vector", self.ndv)
+
+    def read_dv(self, path: Union[str, os.PathLike]) -> np.ndarray:
+        """A design vector file as `cgrid deform --dv` reads it: one value per
+        line, or "name value" per line (any order, each variable once), '#'
+        comments (cgrid_model_read_dv)."""
+        with self._lock:
+            model = self._need_built()
+            D = np.zeros(self._ndv)
+            check(lib.cgrid_model_read_dv(model, os.fspath(path).encode(), ffi.from_buffer("double[]", D), D.size))
+        return D
+
+    # ---- deformation ------------------------------------------------------
+    def deform(self, D: ArrayLike, *, check_bounds: bool = True, copy: bool = True) -> Dict[str, np.ndarray]:
+        """Deform every geometry by design vector D (ndv values) and return
+        {name: coordinates (npts, dim)}.
+
+        As `cgrid deform`: D is checked against the bounds and the case's
+        `checks:` first (InputError naming the first violation;
+        check_bounds=False skips both). copy=False returns read-only views
+        of the library's arrays (see the class docstring)."""
+        Dv = self._D(D)
+        pD = ffi.from_buffer("double[]", Dv)
+        with self._lock:
+            model = self._need_built()
+            if check_bounds:
+                check(lib.cgrid_model_check_bounds(model, pD, Dv.size))
+                check(lib.cgrid_case_check(self._case, pD, Dv.size))
+            check(lib.cgrid_model_deform(model, pD, Dv.size))
+            self._deformed = True
+            return {name: self._coords(name, 1, copy) for name in self._geoms}
+
+    def _coords(self, name: str, deformed: int, copy: bool) -> np.ndarray:
+        g, npts, dim = self._geom(name)
+        px = ffi.new("const double **")
+        check(lib.cgrid_geometry_coords(g, deformed, px, ffi.NULL))
+        view = np.asarray(_LibraryView(self, int(ffi.cast("uintptr_t", px[0])), (npts, dim)))
+        return view.copy() if copy else view
+
+    def deformed(self, name: str) -> np.ndarray:
+        """Read-only view (npts, dim) of geometry `name`'s coordinates after
+        the last deform, without a copy: the library's array, kept at one
+        address for the case's life and overwritten by every deform."""
+        with self._lock:
+            return self._coords(name, 1, False)
+
+    def original(self, name: str) -> np.ndarray:
+        """Read-only view (npts, dim) of geometry `name`'s original coordinates."""
+        with self._lock:
+            return self._coords(name, 0, False)
+
+    def jvp(self, name: str, v: ArrayLike, *, out: Optional[np.ndarray] = None) -> np.ndarray:
+        """Forward product J v for geometry `name`: the displacement
+        (npts, dim) that design direction v (ndv values) makes. Written by
+        the library into `out` when given (no copy)."""
+        vv = self._D(v)
+        with self._lock:
+            g, npts, dim = self._geom(name)
+            res = _out(out, (npts, dim), name)
+            check(lib.cgrid_model_jvp(self._model, g, ffi.from_buffer("double[]", vv), vv.size,
+                                      ffi.from_buffer("double[]", res), res.size))
+        return res
+
+    def vjp(self, seeds: Mapping[str, ArrayLike], *, out: Optional[np.ndarray] = None) -> np.ndarray:
+        """Reverse product: sum over the geometries given of J^T u, with
+        seeds {name: u (npts, dim)}; returns ndv values. The seeds are
+        read in place by the library (no copy) when they are C-contiguous
+        float64."""
+        with self._lock:
+            self._need_built()
+            arrs, handles = [], []
+            for name, u in seeds.items():
+                g, npts, dim = self._geom(name)
+                arrs.append(_f64(u, f"seed of '{name}'", npts * dim))
+                handles.append(g)
+            res = _out(out, (self._ndv,), "vjp")
+            ptrs = [ffi.from_buffer("double[]", a) for a in arrs]
+            check(lib.cgrid_model_vjp(self._model, len(arrs), ffi.new("cgrid_geometry[]", handles),
+                                      ffi.new("double *[]", ptrs), ffi.from_buffer("double[]", res),
+                                      res.size))
+        return res
+
+    def jacobian(self, name: str, *, out: Optional[np.ndarray] = None) -> np.ndarray:
+        """Dense Jacobian dx/dD of geometry `name`, shape (npts*dim, ndv):
+        row p*dim + c is coordinate c of point p (cgrid_model_jacobian;
+        written by the library into the array returned)."""
+        with self._lock:
+            g, npts, dim = self._geom(name)
+            res = _out(out, (npts * dim, self._ndv), name)
+            check(lib.cgrid_model_jacobian(self._model, g, ffi.from_buffer("double[]", res), res.size))
+        return res
+
+    def fit(
+        self,
+        name: str,
+        target: ArrayLike,
+        *,
+        rcond: Optional[float] = None,
+        tikhonov: float = 0.0,
+        bounds: bool = False,
+        curve: bool = False,
+    ) -> FitResult:
+        """Least-squares inverse design (cgrid_model_fit): the D whose
+        deformed geometry `name` is nearest to target (npts, dim) point by
+        point (curve=True: to the curve through target's points). rcond:
+        the SVD cut-off (None: the library default, 0: every nonzero
+        singular value); bounds=True keeps D in its bounds."""
+        tv = _f64(target, "target")
+        with self._lock:
+            g, npts, dim = self._geom(name)
+            if not curve and tv.size != npts * dim:
+                raise fail("CGRID_ERR_INVALID_ARG", f"target has {tv.size} values, expected {npts * dim}")
+            opts = ffi.new("cgrid_fit_opts *")
+            lib.cgrid_fit_opts_default(opts)
+            if rcond is not None:
+                opts.rcond = rcond
+            opts.tikhonov, opts.bounds, opts.curve = tikhonov, int(bounds), int(curve)
+            D = np.zeros(self._ndv)
+            info = ffi.new("cgrid_fit_info *")
+            check(lib.cgrid_model_fit(self._model, g, ffi.from_buffer("double[]", tv), tv.size, opts,
+                                      ffi.from_buffer("double[]", D), D.size, info))
+        return FitResult(D, info.obj0, info.obj, info.rms0, info.rms, info.rms_grad, info.iterations,
+                         info.rank, info.kept, info.rcond_used, info.sigma_max, info.sigma_min,
+                         info.cond, info.nnull)
+
+    # ---- output -----------------------------------------------------------
+    def quality(self, name: str) -> Quality:
+        """Element quality of geometry `name`'s mesh after the last deform
+        (nelem 0 for a geometry without elements)."""
+        with self._lock:
+            g, _, _ = self._geom(name)
+            q = ffi.new("cgrid_mesh_quality_info *")
+            check(lib.cgrid_case_mesh_quality(self._case, g, 0.0, q))
+            return Quality(int(q.nelem), int(q.ninverted), float(q.worst), int(q.worst_elem),
+                           cstr(q.worst_kind))
+
+    def write(self, folder: Union[str, os.PathLike], *, allow_inverted: bool = False) -> List[str]:
+        """Write what `cgrid deform` writes for the last deform into folder
+        (created if missing): every deformed geometry in its input format
+        and as VTK, every control grid with its perturbation, all files or
+        none (cgrid_case_write_outputs; an input file is never replaced).
+        As the CLI, an inverted element refuses the write (InputError)
+        unless allow_inverted. Returns the paths written."""
+        with self._lock:
+            self._need_built()
+            if not self._deformed:
+                raise fail("CGRID_ERR_STATE", "nothing deformed yet (call deform first)")
+            if not allow_inverted:
+                for name in self._geoms:
+                    q = self.quality(name)
+                    if q.ninverted:
+                        raise fail("CGRID_ERR_INVALID_ARG", f"geometry '{name}': {q.ninverted} of {q.nelem} "
+                            f"elements inverted; the worst, {q.worst_kind} {q.worst_elem}, has "
+                            f"deformed/original signed measure {q.worst:.4g}; nothing written "
+                            "(allow_inverted=True writes anyway)",
+                        )
+            written: List[str] = []
+
+            @ffi.callback("void(const char *, void *)")
+            def on_written(path, user):
+                written.append(cstr(path))
+
+            check(lib.cgrid_case_write_outputs(self._case, os.fspath(folder).encode(), on_written, ffi.NULL))
+        return written
+
+    def __repr__(self) -> str:
+        state = f"{self._ndv} design variables" if self._built else "not built"
+        return f"cgrid.Case({self._path!r}, device={self.device!r}; {state})"
