@@ -33,3 +33,6 @@ def cli_path() -> str:
 
 
 __all__ = ["Case", "Error", "InputError", "FitResult", "Quality", "STATUS", "library_path", "cli_path"]
+
+for _cls in (Case, FitResult, Quality):
+    _cls.__module__ = "cgrid"
