@@ -12,6 +12,8 @@ import pytest
 # Tables are solved, not reloaded from a cache the CLI wrote, so both
 # sides of every comparison compute their own.
 os.environ["CGRID_TABLE_CACHE"] = "0"
+# OpenMDAO writes no report folders into the source tree.
+os.environ["OPENMDAO_REPORTS"] = "0"
 
 import cgrid  # noqa: E402
 

@@ -11,7 +11,7 @@ from cgrid.openmdao import GeometryComp, GeometryJacVecComp
 
 def problem(src, **kw):
     comp = GeometryComp(case=str(src / "examples" / "naca0012.yaml"), device="ref", **kw)
-    prob = om.Problem()
+    prob = om.Problem(reports=False)
     prob.model.add_subsystem("geo", comp)
     prob.setup(force_alloc_complex=False)
     return prob, comp
