@@ -70,7 +70,7 @@ PY_BUILD ?= build-py
 PYTHON ?= python3
 test-python: deps
 	@test -x $(PY_BUILD)/venv/bin/python || $(PYTHON) -m venv $(PY_BUILD)/venv
-	$(PY_BUILD)/venv/bin/pip install -q --disable-pip-version-check pytest numpy scipy openmdao
+	$(PY_BUILD)/venv/bin/pip install -q --disable-pip-version-check cffi numpy pytest scipy openmdao
 	$(PY_BUILD)/venv/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps \
 	  --config-settings=build-dir=$(CURDIR)/$(PY_BUILD)/cmake ./python
 	cd python/tests && CGRID_SOURCE_DIR=$(CURDIR) ../../$(PY_BUILD)/venv/bin/python -m pytest -q \
