@@ -9,11 +9,13 @@ the numerics are all in the library. Start with cgrid.Case:
     x = c.deform([0.01] * c.ndv)["airfoil"]   # (201, 2) float64
 
 Failures raise cgrid.Error, bad input its subclass cgrid.InputError, with
-the library's message. cgrid.openmdao has an OpenMDAO component.
+the library's message. cgrid.Client has the same verbs against the
+service `cgrid serve` (HTTP). cgrid.openmdao has an OpenMDAO component.
 """
 
 from ._case import Case, FitResult, Quality
 from ._lib import STATUS, Error, InputError, ffi, lib
+from ._client import Client
 
 __version__ = ffi.string(lib.cgrid_version()).decode()
 
@@ -32,7 +34,7 @@ def cli_path() -> str:
     return str(PACKAGE_DIR / "bin" / "cgrid")
 
 
-__all__ = ["Case", "Error", "InputError", "FitResult", "Quality", "STATUS", "library_path", "cli_path"]
+__all__ = ["Case", "Client", "Error", "InputError", "FitResult", "Quality", "STATUS", "library_path", "cli_path"]
 
-for _cls in (Case, FitResult, Quality):
+for _cls in (Case, Client, FitResult, Quality):
     _cls.__module__ = "cgrid"
