@@ -1,6 +1,7 @@
 """cgrid.Client against `cgrid serve` (the CLI bundled with the package) on
 127.0.0.1, a free port, every wait bounded, every server killed at the end:
-the same case through the service and in process gives the same bits
+the same case on the same device (the plain C path and OpenCL on the CPU)
+through the service and in process gives the same bits
 (np.array_equal, tolerance 0), as the service promises (docs/serve.md)."""
 
 import json
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 
 import cgrid
+from conftest import DEVICES
 
 START_S = 120  # the bound on a server's start (build included)
 CASE = "examples/naca0012.yaml"
@@ -21,17 +23,16 @@ CASE = "examples/naca0012.yaml"
 
 @pytest.fixture(scope="module")
 def serve(cli, src, tmp_path_factory):
-    """serve(*flags) -> base URL of a new `cgrid serve CASE --port 0` on
-    the reference path; all of them are stopped (SIGTERM, then SIGKILL)
+    """serve(device, *flags) -> base URL of a new `cgrid serve CASE --port
+    0 --device DEVICE`; all of them are stopped (SIGTERM, then SIGKILL)
     when the module ends."""
     procs = []
 
-    def start(*flags):
+    def start(device, *flags):
         log = tmp_path_factory.mktemp("serve") / "out.txt"
         with open(log, "w") as out:
-            env = dict(os.environ, CGRID_DEVICE="ref")
-            p = subprocess.Popen([cli, "serve", str(src / CASE), "--port", "0", *flags], stdout=out,
-                                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
+            p = subprocess.Popen([cli, "serve", str(src / CASE), "--port", "0", "--device", device, *flags],
+                                 stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
         procs.append(p)
         deadline = time.monotonic() + START_S
         while time.monotonic() < deadline and p.poll() is None:
@@ -52,14 +53,19 @@ def serve(cli, src, tmp_path_factory):
             p.wait(10)
 
 
-@pytest.fixture(scope="module")
-def case(src):
-    return cgrid.Case(src / CASE, device="ref")
+@pytest.fixture(scope="module", params=DEVICES)
+def device(request):
+    return request.param
 
 
 @pytest.fixture(scope="module")
-def client(serve):
-    return cgrid.Client(serve())
+def case(src, device):
+    return cgrid.Case(src / CASE, device=device)
+
+
+@pytest.fixture(scope="module")
+def client(serve, device):
+    return cgrid.Client(serve(device))
 
 
 def design(ndv, seed):
@@ -72,7 +78,7 @@ def test_description(case, client):
     assert client.geometries == case.geometries
     for a, b in zip(client.bounds, case.bounds):
         assert a.dtype == np.float64 and np.array_equal(a, b)
-    assert client.backend == "ref"
+    assert client.backend == case.backend and client.device == case.device
 
 
 def test_deform_equals_case(case, client):
@@ -103,14 +109,28 @@ def test_products_equal_case(case, client):
     assert client.jacobian("airfoil", out=out) is out and np.array_equal(out, case.jacobian("airfoil"))
 
 
-def test_pointset_deforms_like_case(serve, src):
+def script(g):
+    """A script written for Case, run unchanged on a Client."""
+    lo, hi = g.bounds
+    D = np.clip(np.full(g.ndv, 0.01), lo, hi)
+    x = g.deform(D)["airfoil"]
+    n, dim = g.geometries["airfoil"]
+    return [x, g.jvp("airfoil", D), g.vjp({"airfoil": x}), g.jacobian("airfoil"), np.array([n, dim, len(g.design_variables)])]
+
+
+def test_same_script(case, client):
+    for got, want in zip(script(client), script(case)):
+        assert got.dtype == want.dtype and got.shape == want.shape and np.array_equal(got, want)
+
+
+def test_pointset_deforms_like_case(serve, src, device):
     # Points inside the control grid's box and one outside it (which no grid moves).
     pts = np.column_stack([np.linspace(0.0, 1.0, 17), np.linspace(-0.1, 0.1, 17)])
     pts = np.vstack([pts, [[3.0, 3.0]]])
-    c = cgrid.Case(src / CASE, device="ref", build=False)
+    c = cgrid.Case(src / CASE, device=device, build=False)
     c.add_pointset("structure", pts)
     c.build()
-    cl = cgrid.Client(serve())
+    cl = cgrid.Client(serve(device))
     cl.add_pointset("structure", pts)
     assert cl.geometries == c.geometries
     D = design(c.ndv, 3)
@@ -154,10 +174,10 @@ def test_unreachable_is_error(client):
     assert not isinstance(e.value, cgrid.InputError) and e.value.status_name == "CGRID_ERR_IO"
 
 
-def test_token(serve, tmp_path, case):
+def test_token(serve, tmp_path, case, device):
     token = "t0ken-" + "x" * 20
     (tmp_path / "token").write_text(token + "\n")
-    base = serve("--token-file", str(tmp_path / "token"))
+    base = serve(device, "--token-file", str(tmp_path / "token"))
     with pytest.raises(cgrid.InputError) as e:
         cgrid.Client(base)
     assert e.value.http_status == 401 and e.value.code == "unauthorized"
