@@ -42,8 +42,12 @@ void cgrid_error_clear(void) {
   last_error[0] = '\0';
 }
 
+/* The path from the last "host/" folder on (a checkout's own folder may
+ * end in "host", as in .../buildhost/host/model.c). */
 static const char *short_path(const char *file) {
-  const char *p = strstr(file, "host/");
+  const char *p = NULL;
+  for (const char *q = strstr(file, "host/"); q; q = strstr(q + 1, "host/"))
+    if (q == file || q[-1] == '/') p = q;
   return p ? p : file;
 }
 
