@@ -113,8 +113,13 @@ static void axis_offsets(const int *n, size_t *off) {
 static ref_view loaded(const struct cgrid_smoother_s *s) {
   ref_smoother *r = s->impl;
   int nm = s->layout == CGRID_LAYOUT_NODE_RHS;
-  ref_view v = {r->u, s->has_src ? r->src : NULL, r->res, nm ? (size_t)s->nrhs : 1,
-                nm ? 1 : s->nnodes, s->nrhs, 1};
+  ref_view v = {r->u,
+                s->has_src ? r->src : NULL,
+                r->res,
+                nm ? (size_t)s->nrhs : 1,
+                nm ? 1 : s->nnodes,
+                s->nrhs,
+                1};
   return v;
 }
 
@@ -206,8 +211,13 @@ typedef struct {
 static ref_view blk_view(const struct cgrid_mg *mg, int k, int l) {
   double *b = ((ref_blk *)mg->blk)->st + (size_t)k * mg->bstride;
   int src = l > 0 || mg->lev[0]->has_src;
-  ref_view v = {b + mg->boff[l][0], src ? b + mg->boff[l][1] : NULL, b + mg->boff[l][2],
-                (size_t)mg->bw, 1, mg->bw, 0};
+  ref_view v = {b + mg->boff[l][0],
+                src ? b + mg->boff[l][1] : NULL,
+                b + mg->boff[l][2],
+                (size_t)mg->bw,
+                1,
+                mg->bw,
+                0};
   return v;
 }
 
@@ -313,7 +323,7 @@ static cgrid_status ref_blk_cycle(struct cgrid_mg *mg, int cycle, const int *act
   double *scratch;
   CGRID_CALL(cgrid_calloc((size_t)mg->nblk * bw, sizeof(double), &scratch));
   int fork = mg->nblk > 1 && mg->lev[0]->nnodes * (size_t)bw * mg->nblk >= REF_PAR_MIN;
-#pragma omp parallel for schedule(dynamic, 1) if(fork)
+#pragma omp parallel for schedule(dynamic, 1) if (fork)
   for (int k = 0; k < mg->nblk; k++) {
     if (cycle && !active[k]) continue;
     double *r0 = (rn0 ? rn0 : scratch) + k * bw;
@@ -390,7 +400,7 @@ static cgrid_status ref_field(cgrid_context ctx, size_t nnodes, int ncol, int di
   const double *vv = v->p;
   double *f = field->p;
   const int fs = cgrid_field_stride(dim);
-#pragma omp parallel for schedule(static) if(nnodes * (size_t)ncol * dim >= REF_PAR_MIN)
+#pragma omp parallel for schedule(static) if (nnodes * (size_t)ncol * dim >= REF_PAR_MIN)
   for (size_t node = 0; node < nnodes; node++) {
     for (int c = 0; c < dim; c++) {
       double acc = 0.0;
@@ -408,7 +418,7 @@ static cgrid_status ref_field_t(cgrid_context ctx, size_t nnodes, int ncol, int 
   const double *gg = g->p;
   double *pp = part->p, *out = gcol->p;
   const size_t nb = CGRID_FIELD_T_BLOCKS, bs = (nnodes + nb - 1) / nb;
-#pragma omp parallel for schedule(static) if(nnodes * (size_t)ncol * dim >= REF_PAR_MIN)
+#pragma omp parallel for schedule(static) if (nnodes * (size_t)ncol * dim >= REF_PAR_MIN)
   for (size_t b = 0; b < nb; b++) { /* the kernel's order: blocks, then nodes ascending */
     size_t lo = b * bs, hi = lo + bs < nnodes ? lo + bs : nnodes;
     for (int p = 0; p < ncol; p++) {
@@ -427,59 +437,149 @@ static cgrid_status ref_field_t(cgrid_context ctx, size_t nnodes, int ncol, int 
   return CGRID_SUCCESS;
 }
 
-static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
-                               const cgrid_buf *x_in, cgrid_buf *x_out) {
+/* Interpolation of one slot, any dimension: the definition (the kernel's
+ * order: corners in bit order, weights multiplied by axis, sums from 0.0).
+ * The 3-D and 2-D loops below are the same arithmetic with the dimension,
+ * the field stride and (for cell-base grids) the corner offsets fixed, so
+ * that the compiler keeps the values in registers; same bits. */
+static void interp_slot(const cgrid_interp *ip, size_t q, const int32_t *cell, const double *xi,
+                        const double *f, double *acc) {
   const int dim = ip->dim, n0 = ip->n[0], n1 = ip->n[1], n2 = ip->n[2];
   const int nc0 = (ip->periodic & 1) ? n0 : n0 - 1, nc1 = (ip->periodic & 2) ? n1 : n1 - 1;
-  const int32_t *cell = ip->cell.p;
-  const uint32_t *order = ip->order.p;
-  const double *xi = ip->xi.p, *f = field->p, *xin = x_in->p;
-  double *xout = x_out->p;
-#pragma omp parallel for schedule(static) if(ip->npts >= REF_PAR_MIN / 8)
-  for (size_t q = 0; q < ip->npts; q++) { /* slot q holds point p */
-    size_t p = ip->sorted ? order[q] : q, pin = x_in == &ip->x0 ? q : p;
+  int c = cell[q];
+  if (c < 0) return;
+  int ci, cj, ck;
+  if (ip->base) { /* c is the first corner node */
+    ci = c % n0;
+    cj = (c / n0) % n1;
+    ck = c / (n0 * n1);
+  } else {
+    ci = c % nc0;
+    cj = (c / nc0) % nc1;
+    ck = c / (nc0 * nc1);
+  }
+  int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
+  int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
+  double w0[2] = {1.0 - xi[q * dim], xi[q * dim]}, w1[2] = {1.0 - xi[q * dim + 1], xi[q * dim + 1]};
+  double w2[2] = {dim == 3 ? 1.0 - xi[q * dim + 2] : 1.0, dim == 3 ? xi[q * dim + 2] : 0.0};
+  for (int k = 0; k < (1 << dim); k++) {
+    int a = k & 1, b = (k >> 1) & 1, e = (k >> 2) & 1;
+    double w = w0[a] * w1[b];
+    if (dim == 3) w *= w2[e];
+    size_t node = (size_t)iv[a] + (size_t)n0 * ((size_t)jv[b] + (size_t)n1 * kv[e]);
+    for (int d = 0; d < dim; d++) acc[d] += w * f[node * cgrid_field_stride(dim) + d];
+  }
+}
+
+/* 3-D trilinear sum at the corners i + j + k (node offsets, i in {i0, i1}
+ * etc.), field padded to four: interp_slot's order. */
+static inline void tri3(const double *t, const double *f, size_t i0, size_t i1, size_t j0,
+                        size_t j1, size_t k0, size_t k1, double *acc) {
+  const double a0 = 1.0 - t[0], b0 = 1.0 - t[1], e0 = 1.0 - t[2];
+  const double w[8] = {a0 * b0 * e0,   t[0] * b0 * e0,   a0 * t[1] * e0,   t[0] * t[1] * e0,
+                       a0 * b0 * t[2], t[0] * b0 * t[2], a0 * t[1] * t[2], t[0] * t[1] * t[2]};
+  const size_t node[8] = {i0 + j0 + k0, i1 + j0 + k0, i0 + j1 + k0, i1 + j1 + k0,
+                          i0 + j0 + k1, i1 + j0 + k1, i0 + j1 + k1, i1 + j1 + k1};
+  double x = 0.0, y = 0.0, z = 0.0;
+  for (int k = 0; k < 8; k++) {
+    const double *fk = f + 4 * node[k];
+    x += w[k] * fk[0];
+    y += w[k] * fk[1];
+    z += w[k] * fk[2];
+  }
+  acc[0] = x;
+  acc[1] = y;
+  acc[2] = z;
+}
+
+/* The slots lo..hi-1 of a 3-D association. */
+static void interp3_slots(const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell,
+                          const double *xi, const double *f, const double *xin, int in_slots,
+                          double *xout) {
+  const uint32_t *order = ip->sorted ? ip->order.p : NULL;
+  const size_t n0 = (size_t)ip->n[0], n01 = n0 * ip->n[1];
+  for (size_t q = lo; q < hi; q++) {
+    size_t p = order ? order[q] : q, pin = in_slots ? q : p;
     double acc[3] = {0.0, 0.0, 0.0};
     int c = cell[q];
-    if (c >= 0) { /* the kernel's order: corners in bit order, weights by axis */
-      int ci, cj, ck;
-      if (ip->base) { /* c is the first corner node */
-        ci = c % n0;
-        cj = (c / n0) % n1;
-        ck = c / (n0 * n1);
-      } else {
-        ci = c % nc0;
-        cj = (c / nc0) % nc1;
-        ck = c / (nc0 * nc1);
-      }
-      int iv[2] = {ci, ci + 1 == n0 ? 0 : ci + 1}, jv[2] = {cj, cj + 1 == n1 ? 0 : cj + 1};
-      int kv[2] = {ck, dim == 3 ? (ck + 1 == n2 ? 0 : ck + 1) : 0};
-      double w0[2] = {1.0 - xi[q * dim], xi[q * dim]},
-             w1[2] = {1.0 - xi[q * dim + 1], xi[q * dim + 1]};
-      double w2[2] = {dim == 3 ? 1.0 - xi[q * dim + 2] : 1.0, dim == 3 ? xi[q * dim + 2] : 0.0};
-      for (int k = 0; k < (1 << dim); k++) {
-        int a = k & 1, b = (k >> 1) & 1, e = (k >> 2) & 1;
-        double w = w0[a] * w1[b];
-        if (dim == 3) w *= w2[e];
-        size_t node = (size_t)iv[a] + (size_t)n0 * ((size_t)jv[b] + (size_t)n1 * kv[e]);
-        for (int d = 0; d < dim; d++) acc[d] += w * f[node * cgrid_field_stride(dim) + d];
-      }
-    }
+    if (c >= 0 && ip->base)
+      tri3(xi + 3 * q, f, (size_t)c, (size_t)c + 1, 0, n0, 0, n01, acc);
+    else if (c >= 0)
+      interp_slot(ip, q, cell, xi, f, acc); /* periodic axes: wrapped corners */
+    xout[3 * p] = xin[3 * pin] + acc[0];
+    xout[3 * p + 1] = xin[3 * pin + 1] + acc[1];
+    xout[3 * p + 2] = xin[3 * pin + 2] + acc[2];
+  }
+}
+
+/* The slots lo..hi-1 of a 2-D (or any) association. */
+static void interp_slots(const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell,
+                         const double *xi, const double *f, const double *xin, int in_slots,
+                         double *xout) {
+  const uint32_t *order = ip->sorted ? ip->order.p : NULL;
+  const int dim = ip->dim;
+  const size_t n0 = (size_t)ip->n[0];
+  for (size_t q = lo; q < hi; q++) {
+    size_t p = order ? order[q] : q, pin = in_slots ? q : p;
+    double acc[3] = {0.0, 0.0, 0.0};
+    int c = cell[q];
+    if (c >= 0 && dim == 2 && ip->base) {
+      const double *t = xi + 2 * q, *fb = f + 2 * (size_t)c, *fa = fb + 2 * n0;
+      const double a0 = 1.0 - t[0], b0 = 1.0 - t[1];
+      const double w[4] = {a0 * b0, t[0] * b0, a0 * t[1], t[0] * t[1]};
+      acc[0] = (((acc[0] + w[0] * fb[0]) + w[1] * fb[2]) + w[2] * fa[0]) + w[3] * fa[2];
+      acc[1] = (((acc[1] + w[0] * fb[1]) + w[1] * fb[3]) + w[2] * fa[1]) + w[3] * fa[3];
+    } else if (c >= 0)
+      interp_slot(ip, q, cell, xi, f, acc);
     for (int d = 0; d < dim; d++) xout[p * dim + d] = xin[pin * dim + d] + acc[d];
+  }
+}
+
+static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
+                               const cgrid_buf *x_in, cgrid_buf *x_out) {
+  const int32_t *cell = ip->cell.p;
+  const double *xi = ip->xi.p, *f = field->p, *xin = x_in->p;
+  double *xout = x_out->p;
+  const int in_slots = !ip->sorted || x_in == &ip->x0; /* slot q holds point order[q] */
+  /* blocks of slots taken by whichever thread is free (a busy core does
+   * not hold the others up); every slot is computed alone: same bits */
+  const size_t np = ip->npts, blk = 4096;
+#pragma omp parallel for schedule(dynamic, 1) if (np >= REF_PAR_MIN / 8)
+  for (size_t lo = 0; lo < np; lo += blk) {
+    size_t hi = np - lo < blk ? np : lo + blk;
+    if (ip->dim == 3)
+      interp3_slots(ip, lo, hi, cell, xi, f, xin, in_slots, xout);
+    else
+      interp_slots(ip, lo, hi, cell, xi, f, xin, in_slots, xout);
   }
   return CGRID_SUCCESS;
 }
 
+/* g = W^T u: a gather per node over its (point, weight) entries in
+ * ascending point order, so every node's sum has one order whatever the
+ * threads: deterministic and the same bits on every run. Parallel by the
+ * number of entries (a small grid of many points has few nodes and much
+ * work); by component, as the kernel interp_t3. */
 static cgrid_status ref_interp_t(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
                                  cgrid_buf *g) {
   const int dim = ip->dim;
   const uint32_t *ptr = ip->tptr.p, *pt = ip->tpt.p;
   const double *tw = ip->tw.p, *uu = (const double *)u->p + u->off;
   double *out = g->p;
-#pragma omp parallel for schedule(static) if(ip->nnodes >= REF_PAR_MIN / 8)
-  for (size_t node = 0; node < ip->nnodes; node++) {
+  const size_t nn = ip->nnodes, work = (size_t)ptr[nn] * dim;
+#pragma omp parallel for schedule(dynamic, 16) if (work >= REF_PAR_MIN && nn > 1)
+  for (size_t node = 0; node < nn; node++) {
     double acc[3] = {0.0, 0.0, 0.0};
-    for (uint32_t e = ptr[node]; e < ptr[node + 1]; e++)
-      for (int d = 0; d < dim; d++) acc[d] += tw[e] * uu[(size_t)pt[e] * dim + d];
+    if (dim == 3)
+      for (uint32_t e = ptr[node], end = ptr[node + 1]; e < end; e++) {
+        const double *up = uu + (size_t)pt[e] * 3, w = tw[e];
+        acc[0] += w * up[0];
+        acc[1] += w * up[1];
+        acc[2] += w * up[2];
+      }
+    else
+      for (uint32_t e = ptr[node]; e < ptr[node + 1]; e++)
+        for (int d = 0; d < dim; d++) acc[d] += tw[e] * uu[(size_t)pt[e] * dim + d];
     for (int d = 0; d < dim; d++) out[node * dim + d] = acc[d];
   }
   return CGRID_SUCCESS;
@@ -497,7 +597,8 @@ static cgrid_status ref_ffd_apply(cgrid_context ctx, const cgrid_ffd_points *fp,
   const int32_t *in = fp->in.p;
   double *xo = x_out->p;
   const int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2];
-#pragma omp parallel for schedule(static) if(fp->npts * (size_t)fp->n[0] * fp->n[1] * fp->n[2] >= REF_PAR_MIN)
+#pragma omp parallel for schedule(static) if (fp->npts * (size_t)fp->n[0] * fp->n[1] * fp->n[2] >= \
+                                              REF_PAR_MIN)
   for (size_t p = 0; p < fp->npts; p++) {
     double acc[3] = {0.0, 0.0, 0.0};
     if (in[p]) {
@@ -526,7 +627,7 @@ static cgrid_status ref_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *f
   const int32_t *in = fp->in.p;
   double *g = G->p;
   const int n0 = fp->n[0], n1 = fp->n[1], n2 = fp->n[2], ncp = n0 * n1 * n2;
-#pragma omp parallel for schedule(dynamic) if(fp->npts * (size_t)ncp >= REF_PAR_MIN)
+#pragma omp parallel for schedule(dynamic) if (fp->npts * (size_t)ncp >= REF_PAR_MIN)
   for (int cp = 0; cp < ncp; cp++) { /* the order the kernel uses: per point, ascending */
     int i = cp / (n1 * n2), j = (cp / n2) % n1, k = cp % n2;
     double acc[3] = {0.0, 0.0, 0.0};
