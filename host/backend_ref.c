@@ -472,7 +472,10 @@ static void interp_slot(const cgrid_interp *ip, size_t q, const int32_t *cell, c
 }
 
 /* 3-D trilinear sum at the corners i + j + k (node offsets, i in {i0, i1}
- * etc.), field padded to four: interp_slot's order. */
+ * etc.), field padded to four: interp_slot's order, a corner's four
+ * values as one vector (the pad lane 0, dropped). Separate multiplies and
+ * adds, lane by lane: the scalar loop's bits on any vector width. */
+typedef double ref_v4d __attribute__((vector_size(32)));
 static inline void tri3(const double *t, const double *f, size_t i0, size_t i1, size_t j0,
                         size_t j1, size_t k0, size_t k1, double *acc) {
   const double a0 = 1.0 - t[0], b0 = 1.0 - t[1], e0 = 1.0 - t[2];
@@ -480,19 +483,19 @@ static inline void tri3(const double *t, const double *f, size_t i0, size_t i1, 
                        a0 * b0 * t[2], t[0] * b0 * t[2], a0 * t[1] * t[2], t[0] * t[1] * t[2]};
   const size_t node[8] = {i0 + j0 + k0, i1 + j0 + k0, i0 + j1 + k0, i1 + j1 + k0,
                           i0 + j0 + k1, i1 + j0 + k1, i0 + j1 + k1, i1 + j1 + k1};
-  double x = 0.0, y = 0.0, z = 0.0;
+  ref_v4d s = {0.0, 0.0, 0.0, 0.0};
   for (int k = 0; k < 8; k++) {
-    const double *fk = f + 4 * node[k];
-    x += w[k] * fk[0];
-    y += w[k] * fk[1];
-    z += w[k] * fk[2];
+    ref_v4d fk, wk = {w[k], w[k], w[k], w[k]};
+    memcpy(&fk, f + 4 * node[k], sizeof fk);
+    s += wk * fk;
   }
-  acc[0] = x;
-  acc[1] = y;
-  acc[2] = z;
+  acc[0] = s[0];
+  acc[1] = s[1];
+  acc[2] = s[2];
 }
 
-/* The slots lo..hi-1 of a 3-D association. */
+/* The slots lo..hi-1 of a 3-D association. (An AVX clone of this loop
+ * measured no faster: the loop waits on memory.) */
 static void interp3_slots(const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell,
                           const double *xi, const double *f, const double *xin, int in_slots,
                           double *xout) {
