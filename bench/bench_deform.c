@@ -1,11 +1,15 @@
 /* Deformation throughput (points/s of cgrid_model_deform, end to end:
- * design vector upload, T D, interpolation, copy back) for 10^4..10^6
- * points in 2-D and 3-D, OpenCL vs the reference path side by side, and
- * point location throughput. JSON lines; medians of $CGRID_BENCH_SAMPLES. */
+ * design vector upload, T D, interpolation, copy back, the finite check)
+ * for 10^4..10^6 points in 2-D and 10^4..10^7 in 3-D, OpenCL vs the
+ * reference path side by side, against the copy bounds of bench_copy.h
+ * measured beside each (byte model: x0 read, cell and xi read, x written,
+ * 4 + 2 * 8 * dim + 8 * dim bytes a point), and point location
+ * throughput. JSON lines; medians of $CGRID_BENCH_SAMPLES;
+ * $CGRID_BENCH_MIN_POINTS: skip the smaller sizes. */
 #include <math.h>
 #include <string.h>
 
-#include "bench_util.h"
+#include "bench_copy.h"
 #include "cgrid.h"
 
 static void die(const char *what) {
@@ -15,7 +19,11 @@ static void die(const char *what) {
 #define OK(call) \
   if ((call) != CGRID_SUCCESS) die(#call)
 
-static void run(cgrid_context ctx, int dim, size_t np, int samples) {
+static double bytes_per_point(int dim) {
+  return 4 + 3 * 8.0 * dim;
+}
+
+static void run(cgrid_context ctx, int dim, size_t np, int samples, b_copy *cp) {
   cgrid_model m;
   OK(cgrid_model_create(ctx, &m));
   int n[3] = {21, 11, 11};
@@ -32,7 +40,8 @@ static void run(cgrid_context ctx, int dim, size_t np, int samples) {
     OK(cgrid_grid_set_axis_stations(g, 2, 2, s2));
     OK(cgrid_grid_set_face(g, CGRID_KMAX, CGRID_FACE_DESIGN));
   }
-  for (int f = 0; f < 2 * dim; f++) OK(cgrid_grid_set_direction(g, (cgrid_face)f, CGRID_DIR_VECTOR, up, NULL));
+  for (int f = 0; f < 2 * dim; f++)
+    OK(cgrid_grid_set_direction(g, (cgrid_face)f, CGRID_DIR_VECTOR, up, NULL));
   double *x = malloc(np * dim * sizeof(double));
   unsigned long long s = 1;
   for (size_t i = 0; i < np * dim; i++) {
@@ -60,16 +69,21 @@ static void run(cgrid_context ctx, int dim, size_t np, int samples) {
     double a = b_now();
     OK(cgrid_model_deform(m, D, ndv));
     t[k] = b_now() - a;
+    b_copy_sample(cp);
   }
   double med = b_median(t, samples);
-  printf("{\"bench\":\"deform\",\"dim\":%d,\"points\":%zu,\"grid\":\"%s\",\"ndv\":%d,"
-         "\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,\"median_s\":%.6e,"
-         "\"points_per_s\":%.4e,\"build_incl_location_s\":%.4f}\n",
-         dim, np, dim == 2 ? "21x11" : "21x11x11", ndv, cgrid_context_backend(ctx),
-         cgrid_context_device_name(ctx), samples, med, np / med, t_build);
+  b_copy_bw bw = b_copy_result(cp);
+  printf(
+      "{\"bench\":\"deform\",\"dim\":%d,\"points\":%zu,\"grid\":\"%s\",\"ndv\":%d,"
+      "\"backend\":\"%s\",\"device\":\"%s\",\"samples\":%d,\"median_s\":%.6e,"
+      "\"points_per_s\":%.4e,\"build_incl_location_s\":%.4f,",
+      dim, np, dim == 2 ? "21x11" : "21x11x11", ndv, cgrid_context_backend(ctx),
+      cgrid_context_device_name(ctx), samples, med, np / med, t_build);
+  b_copy_print(stdout, &bw, bytes_per_point(dim), np / med);
+  printf("}\n");
   fflush(stdout);
-  /* point location alone (host code, same on every backend) */
-  if (!strcmp(cgrid_context_backend(ctx), "ref")) {
+  /* point location alone (host code, same on every backend; up to 10^6) */
+  if (!strcmp(cgrid_context_backend(ctx), "ref") && np <= 1000000) {
     int64_t *cell = malloc(np * sizeof(int64_t));
     double *xi = malloc(np * dim * sizeof(double));
     for (int k = 0; k < samples; k++) {
@@ -78,9 +92,10 @@ static void run(cgrid_context ctx, int dim, size_t np, int samples) {
       t[k] = b_now() - a;
     }
     med = b_median(t, samples);
-    printf("{\"bench\":\"locate\",\"dim\":%d,\"points\":%zu,\"grid\":\"%s\",\"samples\":%d,"
-           "\"median_s\":%.6e,\"points_per_s\":%.4e}\n",
-           dim, np, dim == 2 ? "21x11" : "21x11x11", samples, med, np / med);
+    printf(
+        "{\"bench\":\"locate\",\"dim\":%d,\"points\":%zu,\"grid\":\"%s\",\"samples\":%d,"
+        "\"median_s\":%.6e,\"points_per_s\":%.4e}\n",
+        dim, np, dim == 2 ? "21x11" : "21x11x11", samples, med, np / med);
     free(cell);
     free(xi);
   }
@@ -130,9 +145,10 @@ static void locate_curvilinear(int samples) {
   size_t miss = 0;
   for (size_t p = 0; p < np; p++) miss += cell[p] < 0;
   double med = b_median(t, samples);
-  printf("{\"bench\":\"locate_curvilinear\",\"grid\":\"21x11x11 twisted 30deg\",\"points\":%zu,"
-         "\"not_found\":%zu,\"samples\":%d,\"median_s\":%.4f,\"points_per_s\":%.4e}\n",
-         np, miss, samples, med, np / med);
+  printf(
+      "{\"bench\":\"locate_curvilinear\",\"grid\":\"21x11x11 twisted 30deg\",\"points\":%zu,"
+      "\"not_found\":%zu,\"samples\":%d,\"median_s\":%.4f,\"points_per_s\":%.4e}\n",
+      np, miss, samples, med, np / med);
   free(cell);
   free(c0);
   free(xi);
@@ -153,11 +169,17 @@ int main(int argc, char **argv) {
   if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ocl));
   b_print_device(ref);
   b_print_device(ocl);
-  const size_t sizes[3] = {10000, 100000, 1000000};
+  const size_t sizes[4] = {10000, 100000, 1000000, 10000000};
+  const char *e = getenv("CGRID_BENCH_MIN_POINTS");
+  size_t min_points = e ? strtoull(e, NULL, 10) : 0;
   for (int dim = 2; dim <= 3; dim++)
-    for (int s = 0; s < 3; s++) {
-      if (b_want_backend("ref")) run(ref, dim, sizes[s], samples);
-      if (ocl && b_want_backend("opencl")) run(ocl, dim, sizes[s], samples);
+    for (int s = 0; s < (dim == 3 ? 4 : 3); s++) {
+      if (sizes[s] < min_points) continue;
+      b_copy cp; /* the bounds: on the host and on the OpenCL device, for both backends */
+      b_copy_init(&cp, ocl, (size_t)bytes_per_point(dim) * sizes[s], samples);
+      if (b_want_backend("ref")) run(ref, dim, sizes[s], samples, &cp);
+      if (ocl && b_want_backend("opencl")) run(ocl, dim, sizes[s], samples, &cp);
+      b_copy_free(&cp);
     }
   cgrid_context_destroy(&ocl);
   cgrid_context_destroy(&ref);

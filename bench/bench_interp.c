@@ -1,13 +1,14 @@
-/* The deformation kernel alone (buffers resident, no host copies) against a
- * STREAM-style copy on the same device, 10^6 and 10^7 random points in a
- * 3-D grid; the yardstick: at least 1/3 of the copy-bound rate.
+/* The deformation kernel alone (buffers resident, no host copies) against
+ * the copy bounds of bench_copy.h measured beside it (the STREAM copy and
+ * the best C and OpenCL copies), 10^6 and 10^7 random points in a 3-D
+ * grid. $CGRID_BENCH_SMALL_ONLY: the 21x11x11 grid only.
  * Side by side in each run: on OpenCL CPU devices the default launch (runs
  * of points per work-item) against a work-item per point; on a 101^3 grid
  * (a 24 MB field, larger than the caches) points in the user's random order
  * against points sorted by cell. JSON lines. */
 #include <string.h>
 
-#include "bench_util.h"
+#include "bench_copy.h"
 #include "cgrid_impl.h"
 #include "model_impl.h"
 
@@ -18,17 +19,15 @@ static void die(const char *what) {
 #define OK(call) \
   if ((call) != CGRID_SUCCESS) die(#call)
 
-/* Median seconds of the interpolation kernel and of a copy of 48 bytes a
- * point (x in, x out; through the interface both backends have, a read +
- * a write is two copies) on model m's first association. */
-static void time_kernel(cgrid_model m, size_t np, const double *x, int samples, double *tk,
-                        double *tc) {
+/* Median seconds of the interpolation kernel on model m's first
+ * association, a sample of the copy bounds cp beside each of its samples. */
+static double time_kernel(cgrid_model m, int samples, b_copy *cp) {
   cgrid_context ctx = m->ctx;
   const cgrid_backend *b = ctx->backend;
   cgrid_assoc *a = &m->assoc[0];
   cgrid_grid g = a->g;
   cgrid_geometry geom = a->geom;
-  double *t = malloc(samples * sizeof(double)), *c = malloc(samples * sizeof(double));
+  double *t = malloc(samples * sizeof(double));
   void *probe = malloc(g->dv.bytes);
   const cgrid_buf *x_in = cgrid_assoc_base(a, &geom->dx0); /* as cgrid_model_deform */
   OK(b->interp(ctx, &a->ip, &g->dfield, x_in, &geom->dx)); /* warm-up */
@@ -37,45 +36,40 @@ static void time_kernel(cgrid_model m, size_t np, const double *x, int samples, 
     OK(b->interp(ctx, &a->ip, &g->dfield, x_in, &geom->dx));
     OK(b->buf_read(ctx, &g->dv, probe)); /* a blocking read: the queue has finished */
     t[k] = b_now() - t0;
+    b_copy_sample(cp);
   }
-  size_t bytes = 3 * np * sizeof(double);
-  cgrid_buf src, dst;
-  OK(b->buf_alloc(ctx, &src, bytes, x));
-  OK(b->buf_alloc(ctx, &dst, bytes, NULL));
-  double *host = malloc(bytes);
-  for (int k = 0; k < samples; k++) {
-    double t0 = b_now();
-    OK(b->buf_read(ctx, &src, host));
-    OK(b->buf_write(ctx, &dst, host));
-    c[k] = (b_now() - t0) / 2;
-  }
-  *tk = b_median(t, samples);
-  *tc = b_median(c, samples);
-  b->buf_free(ctx, &src);
-  b->buf_free(ctx, &dst);
-  free(host);
+  double tk = b_median(t, samples);
   free(probe);
   free(t);
-  free(c);
+  return tk;
+}
+
+/* The byte model: a slot reads its cell (4 bytes), xi and x_in (24 each)
+ * and writes x_out (24), 76 bytes; sorted slots also read order (4). The
+ * field's corners are not counted (in cache on the 21x11x11 grid). */
+static double bytes_per_point(int sorted) {
+  return 4 + 3 * 8 + 3 * 8 + 3 * 8 + (sorted ? 4 : 0);
 }
 
 static void report(cgrid_context ctx, const int *n, size_t np, int sorted, int run, int samples,
-                   double tk, double tc) {
-  double copy_bw = 2.0 * 3 * np * sizeof(double) / tc, bound = copy_bw / 76.0; /* 76 B a point */
+                   double tk, b_copy *cp) {
+  b_copy_bw bw = b_copy_result(cp);
   printf(
       "{\"bench\":\"interp_kernel\",\"grid\":\"%dx%dx%d\",\"points\":%zu,\"backend\":\"%s\","
       "\"device\":\"%s\",\"sorted\":%d,\"points_per_workitem\":\"%s\",\"samples\":%d,"
-      "\"median_s\":%.6e,\"points_per_s\":%.4e,\"copy_bytes_per_s\":%.4e,"
-      "\"copy_bound_points_per_s\":%.4e,\"fraction_of_bound\":%.3f}\n",
+      "\"median_s\":%.6e,\"points_per_s\":%.4e,",
       n[0], n[1], n[2], np, cgrid_context_backend(ctx), cgrid_context_device_name(ctx), sorted,
-      run ? "1" : "default", samples, tk, np / tk, copy_bw, bound, (np / tk) / bound);
+      run ? "1" : "default", samples, tk, np / tk);
+  b_copy_print(stdout, &bw, bytes_per_point(sorted), np / tk);
+  printf("}\n");
   fflush(stdout);
 }
 
 /* np random points in an n[0] x n[1] x n[2] unit box; sort: the points'
  * order for the association (0 user's, 1 by cell); launch: also time a
  * work-item per point (OpenCL CPU devices). */
-static void run(cgrid_context ctx, const int *n, size_t np, int sort, int launch, int samples) {
+static void run(cgrid_context ctx, const int *n, size_t np, int sort, int launch, int samples,
+                b_copy *cp) {
   cgrid_model m;
   OK(cgrid_model_create(ctx, &m));
   double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
@@ -99,14 +93,13 @@ static void run(cgrid_context ctx, const int *n, size_t np, int sort, int launch
   OK(cgrid_model_num_dvs(m, &ndv));
   double *D = calloc(ndv, sizeof(double));
   OK(cgrid_model_deform(m, D, ndv)); /* fields on the device */
-  double tk, tc;
-  time_kernel(m, np, x, samples, &tk, &tc);
-  report(ctx, n, np, m->assoc[0].ip.sorted, 0, samples, tk, tc);
+  double tk = time_kernel(m, samples, cp);
+  report(ctx, n, np, m->assoc[0].ip.sorted, 0, samples, tk, cp);
   if (launch) {
     ctx->interp_run = 1;
-    time_kernel(m, np, x, samples, &tk, &tc);
+    tk = time_kernel(m, samples, cp);
     ctx->interp_run = 0;
-    report(ctx, n, np, m->assoc[0].ip.sorted, 1, samples, tk, tc);
+    report(ctx, n, np, m->assoc[0].ip.sorted, 1, samples, tk, cp);
   }
   free(D);
   free(x);
@@ -122,14 +115,19 @@ int main(int argc, char **argv) {
   b_print_device(ctxs[1]);
   const size_t sizes[2] = {1000000, 10000000};
   const int small[3] = {21, 11, 11}, big[3] = {101, 101, 101};
-  for (int s = 0; s < 2; s++)
+  for (int s = 0; s < 2; s++) {
+    b_copy cp; /* the bounds: on the host and on the OpenCL device, for both backends */
+    b_copy_init(&cp, ctxs[1], (size_t)bytes_per_point(0) * sizes[s], samples);
     for (int c = 0; c < 2; c++) {
       cgrid_context ctx = ctxs[c];
       if (!ctx || !b_want_backend(cgrid_context_backend(ctx))) continue;
-      run(ctx, small, sizes[s], 0, c == 1 && cgrid_cl_is_cpu(ctx), samples);
-      run(ctx, big, sizes[s], 0, 0, samples);
-      run(ctx, big, sizes[s], 1, 0, samples);
+      run(ctx, small, sizes[s], 0, c == 1 && cgrid_cl_is_cpu(ctx), samples, &cp);
+      if (getenv("CGRID_BENCH_SMALL_ONLY")) continue;
+      run(ctx, big, sizes[s], 0, 0, samples, &cp);
+      run(ctx, big, sizes[s], 1, 0, samples, &cp);
     }
+    b_copy_free(&cp);
+  }
   cgrid_context_destroy(&ctxs[0]);
   cgrid_context_destroy(&ctxs[1]);
   return 0;
