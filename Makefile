@@ -62,7 +62,8 @@ test-asan: deps
 	  ctest --output-on-failure -j $(JOBS) -L opencl
 
 bench: build
-	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp bench_coldstart; do \
+	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp bench_coldstart \
+	  bench_locate; do \
 	  ./$(BUILD)/bench/$$b || exit 1; done
 
 install: build

@@ -183,6 +183,10 @@ const char *cgrid_face_name(int f);
 /* locate.c */
 cgrid_status cgrid_locate_points(const struct cgrid_grid_s *g, size_t npts, const double *x,
                                  int64_t *cell, double *xi, cgrid_location_report *rep);
+/* The same answer by the reference scan: in_cell on every candidate cell of
+ * the point's bin, in ascending order (kept for tests and benchmarks). */
+cgrid_status cgrid_locate_points_ref(const struct cgrid_grid_s *g, size_t npts, const double *x,
+                                     int64_t *cell, double *xi, cgrid_location_report *rep);
 void cgrid_cell_weights(int dim, const double *xi, double *w);
 /* ffd.c: hooks called by the model */
 size_t cgrid_ffd_ncp(const struct cgrid_ffd_s *f);
