@@ -20,6 +20,14 @@ static void die(const char *what) {
 #define OK(call) \
   if ((call) != CGRID_SUCCESS) die(#call)
 
+/* CPU time of the process (all threads): on a loaded machine a steadier
+ * measure of work than wall time */
+static double cpu_now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
 static unsigned long long lcg(unsigned long long *r) {
   *r = *r * 6364136223846793005ULL + 1442695040888963407ULL;
   return *r >> 11;
@@ -50,7 +58,9 @@ int main(void) {
   double *x = malloc(3 * np * sizeof(double)),
          *xi[2] = {malloc(3 * np * sizeof(double)), malloc(3 * np * sizeof(double))};
   double *t[2] = {malloc(samples * sizeof(double)), malloc(samples * sizeof(double))};
-  if (!c0 || !cell[0] || !cell[1] || !x || !xi[0] || !xi[1] || !t[0] || !t[1]) die("malloc");
+  double *tc[2] = {malloc(samples * sizeof(double)), malloc(samples * sizeof(double))};
+  if (!c0 || !cell[0] || !cell[1] || !x || !xi[0] || !xi[1] || !t[0] || !t[1] || !tc[0] || !tc[1])
+    die("malloc");
   static const char *const orders[2] = {"random", "by_cell"};
   for (int order = 0; order < 2; order++) {
     unsigned long long r = 3;
@@ -61,13 +71,14 @@ int main(void) {
     OK(cgrid_grid_map(g, np, c0, xi[0], x));
     for (int k = 0; k < samples; k++)
       for (int v = 0; v < 2; v++) {
-        double a = b_now();
+        double a = b_now(), ac = cpu_now();
         if (v == 0) {
           OK(cgrid_locate_points_ref(g, np, x, cell[v], xi[v], NULL));
         } else {
           OK(cgrid_locate_points(g, np, x, cell[v], xi[v], NULL));
         }
         t[v][k] = b_now() - a;
+        tc[v][k] = cpu_now() - ac;
       }
     size_t miss = 0, cell_diff = 0;
     double xi_diff = 0;
@@ -78,22 +89,25 @@ int main(void) {
         xi_diff = fmax(xi_diff, fabs(xi[0][3 * p + a] - xi[1][3 * p + a]));
     }
     double med[2] = {b_median(t[0], samples), b_median(t[1], samples)};
+    double cpu[2] = {b_median(tc[0], samples), b_median(tc[1], samples)};
     for (int v = 0; v < 2; v++)
       printf(
           "{\"bench\":\"locate\",\"grid\":\"21x11x11 twisted 30deg\",\"points\":%zu,"
           "\"order\":\"%s\",\"method\":\"%s\",\"samples\":%d,\"median_s\":%.4f,"
-          "\"points_per_s\":%.4e}\n",
-          np, orders[order], v ? "default" : "reference_scan", samples, med[v], np / med[v]);
+          "\"cpu_s\":%.4f,\"points_per_s\":%.4e}\n",
+          np, orders[order], v ? "default" : "reference_scan", samples, med[v], cpu[v],
+          np / med[v]);
     printf(
         "{\"bench\":\"locate_ratio\",\"points\":%zu,\"order\":\"%s\",\"speedup\":%.2f,"
-        "\"not_found\":%zu,\"cells_differing\":%zu,\"max_xi_diff\":%.3e}\n",
-        np, orders[order], med[0] / med[1], miss, cell_diff, xi_diff);
+        "\"cpu_speedup\":%.2f,\"not_found\":%zu,\"cells_differing\":%zu,\"max_xi_diff\":%.3e}\n",
+        np, orders[order], med[0] / med[1], cpu[0] / cpu[1], miss, cell_diff, xi_diff);
     fflush(stdout);
   }
   for (int v = 0; v < 2; v++) {
     free(cell[v]);
     free(xi[v]);
     free(t[v]);
+    free(tc[v]);
   }
   free(c0);
   free(x);

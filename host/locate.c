@@ -33,6 +33,7 @@ INLINE void cell_map(int dim, const double *cx, const double *xi, double *x, dou
     x[r] = 0;
     for (int s = 0; s < dim; s++) J[r * dim + s] = 0;
   }
+#pragma GCC unroll 8
   for (int k = 0; k < nk; k++) {
     double f[3], df[3];
     for (int a = 0; a < dim; a++) {
