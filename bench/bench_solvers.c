@@ -2,14 +2,17 @@
  * residual reduction, same binary, same problems, side by side; reference
  * path and OpenCL. JSON lines, medians of $CGRID_BENCH_SAMPLES (default 5);
  * Jacobi (and SOR on 101^3) run $CGRID_BENCH_SLOW_SAMPLES times (default 1:
- * Jacobi takes minutes on 201x81) and Jacobi is skipped on 101^3 (hours). Optional argument: the OpenCL
- * device; CGRID_BENCH_GRIDS=0,1,2 picks the cases and CGRID_BENCH_SOLVERS
- * (e.g. "sor,mg") the solvers, CGRID_BENCH_BACKENDS ("ref", "opencl") the backends. */
+ * Jacobi takes minutes on 201x81) and Jacobi is skipped on 101^3 (hours). Optional argument: the
+ * OpenCL device; CGRID_BENCH_GRIDS=0,1,2 picks the cases and CGRID_BENCH_SOLVERS (e.g. "sor,mg")
+ * the solvers, CGRID_BENCH_BACKENDS ("ref", "opencl") the backends. CGRID_BENCH_SOR_SCALING=1
+ * instead times red-black SOR alone on the 201x81 problem's smoother at 51x21 .. 401x161
+ * (iterations and solve time, the estimated omega or $CGRID_BENCH_SOR_OMEGA). */
 #include <math.h>
 #include <string.h>
 
 #include "bench_util.h"
 #include "cgrid.h"
+#include "cgrid_impl.h"
 
 static void die(const char *what) {
   fprintf(stderr, "bench_solvers: %s: %s\n", what, cgrid_last_error());
@@ -82,6 +85,64 @@ static int want_solver(const char *name) {
   return !e || strstr(e, name) != NULL;
 }
 
+/* The 201x81 case's solve at n[0] x n[1]: index-Laplace (average) weights,
+ * Dirichlet boundary, 64 hat functions along jmin (ends held). */
+static void sor_scaling(cgrid_context ctx, int samples) {
+  const char *oe = getenv("CGRID_BENCH_SOR_OMEGA");
+  double omega = oe ? atof(oe) : 0;
+  const char *re = getenv("CGRID_BENCH_SOR_RHS");
+  const int nr = re && atoi(re) > 0 ? atoi(re) : 64;
+  for (int sz = 0; sz < 4; sz++) {
+    if (!want(sz)) continue;
+    int n[2] = {50 * (1 << sz) + 1, 20 * (1 << sz) + 1}; /* 51x21, 101x41, 201x81, 401x161 */
+    size_t nn = (size_t)n[0] * n[1];
+    unsigned char *mask = malloc(nn);
+    double *u0 = calloc(nn * nr, sizeof(double)), *u = malloc(nn * nr * sizeof(double));
+    double *t = malloc(samples * sizeof(double));
+    for (int j = 0; j < n[1]; j++)
+      for (int i = 0; i < n[0]; i++) {
+        size_t q = i + (size_t)n[0] * j;
+        mask[q] = i == 0 || j == 0 || i == n[0] - 1 || j == n[1] - 1;
+        if (j == 0)
+          for (int r = 0; r < nr; r++) { /* hat r on stations (r+1)/(nr+1) */
+            double s = (double)i / (n[0] - 1) * (nr + 1) - (r + 1);
+            u0[q * nr + r] = fabs(s) < 1 ? 1 - fabs(s) : 0;
+          }
+      }
+    const cgrid_end ends[4] = {CGRID_END_DIRICHLET, CGRID_END_DIRICHLET, CGRID_END_DIRICHLET,
+                               CGRID_END_DIRICHLET};
+    cgrid_smoother sm;
+    OK(cgrid_smoother_create(ctx, 2, n, NULL, 0, CGRID_WEIGHT_AVERAGE, ends, mask, nn, &sm));
+    cgrid_solve_opts o;
+    cgrid_solve_opts_default(&o);
+    o.solver = CGRID_SOLVER_SOR;
+    o.rtol = 1e-6;
+    o.check_every = 10;
+    o.omega = omega;
+    o.fail_unconverged = 1;
+    cgrid_solve_info info;
+    double omega_used = omega > 0 ? omega : cgrid_sor_omega(sm);
+    for (int k = 0; k < samples; k++) {
+      memcpy(u, u0, nn * nr * sizeof(double));
+      double a = b_now();
+      OK(cgrid_smoother_solve(sm, nr, u, nn * nr, &o, &info));
+      t[k] = b_now() - a;
+    }
+    printf(
+        "{\"bench\":\"sor_scaling\",\"grid\":\"%dx%d\",\"nodes\":%zu,\"rhs\":%d,"
+        "\"rtol\":1e-6,\"omega\":\"%s\",\"omega_used\":%.4f,\"backend\":\"%s\",\"samples\":%d,"
+        "\"iterations\":%d,\"median_s\":%.6e}\n",
+        n[0], n[1], nn, nr, oe ? oe : "estimated", omega_used, cgrid_context_backend(ctx), samples,
+        info.iterations, b_median(t, samples));
+    fflush(stdout);
+    cgrid_smoother_destroy(&sm);
+    free(mask);
+    free(u0);
+    free(u);
+    free(t);
+  }
+}
+
 int main(int argc, char **argv) {
   int samples = b_samples(), slow = 1;
   const char *se = getenv("CGRID_BENCH_SLOW_SAMPLES");
@@ -91,6 +152,14 @@ int main(int argc, char **argv) {
   if (cgrid_device_count() > 0) OK(cgrid_context_create(argc > 1 ? argv[1] : "cpu", &ctxs[1]));
   b_print_device(ctxs[0]);
   b_print_device(ctxs[1]);
+  const char *ss = getenv("CGRID_BENCH_SOR_SCALING");
+  if (ss && !strcmp(ss, "1")) {
+    for (int c = 0; c < 2; c++)
+      if (ctxs[c] && b_want_backend(cgrid_context_backend(ctxs[c]))) sor_scaling(ctxs[c], samples);
+    cgrid_context_destroy(&ctxs[0]);
+    cgrid_context_destroy(&ctxs[1]);
+    return 0;
+  }
   const char *names[3] = {"201x81", "21x11x11", "101x101x101"};
   /* mg: the default (mixed-precision cycles where blocked); mg_double: the
    * same multigrid in double throughout. The fast ones take turns, sample

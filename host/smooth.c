@@ -323,7 +323,10 @@ static cgrid_status check_rhs(cgrid_smoother s, int nrhs, const double *u, size_
 /* Optimal SOR relaxation for the index Laplacian, 2/(1+sqrt(1-rho^2)) with
  * the Jacobi spectral radius rho = mean over axes of cos(pi/L), L the
  * axis's effective length (doubled for a Neumann end, the period for a
- * periodic axis). An estimate on curvilinear and masked grids. */
+ * periodic axis). An estimate on curvilinear and masked grids. Not capped
+ * below the optimum: above it the rate is omega - 1, below it much worse
+ * (a cap at 1.95 cost 401x161 4.2x the sweeps of 201x81 instead of 2x);
+ * 1.999 only keeps omega off 2 where cos(pi/L) rounds to 1. */
 double cgrid_sor_omega(const struct cgrid_smoother_s *s) {
   double rho = 0;
   for (int a = 0; a < s->dim; a++) {
@@ -336,7 +339,7 @@ double cgrid_sor_omega(const struct cgrid_smoother_s *s) {
   }
   rho /= s->dim;
   double om = 2.0 / (1.0 + sqrt(fmax(0.0, 1.0 - rho * rho)));
-  return fmin(om, 1.95);
+  return fmin(om, 1.999);
 }
 
 double cgrid_max_rel(int nrhs, const double *rn, const double *r0) {
