@@ -7,6 +7,7 @@
 
 #include "bench_util.h"
 #include "cgrid.h"
+#include "twisted_grid.h"
 
 static void die(const char *what) {
   fprintf(stderr, "bench_deform: %s: %s\n", what, cgrid_last_error());
@@ -97,17 +98,8 @@ static void locate_curvilinear(int samples) {
   OK(cgrid_context_create("ref", &ctx));
   cgrid_model m;
   OK(cgrid_model_create(ctx, &m));
-  int n2[2] = {21, 11};
-  double base[2 * 21 * 11];
-  for (int j = 0; j < 11; j++)
-    for (int i = 0; i < 21; i++) {
-      base[2 * (i + 21 * j)] = -0.25 + 1.5 * i / 20 + 0.02 * j;
-      base[2 * (i + 21 * j) + 1] = -0.3 + 0.6 * j / 10 + 0.03 * sin(0.3 * i);
-    }
-  double sweep[3] = {0.5, 0.1, 3.0}, center[2] = {0.25, 0};
   cgrid_grid g;
-  OK(cgrid_grid_create_extrude(m, "twisted", n2, base, sizeof base / sizeof base[0], 11, sweep,
-                               30.0, center, &g));
+  OK(twisted_grid_create(m, "twisted", &g));
   const size_t np = 1000000;
   int64_t *cell = malloc(np * sizeof(int64_t)), *c0 = malloc(np * sizeof(int64_t));
   double *xi = malloc(3 * np * sizeof(double)), *x = malloc(3 * np * sizeof(double)),

@@ -662,7 +662,9 @@ cgrid_status cgrid_model_unmoved_points(cgrid_model m, cgrid_geometry geom, size
 cgrid_status cgrid_model_geometry_held(cgrid_model m, cgrid_geometry geom, int *held);
 
 /** Locate points in a grid without a model: cell (linear cell index,
- *  -1 outside) and local coordinates xi (npts*dim) per point. */
+ *  -1 outside) and local coordinates xi (npts*dim) per point. A point
+ *  shared by cells goes to the lowest cell index; each point's answer does
+ *  not depend on the other points, their order or the threads. */
 cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x,
                                int64_t *cell, double *xi);
 /** Map local coordinates back: x = X_cell(xi). */

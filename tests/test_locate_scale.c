@@ -8,6 +8,7 @@
  * orders. Cells are compared exactly and local coordinates bit for bit:
  * both searches accept a cell by the same in_cell on the same corners, so
  * any difference in xi is a defect, not rounding. */
+#include "../bench/twisted_grid.h"
 #include "model_impl.h"
 #include "test_util.h"
 
@@ -144,17 +145,9 @@ int main(void) {
   T_OK(cgrid_context_create("ref", &ctx));
   cgrid_model m;
   T_OK(cgrid_model_create(ctx, &m));
-  int n2[2] = {21, 11};
-  double base[2 * 21 * 11];
-  for (int j = 0; j < 11; j++)
-    for (int i = 0; i < 21; i++) {
-      base[2 * (i + 21 * j)] = -0.25 + 1.5 * i / 20 + 0.02 * j;
-      base[2 * (i + 21 * j) + 1] = -0.3 + 0.6 * j / 10 + 0.03 * sin(0.3 * i);
-    }
-  double sweep[3] = {0.5, 0.1, 3.0}, center[2] = {0.25, 0}, c[3] = {0.3, -0.2, 0};
+  double c[3] = {0.3, -0.2, 0};
   cgrid_grid tw, ann, tube;
-  T_OK(cgrid_grid_create_extrude(m, "twisted", n2, base, sizeof base / sizeof base[0], 11, sweep,
-                                 30.0, center, &tw));
+  T_OK(twisted_grid_create(m, "twisted", &tw));
   T_OK(cgrid_grid_create_annulus(m, "annulus", 24, 6, c, 0.5, 1.0, &ann));
   T_OK(cgrid_grid_create_tube(m, "tube", 16, 5, 6, c, 0.5, 1.0, 0.0, 1.0, &tube));
   T_OK(cgrid_grid_check_cells(tw));
