@@ -101,7 +101,8 @@ test-python: deps
 	  -p no:cacheprovider . || { rc=$$?; [ $$rc != 5 ] || echo "test-python: no tests collected" >&2; exit $$rc; }
 
 bench: build
-	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp bench_coldstart; do \
+	for b in bench_smooth bench_solvers bench_interp bench_deform bench_ffd bench_vjp bench_coldstart \
+	  bench_locate; do \
 	  ./$(BUILD)/bench/$$b || exit 1; done
 
 install: build
