@@ -167,7 +167,7 @@ static pid_t start_server(const char *cgrid, const char *case_path, int clients)
 
 int main(int argc, char **argv) {
   /* both sides the same OpenMP policy (inherited by the service): spinning
-   * idle workers make a shared machine's numbers noise */
+   * idle workers spinning make the numbers noise */
   setenv("OMP_WAIT_POLICY", "passive", 0);
   const char *cgrid = argc > 1 ? argv[1] : CGRID_CLI;
   const char *case_path = argc > 2 ? argv[2] : CGRID_SOURCE_DIR "/examples/naca0012.yaml";
@@ -203,7 +203,7 @@ int main(int argc, char **argv) {
     memcpy(copy, xd, npts * 2 * sizeof(double));
   }
   double t_in = b_now() - t0, rate_in = iters / t_in;
-  const char *omp = getenv("OMP_NUM_THREADS"); /* both sides; it matters on a shared machine */
+  const char *omp = getenv("OMP_NUM_THREADS"); /* both sides; it matters on a loaded machine */
   printf(
       "{\"bench\":\"serve_inprocess\",\"points\":%zu,\"iterations\":%d,"
       "\"ms_per_deform\":%.4f,\"per_s\":%.1f,\"omp_num_threads\":\"%s\"}\n",
