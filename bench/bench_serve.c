@@ -167,7 +167,7 @@ static pid_t start_server(const char *cgrid, const char *case_path, int clients)
 
 int main(int argc, char **argv) {
   /* both sides the same OpenMP policy (inherited by the service): spinning
-   * idle workers spinning make the numbers noise */
+   * idle workers make the numbers noise */
   setenv("OMP_WAIT_POLICY", "passive", 0);
   const char *cgrid = argc > 1 ? argv[1] : CGRID_CLI;
   const char *case_path = argc > 2 ? argv[2] : CGRID_SOURCE_DIR "/examples/naca0012.yaml";
