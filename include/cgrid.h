@@ -18,6 +18,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* Marks the functions the shared library exports (the build compiles with
+ * hidden visibility). */
+#ifndef CGRID_EXPORT
+#define CGRID_EXPORT
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif

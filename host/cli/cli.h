@@ -28,6 +28,25 @@ int cli_serve(int argc, char **argv); /* host/serve/ */
  * (dashed) and after (red). */
 int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title);
 
+/* A built-in demo (demo.c's table): writes into out, returns the exit code. */
+typedef struct {
+  const char *name;
+  int (*run)(const char *device, const char *out);
+  const char *help; /* lines after the first indented to column 12 */
+} cli_demo_entry;
+
+/* Picture of a model's grids and geometries (plot.c) as they are now (after
+ * the last cgrid_model_deform, or as built): 2-D models drawn with axes,
+ * ticks, labels, legend and a colour bar of |perturbation|; 3-D models as an
+ * orthographic shaded view coloured by displacement. opts NULL: defaults. */
+typedef struct {
+  int width;                 /* pixels, 0: 1200 */
+  double azimuth, elevation; /* degrees, 3-D views */
+  const char *title;         /* NULL: none */
+  int grids;                 /* 1: draw the control grids' lines */
+} cli_plot_opts;
+int cli_plot_model(cgrid_model m, const char *png, const cli_plot_opts *opts);
+
 /* Element quality of every mesh the case deformed (quality.c): a line per
  * mesh; an inverted element is an error naming geometry, element, place
  * and ratio (CLI_USAGE), or a warning with allow_inverted. */

@@ -15,13 +15,13 @@ static double now(void) {
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
-#define TRY(what, call)                                   \
-  do {                                                    \
-    cgrid_status st_ = (call);                            \
-    if (st_) {                                            \
-      rc = cli_fail("demo", what, st_);                   \
-      goto done;                                          \
-    }                                                     \
+#define TRY(what, call)                 \
+  do {                                  \
+    cgrid_status st_ = (call);          \
+    if (st_) {                          \
+      rc = cli_fail("demo", what, st_); \
+      goto done;                        \
+    }                                   \
   } while (0)
 
 static int demo_naca0012(const char *device, const char *out) {
@@ -90,7 +90,9 @@ static int demo_naca0012(const char *device, const char *out) {
   TRY("writing VTK", cgrid_write_vtk_geometry(geom, 0, tmp[0]));
   TRY("writing VTK", cgrid_write_vtk_geometry(geom, 1, tmp[1]));
   TRY("writing VTK", cgrid_write_vtk_grid(g, tmp[2]));
-  rc = cli_picture_2d(tmp[3], g, geom, "cgrid demo: NACA 0012 in a 21x11 control grid, 16 vertical design variables");
+  rc =
+      cli_picture_2d(tmp[3], g, geom,
+                     "cgrid demo: NACA 0012 in a 21x11 control grid, 16 vertical design variables");
   if (rc || (rc = cli_commit("demo", &os, 0))) goto done;
   const char *first, *last;
   TRY("names", cgrid_model_dv_name(m, 0, &first));
@@ -98,16 +100,19 @@ static int demo_naca0012(const char *device, const char *out) {
   printf("cgrid demo naca0012 (Anderson et al. 2009, Fig. 3)\n");
   printf("  device        %s (%s backend)\n", cgrid_context_device_name(ctx),
          cgrid_context_backend(ctx));
-  printf("  geometry      NACA 0012, %d points, closed trailing edge: %zu inside, %zu on a face,"
-         " %zu outside\n", npts, rep.inside, rep.on_face, rep.outside);
-  printf("  control grid  21x11 box [-0.25,1.25]x[-0.3,0.3]; imin, imax fixed; jmin, jmax design,"
-         " direction (0,1)\n");
+  printf(
+      "  geometry      NACA 0012, %d points, closed trailing edge: %zu inside, %zu on a face,"
+      " %zu outside\n",
+      npts, rep.inside, rep.on_face, rep.outside);
+  printf(
+      "  control grid  21x11 box [-0.25,1.25]x[-0.3,0.3]; imin, imax fixed; jmin, jmax design,"
+      " direction (0,1)\n");
   printf("  design vars   %d (%s .. %s), stations l/9, ends held\n", ndv, first, last);
   printf("  max change    %.4f at x = %.3f; thickness %.4f -> %.4f\n", dmax, xat, tmax0, tmax1);
-  printf("  times         context %.3f s, table build %.3f s, deform %.4f s\n", t_ctx - t0,
-         t2 - t1, t3 - t2);
-  printf("  wrote         %s\n                %s\n                %s\n                %s\n",
-         p_orig, p_def, p_grid, p_png);
+  printf("  times         context %.3f s, table build %.3f s, deform %.4f s\n", t_ctx - t0, t2 - t1,
+         t3 - t2);
+  printf("  wrote         %s\n                %s\n                %s\n                %s\n", p_orig,
+         p_def, p_grid, p_png);
 done:
   cgrid_outset_destroy(&os);
   cgrid_model_destroy(&m);
@@ -115,25 +120,39 @@ done:
   return rc;
 }
 
+/* The built-in demos: one line each (name, function, help lines). */
+static const cli_demo_entry demos[] = {
+    {"naca0012", demo_naca0012,
+     "the paper's Fig. 3: NACA 0012 in a 21x11 control grid, vertical\n"
+     "            design variables on the lower and upper faces; writes VTK files\n"
+     "            and a PNG picture to DIR (default demo-out)"},
+};
+#define NDEMOS (sizeof demos / sizeof demos[0])
+
 int cli_demo(int argc, char **argv) {
   const char *name = "naca0012", *out = "demo-out", *device = NULL, *v;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-      printf("usage: cgrid demo [NAME] [-o DIR] [--device D]\n\n"
-             "Built-in demos (default naca0012):\n"
-             "  naca0012  the paper's Fig. 3: NACA 0012 in a 21x11 control grid, vertical\n"
-             "            design variables on the lower and upper faces; writes VTK files\n"
-             "            and a PNG picture to DIR (default demo-out)\n");
+      printf(
+          "usage: cgrid demo [NAME] [-o DIR] [--device D]\n\n"
+          "Built-in demos (default naca0012):\n");
+      for (size_t k = 0; k < NDEMOS; k++) printf("  %-9s %s\n", demos[k].name, demos[k].help);
       return CLI_OK;
     }
-    if ((v = cli_opt(argc, argv, &i, "-o")) || (v = cli_opt(argc, argv, &i, "--output"))) out = v;
-    else if ((v = cli_opt(argc, argv, &i, "--device"))) device = v;
+    if ((v = cli_opt(argc, argv, &i, "-o")) || (v = cli_opt(argc, argv, &i, "--output")))
+      out = v;
+    else if ((v = cli_opt(argc, argv, &i, "--device")))
+      device = v;
     else if (argv[i][0] == '-') {
       fprintf(stderr, "cgrid demo: unknown option '%s' (see cgrid demo --help)\n", argv[i]);
       return CLI_USAGE;
-    } else name = argv[i];
+    } else
+      name = argv[i];
   }
-  if (!strcmp(name, "naca0012")) return demo_naca0012(device, out);
-  fprintf(stderr, "cgrid demo: unknown demo '%s'; available: naca0012\n", name);
+  for (size_t k = 0; k < NDEMOS; k++)
+    if (!strcmp(name, demos[k].name)) return demos[k].run(device, out);
+  fprintf(stderr, "cgrid demo: unknown demo '%s'; available:", name);
+  for (size_t k = 0; k < NDEMOS; k++) fprintf(stderr, " %s", demos[k].name);
+  fprintf(stderr, "\n");
   return CLI_USAGE;
 }
