@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import threading
 from dataclasses import dataclass
-from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -14,45 +14,76 @@ from ._lib import Error, InputError, check, cstr, fail, ffi, lib
 ArrayLike = Union[np.ndarray, Sequence[float]]
 
 
+_F64 = np.dtype(np.float64)
+_DOUBLES = ffi.typeof("double[]")  # ffi.from_buffer with a type object skips parsing a string
+
+
 def _f64(a, what: str, size: Optional[int] = None) -> np.ndarray:
     """a as a C-contiguous float64 array: the same array (no copy) when it is
-    one already, else one conversion copy."""
-    arr = np.ascontiguousarray(a, dtype=np.float64)
+    one already (checked by attributes, the common case), else one
+    conversion copy."""
+    if type(a) is np.ndarray and a.dtype is _F64 and a.flags.c_contiguous:
+        arr = a
+    else:
+        arr = np.ascontiguousarray(a, dtype=np.float64)
     if size is not None and arr.size != size:
         raise fail("CGRID_ERR_INVALID_ARG", f"{what} has {arr.size} values, expected {size}")
     return arr
 
 
-def _out(out: Optional[np.ndarray], shape: Tuple[int, ...], what: str) -> np.ndarray:
+def _out(out: Optional[np.ndarray], shape: Tuple[int, ...], size: int, what: str) -> np.ndarray:
     """A caller's output array (written in place; must be C-contiguous
-    float64 of the right size and writable) or a new one."""
+    float64 of `size` values and writable) or a new one, left uninitialized:
+    the library writes every value."""
     if out is None:
         return np.empty(shape, dtype=np.float64)
     if (
         not isinstance(out, np.ndarray)
-        or out.dtype != np.float64
+        or out.dtype != _F64
         or not out.flags.c_contiguous
         or not out.flags.writeable
-        or out.size != int(np.prod(shape))
+        or out.size != size
     ):
         raise fail("CGRID_ERR_INVALID_ARG", f"{what}: out must be a writable C-contiguous float64 "
-            f"array of {int(np.prod(shape))} values",
+            f"array of {size} values",
         )
     return out
+
+
+def _interface(address: int, shape: Tuple[int, ...]) -> dict:
+    """NumPy's __array_interface__ of read-only library memory."""
+    return {"data": (address, True), "shape": shape, "typestr": "<f8", "version": 3}
 
 
 class _LibraryView:
     """Exposes library memory to NumPy and keeps its owner (the Case) alive
     as long as an array views it."""
 
-    def __init__(self, owner: "Case", address: int, shape: Tuple[int, ...]):
+    def __init__(self, owner: "Case", interface: dict):
         self._owner = owner
-        self.__array_interface__ = {
-            "data": (address, True),  # read-only
-            "shape": shape,
-            "typestr": "<f8",
-            "version": 3,
-        }
+        self.__array_interface__ = interface
+
+
+class _Memory:
+    """Library memory to NumPy without an owner: only for arrays the Case
+    keeps to itself (copied from, never handed out), so that the Case does
+    not hold a reference to itself."""
+
+    def __init__(self, interface: dict):
+        self.__array_interface__ = interface
+
+
+class _Geom(NamedTuple):
+    """What build() reads once of a geometry: its handle, its shape and its
+    coordinates' two arrays, each at one address for the geometry's life."""
+
+    handle: object
+    npts: int
+    dim: int
+    size: int  # npts * dim
+    x: dict  # __array_interface__ of the deformed coordinates
+    x0: dict  # ... of the original ones
+    x_private: np.ndarray  # the deformed coordinates without an owner, to copy from
 
 
 @dataclass(frozen=True)
@@ -134,6 +165,7 @@ class Case:
                 p = ffi.new("cgrid_case *", self._case)
                 lib.cgrid_case_destroy(p)
                 self._case = ffi.NULL
+                self._geoms = {}  # their private arrays viewed the memory just freed
 
     def __del__(self):
         try:
@@ -172,20 +204,32 @@ class Case:
             lo.flags.writeable = hi.flags.writeable = False
             self._names, self._lo, self._hi = tuple(names), lo, hi
             self._geoms = self._list_geometries()
+            # vjp's argument arrays, filled per call (under the lock)
+            self._vjp_handles = ffi.new("cgrid_geometry[]", max(1, len(self._geoms)))
+            self._vjp_seeds = ffi.new("double *[]", max(1, len(self._geoms)))
 
-    def _list_geometries(self) -> Dict[str, Tuple[object, int, int]]:
+    def _list_geometries(self) -> Dict[str, _Geom]:
         n = ffi.new("int *")
         check(lib.cgrid_model_num_geometries(self._model, n))
         out = {}
         g = ffi.new("cgrid_geometry *")
         info = ffi.new("cgrid_geometry_info *")
+        px = ffi.new("const double **")
         for i in range(n[0]):
             check(lib.cgrid_model_geometry_at(self._model, i, g))
             check(lib.cgrid_geometry_get_info(g[0], info))
-            out[cstr(info.name)] = (g[0], int(info.npts), int(info.dim))
+            npts, dim = int(info.npts), int(info.dim)
+            ifaces = []
+            for deformed in (1, 0):
+                check(lib.cgrid_geometry_coords(g[0], deformed, px, ffi.NULL))
+                ifaces.append(_interface(int(ffi.cast("uintptr_t", px[0])), (npts, dim)))
+            out[cstr(info.name)] = _Geom(g[0], npts, dim, npts * dim, ifaces[0], ifaces[1],
+                                         np.asarray(_Memory(ifaces[0])))
         return out
 
     def _need_built(self):
+        if self._built and self._case != ffi.NULL:
+            return self._model
         model = self._live()
         if not self._built:
             raise fail("CGRID_ERR_STATE", "the case is not built (call build())")
@@ -244,18 +288,15 @@ class Case:
     def geometries(self) -> Dict[str, Tuple[int, int]]:
         """{name: (npts, dim)} of every geometry, in the case's order."""
         self._need_built()
-        return {k: (v[1], v[2]) for k, v in self._geoms.items()}
+        return {k: (v.npts, v.dim) for k, v in self._geoms.items()}
 
-    def _geom(self, name: str):
+    def _geom(self, name: str) -> _Geom:
         self._need_built()
         try:
             return self._geoms[name]
         except KeyError:
             raise fail("CGRID_ERR_NOT_FOUND", f"no geometry '{name}' (have: {', '.join(self._geoms)})"
             ) from None
-
-    def _D(self, D: ArrayLike) -> np.ndarray:
-        return _f64(D, "design vector", self.ndv)
 
     def read_dv(self, path: Union[str, os.PathLike]) -> np.ndarray:
         """A design vector file as `cgrid deform --dv` reads it: one value per
@@ -276,46 +317,41 @@ class Case:
         `checks:` first (InputError naming the first violation;
         check_bounds=False skips both). copy=False returns read-only views
         of the library's arrays (see the class docstring)."""
-        Dv = self._D(D)
-        pD = ffi.from_buffer("double[]", Dv)
         with self._lock:
             model = self._need_built()
+            Dv = _f64(D, "design vector", self._ndv)
+            pD = ffi.from_buffer(_DOUBLES, Dv)
             if check_bounds:
                 check(lib.cgrid_model_check_bounds(model, pD, Dv.size))
                 check(lib.cgrid_case_check(self._case, pD, Dv.size))
             check(lib.cgrid_model_deform(model, pD, Dv.size))
             self._deformed = True
-            return {name: self._coords(name, 1, copy) for name in self._geoms}
-
-    def _coords(self, name: str, deformed: int, copy: bool) -> np.ndarray:
-        g, npts, dim = self._geom(name)
-        px = ffi.new("const double **")
-        check(lib.cgrid_geometry_coords(g, deformed, px, ffi.NULL))
-        view = np.asarray(_LibraryView(self, int(ffi.cast("uintptr_t", px[0])), (npts, dim)))
-        return view.copy() if copy else view
+            if copy:
+                return {name: g.x_private.copy() for name, g in self._geoms.items()}
+            return {name: np.asarray(_LibraryView(self, g.x)) for name, g in self._geoms.items()}
 
     def deformed(self, name: str) -> np.ndarray:
         """Read-only view (npts, dim) of geometry `name`'s coordinates after
         the last deform, without a copy: the library's array, kept at one
         address for the case's life and overwritten by every deform."""
         with self._lock:
-            return self._coords(name, 1, False)
+            return np.asarray(_LibraryView(self, self._geom(name).x))
 
     def original(self, name: str) -> np.ndarray:
         """Read-only view (npts, dim) of geometry `name`'s original coordinates."""
         with self._lock:
-            return self._coords(name, 0, False)
+            return np.asarray(_LibraryView(self, self._geom(name).x0))
 
     def jvp(self, name: str, v: ArrayLike, *, out: Optional[np.ndarray] = None) -> np.ndarray:
         """Forward product J v for geometry `name`: the displacement
         (npts, dim) that design direction v (ndv values) makes. Written by
         the library into `out` when given (no copy)."""
-        vv = self._D(v)
         with self._lock:
-            g, npts, dim = self._geom(name)
-            res = _out(out, (npts, dim), name)
-            check(lib.cgrid_model_jvp(self._model, g, ffi.from_buffer("double[]", vv), vv.size,
-                                      ffi.from_buffer("double[]", res), res.size))
+            g = self._geom(name)
+            vv = _f64(v, "design vector", self._ndv)
+            res = _out(out, (g.npts, g.dim), g.size, name)
+            check(lib.cgrid_model_jvp(self._model, g.handle, ffi.from_buffer(_DOUBLES, vv), vv.size,
+                                      ffi.from_buffer(_DOUBLES, res), res.size))
         return res
 
     def vjp(self, seeds: Mapping[str, ArrayLike], *, out: Optional[np.ndarray] = None) -> np.ndarray:
@@ -324,17 +360,15 @@ class Case:
         read in place by the library (no copy) when they are C-contiguous
         float64."""
         with self._lock:
-            self._need_built()
-            arrs, handles = [], []
-            for name, u in seeds.items():
-                g, npts, dim = self._geom(name)
-                arrs.append(_f64(u, f"seed of '{name}'", npts * dim))
-                handles.append(g)
-            res = _out(out, (self._ndv,), "vjp")
-            ptrs = [ffi.from_buffer("double[]", a) for a in arrs]
-            check(lib.cgrid_model_vjp(self._model, len(arrs), ffi.new("cgrid_geometry[]", handles),
-                                      ffi.new("double *[]", ptrs), ffi.from_buffer("double[]", res),
-                                      res.size))
+            model = self._need_built()
+            handles, ptrs, keep = self._vjp_handles, self._vjp_seeds, []
+            for i, (name, u) in enumerate(seeds.items()):
+                g = self._geom(name)  # names are distinct, so i < the number of geometries
+                p = ffi.from_buffer(_DOUBLES, _f64(u, f"seed of '{name}'", g.size))
+                keep.append(p)  # the array (a converted copy, maybe) lives until the call returns
+                handles[i], ptrs[i] = g.handle, p
+            res = _out(out, (self._ndv,), self._ndv, "vjp")
+            check(lib.cgrid_model_vjp(model, len(keep), handles, ptrs, ffi.from_buffer(_DOUBLES, res), res.size))
         return res
 
     def jacobian(self, name: str, *, out: Optional[np.ndarray] = None) -> np.ndarray:
@@ -342,9 +376,9 @@ class Case:
         row p*dim + c is coordinate c of point p (cgrid_model_jacobian;
         written by the library into the array returned)."""
         with self._lock:
-            g, npts, dim = self._geom(name)
-            res = _out(out, (npts * dim, self._ndv), name)
-            check(lib.cgrid_model_jacobian(self._model, g, ffi.from_buffer("double[]", res), res.size))
+            g = self._geom(name)
+            res = _out(out, (g.size, self._ndv), g.size * self._ndv, name)
+            check(lib.cgrid_model_jacobian(self._model, g.handle, ffi.from_buffer(_DOUBLES, res), res.size))
         return res
 
     def fit(
@@ -364,9 +398,9 @@ class Case:
         singular value); bounds=True keeps D in its bounds."""
         tv = _f64(target, "target")
         with self._lock:
-            g, npts, dim = self._geom(name)
-            if not curve and tv.size != npts * dim:
-                raise fail("CGRID_ERR_INVALID_ARG", f"target has {tv.size} values, expected {npts * dim}")
+            g = self._geom(name)
+            if not curve and tv.size != g.size:
+                raise fail("CGRID_ERR_INVALID_ARG", f"target has {tv.size} values, expected {g.size}")
             opts = ffi.new("cgrid_fit_opts *")
             lib.cgrid_fit_opts_default(opts)
             if rcond is not None:
@@ -374,7 +408,7 @@ class Case:
             opts.tikhonov, opts.bounds, opts.curve = tikhonov, int(bounds), int(curve)
             D = np.zeros(self._ndv)
             info = ffi.new("cgrid_fit_info *")
-            check(lib.cgrid_model_fit(self._model, g, ffi.from_buffer("double[]", tv), tv.size, opts,
+            check(lib.cgrid_model_fit(self._model, g.handle, ffi.from_buffer("double[]", tv), tv.size, opts,
                                       ffi.from_buffer("double[]", D), D.size, info))
         return FitResult(D, info.obj0, info.obj, info.rms0, info.rms, info.rms_grad, info.iterations,
                          info.rank, info.kept, info.rcond_used, info.sigma_max, info.sigma_min,
@@ -385,9 +419,9 @@ class Case:
         """Element quality of geometry `name`'s mesh after the last deform
         (nelem 0 for a geometry without elements)."""
         with self._lock:
-            g, _, _ = self._geom(name)
+            g = self._geom(name)
             q = ffi.new("cgrid_mesh_quality_info *")
-            check(lib.cgrid_case_mesh_quality(self._case, g, 0.0, q))
+            check(lib.cgrid_case_mesh_quality(self._case, g.handle, 0.0, q))
             return Quality(int(q.nelem), int(q.ninverted), float(q.worst), int(q.worst_elem),
                            cstr(q.worst_kind))
 
