@@ -361,12 +361,14 @@ class Case:
         float64."""
         with self._lock:
             model = self._need_built()
-            handles, ptrs, keep = self._vjp_handles, self._vjp_seeds, []
-            for i, (name, u) in enumerate(seeds.items()):
-                g = self._geom(name)  # names are distinct, so i < the number of geometries
-                p = ffi.from_buffer(_DOUBLES, _f64(u, f"seed of '{name}'", g.size))
+            geoms, handles, ptrs, keep = self._geoms, self._vjp_handles, self._vjp_seeds, []
+            for name, u in seeds.items():
+                g = geoms.get(name) or self._geom(name)  # the names are distinct: len(keep) < len(geoms)
+                if type(u) is not np.ndarray or u.dtype is not _F64 or not u.flags.c_contiguous or u.size != g.size:
+                    u = _f64(u, f"seed of '{name}'", g.size)  # converted, or the error
+                p = ffi.from_buffer(_DOUBLES, u)
+                handles[len(keep)], ptrs[len(keep)] = g.handle, p
                 keep.append(p)  # the array (a converted copy, maybe) lives until the call returns
-                handles[i], ptrs[i] = g.handle, p
             res = _out(out, (self._ndv,), self._ndv, "vjp")
             check(lib.cgrid_model_vjp(model, len(keep), handles, ptrs, ffi.from_buffer(_DOUBLES, res), res.size))
         return res

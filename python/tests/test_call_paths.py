@@ -1,0 +1,70 @@
+"""Case's per-call paths: arrays the library can read as they are and the
+ones converted first give the same numbers; vjp's argument arrays, kept
+across calls, carry nothing from one call to the next; a closed case
+refuses every call."""
+
+import numpy as np
+import pytest
+
+import cgrid
+
+
+@pytest.fixture
+def twin(src, tmp_path):
+    """naca0012 with a second airfoil "twin" (two geometries)."""
+    yaml = (src / "examples" / "naca0012.yaml").read_text()
+    yaml = yaml.replace("geometries:\n", "geometries:\n  - name: twin\n    naca: \"0012\"\n    points: 201\n", 1)
+    (tmp_path / "twin.yaml").write_text(yaml)
+    return cgrid.Case(tmp_path / "twin.yaml", device="ref")
+
+
+def test_converted_inputs_give_the_same_numbers(twin):
+    rng = np.random.default_rng(11)
+    u = rng.standard_normal((201, 2)).astype(np.float32).astype(np.float64)  # float32 values: exact both ways
+    ref = twin.vjp({"airfoil": u})
+    for other in (np.asfortranarray(u), u.astype(np.float32), u.tolist(), np.repeat(u, 2, axis=0)[::2],
+                  u.astype(">f8")):
+        assert np.array_equal(twin.vjp({"airfoil": other}), ref)  # exact: the same float64 values
+    D = np.linspace(0, 0.01, 16)
+    x = {k: v.copy() for k, v in twin.deform(D).items()}
+    for other in (D.tolist(), np.repeat(D, 2)[::2], D.astype(">f8")):
+        y = twin.deform(other)
+        assert all(np.array_equal(y[k], x[k]) for k in x)
+
+
+def test_vjp_argument_arrays_carry_nothing_between_calls(twin):
+    rng = np.random.default_rng(12)
+    u, w = rng.standard_normal((201, 2)), rng.standard_normal((201, 2))
+    fresh = cgrid.Case(twin._path, device="ref")
+    both = twin.vjp({"airfoil": u, "twin": w})
+    one = twin.vjp({"twin": w})  # one seed after two: the second slot is stale
+    assert np.array_equal(one, fresh.vjp({"twin": w}))
+    swapped = twin.vjp({"twin": w, "airfoil": u})
+    assert np.abs(swapped - both).max() <= 1e-13 * np.abs(both).max()  # summed in another order: 1e-13 relative
+    assert np.array_equal(twin.vjp({}), np.zeros(16))  # no seed: the empty sum
+
+
+def test_vjp_refuses_wrong_seeds_and_outputs(twin):
+    u = np.ones((201, 2))
+    with pytest.raises(cgrid.InputError, match="CGRID_ERR_INVALID_ARG: seed of 'twin' has 400 values, expected 402"):
+        twin.vjp({"airfoil": u, "twin": u[:200]})
+    with pytest.raises(cgrid.InputError, match="CGRID_ERR_NOT_FOUND: no geometry 'wing'"):
+        twin.vjp({"airfoil": u, "twin": u, "wing": u})  # more seeds than geometries
+    for bad in (np.empty(16, dtype=np.float32), np.empty(15), np.empty(32)[::2], np.empty(16)[:0]):
+        with pytest.raises(cgrid.InputError, match="out must be"):
+            twin.vjp({"airfoil": u}, out=bad)
+    ro = np.empty(16)
+    ro.flags.writeable = False
+    with pytest.raises(cgrid.InputError, match="out must be"):
+        twin.vjp({"airfoil": u}, out=ro)
+
+
+def test_closed_case_refuses_every_call(twin):
+    D, u = np.zeros(16), np.ones((201, 2))
+    twin.deform(D)
+    twin.close()
+    for call in (lambda: twin.deform(D), lambda: twin.deform(D, copy=False), lambda: twin.vjp({"airfoil": u}),
+                 lambda: twin.jvp("airfoil", D), lambda: twin.deformed("airfoil"), lambda: twin.original("airfoil"),
+                 lambda: twin.jacobian("airfoil"), lambda: twin.ndv):
+        with pytest.raises(cgrid.Error, match="CGRID_ERR_STATE: the case is closed"):
+            call()
