@@ -1,7 +1,10 @@
 """Case's per-call paths: arrays the library can read as they are and the
 ones converted first give the same numbers; vjp's argument arrays, kept
 across calls, carry nothing from one call to the next; a closed case
-refuses every call."""
+refuses every call; views are new arrays each call, of memory freed
+when the last of the Case and its views goes."""
+
+import weakref
 
 import numpy as np
 import pytest
@@ -68,3 +71,22 @@ def test_closed_case_refuses_every_call(twin):
                  lambda: twin.jacobian("airfoil"), lambda: twin.ndv):
         with pytest.raises(cgrid.Error, match="CGRID_ERR_STATE: the case is closed"):
             call()
+
+
+def test_views_are_new_arrays_and_hold_the_memory_not_the_case(src):
+    c = cgrid.Case(src / "examples" / "naca0012.yaml", device="ref")
+    D = np.full(16, 0.01)
+    a = c.deform(D, copy=False)["airfoil"]
+    a.shape = (402,)  # changes this array only
+    b = c.deform(D, copy=False)["airfoil"]
+    assert b is not a and b.shape == (201, 2) and np.shares_memory(a, b)
+    o = c.original("airfoil")
+    assert o is not c.original("airfoil") and not o.flags.writeable
+    with pytest.raises(ValueError):
+        o.flags.writeable = True
+    owner, case = weakref.ref(c._owner), weakref.ref(c)
+    x = b.copy()
+    del c  # no reference cycle: the Case goes at once, its memory stays for the views
+    assert case() is None and owner() is not None and np.array_equal(b, x)
+    del a, b, o
+    assert owner() is None  # the last view gone: the C case is destroyed, without a collection

@@ -50,40 +50,48 @@ def _out(out: Optional[np.ndarray], shape: Tuple[int, ...], size: int, what: str
     return out
 
 
-def _interface(address: int, shape: Tuple[int, ...]) -> dict:
-    """NumPy's __array_interface__ of read-only library memory."""
-    return {"data": (address, True), "shape": shape, "typestr": "<f8", "version": 3}
+class _Owner:
+    """Owns the C case: destroys it when the last of its Case and the arrays
+    that view its memory is gone (or at Case.close()). Views hold this, not
+    the Case, so that the Case can keep views of its own without holding
+    itself."""
+
+    def __init__(self, case):
+        self.case = case
+
+    def destroy(self) -> None:
+        if self.case != ffi.NULL:
+            lib.cgrid_case_destroy(ffi.new("cgrid_case *", self.case))
+            self.case = ffi.NULL
+
+    def __del__(self):
+        try:
+            self.destroy()
+        except Exception:
+            pass
 
 
 class _LibraryView:
-    """Exposes library memory to NumPy and keeps its owner (the Case) alive
-    as long as an array views it."""
+    """Exposes library memory to NumPy read-only and keeps the owner of the
+    memory alive as long as an array views it."""
 
-    def __init__(self, owner: "Case", interface: dict):
+    def __init__(self, owner: _Owner, address: int, shape: Tuple[int, ...]):
         self._owner = owner
-        self.__array_interface__ = interface
-
-
-class _Memory:
-    """Library memory to NumPy without an owner: only for arrays the Case
-    keeps to itself (copied from, never handed out), so that the Case does
-    not hold a reference to itself."""
-
-    def __init__(self, interface: dict):
-        self.__array_interface__ = interface
+        self.__array_interface__ = {"data": (address, True), "shape": shape, "typestr": "<f8", "version": 3}
 
 
 class _Geom(NamedTuple):
-    """What build() reads once of a geometry: its handle, its shape and its
-    coordinates' two arrays, each at one address for the geometry's life."""
+    """What build() reads once of a geometry: its handle, its shape and
+    read-only views of its coordinates, each array at one address for the
+    geometry's life. Callers get x.view() or x.copy(): a new array object
+    each call, made without NumPy reading an __array_interface__ again."""
 
     handle: object
     npts: int
     dim: int
     size: int  # npts * dim
-    x: dict  # __array_interface__ of the deformed coordinates
-    x0: dict  # ... of the original ones
-    x_private: np.ndarray  # the deformed coordinates without an owner, to copy from
+    x: np.ndarray  # the deformed coordinates
+    x0: np.ndarray  # the original ones
 
 
 @dataclass(frozen=True)
@@ -136,8 +144,12 @@ class Case:
     jvp, vjp and jacobian are written by the library straight into the
     NumPy array returned (or into ``out=``). deform returns copies by
     default; ``deform(D, copy=False)`` and ``deformed()`` return read-only
-    views of the library's own deformed coordinates, which keep the Case
-    alive and are overwritten in place by the next deform.
+    views of the library's own deformed coordinates, which keep that
+    memory alive (after the Case is gone, until close()) and are
+    overwritten in place by the next deform. Per call, the Python side adds
+    a lock, attribute checks of the arrays and ffi.from_buffer: a
+    geometry's handle, size and coordinate addresses are read once, at
+    build.
     """
 
     def __init__(self, path: Union[str, os.PathLike], device: Optional[str] = None, *, build: bool = True):
@@ -151,6 +163,7 @@ class Case:
         p = ffi.new("cgrid_case *")
         check(lib.cgrid_case_load(self._path.encode(), device.encode() if device else ffi.NULL, p))
         self._case = p[0]
+        self._owner = _Owner(self._case)
         self._model = lib.cgrid_case_model(self._case)
         self._built = False
         self._deformed = False
@@ -159,19 +172,14 @@ class Case:
 
     # ---- life cycle -------------------------------------------------------
     def close(self) -> None:
-        """Free the library objects now (also done when the Case is collected)."""
+        """Free the library objects now (also done when the Case and every
+        view of its memory are collected). Views taken before stay arrays
+        but must not be read after close."""
         with self._lock:
             if self._case != ffi.NULL:
-                p = ffi.new("cgrid_case *", self._case)
-                lib.cgrid_case_destroy(p)
+                self._owner.destroy()
                 self._case = ffi.NULL
-                self._geoms = {}  # their private arrays viewed the memory just freed
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:
-            pass
+                self._geoms = {}  # their views are of the memory just freed
 
     def __enter__(self) -> "Case":
         return self
@@ -219,12 +227,11 @@ class Case:
             check(lib.cgrid_model_geometry_at(self._model, i, g))
             check(lib.cgrid_geometry_get_info(g[0], info))
             npts, dim = int(info.npts), int(info.dim)
-            ifaces = []
+            xs = []
             for deformed in (1, 0):
                 check(lib.cgrid_geometry_coords(g[0], deformed, px, ffi.NULL))
-                ifaces.append(_interface(int(ffi.cast("uintptr_t", px[0])), (npts, dim)))
-            out[cstr(info.name)] = _Geom(g[0], npts, dim, npts * dim, ifaces[0], ifaces[1],
-                                         np.asarray(_Memory(ifaces[0])))
+                xs.append(np.asarray(_LibraryView(self._owner, int(ffi.cast("uintptr_t", px[0])), (npts, dim))))
+            out[cstr(info.name)] = _Geom(g[0], npts, dim, npts * dim, xs[0], xs[1])
         return out
 
     def _need_built(self):
@@ -327,20 +334,20 @@ class Case:
             check(lib.cgrid_model_deform(model, pD, Dv.size))
             self._deformed = True
             if copy:
-                return {name: g.x_private.copy() for name, g in self._geoms.items()}
-            return {name: np.asarray(_LibraryView(self, g.x)) for name, g in self._geoms.items()}
+                return {name: g.x.copy() for name, g in self._geoms.items()}
+            return {name: g.x.view() for name, g in self._geoms.items()}
 
     def deformed(self, name: str) -> np.ndarray:
         """Read-only view (npts, dim) of geometry `name`'s coordinates after
         the last deform, without a copy: the library's array, kept at one
         address for the case's life and overwritten by every deform."""
         with self._lock:
-            return np.asarray(_LibraryView(self, self._geom(name).x))
+            return self._geom(name).x.view()
 
     def original(self, name: str) -> np.ndarray:
         """Read-only view (npts, dim) of geometry `name`'s original coordinates."""
         with self._lock:
-            return np.asarray(_LibraryView(self, self._geom(name).x0))
+            return self._geom(name).x0.view()
 
     def jvp(self, name: str, v: ArrayLike, *, out: Optional[np.ndarray] = None) -> np.ndarray:
         """Forward product J v for geometry `name`: the displacement
