@@ -4,7 +4,9 @@ For a point set of 1e2, 1e4 and 1e6 points in the paper's Fig. 3 grid
 (21x11, 16 design variables), times Case.deform (copy and view), Case.vjp
 and the same C functions called through cffi with nothing around them
 (cgrid_model_deform; cgrid_model_vjp), medians of calls made in turn. One JSON
-line per size, with each Python call's time over its C call's (*_ratio):
+line per size, with each Python call's time over its C call's (*_ratio)
+and the time of the copies deform returns by default alone (np_copy_s; the
+copy variant's ratio without them: deform_copy_less_copy_ratio):
 
     build-py/venv/bin/python bench/bench_python.py [--device ref] [REPO]
 """
@@ -65,13 +67,20 @@ def main():
             "c_vjp": lambda: lib.cgrid_model_vjp(model, 1, geoms, seeds, pg, g.size),
             "py_vjp": lambda: c.vjp({"cloud": u}, out=g),
         }, reps)
+        # The copies deform(D) returns, alone (timed apart, so that the calls
+        # above run as they always did): what copy=True costs at the least.
+        views = c.deform(D, copy=False)
+        t_copy = times({"np_copy": lambda: [v.copy() for v in views.values()]}, reps)["np_copy"]
         print(json.dumps({"bench": "python_overhead", "device": c.device, "points": npts + 5, "ndv": c.ndv,
                           "reps": reps, **{k + "_s": v for k, v in t.items()},
                           "deform_overhead_us": 1e6 * (t["py_deform_view"] - t["c_deform"]),
                           "vjp_overhead_us": 1e6 * (t["py_vjp"] - t["c_vjp"]),
                           "deform_copy_ratio": t["py_deform_copy"] / t["c_deform"],
                           "deform_view_ratio": t["py_deform_view"] / t["c_deform"],
-                          "vjp_ratio": t["py_vjp"] / t["c_vjp"]}), flush=True)
+                          "vjp_ratio": t["py_vjp"] / t["c_vjp"],
+                          "np_copy_s": t_copy,
+                          "deform_copy_less_copy_ratio": (t["py_deform_copy"] - t_copy) / t["c_deform"]}),
+              flush=True)
 
 
 if __name__ == "__main__":
