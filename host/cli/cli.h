@@ -24,6 +24,7 @@ int cli_jacobian(int argc, char **argv);
 int cli_vjp(int argc, char **argv);
 int cli_fit(int argc, char **argv);
 int cli_serve(int argc, char **argv); /* host/serve/ */
+int cli_plot(int argc, char **argv);
 /* PNG of a deformed 2-D model: contours of |perturbation|, geometry before
  * (dashed) and after (red). */
 int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title);
@@ -46,6 +47,9 @@ typedef struct {
   int grids;                 /* 1: draw the control grids' lines */
 } cli_plot_opts;
 int cli_plot_model(cgrid_model m, const char *png, const cli_plot_opts *opts);
+/* The default 3-D view (degrees): a wing or a blade row seen from above one side. */
+#define CLI_PLOT_AZIMUTH 35
+#define CLI_PLOT_ELEVATION 25
 
 /* Element quality of every mesh the case deformed (quality.c): a line per
  * mesh; an inverted element is an error naming geometry, element, place

@@ -21,6 +21,7 @@ static void usage(FILE *f) {
           "  vjp CASE --seed FILE -o FILE       dF/dD = J^T dF/dx for adjoint solvers\n"
           "  fit CASE --target GEOM=FILE        least-squares design vector for a target\n"
           "  serve CASE [--port N]              the deformation service over HTTP\n"
+          "  plot CASE [--dv FILE] -o FILE.png  picture of the grids and geometries\n"
           "  info                               list OpenCL devices and the default\n"
           "  version                            print the version\n"
           "  help                               this text\n"
@@ -176,6 +177,7 @@ int main(int argc, char **argv) {
   if (!strcmp(cmd, "vjp")) return cli_vjp(sub_argc, sub_argv);
   if (!strcmp(cmd, "fit")) return cli_fit(sub_argc, sub_argv);
   if (!strcmp(cmd, "serve")) return cli_serve(sub_argc, sub_argv);
+  if (!strcmp(cmd, "plot")) return cli_plot(sub_argc, sub_argv);
   fprintf(stderr, "cgrid: unknown command '%s'\n", cmd);
   usage(stderr);
   return CLI_USAGE;

@@ -1,75 +1,127 @@
-/* Pictures with cairo: perturbation contours of a 2-D control grid with
- * the original and deformed geometry over them. */
-#include <cairo.h>
+/* The 2-D picture: contours of |perturbation| on every control grid, the
+ * grid lines, every geometry before (dashed) and after (solid), axes with
+ * ticks, legend and colour bar. Steps: measure, lay out, one function per
+ * layer. */
+#include "picture.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "cli.h"
-
-/* A perceptually ordered map (viridis stops). */
-static void colormap(double t, double *rgb) {
-  static const double stops[5][3] = {{0.267, 0.005, 0.329}, {0.229, 0.322, 0.546},
-                                     {0.128, 0.567, 0.551}, {0.369, 0.789, 0.383},
-                                     {0.993, 0.906, 0.144}};
-  t = t < 0 ? 0 : t > 1 ? 1 : t;
-  double s = t * 4;
-  int i = s >= 4 ? 3 : (int)s;
-  double f = s - i;
-  for (int c = 0; c < 3; c++) rgb[c] = stops[i][c] * (1 - f) + stops[i + 1][c] * f;
-}
-
 typedef struct {
-  double x0, y0, sx, sy; /* world -> pixel */
+  double x0, y0, s; /* world -> pixel: px = x0 + s x, py = y0 - s y (equal aspect) */
 } view;
 
 static void to_px(const view *v, double x, double y, double *px, double *py) {
-  *px = v->x0 + v->sx * x;
-  *py = v->y0 - v->sy * y;
+  *px = v->x0 + v->s * x;
+  *py = v->y0 - v->s * y;
 }
 
-static void draw_curve(cairo_t *cr, const view *v, const double *x, size_t n) {
-  for (size_t p = 0; p < n; p++) {
-    double px, py;
-    to_px(v, x[2 * p], x[2 * p + 1], &px, &py);
-    if (p == 0) cairo_move_to(cr, px, py);
-    else cairo_line_to(cr, px, py);
+typedef struct {
+  double lo[2], hi[2], fmax; /* world box of everything, largest |perturbation| */
+} extent;
+
+static void grow(extent *e, const double *x, size_t n) {
+  for (size_t p = 0; p < n; p++)
+    for (int c = 0; c < 2; c++) {
+      e->lo[c] = fmin(e->lo[c], x[2 * p + c]);
+      e->hi[c] = fmax(e->hi[c], x[2 * p + c]);
+    }
+}
+
+/* Step 1: the box of the grids and of the geometries before and after,
+ * padded by 4 %, and the largest |perturbation|. */
+static int measure(const cli_scene_2d *s, extent *e) {
+  *e = (extent){{INFINITY, INFINITY}, {-INFINITY, -INFINITY}, 0};
+  for (int i = 0; i < s->ngrids; i++) {
+    cgrid_grid_info gi;
+    const double *X, *F;
+    if (cgrid_grid_get_info(s->grids[i], &gi) || gi.dim != 2 ||
+        cgrid_grid_coords(s->grids[i], &X) || cgrid_grid_perturbation(s->grids[i], &F))
+      goto bad;
+    grow(e, X, gi.nnodes);
+    for (size_t n = 0; n < gi.nnodes; n++) e->fmax = fmax(e->fmax, hypot(F[2 * n], F[2 * n + 1]));
   }
-  cairo_stroke(cr);
-}
-
-int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title) {
-  cgrid_grid_info gi;
-  const double *X, *F, *x0, *x1;
-  size_t np;
-  if (cgrid_grid_get_info(g, &gi) || gi.dim != 2 || cgrid_grid_coords(g, &X) ||
-      cgrid_grid_perturbation(g, &F) || cgrid_geometry_coords(geom, 0, &x0, &np) ||
-      cgrid_geometry_coords(geom, 1, &x1, NULL)) {
-    fprintf(stderr, "cgrid: picture: needs a built, deformed 2-D model: %s\n", cgrid_last_error());
+  for (int k = 0; k < s->ngeoms; k++) {
+    const double *x0, *x1;
+    size_t np;
+    if (cgrid_geometry_coords(s->geoms[k], 0, &x0, &np) ||
+        cgrid_geometry_coords(s->geoms[k], 1, &x1, NULL))
+      goto bad;
+    grow(e, x0, np);
+    grow(e, x1, np);
+  }
+  if (!(e->lo[0] <= e->hi[0]) || !isfinite(e->lo[0] + e->hi[0] + e->lo[1] + e->hi[1])) {
+    fprintf(stderr, "cgrid: picture: nothing to draw (no finite points)\n");
     return CLI_FAIL;
   }
-  double lo[2] = {X[0], X[1]}, hi[2] = {X[0], X[1]}, fmax_ = 0;
-  for (size_t n = 0; n < gi.nnodes; n++) {
-    for (int c = 0; c < 2; c++) {
-      lo[c] = fmin(lo[c], X[2 * n + c]);
-      hi[c] = fmax(hi[c], X[2 * n + c]);
-    }
-    fmax_ = fmax(fmax_, hypot(F[2 * n], F[2 * n + 1]));
+  double pad = 0.04 * fmax(e->hi[0] - e->lo[0], e->hi[1] - e->lo[1]);
+  if (!(pad > 0)) pad = 1;
+  for (int c = 0; c < 2; c++) {
+    e->lo[c] -= pad;
+    e->hi[c] += pad;
   }
-  const int W = 1400, plot_w = 1200, margin = 60;
-  double scale = plot_w / (hi[0] - lo[0]);
-  int plot_h = (int)ceil(scale * (hi[1] - lo[1])), H = plot_h + 2 * margin + 40;
-  view v = {margin - scale * lo[0], margin + 30 + scale * hi[1], scale, scale};
-  cairo_surface_t *surf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-  cairo_t *cr = cairo_create(surf);
-  cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_paint(cr);
-  /* contours: each cell split 8x8, bilinear in position and value */
-  const int sub = 8, ni = gi.n[0], nj = gi.n[1];
-  for (int j = 0; j + 1 < nj; j++)
-    for (int i = 0; i + 1 < ni; i++) {
-      size_t c[4] = {i + (size_t)ni * j, i + 1 + (size_t)ni * j, i + (size_t)ni * (j + 1),
-                     i + 1 + (size_t)ni * (j + 1)};
+  return CLI_OK;
+bad:
+  fprintf(stderr, "cgrid: picture: needs a built, deformed 2-D model: %s\n", cgrid_last_error());
+  return CLI_FAIL;
+}
+
+typedef struct {
+  int W, H;
+  double fs;           /* font size */
+  cli_rect plot, bar;  /* the drawing and the colour bar */
+  double lo[2], hi[2]; /* world box of plot (equal aspect) */
+  double title_y, legend_y;
+  view v;
+} layout;
+
+/* Step 2: margins from the font size, the plot as wide as the picture
+ * allows at equal aspect; a flat or tall box is widened to fill it. */
+static void lay_out(const cli_scene_2d *s, const extent *e, layout *L) {
+  L->W = s->width;
+  L->fs = fmax(10, L->W / 80.0);
+  double fs = L->fs, ml = 6 * fs, mr = 9.5 * fs, bottom = 4 * fs;
+  double top = (s->title ? 2.4 * fs : 0.6 * fs) + 2.2 * fs;
+  double pw = L->W - ml - mr, dx = e->hi[0] - e->lo[0], dy = e->hi[1] - e->lo[1];
+  double ph = fmin(fmax(pw * dy / dx, 18 * fs), 1.1 * L->W);
+  double scale = fmin(pw / dx, ph / dy);
+  double cx[2] = {0.5 * (e->lo[0] + e->hi[0]), 0.5 * (e->lo[1] + e->hi[1])};
+  L->lo[0] = cx[0] - 0.5 * pw / scale;
+  L->hi[0] = cx[0] + 0.5 * pw / scale;
+  L->lo[1] = cx[1] - 0.5 * ph / scale;
+  L->hi[1] = cx[1] + 0.5 * ph / scale;
+  L->plot = (cli_rect){ml, top, pw, ph};
+  L->bar = (cli_rect){ml + pw + 1.6 * fs, top + 1.6 * fs, 1.3 * fs, ph - 1.6 * fs};
+  L->H = (int)ceil(top + ph + bottom);
+  L->title_y = 0.6 * fs;
+  L->legend_y = top - 1.2 * fs;
+  L->v = (view){ml - scale * L->lo[0], top + scale * L->hi[1], scale};
+}
+
+/* A node index of grid gi at (i, j), wrapping periodic axes. */
+static size_t node(const cgrid_grid_info *gi, int i, int j) {
+  return (size_t)(i % gi->n[0]) + (size_t)gi->n[0] * (size_t)(j % gi->n[1]);
+}
+
+/* Step 3: contours of |F|, each cell split sub x sub (bilinear in position
+ * and value) with sub chosen from the cell's size on screen. */
+static void draw_contours(cairo_t *cr, const view *v, cgrid_grid g, double vmax) {
+  cgrid_grid_info gi;
+  const double *X, *F;
+  cgrid_grid_get_info(g, &gi);
+  cgrid_grid_coords(g, &X);
+  cgrid_grid_perturbation(g, &F);
+  int ci = gi.periodic[0] ? gi.n[0] : gi.n[0] - 1, cj = gi.periodic[1] ? gi.n[1] : gi.n[1] - 1;
+  cairo_set_line_width(cr, 0.6);
+  for (int j = 0; j < cj; j++)
+    for (int i = 0; i < ci; i++) {
+      size_t c[4] = {node(&gi, i, j), node(&gi, i + 1, j), node(&gi, i, j + 1),
+                     node(&gi, i + 1, j + 1)};
+      double size =
+          v->s * fmax(hypot(X[2 * c[3]] - X[2 * c[0]], X[2 * c[3] + 1] - X[2 * c[0] + 1]),
+                      hypot(X[2 * c[2]] - X[2 * c[1]], X[2 * c[2] + 1] - X[2 * c[1] + 1]));
+      int sub = (int)fmin(8, fmax(1, ceil(size / 8)));
       for (int b = 0; b < sub; b++)
         for (int a = 0; a < sub; a++) {
           double px[4], py[4], val = 0;
@@ -80,73 +132,185 @@ int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const ch
               x += w[k] * X[2 * c[k]];
               y += w[k] * X[2 * c[k] + 1];
             }
-            to_px(&v, x, y, &px[q], &py[q]);
+            to_px(v, x, y, &px[q], &py[q]);
           }
           double s = (a + 0.5) / sub, t = (b + 0.5) / sub;
           double w[4] = {(1 - s) * (1 - t), s * (1 - t), (1 - s) * t, s * t};
           for (int k = 0; k < 4; k++) val += w[k] * hypot(F[2 * c[k]], F[2 * c[k] + 1]);
           double rgb[3];
-          colormap(fmax_ > 0 ? val / fmax_ : 0, rgb);
+          cli_colormap(vmax > 0 ? val / vmax : 0, rgb);
           cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
           cairo_move_to(cr, px[0], py[0]);
           for (int q = 1; q < 4; q++) cairo_line_to(cr, px[q], py[q]);
           cairo_close_path(cr);
           cairo_fill_preserve(cr);
-          cairo_set_line_width(cr, 0.6);
           cairo_stroke(cr); /* hide seams between sub-cells */
         }
     }
-  /* control grid lines */
+}
+
+/* Step 4: the grid lines, both families, closed along periodic axes. */
+static void draw_grid_lines(cairo_t *cr, const view *v, cgrid_grid g) {
+  cgrid_grid_info gi;
+  const double *X;
+  cgrid_grid_get_info(g, &gi);
+  cgrid_grid_coords(g, &X);
   cairo_set_source_rgba(cr, 1, 1, 1, 0.35);
   cairo_set_line_width(cr, 1.0);
-  for (int pass = 0; pass < 2; pass++)
-    for (int l = 0; l < (pass ? ni : nj); l++) {
-      for (int q = 0; q < (pass ? nj : ni); q++) {
-        size_t n = pass ? l + (size_t)ni * q : q + (size_t)ni * l;
+  for (int pass = 0; pass < 2; pass++) {
+    int lines = gi.n[1 - pass], along = gi.n[pass] + gi.periodic[pass];
+    for (int l = 0; l < lines; l++) {
+      for (int q = 0; q < along; q++) {
+        size_t n = pass ? node(&gi, l, q) : node(&gi, q, l);
         double px, py;
-        to_px(&v, X[2 * n], X[2 * n + 1], &px, &py);
-        if (q == 0) cairo_move_to(cr, px, py);
-        else cairo_line_to(cr, px, py);
+        to_px(v, X[2 * n], X[2 * n + 1], &px, &py);
+        if (q == 0)
+          cairo_move_to(cr, px, py);
+        else
+          cairo_line_to(cr, px, py);
       }
       cairo_stroke(cr);
     }
-  /* geometry: original dashed black, deformed solid red */
-  double dash[2] = {8, 5};
-  cairo_set_source_rgb(cr, 0, 0, 0);
-  cairo_set_line_width(cr, 2.0);
-  cairo_set_dash(cr, dash, 2, 0);
-  draw_curve(cr, &v, x0, np);
-  cairo_set_dash(cr, NULL, 0, 0);
-  cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
-  cairo_set_line_width(cr, 2.5);
-  draw_curve(cr, &v, x1, np);
-  /* title and colour bar */
-  cairo_set_source_rgb(cr, 0, 0, 0);
-  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(cr, 20);
-  cairo_move_to(cr, margin, 34);
-  cairo_show_text(cr, title);
-  int bar_y = H - margin + 10;
-  for (int k = 0; k < 400; k++) {
-    double rgb[3];
-    colormap(k / 399.0, rgb);
-    cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
-    cairo_rectangle(cr, margin + k, bar_y, 1, 16);
-    cairo_fill(cr);
   }
-  char label[128];
-  cairo_set_source_rgb(cr, 0, 0, 0);
-  cairo_set_font_size(cr, 15);
-  snprintf(label, sizeof label, "|perturbation|: 0 .. %.4g   (dashed: original, red: deformed)",
-           fmax_);
-  cairo_move_to(cr, margin + 410, bar_y + 13);
-  cairo_show_text(cr, label);
-  cairo_destroy(cr);
-  cairo_status_t cs = cairo_surface_write_to_png(surf, path); /* an output set's temporary */
-  cairo_surface_destroy(surf);
-  if (cs != CAIRO_STATUS_SUCCESS) {
-    fprintf(stderr, "cgrid: cannot write %s: %s\n", path, cairo_status_to_string(cs));
-    return CLI_FAIL;
+}
+
+/* Points without cells in an order far longer than the picture (20
+ * diagonals) are a cloud, drawn as dots; otherwise a curve in point order. */
+static int is_cloud(const double *x, size_t np, double diag) {
+  double len = 0;
+  for (size_t p = 1; p < np; p++)
+    len += hypot(x[2 * p] - x[2 * p - 2], x[2 * p + 1] - x[2 * p - 1]);
+  return np > 2 && len > 20 * diag;
+}
+
+typedef struct {
+  double rgb[3], width;
+  int dashed;
+} style;
+
+/* Step 5: one geometry's coordinates x as its cells' edges, a curve or dots. */
+static void draw_geometry(cairo_t *cr, const view *v, cgrid_geometry g, const double *x,
+                          const style *st, double diag, double fs) {
+  cgrid_geometry_info in;
+  const int64_t *conn = NULL;
+  cgrid_geometry_get_info(g, &in);
+  if (in.nper) cgrid_geometry_get_cells(g, &in.nper, &in.ncells, &conn);
+  double px, py, w = st->width;
+  int halo = 1, dots = 0;
+  if (conn && in.nper == 2) { /* segments, joined where they meet */
+    for (size_t e = 0; e < in.ncells; e++) {
+      int64_t a = conn[2 * e], b = conn[2 * e + 1];
+      to_px(v, x[2 * a], x[2 * a + 1], &px, &py);
+      if (!e || conn[2 * e - 1] != a) cairo_move_to(cr, px, py);
+      to_px(v, x[2 * b], x[2 * b + 1], &px, &py);
+      cairo_line_to(cr, px, py);
+    }
+  } else if (conn && in.nper > 2) { /* a 2-D mesh: thin cell edges */
+    halo = 0;
+    w = fmin(w, 0.8);
+    for (size_t e = 0; e < in.ncells; e++) {
+      for (int q = 0; q < in.nper; q++) {
+        int64_t a = conn[e * in.nper + q];
+        to_px(v, x[2 * a], x[2 * a + 1], &px, &py);
+        if (q == 0)
+          cairo_move_to(cr, px, py);
+        else
+          cairo_line_to(cr, px, py);
+      }
+      cairo_close_path(cr);
+    }
+  } else if ((dots = is_cloud(x, in.npts, diag))) {
+    for (size_t p = 0; p < in.npts; p++) {
+      to_px(v, x[2 * p], x[2 * p + 1], &px, &py);
+      cairo_new_sub_path(cr);
+      cairo_arc(cr, px, py, 0.2 * fs, 0, 2 * M_PI);
+    }
+  } else
+    for (size_t p = 0; p < in.npts; p++) {
+      to_px(v, x[2 * p], x[2 * p + 1], &px, &py);
+      if (p == 0)
+        cairo_move_to(cr, px, py);
+      else
+        cairo_line_to(cr, px, py);
+    }
+  if (halo) {
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_set_line_width(cr, w + 3);
+    cairo_stroke_preserve(cr);
   }
-  return CLI_OK;
+  cairo_set_source_rgb(cr, st->rgb[0], st->rgb[1], st->rgb[2]);
+  cairo_set_line_width(cr, w);
+  if (dots && !st->dashed)
+    cairo_fill(cr); /* original dots hollow, deformed ones filled */
+  else {
+    cli_set_dash(cr, st->dashed, w);
+    cairo_stroke(cr);
+    cli_set_dash(cr, 0, 1);
+  }
+}
+
+/* Deformed geometry k's colour; the original ones are dashed black. */
+static const double deformed_rgb[4][3] = {
+    {0.85, 0.1, 0.1}, {0.95, 0.45, 0.0}, {0.85, 0.2, 0.85}, {0.1, 0.75, 0.95}};
+#define LEGEND_MAX 6
+
+/* Step 6: title, and the legend: original, deformed (one entry per
+ * geometry when there are several), control grid. */
+static void draw_labels(cairo_t *cr, const cli_scene_2d *s, const layout *L) {
+  cli_legend_entry e[LEGEND_MAX + 2];
+  char names[LEGEND_MAX][64];
+  int n = 0, each = s->ngeoms > 1 && s->ngeoms <= LEGEND_MAX - 2;
+  if (s->ngeoms) e[n++] = (cli_legend_entry){"original", {0, 0, 0, 1}, 2.0, 1, 0};
+  for (int k = 0; k < (each ? s->ngeoms : s->ngeoms > 0); k++) {
+    const double *c = deformed_rgb[k % 4];
+    cgrid_geometry_info in;
+    cgrid_geometry_get_info(s->geoms[k], &in);
+    if (each)
+      snprintf(names[k], sizeof names[k], "deformed %s", in.name);
+    else
+      snprintf(names[k], sizeof names[k], "deformed");
+    e[n++] = (cli_legend_entry){names[k], {c[0], c[1], c[2], 1}, 2.5, 0, 0};
+  }
+  if (s->ngrids) e[n++] = (cli_legend_entry){"control grid", {1, 1, 1, 0.8}, 1.0, 0, 1};
+  cli_draw_legend(cr, L->plot.x, L->legend_y, e, n, L->fs);
+  if (s->title) {
+    cairo_set_font_size(cr, 1.25 * L->fs);
+    cli_text(cr, L->plot.x, L->title_y, 0, 0, s->title);
+    cairo_set_font_size(cr, L->fs);
+  }
+}
+
+int cli_picture_scene_2d(const char *path, const cli_scene_2d *s) {
+  extent e;
+  layout L;
+  int rc = measure(s, &e);
+  if (rc) return rc;
+  lay_out(s, &e, &L);
+  cairo_surface_t *surf;
+  cairo_t *cr = cli_canvas(L.W, L.H, L.fs, &surf);
+  if (!cr) return CLI_FAIL;
+  cairo_save(cr);
+  cairo_rectangle(cr, L.plot.x, L.plot.y, L.plot.w, L.plot.h);
+  cairo_clip(cr);
+  for (int i = 0; i < s->ngrids; i++) draw_contours(cr, &L.v, s->grids[i], e.fmax);
+  for (int i = 0; i < s->ngrids; i++) draw_grid_lines(cr, &L.v, s->grids[i]);
+  double diag = hypot(e.hi[0] - e.lo[0], e.hi[1] - e.lo[1]);
+  for (int deformed = 0; deformed < 2; deformed++)
+    for (int k = 0; k < s->ngeoms; k++) {
+      const double *x;
+      cgrid_geometry_coords(s->geoms[k], deformed, &x, NULL);
+      const double *c = deformed_rgb[k % 4];
+      style st = deformed ? (style){{c[0], c[1], c[2]}, 2.5, 0} : (style){{0, 0, 0}, 2.0, 1};
+      draw_geometry(cr, &L.v, s->geoms[k], x, &st, diag, L.fs);
+    }
+  cairo_restore(cr);
+  cli_draw_axes(cr, L.plot, L.lo, L.hi, "x", "y", L.fs);
+  draw_labels(cr, s, &L);
+  cli_draw_colorbar(cr, L.bar, e.fmax, "|perturbation|", L.fs);
+  return cli_canvas_finish(cr, surf, path);
+}
+
+int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title) {
+  cli_scene_2d s = {1, 1, &g, &geom, title, 1200};
+  return cli_picture_scene_2d(path, &s);
 }
