@@ -4,7 +4,7 @@
 # of quads in a box grid, and a point cloud in a second grid), measured by
 # png_measure: enough non-white pixels, a colour bar (a column right of the
 # plot with many distinct colours), the y axis numbers; --grids, --azimuth
-# and --elevation change the picture; an output that is an input is
+# and --elevation turn the view; an output that is an input is
 # refused and the input left as it was; bad options exit 2 with a message.
 # The demo's picture (cli_picture_2d) has the colour bar and axes too.
 # args: cgrid binary, source dir, data dir, png_measure binary
@@ -115,10 +115,12 @@ above "$NONWHITE" "$(awk -v a="$plain" 'BEGIN { print a + 0.01 }')" ||
   fail "plot 3-D: --grids drew no lines (non-white $plain -> $NONWHITE)"
 run 0 "plot 3-D azimuth" -- "$cgrid" plot "$case3" --dv "$work/in/wing.dv" \
   -o "$work/o/wa.png" --width 800 --azimuth 120
-cmp -s "$work/o/w.png" "$work/o/wa.png" && fail "plot 3-D: --azimuth changed nothing"
+# turned: more than 2 % of the pixels above the caption line differ
+turned() { d=$("$measure" "$work/o/w.png" "$1"); above "$d" 0.02 || fail "$2 changed only $d of the pixels"; }
+turned "$work/o/wa.png" "plot 3-D: --azimuth 120"
 run 0 "plot 3-D elevation" -- "$cgrid" plot "$case3" --dv "$work/in/wing.dv" \
   -o "$work/o/we.png" --width 800 --elevation=-60
-cmp -s "$work/o/w.png" "$work/o/we.png" && fail "plot 3-D: --elevation changed nothing"
+turned "$work/o/we.png" "plot 3-D: --elevation -60"
 run 0 "plot 3-D as built" -- "$cgrid" plot "$case3" -o "$work/o/w0.png" --width 800
 png "$work/o/w0.png" 800 "plot 3-D as built"
 
