@@ -98,7 +98,11 @@ above "$NONWHITE" 0.35 || fail "plot 2-D: non-white fraction $NONWHITE <= 0.35"
 # without --dv: the case as built, the default width 1200
 run 0 "plot 2-D as built" -- "$cgrid" plot "$case2" -o "$work/o/n0.png"
 png "$work/o/n0.png" 1200 "plot 2-D as built"
-cmp -s "$work/o/n.png" "$work/o/n0.png" && fail "plot 2-D: --dv changed nothing"
+# the design vector moves the picture: same title and width, > 2 % of the pixels differ
+run 0 "plot 2-D titled" -- "$cgrid" plot "$case2" --dv "$dv2" -o "$work/o/t1.png" --width 800 --title T
+run 0 "plot 2-D titled, as built" -- "$cgrid" plot "$case2" -o "$work/o/t0.png" --width 800 --title T
+d=$("$measure" "$work/o/t1.png" "$work/o/t0.png")
+above "$d" 0.02 || fail "plot 2-D: --dv changed only $d of the pixels"
 
 # 3. 3-D: the width, the wing and the cloud (bound 0.06; the picture has
 # 0.11), the colour bar; --grids adds lines (at least 0.01 more non-white);
