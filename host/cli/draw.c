@@ -82,7 +82,7 @@ int cli_canvas_finish(cairo_t *cr, cairo_surface_t *surf, const char *path) {
  * edge of r; the widest number's width. */
 static double axis_ticks(cairo_t *cr, cli_rect r, double lo, double hi, int vertical, double fs) {
   double len = vertical ? r.h : r.w, widest = 0, tick = 0.4 * fs;
-  int n = (int)fmax(3, len / (6 * fs));
+  int n = (int)fmax(3, len / (8 * fs));
   cli_ticks t = cli_ticks_nice(lo, hi, n);
   if (t.count < 3) t = cli_ticks_nice(lo, hi, 2 * n); /* a short axis */
   char buf[32];

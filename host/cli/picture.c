@@ -121,7 +121,7 @@ static void draw_contours(cairo_t *cr, const view *v, cgrid_grid g, double vmax)
       double size =
           v->s * fmax(hypot(X[2 * c[3]] - X[2 * c[0]], X[2 * c[3] + 1] - X[2 * c[0] + 1]),
                       hypot(X[2 * c[2]] - X[2 * c[1]], X[2 * c[2] + 1] - X[2 * c[1] + 1]));
-      int sub = (int)fmin(8, fmax(1, ceil(size / 8)));
+      int sub = (int)fmin(8, fmax(1, ceil(size / 12)));
       for (int b = 0; b < sub; b++)
         for (int a = 0; a < sub; a++) {
           double px[4], py[4], val = 0;
