@@ -79,7 +79,7 @@ dv2="$src/examples/naca0012.dv"
 run 0 "plot --help" -- "$cgrid" plot --help
 for w in "--dv FILE" "-o, --output FILE.png" "--azimuth DEG" "--elevation DEG" "--width PX" \
   "--grids" "--title TEXT" "--device D" "|perturbation|" "|displacement|" "Lambert" \
-  "legend" "colour" "refused with exit 2" "docs/plot.md"; do
+  "legend" "colour bar" "painter" "refused with exit 2" "docs/plot.md"; do
   has "$w" "$work/out" "plot --help"
 done
 run 0 "cgrid help" -- "$cgrid" help

@@ -29,8 +29,10 @@ static void grow(extent *e, const double *x, size_t n) {
     }
 }
 
-/* Step 1: the box of the grids and of the geometries before and after,
- * padded by 4 %, and the largest |perturbation|. */
+/* Step 1: the box of the grids and of the geometries before and after
+ * (no further than half the grids' size beyond the grids: a volume mesh's
+ * far field would shrink the grids to a dot), padded by 4 %, and the
+ * largest |perturbation|. */
 static int measure(const cli_scene_2d *s, extent *e) {
   *e = (extent){{INFINITY, INFINITY}, {-INFINITY, -INFINITY}, 0};
   for (int i = 0; i < s->ngrids; i++) {
@@ -42,6 +44,7 @@ static int measure(const cli_scene_2d *s, extent *e) {
     grow(e, X, gi.nnodes);
     for (size_t n = 0; n < gi.nnodes; n++) e->fmax = fmax(e->fmax, hypot(F[2 * n], F[2 * n + 1]));
   }
+  extent grids = *e;
   for (int k = 0; k < s->ngeoms; k++) {
     const double *x0, *x1;
     size_t np;
@@ -50,6 +53,11 @@ static int measure(const cli_scene_2d *s, extent *e) {
       goto bad;
     grow(e, x0, np);
     grow(e, x1, np);
+  }
+  for (int c = 0; c < 2 && s->ngrids; c++) { /* a far field is cut at half the grids' size */
+    double half = 0.5 * (grids.hi[c] - grids.lo[c]);
+    e->lo[c] = fmax(e->lo[c], grids.lo[c] - half);
+    e->hi[c] = fmin(e->hi[c], grids.hi[c] + half);
   }
   if (!(e->lo[0] <= e->hi[0]) || !isfinite(e->lo[0] + e->hi[0] + e->lo[1] + e->hi[1])) {
     fprintf(stderr, "cgrid: picture: nothing to draw (no finite points)\n");
@@ -207,7 +215,7 @@ static void draw_geometry(cairo_t *cr, const view *v, cgrid_geometry g, const do
     }
   } else if (conn && in.nper > 2) { /* a 2-D mesh: thin cell edges */
     halo = 0;
-    w = fmin(w, 0.8);
+    w = fmin(w, 0.5);
     for (size_t e = 0; e < in.ncells; e++) {
       for (int q = 0; q < in.nper; q++) {
         int64_t a = conn[e * in.nper + q];
@@ -238,7 +246,7 @@ static void draw_geometry(cairo_t *cr, const view *v, cgrid_geometry g, const do
     cairo_set_line_width(cr, w + 3);
     cairo_stroke_preserve(cr);
   }
-  cairo_set_source_rgb(cr, st->rgb[0], st->rgb[1], st->rgb[2]);
+  cairo_set_source_rgba(cr, st->rgb[0], st->rgb[1], st->rgb[2], halo ? 1 : 0.6);
   cairo_set_line_width(cr, w);
   if (dots && !st->dashed)
     cairo_fill(cr); /* original dots hollow, deformed ones filled */
