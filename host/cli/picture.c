@@ -17,6 +17,16 @@ static void to_px(const view *v, double x, double y, double *px, double *py) {
   *py = v->y0 - v->s * y;
 }
 
+/* Point i of x (2 per point) on the path: the first of a line, or the next. */
+static void path_to(cairo_t *cr, const view *v, const double *x, size_t i, int first) {
+  double px, py;
+  to_px(v, x[2 * i], x[2 * i + 1], &px, &py);
+  if (first)
+    cairo_move_to(cr, px, py);
+  else
+    cairo_line_to(cr, px, py);
+}
+
 typedef struct {
   double lo[2], hi[2], fmax; /* world box of everything, largest |perturbation| */
 } extent;
@@ -169,13 +179,7 @@ static void draw_grid_lines(cairo_t *cr, const view *v, cgrid_grid g) {
     int lines = gi.n[1 - pass], along = gi.n[pass] + gi.periodic[pass];
     for (int l = 0; l < lines; l++) {
       for (int q = 0; q < along; q++) {
-        size_t n = pass ? node(&gi, l, q) : node(&gi, q, l);
-        double px, py;
-        to_px(v, X[2 * n], X[2 * n + 1], &px, &py);
-        if (q == 0)
-          cairo_move_to(cr, px, py);
-        else
-          cairo_line_to(cr, px, py);
+        path_to(cr, v, X, pass ? node(&gi, l, q) : node(&gi, q, l), q == 0);
       }
       cairo_stroke(cr);
     }
@@ -207,24 +211,14 @@ static void draw_geometry(cairo_t *cr, const view *v, cgrid_geometry g, const do
   int halo = 1, dots = 0;
   if (conn && in.nper == 2) { /* segments, joined where they meet */
     for (size_t e = 0; e < in.ncells; e++) {
-      int64_t a = conn[2 * e], b = conn[2 * e + 1];
-      to_px(v, x[2 * a], x[2 * a + 1], &px, &py);
-      if (!e || conn[2 * e - 1] != a) cairo_move_to(cr, px, py);
-      to_px(v, x[2 * b], x[2 * b + 1], &px, &py);
-      cairo_line_to(cr, px, py);
+      if (!e || conn[2 * e - 1] != conn[2 * e]) path_to(cr, v, x, (size_t)conn[2 * e], 1);
+      path_to(cr, v, x, (size_t)conn[2 * e + 1], 0);
     }
   } else if (conn && in.nper > 2) { /* a 2-D mesh: thin cell edges */
     halo = 0;
     w = fmin(w, 0.5);
     for (size_t e = 0; e < in.ncells; e++) {
-      for (int q = 0; q < in.nper; q++) {
-        int64_t a = conn[e * in.nper + q];
-        to_px(v, x[2 * a], x[2 * a + 1], &px, &py);
-        if (q == 0)
-          cairo_move_to(cr, px, py);
-        else
-          cairo_line_to(cr, px, py);
-      }
+      for (int q = 0; q < in.nper; q++) path_to(cr, v, x, (size_t)conn[e * in.nper + q], q == 0);
       cairo_close_path(cr);
     }
   } else if ((dots = is_cloud(x, in.npts, diag))) {
@@ -234,13 +228,7 @@ static void draw_geometry(cairo_t *cr, const view *v, cgrid_geometry g, const do
       cairo_arc(cr, px, py, 0.2 * fs, 0, 2 * M_PI);
     }
   } else
-    for (size_t p = 0; p < in.npts; p++) {
-      to_px(v, x[2 * p], x[2 * p + 1], &px, &py);
-      if (p == 0)
-        cairo_move_to(cr, px, py);
-      else
-        cairo_line_to(cr, px, py);
-    }
+    for (size_t p = 0; p < in.npts; p++) path_to(cr, v, x, p, p == 0);
   if (halo) {
     cairo_set_source_rgb(cr, 1, 1, 1);
     cairo_set_line_width(cr, w + 3);
