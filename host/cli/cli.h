@@ -26,7 +26,7 @@ int cli_fit(int argc, char **argv);
 int cli_serve(int argc, char **argv); /* host/serve/ */
 int cli_plot(int argc, char **argv);
 /* PNG of a deformed 2-D model: contours of |perturbation|, geometry before
- * (dashed) and after (red). */
+ * (dashed) and after (red), axes, legend and colour bar (picture.c). */
 int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title);
 
 /* A built-in demo (demo.c's table): writes into out, returns the exit code. */

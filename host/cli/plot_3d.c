@@ -258,12 +258,37 @@ static double lambert(const source *s, const int64_t *v, const camera *k) {
   return 0.3 + 0.7 * (len > 0 ? fabs(dot3(nrm, k->l)) / len : 0.5);
 }
 
+/* Corner weights at face coordinates (u, w): bilinear on a quad (corners
+ * 0 1 2 3 counter-clockwise from (0, 0)), barycentric on a triangle. */
+static void weights(int nper, double u, double w, double *wt) {
+  if (nper == 4) {
+    wt[0] = (1 - u) * (1 - w), wt[1] = u * (1 - w), wt[2] = u * w, wt[3] = (1 - u) * w;
+  } else {
+    wt[0] = 1 - u - w, wt[1] = u, wt[2] = w;
+  }
+}
+
+/* Piece (a, b) of a face split sub x sub, in face coordinates times sub: a
+ * quad's cell, or a triangle's upward piece (flip 0) or the downward one
+ * between two upward ones (flip 1). Returns the number of corners. */
+static int piece(int nper, int a, int b, int flip, double uw[4][2]) {
+  static const int quad[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  static const int tri[2][3][2] = {{{0, 0}, {1, 0}, {0, 1}}, {{1, 0}, {1, 1}, {0, 1}}};
+  int n = nper == 4 ? 4 : 3;
+  for (int q = 0; q < n; q++) {
+    const int *o = nper == 4 ? quad[q] : tri[flip][q];
+    uw[q][0] = a + o[0];
+    uw[q][1] = b + o[1];
+  }
+  return n;
+}
+
 /* One face: corners v (3 or 4) at one shade; a face larger than 16 pixels
- * on screen is split sub x sub (bilinear for quads, barycentric for
- * triangles) so that its colour follows its corners' values. */
+ * on screen is split into up to 8 x 8 pieces so that its colour follows its
+ * corners' values. */
 static void draw_face(cairo_t *cr, const scene *sc, const layout *L, const source *s,
                       const int64_t *v, double shade) {
-  double px[4], py[4], d[4], size = 0;
+  double px[4], py[4], d[4], size = 0, uw[4][2], wt[4];
   for (int i = 0; i < s->nper; i++) {
     px[i] = L->ox + L->s * s->p[3 * v[i]];
     py[i] = L->oy - L->s * s->p[3 * v[i] + 1];
@@ -275,32 +300,18 @@ static void draw_face(cairo_t *cr, const scene *sc, const layout *L, const sourc
   cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE); /* no seams between faces; see render */
   for (int b = 0; b < sub; b++)
     for (int a = 0; a < (s->nper == 4 ? sub : sub - b); a++)
-      for (int up = 0; up < (s->nper == 4 || a + b + 1 == sub ? 1 : 2); up++) {
-        /* the piece's corners in the face's own coordinates (u, w) */
-        double uw[4][2] = {{a, b}, {a + 1, b}, {a + 1, b + 1}, {a, b + 1}};
-        int nc = s->nper == 4 ? 4 : 3;
-        if (s->nper == 3 && up) { /* the triangle pointing down between two up */
-          uw[0][0] = a + 1, uw[0][1] = b, uw[1][0] = a + 1, uw[1][1] = b + 1;
-          uw[2][0] = a, uw[2][1] = b + 1;
-        } else if (s->nper == 3) {
-          uw[2][0] = a, uw[2][1] = b + 1;
-        }
+      for (int flip = 0; flip < (s->nper == 3 && a + b + 1 < sub ? 2 : 1); flip++) {
+        int nc = piece(s->nper, a, b, flip, uw);
         double val = 0;
         for (int q = 0; q < nc; q++) {
-          double u = uw[q][0] / sub, w = uw[q][1] / sub, wt[4];
-          int n = s->nper == 4 ? 4 : 3;
-          if (n == 4) {
-            wt[0] = (1 - u) * (1 - w), wt[1] = u * (1 - w), wt[2] = u * w, wt[3] = (1 - u) * w;
-          } else {
-            wt[0] = 1 - u - w, wt[1] = u, wt[2] = w;
-          }
-          double x = 0, y = 0, dv = 0;
-          for (int i = 0; i < n; i++) {
+          double x = 0, y = 0, dq = 0;
+          weights(s->nper, uw[q][0] / sub, uw[q][1] / sub, wt);
+          for (int i = 0; i < s->nper; i++) {
             x += wt[i] * px[i];
             y += wt[i] * py[i];
-            dv += wt[i] * d[i];
+            dq += wt[i] * d[i];
           }
-          val += dv / nc;
+          val += dq / nc; /* the piece's colour: the mean of its corners' */
           if (q == 0)
             cairo_move_to(cr, x, y);
           else
@@ -310,6 +321,7 @@ static void draw_face(cairo_t *cr, const scene *sc, const layout *L, const sourc
         paint(cr, sc, val, shade);
         cairo_fill(cr);
       }
+  cairo_set_antialias(cr, CAIRO_ANTIALIAS_DEFAULT);
 }
 
 /* Step 5: the primitives back to front. */
