@@ -509,8 +509,10 @@ cgrid_status cgrid_interp_setup(cgrid_model m, cgrid_assoc *a) {
   }
   for (size_t n = 0; n < nn; n++) ptr[n + 1] += ptr[n];
   size_t ne = ptr[nn];
-  cgrid_status st = cgrid_calloc(ne, sizeof(uint32_t), &pt);
-  if (!st) st = cgrid_calloc(ne, sizeof(double), &tw);
+  /* a geometry with no point in this grid (ne = 0) still gets one element:
+   * the device buffers below copy at least one */
+  cgrid_status st = cgrid_calloc(ne ? ne : 1, sizeof(uint32_t), &pt);
+  if (!st) st = cgrid_calloc(ne ? ne : 1, sizeof(double), &tw);
   if (!st) st = cgrid_calloc(nn, sizeof(uint32_t), &fill);
   if (st) {
     free(cell32);
