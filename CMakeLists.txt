@@ -102,9 +102,18 @@ add_custom_command(OUTPUT ${SERVE_ASSETS_C}
           -DOUT=${SERVE_ASSETS_C} -P ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
   DEPENDS ${SERVE_ASSETS} ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
   COMMENT "Embedding the OpenAPI document and the page of cgrid serve" VERBATIM)
+# The gallery demos' airfoils (data/), embedded the same way.
+set(DEMO_DATA ${CMAKE_SOURCE_DIR}/data/naca0012.dat ${CMAKE_SOURCE_DIR}/data/rae2822.dat)
+set(DEMO_DATA_C ${CMAKE_BINARY_DIR}/demo_data.c)
+string(REPLACE ";" "|" DEMO_DATA_ARG "${DEMO_DATA}")
+add_custom_command(OUTPUT ${DEMO_DATA_C}
+  COMMAND ${CMAKE_COMMAND} "-DSOURCES=${DEMO_DATA_ARG}" "-DNAMES=gal_naca0012_dat|gal_rae2822_dat"
+          -DOUT=${DEMO_DATA_C} -P ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${DEMO_DATA} ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Embedding the airfoils of the gallery demos" VERBATIM)
 file(GLOB CGRID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.c
      ${CMAKE_SOURCE_DIR}/host/serve/*.c)
-add_executable(cgrid_cli ${CGRID_CLI_SOURCES} ${SERVE_ASSETS_C})
+add_executable(cgrid_cli ${CGRID_CLI_SOURCES} ${SERVE_ASSETS_C} ${DEMO_DATA_C})
 set_target_properties(cgrid_cli PROPERTIES OUTPUT_NAME cgrid)
 target_compile_options(cgrid_cli PRIVATE ${warn})
 find_package(Threads REQUIRED)

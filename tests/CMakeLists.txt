@@ -92,6 +92,10 @@ set_tests_properties(cli_coldstart_test PROPERTIES
                      ENVIRONMENT "CGRID_DEVICE=ref;CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE}"
                      SKIP_RETURN_CODE 77 LABELS "opencl;slow")
 cgrid_cli_test(cli_limits_test)
+# the gallery demos; fig4 and fig5 build ten 201x81 tables of 64 columns
+cgrid_cli_test(cli_gallery_test)
+cgrid_cli_test(cli_gallery_slow_test SCRIPT cli_gallery_test.sh ARGS slow)
+set_tests_properties(cli_gallery_slow_test PROPERTIES LABELS "ref;slow" TIMEOUT 900)
 # refusals take under 1 s (5 s under the sanitizers, beside other suites)
 if(CGRID_SANITIZE)
   set(limits_seconds 5)

@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "demo_gallery.h"
 
 static double now(void) {
   struct timespec t;
@@ -126,6 +127,14 @@ static const cli_demo_entry demos[] = {
      "the paper's Fig. 3: NACA 0012 in a 21x11 control grid, vertical\n"
      "            design variables on the lower and upper faces; writes VTK files\n"
      "            and a PNG picture to DIR (default demo-out)"},
+    {"rae2822", demo_rae2822, "the paper's Fig. 10: NACA 0012 fitted to RAE 2822, 23+23 variables"},
+    {"fig4", demo_fig4, "the paper's Fig. 4: lower surface to a target, upper held by the cost"},
+    {"fig5", demo_fig5, "the paper's Fig. 5: as fig4, upper held by internal boundary conditions"},
+    {"ffd-vs-cgrid", demo_ffd_vs_cgrid, "FFD and a control grid, as many variables: FFD folds"},
+    {"wing", demo_wing, "the paper's Figs. 15/16: a wing and its structure, camber to the tip"},
+    {"manifold", demo_manifold, "the paper's Fig. 17: manifold walls planar across the depth"},
+    {"fig6", demo_fig6,
+     "the paper's Fig. 6a: blocking in one grid, remedied by a grid per airfoil"},
 };
 #define NDEMOS (sizeof demos / sizeof demos[0])
 

@@ -1,0 +1,176 @@
+/* Shared helpers of the gallery demos: the output set of a demo's files, the
+ * JSON summary, section pictures of 3-D models, the embedded data files. */
+#include "demo_gallery.h"
+
+#include <cairo.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+int gal_begin(gal_out *o, const char *name, const char *dir) {
+  memset(o, 0, sizeof *o);
+  o->name = name;
+  snprintf(o->png, sizeof o->png, "%s/%s.png", dir, name);
+  snprintf(o->json, sizeof o->json, "%s/%s.json", dir, name);
+  int rc = cli_outset_new("demo", NULL, 0, &o->os);
+  if (rc) return rc;
+  cgrid_status st = cgrid_outset_add(o->os, o->png);
+  if (!st) st = cgrid_outset_add(o->os, o->json);
+  if (st) return cli_fail("demo", dir, st);
+  if ((rc = cli_temp("demo", o->os, o->png, &o->png_tmp))) return rc;
+  return cli_temp("demo", o->os, o->json, &o->json_tmp);
+}
+
+int gal_extra(gal_out *o, const char *dir, const char *file, char *path, size_t n,
+              const char **tmp) {
+  snprintf(path, n, "%s/%s", dir, file);
+  cgrid_status st = cgrid_outset_add(o->os, path);
+  if (st) return cli_fail("demo", path, st);
+  return cli_temp("demo", o->os, path, tmp);
+}
+
+int gal_finish(gal_out *o, json_t *summary) {
+  char *text = json_dumps(summary, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
+  json_decref(summary);
+  if (!text) {
+    fprintf(stderr, "cgrid demo: %s: cannot format the summary\n", o->name);
+    return CLI_FAIL;
+  }
+  FILE *f = fopen(o->json_tmp, "w");
+  int bad = !f || fputs(text, f) < 0 || fputc('\n', f) < 0;
+  if (f && fclose(f)) bad = 1;
+  if (bad) {
+    fprintf(stderr, "cgrid demo: cannot write %s\n", o->json);
+    free(text);
+    return CLI_FAIL;
+  }
+  printf("%s\n", text);
+  free(text);
+  return cli_commit("demo", &o->os, 1);
+}
+
+void gal_end(gal_out *o) {
+  cgrid_outset_destroy(&o->os);
+}
+
+int gal_parse_points(const char *text, double **xy, size_t *n) {
+  size_t cap = 256, k = 0;
+  double *a = malloc(2 * cap * sizeof(double));
+  for (const char *s = text; a && *s;) {
+    double x, y;
+    char tail;
+    const char *e = strchr(s, '\n');
+    size_t len = e ? (size_t)(e - s) : strlen(s);
+    char line[256];
+    snprintf(line, sizeof line, "%.*s", (int)(len < 255 ? len : 255), s);
+    if (sscanf(line, "%lf %lf %c", &x, &y, &tail) == 2) {
+      if (k == cap) {
+        double *b = realloc(a, 4 * cap * sizeof(double));
+        if (!b) break;
+        a = b;
+        cap *= 2;
+      }
+      a[2 * k] = x;
+      a[2 * k + 1] = y;
+      k++;
+    }
+    s += len + (e != NULL);
+  }
+  if (!a || k < 3) {
+    free(a);
+    fprintf(stderr, "cgrid demo: an embedded airfoil file has no points\n");
+    return CLI_FAIL;
+  }
+  *xy = a;
+  *n = k;
+  return CLI_OK;
+}
+
+/* Point p of curve c, original (def 0) or deformed. */
+static void curve_point(const gal_curve *c, size_t p, int def, double *u, double *v) {
+  size_t q = c->idx ? c->idx[p] : p;
+  const double *x = (def ? c->x1 : c->x0) + (size_t)c->dim * q;
+  *u = x[c->a];
+  *v = x[c->b];
+}
+
+static void stroke_curve(cairo_t *cr, const gal_curve *c, int def, double sx, double ox,
+                         double oy) {
+  for (size_t p = 0; p < c->n; p++) {
+    double u, v;
+    curve_point(c, p, def, &u, &v);
+    double px = ox + sx * u, py = oy - sx * v;
+    if (!c->line) {
+      cairo_arc(cr, px, py, def ? 2.2 : 1.6, 0, 2 * M_PI);
+      cairo_fill(cr);
+    } else if (p == 0)
+      cairo_move_to(cr, px, py);
+    else
+      cairo_line_to(cr, px, py);
+  }
+  if (c->line) cairo_stroke(cr);
+}
+
+int gal_picture_curves(const char *path, const char *title, const char *legend, int ncurves,
+                       const gal_curve *c) {
+  double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+  for (int i = 0; i < ncurves; i++)
+    for (size_t p = 0; p < c[i].n; p++)
+      for (int d = 0; d < 2; d++) {
+        double u, v;
+        curve_point(&c[i], p, d, &u, &v);
+        lo[0] = fmin(lo[0], u), hi[0] = fmax(hi[0], u);
+        lo[1] = fmin(lo[1], v), hi[1] = fmax(hi[1], v);
+      }
+  const int W = 1000, margin = 40;
+  double sx = (W - 2 * margin) / fmax(hi[0] - lo[0], 1e-12);
+  int plot_h = (int)ceil(sx * (hi[1] - lo[1]));
+  if (plot_h > 700) { /* keep tall sections on the page */
+    sx *= 700.0 / plot_h;
+    plot_h = 700;
+  }
+  int H = plot_h + 2 * margin + 50;
+  double ox = margin - sx * lo[0], oy = margin + 30 + sx * hi[1];
+  cairo_surface_t *surf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+  cairo_t *cr = cairo_create(surf);
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  double dash[2] = {6, 4};
+  for (int i = 0; i < ncurves; i++) {
+    if (!c[i].no_original) {
+      cairo_set_line_width(cr, 1.5);
+      cairo_set_dash(cr, dash, c[i].line ? 2 : 0, 0);
+      if (c[i].line)
+        cairo_set_source_rgb(cr, 0, 0, 0);
+      else
+        cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
+      stroke_curve(cr, &c[i], 0, sx, ox, oy);
+      cairo_set_dash(cr, NULL, 0, 0);
+    }
+    cairo_set_line_width(cr, c[i].width > 0 ? c[i].width : 2.0);
+    if (c[i].rgb)
+      cairo_set_source_rgb(cr, c[i].rgb[0], c[i].rgb[1], c[i].rgb[2]);
+    else if (c[i].line)
+      cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
+    else
+      cairo_set_source_rgb(cr, 0.1, 0.3, 0.85);
+    stroke_curve(cr, &c[i], 1, sx, ox, oy);
+  }
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 17);
+  cairo_move_to(cr, margin, 28);
+  cairo_show_text(cr, title);
+  cairo_set_font_size(cr, 14);
+  cairo_move_to(cr, margin, H - 18);
+  cairo_show_text(cr, legend);
+  cairo_destroy(cr);
+  cairo_status_t cs = cairo_surface_write_to_png(surf, path);
+  cairo_surface_destroy(surf);
+  if (cs != CAIRO_STATUS_SUCCESS) {
+    fprintf(stderr, "cgrid demo: cannot write %s: %s\n", path, cairo_status_to_string(cs));
+    return CLI_FAIL;
+  }
+  return CLI_OK;
+}
