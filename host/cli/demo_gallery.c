@@ -30,6 +30,22 @@ int gal_extra(gal_out *o, const char *dir, const char *file, char *path, size_t 
   return cli_temp("demo", o->os, path, tmp);
 }
 
+int gal_points(gal_out *o, const char *dir, const char *file, const double *x, size_t n, int dim,
+               const char *comment) {
+  char path[4096];
+  const char *tmp;
+  int rc = gal_extra(o, dir, file, path, sizeof path, &tmp);
+  if (rc) return rc;
+  FILE *f = fopen(tmp, "w");
+  int bad = !f || fprintf(f, "# %s\n", comment) < 0;
+  for (size_t p = 0; p < n && !bad; p++)
+    for (int c = 0; c < dim && !bad; c++)
+      bad = fprintf(f, c + 1 < dim ? "%.17g " : "%.17g\n", x[(size_t)dim * p + c]) < 0;
+  if (f && fclose(f)) bad = 1;
+  if (bad) fprintf(stderr, "cgrid demo: cannot write %s\n", path);
+  return bad ? CLI_FAIL : CLI_OK;
+}
+
 int gal_finish(gal_out *o, json_t *summary) {
   char *text = json_dumps(summary, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
   json_decref(summary);

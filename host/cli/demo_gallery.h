@@ -31,6 +31,11 @@ int gal_begin(gal_out *o, const char *name, const char *dir);
 /* Declares DIR/FILE as another output; *tmp is where to write it. */
 int gal_extra(gal_out *o, const char *dir, const char *file, char *path, size_t n,
               const char **tmp);
+/* Writes n points of dim-D coordinates x as "x y [z]" lines (a comment
+ * first) to DIR/FILE, an output of the set: the geometry a case file can
+ * read. 0 or the exit code. */
+int gal_points(gal_out *o, const char *dir, const char *file, const double *x, size_t n, int dim,
+               const char *comment);
 /* Writes the summary (stolen) to NAME.json, prints it, commits every file
  * and lists them. 0 or the exit code. */
 int gal_finish(gal_out *o, json_t *summary);

@@ -330,6 +330,9 @@ int demo_fig6(const char *device, const char *out) {
     c[a] = (gal_curve){.dim = 2, .a = 0, .b = 1, .line = 1, .n = NCH};
     GTRY("coordinates", cgrid_geometry_coords(geom, 0, &c[a].x0, NULL));
     GTRY("coordinates", cgrid_geometry_coords(geom, 1, &c[a].x1, NULL));
+    if ((rc = gal_points(&o, out, a ? "fig6_bottom.dat" : "fig6_top.dat", c[a].x0, NCH, 2,
+                         "cgrid demo fig6: NACA 0012 in a channel")))
+      goto done;
   }
   char title[200];
   snprintf(title, sizeof title,

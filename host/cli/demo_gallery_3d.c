@@ -169,7 +169,19 @@ int demo_wing(const char *device, const char *out) {
                                          xs[3 * (NS - 1 - p + NS * k) + 1] -
                                          skin[3 * (NS - 1 - p + NS * k) + 1]));
   }
-  if ((rc = gal_begin(&o, "wing", out))) goto done;
+  if ((rc = gal_begin(&o, "wing", out)) ||
+      (rc = gal_points(&o, out, "wing_skin.pts", skin, NS * NZ, 3,
+                       "cgrid demo wing: NACA 0012 skin, 11 sections over span 3")) ||
+      (rc = gal_points(&o, out, "wing_structure.pts", st, nst, 3,
+                       "cgrid demo wing: ribs and spars inside the skin")))
+    goto done;
+  char dvp[4096];
+  const char *dvt;
+  if ((rc = gal_extra(&o, out, "wing.dv", dvp, sizeof dvp, &dvt))) goto done;
+  if (cli_write_dv(dvt, m, D, "cgrid demo wing: camber on the tip's upper and lower lines")) {
+    rc = CLI_FAIL;
+    goto done;
+  }
   /* the section picture: root, mid-span and tip sections with the ribs */
   gal_curve c[6];
   static size_t idx[3][NS], ribs[3][400];
@@ -247,7 +259,7 @@ static size_t manifold_points(double *x) {
 }
 
 typedef struct {
-  double planarity, wall_max;
+  double planarity, wall_max, D[2 * NWALL];
   int ndv;
 } manifold_result;
 
@@ -304,6 +316,7 @@ static cgrid_status manifold(cgrid_context ctx, int smoothing, const double *x0,
   }
   if (!st && r->ndv != 2 * NWALL) st = CGRID_ERR_INVALID_ARG;
   if (!st) st = cgrid_model_deform(m, D, 2 * NWALL);
+  memcpy(r->D, D, sizeof D);
   const double *x1;
   if (!st) st = cgrid_geometry_coords(geom, 1, &x1, NULL);
   if (!st) {
@@ -344,7 +357,17 @@ int demo_manifold(const char *device, const char *out) {
   const double *x1;
   GTRY("geometry", cgrid_model_geometry_at(m, 0, &geom));
   GTRY("coordinates", cgrid_geometry_coords(geom, 1, &x1, NULL));
-  if ((rc = gal_begin(&o, "manifold", out))) goto done;
+  if ((rc = gal_begin(&o, "manifold", out)) ||
+      (rc = gal_points(&o, out, "manifold.pts", x0, np, 3,
+                       "cgrid demo manifold: lower and upper walls, channel blocks")))
+    goto done;
+  char dvp[4096];
+  const char *dvt;
+  if ((rc = gal_extra(&o, out, "manifold.dv", dvp, sizeof dvp, &dvt))) goto done;
+  if (cli_write_dv(dvt, m, smooth.D, "cgrid demo manifold: the walls' design")) {
+    rc = CLI_FAIL;
+    goto done;
+  }
   /* front view (z = 0): both walls and the blocks' outlines */
   static size_t wall[2][WX], blk[NBLK][BLK + 1];
   gal_curve c[2 + NBLK];
