@@ -16,14 +16,7 @@ static double now(void) {
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
-#define TRY(what, call)                 \
-  do {                                  \
-    cgrid_status st_ = (call);          \
-    if (st_) {                          \
-      rc = cli_fail("demo", what, st_); \
-      goto done;                        \
-    }                                   \
-  } while (0)
+#define TRY GTRY
 
 static int demo_naca0012(const char *device, const char *out) {
   int rc = CLI_OK;
@@ -127,14 +120,26 @@ static const cli_demo_entry demos[] = {
      "the paper's Fig. 3: NACA 0012 in a 21x11 control grid, vertical\n"
      "            design variables on the lower and upper faces; writes VTK files\n"
      "            and a PNG picture to DIR (default demo-out)"},
-    {"rae2822", demo_rae2822, "the paper's Fig. 10: NACA 0012 fitted to RAE 2822, 23+23 variables"},
-    {"fig4", demo_fig4, "the paper's Fig. 4: lower surface to a target, upper held by the cost"},
-    {"fig5", demo_fig5, "the paper's Fig. 5: as fig4, upper held by internal boundary conditions"},
-    {"ffd-vs-cgrid", demo_ffd_vs_cgrid, "FFD and a control grid, as many variables: FFD folds"},
-    {"wing", demo_wing, "the paper's Figs. 15/16: a wing and its structure, camber to the tip"},
-    {"manifold", demo_manifold, "the paper's Fig. 17: manifold walls planar across the depth"},
+    {"rae2822", demo_rae2822,
+     "the paper's Fig. 10: NACA 0012 (data/naca0012.dat) fitted to RAE 2822,\n"
+     "            23+23 vertical variables; the gallery demos write DIR/NAME.png\n"
+     "            and DIR/NAME.json (printed too), docs/gallery.md"},
+    {"fig4", demo_fig4,
+     "the paper's Fig. 4: the lower surface to a target, the upper surface\n"
+     "            held by the cost function; grid heights 0.1 to 0.5"},
+    {"fig5", demo_fig5,
+     "the paper's Fig. 5: as fig4, the upper surface held by internal\n"
+     "            boundary conditions (it moves by exactly 0)"},
     {"fig6", demo_fig6,
-     "the paper's Fig. 6a: blocking in one grid, remedied by a grid per airfoil"},
+     "the paper's Fig. 6a: blocking in one grid (cgrid_model_blocked_dvs),\n"
+     "            remedied by a grid per airfoil"},
+    {"ffd-vs-cgrid", demo_ffd_vs_cgrid,
+     "\n            FFD and a control grid with as many variables make the same\n"
+     "            large deformation: the FFD mesh folds, the control grid's not"},
+    {"wing", demo_wing,
+     "the paper's Figs. 15/16: a NACA 0012 wing and its rib-and-spar\n"
+     "            structure, camber linear to the tip, structure inside the skin"},
+    {"manifold", demo_manifold, "the paper's Fig. 17: manifold walls planar across the depth"},
 };
 #define NDEMOS (sizeof demos / sizeof demos[0])
 

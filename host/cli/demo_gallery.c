@@ -70,6 +70,14 @@ void gal_end(gal_out *o) {
   cgrid_outset_destroy(&o->os);
 }
 
+cgrid_status gal_keep(cgrid_model *m, cgrid_model *keep, cgrid_status st) {
+  if (!st && keep)
+    *keep = *m;
+  else
+    cgrid_model_destroy(m);
+  return st;
+}
+
 int gal_parse_points(const char *text, double **xy, size_t *n) {
   size_t cap = 256, k = 0;
   double *a = malloc(2 * cap * sizeof(double));

@@ -26,6 +26,10 @@ typedef struct {
   const char *png_tmp, *json_tmp;
 } gal_out;
 
+/* *keep = *m when st is success and keep is given, else *m destroyed;
+ * returns st. */
+cgrid_status gal_keep(cgrid_model *m, cgrid_model *keep, cgrid_status st);
+
 /* Declares DIR/NAME.png and DIR/NAME.json. 0 or the exit code. */
 int gal_begin(gal_out *o, const char *name, const char *dir);
 /* Declares DIR/FILE as another output; *tmp is where to write it. */

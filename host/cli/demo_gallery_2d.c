@@ -163,11 +163,7 @@ static cgrid_status lower_design(cgrid_context ctx, double h, int held, const do
     r->held_moved = moved(geom, 0, NUP);
     if (Dout && (*Dout = malloc(sizeof D))) memcpy(*Dout, D, sizeof D);
   }
-  if (!st && keep)
-    *keep = m;
-  else
-    cgrid_model_destroy(&m);
-  return st;
+  return gal_keep(&m, keep, st);
 }
 
 static int demo_lower(const char *device, const char *out, int held) {
@@ -306,11 +302,7 @@ static cgrid_status channel(cgrid_context ctx, int separate, channel_result *r, 
     r->inner_moved = fmax(moved(geom[0], NCH_HALF + 1, NCH - 1), moved(geom[1], 1, NCH_HALF));
     r->outer_moved = fmax(moved(geom[0], 0, NCH_HALF + 1), moved(geom[1], NCH_HALF, NCH));
   }
-  if (!st && keep)
-    *keep = m;
-  else
-    cgrid_model_destroy(&m);
-  return st;
+  return gal_keep(&m, keep, st);
 }
 
 int demo_fig6(const char *device, const char *out) {

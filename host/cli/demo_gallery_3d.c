@@ -335,11 +335,7 @@ static cgrid_status manifold(cgrid_context ctx, int smoothing, const double *x0,
         r->planarity = fmax(r->planarity, hi_ - lo_);
       }
   }
-  if (!st && keep)
-    *keep = m;
-  else
-    cgrid_model_destroy(&m);
-  return st;
+  return gal_keep(&m, keep, st);
 }
 
 int demo_manifold(const char *device, const char *out) {
