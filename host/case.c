@@ -508,9 +508,8 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
   }
   v = cy_get(n, "weights", &f);
   if (f) {
-    static const char *const w[] = {"average", "fd", "idw", NULL};
     int wi;
-    CGRID_CALL(cy_enum(&v, w, &wi));
+    CGRID_CALL(cy_enum(&v, cgrid_weight_names(), &wi));
     CTX(&v, cgrid_grid_set_weight(g, (cgrid_weight)wi));
   }
   v = cy_get(n, "solver", &f);

@@ -270,6 +270,14 @@ cgrid_status cgrid_cl_build_all(cgrid_context ctx, int *nprograms);
 cgrid_status cgrid_require_fp64(const cgrid_device_info *info);
 
 /* ---- smoother ---------------------------------------------------------- */
+/* Weight rules by CGRID_WEIGHT_LIST (weights.c): the names in enum order,
+ * NULL-terminated (the case file's choices); "?" for a value outside it. */
+const char *const *cgrid_weight_names(void);
+int cgrid_weight_valid(cgrid_weight w);
+const char *cgrid_weight_name(cgrid_weight w);
+int cgrid_weight_needs_coords(cgrid_weight w);
+/* "average=0, fd=1, idw=2" into buf, for messages. */
+const char *cgrid_weight_legend(char *buf, size_t size);
 #define CGRID_MAX_DIM 3
 struct cgrid_smoother_s {
   cgrid_context ctx;

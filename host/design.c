@@ -263,10 +263,10 @@ cgrid_status cgrid_design_direction(const struct cgrid_grid_s *g, int f, const i
 }
 
 /* The 3-D coordinates of face f's nodes, face node (a, b) at xf[3*(a + na*b)]
- * (NULL for 'average', whose weights need none). */
+ * (NULL for a weight rule that needs none, as 'average'). */
 static cgrid_status face_coords(const struct cgrid_grid_s *g, int f, const int *t, double **out) {
   *out = NULL;
-  if (g->weight == CGRID_WEIGHT_AVERAGE) return CGRID_SUCCESS;
+  if (!cgrid_weight_needs_coords(g->weight)) return CGRID_SUCCESS;
   int na = g->n[t[0]], nb = g->n[t[1]];
   double *xf;
   CGRID_CALL(cgrid_calloc((size_t)na * nb * 3, sizeof(double), &xf));

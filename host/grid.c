@@ -191,7 +191,7 @@ cgrid_status cgrid_grid_set_periodic(cgrid_grid g, int axis) {
 
 cgrid_status cgrid_grid_set_weight(cgrid_grid g, cgrid_weight w) {
   CGRID_CALL(check_grid(g));
-  CGRID_CHECK(w >= CGRID_WEIGHT_AVERAGE && w <= CGRID_WEIGHT_IDW, CGRID_ERR_INVALID_ARG,
+  CGRID_CHECK(cgrid_weight_valid(w), CGRID_ERR_INVALID_ARG,
               "control grid '%s': unknown weight rule %d", g->name, (int)w);
   g->weight = w;
   return CGRID_SUCCESS;

@@ -59,10 +59,6 @@ static void node_ijk(const struct cgrid_smoother_s *s, size_t node, int *ijk) {
   ijk[2] = (int)(node / ((size_t)s->n[0] * (size_t)s->n[1]));
 }
 
-static const char *weight_name(cgrid_weight w) {
-  return w == CGRID_WEIGHT_FD ? "fd" : w == CGRID_WEIGHT_IDW ? "idw" : "average";
-}
-
 static cgrid_status validate(int dim, const int *n, const double *coords, cgrid_weight weight,
                              const cgrid_end *ends) {
   CGRID_CHECK(dim == 2 || dim == 3, CGRID_ERR_INVALID_ARG,
@@ -82,10 +78,11 @@ static cgrid_status validate(int dim, const int *n, const double *coords, cgrid_
                   CGRID_ERR_INVALID_ARG, "axis end %d has unknown kind %d", 2 * a + e,
                   (int)ends[2 * a + e]);
   }
-  CGRID_CHECK(weight >= CGRID_WEIGHT_AVERAGE && weight <= CGRID_WEIGHT_IDW, CGRID_ERR_INVALID_ARG,
-              "unknown weight rule %d (average=0, fd=1, idw=2)", (int)weight);
-  CGRID_CHECK(coords || weight == CGRID_WEIGHT_AVERAGE, CGRID_ERR_INVALID_ARG,
-              "weight rule '%s' needs node coordinates (got NULL)", weight_name(weight));
+  char legend[128];
+  CGRID_CHECK(cgrid_weight_valid(weight), CGRID_ERR_INVALID_ARG, "unknown weight rule %d (%s)",
+              (int)weight, cgrid_weight_legend(legend, sizeof legend));
+  CGRID_CHECK(coords || !cgrid_weight_needs_coords(weight), CGRID_ERR_INVALID_ARG,
+              "weight rule '%s' needs node coordinates (got NULL)", cgrid_weight_name(weight));
   return CGRID_SUCCESS;
 }
 
@@ -115,7 +112,16 @@ static double node_weight(const struct cgrid_smoother_s *s, const double *coords
     d2 += dx * dx;
   }
   if (!(d2 > 0 && isfinite(d2))) return 0;
-  return s->weight == CGRID_WEIGHT_FD ? 1.0 / d2 : 1.0 / (sqrt(d2) * h);
+  switch (s->weight) { /* every rule of CGRID_WEIGHT_LIST that needs coordinates */
+    case CGRID_WEIGHT_FD:
+      return 1.0 / d2;
+    case CGRID_WEIGHT_IDW:
+      return 1.0 / (sqrt(d2) * h);
+    case CGRID_WEIGHT_AVERAGE:
+    case CGRID_WEIGHT_COUNT:
+      break;
+  }
+  return 0;
 }
 
 /* Whether a node is at least two nodes away from the ends of every axis:
@@ -157,7 +163,7 @@ static cgrid_status build_weights(struct cgrid_smoother_s *s, const double *coor
     return CGRID_ERR(CGRID_ERR_DEGENERATE,
                      "nodes (%d,%d,%d) and its neighbour in direction %d coincide (or are not "
                      "finite); weight rule '%s' needs distinct nodes",
-                     ijk[0], ijk[1], ijk[2], bad_d, weight_name(s->weight));
+                     ijk[0], ijk[1], ijk[2], bad_d, cgrid_weight_name(s->weight));
   }
   /* The transpose, gathered: slot e of node j holds the a_id of its
    * neighbour i (unknown) over every direction d of i that points back at

@@ -8,14 +8,20 @@
 #include "cgrid_impl.h"
 
 static const char *const status_names[] = {
-#define CGRID_STATUS_NAME(code, msg) #code,
+#define CGRID_STATUS_NAME(code, cls, msg) #code,
     CGRID_STATUS_LIST(CGRID_STATUS_NAME)
 #undef CGRID_STATUS_NAME
 };
 static const char *const status_msgs[] = {
-#define CGRID_STATUS_MSG(code, msg) msg,
+#define CGRID_STATUS_MSG(code, cls, msg) msg,
     CGRID_STATUS_LIST(CGRID_STATUS_MSG)
 #undef CGRID_STATUS_MSG
+};
+enum { CLASS_NONE, CLASS_BAD_INPUT, CLASS_FAILURE };
+static const unsigned char status_class[] = {
+#define CGRID_STATUS_CLASS(code, cls, msg) CLASS_##cls,
+    CGRID_STATUS_LIST(CGRID_STATUS_CLASS)
+#undef CGRID_STATUS_CLASS
 };
 
 /* One message per thread: callers on different threads do not clobber
@@ -28,6 +34,10 @@ const char *cgrid_status_name(cgrid_status s) {
 
 const char *cgrid_status_string(cgrid_status s) {
   return (s >= 0 && s < CGRID_STATUS_COUNT) ? status_msgs[s] : "unknown status";
+}
+
+int cgrid_status_is_bad_input(cgrid_status s) {
+  return s >= 0 && s < CGRID_STATUS_COUNT && status_class[s] == CLASS_BAD_INPUT;
 }
 
 const char *cgrid_last_error(void) {

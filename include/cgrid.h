@@ -33,38 +33,46 @@ extern "C" {
 #define CGRID_VERSION_PATCH 0
 #define CGRID_VERSION_STRING "0.2.0"
 
-/* ---- status codes: one list gives codes, names and messages ---------- */
-#define CGRID_STATUS_LIST(X)                                                \
-  X(CGRID_SUCCESS, "success")                                               \
-  X(CGRID_ERR_INVALID_ARG, "invalid argument")                              \
-  X(CGRID_ERR_OUT_OF_MEMORY, "out of host memory")                          \
-  X(CGRID_ERR_OPENCL, "OpenCL call failed")                                 \
-  X(CGRID_ERR_NO_OPENCL, "OpenCL is unavailable")                           \
-  X(CGRID_ERR_NO_DEVICE, "no such device")                                  \
-  X(CGRID_ERR_NO_FP64, "device has no double precision (cl_khr_fp64)")      \
-  X(CGRID_ERR_BUILD, "kernel build failed")                                 \
-  X(CGRID_ERR_IO, "file input/output failed")                               \
-  X(CGRID_ERR_NOT_FINITE, "value is NaN or infinite")                       \
-  X(CGRID_ERR_NOT_CONVERGED, "solver did not reach its tolerance")          \
-  X(CGRID_ERR_STATE, "call out of order")                                   \
-  X(CGRID_ERR_DEGENERATE, "degenerate or folded control-grid cell")         \
-  X(CGRID_ERR_NO_POINTS, "geometry has no point inside its control grid")   \
-  X(CGRID_ERR_DUPLICATE, "duplicate name")                                  \
-  X(CGRID_ERR_NOT_FOUND, "name not found")                                  \
-  X(CGRID_ERR_PARSE, "input file is malformed")                             \
-  X(CGRID_ERR_WRITE, "writing output failed (disk full, permission, I/O error)")
+/* ---- status codes: one list gives codes, names, classes and messages -- */
+/* The class says whose the fault is: BAD_INPUT, the caller's input (a case
+ * file, a mesh file that cannot be read, a name or setting that is wrong:
+ * fix the input and retry); FAILURE, the environment or the library
+ * (memory, the device, a disk that refuses a write). The CLI exits 2 for
+ * the first and 1 for the second. */
+#define CGRID_STATUS_LIST(X)                                                         \
+  X(CGRID_SUCCESS, NONE, "success")                                                  \
+  X(CGRID_ERR_INVALID_ARG, BAD_INPUT, "invalid argument")                            \
+  X(CGRID_ERR_OUT_OF_MEMORY, FAILURE, "out of host memory")                          \
+  X(CGRID_ERR_OPENCL, FAILURE, "OpenCL call failed")                                 \
+  X(CGRID_ERR_NO_OPENCL, FAILURE, "OpenCL is unavailable")                           \
+  X(CGRID_ERR_NO_DEVICE, BAD_INPUT, "no such device")                                \
+  X(CGRID_ERR_NO_FP64, FAILURE, "device has no double precision (cl_khr_fp64)")      \
+  X(CGRID_ERR_BUILD, FAILURE, "kernel build failed")                                 \
+  X(CGRID_ERR_IO, BAD_INPUT, "file input/output failed")                             \
+  X(CGRID_ERR_NOT_FINITE, BAD_INPUT, "value is NaN or infinite")                     \
+  X(CGRID_ERR_NOT_CONVERGED, BAD_INPUT, "solver did not reach its tolerance")        \
+  X(CGRID_ERR_STATE, FAILURE, "call out of order")                                   \
+  X(CGRID_ERR_DEGENERATE, BAD_INPUT, "degenerate or folded control-grid cell")       \
+  X(CGRID_ERR_NO_POINTS, BAD_INPUT, "geometry has no point inside its control grid") \
+  X(CGRID_ERR_DUPLICATE, BAD_INPUT, "duplicate name")                                \
+  X(CGRID_ERR_NOT_FOUND, BAD_INPUT, "name not found")                                \
+  X(CGRID_ERR_PARSE, BAD_INPUT, "input file is malformed")                           \
+  X(CGRID_ERR_WRITE, FAILURE, "writing output failed (disk full, permission, I/O error)")
 
 typedef enum {
-#define CGRID_STATUS_ENUM(code, msg) code,
+#define CGRID_STATUS_ENUM(code, cls, msg) code,
   CGRID_STATUS_LIST(CGRID_STATUS_ENUM)
 #undef CGRID_STATUS_ENUM
-  CGRID_STATUS_COUNT
+      CGRID_STATUS_COUNT
 } cgrid_status;
 
 /** Short name of a status code, e.g. "CGRID_ERR_NO_FP64". */
 const char *cgrid_status_name(cgrid_status s);
 /** One-line description of a status code. */
 const char *cgrid_status_string(cgrid_status s);
+/** 1 if s is in the BAD_INPUT class of CGRID_STATUS_LIST (the input is at
+ *  fault), 0 for CGRID_SUCCESS, a FAILURE or a value outside the list. */
+CGRID_EXPORT int cgrid_status_is_bad_input(cgrid_status s);
 /** Message of the last error raised in this thread ("" if none): the
  *  status name, then what failed and why ("CGRID_ERR_PARSE: case.yaml:8:
  *  ..."). With $CGRID_DEBUG=1 it ends with the status description and the
@@ -174,10 +182,19 @@ cgrid_status cgrid_context_kernel_cache_stats(cgrid_context ctx,
 cgrid_status cgrid_context_build_kernels(cgrid_context ctx, int *nprograms);
 
 /* ---- smoothing engine (docs/numerics.md section 4) -------------------- */
+/* Weight rules of the smoother, one list for the enum, the case file's
+ * names (`weights:`) and the checks: X(ID, name, needs node coordinates,
+ * weight of a neighbour at distance |dx| on the finest level). */
+#define CGRID_WEIGHT_LIST(X)        \
+  X(AVERAGE, "average", 0, "w = 1") \
+  X(FD, "fd", 1, "w = 1/|dx|^2")    \
+  X(IDW, "idw", 1, "w = 1/|dx|")
+
 typedef enum {
-  CGRID_WEIGHT_AVERAGE = 0, /* w = 1 */
-  CGRID_WEIGHT_FD = 1,      /* w = 1/|dx|^2 */
-  CGRID_WEIGHT_IDW = 2      /* w = 1/|dx| */
+#define CGRID_WEIGHT_ENUM(id, name, coords, doc) CGRID_WEIGHT_##id,
+  CGRID_WEIGHT_LIST(CGRID_WEIGHT_ENUM)
+#undef CGRID_WEIGHT_ENUM
+      CGRID_WEIGHT_COUNT
 } cgrid_weight;
 
 /** Face order everywhere: imin, imax, jmin, jmax, kmin, kmax. */

@@ -6,24 +6,40 @@
 
 #include "cli.h"
 
+static int cmd_help(int argc, char **argv);
+static int cmd_version(int argc, char **argv);
+
+/* Every command: name, arguments and summary for the top-level help, and
+ * the handler (argv[0] is the command's name). One line per command. */
+static const struct {
+  const char *name, *args, *summary;
+  int (*run)(int argc, char **argv);
+} commands[] = {
+    {"demo", "[NAME] [-o DIR] [--device D]", "run a built-in demo (default: naca0012)", cli_demo},
+    {"check", "CASE", "validate a case, locate points, report", cli_check},
+    {"build", "CASE", "build the sensitivity tables", cli_build},
+    {"deform", "CASE --dv FILE -o DIR", "deform and write every geometry and grid", cli_deform},
+    {"ffd", "PRM POINTS -o OUT", "apply a PyGeM FFD parameter file", cli_ffd},
+    {"cache", "list|clear|warm", "the kernel and table caches on disk", cli_cache},
+    {"jacobian", "CASE -o FILE", "dx/dD as .npy, .csv or sparse .coo", cli_jacobian},
+    {"vjp", "CASE --seed FILE -o FILE", "dF/dD = J^T dF/dx for adjoint solvers", cli_vjp},
+    {"fit", "CASE --target GEOM=FILE", "least-squares design vector for a target", cli_fit},
+    {"serve", "CASE [--port N]", "the deformation service over HTTP", cli_serve},
+    {"info", "", "list OpenCL devices and the default", cli_info},
+    {"version", "", "print the version", cmd_version},
+    {"help", "", "this text", cmd_help},
+};
+#define NCOMMANDS (sizeof commands / sizeof commands[0])
+
 static void usage(FILE *f) {
+  fprintf(f, "usage: cgrid <command> [options]\n\ncommands:\n");
+  for (size_t i = 0; i < NCOMMANDS; i++) {
+    char left[64];
+    snprintf(left, sizeof left, "%s%s%s", commands[i].name, commands[i].args[0] ? " " : "",
+             commands[i].args);
+    fprintf(f, "  %-35s%s\n", left, commands[i].summary);
+  }
   fprintf(f,
-          "usage: cgrid <command> [options]\n"
-          "\n"
-          "commands:\n"
-          "  demo [NAME] [-o DIR] [--device D]  run a built-in demo (default: naca0012)\n"
-          "  check CASE                         validate a case, locate points, report\n"
-          "  build CASE                         build the sensitivity tables\n"
-          "  deform CASE --dv FILE -o DIR       deform and write every geometry and grid\n"
-          "  ffd PRM POINTS -o OUT              apply a PyGeM FFD parameter file\n"
-          "  cache list|clear|warm              the kernel and table caches on disk\n"
-          "  jacobian CASE -o FILE              dx/dD as .npy, .csv or sparse .coo\n"
-          "  vjp CASE --seed FILE -o FILE       dF/dD = J^T dF/dx for adjoint solvers\n"
-          "  fit CASE --target GEOM=FILE        least-squares design vector for a target\n"
-          "  serve CASE [--port N]              the deformation service over HTTP\n"
-          "  info                               list OpenCL devices and the default\n"
-          "  version                            print the version\n"
-          "  help                               this text\n"
           "\n"
           "Each command takes --help. Device: --device or $CGRID_DEVICE (index, cpu, gpu,\n"
           "ref, or part of a device name). Exit codes: 0 ok, 1 failure (disk full,\n"
@@ -40,24 +56,11 @@ static void usage(FILE *f) {
 }
 
 int cli_fail(const char *cmd, const char *what, cgrid_status st) {
-  if (what) fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
-  else fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());
-  switch (st) {
-    case CGRID_ERR_INVALID_ARG:
-    case CGRID_ERR_NOT_FINITE:
-    case CGRID_ERR_NO_DEVICE:
-    case CGRID_ERR_DEGENERATE:
-    case CGRID_ERR_NO_POINTS:
-    case CGRID_ERR_DUPLICATE:
-    case CGRID_ERR_NOT_FOUND:
-    case CGRID_ERR_IO: /* an input file that cannot be read */
-    case CGRID_ERR_PARSE:
-    case CGRID_ERR_NOT_CONVERGED: /* the case's solver settings */
-      return CLI_USAGE;
-    case CGRID_ERR_WRITE: /* disk full, permission, I/O error: the environment */
-    default:
-      return CLI_FAIL;
-  }
+  if (what)
+    fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
+  else
+    fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());
+  return cgrid_status_is_bad_input(st) ? CLI_USAGE : CLI_FAIL;
 }
 
 int cli_write_dv(const char *path, cgrid_model m, const double *D, const char *comment) {
@@ -149,33 +152,30 @@ static int global_opts(int *argc, char **argv) {
   return 0;
 }
 
+static int cmd_help(int argc, char **argv) {
+  (void)argc, (void)argv;
+  usage(stdout);
+  return CLI_OK;
+}
+
+static int cmd_version(int argc, char **argv) {
+  (void)argc, (void)argv;
+  printf("cgrid %s\n", cgrid_version());
+  return CLI_OK;
+}
+
 int main(int argc, char **argv) {
   if (argc > 2) {
     int rc = global_opts(&argc, argv);
     if (rc) return rc;
   }
   const char *cmd = argc > 1 ? argv[1] : "demo"; /* the main job is the default */
-  if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {
-    usage(stdout);
-    return CLI_OK;
-  }
-  if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
-    printf("cgrid %s\n", cgrid_version());
-    return CLI_OK;
-  }
+  if (!strcmp(cmd, "--help") || !strcmp(cmd, "-h")) cmd = "help";
+  if (!strcmp(cmd, "--version")) cmd = "version";
   int sub_argc = argc > 1 ? argc - 1 : 1;
   char **sub_argv = argc > 1 ? argv + 1 : argv;
-  if (!strcmp(cmd, "info")) return cli_info(sub_argc, sub_argv);
-  if (!strcmp(cmd, "demo")) return cli_demo(sub_argc, sub_argv);
-  if (!strcmp(cmd, "check")) return cli_check(sub_argc, sub_argv);
-  if (!strcmp(cmd, "build")) return cli_build(sub_argc, sub_argv);
-  if (!strcmp(cmd, "deform")) return cli_deform(sub_argc, sub_argv);
-  if (!strcmp(cmd, "ffd")) return cli_ffd(sub_argc, sub_argv);
-  if (!strcmp(cmd, "cache")) return cli_cache(sub_argc, sub_argv);
-  if (!strcmp(cmd, "jacobian")) return cli_jacobian(sub_argc, sub_argv);
-  if (!strcmp(cmd, "vjp")) return cli_vjp(sub_argc, sub_argv);
-  if (!strcmp(cmd, "fit")) return cli_fit(sub_argc, sub_argv);
-  if (!strcmp(cmd, "serve")) return cli_serve(sub_argc, sub_argv);
+  for (size_t i = 0; i < NCOMMANDS; i++)
+    if (!strcmp(cmd, commands[i].name)) return commands[i].run(sub_argc, sub_argv);
   fprintf(stderr, "cgrid: unknown command '%s'\n", cmd);
   usage(stderr);
   return CLI_USAGE;
