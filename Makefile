@@ -115,11 +115,12 @@ clean:
 # Each parser under libFuzzer for FUZZ_SECONDS (bounded), from its seeds.
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 8
+FUZZ_TARGETS := $(shell grep -E '^[a-z0-9_]+$$' fuzz/targets.txt)
 fuzz: deps
 	@CC=clang cmake -S . -B $(FUZZ_BUILD) -DCGRID_FUZZ=ON -DCGRID_BUILD_TESTS=OFF \
 	  -DCGRID_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 	@cmake --build $(FUZZ_BUILD) -j $(JOBS)
-	@for t in points su2 su2_surface stl plot3d npy yaml dv cgns prm; do \
+	@for t in $(FUZZ_TARGETS); do \
 	  mkdir -p $(FUZZ_BUILD)/corpus/$$t; \
 	  echo "fuzz $$t: $(FUZZ_SECONDS) s"; \
 	  ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \

@@ -1,6 +1,7 @@
 /* libFuzzer harnesses for every text (and binary) parser: the bytes go to
  * a scratch file and through the reader; any crash, leak or sanitizer
- * report is a bug. Built once per target with -DFUZZ_<NAME>. */
+ * report is a bug. Built once per target of fuzz/targets.txt with
+ * -DFUZZ_TARGET="name" -DFUZZ_<NAME>: yaml, dv, prm, or a format name. */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -53,21 +54,7 @@ static void read_mesh(const uint8_t *data, size_t size, cgrid_format fmt, const 
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-#if defined(FUZZ_POINTS)
-  read_mesh(data, size, CGRID_FMT_POINTS, "dat");
-#elif defined(FUZZ_SU2)
-  read_mesh(data, size, CGRID_FMT_SU2, "su2");
-#elif defined(FUZZ_SU2_SURFACE)
-  read_mesh(data, size, CGRID_FMT_SU2_SURFACE, "dat");
-#elif defined(FUZZ_STL)
-  read_mesh(data, size, CGRID_FMT_STL, "stl");
-#elif defined(FUZZ_PLOT3D)
-  read_mesh(data, size, CGRID_FMT_PLOT3D, "x");
-#elif defined(FUZZ_NPY)
-  read_mesh(data, size, CGRID_FMT_NPY, "npy");
-#elif defined(FUZZ_CGNS)
-  read_mesh(data, size, CGRID_FMT_CGNS, "cgns");
-#elif defined(FUZZ_PRM)
+#if defined(FUZZ_PRM)
   if (!ctx && cgrid_context_create("ref", &ctx)) abort();
   cgrid_model m = NULL;
   if (cgrid_model_create(ctx, &m)) abort();
@@ -87,8 +74,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   int ndv = 0;
   cgrid_model_num_dvs(model, &ndv);
   cgrid_model_read_dv(model, scratch(data, size, "dv"), D, (size_t)ndv);
+#elif defined(FUZZ_TARGET) /* a file format of the table, by its name */
+  static cgrid_format fmt;
+  if (!fmt && (fmt = cgrid_format_from_name(FUZZ_TARGET)) == CGRID_FMT_AUTO) abort();
+  read_mesh(data, size, fmt, FUZZ_TARGET);
 #else
-#error "define one FUZZ_<TARGET>"
+#error "define FUZZ_TARGET (fuzz/targets.txt)"
 #endif
   return 0;
 }

@@ -9,6 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "mesh_impl.h"
 #include "yaml_util.h"
 
 typedef struct {
@@ -228,8 +229,11 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
     cgrid_format fmt = CGRID_FMT_AUTO;
     if (f) {
       CGRID_CALL(cy_string(&v, &fmtname));
-      if (strcmp(fmtname, "auto") && (fmt = cgrid_format_from_name(fmtname)) == CGRID_FMT_AUTO)
-        return cy_expect(&v, "auto, points, airfoil, plot3d, stl, su2, su2_surface, cgns or npy");
+      if (strcmp(fmtname, "auto") && (fmt = cgrid_format_from_name(fmtname)) == CGRID_FMT_AUTO) {
+        char names[256], want[300];
+        snprintf(want, sizeof want, "auto, %s", cgrid_format_readable_names(names, sizeof names));
+        return cy_expect(&v, want);
+      }
     }
     long d = 0;
     v = cy_get(n, "dim", &f);

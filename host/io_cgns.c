@@ -14,7 +14,7 @@
 
 static const char *const coord_names[3] = {"CoordinateX", "CoordinateY", "CoordinateZ"};
 
-cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out) {
+static cgrid_status read_cgns(const char *path, int dim_hint, cgrid_mesh *out) {
   struct stat sb;
   CGRID_CHECK(stat(path, &sb) == 0, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
   uint64_t fsize = (uint64_t)sb.st_size;
@@ -171,7 +171,7 @@ static cgrid_status copy_file(const char *from, FILE *to) {
   return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, const char *path) {
+static cgrid_status write_cgns(const struct cgrid_mesh_s *m, const double *x, const char *path) {
   CGRID_CHECK(m->format == CGRID_FMT_CGNS && m->path[0], CGRID_ERR_INVALID_ARG,
               "%s: CGNS output needs a mesh read from a CGNS file", path);
   cgrid_atomic_file af;
@@ -217,3 +217,17 @@ cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, con
   cgrid_status cst = cgrid_atomic_close(&af, st == CGRID_SUCCESS);
   return st ? st : cst;
 }
+
+/* A CGNS file is an HDF5 file (its signature) or an ADF one ("@(#)" in
+ * its own bytes, then "ADF Database Version"). */
+static int probe_cgns(const unsigned char *head, size_t n) {
+  return (n >= 8 && !memcmp(head, "\x89HDF\r\n\x1a\n", 8)) ||
+         (n >= 24 && !memcmp(head + 4, "ADF Database Version", 20));
+}
+
+const cgrid_format_ops cgrid_format_cgns = {.name = "cgns",
+                                            .aliases = "",
+                                            .extensions = "cgns",
+                                            .probe = probe_cgns,
+                                            .read = read_cgns,
+                                            .write_file = write_cgns};

@@ -19,7 +19,7 @@ static const char *dict_value(const char *h, const char *key) {
   return p;
 }
 
-cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out) {
+static cgrid_status read_npy(const char *path, int dim_hint, cgrid_mesh *out) {
   FILE *f = fopen(path, "rb");
   CGRID_CHECK(f != NULL, CGRID_ERR_IO, "cannot open '%s'", path);
   unsigned char pre[12];
@@ -126,7 +126,8 @@ static void npy_header(FILE *f, size_t rows, size_t cols, size_t keep) {
   fputc('\n', f);
 }
 
-cgrid_status cgrid_write_npy_mesh(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
+static cgrid_status write_npy_mesh(const struct cgrid_mesh_s *m, const double *x, int marker,
+                                   FILE *f) {
   npy_header(f, m->npts, (size_t)m->dim, m->npy_header);
   fwrite(x, sizeof(double), m->npts * m->dim, f);
   return CGRID_SUCCESS;
@@ -140,3 +141,14 @@ cgrid_status cgrid_write_npy(const char *path, size_t rows, size_t cols, const d
   fwrite(a, sizeof(double), rows * cols, af.f);
   return cgrid_atomic_close(&af, 1);
 }
+
+static int probe_npy(const unsigned char *head, size_t n) {
+  return n >= 6 && !memcmp(head, "\x93NUMPY", 6);
+}
+
+const cgrid_format_ops cgrid_format_npy = {.name = "npy",
+                                           .aliases = "",
+                                           .extensions = "npy",
+                                           .probe = probe_npy,
+                                           .read = read_npy,
+                                           .write = write_npy_mesh};

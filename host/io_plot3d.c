@@ -414,7 +414,7 @@ static cgrid_status read_binary(const char *path, int dim_hint, struct cgrid_mes
   return st;
 }
 
-cgrid_status cgrid_read_plot3d(const char *path, int dim_hint, cgrid_mesh *out) {
+static cgrid_status read_plot3d(const char *path, int dim_hint, cgrid_mesh *out) {
   double *v = NULL;
   size_t n = 0;
   int text;
@@ -433,7 +433,8 @@ cgrid_status cgrid_read_plot3d(const char *path, int dim_hint, cgrid_mesh *out) 
 
 static void put32(FILE *f, int32_t v) { fwrite(&v, 4, 1, f); }
 
-cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
+static cgrid_status write_plot3d(const struct cgrid_mesh_s *m, const double *x, int marker,
+                                 FILE *f) {
   const char *v = m->variant;
   int ascii = strstr(v, "ascii") != NULL, fortran = strstr(v, "fortran") != NULL,
       multi = strstr(v, "multi") != NULL, r4 = strstr(v, "-r4") != NULL, dim = m->dim;
@@ -480,3 +481,11 @@ cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, F
   }
   return CGRID_SUCCESS;
 }
+
+/* No probe: a grid file has no signature (plain numbers or raw records). */
+const cgrid_format_ops cgrid_format_plot3d = {.name = "plot3d",
+                                              .aliases = "p3d",
+                                              .extensions = "x g p3d xyz grd",
+                                              .read = read_plot3d,
+                                              .write = write_plot3d,
+                                              .flags = CGRID_FORMAT_BLOCK_CELLS};

@@ -11,7 +11,7 @@
 
 static int is_count(double v) { return v >= 2 && v == floor(v) && v < 1e7; }
 
-cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out) {
+static cgrid_status read_points(const char *path, int dim_hint, cgrid_mesh *out) {
   cgrid_lines r;
   CGRID_CALL(cgrid_lines_open(&r, path));
   cgrid_status st = CGRID_SUCCESS;
@@ -102,7 +102,8 @@ done:
   return st;
 }
 
-cgrid_status cgrid_write_points(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
+static cgrid_status write_points(const struct cgrid_mesh_s *m, const double *x, int marker,
+                                 FILE *f) {
   if (m->header[0]) fprintf(f, "%s\n", m->header);
   int led = !strcmp(m->variant, "lednicer");
   if (led) fprintf(f, "%d. %zu.\n\n", m->lednicer_nu, m->npts - m->lednicer_nu);
@@ -113,3 +114,17 @@ cgrid_status cgrid_write_points(const struct cgrid_mesh_s *m, const double *x, F
   }
   return CGRID_SUCCESS;
 }
+
+/* One reader for both: a name line or Lednicer counts make an airfoil. */
+const cgrid_format_ops cgrid_format_points = {.name = "points",
+                                              .aliases = "xyz",
+                                              .extensions = "txt pts csv",
+                                              .read = read_points,
+                                              .write = write_points,
+                                              .flags = CGRID_FORMAT_CURVE};
+const cgrid_format_ops cgrid_format_airfoil = {.name = "airfoil",
+                                               .aliases = "selig lednicer dat",
+                                               .extensions = "dat",
+                                               .read = read_points,
+                                               .write = write_points,
+                                               .flags = CGRID_FORMAT_CURVE};

@@ -160,7 +160,7 @@ done:
   return st;
 }
 
-cgrid_status cgrid_read_stl(const char *path, cgrid_mesh *out) {
+static cgrid_status read_stl(const char *path, int dim_hint, cgrid_mesh *out) {
   FILE *f = fopen(path, "rb");
   CGRID_CHECK(f != NULL, CGRID_ERR_IO, "cannot open '%s'", path);
   char head[6] = {0};
@@ -201,7 +201,7 @@ static void facet_normal(const double *x, const int64_t *t, double *nrm) {
   for (int k = 0; k < 3; k++) nrm[k] = l > 0 ? nrm[k] / l + 0.0 : 0; /* no -0 */
 }
 
-cgrid_status cgrid_write_stl(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
+static cgrid_status write_stl(const struct cgrid_mesh_s *m, const double *x, int marker, FILE *f) {
   int binary = !strcmp(m->variant, "stl-binary");
   if (binary) {
     unsigned char hdr[80] = {0};
@@ -233,3 +233,17 @@ cgrid_status cgrid_write_stl(const struct cgrid_mesh_s *m, const double *x, FILE
   if (!binary) fprintf(f, "endsolid %s\n", m->header);
   return CGRID_SUCCESS;
 }
+
+/* ASCII STL: "solid", then facets (a binary one's size is checked when read). */
+static int probe_stl(const unsigned char *head, size_t n) {
+  const char *s = (const char *)head;
+  s += strspn(s, " \t\r\n");
+  return !strncmp(s, "solid", 5) && strstr(s, "facet") != NULL;
+}
+
+const cgrid_format_ops cgrid_format_stl = {.name = "stl",
+                                           .aliases = "",
+                                           .extensions = "stl",
+                                           .probe = probe_stl,
+                                           .read = read_stl,
+                                           .write = write_stl};

@@ -212,7 +212,7 @@ static cgrid_status read_body(cgrid_lines *r, struct cgrid_mesh_s *m) {
   return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_read_su2(const char *path, cgrid_mesh *out) {
+static cgrid_status read_su2(const char *path, int dim_hint, cgrid_mesh *out) {
   cgrid_lines r;
   CGRID_CALL(cgrid_lines_open(&r, path));
   struct cgrid_mesh_s *m;
@@ -240,7 +240,7 @@ static void write_elements(FILE *f, size_t n, const int *etype, const size_t *eo
   }
 }
 
-cgrid_status cgrid_write_su2(const struct cgrid_mesh_s *m, const double *x, FILE *f) {
+static cgrid_status write_su2(const struct cgrid_mesh_s *m, const double *x, int marker, FILE *f) {
   fprintf(f, "NDIME= %d\nNELEM= %zu\n", m->dim, m->nelem);
   write_elements(f, m->nelem, m->etype, m->eoff, m->enodes, m->eid);
   if (m->npoin_domain) fprintf(f, "NPOIN= %zu\t%zu\n", m->npts, m->npoin_domain);
@@ -260,8 +260,8 @@ cgrid_status cgrid_write_su2(const struct cgrid_mesh_s *m, const double *x, FILE
   return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_write_su2_surface(const struct cgrid_mesh_s *m, const double *x, int marker,
-                                     FILE *f) {
+static cgrid_status write_su2_surface(const struct cgrid_mesh_s *m, const double *x, int marker,
+                                      FILE *f) {
   CGRID_CHECK(marker < m->nmark, CGRID_ERR_INVALID_ARG, "%s: marker %d does not exist", m->path,
               marker);
   size_t n = marker >= 0 ? m->marks[marker].npts : m->npts;
@@ -275,7 +275,7 @@ cgrid_status cgrid_write_su2_surface(const struct cgrid_mesh_s *m, const double 
   return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_read_su2_surface(const char *path, cgrid_mesh *out) {
+static cgrid_status read_su2_surface(const char *path, int dim_hint, cgrid_mesh *out) {
   cgrid_lines r;
   CGRID_CALL(cgrid_lines_open(&r, path));
   cgrid_status st = CGRID_SUCCESS;
@@ -338,3 +338,23 @@ done:
   cgrid_lines_close(&r);
   return st;
 }
+
+/* A native mesh opens with NDIME= after its comments. */
+static int probe_su2(const unsigned char *head, size_t n) {
+  const char *s = (const char *)head;
+  while (*s == '%' || *s == ' ' || *s == '\t' || *s == '\r' || *s == '\n')
+    if (*s++ == '%') s += strcspn(s, "\n");
+  return !strncmp(s, "NDIME", 5);
+}
+
+const cgrid_format_ops cgrid_format_su2 = {.name = "su2",
+                                           .aliases = "",
+                                           .extensions = "su2",
+                                           .probe = probe_su2,
+                                           .read = read_su2,
+                                           .write = write_su2};
+const cgrid_format_ops cgrid_format_su2_surface = {.name = "su2_surface",
+                                                   .aliases = "surface_file",
+                                                   .extensions = "",
+                                                   .read = read_su2_surface,
+                                                   .write = write_su2_surface};

@@ -84,7 +84,8 @@ static const char *ext(const char *path) {
   return d ? d + 1 : "";
 }
 
-cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x, const char *path) {
+static cgrid_status write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x,
+                                   const char *path) {
   const char *e = ext(path);
   int vtu = !strcasecmp(e, "vtu"), vtp = !strcasecmp(e, "vtp"), vts = !strcasecmp(e, "vts"),
       leg = !strcasecmp(e, "vtk");
@@ -163,3 +164,9 @@ cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x,
   cgrid_status cst = cgrid_atomic_close(&af, st == CGRID_SUCCESS);
   return st ? st : cst;
 }
+
+/* Output only: the extension picks legacy .vtk or the XML kinds. */
+const cgrid_format_ops cgrid_format_vtk = {.name = "vtk",
+                                           .aliases = "vtu vtp vts",
+                                           .extensions = "vtk vtu vtp vts",
+                                           .write_file = write_vtk_mesh};

@@ -50,68 +50,20 @@ cgrid_status cgrid_mesh_destroy(cgrid_mesh *mp) {
   return CGRID_SUCCESS;
 }
 
-static const char *ext_of(const char *path) {
-  const char *slash = strrchr(path, '/'), *dot = strrchr(path, '.');
-  return (dot && (!slash || dot > slash)) ? dot + 1 : "";
-}
-
-cgrid_format cgrid_format_from_name(const char *n) {
-  static const struct {
-    const char *name;
-    cgrid_format f;
-  } names[] = {{"points", CGRID_FMT_POINTS},   {"xyz", CGRID_FMT_POINTS},
-               {"airfoil", CGRID_FMT_AIRFOIL}, {"selig", CGRID_FMT_AIRFOIL},
-               {"lednicer", CGRID_FMT_AIRFOIL}, {"dat", CGRID_FMT_AIRFOIL},
-               {"plot3d", CGRID_FMT_PLOT3D},   {"p3d", CGRID_FMT_PLOT3D},
-               {"stl", CGRID_FMT_STL},         {"su2", CGRID_FMT_SU2},
-               {"su2_surface", CGRID_FMT_SU2_SURFACE}, {"surface_file", CGRID_FMT_SU2_SURFACE},
-               {"cgns", CGRID_FMT_CGNS},       {"npy", CGRID_FMT_NPY},
-               {"vtk", CGRID_FMT_VTK},         {"vtu", CGRID_FMT_VTK},
-               {"vtp", CGRID_FMT_VTK},         {"vts", CGRID_FMT_VTK}};
-  if (!n) return CGRID_FMT_AUTO;
-  for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
-    if (!strcasecmp(n, names[i].name)) return names[i].f;
-  return CGRID_FMT_AUTO;
-}
-
-static cgrid_format detect(const char *path) {
-  const char *e = ext_of(path);
-  if (!strcasecmp(e, "x") || !strcasecmp(e, "g") || !strcasecmp(e, "p3d") || !strcasecmp(e, "xyz")
-      || !strcasecmp(e, "grd"))
-    return CGRID_FMT_PLOT3D;
-  if (!strcasecmp(e, "txt") || !strcasecmp(e, "pts") || !strcasecmp(e, "csv"))
-    return CGRID_FMT_POINTS;
-  cgrid_format f = cgrid_format_from_name(e);
-  return f == CGRID_FMT_AUTO ? CGRID_FMT_POINTS : f;
-}
-
 cgrid_status cgrid_mesh_read(const char *path, cgrid_format fmt, int dim_hint, cgrid_mesh *out) {
   CGRID_CHECK(path && out, CGRID_ERR_INVALID_ARG, "path or output handle is NULL");
   *out = NULL;
   CGRID_CHECK(dim_hint == 0 || dim_hint == 2 || dim_hint == 3, CGRID_ERR_INVALID_ARG,
               "%s: dimension hint must be 0, 2 or 3, got %d", path, dim_hint);
   CGRID_CALL(cgrid_regular_file("", path));
-  if (fmt == CGRID_FMT_AUTO) fmt = detect(path);
-  switch (fmt) {
-    case CGRID_FMT_POINTS:
-    case CGRID_FMT_AIRFOIL:
-      return cgrid_read_points(path, dim_hint, out);
-    case CGRID_FMT_SU2:
-      return cgrid_read_su2(path, out);
-    case CGRID_FMT_SU2_SURFACE:
-      return cgrid_read_su2_surface(path, out);
-    case CGRID_FMT_STL:
-      return cgrid_read_stl(path, out);
-    case CGRID_FMT_PLOT3D:
-      return cgrid_read_plot3d(path, dim_hint, out);
-    case CGRID_FMT_NPY:
-      return cgrid_read_npy(path, out);
-    case CGRID_FMT_CGNS:
-      return cgrid_read_cgns(path, out);
-    default:
-      return CGRID_ERR(CGRID_ERR_INVALID_ARG, "%s: cannot read this format (VTK is output only)",
-                       path);
-  }
+  if (fmt == CGRID_FMT_AUTO) fmt = cgrid_format_detect(path);
+  const cgrid_format_ops *f = cgrid_format_get(fmt);
+  CGRID_CHECK(f, CGRID_ERR_INVALID_ARG, "%s: unknown format %d", path, (int)fmt);
+  CGRID_CHECK(f->read, CGRID_ERR_INVALID_ARG, "%s: cannot read this format (%s is output only)",
+              path, f->name);
+  CGRID_CALL(f->read(path, dim_hint, out));
+  if ((*out)->format == CGRID_FMT_AUTO) (*out)->format = fmt;
+  return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_mesh_get_info(cgrid_mesh m, cgrid_mesh_info *in) {
@@ -165,38 +117,6 @@ cgrid_status cgrid_mesh_find_marker(cgrid_mesh m, const char *name, int *i) {
                    m->nmark ? list : "none");
 }
 
-static cgrid_status write_stream(const struct cgrid_mesh_s *m, const double *x, cgrid_format fmt,
-                                 int marker, const char *path) {
-  cgrid_atomic_file af;
-  CGRID_CALL(cgrid_atomic_open(&af, path));
-  cgrid_status st;
-  switch (fmt) {
-    case CGRID_FMT_POINTS:
-    case CGRID_FMT_AIRFOIL:
-      st = cgrid_write_points(m, x, af.f);
-      break;
-    case CGRID_FMT_SU2:
-      st = cgrid_write_su2(m, x, af.f);
-      break;
-    case CGRID_FMT_SU2_SURFACE:
-      st = cgrid_write_su2_surface(m, x, marker, af.f);
-      break;
-    case CGRID_FMT_STL:
-      st = cgrid_write_stl(m, x, af.f);
-      break;
-    case CGRID_FMT_PLOT3D:
-      st = cgrid_write_plot3d(m, x, af.f);
-      break;
-    case CGRID_FMT_NPY:
-      st = cgrid_write_npy_mesh(m, x, af.f);
-      break;
-    default:
-      st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "%s: cannot write format %d", path, (int)fmt);
-  }
-  cgrid_status cst = cgrid_atomic_close(&af, st == CGRID_SUCCESS);
-  return st ? st : cst;
-}
-
 cgrid_status cgrid_mesh_write_as(cgrid_mesh m, const double *x, cgrid_format fmt, int marker,
                                  const char *path) {
   CGRID_CHECK(m && path, CGRID_ERR_INVALID_ARG, "mesh or path is NULL");
@@ -204,9 +124,15 @@ cgrid_status cgrid_mesh_write_as(cgrid_mesh m, const double *x, cgrid_format fmt
   size_t bad;
   CGRID_CHECK(cgrid_all_finite(x, m->npts * m->dim, &bad), CGRID_ERR_NOT_FINITE,
               "%s: point %zu to write is not finite", path, bad / m->dim);
-  if (fmt == CGRID_FMT_VTK) return cgrid_write_vtk_mesh(m, x, path);
-  if (fmt == CGRID_FMT_CGNS) return cgrid_write_cgns(m, x, path);
-  return write_stream(m, x, fmt, marker, path);
+  const cgrid_format_ops *f = cgrid_format_get(fmt);
+  CGRID_CHECK(f && (f->write || f->write_file), CGRID_ERR_INVALID_ARG,
+              "%s: cannot write format %d%s%s", path, (int)fmt, f ? " " : "", f ? f->name : "");
+  if (f->write_file) return f->write_file(m, x, path);
+  cgrid_atomic_file af;
+  CGRID_CALL(cgrid_atomic_open(&af, path));
+  cgrid_status st = f->write(m, x, marker, af.f);
+  cgrid_status cst = cgrid_atomic_close(&af, st == CGRID_SUCCESS);
+  return st ? st : cst;
 }
 
 cgrid_status cgrid_mesh_write(cgrid_mesh m, const double *x, const char *path) {

@@ -68,7 +68,8 @@ cgrid_status cgrid_mesh_cellset(const struct cgrid_mesh_s *m, int any_blocks, cg
   }
   if (m->conn && m->ncells) return cgrid_cellset_uniform(c, m->nper, m->ncells, m->conn);
   size_t cap = 0;
-  if (m->nblocks && m->bdims && (any_blocks || m->format == CGRID_FMT_PLOT3D)) {
+  if (m->nblocks && m->bdims &&
+      (any_blocks || (cgrid_format_flags(m->format) & CGRID_FORMAT_BLOCK_CELLS))) {
     for (int b = 0; b < m->nblocks; b++) {
       const int *d = m->bdims[b];
       cap +=
@@ -112,8 +113,8 @@ cgrid_status cgrid_mesh_cellset(const struct cgrid_mesh_s *m, int any_blocks, cg
     return CGRID_SUCCESS;
   }
   /* points only: a 2-D curve as lines, else vertices */
-  return cgrid_cellset_points(
-      c, m->npts, m->dim == 2 && (m->format == CGRID_FMT_AIRFOIL || m->format == CGRID_FMT_POINTS));
+  return cgrid_cellset_points(c, m->npts,
+                              m->dim == 2 && (cgrid_format_flags(m->format) & CGRID_FORMAT_CURVE));
 }
 
 void cgrid_cellset_free(cgrid_cellset *c) {

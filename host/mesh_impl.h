@@ -92,23 +92,48 @@ void cgrid_cellset_free(cgrid_cellset *c);
 cgrid_status cgrid_mesh_alloc(cgrid_mesh *out, cgrid_format fmt, const char *path);
 cgrid_status cgrid_mesh_set_points(struct cgrid_mesh_s *m, int dim, size_t npts, double *x);
 
-/* per format */
-cgrid_status cgrid_read_points(const char *path, int dim_hint, cgrid_mesh *out);
-cgrid_status cgrid_write_points(const struct cgrid_mesh_s *m, const double *x, FILE *f);
-cgrid_status cgrid_read_su2(const char *path, cgrid_mesh *out);
-cgrid_status cgrid_write_su2(const struct cgrid_mesh_s *m, const double *x, FILE *f);
-cgrid_status cgrid_read_su2_surface(const char *path, cgrid_mesh *out);
-cgrid_status cgrid_write_su2_surface(const struct cgrid_mesh_s *m, const double *x, int marker,
-                                     FILE *f);
-cgrid_status cgrid_read_stl(const char *path, cgrid_mesh *out);
-cgrid_status cgrid_write_stl(const struct cgrid_mesh_s *m, const double *x, FILE *f);
-cgrid_status cgrid_read_plot3d(const char *path, int dim_hint, cgrid_mesh *out);
-cgrid_status cgrid_write_plot3d(const struct cgrid_mesh_s *m, const double *x, FILE *f);
-cgrid_status cgrid_read_npy(const char *path, cgrid_mesh *out);
-cgrid_status cgrid_write_npy_mesh(const struct cgrid_mesh_s *m, const double *x, FILE *f);
-cgrid_status cgrid_read_cgns(const char *path, cgrid_mesh *out);
-cgrid_status cgrid_write_cgns(const struct cgrid_mesh_s *m, const double *x, const char *path);
-cgrid_status cgrid_write_vtk_mesh(const struct cgrid_mesh_s *m, const double *x, const char *path);
+/* ---- the format table: one entry per format, in its io_*.c file;
+ * formats.c lists them all (docs/contributing.md) ---------------------- */
+enum {
+  CGRID_FORMAT_CURVE = 1,      /* 2-D points without cells are a curve in file order */
+  CGRID_FORMAT_BLOCK_CELLS = 2 /* its structured blocks are its cells (quads, hexes) */
+};
+typedef struct {
+  const char *name;       /* for cgrid_format_from_name, `format:` and messages */
+  const char *aliases;    /* other names, blank-separated ("": none) */
+  const char *extensions; /* file extensions that select it, blank-separated, no dot */
+  /* 1 if a file whose extension selects no format is of this one, from its
+   * first n bytes (NUL-terminated; NULL: never guessed from content) */
+  int (*probe)(const unsigned char *head, size_t n);
+  /* NULL: write only. A mesh allocated with CGRID_FMT_AUTO becomes this
+   * format's. */
+  cgrid_status (*read)(const char *path, int dim_hint, cgrid_mesh *out);
+  /* into an open temporary that cgrid_mesh_write_as renames when it
+   * succeeds; marker: SU2 surface files (-1: all points) */
+  cgrid_status (*write)(const struct cgrid_mesh_s *m, const double *x, int marker, FILE *f);
+  /* or to the path itself, atomically (formats whose library opens the
+   * file); at most one of write and write_file */
+  cgrid_status (*write_file)(const struct cgrid_mesh_s *m, const double *x, const char *path);
+  unsigned flags; /* CGRID_FORMAT_* */
+} cgrid_format_ops;
+
+/* Entry of format id, NULL if none. Ids run from 1 to cgrid_format_end()-1. */
+const cgrid_format_ops *cgrid_format_get(cgrid_format id);
+int cgrid_format_end(void);
+/* The format an extension (no dot) selects, else CGRID_FMT_AUTO. */
+cgrid_format cgrid_format_from_extension(const char *ext);
+/* What cgrid_mesh_read with CGRID_FMT_AUTO reads path as: its extension,
+ * else a format's name as extension, else the first probe that says yes,
+ * else points. */
+cgrid_format cgrid_format_detect(const char *path);
+/* "points, airfoil, ... or npy": the names of the formats that read. */
+const char *cgrid_format_readable_names(char *buf, size_t size);
+/* Flags of format id (0 if none). */
+unsigned cgrid_format_flags(cgrid_format id);
+/* A format beyond the built-in list, for programs and tests that embed
+ * the library; ops stays borrowed. Not thread-safe: before reading any
+ * file. A name, alias or extension that is taken fails DUPLICATE. */
+cgrid_status cgrid_format_add(const cgrid_format_ops *ops, cgrid_format *id);
 
 /* Legacy ASCII UNSTRUCTURED_GRID of points x (npts*dim) with the point
  * vectors "displacement" = x - x0. */
