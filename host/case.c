@@ -736,6 +736,121 @@ static cgrid_status load_assoc(cgrid_case c, const cy_node *n) {
 
 /* Fixed points (internal boundary conditions): indices, a range, a
  * marker, a box, or the points near a point. */
+/* The geometry a `fixed:` entry selects from, and its original points. */
+typedef struct {
+  const case_geom *cg;
+  cgrid_geometry_info in;
+  const double *x;
+} fixed_geom;
+
+static cgrid_status select_all(const fixed_geom *G, const cy_node *v, unsigned char *sel) {
+  int all;
+  cgrid_status st = cy_bool(v, &all);
+  for (size_t p = 0; p < G->in.npts && !st && all; p++) sel[p] = 1;
+  return st;
+}
+
+static cgrid_status select_indices(const fixed_geom *G, const cy_node *v, unsigned char *sel) {
+  cgrid_status st = CGRID_SUCCESS;
+  for (size_t i = 0; i < cy_len(v) && !st; i++) {
+    cy_node it = cy_at(v, i);
+    long k;
+    st = cy_int(&it, 0, &k);
+    if (!st && (size_t)k >= G->in.npts) st = cy_expect(&it, "a point index of the geometry");
+    if (!st) sel[k] = 1;
+  }
+  if (!st && !cy_is_seq(v)) st = cy_expect(v, "a list of point indices");
+  return st;
+}
+
+static cgrid_status select_range(const fixed_geom *G, const cy_node *v, unsigned char *sel) {
+  long r[2];
+  cgrid_status st = cy_ints(v, r, 2, 2, 0, NULL);
+  if (!st && (r[1] < r[0] || (size_t)r[1] >= G->in.npts))
+    st = cy_expect(v, "[first, last] point indices, first <= last < point count");
+  for (long k = r[0]; !st && k <= r[1]; k++) sel[k] = 1;
+  return st;
+}
+
+static cgrid_status select_marker(const fixed_geom *G, const cy_node *v, unsigned char *sel) {
+  const case_geom *cg = G->cg;
+  const char *mname;
+  int mi;
+  cgrid_status st = cy_string(v, &mname);
+  if (!st && !cg->mesh) st = cy_expect(v, "a marker of a geometry read from a mesh file");
+  if (!st) st = cgrid_mesh_find_marker(cg->mesh, mname, &mi);
+  if (st) return st;
+  size_t np;
+  const int64_t *idx;
+  cgrid_mesh_marker(cg->mesh, mi, NULL, &np, &idx);
+  for (size_t i = 0; i < np; i++) { /* mesh point -> geometry point */
+    if (!cg->map)
+      sel[idx[i]] = 1;
+    else {
+      int64_t *hit = bsearch(&idx[i], cg->map, G->in.npts, sizeof(int64_t), cmp64);
+      if (hit) sel[hit - cg->map] = 1;
+    }
+  }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status select_box(const fixed_geom *G, const cy_node *v, unsigned char *sel) {
+  const int dim = G->in.dim;
+  double lo[3], hi[3], sx[3];
+  int hs;
+  cgrid_status st = load_box(v, dim, lo, hi, sx, &hs);
+  for (size_t p = 0; p < G->in.npts && !st; p++) {
+    int inside = 1;
+    for (int d = 0; d < dim; d++)
+      inside &= G->x[p * dim + d] >= lo[d] && G->x[p * dim + d] <= hi[d];
+    sel[p] |= inside;
+  }
+  return st;
+}
+
+static cgrid_status select_near(const fixed_geom *G, const cy_node *v, unsigned char *sel) {
+  static const char *const nk[] = {"point", "radius", NULL};
+  const int dim = G->in.dim;
+  double pt[3], r = 0;
+  cgrid_status st = cy_keys(v, nk);
+  cy_node pn = cy_get(v, "point", NULL), rn = cy_get(v, "radius", NULL);
+  if (!st) st = cy_doubles(&pn, pt, dim, dim, NULL);
+  if (!st) st = cy_double(&rn, &r);
+  for (size_t p = 0; p < G->in.npts && !st; p++) {
+    double d2 = 0;
+    for (int d = 0; d < dim; d++) d2 += pow(G->x[p * dim + d] - pt[d], 2);
+    sel[p] |= d2 <= r * r;
+  }
+  return st;
+}
+
+/* The selections of a `fixed:` entry, applied in this order; the points
+ * fixed are their union. */
+static const struct {
+  const char *key;
+  cgrid_status (*select)(const fixed_geom *G, const cy_node *v, unsigned char *sel);
+} fixed_selections[] = {{"all", select_all},     {"indices", select_indices},
+                        {"range", select_range}, {"marker", select_marker},
+                        {"box", select_box},     {"near", select_near}};
+
+/* Fix the selected points (a warning when there are none). */
+static cgrid_status fix_selected(cgrid_case c, const cy_node *n, const fixed_geom *G,
+                                 const unsigned char *sel) {
+  size_t count = 0;
+  for (size_t p = 0; p < G->in.npts; p++) count += sel[p];
+  if (!count)
+    fprintf(stderr, "cgrid: warning: %s:%d: %s selects no point of geometry '%s'\n", n->d->file,
+            cy_line(n), n->path, G->in.name);
+  int64_t *idx = NULL;
+  CGRID_CALL(cgrid_calloc(count ? count : 1, sizeof(int64_t), &idx));
+  size_t k = 0;
+  for (size_t p = 0; p < G->in.npts; p++)
+    if (sel[p]) idx[k++] = (int64_t)p;
+  cgrid_status st = cgrid_model_fix_points(c->model, G->cg->geom, count, idx);
+  free(idx);
+  return st;
+}
+
 static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
   static const char *const keys[] = {"geometry", "all",  "indices", "range",
                                      "marker",   "box",  "near",    NULL};
@@ -745,108 +860,21 @@ static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
   if (!f) return cy_expect(n, "a 'geometry' and a selection");
   case_geom *cg;
   CGRID_CALL(find_geom(c, &gn, &cg));
-  cgrid_geometry_info in;
-  cgrid_geometry_get_info(cg->geom, &in);
-  const double *x;
-  cgrid_geometry_coords(cg->geom, 0, &x, NULL);
+  fixed_geom G = {.cg = cg};
+  cgrid_geometry_get_info(cg->geom, &G.in);
+  cgrid_geometry_coords(cg->geom, 0, &G.x, NULL);
   unsigned char *sel;
-  CGRID_CALL(cgrid_calloc(in.npts, 1, &sel));
+  CGRID_CALL(cgrid_calloc(G.in.npts, 1, &sel));
   cgrid_status st = CGRID_SUCCESS;
   int any = 0;
-  cy_node v = cy_get(n, "all", &f);
-  if (f && !st) { /* the whole geometry */
-    int all;
+  for (size_t i = 0; i < sizeof fixed_selections / sizeof fixed_selections[0] && !st; i++) {
+    cy_node v = cy_get(n, fixed_selections[i].key, &f);
+    if (!f) continue;
     any = 1;
-    st = cy_bool(&v, &all);
-    for (size_t p = 0; p < in.npts && !st && all; p++) sel[p] = 1;
-  }
-  v = cy_get(n, "indices", &f);
-  if (f && !st) {
-    any = 1;
-    for (size_t i = 0; i < cy_len(&v) && !st; i++) {
-      cy_node it = cy_at(&v, i);
-      long k;
-      st = cy_int(&it, 0, &k);
-      if (!st && (size_t)k >= in.npts) st = cy_expect(&it, "a point index of the geometry");
-      if (!st) sel[k] = 1;
-    }
-    if (!st && !cy_is_seq(&v)) st = cy_expect(&v, "a list of point indices");
-  }
-  v = cy_get(n, "range", &f);
-  if (f && !st) {
-    any = 1;
-    long r[2];
-    st = cy_ints(&v, r, 2, 2, 0, NULL);
-    if (!st && (r[1] < r[0] || (size_t)r[1] >= in.npts))
-      st = cy_expect(&v, "[first, last] point indices, first <= last < point count");
-    for (long k = r[0]; !st && k <= r[1]; k++) sel[k] = 1;
-  }
-  v = cy_get(n, "marker", &f);
-  if (f && !st) {
-    any = 1;
-    const char *mname;
-    int mi;
-    st = cy_string(&v, &mname);
-    if (!st && !cg->mesh) st = cy_expect(&v, "a marker of a geometry read from a mesh file");
-    if (!st) st = cgrid_mesh_find_marker(cg->mesh, mname, &mi);
-    if (!st) {
-      size_t np;
-      const int64_t *idx;
-      cgrid_mesh_marker(cg->mesh, mi, NULL, &np, &idx);
-      for (size_t i = 0; i < np; i++) { /* mesh point -> geometry point */
-        if (!cg->map) sel[idx[i]] = 1;
-        else {
-          int64_t *hit = bsearch(&idx[i], cg->map, in.npts, sizeof(int64_t), cmp64);
-          if (hit) sel[hit - cg->map] = 1;
-        }
-      }
-    }
-  }
-  v = cy_get(n, "box", &f);
-  if (f && !st) {
-    any = 1;
-    double lo[3], hi[3], sx[3];
-    int hs;
-    st = load_box(&v, in.dim, lo, hi, sx, &hs);
-    for (size_t p = 0; p < in.npts && !st; p++) {
-      int inside = 1;
-      for (int d = 0; d < in.dim; d++)
-        inside &= x[p * in.dim + d] >= lo[d] && x[p * in.dim + d] <= hi[d];
-      sel[p] |= inside;
-    }
-  }
-  v = cy_get(n, "near", &f);
-  if (f && !st) {
-    any = 1;
-    static const char *const nk[] = {"point", "radius", NULL};
-    double pt[3], r = 0;
-    st = cy_keys(&v, nk);
-    cy_node pn = cy_get(&v, "point", NULL), rn = cy_get(&v, "radius", NULL);
-    if (!st) st = cy_doubles(&pn, pt, in.dim, in.dim, NULL);
-    if (!st) st = cy_double(&rn, &r);
-    for (size_t p = 0; p < in.npts && !st; p++) {
-      double d2 = 0;
-      for (int d = 0; d < in.dim; d++) d2 += pow(x[p * in.dim + d] - pt[d], 2);
-      sel[p] |= d2 <= r * r;
-    }
+    st = fixed_selections[i].select(&G, &v, sel);
   }
   if (!st && !any) st = cy_expect(n, "a selection: all, indices, range, marker, box or near");
-  size_t count = 0;
-  int64_t *idx = NULL;
-  if (!st) {
-    for (size_t p = 0; p < in.npts; p++) count += sel[p];
-    if (!count)
-      fprintf(stderr, "cgrid: warning: %s:%d: %s selects no point of geometry '%s'\n",
-              n->d->file, cy_line(n), n->path, in.name);
-    st = cgrid_calloc(count ? count : 1, sizeof(int64_t), &idx);
-  }
-  if (!st) {
-    size_t k = 0;
-    for (size_t p = 0; p < in.npts; p++)
-      if (sel[p]) idx[k++] = (int64_t)p;
-    st = cgrid_model_fix_points(c->model, cg->geom, count, idx);
-  }
-  free(idx);
+  if (!st) st = fix_selected(c, n, &G, sel);
   free(sel);
   return st;
 }
@@ -922,34 +950,34 @@ cgrid_status cgrid_case_check(cgrid_case c, const double *D, size_t ndv) {
   return CGRID_SUCCESS;
 }
 
-static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
-  cy_node root = cy_root(d);
-  static const char *const keys[] = {"device",        "precision", "solver",           "geometries",
-                                     "control_grids", "ffd",       "design_variables", "associations",
-                                     "fixed_points",  "checks",    "outputs",          "table",
-                                     NULL};
-  CGRID_CALL(cy_keys(&root, keys));
+/* precision, device, solver and table: the context and the model. */
+static cgrid_status load_settings(cgrid_case c, const cy_node *root, const char *device) {
   int f;
-  cy_node v = cy_get(&root, "precision", &f);
+  cy_node v = cy_get(root, "precision", &f);
   if (f) {
     static const char *const p[] = {"double", NULL};
     CGRID_CALL(cy_enum(&v, p, &f));
   }
   const char *dev = device;
-  v = cy_get(&root, "device", &f);
+  v = cy_get(root, "device", &f);
   if (f && !(dev && *dev)) CGRID_CALL(cy_string(&v, &dev));
-  CTX(&root, cgrid_context_create(dev, &c->ctx));
+  CTX(root, cgrid_context_create(dev, &c->ctx));
   CGRID_CALL(cgrid_model_create(c->ctx, &c->model));
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);
   o.fail_unconverged = cgrid_allow_unconverged() ? -1 : 1; /* an inexact table is bad input */
-  v = cy_get(&root, "solver", &f);
+  v = cy_get(root, "solver", &f);
   if (f) CGRID_CALL(load_solver(&v, &o));
   CGRID_CALL(cgrid_model_set_solve_opts(c->model, &o));
   c->solver = o;
-  v = cy_get(&root, "table", &f);
+  v = cy_get(root, "table", &f);
   if (f) CGRID_CALL(load_table(&v, c->model));
-  cy_node gs = cy_get(&root, "geometries", &f);
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status load_geometries(cgrid_case c, const cy_node *root) {
+  int f;
+  cy_node gs = cy_get(root, "geometries", &f);
   if (!f || !cy_is_seq(&gs) || cy_len(&gs) == 0) return cy_expect(&gs, "a list of geometries");
   CGRID_CALL(cgrid_calloc(cy_len(&gs), sizeof(case_geom), &c->geoms));
   for (size_t i = 0; i < cy_len(&gs); i++) {
@@ -957,76 +985,90 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
     c->ngeoms++;
     CGRID_CALL(load_geometry(c, &it, &c->geoms[i]));
   }
-  int fg, fd;
-  cy_node grids = cy_get(&root, "control_grids", &fg), ffds = cy_get(&root, "ffd", &fd);
-  if ((!fg && !fd) || (fg && !cy_is_seq(&grids)))
-    return cy_expect(fg ? &grids : &root, "a list of control grids (or 'ffd' lattices)");
-  for (size_t i = 0; i < cy_len(&grids); i++) {
-    cy_node it = cy_at(&grids, i);
-    CGRID_CALL(load_grid(c, &it));
+  return CGRID_SUCCESS;
+}
+
+/* Each entry of a list, by load; what: the message when it is no list. */
+static cgrid_status load_each(cgrid_case c, const cy_node *list, const char *what,
+                              cgrid_status (*load)(cgrid_case c, const cy_node *n)) {
+  if (!cy_is_seq(list)) return cy_expect(list, what);
+  for (size_t i = 0; i < cy_len(list); i++) {
+    cy_node it = cy_at(list, i);
+    CGRID_CALL(load(c, &it));
   }
-  if (fd) {
-    if (!cy_is_seq(&ffds)) return cy_expect(&ffds, "a list of FFD lattices");
-    for (size_t i = 0; i < cy_len(&ffds); i++) {
-      cy_node it = cy_at(&ffds, i);
-      CGRID_CALL(load_ffd(c, &it));
+  return CGRID_SUCCESS;
+}
+
+/* Without `associations`: every geometry in every grid of its dimension. */
+static cgrid_status associate_default(cgrid_case c, const cy_node *grids) {
+  for (size_t i = 0; i < cy_len(grids); i++) {
+    cy_node it = cy_at(grids, i), nm = cy_get(&it, "name", NULL);
+    cgrid_grid g;
+    cgrid_model_find_grid(c->model, cy_scalar(&nm), &g);
+    cgrid_grid_info gi;
+    cgrid_grid_get_info(g, &gi);
+    for (int k = 0; k < c->ngeoms; k++) {
+      cgrid_geometry_info in;
+      cgrid_geometry_get_info(c->geoms[k].geom, &in);
+      if (in.dim == gi.dim)
+        CGRID_CALL(cgrid_model_associate_if_inside(c->model, g, c->geoms[k].geom));
     }
   }
-  cy_node dvs = cy_get(&root, "design_variables", &f);
-  if (f) {
-    if (!cy_is_seq(&dvs)) return cy_expect(&dvs, "a list of design variables");
-    for (size_t i = 0; i < cy_len(&dvs); i++) {
-      cy_node it = cy_at(&dvs, i);
-      CGRID_CALL(load_dv(c, &it));
-    }
-  }
-  cy_node as = cy_get(&root, "associations", &f);
-  if (f) {
-    if (!cy_is_seq(&as)) return cy_expect(&as, "a list of {grid, geometry[, moves]}");
-    for (size_t i = 0; i < cy_len(&as); i++) {
-      cy_node it = cy_at(&as, i);
-      CGRID_CALL(load_assoc(c, &it));
-    }
-  } else { /* default: every geometry in every grid of its dimension */
-    for (size_t i = 0; fg && i < cy_len(&grids); i++) {
-      cy_node it = cy_at(&grids, i), nm = cy_get(&it, "name", NULL);
-      cgrid_grid g;
-      cgrid_model_find_grid(c->model, cy_scalar(&nm), &g);
-      cgrid_grid_info gi;
-      cgrid_grid_get_info(g, &gi);
-      for (int k = 0; k < c->ngeoms; k++) {
-        cgrid_geometry_info in;
-        cgrid_geometry_get_info(c->geoms[k].geom, &in);
-        if (in.dim == gi.dim)
-          CGRID_CALL(cgrid_model_associate_if_inside(c->model, g, c->geoms[k].geom));
-      }
-    }
-  }
-  cy_node fx = cy_get(&root, "fixed_points", &f);
-  if (f) {
-    if (!cy_is_seq(&fx)) return cy_expect(&fx, "a list of fixed-point selections");
-    for (size_t i = 0; i < cy_len(&fx); i++) {
-      cy_node it = cy_at(&fx, i);
-      CGRID_CALL(load_fixed(c, &it));
-    }
-  }
-  cy_node ck = cy_get(&root, "checks", &f);
-  if (f) {
-    if (!cy_is_seq(&ck)) return cy_expect(&ck, "a list of checks");
-    for (size_t i = 0; i < cy_len(&ck); i++) {
-      cy_node it = cy_at(&ck, i);
-      CGRID_CALL(load_gap(c, &it));
-    }
-  }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status load_outputs(cgrid_case c, const cy_node *root) {
+  int f;
   c->vtk = 1;
-  cy_node out = cy_get(&root, "outputs", &f);
+  cy_node out = cy_get(root, "outputs", &f);
   if (f) {
     static const char *const ok[] = {"vtk", NULL};
     CGRID_CALL(cy_keys(&out, ok));
-    v = cy_get(&out, "vtk", &f);
+    cy_node v = cy_get(&out, "vtk", &f);
     if (f) CGRID_CALL(cy_bool(&v, &c->vtk));
   }
   return CGRID_SUCCESS;
+}
+
+/* The case file's sections in the order they depend on each other:
+ * settings, geometries, grids and lattices, design variables,
+ * associations, fixed points, checks, outputs. */
+static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
+  cy_node root = cy_root(d);
+  static const char *const keys[] = {"device",
+                                     "precision",
+                                     "solver",
+                                     "geometries",
+                                     "control_grids",
+                                     "ffd",
+                                     "design_variables",
+                                     "associations",
+                                     "fixed_points",
+                                     "checks",
+                                     "outputs",
+                                     "table",
+                                     NULL};
+  CGRID_CALL(cy_keys(&root, keys));
+  CGRID_CALL(load_settings(c, &root, device));
+  CGRID_CALL(load_geometries(c, &root));
+  int fg, fd, f;
+  cy_node grids = cy_get(&root, "control_grids", &fg), ffds = cy_get(&root, "ffd", &fd);
+  if (!fg && !fd) return cy_expect(&root, "a list of control grids (or 'ffd' lattices)");
+  if (fg)
+    CGRID_CALL(load_each(c, &grids, "a list of control grids (or 'ffd' lattices)", load_grid));
+  if (fd) CGRID_CALL(load_each(c, &ffds, "a list of FFD lattices", load_ffd));
+  cy_node v = cy_get(&root, "design_variables", &f);
+  if (f) CGRID_CALL(load_each(c, &v, "a list of design variables", load_dv));
+  v = cy_get(&root, "associations", &f);
+  if (f)
+    CGRID_CALL(load_each(c, &v, "a list of {grid, geometry[, moves]}", load_assoc));
+  else if (fg)
+    CGRID_CALL(associate_default(c, &grids));
+  v = cy_get(&root, "fixed_points", &f);
+  if (f) CGRID_CALL(load_each(c, &v, "a list of fixed-point selections", load_fixed));
+  v = cy_get(&root, "checks", &f);
+  if (f) CGRID_CALL(load_each(c, &v, "a list of checks", load_gap));
+  return load_outputs(c, &root);
 }
 
 cgrid_status cgrid_case_load(const char *path, const char *device, cgrid_case *out) {

@@ -87,9 +87,10 @@ static int fit_kept(size_t k, const double *S, const cgrid_fit_opts *o, double *
   return kept;
 }
 
-static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double *target,
-                               size_t ntarget, const cgrid_fit_opts *opts_in, double *D, size_t ndv,
-                               cgrid_fit_info *info) {
+/* Arguments and options of a fit: *o is opts_in or the defaults. */
+static cgrid_status fit_check(cgrid_model m, cgrid_geometry geom, const double *target,
+                              size_t ntarget, const cgrid_fit_opts *opts_in, double *D, size_t ndv,
+                              cgrid_fit_opts *o) {
   CGRID_CHECK(m && m->built, CGRID_ERR_STATE, "model is not built");
   CGRID_CHECK(geom && target && D && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
               "fit needs a geometry, its target and a design vector of %d values", m->ndv);
@@ -99,29 +100,62 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
   size_t bad;
   CGRID_CHECK(cgrid_all_finite(target, ntarget, &bad), CGRID_ERR_NOT_FINITE,
               "target point %zu of '%s' is not finite", bad / geom->dim, geom->name);
-  cgrid_fit_opts o;
   if (opts_in)
-    o = *opts_in;
+    *o = *opts_in;
   else
-    cgrid_fit_opts_default(&o);
-  CGRID_CHECK(o.tikhonov >= 0 && isfinite(o.tikhonov), CGRID_ERR_INVALID_ARG,
-              "Tikhonov weight must be >= 0, got %g", o.tikhonov);
-  CGRID_CHECK(o.rcond == CGRID_FIT_RCOND_AUTO || (o.rcond >= 0 && o.rcond < 1),
+    cgrid_fit_opts_default(o);
+  CGRID_CHECK(o->tikhonov >= 0 && isfinite(o->tikhonov), CGRID_ERR_INVALID_ARG,
+              "Tikhonov weight must be >= 0, got %g", o->tikhonov);
+  CGRID_CHECK(o->rcond == CGRID_FIT_RCOND_AUTO || (o->rcond >= 0 && o->rcond < 1),
               CGRID_ERR_INVALID_ARG, "rcond must be in [0, 1) (or CGRID_FIT_RCOND_AUTO), got %g",
-              o.rcond);
-  const size_t rows = ntarget, n = ndv, k = rows < n ? rows : n;
-  double *J = NULL, *A = NULL, *b = NULL, *H = NULL, *g = NULL, *S = NULL, *VT = NULL, *w = NULL;
-  cgrid_status st = cgrid_calloc(rows * n + 1, sizeof(double), &J);
-  if (!st) st = cgrid_model_jacobian(m, geom, J, rows * n);
-  if (!st) st = cgrid_calloc(rows * n + 1, sizeof(double), &A);
-  if (!st) st = cgrid_calloc(rows + 1, sizeof(double), &b);
-  if (!st) st = cgrid_calloc(n * n + 1, sizeof(double), &H);
-  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &g);
-  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &S);
-  if (!st) st = cgrid_calloc(n * n + 1, sizeof(double), &VT);
-  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &w);
-  if (st) goto done;
-  double rr = 0, scale = 0; /* r = target - x0 */
+              o->rcond);
+  return CGRID_SUCCESS;
+}
+
+/* The least-squares problem of one fit: J (rows x n), r = target - x0 in b,
+ * the normal equations H = J^T J + tikhonov I and g = J^T b, the SVD of J
+ * (U in A's first k columns, S, V^T) and a gradient's room w. */
+typedef struct {
+  size_t rows, n, k;
+  double *J, *A, *b, *H, *g, *S, *VT, *w;
+  double rr, scale; /* |r|^2, the largest point distance of r */
+} fit_problem;
+
+static void fit_problem_free(fit_problem *P) {
+  free(P->J);
+  free(P->A);
+  free(P->b);
+  free(P->H);
+  free(P->g);
+  free(P->S);
+  free(P->VT);
+  free(P->w);
+}
+
+static cgrid_status fit_problem_alloc(cgrid_model m, cgrid_geometry geom, size_t rows, size_t n,
+                                      fit_problem *P) {
+  memset(P, 0, sizeof *P);
+  P->rows = rows;
+  P->n = n;
+  P->k = rows < n ? rows : n;
+  cgrid_status st = cgrid_calloc(rows * n + 1, sizeof(double), &P->J);
+  if (!st) st = cgrid_model_jacobian(m, geom, P->J, rows * n);
+  if (!st) st = cgrid_calloc(rows * n + 1, sizeof(double), &P->A);
+  if (!st) st = cgrid_calloc(rows + 1, sizeof(double), &P->b);
+  if (!st) st = cgrid_calloc(n * n + 1, sizeof(double), &P->H);
+  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &P->g);
+  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &P->S);
+  if (!st) st = cgrid_calloc(n * n + 1, sizeof(double), &P->VT);
+  if (!st) st = cgrid_calloc(n + 1, sizeof(double), &P->w);
+  return st;
+}
+
+/* b = target - x0 with its norm and largest point distance, then H and g. */
+static void fit_normal_equations(cgrid_geometry geom, const double *target, double tikhonov,
+                                 fit_problem *P) {
+  const size_t rows = P->rows, n = P->n;
+  const double *J = P->J;
+  double *b = P->b, rr = 0, scale = 0;
   for (size_t p = 0; p < geom->npts; p++) {
     double d2 = 0;
     for (int c = 0; c < geom->dim; c++) {
@@ -132,98 +166,121 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
     rr += d2;
     scale = fmax(scale, sqrt(d2));
   }
+  P->rr = rr;
+  P->scale = scale;
   for (size_t i = 0; i < n; i++)
     for (size_t j = 0; j < n; j++) {
       double h = 0;
       for (size_t r = 0; r < rows; r++) h += J[r * n + i] * J[r * n + j];
-      H[i * n + j] = h + (i == j ? o.tikhonov : 0.0);
+      P->H[i * n + j] = h + (i == j ? tikhonov : 0.0);
     }
   for (size_t i = 0; i < n; i++) {
     double s = 0;
     for (size_t r = 0; r < rows; r++) s += J[r * n + i] * b[r];
-    g[i] = s;
+    P->g[i] = s;
   }
-  /* J = U S V^T: U overwrites A (its first k columns), V^T is n x n */
-  memcpy(A, J, rows * n * sizeof(double));
-  lapack_int il = k ? LAPACKE_dgesvd(LAPACK_ROW_MAJOR, 'O', 'A', (lapack_int)rows, (lapack_int)n, A,
-                                     (lapack_int)n, S, NULL, 1, VT, (lapack_int)n, w)
-                    : 0;
-  if (il != 0) {
-    st = CGRID_ERR(CGRID_ERR_NOT_CONVERGED, "LAPACK dgesvd failed (info %d)", (int)il);
-    goto done;
+}
+
+/* J = U S V^T: U overwrites A (its first k columns), V^T is n x n. */
+static cgrid_status fit_svd(fit_problem *P) {
+  const size_t rows = P->rows, n = P->n;
+  memcpy(P->A, P->J, rows * n * sizeof(double));
+  lapack_int il =
+      P->k ? LAPACKE_dgesvd(LAPACK_ROW_MAJOR, 'O', 'A', (lapack_int)rows, (lapack_int)n, P->A,
+                            (lapack_int)n, P->S, NULL, 1, P->VT, (lapack_int)n, P->w)
+           : 0;
+  CGRID_CHECK(il == 0, CGRID_ERR_NOT_CONVERGED, "LAPACK dgesvd failed (info %d)", (int)il);
+  return CGRID_SUCCESS;
+}
+
+/* Without bounds: D = sum_i v_i f_i u_i^T b, f_i = sigma_i / (sigma_i^2 +
+ * lambda), over the kept singular values. */
+static void fit_unbounded(const fit_problem *P, int kept, double tikhonov, double *D) {
+  const size_t rows = P->rows, n = P->n;
+  memset(D, 0, n * sizeof(double));
+  for (int i = 0; i < kept; i++) {
+    double c = 0;
+    for (size_t r = 0; r < rows; r++) c += P->A[r * n + i] * P->b[r];
+    c *= P->S[i] / (P->S[i] * P->S[i] + tikhonov);
+    for (size_t j = 0; j < n; j++) D[j] += c * P->VT[(size_t)i * n + j];
   }
-  double rcond;
-  int kept = fit_kept(k, S, &o, &rcond);
-  quad q = {(int)n, H, g, 0.5 * rr};
-  int iters = 0;
-  if (!o.bounds) {
-    /* D = sum_i v_i f_i u_i^T b, f_i = sigma_i / (sigma_i^2 + lambda) */
-    memset(D, 0, n * sizeof(double));
-    for (int i = 0; i < kept; i++) {
-      double c = 0;
-      for (size_t r = 0; r < rows; r++) c += A[r * n + i] * b[r];
-      c *= S[i] / (S[i] * S[i] + o.tikhonov);
-      for (size_t j = 0; j < n; j++) D[j] += c * VT[(size_t)i * n + j];
-    }
-  } else {
-    nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, (unsigned)n);
-    if (!opt) {
-      st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "nlopt_create");
-      goto done;
-    }
-    nlopt_set_lower_bounds(opt, m->dv_lo);
-    nlopt_set_upper_bounds(opt, m->dv_hi);
-    nlopt_set_min_objective(opt, quad_obj, &q);
-    nlopt_set_ftol_rel(opt, o.tol);
-    nlopt_set_xtol_rel(opt, o.tol);
-    nlopt_set_maxeval(opt, o.max_iters);
-    for (size_t i = 0; i < n; i++) /* a feasible start */
-      D[i] = fmin(fmax(0.0, m->dv_lo[i]), m->dv_hi[i]);
-    double fmin_;
-    nlopt_result r = nlopt_optimize(opt, D, &fmin_);
-    iters = nlopt_get_numevals(opt);
-    nlopt_destroy(opt);
-    if (r < 0) {
-      st = CGRID_ERR(CGRID_ERR_NOT_CONVERGED, "NLopt L-BFGS failed (result %d)", (int)r);
-      goto done;
-    }
+}
+
+/* With bounds: L-BFGS on the quadratic q from a feasible start. */
+static cgrid_status fit_bounded(cgrid_model m, quad *q, const cgrid_fit_opts *o, double *D,
+                                int *iters) {
+  const size_t n = (size_t)q->n;
+  nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, (unsigned)n);
+  CGRID_CHECK(opt, CGRID_ERR_OUT_OF_MEMORY, "nlopt_create");
+  nlopt_set_lower_bounds(opt, m->dv_lo);
+  nlopt_set_upper_bounds(opt, m->dv_hi);
+  nlopt_set_min_objective(opt, quad_obj, q);
+  nlopt_set_ftol_rel(opt, o->tol);
+  nlopt_set_xtol_rel(opt, o->tol);
+  nlopt_set_maxeval(opt, o->max_iters);
+  for (size_t i = 0; i < n; i++) /* a feasible start */
+    D[i] = fmin(fmax(0.0, m->dv_lo[i]), m->dv_hi[i]);
+  double fmin_;
+  nlopt_result r = nlopt_optimize(opt, D, &fmin_);
+  *iters = nlopt_get_numevals(opt);
+  nlopt_destroy(opt);
+  CGRID_CHECK(r >= 0, CGRID_ERR_NOT_CONVERGED, "NLopt L-BFGS failed (result %d)", (int)r);
+  return CGRID_SUCCESS;
+}
+
+/* What the fit reached: objective and residual before and after, the
+ * projected gradient, then the spectrum (fit_spectrum). */
+static cgrid_status fit_report(cgrid_model m, cgrid_geometry geom, const double *target,
+                               fit_problem *P, quad *q, const cgrid_fit_opts *o, const double *D,
+                               int iters, double rcond, int kept, cgrid_fit_info *info) {
+  const size_t rows = P->rows, n = P->n;
+  const double *J = P->J;
+  double *w = P->w, gs = 0, dmax = 0;
+  info->obj0 = 0.5 * P->rr;
+  quad_obj((unsigned)n, D, w, q);  /* w: the gradient now */
+  for (size_t i = 0; i < n; i++) { /* projected: zero where a bound is active outward */
+    double gi = w[i];
+    if ((D[i] <= m->dv_lo[i] && gi > 0) || (D[i] >= m->dv_hi[i] && gi < 0)) gi = 0;
+    gs += gi * gi;
+    dmax = fmax(dmax, fabs(D[i]));
   }
-  if (info) {
-    double gs = 0, dmax = 0;
-    info->obj0 = 0.5 * rr;
-    quad_obj((unsigned)n, D, w, &q); /* w: the gradient now */
-    for (size_t i = 0; i < n; i++) { /* projected: zero where a bound is active outward */
-      double gi = w[i];
-      if ((D[i] <= m->dv_lo[i] && gi > 0) || (D[i] >= m->dv_hi[i] && gi < 0)) gi = 0;
-      gs += gi * gi;
-      dmax = fmax(dmax, fabs(D[i]));
-    }
-    info->rms_grad = n ? sqrt(gs / n) : 0;
-    double res = 0;
-    for (size_t r = 0; r < rows; r++) {
-      double jd = 0;
-      for (size_t j = 0; j < n; j++) jd += J[r * n + j] * D[j];
-      res += pow(geom->x0[r] + jd - target[r], 2);
-    }
-    double dd = 0;
-    for (size_t j = 0; j < n; j++) dd += D[j] * D[j];
-    info->obj = 0.5 * res + 0.5 * o.tikhonov * dd; /* from the residual: no cancellation */
-    info->rms0 = sqrt(rr / geom->npts);
-    info->rms = sqrt(res / geom->npts);
-    info->iterations = iters;
-    info->max_abs_d = dmax;
-    info->target_scale = scale;
-    st = fit_spectrum(k, n, S, VT, rcond, kept, info);
+  info->rms_grad = n ? sqrt(gs / n) : 0;
+  double res = 0;
+  for (size_t r = 0; r < rows; r++) {
+    double jd = 0;
+    for (size_t j = 0; j < n; j++) jd += J[r * n + j] * D[j];
+    res += pow(geom->x0[r] + jd - target[r], 2);
   }
-done:
-  free(J);
-  free(A);
-  free(b);
-  free(H);
-  free(g);
-  free(S);
-  free(VT);
-  free(w);
+  double dd = 0;
+  for (size_t j = 0; j < n; j++) dd += D[j] * D[j];
+  info->obj = 0.5 * res + 0.5 * o->tikhonov * dd; /* from the residual: no cancellation */
+  info->rms0 = sqrt(P->rr / geom->npts);
+  info->rms = sqrt(res / geom->npts);
+  info->iterations = iters;
+  info->max_abs_d = dmax;
+  info->target_scale = P->scale;
+  return fit_spectrum(P->k, n, P->S, P->VT, rcond, kept, info);
+}
+
+static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double *target,
+                               size_t ntarget, const cgrid_fit_opts *opts_in, double *D, size_t ndv,
+                               cgrid_fit_info *info) {
+  cgrid_fit_opts o;
+  CGRID_CALL(fit_check(m, geom, target, ntarget, opts_in, D, ndv, &o));
+  fit_problem P;
+  cgrid_status st = fit_problem_alloc(m, geom, ntarget, ndv, &P);
+  if (!st) {
+    fit_normal_equations(geom, target, o.tikhonov, &P);
+    st = fit_svd(&P);
+  }
+  double rcond = 0;
+  int kept = 0, iters = 0;
+  quad q = {(int)P.n, P.H, P.g, 0.5 * P.rr};
+  if (!st) kept = fit_kept(P.k, P.S, &o, &rcond);
+  if (!st && !o.bounds) fit_unbounded(&P, kept, o.tikhonov, D);
+  if (!st && o.bounds) st = fit_bounded(m, &q, &o, D, &iters);
+  if (!st && info) st = fit_report(m, geom, target, &P, &q, &o, D, iters, rcond, kept, info);
+  fit_problem_free(&P);
   return st;
 }
 

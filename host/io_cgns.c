@@ -14,10 +14,12 @@
 
 static const char *const coord_names[3] = {"CoordinateX", "CoordinateY", "CoordinateZ"};
 
-static cgrid_status read_cgns(const char *path, int dim_hint, cgrid_mesh *out) {
+/* An HDF5 CGNS file, by its signature and libcgns's word; *fsize: its
+ * size, which bounds what its zones can claim. */
+static cgrid_status check_file(const char *path, uint64_t *fsize) {
   struct stat sb;
   CGRID_CHECK(stat(path, &sb) == 0, CGRID_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
-  uint64_t fsize = (uint64_t)sb.st_size;
+  *fsize = (uint64_t)sb.st_size;
   /* HDF5 only: libcgns's ADF reader overruns its buffers on damaged files
    * (found by fuzz_cgns), so ADF files are refused before libcgns sees them */
   unsigned char magic[16] = {0};
@@ -33,125 +35,161 @@ static cgrid_status read_cgns(const char *path, int dim_hint, cgrid_mesh *out) {
   int ftype;
   CGRID_CHECK(cg_is_cgns(path, &ftype) == CG_OK, CGRID_ERR_PARSE,
               "%s: not a CGNS file (libcgns: %s)", path, cg_get_error());
+  return CGRID_SUCCESS;
+}
+
+/* The reading so far: the open file, the mesh with its blocks, the points
+ * of the zones read (npts of dim values in x). */
+typedef struct {
+  const char *path;
   int fn;
-  CGRID_CHECK(cg_open(path, CG_MODE_READ, &fn) == CG_OK, CGRID_ERR_PARSE, "%s: cannot open: %s",
-              path, cg_get_error());
-  struct cgrid_mesh_s *m = NULL;
-  cgrid_status st = cgrid_mesh_alloc(&m, CGRID_FMT_CGNS, path);
-  int nbases = 0, dim = 0, nblk = 0, cap = 0;
-  size_t npts = 0, xcap = 0;
-  double *x = NULL;
-  if (!st && cg_nbases(fn, &nbases) != CG_OK)
-    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: %s", path, cg_get_error());
-  for (int B = 1; B <= nbases && !st; B++) {
-    char bname[33];
-    int cdim, pdim, nz;
-    if (cg_base_read(fn, B, bname, &cdim, &pdim) != CG_OK || cg_nzones(fn, B, &nz) != CG_OK) {
-      st = CGRID_ERR(CGRID_ERR_PARSE, "%s: base %d: %s", path, B, cg_get_error());
-      break;
-    }
-    if (dim && pdim != dim) {
-      st = CGRID_ERR(CGRID_ERR_PARSE, "%s: bases of physical dimension %d and %d", path, dim, pdim);
-      break;
-    }
-    dim = pdim;
-    if (dim != 2 && dim != 3) {
-      st = CGRID_ERR(CGRID_ERR_PARSE, "%s: physical dimension %d (expected 2 or 3)", path, dim);
-      break;
-    }
-    for (int Z = 1; Z <= nz && !st; Z++) {
-      char zname[33];
-      cgsize_t size[9] = {0};
-      CGNS_ENUMT(ZoneType_t) zt;
-      int idim;
-      if (cg_zone_read(fn, B, Z, zname, size) != CG_OK || cg_zone_type(fn, B, Z, &zt) != CG_OK ||
-          cg_index_dim(fn, B, Z, &idim) != CG_OK) {
-        st = CGRID_ERR(CGRID_ERR_PARSE, "%s: zone %d: %s", path, Z, cg_get_error());
-        break;
-      }
-      cgsize_t rmin[3] = {1, 1, 1}, rmax[3] = {1, 1, 1};
-      uint64_t nz_pts = 1;
-      int bd[3] = {1, 1, 1}, na = zt == CGNS_ENUMV(Structured) ? idim : 1;
-      if (na < 1 || na > 3) {
-        st = CGRID_ERR(CGRID_ERR_PARSE,
-                       "%s: base %d zone '%s': index dimension %d (expected 1 to 3)", path, B,
-                       zname, idim);
-        break;
-      }
-      for (int a = 0; a < na && !st; a++) {
-        if (size[a] < 1)
-          st = CGRID_ERR(CGRID_ERR_PARSE, "%s: base %d zone '%s': %lld vertices on axis %d", path,
-                         B, zname, (long long)size[a], a + 1);
-        rmax[a] = size[a];
-        bd[a] = (int)size[a];
-        nz_pts = cgrid_mul_sat(nz_pts, (uint64_t)size[a]);
-      }
-      if (!st)
-        st = cgrid_limit_check(CGRID_LIMIT_POINTS, npts + nz_pts, "%s: base %d zone '%s'", path, B,
-                               zname);
-      /* the coordinates take 4 bytes a value at least (float32, not compressed) */
-      if (!st && cgrid_mul_sat(nz_pts, 4 * (uint64_t)dim) > fsize)
-        st = CGRID_ERR(CGRID_ERR_PARSE,
-                       "%s: base %d zone '%s' claims %llu vertices, more than "
-                       "the %llu-byte file holds",
-                       path, B, zname, (unsigned long long)nz_pts, (unsigned long long)fsize);
-      if (st) break;
-      if (nblk == cap) {
-        cap = cap ? 2 * cap : 8;
-        void *a = realloc(m->bdims, cap * sizeof *m->bdims), *b = realloc(m->cgz, cap * sizeof *m->cgz);
-        if (a) m->bdims = a;
-        if (b) m->cgz = b;
-        if (!a || !b) {
-          st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s", path);
-          break;
-        }
-      }
-      if ((npts + nz_pts) * dim > xcap) {
-        xcap = 2 * (npts + nz_pts) * dim;
-        double *nx = realloc(x, xcap * sizeof(double));
-        if (!nx) {
-          st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s", path);
-          break;
-        }
-        x = nx;
-      }
-      double *tmp = malloc(nz_pts * sizeof(double));
-      CGNS_ENUMT(DataType_t) type = CGNS_ENUMV(RealDouble);
-      for (int c = 0; c < dim && tmp && !st; c++) {
-        char cname[33];
-        if (cg_coord_info(fn, B, Z, c + 1, &type, cname) != CG_OK ||
-            cg_coord_read(fn, B, Z, coord_names[c], CGNS_ENUMV(RealDouble), rmin, rmax, tmp) !=
-                CG_OK)
-          st = CGRID_ERR(CGRID_ERR_PARSE, "%s: base %d zone '%s': cannot read %s: %s", path, B,
-                         zname, coord_names[c], cg_get_error());
-        for (size_t p = 0; p < nz_pts && !st; p++) {
-          if (!isfinite(tmp[p]))
-            st = CGRID_ERR(CGRID_ERR_PARSE, "%s: base %d zone '%s': %s of vertex %zu is not finite",
-                           path, B, zname, coord_names[c], p + 1);
-          x[(npts + p) * dim + c] = tmp[p];
-        }
-      }
-      if (!tmp) st = CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "%s", path);
-      free(tmp);
-      memcpy(m->bdims[nblk], bd, sizeof bd);
-      m->cgz[nblk][0] = B;
-      m->cgz[nblk][1] = Z;
-      m->cgz[nblk][2] = (int)type;
-      nblk++;
-      npts += nz_pts;
+  uint64_t fsize;
+  struct cgrid_mesh_s *m;
+  int dim, nblk, cap;
+  size_t npts, xcap;
+  double *x;
+} cgns_reader;
+
+/* One zone's vertex range: 1..size on each index axis (1 axis for an
+ * unstructured zone), its node counts and how many points. */
+typedef struct {
+  char name[33];
+  cgsize_t rmin[3], rmax[3];
+  int bd[3];
+  uint64_t npts;
+} cgns_zone;
+
+/* Zone Z of base B: its range, within the limits and what the file can hold. */
+static cgrid_status zone_extent(const cgns_reader *R, int B, int Z, cgns_zone *z) {
+  const char *path = R->path;
+  cgsize_t size[9] = {0};
+  CGNS_ENUMT(ZoneType_t) zt;
+  int idim;
+  CGRID_CHECK(cg_zone_read(R->fn, B, Z, z->name, size) == CG_OK &&
+                  cg_zone_type(R->fn, B, Z, &zt) == CG_OK &&
+                  cg_index_dim(R->fn, B, Z, &idim) == CG_OK,
+              CGRID_ERR_PARSE, "%s: zone %d: %s", path, Z, cg_get_error());
+  int na = zt == CGNS_ENUMV(Structured) ? idim : 1;
+  CGRID_CHECK(na >= 1 && na <= 3, CGRID_ERR_PARSE,
+              "%s: base %d zone '%s': index dimension %d (expected 1 to 3)", path, B, z->name,
+              idim);
+  z->npts = 1;
+  for (int a = 0; a < 3; a++) z->rmin[a] = z->rmax[a] = z->bd[a] = 1;
+  for (int a = 0; a < na; a++) {
+    CGRID_CHECK(size[a] >= 1, CGRID_ERR_PARSE, "%s: base %d zone '%s': %lld vertices on axis %d",
+                path, B, z->name, (long long)size[a], a + 1);
+    z->rmax[a] = size[a];
+    z->bd[a] = (int)size[a];
+    z->npts = cgrid_mul_sat(z->npts, (uint64_t)size[a]);
+  }
+  CGRID_CALL(cgrid_limit_check(CGRID_LIMIT_POINTS, R->npts + z->npts, "%s: base %d zone '%s'", path,
+                               B, z->name));
+  /* the coordinates take 4 bytes a value at least (float32, not compressed) */
+  CGRID_CHECK(cgrid_mul_sat(z->npts, 4 * (uint64_t)R->dim) <= R->fsize, CGRID_ERR_PARSE,
+              "%s: base %d zone '%s' claims %llu vertices, more than "
+              "the %llu-byte file holds",
+              path, B, z->name, (unsigned long long)z->npts, (unsigned long long)R->fsize);
+  return CGRID_SUCCESS;
+}
+
+/* Room for one more block and the zone's points. */
+static cgrid_status grow(cgns_reader *R, uint64_t nz_pts) {
+  struct cgrid_mesh_s *m = R->m;
+  if (R->nblk == R->cap) {
+    R->cap = R->cap ? 2 * R->cap : 8;
+    void *a = realloc(m->bdims, R->cap * sizeof *m->bdims),
+         *b = realloc(m->cgz, R->cap * sizeof *m->cgz);
+    if (a) m->bdims = a;
+    if (b) m->cgz = b;
+    CGRID_CHECK(a && b, CGRID_ERR_OUT_OF_MEMORY, "%s", R->path);
+  }
+  if ((R->npts + nz_pts) * R->dim > R->xcap) {
+    R->xcap = 2 * (R->npts + nz_pts) * R->dim;
+    double *nx = realloc(R->x, R->xcap * sizeof(double));
+    CGRID_CHECK(nx, CGRID_ERR_OUT_OF_MEMORY, "%s", R->path);
+    R->x = nx;
+  }
+  return CGRID_SUCCESS;
+}
+
+/* The zone's coordinates as float64 after the points so far; *type: the
+ * data type they are stored in (written back the same). */
+static cgrid_status zone_coords(cgns_reader *R, int B, int Z, const cgns_zone *z,
+                                CGNS_ENUMT(DataType_t) * type) {
+  const int dim = R->dim;
+  double *tmp = malloc(z->npts * sizeof(double));
+  CGRID_CHECK(tmp, CGRID_ERR_OUT_OF_MEMORY, "%s", R->path);
+  cgrid_status st = CGRID_SUCCESS;
+  for (int c = 0; c < dim && !st; c++) {
+    char cname[33];
+    if (cg_coord_info(R->fn, B, Z, c + 1, type, cname) != CG_OK ||
+        cg_coord_read(R->fn, B, Z, coord_names[c], CGNS_ENUMV(RealDouble), z->rmin, z->rmax, tmp) !=
+            CG_OK)
+      st = CGRID_ERR(CGRID_ERR_PARSE, "%s: base %d zone '%s': cannot read %s: %s", R->path, B,
+                     z->name, coord_names[c], cg_get_error());
+    for (size_t p = 0; p < z->npts && !st; p++) {
+      if (!isfinite(tmp[p]))
+        st = CGRID_ERR(CGRID_ERR_PARSE, "%s: base %d zone '%s': %s of vertex %zu is not finite",
+                       R->path, B, z->name, coord_names[c], p + 1);
+      R->x[(R->npts + p) * dim + c] = tmp[p];
     }
   }
-  cg_close(fn);
-  if (!st && npts == 0) st = CGRID_ERR(CGRID_ERR_PARSE, "%s: no zone with grid coordinates", path);
+  free(tmp);
+  return st;
+}
+
+/* Every zone of base B, each a block of the mesh. */
+static cgrid_status read_base(cgns_reader *R, int B) {
+  const char *path = R->path;
+  char bname[33];
+  int cdim, pdim, nz;
+  CGRID_CHECK(
+      cg_base_read(R->fn, B, bname, &cdim, &pdim) == CG_OK && cg_nzones(R->fn, B, &nz) == CG_OK,
+      CGRID_ERR_PARSE, "%s: base %d: %s", path, B, cg_get_error());
+  CGRID_CHECK(!R->dim || pdim == R->dim, CGRID_ERR_PARSE,
+              "%s: bases of physical dimension %d and %d", path, R->dim, pdim);
+  R->dim = pdim;
+  CGRID_CHECK(R->dim == 2 || R->dim == 3, CGRID_ERR_PARSE,
+              "%s: physical dimension %d (expected 2 or 3)", path, R->dim);
+  for (int Z = 1; Z <= nz; Z++) {
+    cgns_zone z;
+    CGRID_CALL(zone_extent(R, B, Z, &z));
+    CGRID_CALL(grow(R, z.npts));
+    CGNS_ENUMT(DataType_t) type = CGNS_ENUMV(RealDouble);
+    CGRID_CALL(zone_coords(R, B, Z, &z, &type));
+    struct cgrid_mesh_s *m = R->m;
+    memcpy(m->bdims[R->nblk], z.bd, sizeof z.bd);
+    m->cgz[R->nblk][0] = B;
+    m->cgz[R->nblk][1] = Z;
+    m->cgz[R->nblk][2] = (int)type;
+    R->nblk++;
+    R->npts += z.npts;
+  }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status read_cgns(const char *path, int dim_hint, cgrid_mesh *out) {
+  cgns_reader R = {.path = path};
+  CGRID_CALL(check_file(path, &R.fsize));
+  CGRID_CHECK(cg_open(path, CG_MODE_READ, &R.fn) == CG_OK, CGRID_ERR_PARSE, "%s: cannot open: %s",
+              path, cg_get_error());
+  cgrid_status st = cgrid_mesh_alloc(&R.m, CGRID_FMT_CGNS, path);
+  int nbases = 0;
+  if (!st && cg_nbases(R.fn, &nbases) != CG_OK)
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: %s", path, cg_get_error());
+  for (int B = 1; B <= nbases && !st; B++) st = read_base(&R, B);
+  cg_close(R.fn);
+  if (!st && R.npts == 0)
+    st = CGRID_ERR(CGRID_ERR_PARSE, "%s: no zone with grid coordinates", path);
   if (st) {
-    free(x);
-    cgrid_mesh_destroy(&m);
+    free(R.x);
+    cgrid_mesh_destroy(&R.m);
     return st;
   }
-  snprintf(m->variant, sizeof m->variant, "cgns");
-  cgrid_mesh_set_points(m, dim, npts, x);
-  m->nblocks = nblk;
-  *out = m;
+  snprintf(R.m->variant, sizeof R.m->variant, "cgns");
+  cgrid_mesh_set_points(R.m, R.dim, R.npts, R.x);
+  R.m->nblocks = R.nblk;
+  *out = R.m;
   return CGRID_SUCCESS;
 }
 
