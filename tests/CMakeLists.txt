@@ -62,6 +62,9 @@ if(NOT CGRID_SANITIZE)
 endif()
 cgrid_test(test_formats HOST LIBS ${CGNS_LIB})
 cgrid_test(test_tables HOST LIBS ${CGNS_LIB})
+# docs/contributing.md's worked example, compiled and run
+cgrid_test(test_format_example HOST)
+target_sources(test_format_example PRIVATE ${CMAKE_SOURCE_DIR}/docs/examples/format_obj.c)
 target_include_directories(test_formats PRIVATE ${CGNS_INCLUDE_DIR})
 cgrid_test(test_case BOTH)
 # A CLI script: the cgrid binary, the source and data folders (then ARGS),

@@ -217,6 +217,22 @@ static void test_formats(void) {
     if (f->read && (f->write || f->write_file) && strstr(targets, f->name)) roundtrip(id, f);
   }
   T_CHECK(nformats >= 9, "only %d formats in the table", nformats);
+  /* docs/case-file.md's `format:` comment names every format that reads */
+  FILE *doc = fopen(CGRID_SOURCE_DIR "/docs/case-file.md", "r");
+  char docs[4096] = "", line[1024];
+  int in = 0;
+  while (doc && fgets(line, sizeof line, doc)) {
+    in = strstr(line, "format: npy") ? 1 : in && strstr(line, "   # ") ? in : 0;
+    if (in) strncat(docs, line, sizeof docs - strlen(docs) - 1);
+  }
+  if (doc) fclose(doc);
+  for (int id = 1; id < cgrid_format_end(); id++) {
+    const cgrid_format_ops *f = cgrid_format_get(id);
+    char word[80];
+    snprintf(word, sizeof word, " %s", f ? f->name : "");
+    T_CHECK(!f || !f->read || strstr(docs, word), "docs/case-file.md's format: lacks %s: %s",
+            f ? f->name : "", docs);
+  }
   /* a plain column file is no probe's: points */
   FILE *p = fopen(tmp("cols.bin"), "w");
   fprintf(p, "0 0\n1 0.5\n");
