@@ -229,7 +229,8 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
     cgrid_format fmt = CGRID_FMT_AUTO;
     if (f) {
       CGRID_CALL(cy_string(&v, &fmtname));
-      if (strcmp(fmtname, "auto") && (fmt = cgrid_format_from_name(fmtname)) == CGRID_FMT_AUTO) {
+      if (strcmp(fmtname, "auto") && ((fmt = cgrid_format_from_name(fmtname)) == CGRID_FMT_AUTO ||
+                                      !cgrid_format_get(fmt)->read)) { /* unknown, or output only */
         char names[256], want[300];
         snprintf(want, sizeof want, "auto, %s", cgrid_format_readable_names(names, sizeof names));
         return cy_expect(&v, want);

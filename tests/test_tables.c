@@ -239,6 +239,15 @@ static void test_formats(void) {
   fclose(p);
   T_CHECK(cgrid_format_detect(tmp("cols.bin")) == CGRID_FMT_POINTS, "a column file probed as %d",
           (int)cgrid_format_detect(tmp("cols.bin")));
+  /* a case file names a format that reads: an output-only one is refused at its key */
+  p = fopen(tmp("f.yaml"), "w");
+  fprintf(p, "geometries:\n  - name: a\n    file: w.vtu\n    format: vtk\n");
+  fclose(p);
+  cgrid_case c = NULL;
+  T_FAILS(cgrid_case_load(tmp("f.yaml"), "ref", &c), CGRID_ERR_PARSE,
+          "f.yaml:4: geometries[0].format: expected auto, points, airfoil, plot3d, stl, su2, "
+          "su2_surface, cgns or npy, got 'vtk'");
+  cgrid_case_destroy(&c);
   /* write only: VTK from an SU2 mesh, refused as input */
   cgrid_mesh m, v = NULL;
   T_OK(cgrid_mesh_read(CGRID_SOURCE_DIR "/fuzz/seeds/su2/tri.su2", CGRID_FMT_SU2, 0, &m));
