@@ -37,6 +37,21 @@ find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_library(XXHASH_LIB xxhash REQUIRED)
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)  # cgrid serve
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+# MPI (docs/mpi.md): AUTO builds it in when found, ON requires it, OFF leaves it out
+set(CGRID_WITH_MPI AUTO CACHE STRING "Open MPI support: AUTO, ON or OFF")
+set_property(CACHE CGRID_WITH_MPI PROPERTY STRINGS AUTO ON OFF)
+set(CGRID_HAVE_MPI OFF)
+if(NOT CGRID_WITH_MPI STREQUAL "OFF")
+  if(CGRID_WITH_MPI STREQUAL "ON")
+    find_package(MPI REQUIRED COMPONENTS C)
+  else()
+    find_package(MPI COMPONENTS C)
+  endif()
+  if(MPI_C_FOUND)
+    set(CGRID_HAVE_MPI ON)
+  endif()
+endif()
+message(STATUS "cgrid: MPI ${CGRID_HAVE_MPI}")
 
 set(warn -Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
 if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
@@ -78,6 +93,10 @@ target_link_libraries(cgrid_obj PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C)
 target_include_directories(cgrid_obj PRIVATE ${CGNS_INCLUDE_DIR} ${YAML_INCLUDE_DIR} ${INIH_INCLUDE_DIR}
   ${LAPACKE_INCLUDE_DIR} ${NLOPT_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})
 set_target_properties(cgrid_obj PROPERTIES C_VISIBILITY_PRESET default)
+if(CGRID_HAVE_MPI)
+  target_link_libraries(cgrid_obj PUBLIC MPI::MPI_C)
+  target_compile_definitions(cgrid_obj PUBLIC CGRID_HAVE_MPI=1)
+endif()
 
 add_library(cgrid SHARED $<TARGET_OBJECTS:cgrid_obj>)
 add_library(cgrid_static STATIC $<TARGET_OBJECTS:cgrid_obj>)
@@ -87,6 +106,10 @@ foreach(t cgrid cgrid_static)
   target_include_directories(${t} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${t} PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C ${MATH_LIB})
+  if(CGRID_HAVE_MPI)
+    target_link_libraries(${t} PUBLIC MPI::MPI_C)
+    target_compile_definitions(${t} PUBLIC CGRID_HAVE_MPI=1)
+  endif()
   target_link_libraries(${t} PRIVATE ${CGNS_LIB} ${YAML_LIB} ${INIH_LIB} ${LAPACKE_LIB} ${NLOPT_LIB}
                         ${XXHASH_LIB})
 endforeach()
@@ -116,6 +139,9 @@ install(TARGETS cgrid cgrid_static cgrid_cli EXPORT cgridTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES include/cgrid.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+if(CGRID_HAVE_MPI)
+  install(FILES include/cgrid_mpi.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endif()
 install(EXPORT cgridTargets NAMESPACE cgrid:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgrid)
 configure_package_config_file(cmake/cgridConfig.cmake.in ${CMAKE_BINARY_DIR}/cgridConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgrid)

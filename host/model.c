@@ -9,6 +9,7 @@
 
 #include "mesh_impl.h" /* the line reader */
 #include "model_impl.h"
+#include "mpi_impl.h"
 
 cgrid_status cgrid_link_bounds(struct cgrid_model_s *m);
 
@@ -101,6 +102,7 @@ cgrid_status cgrid_model_destroy(cgrid_model *mp) {
   free(m->grids);
   free(m->geoms);
   free(m->dv_names);
+  cgrid_par_free(m);
   free(m);
   *mp = NULL;
   return CGRID_SUCCESS;
@@ -229,17 +231,23 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   uint64_t key[2] = {0, 0};
   int cache = cgrid_table_cache_enabled(m);
   if (cache) cgrid_table_key(g, opts, g->table, ncol, key);
-  if (cache && cgrid_table_cache_load(m, key, nn, ncol, g->table))
-    return CGRID_SUCCESS; /* no solve */
-  double tk = cgrid_wtime();
+  int hit = cache && cgrid_table_cache_load(m, key, nn, ncol, g->table), all_hit = hit;
+  CGRID_CALL(cgrid_par_all(m, CGRID_SUCCESS, &all_hit));
+  if (all_hit) return CGRID_SUCCESS; /* a hit (on every rank): no solve */
   cgrid_status st = CGRID_SUCCESS;
+  if (hit) { /* on this rank only: solved anew with the others */
+    memset(g->table, 0, nn * ncol * sizeof(double));
+    st = cgrid_design_assemble(g, g->dirichlet, g->table);
+  }
+  double tk = cgrid_wtime();
   cgrid_smoother s = NULL;
-  int *cols = NULL;
+  int *cols = NULL, nnz = 0, exact = 1, lo = 0, hi = 0, iters = 0;
   /* a small table on a CPU device: on the host (cgrid_host_context) */
   cgrid_context sctx = nn * ncol <= m->ctx->host_tables ? cgrid_host_context(m->ctx) : m->ctx;
-  CGRID_TRY(st, grid_smoother(sctx, g, &s), done);
+  if (!st) st = cgrid_calloc(ncol, sizeof(int), &cols);
+  if (!st) st = grid_smoother(sctx, g, &s);
+  if (st) goto share;
   double t2 = cgrid_wtime();
-  CGRID_TRY(st, cgrid_calloc(ncol, sizeof(int), &cols), done);
   /* boundary data lives on Dirichlet nodes only (the assembly writes
    * nothing else): the smoother's mask says which rows to read */
   const unsigned char *dir = s->mask;
@@ -250,12 +258,13 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   for (size_t node = 0; node < nn; node++)
     for (size_t col = 0; col < ncol && !dir[node]; col++) assert(g->table[node * ncol + col] == 0);
 #endif
-  int nnz = 0, exact = 1;
   for (size_t col = 0; col < ncol; col++)
     if (cols[col]) cols[nnz++] = (int)col; /* only components with data need a solve */
-  if (nnz) {
+  cgrid_par_cols(m, nnz, &lo, &hi);        /* with MPI: this rank's share of them */
+  cgrid_solve_opts o = *opts;
+  cgrid_cols t = {g->table, ncol, cols + lo}; /* solved in the table's own columns */
+  if (hi > lo) {
     double t3 = cgrid_wtime();
-    cgrid_solve_opts o = *opts;
     o.layout = CGRID_LAYOUT_NODE_RHS;
     if (m->progress) {
       o.progress = m->progress;
@@ -263,20 +272,33 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
       o.progress_stage = g->name;
     }
     cgrid_solve_info info;
-    cgrid_cols t = {g->table, ncol, cols}; /* solved in the table's own columns */
-    CGRID_TRY(st, cgrid_smoother_solve_cols(s, nnz, &t, &o, &info), done);
+    CGRID_TRY(st, cgrid_smoother_solve_cols(s, hi - lo, &t, &o, &info), share);
     exact = !(o.rtol > 0 && info.rel_residual > o.rtol); /* an allowed short solve */
+    iters = info.iterations;
     double t4 = cgrid_wtime();
     cgrid_debug(
         "grid %s: %d columns solved in %d iterations%s (%s backend), residual %.2e; assembly %.1f "
         "ms, "
         "cache key %.1f ms, smoother %.1f ms, columns %.1f ms, solve %.1f ms",
-        g->name, nnz, info.iterations, info.mixed ? " (float corrections)" : "",
+        g->name, hi - lo, info.iterations, info.mixed ? " (float corrections)" : "",
         sctx->backend->name, info.rel_residual, 1e3 * (t1 - t0), 1e3 * (tk - t1), 1e3 * (t2 - tk),
         1e3 * (t3 - t2), 1e3 * (t4 - t3));
   }
-  if (cache && exact) cgrid_table_cache_store(m, key, nn, ncol, g->table); /* no inexact reuse */
-done:
+  /* with MPI: as many cycles on every rank as one solve of every column
+   * makes (the count it needs is the most any share needs), so that the
+   * table has the bits of a solve on one process */
+  int most = iters;
+  CGRID_TRY(st, cgrid_par_max_int(m, st, &most), share);
+  if (most > iters && hi > lo) {
+    o.rtol = 0;
+    o.max_iters = most - iters;
+    o.progress = NULL;
+    st = cgrid_smoother_solve_cols(s, hi - lo, &t, &o, NULL);
+  }
+share: /* with MPI: every rank's columns to every rank */
+  st = cgrid_par_table_share(m, st, g->table, nn, ncol, cols, nnz);
+  if (!st) st = cgrid_par_all(m, st, &exact);
+  if (!st && cache && exact) cgrid_table_cache_store(m, key, nn, ncol, g->table); /* no inexact reuse */
   if (st) cgrid_error_push(st, "building the table of control grid '%s'", g->name);
   cgrid_smoother_destroy(&s);
   free(cols);
@@ -598,7 +620,7 @@ static void name_ffd_dvs(cgrid_model m) {
 
 /* Internal boundary conditions: every corner of every cell holding a
  * fixed point of an associated geometry becomes Dirichlet zero. */
-static void apply_fixed_points(cgrid_model m) {
+static cgrid_status apply_fixed_points(cgrid_model m) {
   for (int i = 0; i < m->nassoc; i++) {
     cgrid_assoc *a = &m->assoc[i];
     if (!a->geom->fixed) continue;
@@ -610,15 +632,16 @@ static void apply_fixed_points(cgrid_model m) {
     }
   }
   for (int i = 0; i < m->ngrids; i++) {
-    struct cgrid_grid_s *g = m->grids[i];
+    struct cgrid_grid_s *g = m->grids[i]; /* with MPI: the fixed points of every rank */
+    CGRID_CALL(cgrid_par_or_bytes(m, CGRID_SUCCESS, g->dirichlet, g->nnodes));
     g->nfixed_nodes = 0;
     for (size_t n = 0; n < g->nnodes; n++) g->nfixed_nodes += g->dirichlet[n];
   }
   for (int i = 0; i < m->nassoc; i++) m->assoc[i].report.fixed_nodes = m->assoc[i].g->nfixed_nodes;
+  return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_model_prepare(cgrid_model m) {
-  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+static cgrid_status prepare(cgrid_model m) {
   if (m->prepared) return CGRID_SUCCESS;
   CGRID_CHECK(m->ngrids + m->nffd > 0, CGRID_ERR_INVALID_ARG,
               "model has no control grid and no FFD lattice");
@@ -636,33 +659,45 @@ cgrid_status cgrid_model_prepare(cgrid_model m) {
   CGRID_CALL(cgrid_ffd_prepare(m));
   name_ffd_dvs(m);
   CGRID_CALL(cgrid_link_bounds(m));
-  for (int i = 0; i < m->nassoc; i++) {
+  size_t *held; /* points located per association (with MPI: on every rank) */
+  CGRID_CALL(cgrid_calloc(2 * (size_t)m->nassoc + 1, sizeof(size_t), &held));
+  cgrid_status st = CGRID_SUCCESS;
+  for (int i = 0; i < m->nassoc && !st; i++) {
     cgrid_assoc *a = &m->assoc[i];
     size_t np = a->geom->npts;
     free(a->cell);
     free(a->xi);
     a->xi = NULL;
-    CGRID_CALL(cgrid_calloc(np, sizeof(int64_t), &a->cell));
-    CGRID_CALL(cgrid_calloc(np * a->g->dim, sizeof(double), &a->xi));
-    CGRID_CALL(cgrid_locate_points(a->g, np, a->geom->x0, a->cell, a->xi, &a->report));
-    if (a->report.inside + a->report.on_face == 0 && a->optional)
-      a->moves = 0;
-    else
-      CGRID_CHECK(a->report.inside + a->report.on_face > 0, CGRID_ERR_NO_POINTS,
-                  "geometry '%s' has no point inside control grid '%s' (%zu points, all outside)",
-                  a->geom->name, a->g->name, np);
+    st = cgrid_calloc(np ? np : 1, sizeof(int64_t), &a->cell);
+    if (!st) st = cgrid_calloc(np * a->g->dim + 1, sizeof(double), &a->xi);
+    if (!st) st = cgrid_locate_points(a->g, np, a->geom->x0, a->cell, a->xi, &a->report);
+    held[2 * i] = a->report.inside + a->report.on_face;
+    held[2 * i + 1] = np;
   }
-  for (int k = 0; k < m->ngeoms; k++) { /* optional pairs: each geometry in some grid */
+  st = cgrid_par_sum_sizes(m, st, held, 2 * (size_t)m->nassoc);
+  for (int i = 0; i < m->nassoc && !st; i++) {
+    cgrid_assoc *a = &m->assoc[i];
+    if (held[2 * i] == 0 && a->optional)
+      a->moves = 0;
+    else if (held[2 * i] == 0)
+      st = CGRID_ERR(CGRID_ERR_NO_POINTS,
+                     "geometry '%s' has no point inside control grid '%s' (%zu points, all outside)",
+                     a->geom->name, a->g->name, held[2 * i + 1]);
+  }
+  for (int k = 0; k < m->ngeoms && !st; k++) { /* optional pairs: each geometry in some grid */
     int in_some = 0, optional = 0;
     for (int i = 0; i < m->nassoc; i++)
       if (m->assoc[i].geom == m->geoms[k]) {
         optional |= m->assoc[i].optional;
-        in_some |= m->assoc[i].report.inside + m->assoc[i].report.on_face > 0;
+        in_some |= held[2 * i] > 0;
       }
-    CGRID_CHECK(in_some || !optional, CGRID_ERR_NO_POINTS,
-                "geometry '%s' has no point inside any control grid", m->geoms[k]->name);
+    if (!in_some && optional)
+      st = CGRID_ERR(CGRID_ERR_NO_POINTS, "geometry '%s' has no point inside any control grid",
+                     m->geoms[k]->name);
   }
-  apply_fixed_points(m);
+  free(held);
+  CGRID_CALL(st);
+  CGRID_CALL(apply_fixed_points(m));
   for (int i = 0; i < m->ngrids; i++) { /* nodes of interior variables (fixed points win) */
     struct cgrid_grid_s *g = m->grids[i];
     free(g->imask);
@@ -676,6 +711,11 @@ cgrid_status cgrid_model_prepare(cgrid_model m) {
   return CGRID_SUCCESS;
 }
 
+cgrid_status cgrid_model_prepare(cgrid_model m) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  return cgrid_par_agree(m, prepare(m)); /* with MPI: every rank fails if one does */
+}
+
 cgrid_status cgrid_model_set_progress(cgrid_model m, cgrid_progress_fn fn, void *user) {
   CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
   m->progress = fn;
@@ -683,9 +723,7 @@ cgrid_status cgrid_model_set_progress(cgrid_model m, cgrid_progress_fn fn, void 
   return CGRID_SUCCESS;
 }
 
-cgrid_status cgrid_model_build(cgrid_model m) {
-  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
-  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is already built");
+static cgrid_status build(cgrid_model m) {
   double t[5];
   t[0] = cgrid_wtime();
   CGRID_CALL(cgrid_model_prepare(m));
@@ -710,6 +748,12 @@ cgrid_status cgrid_model_build(cgrid_model m) {
       1e3 * (t[1] - t[0]), 1e3 * (t[2] - t[1]), 1e3 * (t[3] - t[2]), 1e3 * (t[4] - t[3]));
   m->built = 1;
   return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_model_build(cgrid_model m) {
+  CGRID_CHECK(m != NULL, CGRID_ERR_INVALID_ARG, "model is NULL");
+  CGRID_CHECK(!m->built, CGRID_ERR_STATE, "model is already built");
+  return cgrid_par_agree(m, build(m)); /* with MPI: every rank fails if one does */
 }
 
 static cgrid_status check_built(cgrid_model m) {
@@ -962,7 +1006,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
   for (int gi = 0; gi < m->ngrids && gfree; gi++) free(gfree[gi]);
   free(gfree);
   free(gcol);
-  return st;
+  return cgrid_par_sum(m, st, out, ndv); /* with MPI: the ranks' parts in rank order */
 }
 
 cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g, cgrid_geometry geom,

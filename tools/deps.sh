@@ -4,7 +4,7 @@
 # otherwise. `deps.sh test` adds what only the tests use (a browser for the
 # service's page).
 set -e
-PKGS="cmake make gcc clang libclang-rt-14-dev libomp-dev pkg-config pocl-opencl-icd ocl-icd-opencl-dev opencl-headers libcairo2-dev libyaml-dev libcgns-dev libinih-dev liblapacke-dev libnlopt-dev libxxhash-dev libmicrohttpd-dev libjansson-dev python3-numpy python3-venv openssl"
+PKGS="cmake make gcc clang libclang-rt-14-dev libomp-dev pkg-config pocl-opencl-icd ocl-icd-opencl-dev opencl-headers libcairo2-dev libyaml-dev libcgns-dev libinih-dev liblapacke-dev libnlopt-dev libxxhash-dev libmicrohttpd-dev libjansson-dev libopenmpi-dev openmpi-bin python3-numpy python3-venv openssl"
 [ "${1:-}" = test ] && PKGS="$PKGS chromium chromium-driver python3-selenium"
 missing=""
 for p in $PKGS; do

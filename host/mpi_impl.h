@@ -1,0 +1,39 @@
+/* The model's hooks into MPI (host/mpi*.c). Without MPI, or with no
+ * communicator of more than one rank, each hook does nothing and returns
+ * its status argument, so that host/model.c reads the same either way. */
+#ifndef CGRID_MPI_IMPL_H
+#define CGRID_MPI_IMPL_H
+
+#include "model_impl.h"
+
+/* rank and size of the model's communicator (0 and 1 without one) */
+int cgrid_par_rank(const struct cgrid_model_s *m);
+int cgrid_par_size(const struct cgrid_model_s *m);
+void cgrid_par_free(struct cgrid_model_s *m);
+/* st agreed over the ranks: the first failing rank's status and message
+ * on every rank */
+cgrid_status cgrid_par_agree(struct cgrid_model_s *m, cgrid_status st);
+/* *flag AND-ed over the ranks, after agreeing on st */
+cgrid_status cgrid_par_all(struct cgrid_model_s *m, cgrid_status st, int *flag);
+/* a[0..n) OR-ed (bytes) or summed (counts) over the ranks, after agreeing
+ * on st */
+cgrid_status cgrid_par_or_bytes(struct cgrid_model_s *m, cgrid_status st, unsigned char *a,
+                                size_t n);
+cgrid_status cgrid_par_sum_sizes(struct cgrid_model_s *m, cgrid_status st, size_t *a, size_t n);
+/* a[0..n) summed over the ranks in rank order (the same bits on every
+ * rank, for a given rank count), after agreeing on st */
+cgrid_status cgrid_par_sum(struct cgrid_model_s *m, cgrid_status st, double *a, size_t n);
+/* The table columns cols[*lo..*hi) of nnz this rank solves. */
+void cgrid_par_cols(struct cgrid_model_s *m, int nnz, int *lo, int *hi);
+/* After each rank solved its columns of a node-major table (nn x ncol):
+ * every rank's columns to every rank; agrees on st first. */
+cgrid_status cgrid_par_table_share(struct cgrid_model_s *m, cgrid_status st, double *table,
+                                   size_t nn, size_t ncol, const int *cols, int nnz);
+/* the largest *n over the ranks, after agreeing on st */
+cgrid_status cgrid_par_max_int(struct cgrid_model_s *m, cgrid_status st, int *n);
+/* the distributed least-squares fit (host/mpi_fit.c) */
+cgrid_status cgrid_par_fit(struct cgrid_model_s *m, struct cgrid_geometry_s *geom,
+                           const double *target, size_t ntarget, const cgrid_fit_opts *opts,
+                           double *D, size_t ndv, cgrid_fit_info *info);
+
+#endif
