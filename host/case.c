@@ -17,6 +17,9 @@ typedef struct {
   cgrid_geometry geom;
   int64_t *map;     /* geometry point i is mesh point map[i]; NULL: identity */
   char ext[16];     /* extension of the input file */
+  int part;         /* with several ranks: 1 a block of the points, 2 a file per rank */
+  int64_t first;    /* block: the index of this rank's first point among all */
+  size_t total;     /* block: the point count of the whole geometry */
 } case_geom;
 
 typedef struct {
@@ -39,6 +42,7 @@ struct cgrid_case_s {
   int vtk;
   int ninputs;
   char **inputs; /* every file read, for the callers' output sets */
+  int rank, nranks; /* cgrid_case_load_mpi: this process's part (0 and 1 otherwise) */
 };
 
 #define CTX(n, call)                                                                  \
@@ -176,9 +180,56 @@ static cgrid_status marker_subset(case_geom *g, const cy_node *markers, size_t *
   return CGRID_SUCCESS;
 }
 
+/* partition: block | {files: "name_%d.ext"}; with several ranks the
+ * default is block. A file pattern holds one %d, the rank. */
+static cgrid_status load_partition(cgrid_case c, const cy_node *n, case_geom *g, char *file,
+                                   size_t cap) {
+  int f;
+  cy_node v = cy_get(n, "partition", &f);
+  g->part = c->nranks > 1;
+  if (!f) return CGRID_SUCCESS;
+  if (cy_is_map(&v)) {
+    static const char *const keys[] = {"files", NULL};
+    CGRID_CALL(cy_keys(&v, keys));
+    cy_node pf = cy_get(&v, "files", &f);
+    const char *pat;
+    if (!f) return cy_expect(&v, "{files: \"name_%d.ext\"}");
+    CGRID_CALL(cy_string(&pf, &pat));
+    const char *pc = strchr(pat, '%');
+    if (!pc || pc[1] != 'd' || strchr(pc + 2, '%'))
+      return cy_expect(&pf, "a file name with one %d (the rank), e.g. mesh_%d.su2");
+    snprintf(file, cap, "%.*s%d%s", (int)(pc - pat), pat, c->rank, pc + 2);
+    g->part = 2;
+    return CGRID_SUCCESS;
+  }
+  static const char *const words[] = {"block", NULL};
+  int idx;
+  CGRID_CALL(cy_enum(&v, words, &idx));
+  g->part = c->nranks > 1 ? 1 : 0;
+  return CGRID_SUCCESS;
+}
+
+/* A block partition: this rank's consecutive share of the points *x
+ * (npts of them, through g->map where that is set). */
+static cgrid_status block_of(cgrid_case c, case_geom *g, const double **x, size_t *npts, int dim) {
+  size_t lo = *npts * (size_t)c->rank / (size_t)c->nranks,
+         hi = *npts * (size_t)(c->rank + 1) / (size_t)c->nranks;
+  g->first = (int64_t)lo;
+  g->total = *npts;
+  if (g->map)
+    memmove(g->map, g->map + lo, (hi - lo) * sizeof(int64_t));
+  else if (g->mesh) { /* the mesh file keeps every point: a map to this rank's */
+    CGRID_CALL(cgrid_calloc(hi - lo + 1, sizeof(int64_t), &g->map));
+    for (size_t i = lo; i < hi; i++) g->map[i - lo] = (int64_t)i;
+  } else
+    *x += lo * (size_t)dim; /* generated: its points themselves */
+  *npts = hi - lo;
+  return CGRID_SUCCESS;
+}
+
 static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) {
-  static const char *const keys[] = {"name", "file", "format", "markers", "move",
-                                     "dim",  "naca", "points", NULL};
+  static const char *const keys[] = {"name", "file",   "format",    "markers", "move",
+                                     "dim",  "naca",   "points",    "partition", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f, ffile, fnaca, fmk, fmove;
   cy_node v = cy_get(n, "name", &f);
@@ -187,6 +238,12 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
   CGRID_CALL(cy_string(&v, &name));
   snprintf(g->name, sizeof g->name, "%s", name);
   cy_node file = cy_get(n, "file", &ffile), naca = cy_get(n, "naca", &fnaca);
+  char part_file[4096];
+  CGRID_CALL(load_partition(c, n, g, part_file, sizeof part_file));
+  if (g->part == 2) {
+    if (ffile || fnaca) return cy_expect(n, "no 'file' or 'naca' with 'partition: {files: ...}'");
+    ffile = 1; /* this rank's file */
+  }
   if (ffile == fnaca) return cy_expect(n, "exactly one of 'file' or 'naca'");
   /* move: all (every point of the file) or markers (only the listed
    * markers' points); the default follows whether 'markers' is given */
@@ -222,8 +279,8 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
     x = gen;
     snprintf(g->ext, sizeof g->ext, "dat");
   } else {
-    const char *fname, *fmtname = NULL;
-    CGRID_CALL(cy_string(&file, &fname));
+    const char *fname = part_file, *fmtname = NULL;
+    if (g->part != 2) CGRID_CALL(cy_string(&file, &fname));
     v = cy_get(n, "format", &f);
     cgrid_format fmt = CGRID_FMT_AUTO;
     if (f) {
@@ -239,7 +296,14 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
     }
     char path[4300];
     CGRID_CALL(resolve(c, fname, path, sizeof path));
-    CTX(&file, cgrid_mesh_read(path, fmt, (int)d, &g->mesh));
+    if (g->part == 2) { /* the partition file of this rank: the error names it and the rank */
+      cy_node pn = cy_get(n, "partition", NULL);
+      cgrid_status ps = cgrid_mesh_read(path, fmt, (int)d, &g->mesh);
+      if (ps)
+        return cgrid_error_push(ps, "%s:%d: %s: the partition file of rank %d of %d",
+                                pn.d->file, cy_line(&pn), pn.path, c->rank, c->nranks);
+    } else
+      CTX(&file, cgrid_mesh_read(path, fmt, (int)d, &g->mesh));
     const char *dot = strrchr(fname, '.');
     snprintf(g->ext, sizeof g->ext, "%s", dot && !strchr(dot, '/') ? dot + 1 : "dat");
     cgrid_mesh_info in;
@@ -249,6 +313,7 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
     npts = in.npts;
     if (fmk) CGRID_CALL(marker_subset(g, &mk, &npts));
   }
+  if (g->part == 1) CGRID_CALL(block_of(c, g, &x, &npts, dim));
   double *sub = NULL;
   if (g->map) {
     CGRID_CALL(cgrid_calloc(npts * dim, sizeof(double), &sub));
@@ -1027,10 +1092,17 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
 }
 
 cgrid_status cgrid_case_load(const char *path, const char *device, cgrid_case *out) {
+  return cgrid_case_load_part(path, device, 0, 1, out);
+}
+
+cgrid_status cgrid_case_load_part(const char *path, const char *device, int rank, int nranks,
+                                  cgrid_case *out) {
   CGRID_CHECK(path && out, CGRID_ERR_INVALID_ARG, "case path or output is NULL");
   *out = NULL;
   struct cgrid_case_s *c;
   CGRID_CALL(cgrid_calloc(1, sizeof *c, &c));
+  c->rank = rank;
+  c->nranks = nranks;
   snprintf(c->path, sizeof c->path, "%s", path);
   char tmp[4096];
   snprintf(tmp, sizeof tmp, "%s", path);
@@ -1074,6 +1146,19 @@ cgrid_status cgrid_case_destroy(cgrid_case *cp) {
 }
 
 cgrid_model cgrid_case_model(cgrid_case c) { return c ? c->model : NULL; }
+
+cgrid_status cgrid_case_part_of(cgrid_case c, cgrid_geometry geom, int *part, int64_t *first,
+                                size_t *total) {
+  CGRID_CHECK(c && geom, CGRID_ERR_INVALID_ARG, "case or geometry is NULL");
+  for (int i = 0; i < c->ngeoms; i++)
+    if (c->geoms[i].geom == geom) {
+      *part = c->geoms[i].part;
+      *first = c->geoms[i].first;
+      *total = c->geoms[i].total;
+      return CGRID_SUCCESS;
+    }
+  return CGRID_ERR(CGRID_ERR_NOT_FOUND, "%s: the geometry is not one of this case's", c->path);
+}
 cgrid_context cgrid_case_context(cgrid_case c) { return c ? c->ctx : NULL; }
 
 cgrid_status cgrid_case_num_inputs(cgrid_case c, int *n) {
@@ -1140,9 +1225,13 @@ static cgrid_status each_output(cgrid_case c, const char *dir, cgrid_outset os, 
       CGRID_CALL(cgrid_model_grid_at(c->model, i - c->ngeoms, &grid));
       CGRID_CALL(cgrid_grid_get_info(grid, &gi));
     }
-    for (int vtk = 0; vtk < (g && c->vtk ? 2 : 1); vtk++) {
+    if (!g && c->rank > 0) continue; /* with MPI: the grids (the same on every rank) once */
+    for (int vtk = 0; vtk < (g && c->vtk && g->part != 1 ? 2 : 1); vtk++) {
       if (!g)
         snprintf(path, sizeof path, "%s/grid_%s.vtk", dir, gi.name);
+      else if (g->part) /* with MPI: a file per rank (a block: its points as .npy) */
+        snprintf(path, sizeof path, "%s/%s.%d.%s", dir, g->name, c->rank,
+                 vtk ? "vtk" : g->part == 1 ? "npy" : g->ext);
       else
         snprintf(path, sizeof path, "%s/%s.%s", dir, g->name, vtk ? "vtk" : g->ext);
       if (!write) {
@@ -1152,7 +1241,13 @@ static cgrid_status each_output(cgrid_case c, const char *dir, cgrid_outset os, 
       CGRID_CALL(cgrid_outset_temp(os, path, &tmp));
       if (!g)
         CGRID_CALL(cgrid_write_vtk_grid(grid, tmp));
-      else if (!g->mesh && vtk)
+      else if (g->part == 1) {
+        cgrid_geometry_info in;
+        const double *x;
+        cgrid_geometry_get_info(g->geom, &in);
+        cgrid_geometry_coords(g->geom, 1, &x, NULL);
+        CGRID_CALL(cgrid_write_npy(tmp, in.npts, (size_t)in.dim, x));
+      } else if (!g->mesh && vtk)
         CGRID_CALL(cgrid_write_vtk_geometry(g->geom, 1, tmp));
       else if (!g->mesh)
         CGRID_CALL(write_generated(g, tmp));

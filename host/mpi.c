@@ -115,6 +115,13 @@ static cgrid_status par_agree(struct cgrid_par_s *p, cgrid_status st) {
   return st;
 }
 
+cgrid_status cgrid_comm_agree(MPI_Comm comm, cgrid_status st) {
+  struct cgrid_par_s p = {.comm = comm};
+  MPI_Comm_rank(comm, &p.rank);
+  MPI_Comm_size(comm, &p.size);
+  return p.size > 1 ? par_agree(&p, st) : st;
+}
+
 cgrid_status cgrid_par_agree(struct cgrid_model_s *m, cgrid_status st) {
   struct cgrid_par_s *p = PAR(m);
   return p ? par_agree(p, st) : st;

@@ -36,4 +36,10 @@ cgrid_status cgrid_par_fit(struct cgrid_model_s *m, struct cgrid_geometry_s *geo
                            const double *target, size_t ntarget, const cgrid_fit_opts *opts,
                            double *D, size_t ndv, cgrid_fit_info *info);
 
+#ifdef CGRID_HAVE_MPI
+#include <mpi.h>
+/* st agreed over comm, without a model (a case load) */
+cgrid_status cgrid_comm_agree(MPI_Comm comm, cgrid_status st);
+#endif
+
 #endif

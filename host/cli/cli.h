@@ -24,6 +24,9 @@ int cli_jacobian(int argc, char **argv);
 int cli_vjp(int argc, char **argv);
 int cli_fit(int argc, char **argv);
 int cli_serve(int argc, char **argv); /* host/serve/ */
+/* under mpirun (mpi_cmds.c, with MPI): launched by it, and the commands */
+int cli_mpi_launched(void);
+int cli_mpi_main(int argc, char **argv);
 /* PNG of a deformed 2-D model: contours of |perturbation|, geometry before
  * (dashed) and after (red). */
 int cli_picture_2d(const char *path, cgrid_grid g, cgrid_geometry geom, const char *title);

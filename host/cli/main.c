@@ -154,6 +154,9 @@ int main(int argc, char **argv) {
     int rc = global_opts(&argc, argv);
     if (rc) return rc;
   }
+#ifdef CGRID_HAVE_MPI
+  if (cli_mpi_launched()) return cli_mpi_main(argc, argv); /* under mpirun: docs/mpi.md */
+#endif
   const char *cmd = argc > 1 ? argv[1] : "demo"; /* the main job is the default */
   if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {
     usage(stdout);
