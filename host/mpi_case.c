@@ -20,8 +20,8 @@ cgrid_status cgrid_case_load_mpi(const char *path, const char *device, MPI_Comm 
   else /* the case's own device key when $CGRID_DEVICE is not set */
     st = cgrid_mpi_device(NULL, comm, dev, sizeof dev);
   if (!st) st = cgrid_case_load_part(path, *dev ? dev : NULL, rank, size, c);
-  if (!st) st = cgrid_model_set_comm(cgrid_case_model(*c), comm);
   st = cgrid_comm_agree(comm, st); /* a rank that failed fails every rank */
+  if (!st) st = cgrid_comm_agree(comm, cgrid_model_set_comm(cgrid_case_model(*c), comm));
   if (st) cgrid_case_destroy(c);
   return st;
 }
