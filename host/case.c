@@ -228,8 +228,8 @@ static cgrid_status block_of(cgrid_case c, case_geom *g, const double **x, size_
 }
 
 static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) {
-  static const char *const keys[] = {"name", "file",   "format",    "markers", "move",
-                                     "dim",  "naca",   "points",    "partition", NULL};
+  static const char *const keys[] = {"name", "file", "format", "markers",   "move",
+                                     "dim",  "naca", "points", "partition", NULL};
   CGRID_CALL(cy_keys(n, keys));
   int f, ffile, fnaca, fmk, fmove;
   cy_node v = cy_get(n, "name", &f);
@@ -300,8 +300,8 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
       cy_node pn = cy_get(n, "partition", NULL);
       cgrid_status ps = cgrid_mesh_read(path, fmt, (int)d, &g->mesh);
       if (ps)
-        return cgrid_error_push(ps, "%s:%d: %s: the partition file of rank %d of %d",
-                                pn.d->file, cy_line(&pn), pn.path, c->rank, c->nranks);
+        return cgrid_error_push(ps, "%s:%d: %s: the partition file of rank %d of %d", pn.d->file,
+                                cy_line(&pn), pn.path, c->rank, c->nranks);
     } else
       CTX(&file, cgrid_mesh_read(path, fmt, (int)d, &g->mesh));
     const char *dot = strrchr(fname, '.');

@@ -40,8 +40,8 @@ static double quad_obj(unsigned n, const double *x, double *grad, void *data) {
 
 /* The spectral part of info from the SVD (S descending, k = min(rows, n) of
  * them, VT n x n); the null-space rows of VT are overwritten. */
-static cgrid_status fit_spectrum(size_t k, size_t n, const double *S, double *VT, double rcond,
-                                 int kept, cgrid_fit_info *info) {
+cgrid_status cgrid_fit_spectrum(size_t k, size_t n, const double *S, double *VT, double rcond,
+                                int kept, cgrid_fit_info *info) {
   const double smax = k ? S[0] : 0.0;
   int rank = 0;
   while ((size_t)rank < k && S[rank] > CGRID_FIT_EPS_RANK * smax) rank++;
@@ -80,7 +80,7 @@ static cgrid_status fit_spectrum(size_t k, size_t n, const double *S, double *VT
  * default is CGRID_FIT_RCOND without Tikhonov and 0 with it (the weight damps
  * small singular values itself) or with bounds (L-BFGS sees the whole
  * quadratic). */
-static int fit_kept(size_t k, const double *S, const cgrid_fit_opts *o, double *rcond) {
+int cgrid_fit_kept(size_t k, const double *S, const cgrid_fit_opts *o, double *rcond) {
   double r = o->rcond != CGRID_FIT_RCOND_AUTO ? o->rcond : o->tikhonov > 0 ? 0.0 : CGRID_FIT_RCOND;
   *rcond = fmax(o->bounds ? 0.0 : r, CGRID_FIT_EPS_RANK);
   int kept = 0;
@@ -154,7 +154,7 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
     goto done;
   }
   double rcond;
-  int kept = fit_kept(k, S, &o, &rcond);
+  int kept = cgrid_fit_kept(k, S, &o, &rcond);
   quad q = {(int)n, H, g, 0.5 * rr};
   int iters = 0;
   if (!o.bounds) {
@@ -214,7 +214,7 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
     info->iterations = iters;
     info->max_abs_d = dmax;
     info->target_scale = scale;
-    st = fit_spectrum(k, n, S, VT, rcond, kept, info);
+    st = cgrid_fit_spectrum(k, n, S, VT, rcond, kept, info);
   }
 done:
   free(J);

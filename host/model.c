@@ -298,7 +298,8 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
 share: /* with MPI: every rank's columns to every rank */
   st = cgrid_par_table_share(m, st, g->table, nn, ncol, cols, nnz);
   if (!st) st = cgrid_par_all(m, st, &exact);
-  if (!st && cache && exact) cgrid_table_cache_store(m, key, nn, ncol, g->table); /* no inexact reuse */
+  if (!st && cache && exact)
+    cgrid_table_cache_store(m, key, nn, ncol, g->table); /* no inexact reuse */
   if (st) cgrid_error_push(st, "building the table of control grid '%s'", g->name);
   cgrid_smoother_destroy(&s);
   free(cols);
@@ -680,9 +681,10 @@ static cgrid_status prepare(cgrid_model m) {
     if (held[2 * i] == 0 && a->optional)
       a->moves = 0;
     else if (held[2 * i] == 0)
-      st = CGRID_ERR(CGRID_ERR_NO_POINTS,
-                     "geometry '%s' has no point inside control grid '%s' (%zu points, all outside)",
-                     a->geom->name, a->g->name, held[2 * i + 1]);
+      st =
+          CGRID_ERR(CGRID_ERR_NO_POINTS,
+                    "geometry '%s' has no point inside control grid '%s' (%zu points, all outside)",
+                    a->geom->name, a->g->name, held[2 * i + 1]);
   }
   for (int k = 0; k < m->ngeoms && !st; k++) { /* optional pairs: each geometry in some grid */
     int in_some = 0, optional = 0;

@@ -13,15 +13,6 @@
 
 #include "mpi_impl.h"
 
-/* the cut-off of cgrid_model_fit (host/fit.c) */
-static int kept_of(size_t k, const double *S, const cgrid_fit_opts *o, double *rcond) {
-  double r = o->rcond != CGRID_FIT_RCOND_AUTO ? o->rcond : o->tikhonov > 0 ? 0.0 : CGRID_FIT_RCOND;
-  *rcond = fmax(r, CGRID_FIT_EPS_RANK);
-  int kept = 0;
-  while ((size_t)kept < k && S[kept] > *rcond * S[0]) kept++;
-  return kept;
-}
-
 /* R (n x n, upper; zero rows below a short block) and c = Q^T b of rows x n */
 static cgrid_status local_qr(double *J, size_t rows, size_t n, double *b, double *R, double *c) {
   memset(R, 0, n * n * sizeof(double));
@@ -134,7 +125,7 @@ cgrid_status cgrid_par_fit(struct cgrid_model_s *m, struct cgrid_geometry_s *geo
   }
   const size_t k = total_rows < n ? total_rows : n;
   double rcond;
-  int kept = kept_of(k, S, &o, &rcond);
+  int kept = cgrid_fit_kept(k, S, &o, &rcond);
   memset(D, 0, n * sizeof(double)); /* D = sum_i v_i f_i u_i^T c */
   for (int i = 0; i < kept; i++) {
     double ci = 0;
@@ -150,9 +141,6 @@ cgrid_status cgrid_par_fit(struct cgrid_model_s *m, struct cgrid_geometry_s *geo
   st = cgrid_par_sum(m, st, sums, 3);
   if (!st && info) {
     memset(info, 0, sizeof *info);
-    const double smax = n ? S[0] : 0;
-    int rank = 0;
-    while ((size_t)rank < k && S[rank] > CGRID_FIT_EPS_RANK * smax) rank++;
     double dd = 0, dmax = 0;
     for (size_t j = 0; j < n; j++) {
       dd += D[j] * D[j];
@@ -162,17 +150,9 @@ cgrid_status cgrid_par_fit(struct cgrid_model_s *m, struct cgrid_geometry_s *geo
     info->obj = 0.5 * sums[1] + 0.5 * o.tikhonov * dd;
     info->rms0 = sqrt(sums[0] / sums[2]);
     info->rms = sqrt(sums[1] / sums[2]);
-    info->rank = rank;
-    info->kept = kept;
-    info->rcond_used = rcond;
-    info->sigma_max = smax;
-    info->sigma_min = k == n && k ? S[k - 1] : 0.0;
-    info->sigma_kept = kept ? S[kept - 1] : 0.0;
-    info->cond = info->sigma_min > 0 ? smax / info->sigma_min : INFINITY;
-    info->cond_kept = info->sigma_kept > 0 ? smax / info->sigma_kept : INFINITY;
-    info->nnull = (int)n - rank;
     info->max_abs_d = dmax;
-    info->target_scale = scale; /* this rank's points */
+    info->target_scale = scale;                              /* this rank's points */
+    st = cgrid_fit_spectrum(k, n, S, VT, rcond, kept, info); /* as cgrid_model_fit reports */
   }
 done:
   free(J);
