@@ -303,7 +303,8 @@ typedef enum {
   CGRID_DIR_GEOMETRY_NORMAL = 4 /* unit normal at the nearest point of a geometry */
 } cgrid_direction;
 
-/** Model: control grids, geometries, design variables. */
+/** Model: control grids, geometries, design variables. Over the ranks of an
+ *  MPI communicator: include/cgrid_mpi.h (cgrid_model_set_comm). */
 cgrid_status cgrid_model_create(cgrid_context ctx, cgrid_model *model);
 cgrid_status cgrid_model_destroy(cgrid_model *model);
 
