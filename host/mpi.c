@@ -274,8 +274,8 @@ cgrid_status cgrid_mpi_device(const char *spec, MPI_Comm comm, char *out, size_t
   out[k] = '\0';
   char *end;
   long idx = strtol(out, &end, 10);
-  int ndev = cgrid_device_count();
-  if (*out && !*end && idx >= 0 && ndev > 0) snprintf(out, n, "%ld", idx % ndev); /* round robin */
+  int ndev = *out && !*end && idx >= 0 ? cgrid_device_count() : 0; /* only for a number */
+  if (ndev > 0) snprintf(out, n, "%ld", idx % ndev);               /* round robin */
   return CGRID_SUCCESS;
 }
 #else

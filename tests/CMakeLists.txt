@@ -136,6 +136,10 @@ cgrid_test(test_pointset BOTH)
 # MPI (docs/mpi.md): the distributed model against the serial one under 1-4
 # ranks, and the CLI over mpirun; without MPI each is reported as skipped.
 if(CGRID_HAVE_MPI)
+  set(mpi_env "CGRID_DEVICE=ref;CGRID_TABLE_CACHE=0;OMP_WAIT_POLICY=passive;OMP_NUM_THREADS=1")
+  if(CGRID_SANITIZE) # Open MPI's plugins leave allocations LeakSanitizer cannot name
+    list(APPEND mpi_env "ASAN_OPTIONS=detect_leaks=0")
+  endif()
   add_executable(test_mpi test_mpi.c) # runs only under mpirun
   target_link_libraries(test_mpi PRIVATE cgrid_static ${MATH_LIB})
   target_include_directories(test_mpi PRIVATE ${CMAKE_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
@@ -145,12 +149,12 @@ if(CGRID_HAVE_MPI)
     add_test(NAME test_mpi_${n} COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe --allow-run-as-root
              -n ${n} $<TARGET_FILE:test_mpi>)
     set_tests_properties(test_mpi_${n} PROPERTIES LABELS "mpi" TIMEOUT 180 SKIP_RETURN_CODE 77
-      ENVIRONMENT "CGRID_DEVICE=ref;CGRID_TABLE_CACHE=0;OMP_WAIT_POLICY=passive;OMP_NUM_THREADS=1")
+      ENVIRONMENT "${mpi_env}")
   endforeach()
   add_test(NAME cli_mpi_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_mpi_test.sh
            $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR} ${MPIEXEC_EXECUTABLE})
   set_tests_properties(cli_mpi_test PROPERTIES LABELS "mpi" TIMEOUT 300 SKIP_RETURN_CODE 77
-    ENVIRONMENT "CGRID_DEVICE=ref;CGRID_TABLE_CACHE=0;OMP_WAIT_POLICY=passive;OMP_NUM_THREADS=1")
+    ENVIRONMENT "${mpi_env}")
 else()
   foreach(t test_mpi cli_mpi_test)
     add_test(NAME ${t} COMMAND sh -c "echo 'SKIP: built without MPI (CGRID_WITH_MPI)'; exit 77")
