@@ -897,7 +897,7 @@ static cgrid_status load_fixed(cgrid_case c, const cy_node *n) {
   int64_t *idx = NULL;
   if (!st) {
     for (size_t p = 0; p < in.npts; p++) count += sel[p];
-    if (!count)
+    if (!count && c->nranks == 1) /* a rank's own part may well hold none */
       fprintf(stderr, "cgrid: warning: %s:%d: %s selects no point of geometry '%s'\n",
               n->d->file, cy_line(n), n->path, in.name);
     st = cgrid_calloc(count ? count : 1, sizeof(int64_t), &idx);

@@ -4,6 +4,7 @@
 #  - deform of SU2's NACA 0012 mesh split into 3 partition files
 #    (tests/split_su2.py) against the unpartitioned mesh;
 #  - vjp over 1..4 ranks against the serial vjp, and the same bits twice;
+#  - fit over 3 ranks (TSQR) against 1 rank (SVD), recovering the D used;
 #  - a missing partition file: every rank exits with the error (code 2),
 #    under a timeout, never a hang.
 # Tolerance: 1e-12 absolute on coordinates and gradients (O(1) values).
@@ -33,7 +34,7 @@ def npy(path):
 def dat(path):
     return [list(map(float, l.split())) for l in open(path).read().split('\n')[1:] if l.strip()]
 def dv(path):
-    return [[float(l.split()[1])] for l in open(path) if l.strip() and not l.startswith('#')]
+    return [[float(l.split()[-1])] for l in open(path) if l.strip() and not l.startswith('#')]
 kind, whole, parts = sys.argv[1], sys.argv[2], sys.argv[3:]
 read = {'su2': su2, 'npy': npy, 'dat': dat, 'dv': dv}
 a = (dat if kind == 'npy' else read[kind])(whole)
@@ -83,7 +84,17 @@ for n in 1 2 3 4; do
   cmp -s "$work/g$n.1.dv" "$work/g$n.2.dv" || fail "vjp over $n ranks differs from run to run"
 done
 
-# 4. a missing partition file: every rank stops with the error
+# 4. fit: TSQR over 3 ranks against the one-rank SVD, to the deformed airfoil
+tail -n +2 "$work/s/airfoil.dat" > "$work/target.txt"
+for n in 1 3; do
+  mpi $n "$cgrid" fit "$case2d" --target "airfoil=$work/target.txt" --rcond 0 -o "$work/f$n.dv" \
+    > "$work/out" 2>&1 || { cat "$work/out"; fail "fit over $n ranks"; }
+done
+grep -q "condition" "$work/out" || fail "fit should report the condition: $(cat "$work/out")"
+python3 "$cmp_py" dv "$work/f1.dv" "$work/f3.dv" || fail "fit over 3 ranks"
+python3 "$cmp_py" dv "$work/d.dv" "$work/f3.dv" || fail "fit over 3 ranks does not recover D"
+
+# 5. a missing partition file: every rank stops with the error
 rm "$work/su2/mesh_2.su2"
 set +e
 mpi 3 "$cgrid" deform "$work/su2/part.yaml" --dv "$src/examples/su2_naca0012.dv" \
