@@ -5,6 +5,7 @@
 #    (tests/split_su2.py) against the unpartitioned mesh;
 #  - vjp over 1..4 ranks against the serial vjp, and the same bits twice;
 #  - fit over 3 ranks (TSQR) against 1 rank (SVD), recovering the D used;
+#  - the table cache of each rank: a hit on all skips the solve, on one does not;
 #  - a missing partition file: every rank exits with the error (code 2),
 #    under a timeout, never a hang.
 # Tolerance: 1e-12 absolute on coordinates and gradients (O(1) values).
@@ -94,7 +95,25 @@ grep -q "condition" "$work/out" || fail "fit should report the condition: $(cat 
 python3 "$cmp_py" dv "$work/f1.dv" "$work/f3.dv" || fail "fit over 3 ranks"
 python3 "$cmp_py" dv "$work/d.dv" "$work/f3.dv" || fail "fit over 3 ranks does not recover D"
 
-# 5. a missing partition file: every rank stops with the error
+# 5. the table cache of each rank: a hit on every rank skips the solve and
+#    the table's allgather; a hit on one rank only solves on every rank
+b0="$work/tc0"; b1="$work/tc1"
+for k in 1 2; do
+  CGRID_TABLE_CACHE=1 CGRID_TABLE_CACHE_DIR="$b0" mpi 2 "$cgrid" build "$case2d" > "$work/c$k" 2>&1 ||
+    { cat "$work/c$k"; fail "build with a cache"; }
+done
+grep -q "0 hits, 1 misses, 1 written" "$work/c1" || fail "first build: $(cat "$work/c1")"
+grep -q "1 hits, 0 misses, 0 written" "$work/c2" || fail "second build: $(cat "$work/c2")"
+sent=$(sed -n 's/.* \([0-9]*\) bytes sent.*/\1/p' "$work/c2")
+[ "$sent" -lt 1000 ] || fail "a hit on every rank should share no table ($sent bytes sent)"
+CGRID_TABLE_CACHE=1 timeout 120 "$mpiexec" --oversubscribe --allow-run-as-root \
+  -n 1 env CGRID_TABLE_CACHE_DIR="$b0" "$cgrid" vjp "$case2d" --seed "$work/seed.txt" -o "$work/gc.dv" : \
+  -n 1 env CGRID_TABLE_CACHE_DIR="$b1" "$cgrid" vjp "$case2d" --seed "$work/seed.txt" -o "$work/gc.dv" \
+  > "$work/out" 2>&1 || { cat "$work/out"; fail "vjp with a hit on one rank"; }
+[ -n "$(ls "$b1" 2>/dev/null)" ] || fail "rank 1 should have stored the table it solved"
+python3 "$cmp_py" dv "$work/g.dv" "$work/gc.dv" || fail "vjp with a hit on one rank only"
+
+# 6. a missing partition file: every rank stops with the error
 rm "$work/su2/mesh_2.su2"
 set +e
 mpi 3 "$cgrid" deform "$work/su2/part.yaml" --dv "$src/examples/su2_naca0012.dv" \

@@ -284,10 +284,13 @@ static int run(margs *a, int argc, char **argv) {
     double sec;
     uint64_t bytes;
     cgrid_model_comm_stats(m, &sec, &bytes, NULL);
+    cgrid_kernel_cache_stats tc;
+    cgrid_model_table_cache_stats(m, &tc);
     printf(
         "built over %d ranks in %.3f s (%d design variables; communication %.3f s, %llu bytes "
-        "sent by rank 0)\n",
-        g_size, MPI_Wtime() - t0, ndv, sec, (unsigned long long)bytes);
+        "sent by rank 0; table cache of rank 0: %d hits, %d misses, %d written)\n",
+        g_size, MPI_Wtime() - t0, ndv, sec, (unsigned long long)bytes, tc.hits, tc.misses,
+        tc.written);
   } else if (!strcmp(a->cmd, "deform"))
     rc = do_deform(a, c, m, ndv);
   else if (!strcmp(a->cmd, "jacobian"))
