@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "model_impl.h"
+#include "mpi_impl.h"
 
 void cgrid_fit_opts_default(cgrid_fit_opts *o) {
   memset(o, 0, sizeof *o);
@@ -39,8 +40,8 @@ static double quad_obj(unsigned n, const double *x, double *grad, void *data) {
 
 /* The spectral part of info from the SVD (S descending, k = min(rows, n) of
  * them, VT n x n); the null-space rows of VT are overwritten. */
-static cgrid_status fit_spectrum(size_t k, size_t n, const double *S, double *VT, double rcond,
-                                 int kept, cgrid_fit_info *info) {
+cgrid_status cgrid_fit_spectrum(size_t k, size_t n, const double *S, double *VT, double rcond,
+                                int kept, cgrid_fit_info *info) {
   const double smax = k ? S[0] : 0.0;
   int rank = 0;
   while ((size_t)rank < k && S[rank] > CGRID_FIT_EPS_RANK * smax) rank++;
@@ -79,7 +80,7 @@ static cgrid_status fit_spectrum(size_t k, size_t n, const double *S, double *VT
  * default is CGRID_FIT_RCOND without Tikhonov and 0 with it (the weight damps
  * small singular values itself) or with bounds (L-BFGS sees the whole
  * quadratic). */
-static int fit_kept(size_t k, const double *S, const cgrid_fit_opts *o, double *rcond) {
+int cgrid_fit_kept(size_t k, const double *S, const cgrid_fit_opts *o, double *rcond) {
   double r = o->rcond != CGRID_FIT_RCOND_AUTO ? o->rcond : o->tikhonov > 0 ? 0.0 : CGRID_FIT_RCOND;
   *rcond = fmax(o->bounds ? 0.0 : r, CGRID_FIT_EPS_RANK);
   int kept = 0;
@@ -259,7 +260,7 @@ static cgrid_status fit_report(cgrid_model m, cgrid_geometry geom, const double 
   info->iterations = iters;
   info->max_abs_d = dmax;
   info->target_scale = P->scale;
-  return fit_spectrum(P->k, n, P->S, P->VT, rcond, kept, info);
+  return cgrid_fit_spectrum(P->k, n, P->S, P->VT, rcond, kept, info);
 }
 
 static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double *target,
@@ -276,7 +277,7 @@ static cgrid_status fit_points(cgrid_model m, cgrid_geometry geom, const double 
   double rcond = 0;
   int kept = 0, iters = 0;
   quad q = {(int)P.n, P.H, P.g, 0.5 * P.rr};
-  if (!st) kept = fit_kept(P.k, P.S, &o, &rcond);
+  if (!st) kept = cgrid_fit_kept(P.k, P.S, &o, &rcond);
   if (!st && !o.bounds) fit_unbounded(&P, kept, o.tikhonov, D);
   if (!st && o.bounds) st = fit_bounded(m, &q, &o, D, &iters);
   if (!st && info) st = fit_report(m, geom, target, &P, &q, &o, D, iters, rcond, kept, info);
@@ -314,6 +315,8 @@ static void closest(int dim, const double *t, size_t nt, const double *p, double
 cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
                              size_t ntarget, const cgrid_fit_opts *opts, double *D, size_t ndv,
                              cgrid_fit_info *info) {
+  if (m && cgrid_par_size(m) > 1) /* rows on several ranks: host/mpi_fit.c */
+    return cgrid_par_fit(m, geom, target, ntarget, opts, D, ndv, info);
   if (!opts || !opts->curve) return fit_points(m, geom, target, ntarget, opts, D, ndv, info);
   CGRID_CHECK(m && m->built && geom && target && D && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,
               "fit needs a built model, a geometry, a target and %d values", m ? m->ndv : 0);

@@ -46,7 +46,8 @@ static void usage(FILE *f) {
           "ref, or part of a device name). Exit codes: 0 ok, 1 failure (disk full,\n"
           "permission, device), 2 bad input. A command's output files appear together or\n"
           "not at all, and never replace one of its input files unless --in-place is\n"
-          "given (docs/output-safety.md).\n"
+          "given (docs/output-safety.md). Under mpirun (a build with MPI), build, deform,\n"
+          "jacobian, vjp and fit spread every geometry over the ranks (docs/mpi.md).\n"
           "\n"
           "options for every command:\n"
           "  --max-nodes N        nodes of one control grid or FFD lattice (default 2^28)\n"
@@ -170,6 +171,9 @@ int main(int argc, char **argv) {
     int rc = global_opts(&argc, argv);
     if (rc) return rc;
   }
+#ifdef CGRID_HAVE_MPI
+  if (cli_mpi_launched()) return cli_mpi_main(argc, argv); /* under mpirun: docs/mpi.md */
+#endif
   const char *cmd = argc > 1 ? argv[1] : "demo"; /* the main job is the default */
   if (!strcmp(cmd, "--help") || !strcmp(cmd, "-h")) cmd = "help";
   if (!strcmp(cmd, "--version")) cmd = "version";
