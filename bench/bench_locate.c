@@ -36,6 +36,10 @@ static unsigned long long lcg(unsigned long long *r) {
 
 int main(void) {
   int samples = b_samples();
+  /* CGRID_BENCH_SCAN=0 times the default search alone (the scan's answer is
+   * then not compared) */
+  const char *se = getenv("CGRID_BENCH_SCAN");
+  int scan = !se || atoi(se) != 0;
   const char *ne = getenv("CGRID_BENCH_N");
   size_t np = ne && atoll(ne) > 0 ? (size_t)atoll(ne) : 1000000;
   cgrid_context ctx;
@@ -64,7 +68,10 @@ int main(void) {
     for (int k = 0; k < samples; k++)
       for (int v = 0; v < 2; v++) {
         double a = b_now(), ac = cpu_now();
-        if (v == 0) {
+        if (v == 0 && !scan) {
+          t[v][k] = tc[v][k] = 0;
+          continue;
+        } else if (v == 0) {
           OK(cgrid_locate_points_ref(g, np, x, cell[v], xi[v], NULL));
         } else {
           OK(cgrid_locate_points(g, np, x, cell[v], xi[v], NULL));
@@ -76,23 +83,25 @@ int main(void) {
     double xi_diff = 0;
     for (size_t p = 0; p < np; p++) {
       miss += cell[1][p] < 0;
+      if (!scan) continue;
       cell_diff += cell[0][p] != cell[1][p];
       for (int a = 0; a < 3; a++)
         xi_diff = fmax(xi_diff, fabs(xi[0][3 * p + a] - xi[1][3 * p + a]));
     }
     double med[2] = {b_median(t[0], samples), b_median(t[1], samples)};
     double cpu[2] = {b_median(tc[0], samples), b_median(tc[1], samples)};
-    for (int v = 0; v < 2; v++)
+    for (int v = !scan; v < 2; v++)
       printf(
           "{\"bench\":\"locate\",\"grid\":\"21x11x11 twisted 30deg\",\"points\":%zu,"
           "\"order\":\"%s\",\"method\":\"%s\",\"samples\":%d,\"median_s\":%.4f,"
           "\"cpu_s\":%.4f,\"points_per_s\":%.4e}\n",
           np, orders[order], v ? "default" : "reference_scan", samples, med[v], cpu[v],
           np / med[v]);
-    printf(
-        "{\"bench\":\"locate_ratio\",\"points\":%zu,\"order\":\"%s\",\"speedup\":%.2f,"
-        "\"cpu_speedup\":%.2f,\"not_found\":%zu,\"cells_differing\":%zu,\"max_xi_diff\":%.3e}\n",
-        np, orders[order], med[0] / med[1], cpu[0] / cpu[1], miss, cell_diff, xi_diff);
+    if (scan)
+      printf(
+          "{\"bench\":\"locate_ratio\",\"points\":%zu,\"order\":\"%s\",\"speedup\":%.2f,"
+          "\"cpu_speedup\":%.2f,\"not_found\":%zu,\"cells_differing\":%zu,\"max_xi_diff\":%.3e}\n",
+          np, orders[order], med[0] / med[1], cpu[0] / cpu[1], miss, cell_diff, xi_diff);
     fflush(stdout);
   }
   for (int v = 0; v < 2; v++) {

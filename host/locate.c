@@ -3,6 +3,7 @@
  * bounding boxes so that each point tries only a few cells. A trilinear
  * cell lies in the convex hull of its corners, so its corner box holds it. */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -49,6 +50,18 @@ INLINE void cell_map(int dim, const double *cx, const double *xi, double *x, dou
         if (a != s) dN *= f[a];
       for (int r = 0; r < dim; r++) J[r * dim + s] += dN * cx[k * dim + r];
     }
+    for (int r = 0; r < dim; r++) x[r] += N * cx[k * dim + r];
+  }
+}
+
+/* x alone, by the same operations as cell_map's x (the same bits) */
+INLINE void cell_map_x(int dim, const double *cx, const double *xi, double *x) {
+  int nk = 1 << dim;
+  for (int r = 0; r < dim; r++) x[r] = 0;
+#pragma GCC unroll 8
+  for (int k = 0; k < nk; k++) {
+    double N = 1;
+    for (int a = 0; a < dim; a++) N *= ((k >> a) & 1) ? xi[a] : 1.0 - xi[a];
     for (int r = 0; r < dim; r++) x[r] += N * cx[k * dim + r];
   }
 }
@@ -102,7 +115,7 @@ INLINE int newton(int dim, const double *cx, const double *x, double scale, cons
     }
     if (dn <= 1e-15) break;
   }
-  cell_map(dim, cx, xi, X, J);
+  cell_map_x(dim, cx, xi, X);
   double rn = 0;
   for (int a = 0; a < dim; a++) rn = MAX_D(fabs(x[a] - X[a]), rn);
   if (rn > 1e-11 * scale) return -1;
@@ -148,10 +161,7 @@ INLINE int in_cell_n(int dim, const double *cx, const double *x, double scale, d
   return 0;
 }
 
-/* in_cell for a grid's dimension, unrolled (fast) or generic */
-static int in_cell(int dim, const double *cx, const double *x, double scale, double *xi) {
-  return dim == 3 ? in_cell_n(3, cx, x, scale, xi) : in_cell_n(2, cx, x, scale, xi);
-}
+/* in_cell with the grid's dimension a variable (the reference scan) */
 static __attribute__((noinline)) int in_cell_generic(int dim, const double *cx, const double *x,
                                                      double scale, double *xi) {
   return in_cell_n(dim, cx, x, scale, xi);
@@ -172,6 +182,8 @@ typedef struct {
   float box[6];         /* lo[3] hi[3] */
   float n[3][3];        /* slab normals */
   float slo[3], shi[3]; /* slab extents along n, from o */
+  unsigned wrap;        /* bit a: the cell's upper side along a wraps to node 0 (periodic) */
+  size_t base;          /* node of corner 0 */
 } cell_filter;
 
 static float down(double v) {
@@ -237,17 +249,26 @@ INLINE int filter_rejects_n(int dim, const cell_filter *f, const double *x) {
   return 0;
 }
 
-static int filter_rejects(int dim, const cell_filter *f, const double *x) {
-  return dim == 3 ? filter_rejects_n(3, f, x) : filter_rejects_n(2, f, x);
-}
-
 typedef struct {
   int dim, nb[3];
   double lo[3], h[3];
   size_t *start;       /* nbins+1 */
-  size_t *cells;       /* ascending cell indices per bin */
+  uint32_t *cells;     /* ascending cell indices per bin */
   cell_filter *filter; /* per cell */
+  size_t step[3];      /* node index step along each axis, and the step back */
+  size_t wrap_step[3]; /* from the last node to node 0 on a periodic axis (mod 2^64) */
 } bins;
+
+/* cell c's corner coordinates, as cgrid_cell_coords gives them, from the
+ * node of corner 0 and the steps (no index division per candidate) */
+INLINE void corners_n(int dim, const bins *b, const double *gx, const cell_filter *f, double *cx) {
+  for (int k = 0; k < (1 << dim); k++) {
+    size_t node = f->base;
+    for (int a = 0; a < dim; a++)
+      if ((k >> a) & 1) node += ((f->wrap >> a) & 1) ? b->wrap_step[a] : b->step[a];
+    for (int a = 0; a < dim; a++) cx[k * dim + a] = gx[node * dim + a];
+  }
+}
 
 static void bin_range(const bins *b, const double *lo, const double *hi, int *b0, int *b1) {
   for (int a = 0; a < b->dim; a++) {
@@ -275,6 +296,8 @@ static cgrid_status bins_build(const struct cgrid_grid_s *g, size_t npts, bins *
   int nc[3], dim = g->dim, nk = 1 << dim;
   size_t ncell = cgrid_grid_ncells(g, nc);
   memset(b, 0, sizeof *b);
+  CGRID_CHECK(ncell <= UINT32_MAX, CGRID_ERR_INVALID_ARG,
+              "control grid '%s' has %zu cells: point location handles up to 2^32", g->name, ncell);
   b->dim = dim;
   double hi[3];
   for (int a = 0; a < dim; a++) b->lo[a] = hi[a] = g->x[a];
@@ -304,10 +327,15 @@ static cgrid_status bins_build(const struct cgrid_grid_s *g, size_t npts, bins *
     return st;
   }
   double eps = 1e-9 * *scale;
+  for (int a = 0; a < dim; a++) {
+    b->step[a] = a == 0 ? 1 : b->step[a - 1] * (size_t)g->n[a - 1];
+    b->wrap_step[a] = (size_t)0 - (size_t)(g->n[a] - 1) * b->step[a];
+  }
 #pragma omp parallel for schedule(static) if (ncell >= 4096)
   for (size_t c = 0; c < ncell; c++) {
     double cx[24], clo[3], chi[3];
     cgrid_cell_coords(g, c, cx);
+    size_t ci[3] = {c % nc[0], (c / nc[0]) % nc[1], c / ((size_t)nc[0] * nc[1])};
     for (int a = 0; a < dim; a++) {
       clo[a] = chi[a] = cx[a];
       for (int k = 1; k < nk; k++) {
@@ -318,13 +346,18 @@ static cgrid_status bins_build(const struct cgrid_grid_s *g, size_t npts, bins *
       chi[a] += eps;
     }
     bin_range(b, clo, chi, range + 6 * c, range + 6 * c + 3);
-    filter_make(dim, cx, eps, b->filter + c);
+    cell_filter *f = b->filter + c;
+    filter_make(dim, cx, eps, f);
+    for (int a = 0; a < dim; a++) {
+      f->base += ci[a] * b->step[a];
+      f->wrap |= (unsigned)(ci[a] + 1 == (size_t)g->n[a]) << a;
+    }
   }
   size_t *fill = NULL;
   for (int pass = 0; pass < 2 && !st; pass++) { /* count, then list cells ascending */
     if (pass == 1) {
       for (size_t i = 0; i < nbins; i++) b->start[i + 1] += b->start[i];
-      st = cgrid_calloc(b->start[nbins] + 1, sizeof(size_t), &b->cells);
+      st = cgrid_calloc(b->start[nbins] + 1, sizeof(uint32_t), &b->cells);
       if (!st) st = cgrid_calloc(nbins, sizeof(size_t), &fill);
       if (st) break;
     }
@@ -337,7 +370,7 @@ static cgrid_status bins_build(const struct cgrid_grid_s *g, size_t npts, bins *
             if (pass == 0)
               b->start[bi + 1]++;
             else
-              b->cells[b->start[bi] + fill[bi]++] = c;
+              b->cells[b->start[bi] + fill[bi]++] = (uint32_t)c;
           }
     }
   }
@@ -358,60 +391,170 @@ static int on_outer_face(const struct cgrid_grid_s *g, size_t c, const double *x
   return 0;
 }
 
-/* Both searches try the candidate cells of the point's bin in ascending
- * order and take the first that in_cell accepts: the lowest cell index
- * that holds the point. The reference scan runs in_cell on each; the
- * default first drops candidates by the cell's stored box and by its
- * slabs (cell_filter), tests that reject only cells in_cell would reject, so that both
- * give the same cell and, from the same in_cell, the same xi bits. */
+/* One point: the candidate cells of its bin in ascending order, the first
+ * that in_cell accepts (the lowest cell index that holds the point). The
+ * reference scan runs in_cell on each candidate, from cgrid_cell_coords;
+ * the default first drops candidates by the cell's stored box and slabs
+ * (cell_filter), tests that reject only cells in_cell would reject, and
+ * reads the corners by corners_n (the same values), so that both give the
+ * same cell and, from the same in_cell, the same xi bits. */
+INLINE int64_t locate_one(int dim, const struct cgrid_grid_s *g, const bins *b, double scale,
+                          const double *xp, double *xip, int scan) {
+  double eps = 1e-9 * scale;
+  for (int a = 0; a < dim; a++) xip[a] = 0;
+  for (int a = 0; a < dim; a++)
+    if (xp[a] < b->lo[a] - eps || xp[a] > b->lo[a] + b->nb[a] * b->h[a] + eps) return -1;
+  size_t bi = 0;
+  for (int a = dim - 1; a >= 0; a--) {
+    /* bin_range's bin: the point is inside the padded box, so truncation
+     * and floor agree after the clamp */
+    int v = (int)((xp[a] - b->lo[a]) / b->h[a]);
+    v = v < 0 ? 0 : v >= b->nb[a] ? b->nb[a] - 1 : v;
+    bi = bi * (size_t)b->nb[a] + (size_t)v;
+  }
+  for (size_t q = b->start[bi]; q < b->start[bi + 1]; q++) {
+    size_t c = b->cells[q];
+    double cx[24], t[3];
+    if (scan) {
+      cgrid_cell_coords(g, c, cx);
+      if (!in_cell_generic(dim, cx, xp, scale, t)) continue;
+    } else {
+      const cell_filter *f = b->filter + c;
+      if (filter_rejects_n(dim, f, xp)) continue;
+      corners_n(dim, b, g->x, f, cx);
+      if (!in_cell_n(dim, cx, xp, scale, t)) continue;
+    }
+    memcpy(xip, t, dim * sizeof(double));
+    return (int64_t)c;
+  }
+  return -1;
+}
+
+/* Points visited in Morton order of their position in the bins' box (10
+ * bits an axis), so that neighbours in the visit share bins, cells and
+ * corners in cache; results go to the points' own slots, and each point's
+ * answer does not depend on when it is visited. NULL: visit in the user's
+ * order (few points, where sorting costs more than it saves). */
+static uint32_t spread(uint32_t q, int dim) { /* bit i of q to bit dim*i, 10 bits */
+  if (dim == 2) {
+    q = (q | q << 8) & 0x00ff00ffu;
+    q = (q | q << 4) & 0x0f0f0f0fu;
+    q = (q | q << 2) & 0x33333333u;
+    return (q | q << 1) & 0x55555555u;
+  }
+  q = (q | q << 16) & 0x030000ffu;
+  q = (q | q << 8) & 0x0300f00fu;
+  q = (q | q << 4) & 0x030c30c3u;
+  return (q | q << 2) & 0x09249249u;
+}
+
+static uint32_t morton_key(const bins *b, const double *xp) {
+  uint32_t key = 0;
+  for (int a = 0; a < b->dim; a++) {
+    double u = (xp[a] - b->lo[a]) / (b->nb[a] * b->h[a]) * 1024.0;
+    uint32_t q = u > 0 ? (u < 1023 ? (uint32_t)u : 1023) : 0; /* NaN-free: points are finite */
+    key |= spread(q, b->dim) << a;
+  }
+  return key;
+}
+
+enum { SORT_MIN_POINTS = 8192, VISIT_BLOCK = 2048 };
+
+static cgrid_status visit_order(const bins *b, size_t npts, const double *x, uint32_t **order) {
+  *order = NULL;
+  if (npts < SORT_MIN_POINTS || npts > UINT32_MAX) return CGRID_SUCCESS;
+  uint64_t *kv, *tmp; /* key << 32 | point, sorted by key: LSD radix, passes of 10 bits */
+  CGRID_CALL(cgrid_calloc(npts, sizeof(uint64_t), &kv));
+  cgrid_status st = cgrid_calloc(npts, sizeof(uint64_t), &tmp);
+  if (!st) st = cgrid_calloc(npts, sizeof(uint32_t), order);
+  if (st) {
+    free(kv);
+    free(tmp);
+    return st;
+  }
+  int dim = b->dim;
+#pragma omp parallel for schedule(static)
+  for (size_t p = 0; p < npts; p++) kv[p] = (uint64_t)morton_key(b, x + p * dim) << 32 | p;
+  for (int pass = 0; pass < dim; pass++) { /* 10 bits an axis */
+    int shift = 32 + 10 * pass;
+    size_t count[1025] = {0};
+    for (size_t p = 0; p < npts; p++) count[((kv[p] >> shift) & 1023) + 1]++;
+    for (int k = 0; k < 1024; k++) count[k + 1] += count[k];
+    for (size_t p = 0; p < npts; p++) tmp[count[(kv[p] >> shift) & 1023]++] = kv[p];
+    uint64_t *t = kv;
+    kv = tmp;
+    tmp = t;
+  }
+  for (size_t i = 0; i < npts; i++) (*order)[i] = (uint32_t)kv[i];
+  free(kv);
+  free(tmp);
+  return CGRID_SUCCESS;
+}
+
 static cgrid_status locate(const struct cgrid_grid_s *g, size_t npts, const double *x,
                            int64_t *cell, double *xi, cgrid_location_report *rep, int scan) {
   bins b;
   double scale;
   CGRID_CALL(bins_build(g, npts, &b, &scale));
   int dim = g->dim;
-  double eps = 1e-9 * scale;
-  cgrid_location_report r = {0, 0, 0, 0};
-  size_t n_in = 0, n_face = 0, n_out = 0;
-  /* points are independent: split them over threads (each point's answer
-   * does not depend on the split) */
-#pragma omp parallel for schedule(dynamic, 4096) reduction(+ : n_in, n_face, n_out)
-  for (size_t p = 0; p < npts; p++) {
-    const double *xp = x + p * dim;
-    double *xip = xi + p * dim;
-    cell[p] = -1;
-    for (int a = 0; a < dim; a++) xip[a] = 0;
-    int inside_box = 1;
-    for (int a = 0; a < dim; a++)
-      if (xp[a] < b.lo[a] - eps || xp[a] > b.lo[a] + b.nb[a] * b.h[a] + eps) inside_box = 0;
-    if (inside_box) {
-      int b0[3], b1[3];
-      bin_range(&b, xp, xp, b0, b1);
-      size_t bi = b0[0] + (size_t)b.nb[0] * (b0[1] + (size_t)b.nb[1] * b0[2]);
-      for (size_t q = b.start[bi]; q < b.start[bi + 1]; q++) {
-        size_t c = b.cells[q];
-        if (!scan && filter_rejects(dim, b.filter + c, xp)) continue;
-        double cx[24], t[3];
-        cgrid_cell_coords(g, c, cx);
-        if (scan ? in_cell_generic(dim, cx, xp, scale, t) : in_cell(dim, cx, xp, scale, t)) {
-          cell[p] = (int64_t)c;
-          memcpy(xip, t, dim * sizeof(double));
-          break;
-        }
-      }
-    }
-    if (cell[p] < 0)
-      n_out++;
-    else if (on_outer_face(g, (size_t)cell[p], xip))
-      n_face++;
-    else
-      n_in++;
+  uint32_t *order = NULL;
+  cgrid_status st = scan ? CGRID_SUCCESS : visit_order(&b, npts, x, &order);
+  if (st) {
+    bins_free(&b);
+    return st;
   }
-  r.inside = n_in;
-  r.on_face = n_face;
-  r.outside = n_out;
+  size_t n_in = 0, n_face = 0, n_out = 0;
+  /* points are independent: split them over threads in blocks (each
+   * point's answer does not depend on the split or the visit order). In
+   * visit order a block's points are gathered first and its answers
+   * scattered after: loops of independent loads and stores, which keep
+   * many cache misses in flight, instead of one or two per point. */
+#pragma omp parallel reduction(+ : n_in, n_face, n_out)
+  {
+    double bx[3 * VISIT_BLOCK], bxi[3 * VISIT_BLOCK];
+    int64_t bc[VISIT_BLOCK];
+#pragma omp for schedule(dynamic, 1)
+    for (size_t i0 = 0; i0 < npts; i0 += VISIT_BLOCK) {
+      size_t nb = npts - i0 < VISIT_BLOCK ? npts - i0 : VISIT_BLOCK;
+      const double *xb = x + i0 * dim;
+      double *xib = xi + i0 * dim;
+      int64_t *cb = cell + i0;
+      if (order) {
+        for (size_t i = 0; i < nb; i++)
+          for (int a = 0; a < dim; a++) bx[i * dim + a] = x[order[i0 + i] * dim + a];
+        xb = bx;
+        xib = bxi;
+        cb = bc;
+      }
+      for (size_t i = 0; i < nb; i++) {
+        const double *xp = xb + i * dim;
+        double *xip = xib + i * dim;
+        int64_t c;
+        if (scan)
+          c = locate_one(dim, g, &b, scale, xp, xip, 1);
+        else if (dim == 3)
+          c = locate_one(3, g, &b, scale, xp, xip, 0);
+        else
+          c = locate_one(2, g, &b, scale, xp, xip, 0);
+        cb[i] = c;
+        if (c < 0)
+          n_out++;
+        else if (on_outer_face(g, (size_t)c, xip))
+          n_face++;
+        else
+          n_in++;
+      }
+      if (order)
+        for (size_t i = 0; i < nb; i++) {
+          size_t p = order[i0 + i];
+          cell[p] = bc[i];
+          for (int a = 0; a < dim; a++) xi[p * dim + a] = bxi[i * dim + a];
+        }
+    }
+  }
+  free(order);
   bins_free(&b);
-  if (rep) *rep = r;
+  if (rep) *rep = (cgrid_location_report){n_in, n_face, n_out, 0};
   return CGRID_SUCCESS;
 }
 
