@@ -27,29 +27,41 @@ void cgrid_cell_weights(int dim, const double *xi, double *w) {
  * their order stay those of the generic code, so every dimension-specific
  * copy gives the same bits. */
 #define INLINE static inline __attribute__((always_inline))
+/* loops over axes and corners unrolled: GCC's -O2 leaves the short inner
+ * loops rolled, which made Newton twice as slow; unrolling keeps the
+ * operations and their order */
+#define UNROLL _Pragma("GCC unroll 8")
 
 INLINE void cell_map(int dim, const double *cx, const double *xi, double *x, double *J) {
   int nk = 1 << dim;
+  UNROLL
   for (int r = 0; r < dim; r++) {
     x[r] = 0;
+    UNROLL
     for (int s = 0; s < dim; s++) J[r * dim + s] = 0;
   }
-#pragma GCC unroll 8
+  UNROLL
   for (int k = 0; k < nk; k++) {
     double f[3], df[3];
+    UNROLL
     for (int a = 0; a < dim; a++) {
       int bit = (k >> a) & 1;
       f[a] = bit ? xi[a] : 1.0 - xi[a];
       df[a] = bit ? 1.0 : -1.0;
     }
     double N = 1;
+    UNROLL
     for (int a = 0; a < dim; a++) N *= f[a];
+    UNROLL
     for (int s = 0; s < dim; s++) {
       double dN = df[s];
+      UNROLL
       for (int a = 0; a < dim; a++)
         if (a != s) dN *= f[a];
+      UNROLL
       for (int r = 0; r < dim; r++) J[r * dim + s] += dN * cx[k * dim + r];
     }
+    UNROLL
     for (int r = 0; r < dim; r++) x[r] += N * cx[k * dim + r];
   }
 }
@@ -57,11 +69,14 @@ INLINE void cell_map(int dim, const double *cx, const double *xi, double *x, dou
 /* x alone, by the same operations as cell_map's x (the same bits) */
 INLINE void cell_map_x(int dim, const double *cx, const double *xi, double *x) {
   int nk = 1 << dim;
+  UNROLL
   for (int r = 0; r < dim; r++) x[r] = 0;
-#pragma GCC unroll 8
+  UNROLL
   for (int k = 0; k < nk; k++) {
     double N = 1;
+    UNROLL
     for (int a = 0; a < dim; a++) N *= ((k >> a) & 1) ? xi[a] : 1.0 - xi[a];
+    UNROLL
     for (int r = 0; r < dim; r++) x[r] += N * cx[k * dim + r];
   }
 }
@@ -84,9 +99,11 @@ double cgrid_det(int dim, const double *J) {
 INLINE int solve_small(int dim, const double *J, const double *r, double *d) {
   double dt = det(dim, J);
   if (dt == 0 || !isfinite(dt)) return 0;
+  UNROLL
   for (int s = 0; s < dim; s++) {
     double M[9];
     memcpy(M, J, sizeof(double) * dim * dim);
+    UNROLL
     for (int q = 0; q < dim; q++) M[q * dim + s] = r[q];
     d[s] = det(dim, M) / dt;
   }
@@ -98,16 +115,19 @@ INLINE int solve_small(int dim, const double *J, const double *r, double *d) {
 INLINE int newton(int dim, const double *cx, const double *x, double scale, const double *start,
                   double *xi) {
   double X[3], J[9], r[3], d[3];
+  UNROLL
   for (int a = 0; a < dim; a++) xi[a] = start[a];
   for (int it = 0; it < 40; it++) {
     cell_map(dim, cx, xi, X, J);
     double rn = 0, dn = 0;
+    UNROLL
     for (int a = 0; a < dim; a++) {
       r[a] = x[a] - X[a];
       rn = MAX_D(fabs(r[a]), rn);
     }
     if (rn <= 1e-15 * scale) break;
     if (!solve_small(dim, J, r, d)) return -1;
+    UNROLL
     for (int a = 0; a < dim; a++) {
       double v = xi[a] + d[a];
       xi[a] = MIN_D(MAX_D(v, -1.0), 2.0); /* keep divergent starts bounded */
@@ -117,13 +137,16 @@ INLINE int newton(int dim, const double *cx, const double *x, double scale, cons
   }
   cell_map_x(dim, cx, xi, X);
   double rn = 0;
+  UNROLL
   for (int a = 0; a < dim; a++) rn = MAX_D(fabs(x[a] - X[a]), rn);
   if (rn > 1e-11 * scale) return -1;
+  UNROLL
   for (int a = 0; a < dim; a++)
     if (xi[a] < -XI_TOL || xi[a] > 1 + XI_TOL) return 0;
   /* a point on a cell face gets exactly 0 or 1 there (Newton's last bits
    * would otherwise leak a 1e-19 weight to the far side, e.g. off a fixed
    * face); the shift is below 1e-13 of the cell size */
+  UNROLL
   for (int a = 0; a < dim; a++) {
     xi[a] = MIN_D(MAX_D(xi[a], 0.0), 1.0);
     if (xi[a] < 1e-13) xi[a] = 0.0;
@@ -142,8 +165,10 @@ INLINE int in_cell_n(int dim, const double *cx, const double *x, double scale, d
   int nk = 1 << dim, ns = dim == 2 ? 5 : 9;
   double eps = 1e-9 * scale;
   double guess[3];
+  UNROLL
   for (int a = 0; a < dim; a++) { /* outside the corner box: not in the cell */
     double lo = cx[a], hi = cx[a];
+    UNROLL
     for (int k = 1; k < nk; k++) {
       lo = MIN_D(cx[k * dim + a], lo);
       hi = MAX_D(cx[k * dim + a], hi);
@@ -159,12 +184,6 @@ INLINE int in_cell_n(int dim, const double *cx, const double *x, double scale, d
     if (r >= 0) return r;
   }
   return 0;
-}
-
-/* in_cell with the grid's dimension a variable (the reference scan) */
-static __attribute__((noinline)) int in_cell_generic(int dim, const double *cx, const double *x,
-                                                     double scale, double *xi) {
-  return in_cell_n(dim, cx, x, scale, xi);
 }
 
 /* Cheap exact rejection before Newton, from data kept per cell: its padded
@@ -237,12 +256,16 @@ static void filter_make(int dim, const double *cx, double eps, cell_filter *f) {
 
 /* 1 when the filter proves that in_cell rejects point x */
 INLINE int filter_rejects_n(int dim, const cell_filter *f, const double *x) {
+  UNROLL
   for (int a = 0; a < dim; a++)
     if (x[a] < f->box[a] || x[a] > f->box[3 + a]) return 1;
   double d[3];
+  UNROLL
   for (int r = 0; r < dim; r++) d[r] = x[r] - f->o[r];
+  UNROLL
   for (int a = 0; a < dim; a++) {
     double px = 0;
+    UNROLL
     for (int r = 0; r < dim; r++) px += f->n[a][r] * d[r];
     if (px < f->slo[a] || px > f->shi[a]) return 1;
   }
@@ -262,10 +285,13 @@ typedef struct {
 /* cell c's corner coordinates, as cgrid_cell_coords gives them, from the
  * node of corner 0 and the steps (no index division per candidate) */
 INLINE void corners_n(int dim, const bins *b, const double *gx, const cell_filter *f, double *cx) {
+  UNROLL
   for (int k = 0; k < (1 << dim); k++) {
     size_t node = f->base;
+    UNROLL
     for (int a = 0; a < dim; a++)
       if ((k >> a) & 1) node += ((f->wrap >> a) & 1) ? b->wrap_step[a] : b->step[a];
+    UNROLL
     for (int a = 0; a < dim; a++) cx[k * dim + a] = gx[node * dim + a];
   }
 }
@@ -417,7 +443,7 @@ INLINE int64_t locate_one(int dim, const struct cgrid_grid_s *g, const bins *b, 
     double cx[24], t[3];
     if (scan) {
       cgrid_cell_coords(g, c, cx);
-      if (!in_cell_generic(dim, cx, xp, scale, t)) continue;
+      if (!in_cell_n(dim, cx, xp, scale, t)) continue;
     } else {
       const cell_filter *f = b->filter + c;
       if (filter_rejects_n(dim, f, xp)) continue;
@@ -530,12 +556,12 @@ static cgrid_status locate(const struct cgrid_grid_s *g, size_t npts, const doub
         const double *xp = xb + i * dim;
         double *xip = xib + i * dim;
         int64_t c;
-        if (scan)
-          c = locate_one(dim, g, &b, scale, xp, xip, 1);
-        else if (dim == 3)
-          c = locate_one(3, g, &b, scale, xp, xip, 0);
+        if (dim == 3)
+          c = scan ? locate_one(3, g, &b, scale, xp, xip, 1)
+                   : locate_one(3, g, &b, scale, xp, xip, 0);
         else
-          c = locate_one(2, g, &b, scale, xp, xip, 0);
+          c = scan ? locate_one(2, g, &b, scale, xp, xip, 1)
+                   : locate_one(2, g, &b, scale, xp, xip, 0);
         cb[i] = c;
         if (c < 0)
           n_out++;
