@@ -5,12 +5,17 @@
  * 3-D grids: inside cells, on shared faces, edges and nodes (ties: the
  * lowest cell index), off them by 4e-11 in xi (inside in_cell's 1e-10
  * tolerance) and outside, in the user's order and in three shuffled
- * orders. Cells are compared exactly and local coordinates bit for bit:
+ * orders, on one thread and on all, and for a prefix short enough to be
+ * visited in the user's order (longer inputs are visited in Morton order).
+ * Cells are compared exactly and local coordinates bit for bit:
  * both searches accept a cell by the same in_cell on the same corners, so
  * any difference in xi is a defect, not rounding. */
 #include "../bench/twisted_grid.h"
 #include "model_impl.h"
 #include "test_util.h"
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 enum { NTWIST = 100000, NPER = 20000 };
 
@@ -123,6 +128,21 @@ static void check_grid(cgrid_grid g, size_t np, const char *what) {
             "%s, order %d: report %zu/%zu/%zu, scan %zu/%zu/%zu", what, order, rd.inside,
             rd.on_face, rd.outside, rr.inside, rr.on_face, rr.outside);
   }
+  /* a prefix too short to be sorted for the visit (the user's order), and
+   * the whole set on one thread: the same answers */
+  size_t nsmall = np < 5000 ? np : 5000;
+  T_OK(cgrid_locate_points(g, nsmall, x, cs, xis, &rd));
+  T_CHECK(
+      !memcmp(cs, cr, nsmall * sizeof(int64_t)) && !memcmp(xis, xr, nsmall * dim * sizeof(double)),
+      "%s: %zu points in the user's order differ from the scan", what, nsmall);
+#ifdef _OPENMP
+  int nthreads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  T_OK(cgrid_locate_points(g, np, x, cs, xis, &rd));
+  omp_set_num_threads(nthreads);
+  T_CHECK(!memcmp(cs, cr, np * sizeof(int64_t)) && !memcmp(xis, xr, np * dim * sizeof(double)),
+          "%s: one thread differs from the scan", what);
+#endif
   /* the public call is the default search */
   T_OK(cgrid_grid_locate(g, np, x, cd, xid));
   T_CHECK(!memcmp(cd, cr, np * sizeof(int64_t)) && !memcmp(xid, xr, np * dim * sizeof(double)),
