@@ -456,12 +456,12 @@ INLINE int64_t locate_one(int dim, const struct cgrid_grid_s *g, const bins *b, 
   return -1;
 }
 
-/* Points visited in Morton order of their position in the bins' box (10
- * bits an axis), so that neighbours in the visit share bins, cells and
- * corners in cache; results go to the points' own slots, and each point's
- * answer does not depend on when it is visited. NULL: visit in the user's
- * order (few points, where sorting costs more than it saves). */
-static uint32_t spread(uint32_t q, int dim) { /* bit i of q to bit dim*i, 10 bits */
+/* Within a block of points, the points are visited in Morton order of
+ * their position in the bins' box (24 bits: 8 an axis in 3-D, 12 in 2-D),
+ * so that neighbours in the visit share bins, cells and corners in cache;
+ * the block's inputs and outputs stay in cache too. Each point's answer
+ * goes to its own slot and does not depend on when it is visited. */
+static uint32_t spread(uint32_t q, int dim) { /* bit i of q to bit dim*i */
   if (dim == 2) {
     q = (q | q << 8) & 0x00ff00ffu;
     q = (q | q << 4) & 0x0f0f0f0fu;
@@ -475,46 +475,35 @@ static uint32_t spread(uint32_t q, int dim) { /* bit i of q to bit dim*i, 10 bit
 }
 
 static uint32_t morton_key(const bins *b, const double *xp) {
+  const int bits = 24 / b->dim;
+  const double top = (double)((1u << bits) - 1);
   uint32_t key = 0;
   for (int a = 0; a < b->dim; a++) {
-    double u = (xp[a] - b->lo[a]) / (b->nb[a] * b->h[a]) * 1024.0;
-    uint32_t q = u > 0 ? (u < 1023 ? (uint32_t)u : 1023) : 0; /* NaN-free: points are finite */
+    double u = (xp[a] - b->lo[a]) / (b->nb[a] * b->h[a]) * (top + 1);
+    uint32_t q = u > 0 ? (u < top ? (uint32_t)u : (uint32_t)top) : 0; /* points are finite */
     key |= spread(q, b->dim) << a;
   }
   return key;
 }
 
-enum { SORT_MIN_POINTS = 8192, VISIT_BLOCK = 2048 };
+enum { SORT_MIN_POINTS = 8192, VISIT_BLOCK = 16384 };
 
-static cgrid_status visit_order(const bins *b, size_t npts, const double *x, uint32_t **order) {
-  *order = NULL;
-  if (npts < SORT_MIN_POINTS || npts > UINT32_MAX) return CGRID_SUCCESS;
-  uint64_t *kv, *tmp; /* key << 32 | point, sorted by key: LSD radix, passes of 10 bits */
-  CGRID_CALL(cgrid_calloc(npts, sizeof(uint64_t), &kv));
-  cgrid_status st = cgrid_calloc(npts, sizeof(uint64_t), &tmp);
-  if (!st) st = cgrid_calloc(npts, sizeof(uint32_t), order);
-  if (st) {
-    free(kv);
-    free(tmp);
-    return st;
-  }
-  int dim = b->dim;
-#pragma omp parallel for schedule(static)
-  for (size_t p = 0; p < npts; p++) kv[p] = (uint64_t)morton_key(b, x + p * dim) << 32 | p;
-  for (int pass = 0; pass < dim; pass++) { /* 10 bits an axis */
-    int shift = 32 + 10 * pass;
-    size_t count[1025] = {0};
-    for (size_t p = 0; p < npts; p++) count[((kv[p] >> shift) & 1023) + 1]++;
-    for (int k = 0; k < 1024; k++) count[k + 1] += count[k];
-    for (size_t p = 0; p < npts; p++) tmp[count[(kv[p] >> shift) & 1023]++] = kv[p];
+/* order[0..n-1]: the block's points (0..n-1) by key, two passes of 12 bits
+ * (LSD radix, stable) */
+static void block_order(const bins *b, const double *x, size_t n, uint64_t *kv, uint64_t *tmp,
+                        uint32_t *order) {
+  for (size_t i = 0; i < n; i++) kv[i] = (uint64_t)morton_key(b, x + i * b->dim) << 32 | i;
+  for (int pass = 0; pass < 2; pass++) {
+    int shift = 32 + 12 * pass;
+    uint32_t count[4097] = {0};
+    for (size_t i = 0; i < n; i++) count[((kv[i] >> shift) & 4095) + 1]++;
+    for (int k = 0; k < 4096; k++) count[k + 1] += count[k];
+    for (size_t i = 0; i < n; i++) tmp[count[(kv[i] >> shift) & 4095]++] = kv[i];
     uint64_t *t = kv;
     kv = tmp;
     tmp = t;
   }
-  for (size_t i = 0; i < npts; i++) (*order)[i] = (uint32_t)kv[i];
-  free(kv);
-  free(tmp);
-  return CGRID_SUCCESS;
+  for (size_t i = 0; i < n; i++) order[i] = (uint32_t)kv[i];
 }
 
 static cgrid_status locate(const struct cgrid_grid_s *g, size_t npts, const double *x,
@@ -522,39 +511,30 @@ static cgrid_status locate(const struct cgrid_grid_s *g, size_t npts, const doub
   bins b;
   double scale;
   CGRID_CALL(bins_build(g, npts, &b, &scale));
-  int dim = g->dim;
-  uint32_t *order = NULL;
-  cgrid_status st = scan ? CGRID_SUCCESS : visit_order(&b, npts, x, &order);
-  if (st) {
-    bins_free(&b);
-    return st;
-  }
+  int dim = g->dim, sort = !scan && npts >= SORT_MIN_POINTS;
   size_t n_in = 0, n_face = 0, n_out = 0;
-  /* points are independent: split them over threads in blocks (each
-   * point's answer does not depend on the split or the visit order). In
-   * visit order a block's points are gathered first and its answers
-   * scattered after: loops of independent loads and stores, which keep
-   * many cache misses in flight, instead of one or two per point. */
-#pragma omp parallel reduction(+ : n_in, n_face, n_out)
+  int fail = 0;
+  /* points are independent: blocks of them split over threads (each
+   * point's answer does not depend on the split or the visit order) */
+#pragma omp parallel reduction(+ : n_in, n_face, n_out, fail)
   {
-    double bx[3 * VISIT_BLOCK], bxi[3 * VISIT_BLOCK];
-    int64_t bc[VISIT_BLOCK];
+    uint64_t *kv = NULL, *tmp = NULL;
+    uint32_t *order = NULL;
+    if (sort) {
+      kv = malloc(VISIT_BLOCK * sizeof *kv);
+      tmp = malloc(VISIT_BLOCK * sizeof *tmp);
+      order = malloc(VISIT_BLOCK * sizeof *order);
+      fail = !kv || !tmp || !order;
+    }
 #pragma omp for schedule(dynamic, 1)
     for (size_t i0 = 0; i0 < npts; i0 += VISIT_BLOCK) {
+      if (fail) continue;
       size_t nb = npts - i0 < VISIT_BLOCK ? npts - i0 : VISIT_BLOCK;
-      const double *xb = x + i0 * dim;
-      double *xib = xi + i0 * dim;
-      int64_t *cb = cell + i0;
-      if (order) {
-        for (size_t i = 0; i < nb; i++)
-          for (int a = 0; a < dim; a++) bx[i * dim + a] = x[order[i0 + i] * dim + a];
-        xb = bx;
-        xib = bxi;
-        cb = bc;
-      }
+      if (sort) block_order(&b, x + i0 * dim, nb, kv, tmp, order);
       for (size_t i = 0; i < nb; i++) {
-        const double *xp = xb + i * dim;
-        double *xip = xib + i * dim;
+        size_t p = i0 + (sort ? order[i] : i);
+        const double *xp = x + p * dim;
+        double *xip = xi + p * dim;
         int64_t c;
         if (dim == 3)
           c = scan ? locate_one(3, g, &b, scale, xp, xip, 1)
@@ -562,7 +542,7 @@ static cgrid_status locate(const struct cgrid_grid_s *g, size_t npts, const doub
         else
           c = scan ? locate_one(2, g, &b, scale, xp, xip, 1)
                    : locate_one(2, g, &b, scale, xp, xip, 0);
-        cb[i] = c;
+        cell[p] = c;
         if (c < 0)
           n_out++;
         else if (on_outer_face(g, (size_t)c, xip))
@@ -570,16 +550,13 @@ static cgrid_status locate(const struct cgrid_grid_s *g, size_t npts, const doub
         else
           n_in++;
       }
-      if (order)
-        for (size_t i = 0; i < nb; i++) {
-          size_t p = order[i0 + i];
-          cell[p] = bc[i];
-          for (int a = 0; a < dim; a++) xi[p * dim + a] = bxi[i * dim + a];
-        }
     }
+    free(kv);
+    free(tmp);
+    free(order);
   }
-  free(order);
   bins_free(&b);
+  CGRID_CHECK(!fail, CGRID_ERR_OUT_OF_MEMORY, "out of memory for the point location's order");
   if (rep) *rep = (cgrid_location_report){n_in, n_face, n_out, 0};
   return CGRID_SUCCESS;
 }
