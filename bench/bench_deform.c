@@ -5,7 +5,8 @@
  * measured beside each (byte model: x0 read, cell and xi read, x written,
  * 4 + 2 * 8 * dim + 8 * dim bytes a point), and point location
  * throughput. JSON lines; medians of $CGRID_BENCH_SAMPLES;
- * $CGRID_BENCH_MIN_POINTS: skip the smaller sizes. */
+ * $CGRID_BENCH_MIN_POINTS: skip the smaller sizes; $CGRID_BENCH_DIM: 2 or 3
+ * alone. */
 #include <math.h>
 #include <string.h>
 
@@ -164,9 +165,11 @@ int main(int argc, char **argv) {
   const size_t sizes[4] = {10000, 100000, 1000000, 10000000};
   const char *e = getenv("CGRID_BENCH_MIN_POINTS");
   size_t min_points = e ? strtoull(e, NULL, 10) : 0;
+  const char *de = getenv("CGRID_BENCH_DIM"); /* 2 or 3: that dimension alone */
+  int dim_only = de ? atoi(de) : 0;
   for (int dim = 2; dim <= 3; dim++)
     for (int s = 0; s < (dim == 3 ? 4 : 3); s++) {
-      if (sizes[s] < min_points) continue;
+      if (sizes[s] < min_points || (dim_only && dim != dim_only)) continue;
       b_copy cp; /* the bounds: on the host and on the OpenCL device, for both backends */
       b_copy_init(&cp, ocl, (size_t)bytes_per_point(dim) * sizes[s], samples);
       if (b_want_backend("ref")) run(ref, dim, sizes[s], samples, &cp);

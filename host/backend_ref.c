@@ -484,6 +484,8 @@ static inline void tri3(const double *t, const double *f, size_t i0, size_t i1, 
   const size_t node[8] = {i0 + j0 + k0, i1 + j0 + k0, i0 + j1 + k0, i1 + j1 + k0,
                           i0 + j0 + k1, i1 + j0 + k1, i0 + j1 + k1, i1 + j1 + k1};
   ref_v4d s = {0.0, 0.0, 0.0, 0.0};
+  /* unrolled: at -O2 GCC kept the loop, with s in memory (same bits) */
+#pragma GCC unroll 8
   for (int k = 0; k < 8; k++) {
     ref_v4d fk, wk = {w[k], w[k], w[k], w[k]};
     memcpy(&fk, f + 4 * node[k], sizeof fk);
