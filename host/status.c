@@ -194,7 +194,18 @@ static size_t scan_finite(double *dst, const double *src, size_t n) {
 }
 
 int cgrid_all_finite(const double *x, size_t n, size_t *bad) {
-  size_t i = scan_finite(NULL, x, n);
+  /* large arrays (a deformation's output) on all cores: blocks scanned
+   * independently, the lowest bad index kept, as the serial scan finds */
+  size_t i = n;
+  if (n >= ((size_t)1 << 18)) {
+    const size_t blk = (size_t)1 << 16;
+#pragma omp parallel for schedule(static) reduction(min : i)
+    for (size_t lo = 0; lo < n; lo += blk) {
+      size_t len = n - lo < blk ? n - lo : blk, j = scan_finite(NULL, x + lo, len);
+      if (j < len && lo + j < i) i = lo + j;
+    }
+  } else
+    i = scan_finite(NULL, x, n);
   if (i < n && bad) *bad = i;
   return i == n;
 }

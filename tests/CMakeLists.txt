@@ -55,6 +55,7 @@ cgrid_test(test_model_errors BOTH)
 cgrid_test(test_model_parity)
 cgrid_test(test_point_order BOTH)
 cgrid_test(test_locate_scale HOST)
+cgrid_test(test_finite_scan HOST)
 if(NOT CGRID_SANITIZE)
   add_test(NAME install_check COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh
            ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
