@@ -66,20 +66,19 @@ static inline void b_copy_init(b_copy *c, cgrid_context ctx, size_t bytes, int s
     b_copy_die("allocation", 0);
 #pragma omp parallel for schedule(static)
   for (size_t i = 0; i < c->n; i++) c->src[i] = c->dst[i] = (double)i; /* pages on each thread */
-  if (!ctx || !ctx->cl) return;
+  if (!ctx || strcmp(cgrid_context_backend(ctx), "opencl")) return;
+  struct cgrid_cl_state *cl = cgrid_cl(ctx);
   cl_int err;
   const char *srcs[1] = {b_copy_cl};
   size_t sz = c->n * sizeof(double);
-  c->q = ctx->cl->queue;
-  c->csrc =
-      clCreateBuffer(ctx->cl->context, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sz, c->src, &err);
+  c->q = cl->queue;
+  c->csrc = clCreateBuffer(cl->context, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sz, c->src, &err);
   if (err) b_copy_die("clCreateBuffer", err);
-  c->cdst =
-      clCreateBuffer(ctx->cl->context, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sz, c->dst, &err);
+  c->cdst = clCreateBuffer(cl->context, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sz, c->dst, &err);
   if (err) b_copy_die("clCreateBuffer", err);
-  c->prog = clCreateProgramWithSource(ctx->cl->context, 1, srcs, NULL, &err);
+  c->prog = clCreateProgramWithSource(cl->context, 1, srcs, NULL, &err);
   if (err) b_copy_die("clCreateProgramWithSource", err);
-  err = clBuildProgram(c->prog, 1, &ctx->cl->dev.device, "", NULL, NULL);
+  err = clBuildProgram(c->prog, 1, &cl->dev.device, "", NULL, NULL);
   if (err) b_copy_die("clBuildProgram", err);
   const char *kn[3] = {"copy4", "copy8", "copy8run"};
   cl_uint n8 = (cl_uint)(c->n / 8);

@@ -121,7 +121,7 @@ int main(int argc, char **argv) {
     for (int c = 0; c < 2; c++) {
       cgrid_context ctx = ctxs[c];
       if (!ctx || !b_want_backend(cgrid_context_backend(ctx))) continue;
-      run(ctx, small, sizes[s], 0, c == 1 && cgrid_cl_is_cpu(ctx), samples, &cp);
+      run(ctx, small, sizes[s], 0, c == 1 && ctx->caps.kind == CGRID_KIND_CPU, samples, &cp);
       if (getenv("CGRID_BENCH_SMALL_ONLY")) continue;
       run(ctx, big, sizes[s], 0, 0, samples, &cp);
       run(ctx, big, sizes[s], 1, 0, samples, &cp);

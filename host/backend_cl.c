@@ -17,7 +17,7 @@ int cgrid_cl_pack_ends(const struct cgrid_smoother_s *s) {
 cgrid_status cgrid_cl_make_buffer(cgrid_context ctx, size_t bytes, const void *host, cl_mem *m,
                                   const char *what) {
   cl_int err;
-  *m = clCreateBuffer(ctx->cl->context,
+  *m = clCreateBuffer(cgrid_cl(ctx)->context,
                       host ? CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR : CL_MEM_READ_WRITE, bytes,
                       (void *)host, &err);
   CGRID_CL_CHECK(err, "clCreateBuffer", what);
@@ -91,8 +91,8 @@ static cgrid_status cl_smoother_load(struct cgrid_smoother_s *s, int nrhs, const
                                     "residual partials"));
     c->pcap = nrhs;
   }
-  CGRID_CL_CHECK(clEnqueueWriteBuffer(s->ctx->cl->queue, c->u, CL_TRUE, 0, n * sizeof(double), u, 0,
-                                      NULL, NULL),
+  CGRID_CL_CHECK(clEnqueueWriteBuffer(cgrid_cl(s->ctx)->queue, c->u, CL_TRUE, 0, n * sizeof(double),
+                                      u, 0, NULL, NULL),
                  "clEnqueueWriteBuffer", "smoother state");
   s->nrhs = nrhs;
   s->layout = layout;
@@ -102,7 +102,7 @@ static cgrid_status cl_smoother_load(struct cgrid_smoother_s *s, int nrhs, const
 static cgrid_status cl_smoother_store(struct cgrid_smoother_s *s, double *u) {
   cl_smoother *c = s->impl;
   CGRID_CL_CHECK(
-      clEnqueueReadBuffer(s->ctx->cl->queue, c->u, CL_TRUE, 0,
+      clEnqueueReadBuffer(cgrid_cl(s->ctx)->queue, c->u, CL_TRUE, 0,
                           s->nnodes * (size_t)s->nrhs * sizeof(double), u, 0, NULL, NULL),
       "clEnqueueReadBuffer", "smoother state");
   return CGRID_SUCCESS;
@@ -112,7 +112,7 @@ static cgrid_status cl_smoother_load_src(struct cgrid_smoother_s *s, const doubl
   cl_smoother *c = s->impl;
   if (src)
     CGRID_CL_CHECK(
-        clEnqueueWriteBuffer(s->ctx->cl->queue, c->src, CL_TRUE, 0,
+        clEnqueueWriteBuffer(cgrid_cl(s->ctx)->queue, c->src, CL_TRUE, 0,
                              s->nnodes * (size_t)s->nrhs * sizeof(double), src, 0, NULL, NULL),
         "clEnqueueWriteBuffer", "smoother source");
   return CGRID_SUCCESS;
@@ -122,7 +122,7 @@ static cgrid_status cl_smoother_load_src(struct cgrid_smoother_s *s, const doubl
  * on CPU devices, single nodes on others (pairs where a red-black sweep
  * needs an even count). */
 static cl_int row_seg(cgrid_context ctx, int n0, int even) {
-  cl_int seg = ctx->cl->cpu ? n0 : 1;
+  cl_int seg = cgrid_cl(ctx)->cpu ? n0 : 1;
   return even && seg % 2 ? seg + 1 : seg;
 }
 
@@ -133,7 +133,9 @@ static size_t row_items(const int *n, cl_int seg) {
 /* Work-group size of the row kernels: a few whole rows per group on a CPU
  * (so that every core gets groups even on a 2-D grid of 81 rows), 256 nodes
  * elsewhere. */
-static size_t row_wg(cgrid_context ctx) { return ctx->cl->cpu ? 4 : 256; }
+static size_t row_wg(cgrid_context ctx) {
+  return cgrid_cl(ctx)->cpu ? 4 : 256;
+}
 
 /* Launch a row kernel whose arguments are set. */
 static cgrid_status row_launch(cgrid_context ctx, cl_kernel k, const int *n, cl_int seg,
@@ -151,7 +153,7 @@ static cgrid_status row_launch_args(cgrid_context ctx, const char *name, const i
 }
 
 static cgrid_status cl_finish(cgrid_context ctx) {
-  CGRID_CL_CHECK(clFinish(ctx->cl->queue), "clFinish", "queued kernels");
+  CGRID_CL_CHECK(clFinish(cgrid_cl(ctx)->queue), "clFinish", "queued kernels");
   return CGRID_SUCCESS;
 }
 
@@ -232,7 +234,7 @@ static cgrid_status cl_smoother_sweep(struct cgrid_smoother_s *s, int iters, dou
 
 static cgrid_status cl_smoother_residual(struct cgrid_smoother_s *s, double *rn, double *r0) {
   cl_smoother *c = s->impl;
-  cl_command_queue q = s->ctx->cl->queue;
+  cl_command_queue q = cgrid_cl(s->ctx)->queue;
   cl_int hs = s->has_src, nblk = NCHUNK, nrhs = s->nrhs, nm = s->layout == CGRID_LAYOUT_NODE_RHS,
          want0 = r0 != NULL;
   cl_uint nn = (cl_uint)s->nnodes;
@@ -317,6 +319,10 @@ static cgrid_status cl_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoot
 
 const cgrid_backend cgrid_backend_opencl = {
     .name = "opencl",
+    .list = cgrid_cl_list,
+    .open = cgrid_cl_open,
+    .close = cgrid_cl_close,
+    .build_programs = cgrid_cl_build_all,
     .smoother_setup = cl_smoother_setup,
     .smoother_free = cl_smoother_free,
     .smoother_load = cl_smoother_load,

@@ -8,7 +8,7 @@
 cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, const void *init) {
   cl_int err;
   if (!bytes) bytes = 8;
-  b->p = clCreateBuffer(ctx->cl->context,
+  b->p = clCreateBuffer(cgrid_cl(ctx)->context,
                         init ? CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR : CL_MEM_READ_WRITE, bytes,
                         (void *)init, &err);
   CGRID_CL_CHECK(err, "clCreateBuffer", "model buffer");
@@ -23,8 +23,8 @@ cgrid_status cgrid_cl_buf_alloc(cgrid_context ctx, cgrid_buf *b, size_t bytes, c
 cgrid_status cgrid_cl_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t bytes, void *host) {
   if (!bytes || !cgrid_host_memory(ctx, host)) return cgrid_cl_buf_alloc(ctx, b, bytes, host);
   cl_int err;
-  b->p = clCreateBuffer(ctx->cl->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes, host,
-                        &err);
+  b->p = clCreateBuffer(cgrid_cl(ctx)->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes,
+                        host, &err);
   CGRID_CL_CHECK(err, "clCreateBuffer", "host-backed model buffer");
   b->bytes = bytes;
   b->host = host;
@@ -36,10 +36,10 @@ cgrid_status cgrid_cl_buf_alloc_host(cgrid_context ctx, cgrid_buf *b, size_t byt
  * reads them), so that PoCL uses the array itself rather than a copy. */
 cgrid_status cgrid_cl_buf_wrap_read(cgrid_context ctx, cgrid_buf *b, size_t bytes,
                                     const void *host) {
-  size_t lead = (uintptr_t)host % ctx->cl->align;
+  size_t lead = (uintptr_t)host % cgrid_cl(ctx)->align;
   cl_int err;
-  b->p = clCreateBuffer(ctx->cl->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, lead + bytes,
-                        (char *)host - lead, &err);
+  b->p = clCreateBuffer(cgrid_cl(ctx)->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR,
+                        lead + bytes, (char *)host - lead, &err);
   CGRID_CL_CHECK(err, "clCreateBuffer", "seed read in place");
   b->bytes = bytes;
   b->off = lead / sizeof(double);
@@ -56,8 +56,8 @@ void cgrid_cl_buf_free(cgrid_context ctx, cgrid_buf *b) {
 }
 
 cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src) {
-  CGRID_CL_CHECK(clEnqueueWriteBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE, 0, b->bytes, src, 0,
-                                      NULL, NULL),
+  CGRID_CL_CHECK(clEnqueueWriteBuffer(cgrid_cl(ctx)->queue, (cl_mem)b->p, CL_TRUE, 0, b->bytes, src,
+                                      0, NULL, NULL),
                  "clEnqueueWriteBuffer", "model buffer");
   return CGRID_SUCCESS;
 }
@@ -67,11 +67,11 @@ cgrid_status cgrid_cl_buf_write(cgrid_context ctx, cgrid_buf *b, const void *src
 cgrid_status cgrid_cl_buf_write_finite(cgrid_context ctx, cgrid_buf *b, const double *src,
                                        size_t *bad) {
   cl_int err;
-  double *q = clEnqueueMapBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE,
+  double *q = clEnqueueMapBuffer(cgrid_cl(ctx)->queue, (cl_mem)b->p, CL_TRUE,
                                  CL_MAP_WRITE_INVALIDATE_REGION, 0, b->bytes, 0, NULL, NULL, &err);
   CGRID_CL_CHECK(err, "clEnqueueMapBuffer", "model buffer");
   *bad = cgrid_copy_finite(q, src, b->bytes / sizeof(double));
-  CGRID_CL_CHECK(clEnqueueUnmapMemObject(ctx->cl->queue, (cl_mem)b->p, q, 0, NULL, NULL),
+  CGRID_CL_CHECK(clEnqueueUnmapMemObject(cgrid_cl(ctx)->queue, (cl_mem)b->p, q, 0, NULL, NULL),
                  "clEnqueueUnmapMemObject", "model buffer");
   return CGRID_SUCCESS;
 }
@@ -79,16 +79,16 @@ cgrid_status cgrid_cl_buf_write_finite(cgrid_context ctx, cgrid_buf *b, const do
 cgrid_status cgrid_cl_buf_read(cgrid_context ctx, const cgrid_buf *b, void *dst) {
   if (b->host && dst == b->host) { /* a map: the runtime syncs its storage with the array */
     cl_int err;
-    void *q = clEnqueueMapBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE, CL_MAP_READ, 0, b->bytes,
-                                 0, NULL, NULL, &err);
+    void *q = clEnqueueMapBuffer(cgrid_cl(ctx)->queue, (cl_mem)b->p, CL_TRUE, CL_MAP_READ, 0,
+                                 b->bytes, 0, NULL, NULL, &err);
     CGRID_CL_CHECK(err, "clEnqueueMapBuffer", "host-backed model buffer");
     if (q != dst) memcpy(dst, q, b->bytes); /* a runtime that kept its own copy */
-    CGRID_CL_CHECK(clEnqueueUnmapMemObject(ctx->cl->queue, (cl_mem)b->p, q, 0, NULL, NULL),
+    CGRID_CL_CHECK(clEnqueueUnmapMemObject(cgrid_cl(ctx)->queue, (cl_mem)b->p, q, 0, NULL, NULL),
                    "clEnqueueUnmapMemObject", "host-backed model buffer");
     return CGRID_SUCCESS;
   }
-  CGRID_CL_CHECK(clEnqueueReadBuffer(ctx->cl->queue, (cl_mem)b->p, CL_TRUE, 0, b->bytes, dst, 0,
-                                     NULL, NULL),
+  CGRID_CL_CHECK(clEnqueueReadBuffer(cgrid_cl(ctx)->queue, (cl_mem)b->p, CL_TRUE, 0, b->bytes, dst,
+                                     0, NULL, NULL),
                  "clEnqueueReadBuffer", "model buffer");
   return CGRID_SUCCESS;
 }
@@ -102,12 +102,14 @@ cgrid_status cgrid_cl_enqueue_wg(cgrid_context ctx, cl_kernel k, size_t global, 
                                  const char *name) {
   if (!global) return CGRID_SUCCESS;
   size_t kmax = 0;
-  if (clGetKernelWorkGroupInfo(k, ctx->cl->dev.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof kmax,
-                               &kmax, NULL) == CL_SUCCESS && kmax > 0 && kmax < wg)
+  if (clGetKernelWorkGroupInfo(k, cgrid_cl(ctx)->dev.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof kmax,
+                               &kmax, NULL) == CL_SUCCESS &&
+      kmax > 0 && kmax < wg)
     wg = kmax;
   size_t padded = (global + wg - 1) / wg * wg;
-  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, 1, NULL, &padded, &wg, 0, NULL, NULL),
-                 "clEnqueueNDRangeKernel", name);
+  CGRID_CL_CHECK(
+      clEnqueueNDRangeKernel(cgrid_cl(ctx)->queue, k, 1, NULL, &padded, &wg, 0, NULL, NULL),
+      "clEnqueueNDRangeKernel", name);
   return CGRID_SUCCESS;
 }
 
@@ -143,7 +145,7 @@ cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int di
                               cgrid_buf *gcol) {
   cl_uint nn = (cl_uint)nnodes;
   cl_int nc = ncol, d = dim, nb = CGRID_FIELD_T_BLOCKS;
-  int rows = ctx->cl->cpu; /* a CPU streams rows best */
+  int rows = cgrid_cl(ctx)->cpu; /* a CPU streams rows best */
   const char *name =
       rows ? (T->f32 ? "field_t_rows_f32" : "field_t_rows") : (T->f32 ? "field_t_f32" : "field_t");
   karg a[] = {{sizeof nn, &nn}, {sizeof nc, &nc}, {sizeof d, &d}, {sizeof nb, &nb},
@@ -157,8 +159,8 @@ cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int di
   CGRID_CALL(cgrid_cl_launch(ctx, "interp", name, 0, a, 7)); /* arguments only */
   cl_kernel k;
   CGRID_CALL(cgrid_cl_shared_kernel(ctx, "interp", name, &k));
-  CGRID_CL_CHECK(clEnqueueNDRangeKernel(ctx->cl->queue, k, rows ? 1 : 2, NULL, rows ? grows : gcols,
-                                        rows ? one : l16, 0, NULL, NULL),
+  CGRID_CL_CHECK(clEnqueueNDRangeKernel(cgrid_cl(ctx)->queue, k, rows ? 1 : 2, NULL,
+                                        rows ? grows : gcols, rows ? one : l16, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel", name);
   karg s[] = {{sizeof nc, &nc}, {sizeof nb, &nb}, MEM(part), MEM(gcol)};
   return launch(ctx, "field_t_sum", (size_t)ncol, s, 4);
@@ -171,7 +173,7 @@ cgrid_status cgrid_cl_field_t(cgrid_context ctx, size_t nnodes, int ncol, int di
  * work-item-per-point launch, for benchmarks). */
 static cl_uint interp_run(cgrid_context ctx, size_t npts) {
   if (ctx->interp_run > 0) return (cl_uint)ctx->interp_run;
-  if (!ctx->cl->cpu) return 1;
+  if (!cgrid_cl(ctx)->cpu) return 1;
   size_t run = npts / 64;
   return (cl_uint)(run < 64 ? 64 : run > 4096 ? 4096 : run);
 }

@@ -42,7 +42,7 @@ static const size_t state_value[2] = {sizeof(double), sizeof(float)};
 void cgrid_cl_mg_blk_free(struct cgrid_mg *mg) {
   cl_blk *c = mg->blk;
   if (!c) return;
-  struct cgrid_cl_state *cl = mg->lev[0]->ctx->cl;
+  struct cgrid_cl_state *cl = cgrid_cl(mg->lev[0]->ctx);
   for (int k = 0; k < 2; k++) { /* kept for the next solve */
     size_t bytes = c->cap[k] * state_value[k];
     if (c->state[k] && bytes <= CGRID_CL_SPARE_MAX && bytes > cl->spare_bytes[k]) {
@@ -176,7 +176,7 @@ done:
  * is large enough (the last solve's, its pages mapped), else a new buffer. */
 static cgrid_status reserve_state(struct cgrid_mg *mg, int k) {
   cgrid_context ctx = mg->lev[0]->ctx;
-  struct cgrid_cl_state *cl = ctx->cl;
+  struct cgrid_cl_state *cl = cgrid_cl(ctx);
   cl_blk *c = mg->blk;
   size_t n = (size_t)mg->nblk * mg->bstride, v = state_value[k];
   if (n <= c->cap[k]) return CGRID_SUCCESS;
@@ -238,9 +238,9 @@ static cgrid_status pack(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
   if (t) {
     size_t bytes = s->nnodes * t->stride * sizeof(double);
     cl_int err, e2;
-    u = clCreateBuffer(ctx->cl->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes, t->a,
+    u = clCreateBuffer(cgrid_cl(ctx)->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes, t->a,
                        &err);
-    cols = clCreateBuffer(ctx->cl->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+    cols = clCreateBuffer(cgrid_cl(ctx)->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                           (size_t)nrhs * sizeof(int), (void *)t->cols, &e2);
     if (err || e2) {
       st = CGRID_ERR(CGRID_ERR_OPENCL, "%s in clCreateBuffer(multigrid columns in place)",
@@ -256,10 +256,10 @@ static cgrid_status pack(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
   CGRID_TRY(st, cgrid_cl_launch(ctx, "smooth_blk", "mg_blk_pack", s->nnodes, a, 17), done);
   if (t && unpack) { /* the host sees the kernel's writes after a map */
     cl_int err;
-    void *p = clEnqueueMapBuffer(ctx->cl->queue, u, CL_TRUE, CL_MAP_READ, 0,
+    void *p = clEnqueueMapBuffer(cgrid_cl(ctx)->queue, u, CL_TRUE, CL_MAP_READ, 0,
                                  s->nnodes * t->stride * sizeof(double), 0, NULL, NULL, &err);
-    if (!err) err = clEnqueueUnmapMemObject(ctx->cl->queue, u, p, 0, NULL, NULL);
-    if (!err) err = clFinish(ctx->cl->queue);
+    if (!err) err = clEnqueueUnmapMemObject(cgrid_cl(ctx)->queue, u, p, 0, NULL, NULL);
+    if (!err) err = clFinish(cgrid_cl(ctx)->queue);
     if (err)
       st =
           CGRID_ERR(CGRID_ERR_OPENCL, "%s mapping the multigrid columns", cgrid_cl_error_name(err));
@@ -285,7 +285,7 @@ cgrid_status cgrid_cl_mg_blk_store(struct cgrid_mg *mg, const cgrid_cols *t) {
 
 static cgrid_status launch_blocks(struct cgrid_mg *mg, cl_kernel k, const karg *a, cl_uint na,
                                   const char *name) {
-  cl_command_queue q = mg->lev[0]->ctx->cl->queue;
+  cl_command_queue q = cgrid_cl(mg->lev[0]->ctx)->queue;
   for (cl_uint i = 0; i < na; i++)
     CGRID_CL_CHECK(clSetKernelArg(k, i, a[i].size, a[i].ptr), "clSetKernelArg", name);
   size_t global = (size_t)mg->nblk, local = 1; /* a block per work-group: one core each */
@@ -337,7 +337,7 @@ cgrid_status cgrid_cl_mg_blk_cycle(struct cgrid_mg *mg, int cycle, const int *ac
                                    double *rn0) {
   const struct cgrid_smoother_s *s = mg->lev[0];
   cl_blk *c = mg->blk;
-  cl_command_queue q = s->ctx->cl->queue;
+  cl_command_queue q = cgrid_cl(s->ctx)->queue;
   size_t nq = (size_t)mg->nblk * mg->bw;
   if (cycle)
     CGRID_CL_CHECK(clEnqueueWriteBuffer(q, c->active, CL_FALSE, 0, mg->nblk * sizeof(int), active,

@@ -1,11 +1,14 @@
 /* The plain C reference backend: readable loops that define what the
- * OpenCL kernels must compute. Neighbour indices are tabulated once. Loops
+ * device kernels must compute. Neighbour indices are tabulated once. Loops
  * whose iterations write only their own outputs run on all cores (OpenMP);
  * sums across iterations stay serial, so the results do not depend on the
  * thread count. */
 #include <math.h>
+#include <omp.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 /* Loops below this many value updates run on one thread: a fork-join costs
  * more than they do, and with other processes on the cores (ctest -j) the
@@ -138,7 +141,7 @@ static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters, double omeg
 /* 2-norms of the residual and of the residual at a zero interior start.
  * ef/sf not NULL (mixed-precision blocked cycles, bw values a node): the
  * residual also becomes the float correction's source sf and the
- * correction ef starts at 0 (both 0 at Dirichlet nodes; the OpenCL float
+ * correction ef starts at 0 (both 0 at Dirichlet nodes; the device's float
  * cycle zeroes ef itself, row by row ahead of its first half-sweep). */
 static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *rn, double *r0,
                   float *ef, float *sf) {
@@ -646,8 +649,38 @@ static cgrid_status ref_ffd_apply_t(cgrid_context ctx, const cgrid_ffd_points *f
   return CGRID_SUCCESS;
 }
 
+/* The host itself: its memory, its cores, no programs to build. */
+static cgrid_status ref_open(cgrid_context ctx, int index, cgrid_device_caps *caps) {
+  snprintf(ctx->device_name, sizeof ctx->device_name, "ref (plain C reference path)");
+  long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
+  *caps = (cgrid_device_caps){
+      .kind = CGRID_KIND_HOST,
+      .host_memory = 1,
+      .align = 1,
+      .compute_units = omp_get_num_procs(),
+      .global_mem = pages > 0 && psz > 0 ? (uint64_t)pages * (uint64_t)psz : 0,
+      .fp64 = 1,
+      .mg_blocks = 0, /* the loops are faster level by level */
+      .host_tables = 0,
+  };
+  return CGRID_SUCCESS;
+}
+
+static void ref_close(cgrid_context ctx) {
+  ctx->impl = NULL;
+}
+
+static cgrid_status ref_build_programs(cgrid_context ctx, int *nprograms) {
+  *nprograms = 0;
+  return CGRID_SUCCESS;
+}
+
 const cgrid_backend cgrid_backend_ref = {
     .name = "ref",
+    .list = NULL, /* one device, by its name */
+    .open = ref_open,
+    .close = ref_close,
+    .build_programs = ref_build_programs,
     .smoother_setup = ref_setup,
     .smoother_free = ref_free,
     .smoother_load = ref_load,

@@ -1,5 +1,6 @@
 /* Internals shared by the host layer. Never installed. The model layer
- * includes this header only; OpenCL types stay in backend_cl*.c. */
+ * includes this header only; device API types stay in each backend's own
+ * files. */
 #ifndef CGRID_IMPL_H
 #define CGRID_IMPL_H
 
@@ -75,8 +76,8 @@ typedef struct {
   const int *cols;
 } cgrid_cols;
 
-/* Device memory: a host pointer on the reference path, a cl_mem on
- * OpenCL. The model sees only this handle. */
+/* Device memory: a host pointer on the reference path, the backend's
+ * buffer object elsewhere. The model sees only this handle. */
 typedef struct {
   size_t bytes;
   void *p;
@@ -111,14 +112,51 @@ typedef struct {
   cgrid_buf in;            /* int32 per point: 1 inside the box */
 } cgrid_ffd_points;
 
-/* The 1-D basis of n control points at t in [0,1] (OpenCL twin in
+/* The 1-D basis of n control points at t in [0,1] (device twin in
  * kernels/ffd.cl). */
 void cgrid_ffd_basis1d(int basis, int n, int degree, double t, double *b);
 
 #define CGRID_FIELD_T_BLOCKS 64
 
+/* What a backend's open reports of its device. Generic code decides by
+ * these, never by the backend's name. */
+typedef enum {
+  CGRID_KIND_HOST, /* the host's own loops (the reference path) */
+  CGRID_KIND_CPU,  /* a device whose threads run on the host's cores */
+  CGRID_KIND_GPU,
+  CGRID_KIND_OTHER
+} cgrid_device_kind;
+typedef struct {
+  cgrid_device_kind kind;
+  int host_memory;     /* host arrays aligned to `align` can be the device's storage
+                          (buf_alloc_host, buf_wrap_read: no copies) */
+  size_t align;        /* base address alignment of such arrays in bytes (1: any) */
+  int compute_units;   /* the device's, else the host's cores */
+  uint64_t global_mem; /* device global memory (the host's for the reference path) */
+  int fp64;            /* computes in double precision */
+  int mg_blocks;       /* preferred solver path: blocked multigrid cycles (a few cores,
+                          each with its cache; GPUs want every node of a level in one
+                          launch) */
+  int host_tables;     /* small tables are solved on the reference path beside the
+                          device (cgrid_host_context) */
+} cgrid_device_caps;
+
+/* One table of operations per backend. A backend is a table and one line
+ * in the list of host/context.c. */
 typedef struct cgrid_backend {
   const char *name;
+  /* The devices this backend offers (malloc'd, caller frees), NULL for a
+   * backend that is a single device by its name (ref); on 0 *reason may
+   * say why there are none. The caller marks the default. */
+  int (*list)(cgrid_device_info **infos, const char **reason);
+  /* Open device `index` of list (0 where there is no list): the backend's
+   * state into ctx->impl, ctx->device_name, and what it can do into caps.
+   * On failure close is still called. */
+  cgrid_status (*open)(cgrid_context ctx, int index, cgrid_device_caps *caps);
+  void (*close)(cgrid_context ctx); /* NULL-safe on ctx->impl, sets it NULL */
+  /* Every program of the device built (or loaded) and written to the
+   * kernel-binary cache; *nprograms: how many (0: nothing to build). */
+  cgrid_status (*build_programs)(cgrid_context ctx, int *nprograms);
   /* Smoother: device copies of weights and mask (already on s). */
   cgrid_status (*smoother_setup)(struct cgrid_smoother_s *s);
   void (*smoother_free)(struct cgrid_smoother_s *s);
@@ -209,16 +247,14 @@ typedef struct cgrid_backend {
 extern const cgrid_backend cgrid_backend_ref;
 extern const cgrid_backend cgrid_backend_opencl;
 
-struct cgrid_cl_state; /* backend_cl.c */
-
 struct cgrid_context_s {
   const cgrid_backend *backend;
   char device_name[160];
-  struct cgrid_cl_state *cl;      /* NULL for ref */
+  void *impl;                     /* the backend's state (NULL for ref) */
+  cgrid_device_caps caps;         /* from the backend's open */
   int kernel_cache;               /* 1 enabled */
   cgrid_kernel_cache_stats cache_stats;
   int debug;
-  uint64_t mem_bytes;             /* device global memory (host memory for ref) */
   int mg_blocks;                  /* multigrid by blocks of rhs (CGRID_MG_BLOCKS=0/1) */
   int mg_wave;                    /* blocked cycles' stages as one pass over the rows
                                      (CGRID_MG_WAVE=0: stage by stage, for tests) */
@@ -234,18 +270,14 @@ struct cgrid_context_s {
   int units;                      /* compute units to report (0: the device's) */
 };
 
-/* The reference path on the host of an OpenCL CPU device, with the
+/* The reference path on the host of a CPU device, with the
  * device's multigrid settings (blocked cycles, their shape): solves that
  * are too small to pay for compiling the device's kernels on a first run
  * run there. The context itself where it is not a CPU device (or the
  * host context cannot be made). Owned by ctx. */
 cgrid_context cgrid_host_context(cgrid_context ctx);
 
-/* ---- device layer (device_cl.c), free of OpenCL types ----------------- */
-/* All devices (malloc'd array, caller frees); on 0 *reason says why. */
-int cgrid_devices_list(cgrid_device_info **infos, const char **reason);
-cgrid_status cgrid_cl_open(cgrid_context ctx, int device_index);
-int cgrid_cl_is_cpu(cgrid_context ctx); /* an OpenCL CPU device */
+/* ---- devices (context.c): through the backends' tables --------------- */
 int cgrid_compute_units(cgrid_context ctx); /* the device's (the host's cores for ref) */
 /* Before work on a CPU device: end the host's OpenMP thread pool
  * (OpenMP 5.0 soft pause), whose idle workers would otherwise spin on the
@@ -256,15 +288,11 @@ int cgrid_compute_units(cgrid_context ctx); /* the device's (the host's cores fo
  * microseconds). */
 void cgrid_host_threads_pause(cgrid_context ctx);
 /* Whether buf_alloc_host would use the array `host` itself as the storage
- * (the reference path; an OpenCL CPU device when the array is aligned). */
+ * (the reference path; a CPU device when the array is aligned). */
 int cgrid_host_memory(cgrid_context ctx, const void *host);
 /* Whether buf_wrap_read can read the array `host` in place: the reference
- * path; an OpenCL CPU device when the array holds aligned doubles. */
+ * path; a CPU device when the array holds aligned doubles. */
 int cgrid_host_readable(cgrid_context ctx, const void *host);
-void cgrid_cl_close(cgrid_context ctx);
-/* Every program of the context's device built (or loaded) and written to
- * the kernel-binary cache; *nprograms: how many (0 on the reference path). */
-cgrid_status cgrid_cl_build_all(cgrid_context ctx, int *nprograms);
 /* CGRID_ERR_NO_FP64 unless the device info says fp64 (a separate function
  * so that the check is testable on any machine). */
 cgrid_status cgrid_require_fp64(const cgrid_device_info *info);

@@ -54,6 +54,16 @@ struct cgrid_cl_state {
 };
 #define CGRID_CL_SPARE_MAX ((size_t)128 << 20)
 
+static inline struct cgrid_cl_state *cgrid_cl(cgrid_context ctx) {
+  return (struct cgrid_cl_state *)ctx->impl;
+}
+
+/* The backend's table entries (device_cl.c, cl_program.c). */
+int cgrid_cl_list(cgrid_device_info **infos, const char **reason);
+cgrid_status cgrid_cl_open(cgrid_context ctx, int index, cgrid_device_caps *caps);
+void cgrid_cl_close(cgrid_context ctx);
+cgrid_status cgrid_cl_build_all(cgrid_context ctx, int *nprograms);
+
 const char *cgrid_cl_error_name(cl_int err);
 
 /* CL_* error → cgrid status with "CL_X in call(what): detail". */

@@ -130,7 +130,7 @@ static uint64_t cache_key(const struct cgrid_cl_state *cl, const char *name, con
 /* A program from a cache entry, or NULL (and rejected++) if it is absent,
  * torn, corrupt or refused by the driver. */
 static cl_program cache_load(cgrid_context ctx, const char *path, uint64_t key) {
-  struct cgrid_cl_state *cl = ctx->cl;
+  struct cgrid_cl_state *cl = cgrid_cl(ctx);
   size_t len;
   char *buf = read_file(path, &len);
   if (!buf) return NULL; /* no entry: a plain miss */
@@ -206,7 +206,7 @@ static void cache_store(cgrid_context ctx, const char *path, uint64_t key, cl_pr
 
 static cgrid_status build_from_source(cgrid_context ctx, const char *name, const char *src,
                                       cl_program *out) {
-  struct cgrid_cl_state *cl = ctx->cl;
+  struct cgrid_cl_state *cl = cgrid_cl(ctx);
   cl_int err;
   cl_program prog = clCreateProgramWithSource(cl->context, 1, &src, NULL, &err);
   CGRID_CL_CHECK(err, "clCreateProgramWithSource", name);
@@ -244,7 +244,7 @@ static int driver_caches(const struct cgrid_cl_state *cl) {
 /* Program `name` from the context, the cache or its source; store: write
  * its cache entry even where the driver keeps its own. */
 static cgrid_status get_program(cgrid_context ctx, const char *name, int store, cl_program *out) {
-  struct cgrid_cl_state *cl = ctx->cl;
+  struct cgrid_cl_state *cl = cgrid_cl(ctx);
   CGRID_CHECK(cl != NULL, CGRID_ERR_STATE, "context has no OpenCL device");
   cgrid_cl_program_slot *slot = NULL;
   for (int i = 0; i < cl->nprograms && !slot; i++)
@@ -307,7 +307,6 @@ cgrid_status cgrid_cl_program(cgrid_context ctx, const char *name, cl_program *o
 
 cgrid_status cgrid_cl_build_all(cgrid_context ctx, int *nprograms) {
   *nprograms = 0;
-  if (!ctx->cl) return CGRID_SUCCESS; /* the reference path has no programs */
   for (int i = 0; i < NPROGRAMS; i++) {
     cl_program p;
     CGRID_CALL(get_program(ctx, programs[i].program, 1, &p));
@@ -328,7 +327,7 @@ cgrid_status cgrid_cl_kernel(cgrid_context ctx, const char *pname, const char *k
 
 cgrid_status cgrid_cl_shared_kernel(cgrid_context ctx, const char *pname, const char *kname,
                                     cl_kernel *k) {
-  struct cgrid_cl_state *cl = ctx->cl;
+  struct cgrid_cl_state *cl = cgrid_cl(ctx);
   for (int i = 0; i < cl->nkernels; i++)
     if (!strcmp(cl->kernels[i].name, kname)) {
       *k = cl->kernels[i].kernel;

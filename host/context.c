@@ -1,11 +1,13 @@
 /* Contexts: which backend and device a computation runs on. */
-#include "cgrid_impl.h"
-
 #include <ctype.h>
+#include <omp.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+#include "cgrid_impl.h"
 
 static int ci_contains(const char *hay, const char *needle) {
   size_t nh = strlen(hay), nn = strlen(needle);
@@ -17,33 +19,180 @@ static int ci_contains(const char *hay, const char *needle) {
   return 0;
 }
 
-static void list_devices(char *buf, size_t n, const cgrid_device_info *d, int nd,
-                         const char *reason) {
-  size_t used = 0;
-  buf[0] = '\0';
-  for (int i = 0; i < nd && used < n; i++)
-    used += snprintf(buf + used, n - used, "%d: %s (%s, %s)%s; ", i, d[i].name, d[i].type,
-                     d[i].platform, d[i].fp64 ? "" : " no fp64");
-  if (used < n)
-    snprintf(buf + used, n - used, "ref (plain C reference path)%s%s", reason ? "; OpenCL: " : "",
-             reason ? reason : "");
+/* The backends, the only door to a device: a new backend is its table
+ * and one line here. The first is the fallback where no device is
+ * named and no backend offers one. */
+static const cgrid_backend *const backends[] = {&cgrid_backend_ref, &cgrid_backend_opencl};
+#define NBACKENDS ((int)(sizeof backends / sizeof backends[0]))
+
+typedef struct {
+  cgrid_device_info info;
+  const cgrid_backend *backend;
+  int local; /* index in the backend's own list */
+} device_entry;
+
+typedef struct {
+  device_entry *d;
+  int n;
+  const char *why[NBACKENDS]; /* why a listing backend offers no device (or NULL) */
+} device_set;
+
+/* The devices of backend `only` (NULL: of every backend), numbered in
+ * order, the default marked: the first fp64 GPU, else the first fp64
+ * device. Backends without a list are not asked (so "ref" never touches
+ * another backend's loader). */
+static cgrid_status devices_get(const cgrid_backend *only, device_set *set) {
+  memset(set, 0, sizeof *set);
+  for (int b = 0; b < NBACKENDS; b++) {
+    const cgrid_backend *be = backends[b];
+    if (!be->list || (only && be != only)) continue;
+    cgrid_device_info *infos = NULL;
+    const char *why = NULL;
+    int n = be->list(&infos, &why);
+    set->why[b] = n > 0 ? NULL : why;
+    device_entry *d = n > 0 ? realloc(set->d, (size_t)(set->n + n) * sizeof *d) : set->d;
+    if (n > 0 && !d) {
+      free(infos);
+      free(set->d);
+      set->d = NULL;
+      set->n = 0;
+      return CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "cannot list the devices of %d backends",
+                       NBACKENDS);
+    }
+    set->d = d;
+    for (int i = 0; i < n; i++) {
+      device_entry *e = &set->d[set->n++];
+      e->info = infos[i];
+      e->info.index = set->n - 1;
+      e->info.is_default = 0;
+      e->backend = be;
+      e->local = i;
+    }
+    free(infos);
+  }
+  int def = -1;
+  for (int pass = 0; pass < 2 && def < 0; pass++)
+    for (int i = 0; i < set->n && def < 0; i++)
+      if (set->d[i].info.fp64 && (pass || !strcmp(set->d[i].info.type, "gpu"))) def = i;
+  if (def >= 0) set->d[def].info.is_default = 1;
+  return CGRID_SUCCESS;
 }
 
-/* Resolve a device string to an index into d[], -1 for ref, -2 unknown. */
-static int resolve(const char *want, const cgrid_device_info *d, int nd) {
-  if (!strcmp(want, "ref")) return -1;
+/* Why the listing backends offer no device: "reason; ..." (names: "name:
+ * reason; ..."). */
+static void devices_why(const device_set *set, int names, char *buf, size_t n) {
+  size_t used = 0;
+  buf[0] = '\0';
+  for (int b = 0; b < NBACKENDS && used < n; b++)
+    if (set->why[b])
+      used += snprintf(buf + used, n - used, "%s%s%s%s", used ? "; " : "",
+                       names ? backends[b]->name : "", names ? ": " : "", set->why[b]);
+}
+
+static void list_devices(char *buf, size_t n, const device_set *set) {
+  size_t used = 0;
+  buf[0] = '\0';
+  for (int i = 0; i < set->n && used < n; i++) {
+    const cgrid_device_info *d = &set->d[i].info;
+    used += snprintf(buf + used, n - used, "%d: %s (%s, %s)%s; ", i, d->name, d->type, d->platform,
+                     d->fp64 ? "" : " no fp64");
+  }
+  if (used < n) {
+    char why[1024];
+    devices_why(set, 1, why, sizeof why);
+    snprintf(buf + used, n - used, "ref (plain C reference path)%s%s", *why ? "; " : "", why);
+  }
+}
+
+/* Resolve a device string to an index into the set, -2 unknown. */
+static int resolve(const char *want, const device_set *set) {
+  const device_entry *d = set->d;
+  int nd = set->n;
   char *end;
   long idx = strtol(want, &end, 10);
   if (*want && *end == '\0') return (idx >= 0 && idx < nd) ? (int)idx : -2;
   if (!strcmp(want, "cpu") || !strcmp(want, "gpu")) {
     for (int pass = 0; pass < 2; pass++) /* prefer fp64 devices of that type */
       for (int i = 0; i < nd; i++)
-        if (!strcmp(d[i].type, want) && (pass || d[i].fp64)) return i;
+        if (!strcmp(d[i].info.type, want) && (pass || d[i].info.fp64)) return i;
     return -2;
   }
   for (int i = 0; i < nd; i++)
-    if (ci_contains(d[i].name, want) || ci_contains(d[i].platform, want)) return i;
+    if (ci_contains(d[i].info.name, want) || ci_contains(d[i].info.platform, want)) return i;
   return -2;
+}
+
+int cgrid_device_count(void) {
+  device_set set;
+  if (devices_get(NULL, &set)) {
+    cgrid_error_clear();
+    return 0;
+  }
+  free(set.d);
+  return set.n;
+}
+
+cgrid_status cgrid_device_get_info(int i, cgrid_device_info *info) {
+  CGRID_CHECK(info != NULL, CGRID_ERR_INVALID_ARG, "device info output is NULL");
+  device_set set;
+  CGRID_CALL(devices_get(NULL, &set));
+  int n = set.n;
+  if (i >= 0 && i < n) *info = set.d[i].info;
+  free(set.d);
+  if (n == 0) {
+    char why[1024];
+    devices_why(&set, 0, why, sizeof why);
+    return CGRID_ERR(CGRID_ERR_NO_OPENCL, "%s", *why ? why : "no devices");
+  }
+  CGRID_CHECK(i >= 0 && i < n, CGRID_ERR_NO_DEVICE, "device index %d out of range 0..%d", i, n - 1);
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_require_fp64(const cgrid_device_info *info) {
+  CGRID_CHECK(info->fp64, CGRID_ERR_NO_FP64,
+              "device '%s' (%s) reports no double precision; cgrid computes in float64: pick "
+              "another device with CGRID_DEVICE or use 'ref'",
+              info->name, info->platform);
+  return CGRID_SUCCESS;
+}
+
+/* The backend and device a device string picks: a backend's name (its
+ * default device, or itself where it has no list), an index, cpu/gpu, or
+ * a substring of a device or platform name; NULL or "" the default. */
+static cgrid_status pick_device(const char *want, const char *source, const cgrid_backend **be,
+                                int *local) {
+  const cgrid_backend *named = NULL;
+  for (int b = 0; b < NBACKENDS && want; b++)
+    if (!strcmp(want, backends[b]->name)) named = backends[b];
+  *be = named ? named : backends[0];
+  *local = 0;
+  if (named && !named->list) return CGRID_SUCCESS;
+  device_set set;
+  CGRID_CALL(devices_get(named, &set));
+  int pick = -1;
+  if (want && *want && !named) pick = resolve(want, &set);
+  for (int i = 0; i < set.n && (!want || !*want || named) && pick < 0; i++)
+    if (set.d[i].info.is_default) pick = i;
+  if (named && pick < 0 && set.n > 0) pick = 0; /* none with fp64: the first */
+  cgrid_status st = CGRID_SUCCESS;
+  if (pick >= 0) {
+    *be = set.d[pick].backend;
+    *local = set.d[pick].local;
+  } else if (want && *want) {
+    char avail[2048];
+    if (named) { /* the named backend's reason; then what else there is */
+      devices_why(&set, 0, avail, sizeof avail);
+      st = CGRID_ERR(CGRID_ERR_NO_OPENCL, "backend '%s' (from %s) has no device: %s", want, source,
+                     *avail ? avail : "none listed");
+      free(set.d);
+      return st;
+    }
+    list_devices(avail, sizeof avail, &set);
+    st = CGRID_ERR(CGRID_ERR_NO_DEVICE, "unknown device '%s' (from %s); available: %s", want,
+                   source, avail);
+  }
+  free(set.d);
+  return st;
 }
 
 /* Node values (nodes x columns) of a table solved on the host of a CPU
@@ -59,57 +208,22 @@ cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
   *out = NULL;
   const char *want = device && *device ? device : getenv("CGRID_DEVICE");
   const char *source = device && *device ? "device option" : "CGRID_DEVICE";
-  cgrid_device_info *d = NULL;
-  const char *reason = NULL;
-  /* "ref" never touches the OpenCL loader */
-  int nd = (want && !strcmp(want, "ref")) ? 0 : cgrid_devices_list(&d, &reason);
-  int pick = -1;
-  cgrid_status st = CGRID_SUCCESS;
-  if (want && *want) {
-    pick = resolve(want, d, nd);
-    if (pick == -2) {
-      char avail[2048];
-      list_devices(avail, sizeof avail, d, nd, reason);
-      st = CGRID_ERR(CGRID_ERR_NO_DEVICE, "unknown device '%s' (from %s); available: %s", want,
-                     source, avail);
-      free(d);
-      return st;
-    }
-  } else {
-    for (int i = 0; i < nd; i++)
-      if (d[i].is_default) pick = i;
-  }
+  const cgrid_backend *be;
+  int local;
+  CGRID_CALL(pick_device(want, source, &be, &local));
   struct cgrid_context_s *ctx;
-  st = cgrid_calloc(1, sizeof *ctx, &ctx);
-  if (st) {
-    free(d);
-    return st;
-  }
+  CGRID_CALL(cgrid_calloc(1, sizeof *ctx, &ctx));
   const char *kc = getenv("CGRID_KERNEL_CACHE");
   ctx->kernel_cache = !(kc && !strcmp(kc, "0"));
   ctx->debug = cgrid_debug_enabled();
-  if (pick >= 0) ctx->mem_bytes = d[pick].global_mem;
-  else { /* the reference path's memory is the host's */
-    long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
-    ctx->mem_bytes = pages > 0 && psz > 0 ? (uint64_t)pages * (uint64_t)psz : 0;
-  }
-  if (pick < 0) {
-    ctx->backend = &cgrid_backend_ref;
-    snprintf(ctx->device_name, sizeof ctx->device_name, "ref (plain C reference path)");
-  } else {
-    ctx->backend = &cgrid_backend_opencl;
-    st = cgrid_cl_open(ctx, pick);
-  }
-  free(d);
+  ctx->backend = be;
+  cgrid_status st = be->open(ctx, local, &ctx->caps);
   if (st) {
     cgrid_context_destroy(&ctx);
     return st;
   }
-  /* Blocked multigrid cycles on OpenCL CPU devices (a few cores, each with
-   * its cache); GPUs want every node of a level in one launch, and the
-   * reference path's loops are faster level by level. */
   const char *mb = getenv("CGRID_MG_BLOCKS");
-  ctx->mg_blocks = mb && *mb ? strcmp(mb, "0") != 0 : cgrid_cl_is_cpu(ctx);
+  ctx->mg_blocks = mb && *mb ? strcmp(mb, "0") != 0 : ctx->caps.mg_blocks;
   const char *mw = getenv("CGRID_MG_WAVE");
   ctx->mg_wave = !(mw && !strcmp(mw, "0"));
   const char *sp = getenv("CGRID_SORT_POINTS");
@@ -126,7 +240,7 @@ cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
 cgrid_status cgrid_context_destroy(cgrid_context *ctx) {
   if (!ctx || !*ctx) return CGRID_SUCCESS;
   cgrid_context_destroy(&(*ctx)->host);
-  cgrid_cl_close(*ctx);
+  if ((*ctx)->backend) (*ctx)->backend->close(*ctx);
   free(*ctx);
   *ctx = NULL;
   return CGRID_SUCCESS;
@@ -150,11 +264,11 @@ cgrid_status cgrid_context_kernel_cache_stats(cgrid_context ctx, cgrid_kernel_ca
 
 cgrid_status cgrid_context_build_kernels(cgrid_context ctx, int *nprograms) {
   CGRID_CHECK(ctx != NULL && nprograms != NULL, CGRID_ERR_INVALID_ARG, "context or output is NULL");
-  return cgrid_cl_build_all(ctx, nprograms);
+  return ctx->backend->build_programs(ctx, nprograms);
 }
 
 cgrid_context cgrid_host_context(cgrid_context ctx) {
-  if (!cgrid_cl_is_cpu(ctx)) return ctx;
+  if (!ctx->caps.host_tables) return ctx;
   if (!ctx->host) {
     cgrid_context h;
     if (cgrid_context_create("ref", &h)) {
@@ -167,4 +281,21 @@ cgrid_context cgrid_host_context(cgrid_context ctx) {
     ctx->host = h;
   }
   return ctx->host;
+}
+
+int cgrid_compute_units(cgrid_context ctx) {
+  return ctx->units ? ctx->units : ctx->caps.compute_units;
+}
+
+void cgrid_host_threads_pause(cgrid_context ctx) {
+  if (ctx->caps.kind == CGRID_KIND_CPU) omp_pause_resource_all(omp_pause_soft);
+}
+
+int cgrid_host_memory(cgrid_context ctx, const void *host) {
+  return ctx->caps.host_memory && (uintptr_t)host % ctx->caps.align == 0;
+}
+
+int cgrid_host_readable(cgrid_context ctx, const void *host) {
+  size_t a = ctx->caps.align < sizeof(double) ? ctx->caps.align : sizeof(double);
+  return ctx->caps.host_memory && (uintptr_t)host % a == 0;
 }

@@ -145,22 +145,7 @@ int cgrid_cl_enumerate(cgrid_cl_device **devs, const char **reason) {
              "OpenCL platforms exist but report no devices (clGetDeviceIDs)");
     *reason = reason_buf;
   }
-  /* The default: the first fp64 GPU, else the first fp64 device. */
-  int def = -1;
-  for (int i = 0; i < count && def < 0; i++)
-    if ((*devs)[i].info.fp64 && !strcmp((*devs)[i].info.type, "gpu")) def = i;
-  for (int i = 0; i < count && def < 0; i++)
-    if ((*devs)[i].info.fp64) def = i;
-  if (def >= 0) (*devs)[def].info.is_default = 1;
   return count;
-}
-
-int cgrid_device_count(void) {
-  cgrid_cl_device *devs;
-  const char *reason;
-  int n = cgrid_cl_enumerate(&devs, &reason);
-  free(devs);
-  return n;
 }
 
 const char *cgrid_opencl_unavailable_reason(void) {
@@ -171,22 +156,7 @@ const char *cgrid_opencl_unavailable_reason(void) {
   return n > 0 ? NULL : reason;
 }
 
-cgrid_status cgrid_device_get_info(int i, cgrid_device_info *info) {
-  CGRID_CHECK(info != NULL, CGRID_ERR_INVALID_ARG, "device info output is NULL");
-  cgrid_cl_device *devs;
-  const char *reason;
-  int n = cgrid_cl_enumerate(&devs, &reason);
-  if (i < 0 || i >= n) {
-    free(devs);
-    if (n == 0) return CGRID_ERR(CGRID_ERR_NO_OPENCL, "%s", reason ? reason : "no devices");
-    return CGRID_ERR(CGRID_ERR_NO_DEVICE, "device index %d out of range 0..%d", i, n - 1);
-  }
-  *info = devs[i].info;
-  free(devs);
-  return CGRID_SUCCESS;
-}
-
-cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
+cgrid_status cgrid_cl_open(cgrid_context ctx, int index, cgrid_device_caps *caps) {
   cgrid_cl_device *devs;
   const char *reason;
   int n = cgrid_cl_enumerate(&devs, &reason);
@@ -204,7 +174,7 @@ cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
   cl->cpu = !strcmp(cl->dev.info.type, "cpu");
   cl->pocl = strstr(cl->dev.info.platform, "Portable Computing Language") != NULL;
   free(devs);
-  ctx->cl = cl;
+  ctx->impl = cl;
   snprintf(ctx->device_name, sizeof ctx->device_name, "%s", cl->dev.info.name);
   cl_int err;
   cl_context_properties props[] = {CL_CONTEXT_PLATFORM, (cl_context_properties)cl->dev.platform,
@@ -219,31 +189,24 @@ cgrid_status cgrid_cl_open(cgrid_context ctx, int index) {
       bits < 8)
     bits = 8 * CGRID_HOST_ALIGN; /* unknown: ask for a page */
   cl->align = bits / 8;
+  const cgrid_device_info *in = &cl->dev.info;
+  *caps = (cgrid_device_caps){
+      .kind = cl->cpu                    ? CGRID_KIND_CPU
+              : !strcmp(in->type, "gpu") ? CGRID_KIND_GPU
+                                         : CGRID_KIND_OTHER,
+      .host_memory = cl->cpu, /* CL_MEM_USE_HOST_PTR arrays are the storage */
+      .align = cl->align,
+      .compute_units = in->compute_units ? (int)in->compute_units : omp_get_num_procs(),
+      .global_mem = in->global_mem,
+      .fp64 = in->fp64,
+      .mg_blocks = cl->cpu,
+      .host_tables = cl->cpu,
+  };
   return CGRID_SUCCESS;
 }
 
-int cgrid_cl_is_cpu(cgrid_context ctx) { return ctx->cl && ctx->cl->cpu; }
-
-int cgrid_host_readable(cgrid_context ctx, const void *host) {
-  return !ctx->cl || (ctx->cl->cpu && (uintptr_t)host % sizeof(double) == 0);
-}
-
-int cgrid_compute_units(cgrid_context ctx) {
-  if (ctx->units) return ctx->units;
-  if (ctx->cl && ctx->cl->dev.info.compute_units) return (int)ctx->cl->dev.info.compute_units;
-  return omp_get_num_procs();
-}
-
-void cgrid_host_threads_pause(cgrid_context ctx) {
-  if (cgrid_cl_is_cpu(ctx)) omp_pause_resource_all(omp_pause_soft);
-}
-
-int cgrid_host_memory(cgrid_context ctx, const void *host) {
-  return !ctx->cl || (ctx->cl->cpu && (uintptr_t)host % ctx->cl->align == 0);
-}
-
 void cgrid_cl_close(cgrid_context ctx) {
-  struct cgrid_cl_state *cl = ctx->cl;
+  struct cgrid_cl_state *cl = cgrid_cl(ctx);
   if (!cl) return;
   for (int k = 0; k < 2; k++)
     if (cl->spare[k]) clReleaseMemObject(cl->spare[k]);
@@ -252,10 +215,10 @@ void cgrid_cl_close(cgrid_context ctx) {
   if (cl->queue) clReleaseCommandQueue(cl->queue);
   if (cl->context) clReleaseContext(cl->context);
   free(cl);
-  ctx->cl = NULL;
+  ctx->impl = NULL;
 }
 
-int cgrid_devices_list(cgrid_device_info **infos, const char **reason) {
+int cgrid_cl_list(cgrid_device_info **infos, const char **reason) {
   cgrid_cl_device *devs;
   int n = cgrid_cl_enumerate(&devs, reason);
   *infos = calloc(n > 0 ? n : 1, sizeof **infos);
@@ -263,12 +226,4 @@ int cgrid_devices_list(cgrid_device_info **infos, const char **reason) {
   for (int i = 0; i < n; i++) (*infos)[i] = devs[i].info;
   free(devs);
   return n;
-}
-
-cgrid_status cgrid_require_fp64(const cgrid_device_info *info) {
-  CGRID_CHECK(info->fp64, CGRID_ERR_NO_FP64,
-              "device '%s' (%s) reports no double precision (CL_DEVICE_DOUBLE_FP_CONFIG = 0); "
-              "cgrid computes in float64: pick another device with CGRID_DEVICE or use 'ref'",
-              info->name, info->platform);
-  return CGRID_SUCCESS;
 }

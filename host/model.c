@@ -1,6 +1,6 @@
 /* The model: associations, build (numbering, location, internal boundary
  * conditions, tables), deformation and its products. Device work goes
- * through the backend table; no OpenCL here. */
+ * through the backend table; no device API here. */
 #include <assert.h>
 #include <math.h>
 #include <stdio.h>
@@ -175,7 +175,7 @@ cgrid_status cgrid_model_set_table_mode(cgrid_model m, cgrid_table_mode mode, ui
 static int pick_table_free(cgrid_model m, const struct cgrid_grid_s *g) {
   if (!g->ndp) return 0; /* nothing to tabulate */
   if (m->table_mode != CGRID_TABLE_AUTO) return m->table_mode == CGRID_TABLE_FREE;
-  uint64_t cap = m->table_cap ? m->table_cap : m->ctx->mem_bytes / 4;
+  uint64_t cap = m->table_cap ? m->table_cap : m->ctx->caps.global_mem / 4;
   uint64_t bytes = (uint64_t)g->nnodes * (uint64_t)g->ndp * (uint64_t)g->dim * sizeof(double);
   return cap > 0 && bytes > cap;
 }

@@ -1,4 +1,4 @@
-/* Internals of the control-grid model (layer 2): never includes OpenCL. */
+/* Internals of the control-grid model (layer 2): never includes a device API. */
 #ifndef CGRID_MODEL_IMPL_H
 #define CGRID_MODEL_IMPL_H
 

@@ -47,7 +47,7 @@ int cli_cache(int argc, char **argv) {
         "list, clear: the entries (size, last use, name) of the kernel-binary cache and\n"
         "the table cache ($XDG_CACHE_HOME/cgrid, ~/.cache/cgrid; tables also\n"
         "$CGRID_TABLE_CACHE_DIR), or remove them.\n"
-        "warm: build every OpenCL program of device D (default: the default device)\n"
+        "warm: build every kernel program of device D (default: the default device)\n"
         "and write it to the kernel-binary cache, then run small models on it so that\n"
         "the driver compiles what their launches need (PoCL keeps that in its own\n"
         "cache, $POCL_CACHE_DIR): later runs compile nothing. Runs build only the\n"

@@ -1,4 +1,4 @@
-/* cgrid info: every OpenCL device, what it can do, and the default. */
+/* cgrid info: every device, what it can do, and the default. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -8,9 +8,10 @@
 int cli_info(int argc, char **argv) {
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-      printf("usage: cgrid info\n\nLists every OpenCL device (index, name, type, platform,\n"
-             "driver, compute units, memory, fp64) and marks the default. The plain C\n"
-             "reference path 'ref' is always available.\n");
+      printf(
+          "usage: cgrid info\n\nLists every device (index, name, type, platform,\n"
+          "driver, compute units, memory, fp64) and marks the default. The plain C\n"
+          "reference path 'ref' is always available.\n");
       return CLI_OK;
     }
     fprintf(stderr, "cgrid info: unknown option '%s'\n", argv[i]);
@@ -18,7 +19,9 @@ int cli_info(int argc, char **argv) {
   }
   printf("cgrid %s\n", cgrid_version());
   int n = cgrid_device_count(), def = -1;
-  if (n == 0) printf("OpenCL: unavailable: %s\n", cgrid_opencl_unavailable_reason());
+  cgrid_device_info none;
+  if (n == 0 && cgrid_device_get_info(0, &none)) /* its error says why there is none */
+    printf("devices: unavailable: %s\n", cgrid_last_error());
   for (int i = 0; i < n; i++) {
     cgrid_device_info d;
     if (cgrid_device_get_info(i, &d)) continue;

@@ -21,7 +21,7 @@ static void usage(FILE *f) {
           "  vjp CASE --seed FILE -o FILE       dF/dD = J^T dF/dx for adjoint solvers\n"
           "  fit CASE --target GEOM=FILE        least-squares design vector for a target\n"
           "  serve CASE [--port N]              the deformation service over HTTP\n"
-          "  info                               list OpenCL devices and the default\n"
+          "  info                               list the devices and the default\n"
           "  version                            print the version\n"
           "  help                               this text\n"
           "\n"
