@@ -9,6 +9,7 @@ option(CGRID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(CGRID_BUILD_TESTS "Build the ctest suites" ON)
 option(CGRID_BUILD_BENCH "Build the benchmarks" ON)
 option(CGRID_FUZZ "Build libFuzzer targets for the parsers (clang)" OFF)
+option(CGRID_WITH_OPENCL "Build the OpenCL backend (OFF: the reference path alone)" ON)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -18,7 +19,11 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
-find_package(OpenCL REQUIRED)
+set(CGRID_DEVICE_LIBS "")
+if(CGRID_WITH_OPENCL)
+  find_package(OpenCL REQUIRED)
+  set(CGRID_DEVICE_LIBS OpenCL::OpenCL)
+endif()
 find_package(OpenMP REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
@@ -57,27 +62,36 @@ if(CGRID_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# Kernels: real .cl files, embedded into the library at build time.
-file(GLOB CGRID_KERNELS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
-set(EMBED_C ${CMAKE_BINARY_DIR}/kernels_embedded.c)
-string(REPLACE ";" "|" CGRID_KERNELS_ARG "${CGRID_KERNELS}")
-add_custom_command(OUTPUT ${EMBED_C}
-  COMMAND ${CMAKE_COMMAND} "-DSOURCES=${CGRID_KERNELS_ARG}" -DOUT=${EMBED_C}
-          -P ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
-  DEPENDS ${CGRID_KERNELS} ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
-  COMMENT "Embedding OpenCL kernels" VERBATIM)
-
+# The OpenCL backend's own files; without it a stub that names why.
+set(CGRID_CL_SOURCES backend_cl.c backend_cl_interp.c backend_cl_mg.c device_cl.c cl_program.c)
+list(TRANSFORM CGRID_CL_SOURCES PREPEND ${CMAKE_SOURCE_DIR}/host/)
+set(CGRID_CL_NONE ${CMAKE_SOURCE_DIR}/host/backend_cl_none.c)
 file(GLOB CGRID_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.c)
-list(APPEND CGRID_LIB_SOURCES ${EMBED_C})
+list(REMOVE_ITEM CGRID_LIB_SOURCES ${CGRID_CL_SOURCES} ${CGRID_CL_NONE})
+if(CGRID_WITH_OPENCL)
+  # Kernels: real .cl files, embedded into the library at build time.
+  file(GLOB CGRID_KERNELS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
+  set(EMBED_C ${CMAKE_BINARY_DIR}/kernels_embedded.c)
+  string(REPLACE ";" "|" CGRID_KERNELS_ARG "${CGRID_KERNELS}")
+  add_custom_command(OUTPUT ${EMBED_C}
+    COMMAND ${CMAKE_COMMAND} "-DSOURCES=${CGRID_KERNELS_ARG}" -DOUT=${EMBED_C}
+            -P ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
+    DEPENDS ${CGRID_KERNELS} ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
+    COMMENT "Embedding OpenCL kernels" VERBATIM)
+  list(APPEND CGRID_LIB_SOURCES ${CGRID_CL_SOURCES} ${EMBED_C})
+else()
+  list(APPEND CGRID_LIB_SOURCES ${CGRID_CL_NONE})
+endif()
 
 add_library(cgrid_obj OBJECT ${CGRID_LIB_SOURCES})
 target_include_directories(cgrid_obj PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/host>)
 target_compile_options(cgrid_obj PRIVATE ${warn})
-target_link_libraries(cgrid_obj PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C)
+target_link_libraries(cgrid_obj PUBLIC ${CGRID_DEVICE_LIBS} OpenMP::OpenMP_C)
 target_include_directories(cgrid_obj PRIVATE ${CGNS_INCLUDE_DIR} ${YAML_INCLUDE_DIR} ${INIH_INCLUDE_DIR}
   ${LAPACKE_INCLUDE_DIR} ${NLOPT_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})
-set_target_properties(cgrid_obj PROPERTIES C_VISIBILITY_PRESET default)
+# Only what include/cgrid.h marks CGRID_EXPORT leaves the shared library.
+set_target_properties(cgrid_obj PROPERTIES C_VISIBILITY_PRESET hidden)
 
 add_library(cgrid SHARED $<TARGET_OBJECTS:cgrid_obj>)
 add_library(cgrid_static STATIC $<TARGET_OBJECTS:cgrid_obj>)
@@ -86,7 +100,7 @@ set_target_properties(cgrid PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PR
 foreach(t cgrid cgrid_static)
   target_include_directories(${t} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(${t} PUBLIC OpenCL::OpenCL OpenMP::OpenMP_C ${MATH_LIB})
+  target_link_libraries(${t} PUBLIC ${CGRID_DEVICE_LIBS} OpenMP::OpenMP_C ${MATH_LIB})
   target_link_libraries(${t} PRIVATE ${CGNS_LIB} ${YAML_LIB} ${INIH_LIB} ${LAPACKE_LIB} ${NLOPT_LIB}
                         ${XXHASH_LIB})
 endforeach()
@@ -124,6 +138,9 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/cgridConfigVersion.cmake
 install(FILES ${CMAKE_BINARY_DIR}/cgridConfig.cmake ${CMAKE_BINARY_DIR}/cgridConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgrid)
 file(RELATIVE_PATH CGRID_PC_TO_PREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig" "${CMAKE_INSTALL_PREFIX}")
+if(CGRID_WITH_OPENCL)
+  set(CGRID_PC_OPENCL "OpenCL ")
+endif()
 configure_file(cmake/cgrid.pc.in ${CMAKE_BINARY_DIR}/cgrid.pc @ONLY)
 install(FILES ${CMAKE_BINARY_DIR}/cgrid.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 

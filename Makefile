@@ -35,9 +35,20 @@ check:
 	@$(MAKE) --no-print-directory build WERROR=ON
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 	@$(MAKE) --no-print-directory test-python
+	@$(MAKE) --no-print-directory check-noopencl
 	@$(MAKE) --no-print-directory release-check
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(CHECK_FUZZ_SECONDS)
 	@$(MAKE) --no-print-directory test-asan
+
+# The library, the CLI and every test on the reference path alone: no
+# OpenCL headers or loader (the *_opencl suites are not registered there).
+NOOCL_BUILD ?= build-noocl
+.PHONY: check-noopencl
+check-noopencl: deps
+	@cmake -S . -B $(NOOCL_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCGRID_WERROR=ON \
+	  -DCGRID_WITH_OPENCL=OFF -DCGRID_BUILD_BENCH=OFF >/dev/null
+	@cmake --build $(NOOCL_BUILD) -j $(JOBS)
+	cd $(NOOCL_BUILD) && ctest --output-on-failure -j $(JOBS)
 
 # The library and the CLI as a packager builds them: Release (-O3) with gcc
 # and with clang, default options plus -Werror.
@@ -110,7 +121,7 @@ install: build
 	@./$(BUILD)/cgrid cache warm || echo "cgrid cache warm failed: first runs compile their kernels"
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) $(DEMO_OUT) build-release build-release-clang $(PY_BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(NOOCL_BUILD) $(DEMO_OUT) build-release build-release-clang $(PY_BUILD)
 
 # Each parser under libFuzzer for FUZZ_SECONDS (bounded), from its seeds.
 FUZZ_BUILD ?= build-fuzz

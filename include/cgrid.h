@@ -18,10 +18,15 @@
 #include <stddef.h>
 #include <stdint.h>
 
-/* Marks the functions the shared library exports (the build compiles with
- * hidden visibility). */
+/* Marks the functions the shared library exports: the library is built
+ * with hidden visibility, so that these are its only dynamic symbols
+ * (tests/exports_test.sh checks both ways). */
 #ifndef CGRID_EXPORT
+#if defined(__GNUC__) || defined(__clang__)
+#define CGRID_EXPORT __attribute__((visibility("default")))
+#else
 #define CGRID_EXPORT
+#endif
 #endif
 
 #ifdef __cplusplus
@@ -62,17 +67,17 @@ typedef enum {
 } cgrid_status;
 
 /** Short name of a status code, e.g. "CGRID_ERR_NO_FP64". */
-const char *cgrid_status_name(cgrid_status s);
+CGRID_EXPORT const char *cgrid_status_name(cgrid_status s);
 /** One-line description of a status code. */
-const char *cgrid_status_string(cgrid_status s);
+CGRID_EXPORT const char *cgrid_status_string(cgrid_status s);
 /** Message of the last error raised in this thread ("" if none): the
  *  status name, then what failed and why ("CGRID_ERR_PARSE: case.yaml:8:
  *  ..."). With $CGRID_DEBUG=1 it ends with the status description and the
  *  library's source location ("[parse error; host/case.c:120 in fn]"), and
  *  every error is also logged to stderr. */
-const char *cgrid_last_error(void);
+CGRID_EXPORT const char *cgrid_last_error(void);
 /** Library version string. */
-const char *cgrid_version(void);
+CGRID_EXPORT const char *cgrid_version(void);
 
 /* ---- limits on sizes that come from input ------------------------------ */
 /** Upper bounds on sizes read from input (case files, counts in file
@@ -90,8 +95,8 @@ typedef struct {
                             of its tolerance warn on stderr instead of failing with
                             CGRID_ERR_NOT_CONVERGED (default 0) */
 } cgrid_limits;
-cgrid_status cgrid_limits_get(cgrid_limits *limits);
-cgrid_status cgrid_limits_set(const cgrid_limits *limits);
+CGRID_EXPORT cgrid_status cgrid_limits_get(cgrid_limits *limits);
+CGRID_EXPORT cgrid_status cgrid_limits_set(const cgrid_limits *limits);
 
 /* ---- devices ---------------------------------------------------------- */
 typedef struct {
@@ -111,11 +116,11 @@ typedef struct {
 
 /** Number of OpenCL devices over all platforms (0 if OpenCL is missing;
  *  then cgrid_opencl_unavailable_reason() says why). Never fails. */
-int cgrid_device_count(void);
+CGRID_EXPORT int cgrid_device_count(void);
 /** Information on device i (0 <= i < cgrid_device_count()). */
-cgrid_status cgrid_device_get_info(int i, cgrid_device_info *info);
+CGRID_EXPORT cgrid_status cgrid_device_get_info(int i, cgrid_device_info *info);
 /** Why no OpenCL device is available, or NULL when there is one. */
-const char *cgrid_opencl_unavailable_reason(void);
+CGRID_EXPORT const char *cgrid_opencl_unavailable_reason(void);
 
 /* ---- context: one device (or the reference path) ---------------------- */
 /* Threads: a context and the smoothers and models made on it share one
@@ -129,13 +134,13 @@ typedef struct cgrid_context_s *cgrid_context;
  *  then "ref"). Accepted: a listing index, "cpu", "gpu", "ref" (plain C
  *  reference path), or a case-insensitive substring of a device or
  *  platform name. An unknown name fails with the available ones listed. */
-cgrid_status cgrid_context_create(const char *device, cgrid_context *ctx);
+CGRID_EXPORT cgrid_status cgrid_context_create(const char *device, cgrid_context *ctx);
 /** Destroy a context after the smoothers and models made on it. */
-cgrid_status cgrid_context_destroy(cgrid_context *ctx);
+CGRID_EXPORT cgrid_status cgrid_context_destroy(cgrid_context *ctx);
 /** Human-readable name of the context's device ("ref" for the C path). */
-const char *cgrid_context_device_name(cgrid_context ctx);
+CGRID_EXPORT const char *cgrid_context_device_name(cgrid_context ctx);
 /** Backend name: "opencl" or "ref". */
-const char *cgrid_context_backend(cgrid_context ctx);
+CGRID_EXPORT const char *cgrid_context_backend(cgrid_context ctx);
 
 /** Kernel-binary cache. Directory: $XDG_CACHE_HOME/cgrid, else
  *  ~/.cache/cgrid; $CGRID_KERNEL_CACHE=0 disables it, as does
@@ -151,7 +156,7 @@ const char *cgrid_context_backend(cgrid_context ctx);
  *  (nodes x columns; default 2^20; 0: none) is solved on the host by the
  *  reference path's blocked cycles, as fast there and with no kernels to
  *  compile; deformations run on the device. */
-cgrid_status cgrid_context_set_kernel_cache(cgrid_context ctx, int enabled);
+CGRID_EXPORT cgrid_status cgrid_context_set_kernel_cache(cgrid_context ctx, int enabled);
 typedef struct {
   int hits;      /* programs loaded from a cached binary */
   int misses;    /* programs built from source (no entry) */
@@ -163,15 +168,15 @@ typedef struct {
                     cgrid_context_build_kernels writes their entries.
                     Always 0 for tables. */
 } cgrid_kernel_cache_stats;
-cgrid_status cgrid_context_kernel_cache_stats(cgrid_context ctx,
-                                              cgrid_kernel_cache_stats *st);
+CGRID_EXPORT cgrid_status cgrid_context_kernel_cache_stats(cgrid_context ctx,
+                                                           cgrid_kernel_cache_stats *st);
 /** Build every OpenCL program of the context's device now and write each
  *  to the kernel-binary cache, also where ordinary runs leave programs to
  *  the driver's own cache (PoCL): what `cgrid cache warm` does, so that a
  *  later run compiles nothing. Runs otherwise build a program on first use,
  *  and only the programs their operations need. *nprograms: how many (0 on
  *  the reference path, which has none). */
-cgrid_status cgrid_context_build_kernels(cgrid_context ctx, int *nprograms);
+CGRID_EXPORT cgrid_status cgrid_context_build_kernels(cgrid_context ctx, int *nprograms);
 
 /* ---- smoothing engine (docs/numerics.md section 4) -------------------- */
 typedef enum {
@@ -244,7 +249,7 @@ typedef struct {
 
 /** Default options: geometric multigrid, NODE_RHS, 200000 iterations,
  *  rtol 1e-10. SOR and Jacobi (the paper's solver) stay selectable. */
-void cgrid_solve_opts_default(cgrid_solve_opts *o);
+CGRID_EXPORT void cgrid_solve_opts_default(cgrid_solve_opts *o);
 
 typedef struct cgrid_smoother_s *cgrid_smoother;
 
@@ -253,34 +258,31 @@ typedef struct cgrid_smoother_s *cgrid_smoother;
  *  may be NULL with ncoords 0 for AVERAGE). ends[2*dim]: axis-end kinds in
  *  face order. mask: nmask = nnodes bytes, nonzero = Dirichlet node (may be
  *  NULL with nmask 0). Lengths are checked against the node count. */
-cgrid_status cgrid_smoother_create(cgrid_context ctx, int dim, const int *n,
-                                   const double *coords, size_t ncoords,
-                                   cgrid_weight weight, const cgrid_end *ends,
-                                   const unsigned char *mask, size_t nmask,
-                                   cgrid_smoother *s);
-cgrid_status cgrid_smoother_destroy(cgrid_smoother *s);
+CGRID_EXPORT cgrid_status cgrid_smoother_create(cgrid_context ctx, int dim, const int *n,
+                                                const double *coords, size_t ncoords,
+                                                cgrid_weight weight, const cgrid_end *ends,
+                                                const unsigned char *mask, size_t nmask,
+                                                cgrid_smoother *s);
+CGRID_EXPORT cgrid_status cgrid_smoother_destroy(cgrid_smoother *s);
 /** Solve in place. u holds len = nnodes*nrhs values in opts->layout:
  *  Dirichlet values at Dirichlet nodes, the initial guess elsewhere. NaN or
  *  infinite values are refused. opts may be NULL (defaults). */
-cgrid_status cgrid_smoother_solve(cgrid_smoother s, int nrhs, double *u,
-                                  size_t len, const cgrid_solve_opts *opts,
-                                  cgrid_solve_info *info);
+CGRID_EXPORT cgrid_status cgrid_smoother_solve(cgrid_smoother s, int nrhs, double *u, size_t len,
+                                               const cgrid_solve_opts *opts,
+                                               cgrid_solve_info *info);
 /** Relative residual of u (max over rhs), computed by the backend. */
-cgrid_status cgrid_smoother_residual(cgrid_smoother s, int nrhs,
-                                     const double *u, size_t len,
-                                     cgrid_layout layout, double *rel);
+CGRID_EXPORT cgrid_status cgrid_smoother_residual(cgrid_smoother s, int nrhs, const double *u,
+                                                  size_t len, cgrid_layout layout, double *rel);
 /** The adjoint solve. g holds len = nnodes*nrhs seeds dF/du on every node
  *  (layout as opts). On return g holds dF/db: the derivative of F(u(b))
  *  with respect to the Dirichlet values b at Dirichlet nodes (u(b) being
  *  the smoothed field), and 0 at the other nodes. One solve with the
  *  transposed stencil whatever nrhs; the same solvers as the forward solve. */
-cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g,
-                                          size_t len, const cgrid_solve_opts *opts,
-                                          cgrid_solve_info *info);
+CGRID_EXPORT cgrid_status cgrid_smoother_solve_adjoint(cgrid_smoother s, int nrhs, double *g,
+                                                       size_t len, const cgrid_solve_opts *opts,
+                                                       cgrid_solve_info *info);
 /** Number of nodes and of Dirichlet nodes. */
-cgrid_status cgrid_smoother_size(cgrid_smoother s, size_t *nnodes,
-                                 size_t *ndirichlet);
-
+CGRID_EXPORT cgrid_status cgrid_smoother_size(cgrid_smoother s, size_t *nnodes, size_t *ndirichlet);
 
 /* ---- control-grid model (docs/numerics.md sections 2, 3, 5, 6) -------- */
 typedef struct cgrid_model_s *cgrid_model;
@@ -304,69 +306,67 @@ typedef enum {
 } cgrid_direction;
 
 /** Model: control grids, geometries, design variables. */
-cgrid_status cgrid_model_create(cgrid_context ctx, cgrid_model *model);
-cgrid_status cgrid_model_destroy(cgrid_model *model);
+CGRID_EXPORT cgrid_status cgrid_model_create(cgrid_context ctx, cgrid_model *model);
+CGRID_EXPORT cgrid_status cgrid_model_destroy(cgrid_model *model);
 
 /** Box grid [lo,hi] with n[a] nodes per axis. stretch (NULL: uniform): per
  *  axis ratio of the last to the first cell size (geometric spacing; 1 is
  *  uniform). Faces start fixed, weights 'average'. Names must be unique. */
-cgrid_status cgrid_grid_create_box(cgrid_model m, const char *name, int dim,
-                                   const int *n, const double *lo,
-                                   const double *hi, const double *stretch,
-                                   cgrid_grid *grid);
+CGRID_EXPORT cgrid_status cgrid_grid_create_box(cgrid_model m, const char *name, int dim,
+                                                const int *n, const double *lo, const double *hi,
+                                                const double *stretch, cgrid_grid *grid);
 /** Grid from node coordinates (ncoords = nnodes*dim, copied). */
-cgrid_status cgrid_grid_create_coords(cgrid_model m, const char *name, int dim,
-                                      const int *n, const double *coords,
-                                      size_t ncoords, cgrid_grid *grid);
+CGRID_EXPORT cgrid_status cgrid_grid_create_coords(cgrid_model m, const char *name, int dim,
+                                                   const int *n, const double *coords,
+                                                   size_t ncoords, cgrid_grid *grid);
 /** 3-D grid by sweeping a 2-D grid (n2[0] x n2[1] nodes, xy coordinates)
  *  along `sweep` (x,y,z) with nk nodes, twisting by twist_deg about the z
  *  axis through `center` (x,y), ramped linearly from 0 at k=0. */
-cgrid_status cgrid_grid_create_extrude(cgrid_model m, const char *name,
-                                       const int *n2, const double *coords2,
-                                       size_t ncoords2, int nk,
-                                       const double *sweep, double twist_deg,
-                                       const double *center, cgrid_grid *grid);
+CGRID_EXPORT cgrid_status cgrid_grid_create_extrude(cgrid_model m, const char *name, const int *n2,
+                                                    const double *coords2, size_t ncoords2, int nk,
+                                                    const double *sweep, double twist_deg,
+                                                    const double *center, cgrid_grid *grid);
 /** Annular 2-D grid (an O-grid): n_theta nodes around (axis i, periodic,
  *  no imin/imax faces), n_r from r_in (jmin) to r_out (jmax) about center. */
-cgrid_status cgrid_grid_create_annulus(cgrid_model m, const char *name, int n_theta, int n_r,
-                                       const double *center, double r_in, double r_out,
-                                       cgrid_grid *grid);
+CGRID_EXPORT cgrid_status cgrid_grid_create_annulus(cgrid_model m, const char *name, int n_theta,
+                                                    int n_r, const double *center, double r_in,
+                                                    double r_out, cgrid_grid *grid);
 /** Tube 3-D grid: the annulus swept along z from z0 to z1 with n_z nodes
  *  (kmin, kmax faces); i periodic. */
-cgrid_status cgrid_grid_create_tube(cgrid_model m, const char *name, int n_theta, int n_r,
-                                    int n_z, const double *center, double r_in, double r_out,
-                                    double z0, double z1, cgrid_grid *grid);
+CGRID_EXPORT cgrid_status cgrid_grid_create_tube(cgrid_model m, const char *name, int n_theta,
+                                                 int n_r, int n_z, const double *center,
+                                                 double r_in, double r_out, double z0, double z1,
+                                                 cgrid_grid *grid);
 /** Make axis periodic: node n-1 neighbours node 0 (the seam is not
  *  duplicated); the axis then has no faces. */
-cgrid_status cgrid_grid_set_periodic(cgrid_grid g, int axis);
-cgrid_status cgrid_grid_set_weight(cgrid_grid g, cgrid_weight w);
+CGRID_EXPORT cgrid_status cgrid_grid_set_periodic(cgrid_grid g, int axis);
+CGRID_EXPORT cgrid_status cgrid_grid_set_weight(cgrid_grid g, cgrid_weight w);
 /** Solver settings for this grid's table (default: the model's). */
-cgrid_status cgrid_grid_set_solve_opts(cgrid_grid g, const cgrid_solve_opts *opts);
-cgrid_status cgrid_grid_set_face(cgrid_grid g, cgrid_face f, cgrid_face_type t);
+CGRID_EXPORT cgrid_status cgrid_grid_set_solve_opts(cgrid_grid g, const cgrid_solve_opts *opts);
+CGRID_EXPORT cgrid_status cgrid_grid_set_face(cgrid_grid g, cgrid_face f, cgrid_face_type t);
 /** 2-D: station parameters s in [0,1] (periodic axes [0,1)) of the design
  *  points on face f, strictly increasing. */
-cgrid_status cgrid_grid_set_face_stations(cgrid_grid g, cgrid_face f, int n,
-                                          const double *s);
+CGRID_EXPORT cgrid_status cgrid_grid_set_face_stations(cgrid_grid g, cgrid_face f, int n,
+                                                       const double *s);
 /** 3-D: station list of index axis `axis`, shared by every face. */
-cgrid_status cgrid_grid_set_axis_stations(cgrid_grid g, int axis, int n,
-                                          const double *s);
+CGRID_EXPORT cgrid_status cgrid_grid_set_axis_stations(cgrid_grid g, int axis, int n,
+                                                       const double *s);
 /** Face smoothing (3-D, docs/numerics.md section 3): face f's values come from
  *  linear interpolation along its four edges from the design points on
  *  them, then a 2-D Laplace solve on the face's own index grid for its
  *  interior, with the grid's weight rule (cgrid_grid_set_weight) evaluated
  *  on the face nodes' 3-D coordinates; only the design points on the face's
  *  perimeter are design variables. */
-cgrid_status cgrid_grid_set_face_smoothing(cgrid_grid g, cgrid_face f, int on);
+CGRID_EXPORT cgrid_status cgrid_grid_set_face_smoothing(cgrid_grid g, cgrid_face f, int on);
 /** Helper: face f becomes a design face with nvars design variables evenly
  *  spaced, ends held by the neighbouring faces (stations l/(n+1)). In 3-D
  *  it sets the station lists of both tangential axes of f. */
-cgrid_status cgrid_grid_set_face_even(cgrid_grid g, cgrid_face f, int nvars);
+CGRID_EXPORT cgrid_status cgrid_grid_set_face_even(cgrid_grid g, cgrid_face f, int nvars);
 /** Direction of face f's design variables. vec: 3 numbers for
  *  CGRID_DIR_VECTOR (else NULL); geometry: a geometry name for
  *  CGRID_DIR_GEOMETRY_NORMAL (else NULL). Default: outward normal. */
-cgrid_status cgrid_grid_set_direction(cgrid_grid g, cgrid_face f,
-                                      cgrid_direction d, const double *vec,
-                                      const char *geometry);
+CGRID_EXPORT cgrid_status cgrid_grid_set_direction(cgrid_grid g, cgrid_face f, cgrid_direction d,
+                                                   const double *vec, const char *geometry);
 /** Algebraic design variables (linearized, so they stay in the table): the
  *  boundary value at every boundary node of the grid that is not on a fixed
  *  or Neumann face comes from a formula of the node's position x:
@@ -392,14 +392,14 @@ typedef struct {
   double s[3];       /* ramp direction (unit) */
   double s0, s1;     /* ramp from 0 at s.x = s0 to 1 at s.x = s1 */
 } cgrid_algebraic_dv;
-cgrid_status cgrid_grid_add_algebraic_dv(cgrid_grid g, const char *name,
-                                         const cgrid_algebraic_dv *dv);
+CGRID_EXPORT cgrid_status cgrid_grid_add_algebraic_dv(cgrid_grid g, const char *name,
+                                                      const cgrid_algebraic_dv *dv);
 
 /** Interior design variable: the listed control nodes (linear node
  *  indices, none on a Dirichlet end of the grid) become Dirichlet nodes whose
  *  value is D times the unit vector dir; named `name`. Fixed points win. */
-cgrid_status cgrid_grid_add_interior_dv(cgrid_grid g, const char *name, size_t n,
-                                        const int64_t *nodes, const double *dir);
+CGRID_EXPORT cgrid_status cgrid_grid_add_interior_dv(cgrid_grid g, const char *name, size_t n,
+                                                     const int64_t *nodes, const double *dir);
 
 typedef struct {
   int dim, n[3], periodic[3];
@@ -407,25 +407,25 @@ typedef struct {
   int ndesign;    /* design points (table columns) of this grid */
   const char *name;
 } cgrid_grid_info;
-cgrid_status cgrid_grid_get_info(cgrid_grid g, cgrid_grid_info *info);
+CGRID_EXPORT cgrid_status cgrid_grid_get_info(cgrid_grid g, cgrid_grid_info *info);
 /** Node coordinates (borrowed, nnodes*dim). */
-cgrid_status cgrid_grid_coords(cgrid_grid g, const double **x);
-cgrid_status cgrid_model_find_grid(cgrid_model m, const char *name, cgrid_grid *g);
-cgrid_status cgrid_model_num_grids(cgrid_model m, int *n);
-cgrid_status cgrid_model_grid_at(cgrid_model m, int i, cgrid_grid *g);
+CGRID_EXPORT cgrid_status cgrid_grid_coords(cgrid_grid g, const double **x);
+CGRID_EXPORT cgrid_status cgrid_model_find_grid(cgrid_model m, const char *name, cgrid_grid *g);
+CGRID_EXPORT cgrid_status cgrid_model_num_grids(cgrid_model m, int *n);
+CGRID_EXPORT cgrid_status cgrid_model_grid_at(cgrid_model m, int i, cgrid_grid *g);
 
 /** Geometry: npts points of dimension dim (ncoords = npts*dim, copied). */
-cgrid_status cgrid_geometry_create(cgrid_model m, const char *name, int dim,
-                                   size_t npts, const double *coords,
-                                   size_t ncoords, cgrid_geometry *geom);
+CGRID_EXPORT cgrid_status cgrid_geometry_create(cgrid_model m, const char *name, int dim,
+                                                size_t npts, const double *coords, size_t ncoords,
+                                                cgrid_geometry *geom);
 /** Optional connectivity: ncells cells of nper point indices (2: curve
  *  segments, 3: triangles, 4: quads). Used for normals and output. */
-cgrid_status cgrid_geometry_set_cells(cgrid_geometry g, int nper, size_t ncells,
-                                      const int64_t *conn);
-cgrid_status cgrid_geometry_get_cells(cgrid_geometry g, int *nper,
-                                      size_t *ncells, const int64_t **conn);
-cgrid_status cgrid_model_find_geometry(cgrid_model m, const char *name,
-                                       cgrid_geometry *g);
+CGRID_EXPORT cgrid_status cgrid_geometry_set_cells(cgrid_geometry g, int nper, size_t ncells,
+                                                   const int64_t *conn);
+CGRID_EXPORT cgrid_status cgrid_geometry_get_cells(cgrid_geometry g, int *nper, size_t *ncells,
+                                                   const int64_t **conn);
+CGRID_EXPORT cgrid_status cgrid_model_find_geometry(cgrid_model m, const char *name,
+                                                    cgrid_geometry *g);
 typedef struct {
   const char *name;
   int dim;
@@ -433,56 +433,56 @@ typedef struct {
   int nper;       /* points per cell, 0 without connectivity */
   size_t ncells;
 } cgrid_geometry_info;
-cgrid_status cgrid_geometry_get_info(cgrid_geometry g, cgrid_geometry_info *info);
-cgrid_status cgrid_model_num_geometries(cgrid_model m, int *n);
-cgrid_status cgrid_model_geometry_at(cgrid_model m, int i, cgrid_geometry *g);
+CGRID_EXPORT cgrid_status cgrid_geometry_get_info(cgrid_geometry g, cgrid_geometry_info *info);
+CGRID_EXPORT cgrid_status cgrid_model_num_geometries(cgrid_model m, int *n);
+CGRID_EXPORT cgrid_status cgrid_model_geometry_at(cgrid_model m, int i, cgrid_geometry *g);
 /** Original (deformed = 0) or last deformed (1) coordinates, borrowed.
  *  Both arrays are allocated with the geometry and keep their address
  *  until the model is destroyed; every deform overwrites the deformed one
  *  in place (the Python package's no-copy views rely on it). */
-cgrid_status cgrid_geometry_coords(cgrid_geometry g, int deformed,
-                                   const double **x, size_t *npts);
+CGRID_EXPORT cgrid_status cgrid_geometry_coords(cgrid_geometry g, int deformed, const double **x,
+                                                size_t *npts);
 /** Unit normals at the points (2-D curves from neighbours, 3-D surfaces
  *  from connectivity), nnodes*dim, borrowed. */
-cgrid_status cgrid_geometry_normals(cgrid_geometry g, const double **nrm);
+CGRID_EXPORT cgrid_status cgrid_geometry_normals(cgrid_geometry g, const double **nrm);
 
 /** Associate geometry with grid. moves = 0: located (and usable for fixed
  *  points and reports) but not moved by this grid (paper Fig. 6a). */
-cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g,
-                                   cgrid_geometry geom, int moves);
+CGRID_EXPORT cgrid_status cgrid_model_associate(cgrid_model m, cgrid_grid g, cgrid_geometry geom,
+                                                int moves);
 /** Associate if any point of geom lies in g (checked at build); a
  *  geometry that ends up in no grid at all is an error. For defaults that
  *  pair every geometry with every grid. */
-cgrid_status cgrid_model_associate_if_inside(cgrid_model m, cgrid_grid g,
-                                             cgrid_geometry geom);
+CGRID_EXPORT cgrid_status cgrid_model_associate_if_inside(cgrid_model m, cgrid_grid g,
+                                                          cgrid_geometry geom);
 /** Internal boundary conditions: the given points of geom (indices) are
  *  held; every corner of every cell holding one becomes Dirichlet zero in
  *  every associated grid, so they move by exactly zero. */
-cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom,
-                                    size_t n, const int64_t *idx);
+CGRID_EXPORT cgrid_status cgrid_model_fix_points(cgrid_model m, cgrid_geometry geom, size_t n,
+                                                 const int64_t *idx);
 /** Linking: a design variable `name` driving design points (given by their
  *  default names, e.g. "box.jmin.3", from any grid) with scale factors
  *  (NULL: all 1). Defined variables come first in the numbering; a design
  *  point no defined variable drives keeps its own variable. Use it for
  *  grouping (one DV around a whole perimeter), mirroring (scale -1),
  *  face-to-face copies, and one design vector shared by several grids. */
-cgrid_status cgrid_model_define_dv(cgrid_model m, const char *name, int n,
-                                   const char *const *targets, const double *scales);
+CGRID_EXPORT cgrid_status cgrid_model_define_dv(cgrid_model m, const char *name, int n,
+                                                const char *const *targets, const double *scales);
 /** Bounds of the design variable named `name` (checked at build). */
-cgrid_status cgrid_model_set_dv_bounds(cgrid_model m, const char *name, double lo, double hi);
-cgrid_status cgrid_model_dv_bounds(cgrid_model m, int k, double *lo, double *hi);
+CGRID_EXPORT cgrid_status cgrid_model_set_dv_bounds(cgrid_model m, const char *name, double lo,
+                                                    double hi);
+CGRID_EXPORT cgrid_status cgrid_model_dv_bounds(cgrid_model m, int k, double *lo, double *hi);
 /** CGRID_ERR_INVALID_ARG naming the first design value outside its bounds. */
-cgrid_status cgrid_model_check_bounds(cgrid_model m, const double *D, size_t ndv);
+CGRID_EXPORT cgrid_status cgrid_model_check_bounds(cgrid_model m, const double *D, size_t ndv);
 /** Solver settings for the tables (default: multigrid to rtol 1e-10). */
-cgrid_status cgrid_model_set_solve_opts(cgrid_model m,
-                                        const cgrid_solve_opts *opts);
+CGRID_EXPORT cgrid_status cgrid_model_set_solve_opts(cgrid_model m, const cgrid_solve_opts *opts);
 
 /** Prepare: check cells, number the design variables, locate every
  *  geometry point and apply fixed points; no table solves (cgrid check). */
-cgrid_status cgrid_model_prepare(cgrid_model m);
+CGRID_EXPORT cgrid_status cgrid_model_prepare(cgrid_model m);
 /** Build: prepare if not done, then assemble boundary data and solve the
  *  tables. */
-cgrid_status cgrid_model_build(cgrid_model m);
+CGRID_EXPORT cgrid_status cgrid_model_build(cgrid_model m);
 /** Point set added to a built model (a client's own points, e.g. a structural
  *  model's nodes): a geometry of npts points (ncoords = npts*dim, copied)
  *  located once in the grids given (ngrids of them; 0: every grid of its
@@ -491,9 +491,10 @@ cgrid_status cgrid_model_build(cgrid_model m);
  *  same points give the same bits). It has no fixed points and no FFD
  *  lattice moves it. CGRID_ERR_NO_POINTS when a listed grid holds none of
  *  its points or no grid does; on any error the model is unchanged. */
-cgrid_status cgrid_model_add_points(cgrid_model m, const char *name, int dim, size_t npts,
-                                    const double *coords, size_t ncoords, int ngrids,
-                                    const cgrid_grid *grids, cgrid_geometry *geom);
+CGRID_EXPORT cgrid_status cgrid_model_add_points(cgrid_model m, const char *name, int dim,
+                                                 size_t npts, const double *coords, size_t ncoords,
+                                                 int ngrids, const cgrid_grid *grids,
+                                                 cgrid_geometry *geom);
 /** Table cache on disk: a grid's table is stored under a 128-bit hash of
  *  everything it depends on (node coordinates, weights, axis ends, the
  *  assembled boundary data (stations, directions, face types), internal
@@ -503,11 +504,11 @@ cgrid_status cgrid_model_add_points(cgrid_model m, const char *name, int dim, si
  *  key matches, rebuilt when an entry is corrupt or truncated. Least recently
  *  used entries are evicted past $CGRID_TABLE_CACHE_MAX_MB (default 2048).
  *  $CGRID_TABLE_CACHE=0 or this call disables it. */
-cgrid_status cgrid_model_set_table_cache(cgrid_model m, int enabled);
+CGRID_EXPORT cgrid_status cgrid_model_set_table_cache(cgrid_model m, int enabled);
 /** Keep the tables on the device as float32 (half the memory and traffic of
  *  `T D`; sums stay float64). The host copy and the cache stay float64. The
  *  error this adds is about 2e-8 of the largest displacement (docs/numerics.md). */
-cgrid_status cgrid_model_set_table_float32(cgrid_model m, int on);
+CGRID_EXPORT cgrid_status cgrid_model_set_table_float32(cgrid_model m, int on);
 
 /** Table mode of the grids. TABLE: the sensitivity table T (one solve per
  *  design-variable column at build; deform, JVP and VJP are then table
@@ -518,60 +519,61 @@ cgrid_status cgrid_model_set_table_float32(cgrid_model m, int on);
 typedef enum { CGRID_TABLE_AUTO = 0, CGRID_TABLE_ON = 1, CGRID_TABLE_FREE = 2 } cgrid_table_mode;
 /** mem_cap: bytes one grid's table may take in AUTO mode; 0: a quarter of
  *  the device's global memory (of the host's for the reference path). */
-cgrid_status cgrid_model_set_table_mode(cgrid_model m, cgrid_table_mode mode, uint64_t mem_cap);
+CGRID_EXPORT cgrid_status cgrid_model_set_table_mode(cgrid_model m, cgrid_table_mode mode,
+                                                     uint64_t mem_cap);
 /** 1 if grid g runs table-free: after build, as built; after prepare, as
  *  the build will choose. */
-cgrid_status cgrid_grid_table_free(cgrid_grid g, int *table_free);
-cgrid_status cgrid_model_table_cache_stats(cgrid_model m, cgrid_kernel_cache_stats *st);
+CGRID_EXPORT cgrid_status cgrid_grid_table_free(cgrid_grid g, int *table_free);
+CGRID_EXPORT cgrid_status cgrid_model_table_cache_stats(cgrid_model m,
+                                                        cgrid_kernel_cache_stats *st);
 /** The cache folder: kind 0 kernels, 1 tables (created if missing). */
-cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n);
+CGRID_EXPORT cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n);
 /** Progress of cgrid_model_build (per grid). */
-cgrid_status cgrid_model_set_progress(cgrid_model m, cgrid_progress_fn fn, void *user);
+CGRID_EXPORT cgrid_status cgrid_model_set_progress(cgrid_model m, cgrid_progress_fn fn, void *user);
 /** Read a design vector file: one value per line, or "name value" per
  *  line (any order, each DV once), '#' comments. Errors name the line. */
-cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, size_t ndv);
+CGRID_EXPORT cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D,
+                                              size_t ndv);
 /** Cell quality of a grid: the smallest ratio over cells of the smallest to
  *  the largest corner Jacobian (1 for parallelograms, -> 0 nearly
  *  degenerate) and the linear index of that cell. */
-cgrid_status cgrid_grid_quality(cgrid_grid g, double *min_ratio, size_t *cell);
+CGRID_EXPORT cgrid_status cgrid_grid_quality(cgrid_grid g, double *min_ratio, size_t *cell);
 /** CGRID_ERR_DEGENERATE naming the first folded or zero-volume cell (its
  *  index and location), CGRID_ERR_NOT_FINITE for a NaN node; the check
  *  the build makes, available as soon as the grid is made. */
-cgrid_status cgrid_grid_check(cgrid_grid g);
-cgrid_status cgrid_model_num_dvs(cgrid_model m, int *ndv);
+CGRID_EXPORT cgrid_status cgrid_grid_check(cgrid_grid g);
+CGRID_EXPORT cgrid_status cgrid_model_num_dvs(cgrid_model m, int *ndv);
 /** Name of design variable k, e.g. "box.jmin.3" (borrowed). */
-cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name);
-cgrid_status cgrid_model_find_dv(cgrid_model m, const char *name, int *k);
+CGRID_EXPORT cgrid_status cgrid_model_dv_name(cgrid_model m, int k, const char **name);
+CGRID_EXPORT cgrid_status cgrid_model_find_dv(cgrid_model m, const char *name, int *k);
 /** Where design variable k sits: its grid and its parameters s[0..2] on
  *  the grid's index axes (an end is exactly 0 or 1). */
-cgrid_status cgrid_model_dv_location(cgrid_model m, int k, cgrid_grid *g,
-                                     double *s);
+CGRID_EXPORT cgrid_status cgrid_model_dv_location(cgrid_model m, int k, cgrid_grid *g, double *s);
 
 /** Deform every geometry: x = x_orig + sum_g W_g T_g L D, from the
  *  original coordinates, on the context's device. */
-cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv);
+CGRID_EXPORT cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv);
 /** Perturbation field of grid g from the last deform (nnodes*dim). */
-cgrid_status cgrid_grid_perturbation(cgrid_grid g, const double **field);
+CGRID_EXPORT cgrid_status cgrid_grid_perturbation(cgrid_grid g, const double **field);
 /** Table of grid g: T[(node*ncol + p)*dim + c] for its ncol design points
  *  (borrowed). Column p of the grid maps to global DVs by the linking. */
-cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes,
-                              int *ncol);
+CGRID_EXPORT cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes,
+                                           int *ncol);
 /** Forward product: out = J v for geometry geom (npts*dim). */
-cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom,
-                             const double *v, size_t ndv, double *out,
-                             size_t nout);
+CGRID_EXPORT cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v,
+                                          size_t ndv, double *out, size_t nout);
 /** Reverse product: out = J^T u summed over the geometries given, seeds
  *  u[i] has npts*dim values per geometry geoms[i]. Deterministic. On the
  *  reference path and on OpenCL CPU devices the seed is read in place
  *  (any address of aligned doubles); a GPU copies it first. */
-cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom,
-                             const cgrid_geometry *geoms,
-                             const double *const *u, double *out, size_t ndv);
+CGRID_EXPORT cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geoms,
+                                          const double *const *u, double *out, size_t ndv);
 
 /** Jacobian dx/dD of geometry geom: J[(p*dim + c)*ndv + k], computed from
  *  the tables, the interpolation weights, the linking and the FFD bases
  *  (not from JVPs). n = npts*dim*ndv. */
-cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J, size_t n);
+CGRID_EXPORT cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J,
+                                               size_t n);
 /* ---- inverse design by least squares ------------------------------------ */
 /** Singular values sigma_i <= CGRID_FIT_EPS_RANK * sigma_max of the Jacobian
  *  count as zero in the reported numerical rank: the tables come from
@@ -627,7 +629,7 @@ typedef struct {
                         null-space right singular vectors, so fixing these variables at 0
                         leaves no null direction; the most independent first */
 } cgrid_fit_info;
-void cgrid_fit_opts_default(cgrid_fit_opts *o);
+CGRID_EXPORT void cgrid_fit_opts_default(cgrid_fit_opts *o);
 /** Find D minimizing 1/2 |x0 + J D - target|^2 + 1/2 lambda |D|^2 for
  *  geometry geom (target: npts*dim, point to point). Deformation is linear in
  *  D, so this is the exact least-squares problem. Without bounds: the SVD of
@@ -640,12 +642,13 @@ void cgrid_fit_opts_default(cgrid_fit_opts *o);
  *  the SVD is reported either way. With opts->curve the target may have any
  *  number of points (ntarget = count*dim) and the distance to it is
  *  minimized. */
-cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
-                             size_t ntarget, const cgrid_fit_opts *opts, double *D, size_t ndv,
-                             cgrid_fit_info *info);
+CGRID_EXPORT cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
+                                          size_t ntarget, const cgrid_fit_opts *opts, double *D,
+                                          size_t ndv, cgrid_fit_info *info);
 
 /** Write a float64 matrix (rows x cols, C order) as a NumPy .npy file. */
-cgrid_status cgrid_write_npy(const char *path, size_t rows, size_t cols, const double *a);
+CGRID_EXPORT cgrid_status cgrid_write_npy(const char *path, size_t rows, size_t cols,
+                                          const double *a);
 
 /** Blocking (paper section II): blocked[k] = 1 when design variable k can
  *  move no point of any geometry it is meant to move, because Dirichlet
@@ -653,17 +656,18 @@ cgrid_status cgrid_write_npy(const char *path, size_t rows, size_t cols, const d
  *  unknown nodes from its boundary data to the cells holding the points.
  *  Needs only cgrid_model_prepare (no solve); FFD variables are never
  *  blocked. Returns the count in *nblocked. */
-cgrid_status cgrid_model_blocked_dvs(cgrid_model m, unsigned char *blocked, size_t ndv,
-                                     size_t *nblocked);
+CGRID_EXPORT cgrid_status cgrid_model_blocked_dvs(cgrid_model m, unsigned char *blocked, size_t ndv,
+                                                  size_t *nblocked);
 /** Bounds helper: reach[k] = the largest displacement of any point of geom
  *  per unit change of design variable k (the largest column norm of J). */
-cgrid_status cgrid_model_dv_reach(cgrid_model m, cgrid_geometry geom, double *reach, size_t ndv);
+CGRID_EXPORT cgrid_status cgrid_model_dv_reach(cgrid_model m, cgrid_geometry geom, double *reach,
+                                               size_t ndv);
 /** Smallest distance between two point subsets of geom (e.g. upper and
  *  lower surface) after deforming by D: a design vector that keeps
  *  *gap >= a minimum thickness keeps the surfaces from crossing. */
-cgrid_status cgrid_model_min_gap(cgrid_model m, cgrid_geometry geom, size_t na, const int64_t *a,
-                                 size_t nb, const int64_t *b, const double *D, size_t ndv,
-                                 double *gap);
+CGRID_EXPORT cgrid_status cgrid_model_min_gap(cgrid_model m, cgrid_geometry geom, size_t na,
+                                              const int64_t *a, size_t nb, const int64_t *b,
+                                              const double *D, size_t ndv, double *gap);
 
 typedef struct {
   size_t inside;    /* located strictly inside the grid */
@@ -671,25 +675,25 @@ typedef struct {
   size_t outside;   /* in no cell: not moved by this grid */
   size_t fixed_nodes; /* Dirichlet nodes made by fixed points */
 } cgrid_location_report;
-cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g,
-                                         cgrid_geometry geom,
-                                         cgrid_location_report *r);
+CGRID_EXPORT cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g,
+                                                      cgrid_geometry geom,
+                                                      cgrid_location_report *r);
 /** Points of geom that lie in no grid that moves it and in the box of no
  *  FFD lattice associated with it (they never move). */
-cgrid_status cgrid_model_unmoved_points(cgrid_model m, cgrid_geometry geom, size_t *n);
+CGRID_EXPORT cgrid_status cgrid_model_unmoved_points(cgrid_model m, cgrid_geometry geom, size_t *n);
 /** 1 when geom is held still on purpose: associated with control grids,
  *  every time with moves = 0, and with no FFD lattice. */
-cgrid_status cgrid_model_geometry_held(cgrid_model m, cgrid_geometry geom, int *held);
+CGRID_EXPORT cgrid_status cgrid_model_geometry_held(cgrid_model m, cgrid_geometry geom, int *held);
 
 /** Locate points in a grid without a model: cell (linear cell index,
  *  -1 outside) and local coordinates xi (npts*dim) per point. A point
  *  shared by cells goes to the lowest cell index; each point's answer does
  *  not depend on the other points, their order or the threads. */
-cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x,
-                               int64_t *cell, double *xi);
+CGRID_EXPORT cgrid_status cgrid_grid_locate(cgrid_grid g, size_t npts, const double *x,
+                                            int64_t *cell, double *xi);
 /** Map local coordinates back: x = X_cell(xi). */
-cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
-                            const double *xi, double *x);
+CGRID_EXPORT cgrid_status cgrid_grid_map(cgrid_grid g, size_t npts, const int64_t *cell,
+                                         const double *xi, double *x);
 
 /* ---- free-form deformation (docs/numerics.md section 7), for comparison */
 /* A trivariate lattice of n[0] x n[1] x n[2] control points in a box
@@ -706,30 +710,31 @@ typedef enum {
   CGRID_FFD_BSPLINE = 1    /* uniform clamped B-spline of a chosen degree per axis */
 } cgrid_ffd_basis;
 
-cgrid_status cgrid_ffd_create(cgrid_model m, const char *name, const int *n,
-                              const double *origin, const double *length,
-                              const double *rot_deg, cgrid_ffd *ffd);
+CGRID_EXPORT cgrid_status cgrid_ffd_create(cgrid_model m, const char *name, const int *n,
+                                           const double *origin, const double *length,
+                                           const double *rot_deg, cgrid_ffd *ffd);
 /** Basis of the lattice (default Bernstein, degree n-1 on each axis; the
  *  degree argument is then ignored). CGRID_FFD_BSPLINE: degree >= 1, used
  *  on every axis and clamped to n-1 there (a 2-point axis is linear; degree
  *  n-1 is the Bernstein basis of that axis). */
-cgrid_status cgrid_ffd_set_basis(cgrid_ffd f, cgrid_ffd_basis basis, int degree);
+CGRID_EXPORT cgrid_status cgrid_ffd_set_basis(cgrid_ffd f, cgrid_ffd_basis basis, int degree);
 /** B-spline basis with its own degree per axis, each in 1..n[a]-1 (not
  *  clamped: a degree the axis cannot carry is an error). */
-cgrid_status cgrid_ffd_set_bspline_degrees(cgrid_ffd f, const int *degree);
+CGRID_EXPORT cgrid_status cgrid_ffd_set_bspline_degrees(cgrid_ffd f, const int *degree);
 /** Read a PyGeM parameter file (.prm): the box, and the displacements into
  *  mu (3*n0*n1*n2 values in the DV order above, may be NULL). */
-cgrid_status cgrid_ffd_read_prm(cgrid_model m, const char *name, const char *path,
-                                cgrid_ffd *ffd, double *mu, size_t nmu);
-cgrid_status cgrid_model_associate_ffd(cgrid_model m, cgrid_ffd f, cgrid_geometry geom);
+CGRID_EXPORT cgrid_status cgrid_ffd_read_prm(cgrid_model m, const char *name, const char *path,
+                                             cgrid_ffd *ffd, double *mu, size_t nmu);
+CGRID_EXPORT cgrid_status cgrid_model_associate_ffd(cgrid_model m, cgrid_ffd f,
+                                                    cgrid_geometry geom);
 /** Global index of the FFD's first design variable (after build). */
-cgrid_status cgrid_ffd_first_dv(cgrid_ffd f, int *k0, int *count);
+CGRID_EXPORT cgrid_status cgrid_ffd_first_dv(cgrid_ffd f, int *k0, int *count);
 /** Lattice folding: with design vector D, the Jacobian determinant of the
  *  deformed map u -> x at the (n0+1)(n1+1)(n2+1) sample points of the box;
  *  nneg = how many are <= 0 (folded), loc = where the first one is (local
  *  coordinates), min_det the smallest relative to the undeformed box. */
-cgrid_status cgrid_ffd_folding(cgrid_ffd f, const double *D, size_t ndv, size_t *nneg,
-                               double *loc, double *min_det);
+CGRID_EXPORT cgrid_status cgrid_ffd_folding(cgrid_ffd f, const double *D, size_t ndv, size_t *nneg,
+                                            double *loc, double *min_det);
 
 /* ---- output sets: a command's files appear together or not at all ----- */
 /* Declare the files a job reads (add_input) and writes (add), before the
@@ -746,26 +751,26 @@ cgrid_status cgrid_ffd_folding(cgrid_ffd f, const double *D, size_t ndv, size_t 
  * belongs to a process started after the file was written). What a kill in
  * the middle of the renames leaves: docs/output-safety.md. */
 typedef struct cgrid_outset_s *cgrid_outset;
-cgrid_status cgrid_outset_create(cgrid_outset *os);
+CGRID_EXPORT cgrid_status cgrid_outset_create(cgrid_outset *os);
 /** Destroy; an uncommitted set is aborted first. */
-cgrid_status cgrid_outset_destroy(cgrid_outset *os);
+CGRID_EXPORT cgrid_status cgrid_outset_destroy(cgrid_outset *os);
 /** A file the job reads (a path that does not exist is ignored). */
-cgrid_status cgrid_outset_add_input(cgrid_outset os, const char *path);
+CGRID_EXPORT cgrid_status cgrid_outset_add_input(cgrid_outset os, const char *path);
 /** allow = 1: outputs may replace inputs (after the job has read them). */
-cgrid_status cgrid_outset_allow_in_place(cgrid_outset os, int allow);
+CGRID_EXPORT cgrid_status cgrid_outset_allow_in_place(cgrid_outset os, int allow);
 /** A file the job will write (its folder need not exist yet). */
-cgrid_status cgrid_outset_add(cgrid_outset os, const char *path);
+CGRID_EXPORT cgrid_status cgrid_outset_add(cgrid_outset os, const char *path);
 /** The temporary to write declared output `path` to (borrowed); creates the
  *  folder and clears it of stale temporaries the first time. */
-cgrid_status cgrid_outset_temp(cgrid_outset os, const char *path, const char **tmp);
+CGRID_EXPORT cgrid_status cgrid_outset_temp(cgrid_outset os, const char *path, const char **tmp);
 /** Make every output appear: CGRID_ERR_STATE if one was not written,
  *  CGRID_ERR_WRITE if the disk refuses. Ends the set either way. */
-cgrid_status cgrid_outset_commit(cgrid_outset os);
+CGRID_EXPORT cgrid_status cgrid_outset_commit(cgrid_outset os);
 /** Remove the temporaries, rename nothing; ends the set. */
-cgrid_status cgrid_outset_abort(cgrid_outset os);
+CGRID_EXPORT cgrid_status cgrid_outset_abort(cgrid_outset os);
 /** The declared outputs, in the order they are renamed. */
-cgrid_status cgrid_outset_num(cgrid_outset os, size_t *n);
-cgrid_status cgrid_outset_path(cgrid_outset os, size_t i, const char **path);
+CGRID_EXPORT cgrid_status cgrid_outset_num(cgrid_outset os, size_t *n);
+CGRID_EXPORT cgrid_status cgrid_outset_path(cgrid_outset os, size_t i, const char **path);
 
 /* ---- case files (YAML; docs/case-file.md) ------------------------------ */
 typedef struct cgrid_case_s *cgrid_case;
@@ -774,30 +779,31 @@ typedef struct cgrid_case_s *cgrid_case;
  *  associations, fixed points. The model is not built. Errors name the
  *  file, line and key ("case.yaml:14: control_grids[0].faces.jmin.stations:
  *  expected a number, got 'x'"). */
-cgrid_status cgrid_case_load(const char *path, const char *device, cgrid_case *c);
-cgrid_status cgrid_case_destroy(cgrid_case *c);
-cgrid_model cgrid_case_model(cgrid_case c);
-cgrid_context cgrid_case_context(cgrid_case c);
+CGRID_EXPORT cgrid_status cgrid_case_load(const char *path, const char *device, cgrid_case *c);
+CGRID_EXPORT cgrid_status cgrid_case_destroy(cgrid_case *c);
+CGRID_EXPORT cgrid_model cgrid_case_model(cgrid_case c);
+CGRID_EXPORT cgrid_context cgrid_case_context(cgrid_case c);
 /** The case's `checks:` (minimum gaps between point subsets) for design
  *  vector D: CGRID_ERR_INVALID_ARG naming the first one violated. */
-cgrid_status cgrid_case_check(cgrid_case c, const double *D, size_t ndv);
+CGRID_EXPORT cgrid_status cgrid_case_check(cgrid_case c, const double *D, size_t ndv);
 /** Write every deformed geometry in its input format and as VTK, and every
  *  control grid with its perturbation, into dir (created if missing), as
  *  one output set (all files or none; an input file is never replaced).
  *  Lists the files written through `written` (may be NULL). */
-cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
-                                      void (*written)(const char *path, void *user),
-                                      void *user);
+CGRID_EXPORT cgrid_status cgrid_case_write_outputs(cgrid_case c, const char *dir,
+                                                   void (*written)(const char *path, void *user),
+                                                   void *user);
 /** The files the case read: the case file, then every geometry, grid and
  *  .prm file in the order loaded (borrowed paths). */
-cgrid_status cgrid_case_num_inputs(cgrid_case c, int *n);
-cgrid_status cgrid_case_input(cgrid_case c, int i, const char **path);
+CGRID_EXPORT cgrid_status cgrid_case_num_inputs(cgrid_case c, int *n);
+CGRID_EXPORT cgrid_status cgrid_case_input(cgrid_case c, int i, const char **path);
 /** The two halves of cgrid_case_write_outputs for a caller's output set:
  *  declare every file it would write into dir (before any work, so that a
  *  clash is refused first), then, after the deform, write them to os's
  *  temporaries; cgrid_outset_commit makes them appear. */
-cgrid_status cgrid_case_declare_outputs(cgrid_case c, const char *dir, cgrid_outset os);
-cgrid_status cgrid_case_write_into(cgrid_case c, const char *dir, cgrid_outset os);
+CGRID_EXPORT cgrid_status cgrid_case_declare_outputs(cgrid_case c, const char *dir,
+                                                     cgrid_outset os);
+CGRID_EXPORT cgrid_status cgrid_case_write_into(cgrid_case c, const char *dir, cgrid_outset os);
 
 /* ---- meshes and geometry files ----------------------------------------- */
 /** What a file holds: points (all blocks/zones concatenated), optional
@@ -831,31 +837,31 @@ typedef struct {
 /** Read a file. dim_hint: 2 or 3 to force the dimension of column files
  *  and Plot3D (0: detect). Errors name the file, the line and what was
  *  expected. */
-cgrid_status cgrid_mesh_read(const char *path, cgrid_format fmt, int dim_hint,
-                             cgrid_mesh *mesh);
-cgrid_status cgrid_mesh_destroy(cgrid_mesh *mesh);
-cgrid_status cgrid_mesh_get_info(cgrid_mesh mesh, cgrid_mesh_info *info);
-cgrid_status cgrid_mesh_coords(cgrid_mesh mesh, const double **x);
+CGRID_EXPORT cgrid_status cgrid_mesh_read(const char *path, cgrid_format fmt, int dim_hint,
+                                          cgrid_mesh *mesh);
+CGRID_EXPORT cgrid_status cgrid_mesh_destroy(cgrid_mesh *mesh);
+CGRID_EXPORT cgrid_status cgrid_mesh_get_info(cgrid_mesh mesh, cgrid_mesh_info *info);
+CGRID_EXPORT cgrid_status cgrid_mesh_coords(cgrid_mesh mesh, const double **x);
 /** Cells for normals and output (uniform kind), NULL if none. */
-cgrid_status cgrid_mesh_cells(cgrid_mesh mesh, int *nper, size_t *ncells,
-                              const int64_t **conn);
+CGRID_EXPORT cgrid_status cgrid_mesh_cells(cgrid_mesh mesh, int *nper, size_t *ncells,
+                                           const int64_t **conn);
 /** Name of marker i and its point indices (ascending, unique; borrowed). */
-cgrid_status cgrid_mesh_marker(cgrid_mesh mesh, int i, const char **name,
-                               size_t *npts, const int64_t **idx);
-cgrid_status cgrid_mesh_find_marker(cgrid_mesh mesh, const char *name, int *i);
+CGRID_EXPORT cgrid_status cgrid_mesh_marker(cgrid_mesh mesh, int i, const char **name, size_t *npts,
+                                            const int64_t **idx);
+CGRID_EXPORT cgrid_status cgrid_mesh_find_marker(cgrid_mesh mesh, const char *name, int *i);
 /** Node counts of structured block b (Plot3D blocks, CGNS zones). */
-cgrid_status cgrid_mesh_block_dims(cgrid_mesh mesh, int b, int *dims);
+CGRID_EXPORT cgrid_status cgrid_mesh_block_dims(cgrid_mesh mesh, int b, int *dims);
 /** The file the mesh was read from. */
-const char *cgrid_mesh_path(cgrid_mesh mesh);
+CGRID_EXPORT const char *cgrid_mesh_path(cgrid_mesh mesh);
 /** Write the mesh in the format it was read in, with coordinates x (npts*dim;
  *  NULL: the original ones). Temporary file + rename: no partial output. */
-cgrid_status cgrid_mesh_write(cgrid_mesh mesh, const double *x, const char *path);
+CGRID_EXPORT cgrid_status cgrid_mesh_write(cgrid_mesh mesh, const double *x, const char *path);
 /** Write as another format: VTK (.vtk/.vtu/.vtp/.vts by extension), points,
  *  SU2 surface file (marker points; marker -1: all points), NPY. */
-cgrid_status cgrid_mesh_write_as(cgrid_mesh mesh, const double *x, cgrid_format fmt,
-                                 int marker, const char *path);
+CGRID_EXPORT cgrid_status cgrid_mesh_write_as(cgrid_mesh mesh, const double *x, cgrid_format fmt,
+                                              int marker, const char *path);
 /** Format from a name ("su2", "plot3d", ...) or CGRID_FMT_AUTO if unknown. */
-cgrid_format cgrid_format_from_name(const char *name);
+CGRID_EXPORT cgrid_format cgrid_format_from_name(const char *name);
 
 /** Element quality of a deformed mesh. The elements rated: SU2 volume
  *  elements (not the markers' boundary elements), STL facets, the cells of
@@ -898,14 +904,14 @@ typedef struct {
  *  rounding of 0, to about 1e-16^(1/k)); the step returned is on the safe
  *  side of it. Deformation is linear in the design vector, so for x = x(D)
  *  the step is how far t D can go. */
-cgrid_status cgrid_mesh_quality(cgrid_mesh mesh, const double *x, size_t nx, double max_step,
-                                cgrid_mesh_quality_info *q);
+CGRID_EXPORT cgrid_status cgrid_mesh_quality(cgrid_mesh mesh, const double *x, size_t nx,
+                                             double max_step, cgrid_mesh_quality_info *q);
 /** Element quality (cgrid_mesh_quality) of geometry geom's file after the
  *  last deform: the whole mesh as cgrid_case_write_outputs writes it (the
  *  points the geometry does not hold keep their place). A geometry that was
  *  not read from a file with elements rates nothing (q->nelem = 0). */
-cgrid_status cgrid_case_mesh_quality(cgrid_case c, cgrid_geometry geom, double max_step,
-                                     cgrid_mesh_quality_info *q);
+CGRID_EXPORT cgrid_status cgrid_case_mesh_quality(cgrid_case c, cgrid_geometry geom,
+                                                  double max_step, cgrid_mesh_quality_info *q);
 
 /* ---- output ------------------------------------------------------------ */
 /** Legacy VTK UNSTRUCTURED_GRID of a geometry (original or deformed
@@ -914,19 +920,19 @@ cgrid_status cgrid_case_mesh_quality(cgrid_case c, cgrid_geometry geom, double m
  *  (deformed - original; zero for the original), as `cgrid deform` writes
  *  it. Written to a temporary file and renamed: a failure leaves no
  *  partial file. */
-cgrid_status cgrid_write_vtk_geometry(cgrid_geometry g, int deformed,
-                                      const char *path);
+CGRID_EXPORT cgrid_status cgrid_write_vtk_geometry(cgrid_geometry g, int deformed,
+                                                   const char *path);
 /** Legacy VTK structured grid of a control grid with its perturbation
  *  field of the last deform (vector "perturbation", scalar "magnitude"). */
-cgrid_status cgrid_write_vtk_grid(cgrid_grid g, const char *path);
+CGRID_EXPORT cgrid_status cgrid_write_vtk_grid(cgrid_grid g, const char *path);
 
 /** mkdir -p: create a folder and its parents (existing ones are fine). */
-cgrid_status cgrid_make_folder(const char *path);
+CGRID_EXPORT cgrid_status cgrid_make_folder(const char *path);
 
 /** Airfoil generator: NACA 4-digit (e.g. "0012"), closed trailing edge,
  *  npts points (odd), trailing edge -> upper -> leading edge -> lower ->
  *  trailing edge, cosine spacing, chord 1. out: 2*npts. */
-cgrid_status cgrid_naca4(const char *digits, int npts, double *out);
+CGRID_EXPORT cgrid_status cgrid_naca4(const char *digits, int npts, double *out);
 
 #ifdef __cplusplus
 }

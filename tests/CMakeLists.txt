@@ -21,6 +21,9 @@ function(cgrid_test name)
     add_test(NAME ${name}_ref COMMAND ${name})
     set_tests_properties(${name}_ref PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;${cache_env}"
                          SKIP_RETURN_CODE 77 LABELS "ref")
+    if(NOT CGRID_WITH_OPENCL) # the reference path alone
+      return()
+    endif()
     add_test(NAME ${name}_opencl COMMAND ${name})
     set_tests_properties(${name}_opencl PROPERTIES
                          ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};${cache_env};${device_env}"
@@ -28,7 +31,7 @@ function(cgrid_test name)
   elseif(T_HOST)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES ENVIRONMENT "${cache_env}" LABELS "ref")
-  else()
+  elseif(CGRID_WITH_OPENCL)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES
                          ENVIRONMENT "CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE};${cache_env};${device_env}"
@@ -37,6 +40,7 @@ function(cgrid_test name)
 endfunction()
 
 cgrid_test(test_smooth BOTH)
+if(CGRID_WITH_OPENCL) # PoCL's worker threads
 cgrid_test(test_runtime HOST)
 add_test(NAME test_runtime_user COMMAND test_runtime)
 set_tests_properties(test_runtime_user PROPERTIES ENVIRONMENT "POCL_AFFINITY=0" LABELS "ref")
@@ -45,6 +49,7 @@ cmake_host_system_information(RESULT CGRID_NCPU QUERY NUMBER_OF_LOGICAL_CORES)
 if(TASKSET AND CGRID_NCPU GREATER 1) # confined to CPU 1: not pinned
   add_test(NAME test_runtime_confined COMMAND ${TASKSET} -c 1 $<TARGET_FILE:test_runtime>)
   set_tests_properties(test_runtime_confined PROPERTIES LABELS "ref")
+endif()
 endif()
 cgrid_test(test_smooth_parity)
 cgrid_test(test_kernel_cache)
@@ -87,10 +92,12 @@ set_tests_properties(cli_output_safety_kill PROPERTIES LABELS "ref;slow") # ~2-3
 cgrid_cli_test(cli_mesh_quality_test)
 cgrid_cli_test(cli_small_test)
 # compiles every kernel program on an empty cache: slow under the sanitizers
+if(CGRID_WITH_OPENCL)
 cgrid_cli_test(cli_coldstart_test)
 set_tests_properties(cli_coldstart_test PROPERTIES
                      ENVIRONMENT "CGRID_DEVICE=ref;CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE}"
                      SKIP_RETURN_CODE 77 LABELS "opencl;slow")
+endif()
 cgrid_cli_test(cli_limits_test)
 # refusals take under 1 s (5 s under the sanitizers, beside other suites)
 if(CGRID_SANITIZE)
@@ -107,11 +114,13 @@ add_test(NAME cli_serve_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_te
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_serve_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
                      LABELS "ref" SKIP_RETURN_CODE 77 TIMEOUT 600)
+if(CGRID_WITH_OPENCL)
 add_test(NAME cli_serve_test_opencl COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_serve_test_opencl PROPERTIES
                      ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
                      LABELS "opencl" SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
 add_test(NAME cli_serve_page_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh --page
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_serve_page_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
@@ -132,3 +141,13 @@ cgrid_test(test_table_free BOTH)
 cgrid_test(test_mesh_quality BOTH LIBS ${CGNS_LIB})
 target_include_directories(test_mesh_quality PRIVATE ${CGNS_INCLUDE_DIR})
 cgrid_test(test_pointset BOTH)
+# The shared library exports exactly the functions of include/cgrid.h.
+add_test(NAME exports_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/exports_test.sh
+         $<TARGET_FILE:cgrid> ${CMAKE_SOURCE_DIR}/include/cgrid.h)
+set_tests_properties(exports_test PROPERTIES LABELS "ref")
+# Which backend a device string picks, with and without the OpenCL backend.
+if(CGRID_WITH_OPENCL)
+  cgrid_cli_test(cli_backend_test ARGS opencl)
+else()
+  cgrid_cli_test(cli_backend_test ARGS none)
+endif()
