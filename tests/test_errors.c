@@ -82,8 +82,8 @@ int main(void) {
           "a user-facing message names a source location: %s", cgrid_last_error());
   setenv("CGRID_DEBUG", "1", 1);
   T_FAILS(cgrid_smoother_create(ctx, 4, n2, NULL, 0, CGRID_WEIGHT_AVERAGE, ends, NULL, 0, &s),
-          CGRID_ERR_INVALID_ARG, "got 4 [invalid argument; host/smooth.c:");
-  T_CHECK(strstr(cgrid_last_error(), ".c:") && strstr(cgrid_last_error(), " in "),
+          CGRID_ERR_INVALID_ARG, "got 4 [invalid argument; host/");
+  T_CHECK(strstr(cgrid_last_error(), "smooth.c:") && strstr(cgrid_last_error(), " in "),
           "CGRID_DEBUG=1: no source location: %s", cgrid_last_error());
   unsetenv("CGRID_DEBUG");
 
