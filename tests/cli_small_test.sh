@@ -106,7 +106,7 @@ run 2 "bad case" -- "$cgrid" check "$work/bad.yaml"
 grep -qF "bad.yaml:" "$work/err" || fail "bad case: message lacks the file"
 grep -qE 'host/|\.c:[0-9]| in [a-z_]+\]' "$work/err" && { fail "user message names C source"; cat "$work/err"; }
 CGRID_DEBUG=1 "$cgrid" check "$work/bad.yaml" >"$work/out" 2>"$work/err"
-grep -qE '\[[a-z ]+; host/[a-z_0-9]+\.c:[0-9]+ in [a-z_0-9]+\]' "$work/err" ||
+grep -qE '\[[a-z ]+; host/[a-z_0-9/]+\.c:[0-9]+ in [a-z_0-9]+\]' "$work/err" ||
   { fail "CGRID_DEBUG=1: no source location"; cat "$work/err"; }
 
 # 6. curves in VTK: UNSTRUCTURED_GRID, npts-1 VTK_LINE cells (type 3) joining
