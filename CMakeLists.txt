@@ -62,12 +62,22 @@ if(CGRID_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# The OpenCL backend's own files; without it a stub that names why.
-set(CGRID_CL_SOURCES backend_cl.c backend_cl_interp.c backend_cl_mg.c device_cl.c cl_program.c)
-list(TRANSFORM CGRID_CL_SOURCES PREPEND ${CMAKE_SOURCE_DIR}/host/)
-set(CGRID_CL_NONE ${CMAKE_SOURCE_DIR}/host/backend_cl_none.c)
+# Library sources by folder (layers: docs/internals.md), and any still
+# directly in host/. The OpenCL backend's own files are in
+# host/device/opencl; without it a stub there says why.
+set(CGRID_HOST_DIRS core device solve model io case)
+set(CGRID_HOST_INCLUDE_DIRS ${CMAKE_SOURCE_DIR}/host)
+foreach(d ${CGRID_HOST_DIRS} device/opencl)
+  list(APPEND CGRID_HOST_INCLUDE_DIRS ${CMAKE_SOURCE_DIR}/host/${d})
+endforeach()
 file(GLOB CGRID_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.c)
-list(REMOVE_ITEM CGRID_LIB_SOURCES ${CGRID_CL_SOURCES} ${CGRID_CL_NONE})
+foreach(d ${CGRID_HOST_DIRS})
+  file(GLOB d_sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/${d}/*.c)
+  list(APPEND CGRID_LIB_SOURCES ${d_sources})
+endforeach()
+file(GLOB CGRID_CL_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/device/opencl/*.c)
+set(CGRID_CL_NONE ${CMAKE_SOURCE_DIR}/host/device/opencl/backend_cl_none.c)
+list(REMOVE_ITEM CGRID_CL_SOURCES ${CGRID_CL_NONE})
 if(CGRID_WITH_OPENCL)
   # Kernels: real .cl files, embedded into the library at build time.
   file(GLOB CGRID_KERNELS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
@@ -85,7 +95,7 @@ endif()
 
 add_library(cgrid_obj OBJECT ${CGRID_LIB_SOURCES})
 target_include_directories(cgrid_obj PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/host>)
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> "$<BUILD_INTERFACE:${CGRID_HOST_INCLUDE_DIRS}>")
 target_compile_options(cgrid_obj PRIVATE ${warn})
 target_link_libraries(cgrid_obj PUBLIC ${CGRID_DEVICE_LIBS} OpenMP::OpenMP_C)
 target_include_directories(cgrid_obj PRIVATE ${CGNS_INCLUDE_DIR} ${YAML_INCLUDE_DIR} ${INIH_INCLUDE_DIR}

@@ -3,7 +3,7 @@ foreach(b bench_smooth bench_deform bench_ffd bench_solvers bench_interp bench_v
           bench_locate)
   add_executable(${b} ${b}.c)
   target_link_libraries(${b} PRIVATE cgrid_static ${MATH_LIB})
-  target_include_directories(${b} PRIVATE ${CMAKE_SOURCE_DIR}/host)
+  target_include_directories(${b} PRIVATE ${CGRID_HOST_INCLUDE_DIRS})
   target_compile_options(${b} PRIVATE ${warn})
 endforeach()
 # runs the cgrid binary itself
@@ -13,7 +13,7 @@ target_compile_definitions(bench_coldstart PRIVATE CGRID_CLI="$<TARGET_FILE:cgri
 add_executable(bench_serve bench_serve.c)
 find_package(Threads REQUIRED)
 target_link_libraries(bench_serve PRIVATE cgrid_static Threads::Threads ${MATH_LIB})
-target_include_directories(bench_serve PRIVATE ${CMAKE_SOURCE_DIR}/host)
+target_include_directories(bench_serve PRIVATE ${CGRID_HOST_INCLUDE_DIRS})
 target_compile_options(bench_serve PRIVATE ${warn})
 target_compile_definitions(bench_serve PRIVATE CGRID_CLI="$<TARGET_FILE:cgrid_cli>"
                                                CGRID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -7,7 +7,7 @@ function(cgrid_test name)
   cmake_parse_arguments(T "BOTH;HOST" "" "LIBS" ${ARGN})
   add_executable(${name} ${name}.c)
   target_link_libraries(${name} PRIVATE cgrid_static ${MATH_LIB} ${T_LIBS})
-  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${CGRID_HOST_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${warn})
   target_compile_definitions(${name} PRIVATE CGRID_DATA_DIR="${CGRID_DATA_DIR}"
                                              CGRID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
