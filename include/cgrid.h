@@ -73,7 +73,7 @@ CGRID_EXPORT const char *cgrid_status_string(cgrid_status s);
 /** Message of the last error raised in this thread ("" if none): the
  *  status name, then what failed and why ("CGRID_ERR_PARSE: case.yaml:8:
  *  ..."). With $CGRID_DEBUG=1 it ends with the status description and the
- *  library's source location ("[parse error; host/case.c:120 in fn]"), and
+ *  library's source location ("[parse error; host/case/case.c:120 in fn]"), and
  *  every error is also logged to stderr. */
 CGRID_EXPORT const char *cgrid_last_error(void);
 /** Library version string. */

@@ -1,4 +1,4 @@
-/* Output sets (host/fileio.c): declared outputs appear together at commit
+/* Output sets (host/io/fileio.c): declared outputs appear together at commit
  * or not at all, never over a declared input, and the sweep removes only
  * the temporaries of processes that are gone. No numbers: host only. */
 #include <fcntl.h>

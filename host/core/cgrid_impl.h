@@ -142,7 +142,7 @@ typedef struct {
 } cgrid_device_caps;
 
 /* One table of operations per backend. A backend is a table and one line
- * in the list of host/context.c. */
+ * in the list of host/device/context.c. */
 typedef struct cgrid_backend {
   const char *name;
   /* The devices this backend offers (malloc'd, caller frees), NULL for a
@@ -342,7 +342,7 @@ struct cgrid_mg_xfer {
   double *hp_t, *hr_w;
 };
 
-/* The multigrid hierarchy (host/smooth_mg.c). The blocked cycle keeps,
+/* The multigrid hierarchy (host/solve/smooth_mg.c). The blocked cycle keeps,
  * per block of bw rhs, every level's state, source and residual side by
  * side (node-major, bw values per node) at offsets boff[l][0..2] (doubles)
  * of the block's bstride; the level-0 source is used only where the fine
