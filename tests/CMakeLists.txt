@@ -7,7 +7,7 @@ function(cgrid_test name)
   cmake_parse_arguments(T "BOTH;HOST" "" "LIBS" ${ARGN})
   add_executable(${name} ${name}.c)
   target_link_libraries(${name} PRIVATE cgrid_static ${MATH_LIB} ${T_LIBS})
-  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${CGRID_HOST_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${warn})
   target_compile_definitions(${name} PRIVATE CGRID_DATA_DIR="${CGRID_DATA_DIR}"
                                              CGRID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -21,6 +21,9 @@ function(cgrid_test name)
     add_test(NAME ${name}_ref COMMAND ${name})
     set_tests_properties(${name}_ref PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;${cache_env}"
                          SKIP_RETURN_CODE 77 LABELS "ref")
+    if(NOT CGRID_WITH_OPENCL) # the reference path alone
+      return()
+    endif()
     add_test(NAME ${name}_opencl COMMAND ${name})
     set_tests_properties(${name}_opencl PROPERTIES
                          ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};${cache_env};${device_env}"
@@ -28,7 +31,7 @@ function(cgrid_test name)
   elseif(T_HOST)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES ENVIRONMENT "${cache_env}" LABELS "ref")
-  else()
+  elseif(CGRID_WITH_OPENCL)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES
                          ENVIRONMENT "CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE};${cache_env};${device_env}"
@@ -37,6 +40,7 @@ function(cgrid_test name)
 endfunction()
 
 cgrid_test(test_smooth BOTH)
+if(CGRID_WITH_OPENCL) # PoCL's worker threads
 cgrid_test(test_runtime HOST)
 add_test(NAME test_runtime_user COMMAND test_runtime)
 set_tests_properties(test_runtime_user PROPERTIES ENVIRONMENT "POCL_AFFINITY=0" LABELS "ref")
@@ -45,6 +49,7 @@ cmake_host_system_information(RESULT CGRID_NCPU QUERY NUMBER_OF_LOGICAL_CORES)
 if(TASKSET AND CGRID_NCPU GREATER 1) # confined to CPU 1: not pinned
   add_test(NAME test_runtime_confined COMMAND ${TASKSET} -c 1 $<TARGET_FILE:test_runtime>)
   set_tests_properties(test_runtime_confined PROPERTIES LABELS "ref")
+endif()
 endif()
 cgrid_test(test_smooth_parity)
 cgrid_test(test_kernel_cache)
@@ -97,10 +102,12 @@ target_link_libraries(png_measure PRIVATE PkgConfig::CAIRO)
 target_compile_options(png_measure PRIVATE ${warn})
 cgrid_cli_test(cli_plot_test ARGS $<TARGET_FILE:png_measure>)
 # compiles every kernel program on an empty cache: slow under the sanitizers
+if(CGRID_WITH_OPENCL)
 cgrid_cli_test(cli_coldstart_test)
 set_tests_properties(cli_coldstart_test PROPERTIES
                      ENVIRONMENT "CGRID_DEVICE=ref;CGRID_TEST_OPENCL_DEVICE=${CGRID_TEST_DEVICE}"
                      SKIP_RETURN_CODE 77 LABELS "opencl;slow")
+endif()
 cgrid_cli_test(cli_limits_test)
 # the gallery demos; fig4 and fig5 build ten 201x81 tables of 64 columns
 cgrid_cli_test(cli_gallery_test)
@@ -121,11 +128,13 @@ add_test(NAME cli_serve_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_te
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_serve_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
                      LABELS "ref" SKIP_RETURN_CODE 77 TIMEOUT 600)
+if(CGRID_WITH_OPENCL)
 add_test(NAME cli_serve_test_opencl COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_serve_test_opencl PROPERTIES
                      ENVIRONMENT "CGRID_DEVICE=${CGRID_TEST_DEVICE};XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
                      LABELS "opencl" SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
 add_test(NAME cli_serve_page_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh --page
          $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR})
 set_tests_properties(cli_serve_page_test PROPERTIES ENVIRONMENT "CGRID_DEVICE=ref;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache"
@@ -174,4 +183,19 @@ else()
     add_test(NAME ${t} COMMAND sh -c "echo 'SKIP: built without MPI (CGRID_WITH_MPI)'; exit 77")
     set_tests_properties(${t} PROPERTIES LABELS "mpi" TIMEOUT 10 SKIP_RETURN_CODE 77)
   endforeach()
+endif()
+
+# The shared library exports exactly the functions of the public headers.
+set(public_headers ${CMAKE_SOURCE_DIR}/include/cgrid.h)
+if(CGRID_HAVE_MPI)
+  list(APPEND public_headers ${CMAKE_SOURCE_DIR}/include/cgrid_mpi.h)
+endif()
+add_test(NAME exports_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/exports_test.sh
+         $<TARGET_FILE:cgrid> ${public_headers})
+set_tests_properties(exports_test PROPERTIES LABELS "ref")
+# Which backend a device string picks, with and without the OpenCL backend.
+if(CGRID_WITH_OPENCL)
+  cgrid_cli_test(cli_backend_test ARGS opencl)
+else()
+  cgrid_cli_test(cli_backend_test ARGS none)
 endif()
