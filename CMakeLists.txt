@@ -80,7 +80,7 @@ endif()
 # Library sources by folder (layers: docs/internals.md), and any still
 # directly in host/. The OpenCL backend's own files are in
 # host/device/opencl; without it a stub there says why.
-set(CGRID_HOST_DIRS core device solve model io case)
+set(CGRID_HOST_DIRS core device solve model io case mpi)
 set(CGRID_HOST_INCLUDE_DIRS ${CMAKE_SOURCE_DIR}/host)
 foreach(d ${CGRID_HOST_DIRS} device/opencl)
   list(APPEND CGRID_HOST_INCLUDE_DIRS ${CMAKE_SOURCE_DIR}/host/${d})

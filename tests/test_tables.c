@@ -184,7 +184,7 @@ static void test_formats(void) {
   int nformats = 0;
   for (int id = 1; id < cgrid_format_end(); id++) {
     const cgrid_format_ops *f = cgrid_format_get(id);
-    T_CHECK(f != NULL, "format %d has no entry in host/formats.c", id);
+    T_CHECK(f != NULL, "format %d has no entry in host/io/formats.c", id);
     if (!f) continue;
     nformats++;
     T_CHECK((int)cgrid_format_from_name(f->name) == id, "name '%s' selects %d, not %d", f->name,

@@ -2,7 +2,7 @@
  * [z]" lines; faces and everything else are skipped), read and written.
  * The test suite builds it into test_format_example, which adds it to the
  * format table with cgrid_format_add; a built-in format is the same file
- * under host/ and one line in host/formats.c. */
+ * under host/io/ and one line in host/io/formats.c. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

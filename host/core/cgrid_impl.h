@@ -464,7 +464,7 @@ size_t cgrid_copy_finite(double *dst, const double *src, size_t n); /* first bad
 /* Element quality with nothing rated yet (mesh_quality.c). */
 void cgrid_mesh_quality_reset(cgrid_mesh_quality_info *q, double max_step);
 
-/* Case files with MPI (host/mpi_case.c): a case loaded as rank `rank` of
+/* Case files with MPI (host/mpi/mpi_case.c): a case loaded as rank `rank` of
  * nranks (its partitions of the geometries), and where a geometry's
  * points sit: part 0 whole, 1 a block (first, total), 2 a file per rank. */
 cgrid_status cgrid_case_load_part(const char *path, const char *device, int rank, int nranks,

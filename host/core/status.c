@@ -53,7 +53,7 @@ void cgrid_error_clear(void) {
 }
 
 /* The path from the last "host/" folder on (a checkout's own folder may
- * end in "host", as in .../buildhost/host/model.c). */
+ * end in "host", as in .../buildhost/host/model/model.c). */
 static const char *short_path(const char *file) {
   const char *p = NULL;
   for (const char *q = strstr(file, "host/"); q; q = strstr(q + 1, "host/"))

@@ -315,7 +315,7 @@ static void closest(int dim, const double *t, size_t nt, const double *p, double
 cgrid_status cgrid_model_fit(cgrid_model m, cgrid_geometry geom, const double *target,
                              size_t ntarget, const cgrid_fit_opts *opts, double *D, size_t ndv,
                              cgrid_fit_info *info) {
-  if (m && cgrid_par_size(m) > 1) /* rows on several ranks: host/mpi_fit.c */
+  if (m && cgrid_par_size(m) > 1) /* rows on several ranks: host/mpi/mpi_fit.c */
     return cgrid_par_fit(m, geom, target, ntarget, opts, D, ndv, info);
   if (!opts || !opts->curve) return fit_points(m, geom, target, ntarget, opts, D, ndv, info);
   CGRID_CHECK(m && m->built && geom && target && D && ndv == (size_t)m->ndv, CGRID_ERR_INVALID_ARG,

@@ -146,7 +146,7 @@ struct cgrid_model_s {
   cgrid_kernel_cache_stats tc;
   cgrid_progress_fn progress;
   void *progress_user;
-  struct cgrid_par_s *par; /* the MPI communicator (host/mpi.c); NULL: one process */
+  struct cgrid_par_s *par; /* the MPI communicator (host/mpi/mpi.c); NULL: one process */
 };
 
 /* The solver settings of grid g: its own, else the model's. */

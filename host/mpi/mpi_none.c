@@ -1,5 +1,5 @@
 /* The model's MPI hooks in a build without MPI: one process, nothing to
- * share (host/mpi_impl.h). */
+ * share (host/mpi/mpi_impl.h). */
 #ifndef CGRID_HAVE_MPI
 #include "mpi_impl.h"
 

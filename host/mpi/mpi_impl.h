@@ -1,6 +1,6 @@
 /* The model's hooks into MPI (host/mpi*.c). Without MPI, or with no
  * communicator of more than one rank, each hook does nothing and returns
- * its status argument, so that host/model.c reads the same either way. */
+ * its status argument, so that host/model/model.c reads the same either way. */
 #ifndef CGRID_MPI_IMPL_H
 #define CGRID_MPI_IMPL_H
 
@@ -31,12 +31,12 @@ cgrid_status cgrid_par_table_share(struct cgrid_model_s *m, cgrid_status st, dou
                                    size_t nn, size_t ncol, const int *cols, int nnz);
 /* the largest *n over the ranks, after agreeing on st */
 cgrid_status cgrid_par_max_int(struct cgrid_model_s *m, cgrid_status st, int *n);
-/* host/fit.c for host/mpi_fit.c: how many singular values the unbounded
+/* host/model/fit.c for host/mpi/mpi_fit.c: how many singular values the unbounded
  * fit keeps, and the spectral part of the fit's info (VT is overwritten) */
 int cgrid_fit_kept(size_t k, const double *S, const cgrid_fit_opts *o, double *rcond);
 cgrid_status cgrid_fit_spectrum(size_t k, size_t n, const double *S, double *VT, double rcond,
                                 int kept, cgrid_fit_info *info);
-/* the distributed least-squares fit (host/mpi_fit.c) */
+/* the distributed least-squares fit (host/mpi/mpi_fit.c) */
 cgrid_status cgrid_par_fit(struct cgrid_model_s *m, struct cgrid_geometry_s *geom,
                            const double *target, size_t ntarget, const cgrid_fit_opts *opts,
                            double *D, size_t ndv, cgrid_fit_info *info);
