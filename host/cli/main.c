@@ -26,7 +26,7 @@ static const struct {
     {"fit", "CASE --target GEOM=FILE", "least-squares design vector for a target", cli_fit},
     {"serve", "CASE [--port N]", "the deformation service over HTTP", cli_serve},
     {"plot", "CASE [--dv FILE] -o FILE.png", "picture of the grids and geometries", cli_plot},
-    {"info", "", "list OpenCL devices and the default", cli_info},
+    {"info", "", "list the devices and the default", cli_info},
     {"version", "", "print the version", cmd_version},
     {"help", "", "this text", cmd_help},
 };
