@@ -9,6 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "case_copies.h"
 #include "yaml_util.h"
 
 typedef struct {
@@ -390,112 +391,123 @@ static cgrid_status load_algebraic(cgrid_grid g, int dim, const cy_node *n) {
   return CGRID_SUCCESS;
 }
 
-static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
-  static const char *const keys[] = {"name",    "dims",     "box",     "file",   "extrude",
-                                     "annulus", "periodic", "weights", "solver", "stations",
-                                     "faces",   "algebraic", "interior", NULL};
-  CGRID_CALL(cy_keys(n, keys));
-  int f, fb, ff, fe;
-  cy_node v = cy_get(n, "name", &f);
-  const char *name;
-  if (!f) return cy_expect(n, "a control grid with a 'name'");
-  CGRID_CALL(cy_string(&v, &name));
-  int fan;
-  cy_node box = cy_get(n, "box", &fb), file = cy_get(n, "file", &ff), ext = cy_get(n, "extrude", &fe),
-          ann = cy_get(n, "annulus", &fan);
-  if (fb + ff + fe + fan != 1)
-    return cy_expect(n, "exactly one of 'box', 'file', 'extrude' or 'annulus'");
-  cgrid_grid g = NULL;
-  int dim = 0;
-  if (fan) { /* an O-grid (2-D) or a tube (3-D with z: [z0, z1]); i is periodic */
-    static const char *const ak[] = {"center", "r_in", "r_out", "z", NULL};
-    CGRID_CALL(cy_keys(&ann, ak));
-    cy_node dn = cy_get(n, "dims", &f);
-    if (!f) return cy_expect(n, "'dims' [n_theta, n_r] or [n_theta, n_r, n_z] with 'annulus'");
-    long d[3];
-    int nd;
-    CGRID_CALL(cy_ints(&dn, d, 2, 3, 2, &nd));
-    double ctr[2] = {0, 0}, rin = 0, rout = 0, z[2] = {0, 1};
-    v = cy_get(&ann, "center", &f);
-    if (f) CGRID_CALL(cy_doubles(&v, ctr, 2, 2, NULL));
-    v = cy_get(&ann, "r_in", &f);
-    if (!f) return cy_expect(&ann, "'r_in' and 'r_out'");
-    CGRID_CALL(cy_double(&v, &rin));
-    v = cy_get(&ann, "r_out", &f);
-    if (!f) return cy_expect(&ann, "'r_in' and 'r_out'");
-    CGRID_CALL(cy_double(&v, &rout));
-    v = cy_get(&ann, "z", &f);
-    if (f) CGRID_CALL(cy_doubles(&v, z, 2, 2, NULL));
-    dim = nd;
-    CTX(n, cgrid_grid_create_tube(c->model, name, (int)d[0], (int)d[1], nd == 3 ? (int)d[2] : 0, ctr,
-                                  rin, rout, z[0], z[1], &g));
-  } else if (fb || fe) {
-    cy_node dn = cy_get(n, "dims", &f);
-    if (!f) return cy_expect(n, "'dims' (node counts per axis) with 'box' or 'extrude'");
-    long d[3];
-    int nd;
-    CGRID_CALL(cy_ints(&dn, d, 2, 3, 2, &nd));
-    int dims[3] = {(int)d[0], (int)d[1], nd == 3 ? (int)d[2] : 1};
-    double lo[3], hi[3], stretch[3];
-    int hs;
-    if (fb) {
-      dim = nd;
-      CGRID_CALL(load_box(&box, dim, lo, hi, stretch, &hs));
-      CTX(n, cgrid_grid_create_box(c->model, name, dim, dims, lo, hi, hs ? stretch : NULL, &g));
-    } else {
-      static const char *const ek[] = {"base", "sweep", "twist", "center", NULL};
-      CGRID_CALL(cy_keys(&ext, ek));
-      if (nd != 3) return cy_expect(&dn, "3 node counts for an extruded grid");
-      dim = 3;
-      cy_node base = cy_get(&ext, "base", &f);
-      if (!f) return cy_expect(&ext, "'base: {lo: [x, y], hi: [x, y]}'");
-      CGRID_CALL(load_box(&base, 2, lo, hi, stretch, &hs));
-      int n2[2] = {dims[0], dims[1]};
-      double *b2;
-      CGRID_CALL(cgrid_calloc((size_t)n2[0] * n2[1] * 2, sizeof(double), &b2));
-      for (int j = 0; j < n2[1]; j++)
-        for (int i = 0; i < n2[0]; i++) {
-          b2[2 * (i + n2[0] * j)] = lo[0] + (hi[0] - lo[0]) * i / (n2[0] - 1);
-          b2[2 * (i + n2[0] * j) + 1] = lo[1] + (hi[1] - lo[1]) * j / (n2[1] - 1);
-        }
-      double sweep[3] = {0, 0, 1}, twist = 0, center[2] = {0, 0};
-      v = cy_get(&ext, "sweep", &f);
-      cgrid_status st = f ? cy_doubles(&v, sweep, 3, 3, NULL) : CGRID_SUCCESS;
-      v = cy_get(&ext, "twist", &f);
-      if (!st && f) st = cy_double(&v, &twist);
-      v = cy_get(&ext, "center", &f);
-      if (!st && f) st = cy_doubles(&v, center, 2, 2, NULL);
-      if (!st) st = cgrid_grid_create_extrude(c->model, name, n2, b2, (size_t)n2[0] * n2[1] * 2,
-                                              dims[2], sweep, twist, center, &g);
-      free(b2);
-      if (st) return cgrid_error_push(st, "%s:%d: %s", n->d->file, cy_line(n), n->path);
+/* annulus: an O-grid (2-D) or a tube (3-D with z: [z0, z1]); i is periodic */
+static cgrid_status load_annulus(cgrid_case c, const cy_node *n, const cy_node *ann,
+                                 const char *name, cgrid_grid *g, int *dim) {
+  static const char *const ak[] = {"center", "r_in", "r_out", "z", NULL};
+  CGRID_CALL(cy_keys(ann, ak));
+  int f;
+  cy_node dn = cy_get(n, "dims", &f);
+  if (!f) return cy_expect(n, "'dims' [n_theta, n_r] or [n_theta, n_r, n_z] with 'annulus'");
+  long d[3];
+  int nd;
+  CGRID_CALL(cy_ints(&dn, d, 2, 3, 2, &nd));
+  double ctr[2] = {0, 0}, rin = 0, rout = 0, z[2] = {0, 1};
+  cy_node v = cy_get(ann, "center", &f);
+  if (f) CGRID_CALL(cy_doubles(&v, ctr, 2, 2, NULL));
+  v = cy_get(ann, "r_in", &f);
+  if (!f) return cy_expect(ann, "'r_in' and 'r_out'");
+  CGRID_CALL(cy_double(&v, &rin));
+  v = cy_get(ann, "r_out", &f);
+  if (!f) return cy_expect(ann, "'r_in' and 'r_out'");
+  CGRID_CALL(cy_double(&v, &rout));
+  v = cy_get(ann, "z", &f);
+  if (f) CGRID_CALL(cy_doubles(&v, z, 2, 2, NULL));
+  *dim = nd;
+  CTX(n, cgrid_grid_create_tube(c->model, name, (int)d[0], (int)d[1], nd == 3 ? (int)d[2] : 0, ctr,
+                                rin, rout, z[0], z[1], g));
+  return CGRID_SUCCESS;
+}
+
+/* extrude: a 2-D box swept (and twisted) into 3-D */
+static cgrid_status load_extrude(cgrid_case c, const cy_node *n, const cy_node *ext,
+                                 const char *name, const int *dims, cgrid_grid *g) {
+  static const char *const ek[] = {"base", "sweep", "twist", "center", NULL};
+  CGRID_CALL(cy_keys(ext, ek));
+  int f, hs;
+  double lo[3], hi[3], stretch[3];
+  cy_node base = cy_get(ext, "base", &f);
+  if (!f) return cy_expect(ext, "'base: {lo: [x, y], hi: [x, y]}'");
+  CGRID_CALL(load_box(&base, 2, lo, hi, stretch, &hs));
+  int n2[2] = {dims[0], dims[1]};
+  double *b2;
+  CGRID_CALL(cgrid_calloc((size_t)n2[0] * n2[1] * 2, sizeof(double), &b2));
+  for (int j = 0; j < n2[1]; j++)
+    for (int i = 0; i < n2[0]; i++) {
+      b2[2 * (i + n2[0] * j)] = lo[0] + (hi[0] - lo[0]) * i / (n2[0] - 1);
+      b2[2 * (i + n2[0] * j) + 1] = lo[1] + (hi[1] - lo[1]) * j / (n2[1] - 1);
     }
-  } else {
-    const char *fname;
-    CGRID_CALL(cy_string(&file, &fname));
-    char path[4300];
-    CGRID_CALL(resolve(c, fname, path, sizeof path));
-    cgrid_mesh mesh;
-    CTX(&file, cgrid_mesh_read(path, CGRID_FMT_PLOT3D, 0, &mesh));
-    cgrid_mesh_info in;
-    cgrid_mesh_get_info(mesh, &in);
-    const double *x;
-    cgrid_mesh_coords(mesh, &x);
-    int dims[3] = {0, 0, 0};
-    cgrid_status st = CGRID_SUCCESS;
-    if (in.nblocks != 1)
-      st = cy_expect(&file, "a single-block Plot3D grid");
-    else {
-      st = cgrid_mesh_block_dims(mesh, 0, dims);
-    }
-    dim = in.dim;
-    if (!st) st = cgrid_grid_create_coords(c->model, name, dim, dims, x, in.npts * dim, &g);
-    if (!st && (st = cgrid_grid_check(g))) /* folded cells: name the file */
-      cgrid_error_push(st, "%s", path);
-    cgrid_mesh_destroy(&mesh);
-    if (st) return cgrid_error_push(st, "%s:%d: %s", file.d->file, cy_line(&file), file.path);
+  double sweep[3] = {0, 0, 1}, twist = 0, center[2] = {0, 0};
+  cy_node v = cy_get(ext, "sweep", &f);
+  cgrid_status st = f ? cy_doubles(&v, sweep, 3, 3, NULL) : CGRID_SUCCESS;
+  v = cy_get(ext, "twist", &f);
+  if (!st && f) st = cy_double(&v, &twist);
+  v = cy_get(ext, "center", &f);
+  if (!st && f) st = cy_doubles(&v, center, 2, 2, NULL);
+  if (!st)
+    st = cgrid_grid_create_extrude(c->model, name, n2, b2, (size_t)n2[0] * n2[1] * 2, dims[2],
+                                   sweep, twist, center, g);
+  free(b2);
+  if (st) return cgrid_error_push(st, "%s:%d: %s", n->d->file, cy_line(n), n->path);
+  return CGRID_SUCCESS;
+}
+
+/* box or extrude: both take 'dims' */
+static cgrid_status load_box_grid(cgrid_case c, const cy_node *n, const cy_node *box,
+                                  const cy_node *ext, const char *name, cgrid_grid *g, int *dim) {
+  int f;
+  cy_node dn = cy_get(n, "dims", &f);
+  if (!f) return cy_expect(n, "'dims' (node counts per axis) with 'box' or 'extrude'");
+  long d[3];
+  int nd;
+  CGRID_CALL(cy_ints(&dn, d, 2, 3, 2, &nd));
+  int dims[3] = {(int)d[0], (int)d[1], nd == 3 ? (int)d[2] : 1};
+  if (!box) {
+    if (nd != 3) return cy_expect(&dn, "3 node counts for an extruded grid");
+    *dim = 3;
+    return load_extrude(c, n, ext, name, dims, g);
   }
-  v = cy_get(n, "periodic", &f);
+  double lo[3], hi[3], stretch[3];
+  int hs;
+  *dim = nd;
+  CGRID_CALL(load_box(box, nd, lo, hi, stretch, &hs));
+  CTX(n, cgrid_grid_create_box(c->model, name, nd, dims, lo, hi, hs ? stretch : NULL, g));
+  return CGRID_SUCCESS;
+}
+
+/* file: node coordinates of a single-block Plot3D grid */
+static cgrid_status load_grid_file(cgrid_case c, const cy_node *file, const char *name,
+                                   cgrid_grid *g, int *dim) {
+  const char *fname;
+  CGRID_CALL(cy_string(file, &fname));
+  char path[4300];
+  CGRID_CALL(resolve(c, fname, path, sizeof path));
+  cgrid_mesh mesh;
+  CTX(file, cgrid_mesh_read(path, CGRID_FMT_PLOT3D, 0, &mesh));
+  cgrid_mesh_info in;
+  cgrid_mesh_get_info(mesh, &in);
+  const double *x;
+  cgrid_mesh_coords(mesh, &x);
+  int dims[3] = {0, 0, 0};
+  cgrid_status st = CGRID_SUCCESS;
+  if (in.nblocks != 1)
+    st = cy_expect(file, "a single-block Plot3D grid");
+  else {
+    st = cgrid_mesh_block_dims(mesh, 0, dims);
+  }
+  *dim = in.dim;
+  if (!st) st = cgrid_grid_create_coords(c->model, name, in.dim, dims, x, in.npts * in.dim, g);
+  if (!st && (st = cgrid_grid_check(*g))) /* folded cells: name the file */
+    cgrid_error_push(st, "%s", path);
+  cgrid_mesh_destroy(&mesh);
+  if (st) return cgrid_error_push(st, "%s:%d: %s", file->d->file, cy_line(file), file->path);
+  return CGRID_SUCCESS;
+}
+
+/* periodic axes, weight rule, the grid's own solver settings, 3-D stations */
+static cgrid_status load_grid_settings(cgrid_case c, const cy_node *n, cgrid_grid g, int dim) {
+  int f;
+  cy_node v = cy_get(n, "periodic", &f);
   if (f) {
     if (!cy_is_seq(&v)) return cy_expect(&v, "a list of axes (i, j, k)");
     for (size_t i = 0; i < cy_len(&v); i++) {
@@ -534,7 +546,43 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
       CTX(&s, cgrid_grid_set_axis_stations(g, a, ns, st));
     }
   }
-  v = cy_get(n, "algebraic", &f);
+  return CGRID_SUCCESS;
+}
+
+/* interior design variables: {name, nodes: [[i, j(, k)], ...], direction} */
+static cgrid_status load_interior(cgrid_grid g, int dim, const cy_node *it) {
+  cgrid_grid_info gi;
+  cgrid_grid_get_info(g, &gi);
+  static const char *const ik[] = {"name", "nodes", "direction", NULL};
+  CGRID_CALL(cy_keys(it, ik));
+  cy_node nm = cy_get(it, "name", NULL), nodes = cy_get(it, "nodes", NULL),
+          dn = cy_get(it, "direction", NULL);
+  const char *iname;
+  double dir[3] = {0, 0, 0};
+  CGRID_CALL(cy_string(&nm, &iname));
+  CGRID_CALL(cy_doubles(&dn, dir, dim, dim, NULL));
+  size_t nn = cy_len(&nodes);
+  if (!cy_is_seq(&nodes) || !nn) return cy_expect(&nodes, "a list of [i, j(, k)] node indices");
+  int64_t *idx = calloc(nn, sizeof *idx);
+  cgrid_status st = idx ? CGRID_SUCCESS : CGRID_ERR_OUT_OF_MEMORY;
+  for (size_t q = 0; q < nn && !st; q++) {
+    cy_node nq = cy_at(&nodes, q);
+    long ijk[3] = {0, 0, 0};
+    st = cy_ints(&nq, ijk, dim, dim, 0, NULL);
+    for (int a = 0; a < dim && !st; a++)
+      if (ijk[a] >= gi.n[a]) st = cy_expect(&nq, "node indices inside the grid");
+    if (!st) idx[q] = ijk[0] + (int64_t)gi.n[0] * (ijk[1] + (int64_t)gi.n[1] * ijk[2]);
+  }
+  if (!st) st = cgrid_grid_add_interior_dv(g, iname, nn, idx, dir);
+  free(idx);
+  if (st) return cgrid_error_push(st, "%s:%d: %s", it->d->file, cy_line(it), it->path);
+  return CGRID_SUCCESS;
+}
+
+/* algebraic and interior variables, then the faces */
+static cgrid_status load_grid_design(const cy_node *n, cgrid_grid g, int dim) {
+  int f;
+  cy_node v = cy_get(n, "algebraic", &f);
   if (f) {
     if (!cy_is_seq(&v)) return cy_expect(&v, "a list of algebraic design variables");
     for (size_t i = 0; i < cy_len(&v); i++) {
@@ -543,35 +591,11 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
     }
   }
   v = cy_get(n, "interior", &f);
-  if (f) { /* interior design variables: {name, nodes: [[i, j(, k)], ...], direction} */
+  if (f) {
     if (!cy_is_seq(&v)) return cy_expect(&v, "a list of interior design variables");
-    cgrid_grid_info gi;
-    cgrid_grid_get_info(g, &gi);
     for (size_t i = 0; i < cy_len(&v); i++) {
       cy_node it = cy_at(&v, i);
-      static const char *const ik[] = {"name", "nodes", "direction", NULL};
-      CGRID_CALL(cy_keys(&it, ik));
-      cy_node nm = cy_get(&it, "name", NULL), nodes = cy_get(&it, "nodes", NULL),
-              dn = cy_get(&it, "direction", NULL);
-      const char *iname;
-      double dir[3] = {0, 0, 0};
-      CGRID_CALL(cy_string(&nm, &iname));
-      CGRID_CALL(cy_doubles(&dn, dir, dim, dim, NULL));
-      size_t nn = cy_len(&nodes);
-      if (!cy_is_seq(&nodes) || !nn) return cy_expect(&nodes, "a list of [i, j(, k)] node indices");
-      int64_t *idx = calloc(nn, sizeof *idx);
-      cgrid_status st = idx ? CGRID_SUCCESS : CGRID_ERR_OUT_OF_MEMORY;
-      for (size_t q = 0; q < nn && !st; q++) {
-        cy_node nq = cy_at(&nodes, q);
-        long ijk[3] = {0, 0, 0};
-        st = cy_ints(&nq, ijk, dim, dim, 0, NULL);
-        for (int a = 0; a < dim && !st; a++)
-          if (ijk[a] >= gi.n[a]) st = cy_expect(&nq, "node indices inside the grid");
-        if (!st) idx[q] = ijk[0] + (int64_t)gi.n[0] * (ijk[1] + (int64_t)gi.n[1] * ijk[2]);
-      }
-      if (!st) st = cgrid_grid_add_interior_dv(g, iname, nn, idx, dir);
-      free(idx);
-      if (st) return cgrid_error_push(st, "%s:%d: %s", it.d->file, cy_line(&it), it.path);
+      CGRID_CALL(load_interior(g, dim, &it));
     }
   }
   v = cy_get(n, "faces", &f);
@@ -582,6 +606,62 @@ static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
       cy_node fn = cy_get(&v, face_words[face], &fa);
       if (fa) CGRID_CALL(load_face(g, dim, face, &fn));
     }
+  }
+  return CGRID_SUCCESS;
+}
+
+static cgrid_status load_grid(cgrid_case c, const cy_node *n) {
+  static const char *const keys[] = {"name",    "dims",      "box",      "file",   "extrude",
+                                     "annulus", "periodic",  "weights",  "solver", "stations",
+                                     "faces",   "algebraic", "interior", "copies", NULL};
+  CGRID_CALL(cy_keys(n, keys));
+  int f, fb, ff, fe, fan;
+  cy_node v = cy_get(n, "name", &f);
+  const char *name;
+  if (!f) return cy_expect(n, "a control grid with a 'name'");
+  CGRID_CALL(cy_string(&v, &name));
+  char gname[72];
+  cgrid_case_grid_name(n, name, gname, sizeof gname);
+  cy_node cp = cy_get(n, "copies", &f);
+  if (f && strlen(name) > 50) return cy_expect(&v, "a name of at most 50 characters with 'copies'");
+  cy_node box = cy_get(n, "box", &fb), file = cy_get(n, "file", &ff),
+          ext = cy_get(n, "extrude", &fe), ann = cy_get(n, "annulus", &fan);
+  if (fb + ff + fe + fan != 1)
+    return cy_expect(n, "exactly one of 'box', 'file', 'extrude' or 'annulus'");
+  cgrid_grid g = NULL;
+  int dim = 0;
+  if (fan)
+    CGRID_CALL(load_annulus(c, n, &ann, gname, &g, &dim));
+  else if (fb || fe)
+    CGRID_CALL(load_box_grid(c, n, fb ? &box : NULL, &ext, gname, &g, &dim));
+  else
+    CGRID_CALL(load_grid_file(c, &file, gname, &g, &dim));
+  CGRID_CALL(load_grid_settings(c, n, g, dim));
+  CGRID_CALL(load_grid_design(n, g, dim));
+  if (f) CGRID_CALL(cgrid_case_copies(c, &cp, g, name)); /* a row: host/case_copies.c */
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_case_geometry_copies(cgrid_case c, const char *name, int count, const double *R,
+                                        const double *t, cgrid_geometry *out) {
+  int gi = -1;
+  for (int i = 0; i < c->ngeoms && gi < 0; i++)
+    if (!strcmp(c->geoms[i].name, name)) gi = i;
+  if (gi < 0) return CGRID_ERR_NOT_FOUND;
+  case_geom *grown = realloc(c->geoms, (c->ngeoms + count - 1) * sizeof *grown);
+  CGRID_CHECK(grown != NULL, CGRID_ERR_OUT_OF_MEMORY, "geometry copies");
+  c->geoms = grown;
+  snprintf(c->geoms[gi].name, sizeof c->geoms[gi].name, "%s@0", name);
+  cgrid_case_geometry_rename(c->geoms[gi].geom, c->geoms[gi].name);
+  out[0] = c->geoms[gi].geom;
+  for (int k = 1; k < count; k++) { /* written as points and VTK (no source file of their own) */
+    case_geom *g = &c->geoms[c->ngeoms];
+    memset(g, 0, sizeof *g);
+    snprintf(g->name, sizeof g->name, "%s@%d", name, k);
+    snprintf(g->ext, sizeof g->ext, "dat");
+    CGRID_CALL(cgrid_geometry_copy(out[0], g->name, R + 9 * k, t + 3 * k, &g->geom));
+    out[k] = g->geom;
+    c->ngeoms++;
   }
   return CGRID_SUCCESS;
 }
@@ -984,17 +1064,18 @@ static cgrid_status load_body(cgrid_case c, cy_doc *d, const char *device) {
       cy_node it = cy_at(&as, i);
       CGRID_CALL(load_assoc(c, &it));
     }
-  } else { /* default: every geometry in every grid of its dimension */
-    for (size_t i = 0; fg && i < cy_len(&grids); i++) {
-      cy_node it = cy_at(&grids, i), nm = cy_get(&it, "name", NULL);
+  } else { /* default: every geometry in every grid of its dimension (a copy: its own) */
+    int ngrids = 0;
+    cgrid_model_num_grids(c->model, &ngrids);
+    for (int i = 0; fg && i < ngrids; i++) {
       cgrid_grid g;
-      cgrid_model_find_grid(c->model, cy_scalar(&nm), &g);
+      cgrid_model_grid_at(c->model, i, &g);
       cgrid_grid_info gi;
       cgrid_grid_get_info(g, &gi);
       for (int k = 0; k < c->ngeoms; k++) {
         cgrid_geometry_info in;
         cgrid_geometry_get_info(c->geoms[k].geom, &in);
-        if (in.dim == gi.dim)
+        if (in.dim == gi.dim && !cgrid_case_pair_apart(g, c->geoms[k].geom))
           CGRID_CALL(cgrid_model_associate_if_inside(c->model, g, c->geoms[k].geom));
       }
     }

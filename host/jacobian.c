@@ -43,8 +43,14 @@ cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J,
   for (int a = 0; a < m->nassoc; a++) {
     cgrid_assoc *as = &m->assoc[a];
     if (as->geom != geom || !as->moves) continue;
-    const struct cgrid_grid_s *g = as->g;
+    struct cgrid_grid_s *g = as->g;
     const size_t ncol = (size_t)g->ndp;
+    const double *T;
+    cgrid_status st = cgrid_row_table(g, &T); /* a row's copy: the lead's, turned */
+    if (st) {
+      free(row);
+      return st;
+    }
     for (size_t p = 0; p < geom->npts; p++) {
       if (as->cell[p] < 0) continue;
       size_t corner[8];
@@ -54,7 +60,7 @@ cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J,
       for (int c = 0; c < dim; c++) {
         for (size_t q = 0; q < ncol; q++) {
           double v = 0;
-          for (int k = 0; k < (1 << dim); k++) v += w[k] * g->table[(corner[k] * ncol + q) * dim + c];
+          for (int k = 0; k < (1 << dim); k++) v += w[k] * T[(corner[k] * ncol + q) * dim + c];
           row[q] = v;
         }
         cgrid_link_transpose(m, g->dv0, g->ndp, row, J + (p * dim + c) * ndv);

@@ -57,7 +57,7 @@ cgrid_status cgrid_model_set_dv_bounds(cgrid_model m, const char *name, double l
   return CGRID_SUCCESS;
 }
 
-static void dp_name(const struct cgrid_grid_s *g, int p, char *out, size_t cap) {
+void cgrid_dp_name(const struct cgrid_grid_s *g, int p, char *out, size_t cap) {
   const cgrid_dpoint *d = &g->dp[p];
   if (d->face == -1) snprintf(out, cap, "%s", g->alg_name[d->st[0]]);
   else if (d->face == -2) snprintf(out, cap, "%s", g->int_name[d->st[0]]);
@@ -74,7 +74,7 @@ cgrid_status cgrid_link_prepare(struct cgrid_model_s *m) {
   CGRID_CALL(cgrid_calloc(ndp ? ndp : 1, sizeof *names, &names));
   for (int i = 0; i < m->ngrids; i++)
     for (int p = 0; p < m->grids[i]->ndp; p++)
-      dp_name(m->grids[i], p, names[m->grids[i]->dv0 + p], sizeof names[0]);
+      cgrid_dp_name(m->grids[i], p, names[m->grids[i]->dv0 + p], sizeof names[0]);
   int *refs = NULL, *own = NULL;
   cgrid_status st = cgrid_calloc(ndp ? ndp : 1, sizeof(int), &refs);
   if (!st) st = cgrid_calloc(ndp ? ndp : 1, sizeof(int), &own);

@@ -87,6 +87,7 @@ cgrid_status cgrid_model_destroy(cgrid_model *mp) {
     free(m->assoc[i].xi);
     cgrid_interp_free(m->ctx, &m->assoc[i].ip);
   }
+  cgrid_rows_free(m);
   for (int i = 0; i < m->ngrids; i++) free_grid(m->ctx, m->grids[i]);
   cgrid_ffd_free_all(m);
   cgrid_link_free(m);
@@ -129,6 +130,7 @@ cgrid_status cgrid_assoc_add(struct cgrid_model_s *m, cgrid_grid g, cgrid_geomet
   a[m->nassoc].g = g;
   a[m->nassoc].geom = geom;
   a[m->nassoc].moves = moves != 0;
+  a[m->nassoc].row = -1; /* not in a row's stack (row.c) */
   m->nassoc++;
   return CGRID_SUCCESS;
 }
@@ -229,8 +231,11 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   uint64_t key[2] = {0, 0};
   int cache = cgrid_table_cache_enabled(m);
   if (cache) cgrid_table_key(g, opts, g->table, ncol, key);
-  if (cache && cgrid_table_cache_load(m, key, nn, ncol, g->table))
+  if (cache && cgrid_table_cache_load(m, key, nn, ncol, g->table)) {
+    m->tables_loaded++;
     return CGRID_SUCCESS; /* no solve */
+  }
+  m->tables_solved++;
   double tk = cgrid_wtime();
   cgrid_status st = CGRID_SUCCESS;
   cgrid_smoother s = NULL;
@@ -690,16 +695,23 @@ cgrid_status cgrid_model_build(cgrid_model m) {
   t[0] = cgrid_wtime();
   CGRID_CALL(cgrid_model_prepare(m));
   t[1] = cgrid_wtime();
+  m->tables_solved = m->tables_loaded = m->tables_shared = 0;
+  for (int i = 0; i < m->ngrids; i++) m->grids[i]->table_free = pick_table_free(m, m->grids[i]);
+  CGRID_CALL(cgrid_rows_find(m)); /* rigid copies: no table of their own */
   for (int i = 0; i < m->ngrids; i++) {
     if (m->progress) m->progress(m->grids[i]->name, 0.0, m->progress_user);
     struct cgrid_grid_s *g = m->grids[i];
-    g->table_free = pick_table_free(m, g);
+    if (g->lead) {
+      CGRID_CALL(cgrid_row_copy_buffers(m, g));
+      continue;
+    }
     CGRID_CALL(g->table_free ? build_table_free(m, g) : build_table(m, g));
     CGRID_CALL(build_grid_buffers(m, g));
     if (m->progress) m->progress(m->grids[i]->name, 1.0, m->progress_user);
   }
   t[2] = cgrid_wtime();
   for (int i = 0; i < m->nassoc; i++) CGRID_CALL(cgrid_interp_setup(m, &m->assoc[i]));
+  CGRID_CALL(cgrid_rows_setup(m)); /* each row's points in one interpolation */
   t[3] = cgrid_wtime();
   CGRID_CALL(cgrid_ffd_build(m));
   for (int i = 0; i < m->ngeoms; i++) CGRID_CALL(cgrid_geometry_buffers(m, m->geoms[i]));
@@ -790,6 +802,7 @@ static cgrid_status grid_fields(cgrid_model m, const double *D, int deform) {
   cgrid_link_values(m, D, m->vdp); /* design-point values v = L D */
   for (int i = 0; i < m->ngrids; i++) {
     struct cgrid_grid_s *g = m->grids[i];
+    if (g->in_row) continue;        /* cgrid_rows_fields */
     if (deform) g->field_stale = 1; /* on the device; read when asked for */
     if (g->table_free) {
       CGRID_CALL(field_free(m, g, m->vdp + g->dv0));
@@ -803,6 +816,7 @@ static cgrid_status grid_fields(cgrid_model m, const double *D, int deform) {
     }
     CGRID_CALL(b->field(m->ctx, g->nnodes, g->ndp, g->dim, &g->dtable, &g->dv, &g->dfield));
   }
+  CGRID_CALL(cgrid_rows_fields(m, deform));
   return cgrid_ffd_fields(m, D);
 }
 
@@ -814,7 +828,7 @@ static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, con
   int applied = 0;
   for (int i = 0; i < m->nassoc; i++) {
     cgrid_assoc *a = &m->assoc[i];
-    if (a->geom != geom || !a->moves) continue;
+    if (a->geom != geom || !a->moves || a->row >= 0) continue; /* rows: cgrid_rows_add */
     const cgrid_buf *in = applied ? out : cgrid_assoc_base(a, base);
     CGRID_CALL(b->interp(m->ctx, &a->ip, &a->g->dfield, in, out));
     applied++;
@@ -838,6 +852,7 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
       CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
     else
       memcpy(g->x, g->x0, g->npts * g->dim * sizeof(double)); /* in no moving grid */
+    moved |= cgrid_rows_add(m, g, g->x);
     size_t bad;
     CGRID_CHECK(!moved || cgrid_all_finite(g->x, g->npts * g->dim, &bad), CGRID_ERR_NOT_FINITE,
                 "the design vector moves point %zu of geometry '%s' to a NaN or infinite "
@@ -871,7 +886,7 @@ cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes, in
   CGRID_CHECK(!g->table_free, CGRID_ERR_STATE,
               "grid '%s' runs table-free (its table would exceed the memory cap): it has no table",
               g->name);
-  *T = g->table;
+  CGRID_CALL(cgrid_row_table(g, T)); /* a copy's: the lead's, turned */
   if (nnodes) *nnodes = g->nnodes;
   if (ncol) *ncol = g->ndp;
   return CGRID_SUCCESS;
@@ -894,7 +909,9 @@ cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v
   CGRID_CALL(b->buf_write(m->ctx, &geom->du, out));
   int moved;
   CGRID_CALL(accumulate(m, geom, &geom->du, &geom->du, &moved));
-  return moved ? b->buf_read(m->ctx, &geom->du, out) : CGRID_SUCCESS; /* else J v = 0 */
+  if (moved) CGRID_CALL(b->buf_read(m->ctx, &geom->du, out)); /* else J v = 0 so far */
+  cgrid_rows_add(m, geom, out);
+  return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geoms,
@@ -932,8 +949,12 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
     for (int k = 0; k < m->nassoc && !st; k++) {
       cgrid_assoc *a = &m->assoc[k];
       struct cgrid_grid_s *g = a->g;
-      if (a->geom != geom || !a->moves || !g->ndp) continue;
+      if (a->geom != geom || !a->moves || !g->ndp || a->row >= 0) continue; /* rows below */
       st = b->interp_t(m->ctx, &a->ip, seed, &g->dgnode);
+      if (!st && g->lead) { /* a copy's point set outside its row's stack */
+        st = cgrid_row_copy_vjp(m, g, out);
+        continue;
+      }
       if (!st && g->table_free) {
         int gi = 0;
         while (m->grids[gi] != g) gi++;
@@ -952,6 +973,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
     if (!st) st = cgrid_ffd_vjp(m, geom, out, seed);
     if (wrap.p) b->buf_free(m->ctx, &wrap); /* the queue has finished: results were read */
   }
+  if (!st) st = cgrid_rows_vjp(m, ngeom, geoms, u, out); /* one interp_t per row */
   for (int gi = 0; gi < m->ngrids && !st; gi++) { /* one adjoint solve per table-free grid */
     struct cgrid_grid_s *g = m->grids[gi];
     if (!gfree[gi]) continue;
@@ -963,6 +985,14 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
   free(gfree);
   free(gcol);
   return st;
+}
+
+cgrid_status cgrid_model_table_counts(cgrid_model m, int *solved, int *loaded, int *shared) {
+  CGRID_CALL(check_built(m));
+  if (solved) *solved = m->tables_solved;
+  if (loaded) *loaded = m->tables_loaded;
+  if (shared) *shared = m->tables_shared;
+  return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g, cgrid_geometry geom,

@@ -58,6 +58,14 @@ struct cgrid_grid_s {
   double *field;            /* nnodes*dim, last deform (read back on demand) */
   int field_stale;          /* the device holds a newer field than `field` */
   cgrid_buf dtable, dfield, dv, dgnode, dgcol, dgpart;
+  /* rows (row.c): a rigid copy x = R x_lead + t of an earlier grid with
+   * the same set-up solves no table of its own (docs/rows.md) */
+  struct cgrid_grid_s *lead;     /* NULL: its own table */
+  double R[9], t[3];             /* the motion from lead, when lead is set */
+  struct cgrid_grid_s *copy_src; /* cgrid_grid_copy: the source (a hint for rows) */
+  double copy_R[9], copy_t[3];   /* the motion from copy_src */
+  int copy_set, copy_k;          /* case copies: block tag (> 0) and copy index */
+  int in_row;                    /* its field comes from its row (row.c) */
 };
 
 struct cgrid_geometry_s {
@@ -71,6 +79,7 @@ struct cgrid_geometry_s {
   int64_t *conn;
   unsigned char *fixed; /* npts flags, NULL if none */
   cgrid_buf dx0, dx, du;
+  int copy_set, copy_k; /* case copies: block tag (> 0) and copy index */
 };
 
 typedef struct {
@@ -82,7 +91,24 @@ typedef struct {
   double *xi;
   cgrid_location_report report;
   cgrid_interp ip;
+  int row;      /* row.c: the row whose one interpolation covers it, -1 none */
+  size_t slot0; /* its first slot in that row's stack */
 } cgrid_assoc;
+
+/* A row: grids g[0] (the lead, which has the table) .. g[n-1], each a
+ * rigid motion of the lead; their associations' points stacked so that
+ * each product is one interpolation launch (row.c). */
+typedef struct {
+  int n;
+  struct cgrid_grid_s **g;
+  int shared;    /* every copy's design points have the lead's link rows */
+  size_t nslots; /* stacked points */
+  cgrid_interp ip;
+  cgrid_buf dfield, dzero, dout, dseed, dgnode, dtmp, dv;
+  double *hfield; /* n*nnodes*fs: the stacked field */
+  double *hout;   /* nslots*dim: the last stacked W field */
+  double *hg;     /* n*nnodes*dim: the last stacked W^T u */
+} cgrid_row;
 
 struct cgrid_ffd_s {
   struct cgrid_model_s *model;
@@ -146,6 +172,10 @@ struct cgrid_model_s {
   cgrid_kernel_cache_stats tc;
   cgrid_progress_fn progress;
   void *progress_user;
+  int nrows;
+  cgrid_row *rows;
+  int tables_solved, tables_loaded, tables_shared; /* last build: solves, cache hits, copies */
+  int ncopy_sets;
 };
 
 /* The solver settings of grid g: its own, else the model's. */
@@ -210,7 +240,32 @@ int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t 
                            double *table);
 void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
                              const double *table);
+/* row.c */
+/* Grids that are rigid copies of an earlier grid with the same set-up get
+ * a lead (before the tables); then the rows' stacked interpolation (after
+ * the associations' own set-up). */
+cgrid_status cgrid_rows_find(struct cgrid_model_s *m);
+cgrid_status cgrid_rows_setup(struct cgrid_model_s *m);
+void cgrid_rows_free(struct cgrid_model_s *m);
+/* A copy's build: the host field and a device field for unstacked points. */
+cgrid_status cgrid_row_copy_buffers(struct cgrid_model_s *m, struct cgrid_grid_s *g);
+/* g's table, for a copy the lead's rotated (made on first use). */
+cgrid_status cgrid_row_table(struct cgrid_grid_s *g, const double **T);
+/* After the leads' fields T v: every row's stacked field (deform: also the
+ * copies' host fields), then one interpolation per row into hout. */
+cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform);
+/* x += the rows' W field for the points of geom; 1 if any row moved it. */
+int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s *geom, double *x);
+/* out += the rows' part of the VJP: one transposed interpolation per row. */
+cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geometry *geoms,
+                            const double *const *u, double *out);
+/* The VJP part of a copy's unstacked association: W^T u in g->dgnode. */
+cgrid_status cgrid_row_copy_vjp(struct cgrid_model_s *m, struct cgrid_grid_s *g, double *out);
+/* 1 when grid and geometry are copies of one case block with other indices. */
+int cgrid_copies_apart(const struct cgrid_grid_s *g, const struct cgrid_geometry_s *geom);
 /* link.c */
+/* The default name of g's design point p (docs/numerics.md section 2). */
+void cgrid_dp_name(const struct cgrid_grid_s *g, int p, char *out, size_t cap);
 cgrid_status cgrid_link_prepare(struct cgrid_model_s *m);
 void cgrid_link_free(struct cgrid_model_s *m);
 /* vdp = L D for every design point */

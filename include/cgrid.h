@@ -401,6 +401,28 @@ cgrid_status cgrid_grid_add_algebraic_dv(cgrid_grid g, const char *name,
 cgrid_status cgrid_grid_add_interior_dv(cgrid_grid g, const char *name, size_t n,
                                         const int64_t *nodes, const double *dir);
 
+/** Rows (docs/rows.md). A rigidly moved copy of grid g named `name`:
+ *  node x goes to R x + t (R row-major 3x3, a proper rotation; about z,
+ *  the top-left 2x2, for a 2-D grid), with g's faces, stations, weights,
+ *  solver settings, algebraic and interior variables; vector directions,
+ *  axes, centres and ramps move with it. A geometry_normal direction keeps
+ *  its geometry's name (set the copy's own with cgrid_grid_set_direction).
+ *  Any grid that is such a motion of an earlier grid with the same set-up
+ *  (nodes and directions to 1e-12 relative, whether made by this call or
+ *  given separately) solves no table: it uses the earlier one's, turned,
+ *  and its points join that grid's row, one interpolation launch per row.
+ *  CGRID_ROWS=0 in the environment turns the sharing off. */
+CGRID_EXPORT cgrid_status cgrid_grid_copy(cgrid_grid g, const char *name, const double *R,
+                                          const double *t, cgrid_grid *out);
+/** A copy of geometry geom's original points (and cells) moved to R x + t. */
+CGRID_EXPORT cgrid_status cgrid_geometry_copy(cgrid_geometry geom, const char *name,
+                                              const double *R, const double *t,
+                                              cgrid_geometry *out);
+/** Tables of the last build: solved, loaded from the table cache, and
+ *  shared (grids of a row that use another grid's table). */
+CGRID_EXPORT cgrid_status cgrid_model_table_counts(cgrid_model m, int *solved, int *loaded,
+                                                   int *shared);
+
 typedef struct {
   int dim, n[3], periodic[3];
   size_t nnodes;

@@ -63,6 +63,7 @@ endif()
 cgrid_test(test_formats HOST LIBS ${CGNS_LIB})
 target_include_directories(test_formats PRIVATE ${CGNS_INCLUDE_DIR})
 cgrid_test(test_case BOTH)
+cgrid_test(test_rows BOTH)
 # A CLI script: the cgrid binary, the source and data folders (then ARGS),
 # on the reference path with the build's own cache folder.
 function(cgrid_cli_test name)

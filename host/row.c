@@ -1,0 +1,704 @@
+/* Rows of control grids (docs/rows.md): grids that are rigid motions
+ * x = R x_lead + t of an earlier grid with the same set-up share its table
+ * (the table of a copy is the lead's with every displacement vector turned
+ * by R), and the points of a row's associations are stacked so that each
+ * deformation, JVP and VJP is one interpolation launch per row. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model_impl.h"
+
+#define ROW_TOL 1e-12 /* relative: nodes to the grid diagonal, directions to 1 */
+
+/* ---- small linear algebra (R row-major 3x3, 2-D grids use the top-left) */
+static void rot_apply(const double *R, const double *x, double *y) {
+  for (int r = 0; r < 3; r++) y[r] = R[3 * r] * x[0] + R[3 * r + 1] * x[1] + R[3 * r + 2] * x[2];
+}
+
+static void rot_apply_t(const double *R, const double *x, double *y) {
+  for (int r = 0; r < 3; r++) y[r] = R[r] * x[0] + R[3 + r] * x[1] + R[6 + r] * x[2];
+}
+
+static void vec_of(const double *x, int dim, double *v) {
+  v[0] = x[0];
+  v[1] = x[1];
+  v[2] = dim == 3 ? x[2] : 0;
+}
+
+/* R proper rotation (orthonormal, det +1, and about z in 2-D) to 1e-12. */
+static int is_rotation(const double *R, int dim) {
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double d = 0;
+      for (int k = 0; k < 3; k++) d += R[3 * k + i] * R[3 * k + j];
+      if (fabs(d - (i == j)) > ROW_TOL) return 0;
+    }
+  double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+               R[2] * (R[3] * R[7] - R[4] * R[6]);
+  if (fabs(det - 1) > ROW_TOL) return 0;
+  return dim == 3 || (fabs(R[2]) + fabs(R[5]) + fabs(R[6]) + fabs(R[7]) <= ROW_TOL);
+}
+
+static cgrid_status copy_list(const double *src, int n, double **dst) {
+  *dst = NULL;
+  if (!n) return CGRID_SUCCESS;
+  CGRID_CALL(cgrid_calloc(n, sizeof(double), dst));
+  memcpy(*dst, src, n * sizeof(double));
+  return CGRID_SUCCESS;
+}
+
+static void move_alg(const double *R, const double *t, const cgrid_algebraic_dv *a,
+                     cgrid_algebraic_dv *b) {
+  *b = *a;
+  rot_apply(R, a->v, b->v);
+  rot_apply(R, a->c, b->c);
+  rot_apply(R, a->s, b->s);
+  double st = 0;
+  for (int c = 0; c < 3; c++) {
+    b->c[c] += t[c];
+    st += b->s[c] * t[c];
+  }
+  b->s0 = a->s0 + st; /* s'.x' = s.x + s'.t */
+  b->s1 = a->s1 + st;
+}
+
+cgrid_status cgrid_grid_copy(cgrid_grid g, const char *name, const double *R, const double *t,
+                             cgrid_grid *out) {
+  CGRID_CHECK(g && R && t && out, CGRID_ERR_INVALID_ARG, "grid, motion or output is NULL");
+  *out = NULL;
+  CGRID_CHECK(is_rotation(R, g->dim), CGRID_ERR_INVALID_ARG,
+              "copy '%s' of control grid '%s': R is not a proper rotation%s", name ? name : "",
+              g->name, g->dim == 2 ? " about z" : "");
+  const int dim = g->dim;
+  struct cgrid_grid_s *c;
+  CGRID_CALL(cgrid_model_add_grid(g->model, name, dim, g->n, &c));
+  for (size_t q = 0; q < g->nnodes; q++) {
+    double x[3], y[3];
+    vec_of(g->x + q * dim, dim, x);
+    rot_apply(R, x, y);
+    for (int d = 0; d < dim; d++) c->x[q * dim + d] = y[d] + t[d];
+  }
+  c->weight = g->weight;
+  c->has_opts = g->has_opts;
+  c->opts = g->opts;
+  memcpy(c->periodic, g->periodic, sizeof c->periodic);
+  memcpy(c->face, g->face, sizeof c->face);
+  memcpy(c->dir, g->dir, sizeof c->dir);
+  memcpy(c->dirgeom, g->dirgeom, sizeof c->dirgeom);
+  memcpy(c->smooth, g->smooth, sizeof c->smooth);
+  for (int f = 0; f < 6; f++) rot_apply(R, g->dirvec[f], c->dirvec[f]);
+  for (int f = 0; f < 6; f++) {
+    c->nst_face[f] = g->nst_face[f];
+    CGRID_CALL(copy_list(g->st_face[f], g->nst_face[f], &c->st_face[f]));
+  }
+  for (int a = 0; a < 3; a++) {
+    c->nst_axis[a] = g->nst_axis[a];
+    CGRID_CALL(copy_list(g->st_axis[a], g->nst_axis[a], &c->st_axis[a]));
+  }
+  for (int k = 0; k < g->nalg; k++) {
+    cgrid_algebraic_dv a;
+    move_alg(R, t, &g->alg[k], &a);
+    CGRID_CALL(cgrid_grid_add_algebraic_dv(c, g->alg_name[k], &a));
+  }
+  for (int k = 0; k < g->nint; k++) {
+    double d[3];
+    rot_apply(R, g->int_dir[k], d);
+    size_t e0 = g->int_ptr[k];
+    CGRID_CALL(cgrid_grid_add_interior_dv(c, g->int_name[k], g->int_ptr[k + 1] - e0,
+                                          g->int_nodes + e0, d));
+  }
+  /* the motion from the first source, composed: x_c = R (Rs x_s + ts) + t */
+  const struct cgrid_grid_s *src = g->copy_src ? g->copy_src : g;
+  double Rs[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, ts[3] = {0, 0, 0};
+  if (g->copy_src) {
+    memcpy(Rs, g->copy_R, sizeof Rs);
+    memcpy(ts, g->copy_t, sizeof ts);
+  }
+  c->copy_src = (struct cgrid_grid_s *)src;
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++)
+      c->copy_R[3 * i + j] = R[3 * i] * Rs[j] + R[3 * i + 1] * Rs[3 + j] + R[3 * i + 2] * Rs[6 + j];
+    c->copy_t[i] = R[3 * i] * ts[0] + R[3 * i + 1] * ts[1] + R[3 * i + 2] * ts[2] + t[i];
+  }
+  *out = c;
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_geometry_copy(cgrid_geometry geom, const char *name, const double *R,
+                                 const double *t, cgrid_geometry *out) {
+  CGRID_CHECK(geom && R && t && out, CGRID_ERR_INVALID_ARG, "geometry, motion or output is NULL");
+  *out = NULL;
+  CGRID_CHECK(!geom->model->prepared, CGRID_ERR_STATE,
+              "model is built; copy geometries before building");
+  CGRID_CHECK(is_rotation(R, geom->dim), CGRID_ERR_INVALID_ARG,
+              "copy '%s' of geometry '%s': R is not a proper rotation", name ? name : "",
+              geom->name);
+  const int dim = geom->dim;
+  double *x;
+  CGRID_CALL(cgrid_calloc(geom->npts * dim, sizeof(double), &x));
+  for (size_t p = 0; p < geom->npts; p++) {
+    double a[3], b[3];
+    vec_of(geom->x0 + p * dim, dim, a);
+    rot_apply(R, a, b);
+    for (int d = 0; d < dim; d++) x[p * dim + d] = b[d] + t[d];
+  }
+  cgrid_status st =
+      cgrid_geometry_new(geom->model, name, dim, geom->npts, x, geom->npts * dim, out);
+  free(x);
+  CGRID_CALL(st);
+  if (geom->conn) CGRID_CALL(cgrid_geometry_set_cells(*out, geom->nper, geom->ncells, geom->conn));
+  return CGRID_SUCCESS;
+}
+
+int cgrid_copies_apart(const struct cgrid_grid_s *g, const struct cgrid_geometry_s *geom) {
+  return g->copy_set > 0 && g->copy_set == geom->copy_set && g->copy_k != geom->copy_k;
+}
+
+/* ---- finding rows ------------------------------------------------------ */
+
+/* Everything but the node positions and directions that the table depends
+ * on: the same solve operator and the same boundary-data pattern. */
+static int same_setup(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b) {
+  if (a->dim != b->dim || memcmp(a->n, b->n, sizeof a->n) || a->weight != b->weight ||
+      a->table_free || b->table_free)
+    return 0;
+  for (int d = 0; d < 3; d++)
+    if (a->periodic[d] || b->periodic[d]) return 0; /* stacking needs cell-base corners */
+  const cgrid_solve_opts *oa = cgrid_grid_opts(a), *ob = cgrid_grid_opts(b);
+  if (oa->solver != ob->solver || oa->max_iters != ob->max_iters || oa->rtol != ob->rtol ||
+      oa->omega != ob->omega || oa->mg_pre != ob->mg_pre || oa->mg_post != ob->mg_post ||
+      cgrid_mg_omega(oa) != cgrid_mg_omega(ob) || oa->mg_f32 != ob->mg_f32 ||
+      oa->check_every != ob->check_every)
+    return 0;
+  if (memcmp(a->face, b->face, sizeof a->face) || memcmp(a->dir, b->dir, sizeof a->dir) ||
+      memcmp(a->smooth, b->smooth, sizeof a->smooth))
+    return 0;
+  for (int f = 0; f < 6; f++)
+    if (a->nst_face[f] != b->nst_face[f] ||
+        (a->nst_face[f] && memcmp(a->st_face[f], b->st_face[f], a->nst_face[f] * sizeof(double))))
+      return 0;
+  for (int x = 0; x < 3; x++)
+    if (a->nst_axis[x] != b->nst_axis[x] ||
+        (a->nst_axis[x] && memcmp(a->st_axis[x], b->st_axis[x], a->nst_axis[x] * sizeof(double))))
+      return 0;
+  if (a->ndp != b->ndp || a->nalg != b->nalg || a->nint != b->nint) return 0;
+  for (int p = 0; p < a->ndp; p++)
+    if (memcmp(a->dp[p].s, b->dp[p].s, sizeof a->dp[p].s) || a->dp[p].face != b->dp[p].face ||
+        memcmp(a->dp[p].st, b->dp[p].st, sizeof a->dp[p].st))
+      return 0;
+  for (int k = 0; k < a->nalg; k++)
+    if (a->alg[k].kind != b->alg[k].kind) return 0;
+  if (a->nint && (memcmp(a->int_ptr, b->int_ptr, (a->nint + 1) * sizeof *a->int_ptr) ||
+                  memcmp(a->int_nodes, b->int_nodes, a->int_ptr[a->nint] * sizeof *a->int_nodes)))
+    return 0;
+  if (memcmp(a->dirichlet, b->dirichlet, a->nnodes)) return 0; /* fixed points included */
+  if (!a->imask != !b->imask || (a->imask && memcmp(a->imask, b->imask, a->nnodes))) return 0;
+  return 1;
+}
+
+static double norm3(const double *v) {
+  return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+/* An orthonormal frame (columns) from grid nodes 0, the last node along i
+ * and along j (3-D: their cross product third); 0 when degenerate. */
+static int node_frame(const struct cgrid_grid_s *g, double *F) {
+  const int dim = g->dim;
+  double o[3], a[3], b[3], e1[3], e2[3], e3[3];
+  vec_of(g->x, dim, o);
+  vec_of(g->x + (size_t)(g->n[0] - 1) * dim, dim, a);
+  vec_of(g->x + (size_t)g->n[0] * (g->n[1] - 1) * dim, dim, b);
+  for (int c = 0; c < 3; c++) {
+    e1[c] = a[c] - o[c];
+    e2[c] = b[c] - o[c];
+  }
+  double n1 = norm3(e1);
+  if (!(n1 > 0)) return 0;
+  for (int c = 0; c < 3; c++) e1[c] /= n1;
+  if (dim == 2) {
+    e2[0] = -e1[1];
+    e2[1] = e1[0];
+    e2[2] = 0;
+  } else {
+    double d = e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2];
+    for (int c = 0; c < 3; c++) e2[c] -= d * e1[c];
+    double n2 = norm3(e2);
+    if (!(n2 > 1e-6 * norm3(b) + 0 && n2 > 0)) return 0;
+    for (int c = 0; c < 3; c++) e2[c] /= n2;
+  }
+  e3[0] = e1[1] * e2[2] - e1[2] * e2[1];
+  e3[1] = e1[2] * e2[0] - e1[0] * e2[2];
+  e3[2] = e1[0] * e2[1] - e1[1] * e2[0];
+  for (int r = 0; r < 3; r++) {
+    F[3 * r] = e1[r];
+    F[3 * r + 1] = e2[r];
+    F[3 * r + 2] = e3[r];
+  }
+  return 1;
+}
+
+/* The motion b = R a + t: from the copies' construction where both come
+ * from one source, else from the nodes' frames. */
+static int motion(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b, double *R,
+                  double *t) {
+  const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, z[3] = {0, 0, 0};
+  const struct cgrid_grid_s *sa = a->copy_src ? a->copy_src : a,
+                            *sb = b->copy_src ? b->copy_src : b;
+  if (sa == sb) { /* x_b = Rb Ra^T (x_a - ta) + tb */
+    const double *Ra = a->copy_src ? a->copy_R : I, *Rb = b->copy_src ? b->copy_R : I;
+    const double *ta = a->copy_src ? a->copy_t : z, *tb = b->copy_src ? b->copy_t : z;
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++)
+        R[3 * i + j] =
+            Rb[3 * i] * Ra[3 * j] + Rb[3 * i + 1] * Ra[3 * j + 1] + Rb[3 * i + 2] * Ra[3 * j + 2];
+    double rt[3];
+    rot_apply(R, ta, rt);
+    for (int c = 0; c < 3; c++) t[c] = tb[c] - rt[c];
+    return 1;
+  }
+  double Fa[9], Fb[9];
+  if (!node_frame(a, Fa) || !node_frame(b, Fb)) return 0;
+  for (int i = 0; i < 3; i++) /* R = Fb Fa^T */
+    for (int j = 0; j < 3; j++)
+      R[3 * i + j] =
+          Fb[3 * i] * Fa[3 * j] + Fb[3 * i + 1] * Fa[3 * j + 1] + Fb[3 * i + 2] * Fa[3 * j + 2];
+  double xa[3], xb[3], rx[3];
+  vec_of(a->x, a->dim, xa);
+  vec_of(b->x, b->dim, xb);
+  rot_apply(R, xa, rx);
+  for (int c = 0; c < 3; c++) t[c] = xb[c] - rx[c];
+  return 1;
+}
+
+static double diagonal(const struct cgrid_grid_s *g) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, s = 0;
+  for (size_t q = 0; q < g->nnodes; q++)
+    for (int d = 0; d < g->dim; d++) {
+      lo[d] = fmin(lo[d], g->x[q * g->dim + d]);
+      hi[d] = fmax(hi[d], g->x[q * g->dim + d]);
+    }
+  for (int d = 0; d < g->dim; d++) s += (hi[d] - lo[d]) * (hi[d] - lo[d]);
+  return sqrt(s);
+}
+
+static int close_vec(const double *R, const double *a, const double *b, double tol) {
+  double ra[3];
+  rot_apply(R, a, ra);
+  for (int c = 0; c < 3; c++)
+    if (fabs(ra[c] - b[c]) > tol) return 0;
+  return 1;
+}
+
+/* b = R a + t to ROW_TOL: every node, every design face's direction at
+ * every node, the algebraic and interior variables' vectors. Then b's
+ * boundary data is R times a's, and so is its table. */
+static int same_under(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b, const double *R,
+                      const double *t) {
+  if (!is_rotation(R, a->dim)) return 0;
+  const int dim = a->dim;
+  const double tol = ROW_TOL * diagonal(a);
+  for (size_t q = 0; q < a->nnodes; q++) {
+    double xa[3], xb[3], ra[3];
+    vec_of(a->x + q * dim, dim, xa);
+    vec_of(b->x + q * dim, dim, xb);
+    rot_apply(R, xa, ra);
+    for (int c = 0; c < 3; c++)
+      if (fabs(ra[c] + t[c] - xb[c]) > tol) return 0;
+  }
+  for (int f = 0; f < 2 * dim; f++) {
+    if (a->face[f] != CGRID_FACE_DESIGN) continue;
+    int ax = f / 2, ijk[3] = {0, 0, 0}, lo[3] = {0, 0, 0}, hi[3];
+    for (int d = 0; d < 3; d++) hi[d] = a->n[d] - 1;
+    lo[ax] = hi[ax] = (f % 2) ? a->n[ax] - 1 : 0;
+    for (ijk[2] = lo[2]; ijk[2] <= hi[2]; ijk[2]++)
+      for (ijk[1] = lo[1]; ijk[1] <= hi[1]; ijk[1]++)
+        for (ijk[0] = lo[0]; ijk[0] <= hi[0]; ijk[0]++) {
+          double da[3] = {0, 0, 0}, db[3] = {0, 0, 0};
+          if (cgrid_design_direction(a, f, ijk, da) || cgrid_design_direction(b, f, ijk, db)) {
+            cgrid_error_clear();
+            return 0;
+          }
+          if (!close_vec(R, da, db, ROW_TOL)) return 0;
+        }
+  }
+  for (int k = 0; k < a->nalg; k++) {
+    cgrid_algebraic_dv m;
+    move_alg(R, t, &a->alg[k], &m);
+    const cgrid_algebraic_dv *o = &b->alg[k];
+    for (int c = 0; c < 3; c++)
+      if (fabs(m.v[c] - o->v[c]) > ROW_TOL || fabs(m.s[c] - o->s[c]) > ROW_TOL ||
+          fabs(m.c[c] - o->c[c]) > tol)
+        return 0;
+    if (fabs(m.s0 - o->s0) > tol || fabs(m.s1 - o->s1) > tol) return 0;
+  }
+  for (int k = 0; k < a->nint; k++)
+    if (!close_vec(R, a->int_dir[k], b->int_dir[k], ROW_TOL)) return 0;
+  return 1;
+}
+
+cgrid_status cgrid_rows_find(struct cgrid_model_s *m) {
+  const char *e = getenv("CGRID_ROWS"); /* 0: every grid its own table (benchmarks, tests) */
+  const int rows_off = e && !strcmp(e, "0");
+  for (int i = 0; i < m->ngrids; i++) {
+    struct cgrid_grid_s *g = m->grids[i];
+    g->lead = NULL;
+    if (!g->ndp || rows_off) continue;
+    for (int j = 0; j < i && !g->lead; j++) {
+      struct cgrid_grid_s *l = m->grids[j];
+      double R[9], t[3];
+      if (l->lead || !same_setup(l, g) || !motion(l, g, R, t) || !same_under(l, g, R, t)) continue;
+      g->lead = l;
+      memcpy(g->R, R, sizeof R);
+      memcpy(g->t, t, sizeof t);
+      cgrid_debug("grid %s: a rigid copy of grid %s, its table shared", g->name, l->name);
+    }
+  }
+  return CGRID_SUCCESS;
+}
+
+/* ---- a copy's data ------------------------------------------------------ */
+cgrid_status cgrid_row_copy_buffers(struct cgrid_model_s *m, struct cgrid_grid_s *g) {
+  const cgrid_backend *b = m->ctx->backend;
+  CGRID_CALL(cgrid_calloc(g->nnodes * g->dim, sizeof(double), &g->field));
+  CGRID_CALL(b->buf_alloc(m->ctx, &g->dfield,
+                          g->nnodes * cgrid_field_stride(g->dim) * sizeof(double), NULL));
+  CGRID_CALL(b->buf_alloc(m->ctx, &g->dgnode, g->nnodes * g->dim * sizeof(double), NULL));
+  m->tables_shared++;
+  return CGRID_SUCCESS;
+}
+
+/* T_copy[node][p] = R T_lead[node][p]: the table maps a design point to a
+ * displacement vector per node, and the copy's vectors are the lead's
+ * turned (docs/rows.md). */
+cgrid_status cgrid_row_table(struct cgrid_grid_s *g, const double **T) {
+  if (g->lead && !g->table) {
+    const struct cgrid_grid_s *l = g->lead;
+    const int dim = g->dim;
+    const size_t nv = g->nnodes * (size_t)g->ndp;
+    CGRID_CALL(cgrid_calloc(nv * dim, sizeof(double), &g->table));
+    for (size_t q = 0; q < nv; q++) {
+      double a[3], r[3];
+      vec_of(l->table + q * dim, dim, a);
+      rot_apply(g->R, a, r);
+      memcpy(g->table + q * dim, r, dim * sizeof(double));
+    }
+  }
+  *T = g->table;
+  return CGRID_SUCCESS;
+}
+
+/* ---- the stacked rows --------------------------------------------------- */
+static int row_of(const struct cgrid_model_s *m, const struct cgrid_grid_s *g, int *k) {
+  for (int r = 0; r < m->nrows; r++)
+    for (int i = 0; i < m->rows[r].n; i++)
+      if (m->rows[r].g[i] == g) {
+        *k = i;
+        return r;
+      }
+  return -1;
+}
+
+static int same_links(const struct cgrid_model_s *m, const struct cgrid_grid_s *l,
+                      const struct cgrid_grid_s *g) {
+  for (int p = 0; p < l->ndp; p++) {
+    size_t a = m->lptr[l->dv0 + p], b = m->lptr[g->dv0 + p], n = m->lptr[l->dv0 + p + 1] - a;
+    if (m->lptr[g->dv0 + p + 1] - b != n) return 0;
+    for (size_t e = 0; e < n; e++)
+      if (m->lk[a + e] != m->lk[b + e] || m->ls[a + e] != m->ls[b + e]) return 0;
+  }
+  return 1;
+}
+
+/* The stacked interpolation of row r: slot s of association a (in model
+ * order) is its point s - slot0; cell = first corner node + k nnodes. */
+static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
+  const cgrid_backend *b = m->ctx->backend;
+  const struct cgrid_grid_s *l = row->g[0];
+  const int dim = l->dim, nk = 1 << dim;
+  const size_t nn = l->nnodes, nt = nn * row->n, ns = row->nslots;
+  CGRID_CHECK(ns < 2147483647u && nt < 2147483647u, CGRID_ERR_INVALID_ARG,
+              "row of grid '%s' exceeds 32-bit device indexing", l->name);
+  cgrid_interp *ip = &row->ip;
+  ip->dim = dim;
+  memcpy(ip->n, l->n, sizeof ip->n);
+  ip->base = 1;
+  ip->npts = ns;
+  ip->nnodes = nt;
+  int32_t *cell = NULL;
+  uint32_t *ptr = NULL, *pt = NULL, *fill = NULL;
+  double *xi = NULL, *tw = NULL;
+  cgrid_status st = cgrid_calloc(ns ? ns : 1, sizeof(int32_t), &cell);
+  if (!st) st = cgrid_calloc((ns ? ns : 1) * dim, sizeof(double), &xi);
+  if (!st) st = cgrid_calloc(nt + 1, sizeof(uint32_t), &ptr);
+  if (!st) st = cgrid_calloc(nt, sizeof(uint32_t), &fill);
+  for (int pass = 0; pass < 2 && !st; pass++) {
+    for (int i = 0; i < m->nassoc; i++) {
+      const cgrid_assoc *a = &m->assoc[i];
+      int k;
+      if (a->row != row - m->rows || row_of(m, a->g, &k) < 0) continue;
+      for (size_t p = 0; p < a->geom->npts; p++) {
+        size_t s = a->slot0 + p, corner[8];
+        if (pass == 0) {
+          cell[s] = -1;
+          memcpy(xi + s * dim, a->xi + p * dim, dim * sizeof(double));
+        }
+        if (a->cell[p] < 0) continue;
+        cgrid_grid_cell_corners(a->g, (size_t)a->cell[p], corner);
+        double w[8];
+        cgrid_cell_weights(dim, a->xi + p * dim, w);
+        for (int c = 0; c < nk; c++) {
+          size_t node = corner[c] + (size_t)k * nn;
+          if (pass == 0) {
+            cell[s] = (int32_t)(corner[0] + (size_t)k * nn);
+            ptr[node + 1]++;
+          } else {
+            size_t e = ptr[node] + fill[node]++;
+            pt[e] = (uint32_t)s;
+            tw[e] = w[c];
+          }
+        }
+      }
+    }
+    if (pass == 0) {
+      for (size_t q = 0; q < nt; q++) ptr[q + 1] += ptr[q];
+      st = cgrid_calloc(ptr[nt] ? ptr[nt] : 1, sizeof(uint32_t), &pt);
+      if (!st) st = cgrid_calloc(ptr[nt] ? ptr[nt] : 1, sizeof(double), &tw);
+    }
+  }
+  size_t ne = st ? 0 : ptr[nt], fs = cgrid_field_stride(dim);
+  if (!st) st = b->buf_alloc(m->ctx, &ip->cell, (ns ? ns : 1) * sizeof(int32_t), cell);
+  if (!st) st = b->buf_alloc(m->ctx, &ip->xi, (ns ? ns : 1) * dim * sizeof(double), xi);
+  if (!st) st = b->buf_alloc(m->ctx, &ip->tptr, (nt + 1) * sizeof(uint32_t), ptr);
+  if (!st) st = b->buf_alloc(m->ctx, &ip->tpt, (ne ? ne : 1) * sizeof(uint32_t), pt);
+  if (!st) st = b->buf_alloc(m->ctx, &ip->tw, (ne ? ne : 1) * sizeof(double), tw);
+  if (!st) st = cgrid_calloc(nt * fs, sizeof(double), &row->hfield);
+  if (!st) st = cgrid_calloc((ns ? ns : 1) * dim, sizeof(double), &row->hout);
+  if (!st) st = cgrid_calloc(nt * dim, sizeof(double), &row->hg);
+  if (!st) st = b->buf_alloc(m->ctx, &row->dfield, nt * fs * sizeof(double), NULL);
+  if (!st) st = b->buf_alloc(m->ctx, &row->dseed, (ns ? ns : 1) * dim * sizeof(double), NULL);
+  if (!st) st = b->buf_alloc(m->ctx, &row->dzero, (ns ? ns : 1) * dim * sizeof(double), row->hout);
+  if (!st)
+    st = b->buf_alloc_host(m->ctx, &row->dout, (ns ? ns : 1) * dim * sizeof(double), row->hout);
+  if (!st) st = b->buf_alloc_host(m->ctx, &row->dgnode, nt * dim * sizeof(double), row->hg);
+  if (!st) st = b->buf_alloc(m->ctx, &row->dtmp, nn * fs * sizeof(double), NULL);
+  if (!st) st = b->buf_alloc(m->ctx, &row->dv, (l->ndp ? l->ndp : 1) * sizeof(double), NULL);
+  free(cell);
+  free(xi);
+  free(ptr);
+  free(pt);
+  free(tw);
+  free(fill);
+  return st;
+}
+
+cgrid_status cgrid_rows_setup(struct cgrid_model_s *m) {
+  cgrid_rows_free(m);
+  for (int i = 0; i < m->nassoc; i++) m->assoc[i].row = -1;
+  int nlead = 0;
+  for (int i = 0; i < m->ngrids; i++)
+    if (m->grids[i]->lead && m->grids[i]->lead->dv0 >= 0) nlead++;
+  if (!nlead) return CGRID_SUCCESS;
+  CGRID_CALL(cgrid_calloc(m->ngrids, sizeof(cgrid_row), &m->rows));
+  for (int i = 0; i < m->ngrids; i++) { /* one row per lead with copies */
+    struct cgrid_grid_s *l = m->grids[i];
+    int n = 0;
+    for (int j = i + 1; j < m->ngrids; j++) n += m->grids[j]->lead == l;
+    if (!n || l->lead) continue;
+    cgrid_row *row = &m->rows[m->nrows++];
+    CGRID_CALL(cgrid_calloc(n + 1, sizeof *row->g, &row->g));
+    row->g[row->n++] = l;
+    for (int j = i + 1; j < m->ngrids; j++)
+      if (m->grids[j]->lead == l) row->g[row->n++] = m->grids[j];
+    for (int k = 0; k < row->n; k++) row->g[k]->in_row = 1;
+    row->shared = 1;
+    for (int k = 1; k < row->n; k++) row->shared &= same_links(m, l, row->g[k]);
+    for (int a = 0; a < m->nassoc; a++) {
+      cgrid_assoc *as = &m->assoc[a];
+      int k;
+      if (!as->moves || as->report.inside + as->report.on_face == 0) continue;
+      if (row_of(m, as->g, &k) != m->nrows - 1) continue;
+      as->row = m->nrows - 1;
+      as->slot0 = row->nslots;
+      row->nslots += as->geom->npts;
+    }
+    CGRID_CALL(row_interp(m, row));
+    cgrid_debug("row of grid %s: %d grids, %zu points in one interpolation, %s design variables",
+                l->name, row->n, row->nslots, row->shared ? "shared" : "own");
+  }
+  return CGRID_SUCCESS;
+}
+
+void cgrid_rows_free(struct cgrid_model_s *m) {
+  if (!m->rows) return;
+  const cgrid_backend *b = m->ctx->backend;
+  for (int r = 0; r < m->nrows; r++) {
+    cgrid_row *row = &m->rows[r];
+    cgrid_interp_free(m->ctx, &row->ip);
+    cgrid_buf *bufs[] = {&row->dfield, &row->dzero, &row->dout, &row->dseed,
+                         &row->dgnode, &row->dtmp,  &row->dv};
+    for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) b->buf_free(m->ctx, bufs[i]);
+    free(row->hfield);
+    free(row->hout);
+    free(row->hg);
+    for (int k = 0; k < row->n; k++) row->g[k]->in_row = 0;
+    free(row->g);
+  }
+  free(m->rows);
+  m->rows = NULL;
+  m->nrows = 0;
+}
+
+/* host field (fs a node) of T_lead v into buf, read back to u */
+static cgrid_status lead_field(struct cgrid_model_s *m, cgrid_row *row, const double *v,
+                               double *u) {
+  const cgrid_backend *b = m->ctx->backend;
+  struct cgrid_grid_s *l = row->g[0];
+  CGRID_CALL(b->buf_write(m->ctx, &row->dv, v));
+  CGRID_CALL(b->field(m->ctx, l->nnodes, l->ndp, l->dim, &l->dtable, &row->dv, &row->dtmp));
+  return b->buf_read(m->ctx, &row->dtmp, u);
+}
+
+static int has_loose(const struct cgrid_model_s *m, const cgrid_row *row) {
+  for (int i = 0; i < m->nassoc; i++) {
+    int k;
+    if (m->assoc[i].row < 0 && m->assoc[i].moves && row_of(m, m->assoc[i].g, &k) >= 0 &&
+        m->rows + row_of(m, m->assoc[i].g, &k) == row)
+      return 1;
+  }
+  return 0;
+}
+
+cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
+  const cgrid_backend *b = m->ctx->backend;
+  for (int r = 0; r < m->nrows; r++) {
+    cgrid_row *row = &m->rows[r];
+    const struct cgrid_grid_s *l = row->g[0];
+    const int dim = l->dim, fs = cgrid_field_stride(dim);
+    const size_t nn = l->nnodes, blk = nn * fs;
+    double *f0 = row->hfield; /* copy 0's block: the lead's own field */
+    CGRID_CALL(lead_field(m, row, m->vdp + l->dv0, f0));
+    if (deform) {
+      for (size_t q = 0; q < nn; q++)
+        memcpy(row->g[0]->field + q * dim, f0 + q * fs, dim * sizeof(double));
+      row->g[0]->field_stale = 0;
+    }
+    for (int k = 1; k < row->n; k++) {
+      struct cgrid_grid_s *g = row->g[k];
+      double *fk = row->hfield + (size_t)k * blk;
+      const double *src = f0;
+      if (!row->shared) { /* its own values: T_lead v_k, then turned */
+        CGRID_CALL(lead_field(m, row, m->vdp + g->dv0, fk));
+        src = fk;
+      }
+      for (size_t q = 0; q < nn; q++) {
+        double a[3], o[3];
+        vec_of(src + q * fs, dim, a);
+        rot_apply(g->R, a, o);
+        memcpy(fk + q * fs, o, dim * sizeof(double));
+        if (deform) memcpy(g->field + q * dim, o, dim * sizeof(double));
+      }
+      if (deform) g->field_stale = 0;
+    }
+    CGRID_CALL(b->buf_write(m->ctx, &row->dfield, row->hfield));
+    if (has_loose(m, row))
+      for (int k = 0; k < row->n; k++)
+        CGRID_CALL(b->buf_write(m->ctx, &row->g[k]->dfield, row->hfield + (size_t)k * blk));
+    if (row->nslots) {
+      CGRID_CALL(b->interp(m->ctx, &row->ip, &row->dfield, &row->dzero, &row->dout));
+      CGRID_CALL(b->buf_read(m->ctx, &row->dout, row->hout));
+    }
+  }
+  return CGRID_SUCCESS;
+}
+
+int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s *geom, double *x) {
+  int any = 0;
+  for (int i = 0; i < m->nassoc; i++) {
+    const cgrid_assoc *a = &m->assoc[i];
+    if (a->geom != geom || a->row < 0) continue;
+    const double *d = m->rows[a->row].hout + a->slot0 * geom->dim;
+    for (size_t q = 0; q < geom->npts * geom->dim; q++) x[q] += d[q];
+    any = 1;
+  }
+  return any;
+}
+
+/* out += L_k^T T_lead^T R_k^T g for copy k's node gradient g (host). */
+static cgrid_status copy_vjp(struct cgrid_model_s *m, struct cgrid_grid_s *l,
+                             const struct cgrid_grid_s *g, const double *gk, double *gl, int add,
+                             double *out) {
+  const int dim = l->dim;
+  for (size_t q = 0; q < l->nnodes; q++) {
+    double a[3], o[3];
+    vec_of(gk + q * dim, dim, a);
+    if (g)
+      rot_apply_t(g->R, a, o);
+    else
+      memcpy(o, a, sizeof o);
+    for (int c = 0; c < dim; c++) gl[q * dim + c] = (add ? gl[q * dim + c] : 0) + o[c];
+  }
+  if (!out) return CGRID_SUCCESS;
+  const cgrid_backend *b = m->ctx->backend;
+  double *gcol;
+  CGRID_CALL(cgrid_calloc(l->ndp, sizeof(double), &gcol));
+  cgrid_status st = b->buf_write(m->ctx, &l->dgnode, gl);
+  if (!st)
+    st = b->field_t(m->ctx, l->nnodes, l->ndp, dim, &l->dtable, &l->dgnode, &l->dgpart, &l->dgcol);
+  if (!st) st = b->buf_read(m->ctx, &l->dgcol, gcol);
+  if (!st) cgrid_link_transpose(m, (g ? g : l)->dv0, l->ndp, gcol, out);
+  free(gcol);
+  return st;
+}
+
+cgrid_status cgrid_row_copy_vjp(struct cgrid_model_s *m, struct cgrid_grid_s *g, double *out) {
+  double *gk, *gl;
+  CGRID_CALL(cgrid_calloc(2 * g->nnodes * g->dim, sizeof(double), &gk));
+  gl = gk + g->nnodes * g->dim;
+  cgrid_status st = m->ctx->backend->buf_read(m->ctx, &g->dgnode, gk);
+  if (!st) st = copy_vjp(m, g->lead, g, gk, gl, 0, out);
+  free(gk);
+  return st;
+}
+
+cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geometry *geoms,
+                            const double *const *u, double *out) {
+  const cgrid_backend *b = m->ctx->backend;
+  for (int r = 0; r < m->nrows; r++) {
+    cgrid_row *row = &m->rows[r];
+    struct cgrid_grid_s *l = row->g[0];
+    const int dim = l->dim;
+    const size_t nn = l->nnodes;
+    int any = 0;
+    double *seed;
+    CGRID_CALL(cgrid_calloc((row->nslots ? row->nslots : 1) * dim, sizeof(double), &seed));
+    for (int i = 0; i < m->nassoc; i++) { /* the stacked seed */
+      const cgrid_assoc *a = &m->assoc[i];
+      if (a->row != r) continue;
+      for (int j = 0; j < ngeom; j++)
+        if (geoms[j] == a->geom) {
+          memcpy(seed + a->slot0 * dim, u[j], a->geom->npts * dim * sizeof(double));
+          any = 1;
+          break;
+        }
+    }
+    cgrid_status st = any ? b->buf_write(m->ctx, &row->dseed, seed) : CGRID_SUCCESS;
+    free(seed);
+    if (!any) continue;
+    CGRID_CALL(st);
+    CGRID_CALL(b->interp_t(m->ctx, &row->ip, &row->dseed, &row->dgnode));
+    CGRID_CALL(b->buf_read(m->ctx, &row->dgnode, row->hg));
+    double *gl;
+    CGRID_CALL(cgrid_calloc(nn * dim, sizeof(double), &gl));
+    if (row->shared) /* one product: the copies' gradients turned back and summed */
+      for (int k = 0; k < row->n && !st; k++)
+        st = copy_vjp(m, l, k ? row->g[k] : NULL, row->hg + (size_t)k * nn * dim, gl, k > 0,
+                      k == row->n - 1 ? out : NULL);
+    else
+      for (int k = 0; k < row->n && !st; k++)
+        st = copy_vjp(m, l, k ? row->g[k] : NULL, row->hg + (size_t)k * nn * dim, gl, 0, out);
+    free(gl);
+    CGRID_CALL(st);
+  }
+  return CGRID_SUCCESS;
+}

@@ -1,0 +1,273 @@
+/* Rows (docs/rows.md): a `copies:` row against the same row written as N
+ * separate grids (with links for the shared variables), with row sharing
+ * on and off; deformation, JVP and VJP agree to 1e-12 (relative to the
+ * largest value), the row solves one table and the table cache holds one
+ * entry for it. */
+#include <dirent.h>
+#include <stdint.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "test_util.h"
+
+#define NB 6
+#define TOL 1e-12
+static char dir[256];
+
+static const char *path_of(const char *name) {
+  static char p[4][512];
+  static int i;
+  i = (i + 1) % 4;
+  snprintf(p[i], sizeof p[i], "%s/%s", dir, name);
+  return p[i];
+}
+
+static void write_file(const char *name, const char *text) {
+  FILE *f = fopen(path_of(name), "w");
+  if (!f || fputs(text, f) < 0 || fclose(f)) {
+    fprintf(stderr, "cannot write %s\n", path_of(name));
+    exit(1);
+  }
+}
+
+/* the blade: a curved sheet of points inside the grid box */
+#define NP 60
+static void blade(double *x) {
+  for (int p = 0; p < NP; p++) {
+    double u = (p % 10) / 9.0, v = (p / 10) / 5.0;
+    x[3 * p] = 1.1 + 0.8 * u;
+    x[3 * p + 1] = 0.1 * sin(3.0 * u) - 0.05 + 0.02 * v;
+    x[3 * p + 2] = 0.1 + 0.8 * v;
+  }
+}
+
+static void rot_z(double deg, double *R) {
+  double a = deg * M_PI / 180, c = cos(a), s = sin(a);
+  double M[9] = {c, -s, 0, s, c, 0, 0, 0, 1};
+  memcpy(R, M, sizeof M);
+}
+
+static void turn(const double *R, const double *x, double *y) {
+  for (int r = 0; r < 3; r++) y[r] = R[3 * r] * x[0] + R[3 * r + 1] * x[1] + R[3 * r + 2] * x[2];
+}
+
+static const char *case_text(int shared) {
+  static char t[4096];
+  snprintf(t, sizeof t,
+           "solver: {rtol: 1.0e-13}\n"
+           "geometries:\n"
+           "  - {name: blade, file: blade.dat, dim: 3}\n"
+           "control_grids:\n"
+           "  - name: row\n"
+           "    dims: [9, 5, 6]\n"
+           "    box: {lo: [1.0, -0.2, 0.0], hi: [2.0, 0.2, 1.0]}\n"
+           "    weights: idw\n"
+           "    stations: {i: [0.25, 0.5, 0.75], j: [0, 1], k: [0.3, 0.7]}\n"
+           "    faces:\n"
+           "      jmin: {type: design, direction: normal}\n"
+           "      jmax: {type: design, direction: [0.3, 1, 0.2]}\n"
+           "    copies: {count: %d, axis: [0, 0, 1], shared: %s, geometries: [blade]}\n",
+           NB, shared ? "true" : "false");
+  return t;
+}
+
+/* The same row by hand: N grids and geometries at 360 k / N about z. */
+static cgrid_model separate(cgrid_context ctx, int shared, cgrid_geometry *geoms) {
+  cgrid_model m;
+  T_OK(cgrid_model_create(ctx, &m));
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 1e-13;
+  T_OK(cgrid_model_set_solve_opts(m, &o));
+  const int n[3] = {9, 5, 6};
+  double x0[NP * 3], *gx = malloc(9 * 5 * 6 * 3 * sizeof(double));
+  blade(x0);
+  const double si[3] = {0.25, 0.5, 0.75}, sj[2] = {0, 1}, sk[2] = {0.3, 0.7};
+  cgrid_grid g[NB];
+  for (int k = 0; k < NB; k++) {
+    double R[9], y[NP * 3], v0[3] = {0.3, 1, 0.2}, v[3];
+    rot_z(360.0 * k / NB, R);
+    for (int p = 0; p < NP; p++) turn(R, x0 + 3 * p, y + 3 * p);
+    for (int c = 0; c < 9 * 5 * 6; c++) {
+      int i = c % 9, j = (c / 9) % 5, kk = c / 45;
+      double a[3] = {1.0 + i / 8.0, -0.2 + 0.4 * j / 4.0, kk / 5.0};
+      turn(R, a, gx + 3 * c);
+    }
+    char name[32];
+    snprintf(name, sizeof name, "blade@%d", k);
+    T_OK(cgrid_geometry_create(m, name, 3, NP, y, NP * 3, &geoms[k]));
+    snprintf(name, sizeof name, "row@%d", k);
+    T_OK(cgrid_grid_create_coords(m, name, 3, n, gx, 9 * 5 * 6 * 3, &g[k]));
+    T_OK(cgrid_grid_set_weight(g[k], CGRID_WEIGHT_IDW));
+    T_OK(cgrid_grid_set_axis_stations(g[k], 0, 3, si));
+    T_OK(cgrid_grid_set_axis_stations(g[k], 1, 2, sj));
+    T_OK(cgrid_grid_set_axis_stations(g[k], 2, 2, sk));
+    T_OK(cgrid_grid_set_face(g[k], CGRID_JMIN, CGRID_FACE_DESIGN));
+    T_OK(cgrid_grid_set_face(g[k], CGRID_JMAX, CGRID_FACE_DESIGN));
+    turn(R, v0, v);
+    T_OK(cgrid_grid_set_direction(g[k], CGRID_JMAX, CGRID_DIR_VECTOR, v, NULL));
+    T_OK(cgrid_model_associate(m, g[k], geoms[k], 1));
+  }
+  free(gx);
+  if (shared) { /* one variable per design point of row@0, linked to every copy */
+    T_OK(cgrid_model_prepare(m));
+    int ndv;
+    T_OK(cgrid_model_num_dvs(m, &ndv));
+    int ndp = ndv / NB;
+    /* names of row@0's points: row@0.<face>.a.b -> row.<face>.a.b */
+    char names[64][64];
+    for (int p = 0; p < ndp; p++) {
+      const char *nm;
+      T_OK(cgrid_model_dv_name(m, p, &nm));
+      snprintf(names[p], sizeof names[p], "%s", nm + strlen("row@0"));
+    }
+    cgrid_model_destroy(&m);
+    T_CHECK(ndp <= 64, "%d design points", ndp);
+    cgrid_model mm = separate(ctx, 0, geoms); /* rebuilt with the links */
+    for (int p = 0; p < ndp; p++) {
+      char dv[80], tg[NB][80];
+      const char *tp[NB];
+      snprintf(dv, sizeof dv, "row%s", names[p]);
+      for (int k = 0; k < NB; k++) {
+        snprintf(tg[k], sizeof tg[k], "row@%d%s", k, names[p]);
+        tp[k] = tg[k];
+      }
+      T_OK(cgrid_model_define_dv(mm, dv, NB, tp, NULL));
+    }
+    return mm;
+  }
+  return m;
+}
+
+typedef struct {
+  int ndv;
+  double *x, *jv, *vj; /* NB*NP*3, NB*NP*3, ndv */
+  int solved, shared;
+} result;
+
+/* deform, JVP of every blade and one VJP with every blade seeded */
+static result run(cgrid_model m, cgrid_geometry *geoms) {
+  result r;
+  T_OK(cgrid_model_build(m));
+  T_OK(cgrid_model_num_dvs(m, &r.ndv));
+  T_OK(cgrid_model_table_counts(m, &r.solved, NULL, &r.shared));
+  double *D = calloc(r.ndv, sizeof *D), *u[NB];
+  r.x = calloc(NB * NP * 3, sizeof(double));
+  r.jv = calloc(NB * NP * 3, sizeof(double));
+  r.vj = calloc(r.ndv, sizeof(double));
+  for (int k = 0; k < r.ndv; k++) D[k] = 0.01 * sin(1.0 + 0.7 * k);
+  T_OK(cgrid_model_deform(m, D, r.ndv));
+  for (int b = 0; b < NB; b++) {
+    const double *x;
+    T_OK(cgrid_geometry_coords(geoms[b], 1, &x, NULL));
+    memcpy(r.x + b * NP * 3, x, NP * 3 * sizeof(double));
+  }
+  for (int k = 0; k < r.ndv; k++) D[k] = cos(0.3 * k);
+  for (int b = 0; b < NB; b++) {
+    T_OK(cgrid_model_jvp(m, geoms[b], D, r.ndv, r.jv + b * NP * 3, NP * 3));
+    u[b] = malloc(NP * 3 * sizeof(double));
+    for (int q = 0; q < NP * 3; q++) u[b][q] = sin(0.1 * q + b);
+  }
+  T_OK(cgrid_model_vjp(m, NB, geoms, (const double *const *)u, r.vj, r.ndv));
+  for (int b = 0; b < NB; b++) free(u[b]);
+  free(D);
+  return r;
+}
+
+static void compare(const char *what, const result *a, const result *b) {
+  T_CHECK(a->ndv == b->ndv, "%s: %d vs %d design variables", what, a->ndv, b->ndv);
+  if (a->ndv != b->ndv) return;
+  double dx = t_max_rel_diff(a->x, b->x, NB * NP * 3),
+         dj = t_max_rel_diff(a->jv, b->jv, NB * NP * 3), dv = t_max_rel_diff(a->vj, b->vj, a->ndv);
+  T_CHECK(dx <= TOL, "%s: deformed points differ by %.3e relative (tol %g)", what, dx, TOL);
+  T_CHECK(dj <= TOL, "%s: JVPs differ by %.3e relative (tol %g)", what, dj, TOL);
+  T_CHECK(dv <= TOL, "%s: VJPs differ by %.3e relative (tol %g)", what, dv, TOL);
+}
+
+static void release(result *r) {
+  free(r->x);
+  free(r->jv);
+  free(r->vj);
+}
+
+static result from_case(int shared, int cache) {
+  cgrid_case c;
+  write_file("row.yaml", case_text(shared));
+  T_OK(cgrid_case_load(path_of("row.yaml"), NULL, &c));
+  cgrid_model m = cgrid_case_model(c);
+  T_OK(cgrid_model_set_table_cache(m, cache));
+  cgrid_geometry g[NB];
+  for (int k = 0; k < NB; k++) {
+    char name[32];
+    snprintf(name, sizeof name, "blade@%d", k);
+    T_OK(cgrid_model_find_geometry(m, name, &g[k]));
+  }
+  result r = run(m, g);
+  cgrid_case_destroy(&c);
+  return r;
+}
+
+static result from_api(cgrid_context ctx, int shared, int rows) {
+  setenv("CGRID_ROWS", rows ? "1" : "0", 1);
+  cgrid_geometry g[NB];
+  cgrid_model m = separate(ctx, shared, g);
+  result r = run(m, g);
+  cgrid_model_destroy(&m);
+  unsetenv("CGRID_ROWS");
+  return r;
+}
+
+static int count_entries(const char *folder) {
+  DIR *d = opendir(folder);
+  int n = 0;
+  struct dirent *e;
+  while (d && (e = readdir(d)))
+    if (strstr(e->d_name, ".tbl")) n++;
+  if (d) closedir(d);
+  return n;
+}
+
+int main(void) {
+  snprintf(dir, sizeof dir, "/tmp/cgrid_rows_%d", (int)getpid());
+  mkdir(dir, 0755);
+  double x[NP * 3];
+  blade(x);
+  char text[NP * 80] = "", line[80];
+  for (int p = 0; p < NP; p++) {
+    snprintf(line, sizeof line, "%.17g %.17g %.17g\n", x[3 * p], x[3 * p + 1], x[3 * p + 2]);
+    strcat(text, line);
+  }
+  write_file("blade.dat", text);
+  cgrid_context ctx = t_context();
+  for (int shared = 1; shared >= 0; shared--) {
+    result a = from_case(shared, 0), on = from_api(ctx, shared, 1), off = from_api(ctx, shared, 0);
+    T_CHECK(a.solved == 1 && a.shared == NB - 1, "copies (shared %d): %d solves, %d shared tables",
+            shared, a.solved, a.shared);
+    T_CHECK(on.solved == 1 && on.shared == NB - 1,
+            "separate grids, rows found (shared %d): %d solves, %d shared", shared, on.solved,
+            on.shared);
+    T_CHECK(off.solved == NB && off.shared == 0, "CGRID_ROWS=0 (shared %d): %d solves, %d shared",
+            shared, off.solved, off.shared);
+    compare(shared ? "copies vs separate grids, shared" : "copies vs separate grids, own", &a,
+            &off);
+    compare(shared ? "found row vs separate grids, shared" : "found row vs separate grids, own",
+            &on, &off);
+    release(&a);
+    release(&on);
+    release(&off);
+  }
+  /* the table cache: the whole row is one entry */
+  char cache[300];
+  snprintf(cache, sizeof cache, "%s/cache", dir);
+  mkdir(cache, 0755);
+  setenv("CGRID_TABLE_CACHE_DIR", cache, 1);
+  result c1 = from_case(1, 1);
+  int entries = count_entries(cache);
+  T_CHECK(entries == 1, "the row's table cache holds %d entries, expected 1", entries);
+  release(&c1);
+  cgrid_context_destroy(&ctx);
+  char cmd[400];
+  snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+  if (system(cmd)) fprintf(stderr, "could not remove %s\n", dir);
+  return t_failures ? 1 : 0;
+}
