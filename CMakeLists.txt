@@ -107,6 +107,8 @@ file(GLOB CGRID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.c
 add_executable(cgrid_cli ${CGRID_CLI_SOURCES} ${SERVE_ASSETS_C})
 set_target_properties(cgrid_cli PROPERTIES OUTPUT_NAME cgrid)
 target_compile_options(cgrid_cli PRIVATE ${warn})
+# cgrid demo rotor37 reads data/ (or $CGRID_DATA_DIR)
+target_compile_definitions(cgrid_cli PRIVATE CGRID_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
 find_package(Threads REQUIRED)
 target_link_libraries(cgrid_cli PRIVATE cgrid_static PkgConfig::CAIRO PkgConfig::MHD
                       PkgConfig::JANSSON Threads::Threads ${MATH_LIB})

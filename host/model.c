@@ -703,6 +703,7 @@ cgrid_status cgrid_model_build(cgrid_model m) {
     struct cgrid_grid_s *g = m->grids[i];
     if (g->lead) {
       CGRID_CALL(cgrid_row_copy_buffers(m, g));
+      if (m->progress) m->progress(g->name, 1.0, m->progress_user);
       continue;
     }
     CGRID_CALL(g->table_free ? build_table_free(m, g) : build_table(m, g));

@@ -46,6 +46,8 @@ typedef struct {
   int grids;                 /* 1: draw the control grids' lines */
 } cli_plot_opts;
 int cli_plot_model(cgrid_model m, const char *png, const cli_plot_opts *opts);
+/* cgrid demo rotor37 (demo_rotor37.c): NASA Rotor 37, a 36-blade row. */
+int cli_demo_rotor37(const char *device, const char *out);
 
 /* Element quality of every mesh the case deformed (quality.c): a line per
  * mesh; an inverted element is an error naming geometry, element, place

@@ -126,6 +126,9 @@ static const cli_demo_entry demos[] = {
      "the paper's Fig. 3: NACA 0012 in a 21x11 control grid, vertical\n"
      "            design variables on the lower and upper faces; writes VTK files\n"
      "            and a PNG picture to DIR (default demo-out)"},
+    {"rotor37", cli_demo_rotor37,
+     "NASA Rotor 37: 36 blades, one control grid each, one shared table;\n"
+     "            writes rotor37.json, VTK, PNG and a case file to DIR"},
 };
 #define NDEMOS (sizeof demos / sizeof demos[0])
 

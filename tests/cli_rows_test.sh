@@ -1,0 +1,58 @@
+#!/bin/sh
+# Rows (docs/rows.md): `cgrid demo rotor37` builds the 36-blade row with
+# one table solve, every blade point inside its grid and every blade the
+# first one turned (displacements agree to 1e-12 of the largest); the case
+# file it writes is examples/rotor37.yaml and builds; bad `copies:` input is
+# exit 2 naming file, line and key.
+set -u
+cgrid="$1"; src=$(cd "$2" && pwd); data=$(cd "$3" && pwd)
+work=$(mktemp -d /tmp/cgrid-cli-rows-XXXXXX)
+export CGRID_DEVICE=ref CGRID_DATA_DIR="$data" CGRID_TABLE_CACHE=0
+unset CGRID_DEBUG
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+run() { # run RC DESCRIPTION -- command...: output in $work/out, $work/err
+  want="$1"; what="$2"; shift 3
+  "$@" >"$work/out" 2>"$work/err"; rc=$?
+  [ "$rc" = "$want" ] || { fail "$what: exit $rc, expected $want"; cat "$work/out" "$work/err"; }
+}
+has() { grep -qF -- "$1" "$work/$3" || { fail "$2: output lacks '$1'"; cat "$work/$3"; }; }
+
+# 1. the demo and its JSON summary (tolerance: 1e-12 of the largest displacement)
+run 0 "demo rotor37" -- "$cgrid" demo rotor37 -o "$work/r37"
+python3 - "$work/r37/rotor37.json" <<'PY' || fail "rotor37.json does not hold the row's numbers"
+import json, sys
+s = json.load(open(sys.argv[1]))
+bad = []
+if s["blades"] != 36: bad.append("blades %r, expected 36" % s["blades"])
+if s["table_solves"] != 1: bad.append("table_solves %r, expected 1" % s["table_solves"])
+if s["tables_shared"] != 35: bad.append("tables_shared %r, expected 35" % s["tables_shared"])
+if not s["max_blade_difference"] < 1e-12: bad.append("max_blade_difference %r >= 1e-12" % s["max_blade_difference"])
+if not s["max_displacement_cm"] > 0: bad.append("nothing moved")
+if s["all_inside"] is not True or s["points_outside"] != 0: bad.append("points outside: %r" % s["points_outside"])
+if s["design_variables"] != 24: bad.append("design_variables %r, expected 24" % s["design_variables"])
+for b in bad: print("rotor37.json:", b)
+sys.exit(1 if bad else 0)
+PY
+for f in rotor37_row.vtk rotor37_grid0.vtk rotor37.yaml rotor37_blade.dat rotor37_grid.x; do
+  [ -s "$work/r37/$f" ] || fail "demo did not write $f"
+done
+# 2. its case file is the example, and builds as one row
+cmp -s "$work/r37/rotor37.yaml" "$src/examples/rotor37.yaml" ||
+  fail "demo's rotor37.yaml differs from examples/rotor37.yaml"
+run 0 "check rotor37.yaml" -- "$cgrid" check "$work/r37/rotor37.yaml"
+has "36 control grid(s), 36 geometries, 24 design variables" "check rotor37" out
+has "geometry blade@35: 2574 inside, 0 on a face, 0 outside" "check rotor37" out
+# 3. bad copies: input
+cp "$work/r37/rotor37_blade.dat" "$work/r37/rotor37_grid.x" "$work/"
+sed 's/count: 36/count: 1/' "$src/examples/rotor37.yaml" > "$work/one.yaml"
+run 2 "copies count 1" -- "$cgrid" check "$work/one.yaml"
+has "one.yaml:14: control_grids[0].copies.count" "count names its key" err
+sed 's/count: 36,/count: 3, angles: [5, 10, 20],/' "$src/examples/rotor37.yaml" > "$work/ang.yaml"
+run 2 "copies angles" -- "$cgrid" check "$work/ang.yaml"
+has "first is 0" "angles message" err
+sed 's/geometries: \[blade\]/geometries: [wing]/' "$src/examples/rotor37.yaml" > "$work/geo.yaml"
+run 2 "copies unknown geometry" -- "$cgrid" check "$work/geo.yaml"
+has "copies.geometries[0]" "geometry names its key" err
+rm -rf "$work"
+[ "$fails" = 0 ] || { echo "$fails failure(s)"; exit 1; }
