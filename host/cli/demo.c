@@ -8,21 +8,7 @@
 #include <time.h>
 
 #include "cli.h"
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
-#define TRY(what, call)                 \
-  do {                                  \
-    cgrid_status st_ = (call);          \
-    if (st_) {                          \
-      rc = cli_fail("demo", what, st_); \
-      goto done;                        \
-    }                                   \
-  } while (0)
+#include "demo_util.h"
 
 static int demo_naca0012(const char *device, const char *out) {
   int rc = CLI_OK;

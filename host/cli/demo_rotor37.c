@@ -13,6 +13,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "demo_util.h"
 
 #ifndef CGRID_DATA_DIR
 #define CGRID_DATA_DIR "data"
@@ -32,26 +33,21 @@ typedef struct {
   double zh[64], rh[64], zs[64], rs[64];
 } r37_data;
 
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
-/* CGRID_DATA_DIR, or $CGRID_DATA_DIR (an installed binary run elsewhere) */
+/* CGRID_DATA_DIR, or $CGRID_DATA_DIR (an installed binary run elsewhere);
+ * NULL with the message printed */
 static FILE *open_data(const char *name, char *path, size_t cap) {
   const char *d = getenv("CGRID_DATA_DIR");
   snprintf(path, cap, "%s/%s", d && *d ? d : CGRID_DATA_DIR, name);
-  return fopen(path, "r");
+  FILE *f = fopen(path, "r");
+  if (!f) fprintf(stderr, "cgrid demo: cannot open %s (set CGRID_DATA_DIR)\n", path);
+  return f;
 }
 
 static int read_sections(r37_data *d) {
   char path[4096], line[512];
   FILE *f = open_data("rotor37geometry.dat", path, sizeof path);
-  if (!f) {
-    fprintf(stderr, "cgrid demo: cannot open %s (set CGRID_DATA_DIR)\n", path);
-    return CLI_FAIL;
-  }
+  if (!f) return CLI_FAIL;
   int s = -1, j = 0, ok = 1;
   while (fgets(line, sizeof line, f)) {
     int jj;
@@ -82,10 +78,7 @@ static int read_sections(r37_data *d) {
 static int read_walls(r37_data *d) {
   char path[4096], word[64];
   FILE *f = open_data("rotor37hub-shroud.dat", path, sizeof path);
-  if (!f) {
-    fprintf(stderr, "cgrid demo: cannot open %s (set CGRID_DATA_DIR)\n", path);
-    return CLI_FAIL;
-  }
+  if (!f) return CLI_FAIL;
   double *lists[4] = {d->zh, d->rh, d->zs, d->rs};
   int counts[4] = {0, 0, 0, 0}, which = -1, ok = 1;
   static const char *const names[4] = {"Zhub", "Rhub", "Zshroud", "Rshroud"};
@@ -223,14 +216,6 @@ fail:
   return CLI_FAIL;
 }
 
-#define TRY(what, call)                 \
-  do {                                  \
-    cgrid_status st_ = (call);          \
-    if (st_) {                          \
-      rc = cli_fail("demo", what, st_); \
-      goto done;                        \
-    }                                   \
-  } while (0)
 
 /* Largest |R_k^T u_k - u_0| over blades and points, u the displacements. */
 static double blade_difference(cgrid_geometry *geom, size_t np, double *umax) {
