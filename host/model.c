@@ -711,8 +711,10 @@ cgrid_status cgrid_model_build(cgrid_model m) {
     if (m->progress) m->progress(m->grids[i]->name, 1.0, m->progress_user);
   }
   t[2] = cgrid_wtime();
-  for (int i = 0; i < m->nassoc; i++) CGRID_CALL(cgrid_interp_setup(m, &m->assoc[i]));
-  CGRID_CALL(cgrid_rows_setup(m)); /* each row's points in one interpolation */
+  CGRID_CALL(cgrid_rows_group(m)); /* each row's points in one interpolation */
+  for (int i = 0; i < m->nassoc; i++)
+    if (m->assoc[i].row < 0) CGRID_CALL(cgrid_interp_setup(m, &m->assoc[i]));
+  CGRID_CALL(cgrid_rows_setup(m));
   t[3] = cgrid_wtime();
   CGRID_CALL(cgrid_ffd_build(m));
   for (int i = 0; i < m->ngeoms; i++) CGRID_CALL(cgrid_geometry_buffers(m, m->geoms[i]));

@@ -245,6 +245,7 @@ void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_
  * a lead (before the tables); then the rows' stacked interpolation (after
  * the associations' own set-up). */
 cgrid_status cgrid_rows_find(struct cgrid_model_s *m);
+cgrid_status cgrid_rows_group(struct cgrid_model_s *m); /* rows, stacked associations */
 cgrid_status cgrid_rows_setup(struct cgrid_model_s *m);
 void cgrid_rows_free(struct cgrid_model_s *m);
 /* A copy's build: the host field and a device field for unstacked points. */

@@ -411,12 +411,16 @@ static int same_links(const struct cgrid_model_s *m, const struct cgrid_grid_s *
 }
 
 /* The stacked interpolation of row r: slot s of association a (in model
- * order) is its point s - slot0; cell = first corner node + k nnodes. */
+ * order) is its point s - slot0; cell = its first corner node, plus
+ * k nnodes (copy k's block of the stacked field) with own variables. */
 static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
   const cgrid_backend *b = m->ctx->backend;
   const struct cgrid_grid_s *l = row->g[0];
   const int dim = l->dim, nk = 1 << dim;
-  const size_t nn = l->nnodes, nt = nn * row->n, ns = row->nslots;
+  /* shared: every copy reads the lead's field (its displacement turned per
+   * point afterwards); own: copy k's field at nodes k*nn.. */
+  const size_t nn = l->nnodes, nt = row->shared ? nn : nn * row->n, ns = row->nslots;
+  const size_t nall = nn * row->n;
   CGRID_CHECK(ns < 2147483647u && nt < 2147483647u, CGRID_ERR_INVALID_ARG,
               "row of grid '%s' exceeds 32-bit device indexing", l->name);
   cgrid_interp *ip = &row->ip;
@@ -448,9 +452,9 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
         double w[8];
         cgrid_cell_weights(dim, a->xi + p * dim, w);
         for (int c = 0; c < nk; c++) {
-          size_t node = corner[c] + (size_t)k * nn;
+          size_t node = corner[c] + (row->shared ? 0 : (size_t)k * nn);
           if (pass == 0) {
-            cell[s] = (int32_t)(corner[0] + (size_t)k * nn);
+            cell[s] = (int32_t)(corner[0] + (row->shared ? 0 : (size_t)k * nn));
             ptr[node + 1]++;
           } else {
             size_t e = ptr[node] + fill[node]++;
@@ -472,9 +476,9 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
   if (!st) st = b->buf_alloc(m->ctx, &ip->tptr, (nt + 1) * sizeof(uint32_t), ptr);
   if (!st) st = b->buf_alloc(m->ctx, &ip->tpt, (ne ? ne : 1) * sizeof(uint32_t), pt);
   if (!st) st = b->buf_alloc(m->ctx, &ip->tw, (ne ? ne : 1) * sizeof(double), tw);
-  if (!st) st = cgrid_calloc(nt * fs, sizeof(double), &row->hfield);
+  if (!st) st = cgrid_calloc(nall * fs, sizeof(double), &row->hfield);
   if (!st) st = cgrid_calloc((ns ? ns : 1) * dim, sizeof(double), &row->hout);
-  if (!st) st = cgrid_calloc(nt * dim, sizeof(double), &row->hg);
+  if (!st) st = cgrid_calloc(nall * dim, sizeof(double), &row->hg);
   if (!st) st = b->buf_alloc(m->ctx, &row->dfield, nt * fs * sizeof(double), NULL);
   if (!st) st = b->buf_alloc(m->ctx, &row->dseed, (ns ? ns : 1) * dim * sizeof(double), NULL);
   if (!st) st = b->buf_alloc(m->ctx, &row->dzero, (ns ? ns : 1) * dim * sizeof(double), row->hout);
@@ -492,12 +496,11 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
   return st;
 }
 
-cgrid_status cgrid_rows_setup(struct cgrid_model_s *m) {
+cgrid_status cgrid_rows_group(struct cgrid_model_s *m) {
   cgrid_rows_free(m);
   for (int i = 0; i < m->nassoc; i++) m->assoc[i].row = -1;
   int nlead = 0;
-  for (int i = 0; i < m->ngrids; i++)
-    if (m->grids[i]->lead && m->grids[i]->lead->dv0 >= 0) nlead++;
+  for (int i = 0; i < m->ngrids; i++) nlead += m->grids[i]->lead != NULL;
   if (!nlead) return CGRID_SUCCESS;
   CGRID_CALL(cgrid_calloc(m->ngrids, sizeof(cgrid_row), &m->rows));
   for (int i = 0; i < m->ngrids; i++) { /* one row per lead with copies */
@@ -522,9 +525,16 @@ cgrid_status cgrid_rows_setup(struct cgrid_model_s *m) {
       as->slot0 = row->nslots;
       row->nslots += as->geom->npts;
     }
+  }
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_rows_setup(struct cgrid_model_s *m) {
+  for (int r = 0; r < m->nrows; r++) {
+    cgrid_row *row = &m->rows[r];
     CGRID_CALL(row_interp(m, row));
     cgrid_debug("row of grid %s: %d grids, %zu points in one interpolation, %s design variables",
-                l->name, row->n, row->nslots, row->shared ? "shared" : "own");
+                row->g[0]->name, row->n, row->nslots, row->shared ? "shared" : "own");
   }
   return CGRID_SUCCESS;
 }
@@ -583,10 +593,12 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
         memcpy(row->g[0]->field + q * dim, f0 + q * fs, dim * sizeof(double));
       row->g[0]->field_stale = 0;
     }
+    const int loose = has_loose(m, row);
     for (int k = 1; k < row->n; k++) {
       struct cgrid_grid_s *g = row->g[k];
       double *fk = row->hfield + (size_t)k * blk;
       const double *src = f0;
+      if (row->shared && !deform && !loose) continue; /* turned per point in cgrid_rows_add */
       if (!row->shared) { /* its own values: T_lead v_k, then turned */
         CGRID_CALL(lead_field(m, row, m->vdp + g->dv0, fk));
         src = fk;
@@ -601,7 +613,7 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
       if (deform) g->field_stale = 0;
     }
     CGRID_CALL(b->buf_write(m->ctx, &row->dfield, row->hfield));
-    if (has_loose(m, row))
+    if (loose)
       for (int k = 0; k < row->n; k++)
         CGRID_CALL(b->buf_write(m->ctx, &row->g[k]->dfield, row->hfield + (size_t)k * blk));
     if (row->nslots) {
@@ -617,8 +629,19 @@ int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s 
   for (int i = 0; i < m->nassoc; i++) {
     const cgrid_assoc *a = &m->assoc[i];
     if (a->geom != geom || a->row < 0) continue;
-    const double *d = m->rows[a->row].hout + a->slot0 * geom->dim;
-    for (size_t q = 0; q < geom->npts * geom->dim; q++) x[q] += d[q];
+    const cgrid_row *row = &m->rows[a->row];
+    const double *d = row->hout + a->slot0 * geom->dim;
+    int k = 0;
+    row_of(m, a->g, &k);
+    if (row->shared && k > 0) /* the lead's field at the copy's points, turned */
+      for (size_t p = 0; p < geom->npts; p++) {
+        double u[3], o[3];
+        vec_of(d + p * geom->dim, geom->dim, u);
+        rot_apply(a->g->R, u, o);
+        for (int c = 0; c < geom->dim; c++) x[p * geom->dim + c] += o[c];
+      }
+    else
+      for (size_t q = 0; q < geom->npts * geom->dim; q++) x[q] += d[q];
     any = 1;
   }
   return any;
@@ -677,7 +700,17 @@ cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geom
       if (a->row != r) continue;
       for (int j = 0; j < ngeom; j++)
         if (geoms[j] == a->geom) {
-          memcpy(seed + a->slot0 * dim, u[j], a->geom->npts * dim * sizeof(double));
+          int k = 0;
+          row_of(m, a->g, &k);
+          if (row->shared && k > 0) /* turned back per point: W^T then sums into the lead */
+            for (size_t p = 0; p < a->geom->npts; p++) {
+              double v[3], o[3];
+              vec_of(u[j] + p * dim, dim, v);
+              rot_apply_t(a->g->R, v, o);
+              memcpy(seed + (a->slot0 + p) * dim, o, dim * sizeof(double));
+            }
+          else
+            memcpy(seed + a->slot0 * dim, u[j], a->geom->npts * dim * sizeof(double));
           any = 1;
           break;
         }
@@ -690,10 +723,8 @@ cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geom
     CGRID_CALL(b->buf_read(m->ctx, &row->dgnode, row->hg));
     double *gl;
     CGRID_CALL(cgrid_calloc(nn * dim, sizeof(double), &gl));
-    if (row->shared) /* one product: the copies' gradients turned back and summed */
-      for (int k = 0; k < row->n && !st; k++)
-        st = copy_vjp(m, l, k ? row->g[k] : NULL, row->hg + (size_t)k * nn * dim, gl, k > 0,
-                      k == row->n - 1 ? out : NULL);
+    if (row->shared) /* one product: hg is already the lead's sum */
+      st = copy_vjp(m, l, NULL, row->hg, gl, 0, out);
     else
       for (int k = 0; k < row->n && !st; k++)
         st = copy_vjp(m, l, k ? row->g[k] : NULL, row->hg + (size_t)k * nn * dim, gl, 0, out);

@@ -75,6 +75,7 @@ static const char *case_text(int shared) {
 static cgrid_model separate(cgrid_context ctx, int shared, cgrid_geometry *geoms) {
   cgrid_model m;
   T_OK(cgrid_model_create(ctx, &m));
+  T_OK(cgrid_model_set_table_cache(m, 0)); /* the solve counts are the build's */
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);
   o.rtol = 1e-13;
