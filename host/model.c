@@ -869,6 +869,10 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
  * there yet: deformation itself never needs it on the host. */
 static cgrid_status fetch_field(struct cgrid_grid_s *g) {
   if (!g->field_stale) return CGRID_SUCCESS;
+  if (g->lead && g->in_row) { /* a row's copy: the lead's field, turned */
+    cgrid_row_copy_field(g);
+    return CGRID_SUCCESS;
+  }
   cgrid_context ctx = g->model->ctx;
   CGRID_CALL(read_field(ctx, g, g->field));
   g->field_stale = 0;

@@ -260,6 +260,8 @@ int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s 
 /* out += the rows' part of the VJP: one transposed interpolation per row. */
 cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geometry *geoms,
                             const double *const *u, double *out);
+/* A shared row's copy: its field of the last deformation, the lead's turned. */
+void cgrid_row_copy_field(struct cgrid_grid_s *g);
 /* The VJP part of a copy's unstacked association: W^T u in g->dgnode. */
 cgrid_status cgrid_row_copy_vjp(struct cgrid_model_s *m, struct cgrid_grid_s *g, double *out);
 /* 1 when grid and geometry are copies of one case block with other indices. */

@@ -598,7 +598,10 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
       struct cgrid_grid_s *g = row->g[k];
       double *fk = row->hfield + (size_t)k * blk;
       const double *src = f0;
-      if (row->shared && !deform && !loose) continue; /* turned per point in cgrid_rows_add */
+      if (row->shared && !loose) { /* turned per point in cgrid_rows_add */
+        if (deform) g->field_stale = 1; /* its field: cgrid_row_copy_field when asked */
+        continue;
+      }
       if (!row->shared) { /* its own values: T_lead v_k, then turned */
         CGRID_CALL(lead_field(m, row, m->vdp + g->dv0, fk));
         src = fk;
@@ -672,6 +675,16 @@ static cgrid_status copy_vjp(struct cgrid_model_s *m, struct cgrid_grid_s *l,
   if (!st) cgrid_link_transpose(m, (g ? g : l)->dv0, l->ndp, gcol, out);
   free(gcol);
   return st;
+}
+
+void cgrid_row_copy_field(struct cgrid_grid_s *g) {
+  for (size_t q = 0; q < g->nnodes; q++) {
+    double a[3], o[3];
+    vec_of(g->lead->field + q * g->dim, g->dim, a);
+    rot_apply(g->R, a, o);
+    memcpy(g->field + q * g->dim, o, g->dim * sizeof(double));
+  }
+  g->field_stale = 0;
 }
 
 cgrid_status cgrid_row_copy_vjp(struct cgrid_model_s *m, struct cgrid_grid_s *g, double *out) {

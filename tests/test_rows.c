@@ -143,6 +143,7 @@ static cgrid_model separate(cgrid_context ctx, int shared, cgrid_geometry *geoms
 typedef struct {
   int ndv;
   double *x, *jv, *vj; /* NB*NP*3, NB*NP*3, ndv */
+  double *pert;        /* the last grid's perturbation after the deformation */
   int solved, shared;
 } result;
 
@@ -163,6 +164,14 @@ static result run(cgrid_model m, cgrid_geometry *geoms) {
     T_OK(cgrid_geometry_coords(geoms[b], 1, &x, NULL));
     memcpy(r.x + b * NP * 3, x, NP * 3 * sizeof(double));
   }
+  cgrid_grid last;
+  const double *f;
+  char gname[32];
+  snprintf(gname, sizeof gname, "row@%d", NB - 1);
+  T_OK(cgrid_model_find_grid(m, gname, &last));
+  T_OK(cgrid_grid_perturbation(last, &f));
+  r.pert = malloc(9 * 5 * 6 * 3 * sizeof(double));
+  memcpy(r.pert, f, 9 * 5 * 6 * 3 * sizeof(double));
   for (int k = 0; k < r.ndv; k++) D[k] = cos(0.3 * k);
   for (int b = 0; b < NB; b++) {
     T_OK(cgrid_model_jvp(m, geoms[b], D, r.ndv, r.jv + b * NP * 3, NP * 3));
@@ -183,12 +192,16 @@ static void compare(const char *what, const result *a, const result *b) {
   T_CHECK(dx <= TOL, "%s: deformed points differ by %.3e relative (tol %g)", what, dx, TOL);
   T_CHECK(dj <= TOL, "%s: JVPs differ by %.3e relative (tol %g)", what, dj, TOL);
   T_CHECK(dv <= TOL, "%s: VJPs differ by %.3e relative (tol %g)", what, dv, TOL);
+  double dp = t_max_rel_diff(a->pert, b->pert, 9 * 5 * 6 * 3);
+  T_CHECK(dp <= TOL, "%s: the last grid's perturbations differ by %.3e relative (tol %g)", what, dp,
+          TOL);
 }
 
 static void release(result *r) {
   free(r->x);
   free(r->jv);
   free(r->vj);
+  free(r->pert);
 }
 
 static result from_case(int shared, int cache) {
