@@ -851,11 +851,11 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
     struct cgrid_geometry_s *g = m->geoms[i];
     int moved;
     CGRID_CALL(accumulate(m, g, &g->dx0, &g->dx, &moved));
-    if (moved)
-      CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
-    else
+    if (moved) CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
+    if (cgrid_rows_add(m, g, moved ? NULL : g->x0, g->x)) /* x0 + the rows' part */
+      moved = 1;
+    else if (!moved)
       memcpy(g->x, g->x0, g->npts * g->dim * sizeof(double)); /* in no moving grid */
-    moved |= cgrid_rows_add(m, g, g->x);
     size_t bad;
     CGRID_CHECK(!moved || cgrid_all_finite(g->x, g->npts * g->dim, &bad), CGRID_ERR_NOT_FINITE,
                 "the design vector moves point %zu of geometry '%s' to a NaN or infinite "
@@ -917,7 +917,7 @@ cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v
   int moved;
   CGRID_CALL(accumulate(m, geom, &geom->du, &geom->du, &moved));
   if (moved) CGRID_CALL(b->buf_read(m->ctx, &geom->du, out)); /* else J v = 0 so far */
-  cgrid_rows_add(m, geom, out);
+  cgrid_rows_add(m, geom, NULL, out);
   return CGRID_SUCCESS;
 }
 

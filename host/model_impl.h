@@ -255,8 +255,10 @@ cgrid_status cgrid_row_table(struct cgrid_grid_s *g, const double **T);
 /* After the leads' fields T v: every row's stacked field (deform: also the
  * copies' host fields), then one interpolation per row into hout. */
 cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform);
-/* x += the rows' W field for the points of geom; 1 if any row moved it. */
-int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s *geom, double *x);
+/* x = (base, or x when NULL) + the rows' W field for the points of geom
+ * (one pass); 1 if any row moved it, else x is untouched. */
+int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s *geom,
+                   const double *base, double *x);
 /* out += the rows' part of the VJP: one transposed interpolation per row. */
 cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geometry *geoms,
                             const double *const *u, double *out);

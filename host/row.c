@@ -627,24 +627,26 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
   return CGRID_SUCCESS;
 }
 
-int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s *geom, double *x) {
+int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s *geom,
+                   const double *base, double *x) {
   int any = 0;
+  const int dim = geom->dim;
   for (int i = 0; i < m->nassoc; i++) {
     const cgrid_assoc *a = &m->assoc[i];
     if (a->geom != geom || a->row < 0) continue;
     const cgrid_row *row = &m->rows[a->row];
-    const double *d = row->hout + a->slot0 * geom->dim;
+    const double *d = row->hout + a->slot0 * dim, *b = any || !base ? x : base;
     int k = 0;
     row_of(m, a->g, &k);
     if (row->shared && k > 0) /* the lead's field at the copy's points, turned */
       for (size_t p = 0; p < geom->npts; p++) {
         double u[3], o[3];
-        vec_of(d + p * geom->dim, geom->dim, u);
+        vec_of(d + p * dim, dim, u);
         rot_apply(a->g->R, u, o);
-        for (int c = 0; c < geom->dim; c++) x[p * geom->dim + c] += o[c];
+        for (int c = 0; c < dim; c++) x[p * dim + c] = b[p * dim + c] + o[c];
       }
     else
-      for (size_t q = 0; q < geom->npts * geom->dim; q++) x[q] += d[q];
+      for (size_t q = 0; q < geom->npts * dim; q++) x[q] = b[q] + d[q];
     any = 1;
   }
   return any;
