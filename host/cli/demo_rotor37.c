@@ -33,7 +33,6 @@ typedef struct {
   double zh[64], rh[64], zs[64], rs[64];
 } r37_data;
 
-
 /* CGRID_DATA_DIR, or $CGRID_DATA_DIR (an installed binary run elsewhere);
  * NULL with the message printed */
 static FILE *open_data(const char *name, char *path, size_t cap) {
@@ -215,7 +214,6 @@ fail:
   fprintf(stderr, "cgrid demo: cannot write %s\n", p);
   return CLI_FAIL;
 }
-
 
 /* Largest |R_k^T u_k - u_0| over blades and points, u the displacements. */
 static double blade_difference(cgrid_geometry *geom, size_t np, double *umax) {
