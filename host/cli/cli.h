@@ -53,6 +53,8 @@ int cli_plot_model(cgrid_model m, const char *png, const cli_plot_opts *opts);
 /* The default 3-D view (degrees): a wing or a blade row seen from above one side. */
 #define CLI_PLOT_AZIMUTH 35
 #define CLI_PLOT_ELEVATION 25
+/* cgrid demo rotor37 (demo_rotor37.c): NASA Rotor 37, a 36-blade row. */
+int cli_demo_rotor37(const char *device, const char *out);
 
 /* Element quality of every mesh the case deformed (quality.c): a line per
  * mesh; an inverted element is an error naming geometry, element, place

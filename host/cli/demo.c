@@ -9,14 +9,7 @@
 
 #include "cli.h"
 #include "demo_gallery.h"
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
-#define TRY GTRY
+#include "demo_util.h"
 
 static int demo_naca0012(const char *device, const char *out) {
   int rc = CLI_OK;
@@ -140,6 +133,9 @@ static const cli_demo_entry demos[] = {
      "the paper's Figs. 15/16: a NACA 0012 wing and its rib-and-spar\n"
      "            structure, camber linear to the tip, structure inside the skin"},
     {"manifold", demo_manifold, "the paper's Fig. 17: manifold walls planar across the depth"},
+    {"rotor37", cli_demo_rotor37,
+     "NASA Rotor 37: 36 blades, one control grid each, one shared table;\n"
+     "            writes rotor37.json, VTK, PNG and a case file to DIR"},
 };
 #define NDEMOS (sizeof demos / sizeof demos[0])
 

@@ -88,6 +88,7 @@ cgrid_status cgrid_model_destroy(cgrid_model *mp) {
     free(m->assoc[i].xi);
     cgrid_interp_free(m->ctx, &m->assoc[i].ip);
   }
+  cgrid_rows_free(m);
   for (int i = 0; i < m->ngrids; i++) free_grid(m->ctx, m->grids[i]);
   cgrid_ffd_free_all(m);
   cgrid_link_free(m);
@@ -131,6 +132,7 @@ cgrid_status cgrid_assoc_add(struct cgrid_model_s *m, cgrid_grid g, cgrid_geomet
   a[m->nassoc].g = g;
   a[m->nassoc].geom = geom;
   a[m->nassoc].moves = moves != 0;
+  a[m->nassoc].row = -1; /* not in a row's stack (row.c) */
   m->nassoc++;
   return CGRID_SUCCESS;
 }
@@ -233,7 +235,11 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   if (cache) cgrid_table_key(g, opts, g->table, ncol, key);
   int hit = cache && cgrid_table_cache_load(m, key, nn, ncol, g->table), all_hit = hit;
   CGRID_CALL(cgrid_par_all(m, CGRID_SUCCESS, &all_hit));
-  if (all_hit) return CGRID_SUCCESS; /* a hit (on every rank): no solve */
+  if (all_hit) { /* a hit (on every rank): no solve */
+    m->tables_loaded++;
+    return CGRID_SUCCESS;
+  }
+  m->tables_solved++;
   cgrid_status st = CGRID_SUCCESS;
   if (hit) { /* on this rank only: solved anew with the others */
     memset(g->table, 0, nn * ncol * sizeof(double));
@@ -732,16 +738,26 @@ static cgrid_status build(cgrid_model m) {
   t[0] = cgrid_wtime();
   CGRID_CALL(cgrid_model_prepare(m));
   t[1] = cgrid_wtime();
+  m->tables_solved = m->tables_loaded = m->tables_shared = 0;
+  for (int i = 0; i < m->ngrids; i++) m->grids[i]->table_free = pick_table_free(m, m->grids[i]);
+  CGRID_CALL(cgrid_rows_find(m)); /* rigid copies: no table of their own */
   for (int i = 0; i < m->ngrids; i++) {
     if (m->progress) m->progress(m->grids[i]->name, 0.0, m->progress_user);
     struct cgrid_grid_s *g = m->grids[i];
-    g->table_free = pick_table_free(m, g);
+    if (g->lead) {
+      CGRID_CALL(cgrid_row_copy_buffers(m, g));
+      if (m->progress) m->progress(g->name, 1.0, m->progress_user);
+      continue;
+    }
     CGRID_CALL(g->table_free ? build_table_free(m, g) : build_table(m, g));
     CGRID_CALL(build_grid_buffers(m, g));
     if (m->progress) m->progress(m->grids[i]->name, 1.0, m->progress_user);
   }
   t[2] = cgrid_wtime();
-  for (int i = 0; i < m->nassoc; i++) CGRID_CALL(cgrid_interp_setup(m, &m->assoc[i]));
+  CGRID_CALL(cgrid_rows_group(m)); /* each row's points in one interpolation */
+  for (int i = 0; i < m->nassoc; i++)
+    if (m->assoc[i].row < 0) CGRID_CALL(cgrid_interp_setup(m, &m->assoc[i]));
+  CGRID_CALL(cgrid_rows_setup(m));
   t[3] = cgrid_wtime();
   CGRID_CALL(cgrid_ffd_build(m));
   for (int i = 0; i < m->ngeoms; i++) CGRID_CALL(cgrid_geometry_buffers(m, m->geoms[i]));
@@ -838,6 +854,7 @@ static cgrid_status grid_fields(cgrid_model m, const double *D, int deform) {
   cgrid_link_values(m, D, m->vdp); /* design-point values v = L D */
   for (int i = 0; i < m->ngrids; i++) {
     struct cgrid_grid_s *g = m->grids[i];
+    if (g->in_row) continue;        /* cgrid_rows_fields */
     if (deform) g->field_stale = 1; /* on the device; read when asked for */
     if (g->table_free) {
       CGRID_CALL(field_free(m, g, m->vdp + g->dv0));
@@ -851,6 +868,7 @@ static cgrid_status grid_fields(cgrid_model m, const double *D, int deform) {
     }
     CGRID_CALL(b->field(m->ctx, g->nnodes, g->ndp, g->dim, &g->dtable, &g->dv, &g->dfield));
   }
+  CGRID_CALL(cgrid_rows_fields(m, deform));
   return cgrid_ffd_fields(m, D);
 }
 
@@ -862,7 +880,7 @@ static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, con
   int applied = 0;
   for (int i = 0; i < m->nassoc; i++) {
     cgrid_assoc *a = &m->assoc[i];
-    if (a->geom != geom || !a->moves) continue;
+    if (a->geom != geom || !a->moves || a->row >= 0) continue; /* rows: cgrid_rows_add */
     const cgrid_buf *in = applied ? out : cgrid_assoc_base(a, base);
     CGRID_CALL(b->interp(m->ctx, &a->ip, &a->g->dfield, in, out));
     applied++;
@@ -882,9 +900,10 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
     struct cgrid_geometry_s *g = m->geoms[i];
     int moved;
     CGRID_CALL(accumulate(m, g, &g->dx0, &g->dx, &moved));
-    if (moved)
-      CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
-    else
+    if (moved) CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
+    if (cgrid_rows_add(m, g, moved ? NULL : g->x0, g->x)) /* x0 + the rows' part */
+      moved = 1;
+    else if (!moved)
       memcpy(g->x, g->x0, g->npts * g->dim * sizeof(double)); /* in no moving grid */
     size_t bad;
     CGRID_CHECK(!moved || cgrid_all_finite(g->x, g->npts * g->dim, &bad), CGRID_ERR_NOT_FINITE,
@@ -899,6 +918,10 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
  * there yet: deformation itself never needs it on the host. */
 static cgrid_status fetch_field(struct cgrid_grid_s *g) {
   if (!g->field_stale) return CGRID_SUCCESS;
+  if (g->lead && g->in_row) { /* a row's copy: the lead's field, turned */
+    cgrid_row_copy_field(g);
+    return CGRID_SUCCESS;
+  }
   cgrid_context ctx = g->model->ctx;
   CGRID_CALL(read_field(ctx, g, g->field));
   g->field_stale = 0;
@@ -919,7 +942,7 @@ cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes, in
   CGRID_CHECK(!g->table_free, CGRID_ERR_STATE,
               "grid '%s' runs table-free (its table would exceed the memory cap): it has no table",
               g->name);
-  *T = g->table;
+  CGRID_CALL(cgrid_row_table(g, T)); /* a copy's: the lead's, turned */
   if (nnodes) *nnodes = g->nnodes;
   if (ncol) *ncol = g->ndp;
   return CGRID_SUCCESS;
@@ -942,7 +965,9 @@ cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v
   CGRID_CALL(b->buf_write(m->ctx, &geom->du, out));
   int moved;
   CGRID_CALL(accumulate(m, geom, &geom->du, &geom->du, &moved));
-  return moved ? b->buf_read(m->ctx, &geom->du, out) : CGRID_SUCCESS; /* else J v = 0 */
+  if (moved) CGRID_CALL(b->buf_read(m->ctx, &geom->du, out)); /* else J v = 0 so far */
+  cgrid_rows_add(m, geom, NULL, out);
+  return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geoms,
@@ -980,8 +1005,12 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
     for (int k = 0; k < m->nassoc && !st; k++) {
       cgrid_assoc *a = &m->assoc[k];
       struct cgrid_grid_s *g = a->g;
-      if (a->geom != geom || !a->moves || !g->ndp) continue;
+      if (a->geom != geom || !a->moves || !g->ndp || a->row >= 0) continue; /* rows below */
       st = b->interp_t(m->ctx, &a->ip, seed, &g->dgnode);
+      if (!st && g->lead) { /* a copy's point set outside its row's stack */
+        st = cgrid_row_copy_vjp(m, g, out);
+        continue;
+      }
       if (!st && g->table_free) {
         int gi = 0;
         while (m->grids[gi] != g) gi++;
@@ -1000,6 +1029,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
     if (!st) st = cgrid_ffd_vjp(m, geom, out, seed);
     if (wrap.p) b->buf_free(m->ctx, &wrap); /* the queue has finished: results were read */
   }
+  if (!st) st = cgrid_rows_vjp(m, ngeom, geoms, u, out); /* one interp_t per row */
   for (int gi = 0; gi < m->ngrids && !st; gi++) { /* one adjoint solve per table-free grid */
     struct cgrid_grid_s *g = m->grids[gi];
     if (!gfree[gi]) continue;
@@ -1011,6 +1041,14 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
   free(gfree);
   free(gcol);
   return cgrid_par_sum(m, st, out, ndv); /* with MPI: the ranks' parts in rank order */
+}
+
+cgrid_status cgrid_model_table_counts(cgrid_model m, int *solved, int *loaded, int *shared) {
+  CGRID_CALL(check_built(m));
+  if (solved) *solved = m->tables_solved;
+  if (loaded) *loaded = m->tables_loaded;
+  if (shared) *shared = m->tables_shared;
+  return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_model_location_report(cgrid_model m, cgrid_grid g, cgrid_geometry geom,
