@@ -37,6 +37,16 @@ PY
 for f in rotor37_row.vtk rotor37_grid0.vtk rotor37.yaml rotor37_blade.dat rotor37_grid.x; do
   [ -s "$work/r37/$f" ] || fail "demo did not write $f"
 done
+# the pictures: PNG files (signature) of a readable width
+for f in rotor37_row.png rotor37_blade.png; do
+  python3 - "$work/r37/$f" <<'PY' || fail "demo did not write the picture $f"
+import struct, sys
+b = open(sys.argv[1], "rb").read(24)
+assert b[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+w, h = struct.unpack(">II", b[16:24])
+assert w >= 1200 and h >= 600, (w, h)
+PY
+done
 # 2. its case file is the example, and builds as one row
 cmp -s "$work/r37/rotor37.yaml" "$src/examples/rotor37.yaml" ||
   fail "demo's rotor37.yaml differs from examples/rotor37.yaml"

@@ -48,6 +48,8 @@ typedef struct {
   double azimuth, elevation; /* degrees, 3-D views */
   const char *title;         /* NULL: none */
   int grids;                 /* 1: draw the control grids' lines */
+  const char *only;          /* NULL: everything; else only the grid and the
+                                geometry of this name suffix (3-D: "@0") */
 } cli_plot_opts;
 int cli_plot_model(cgrid_model m, const char *png, const cli_plot_opts *opts);
 /* The default 3-D view (degrees): a wing or a blade row seen from above one side. */

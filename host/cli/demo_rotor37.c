@@ -269,27 +269,13 @@ static int write_pictures(cgrid_context ctx, cgrid_model m, cgrid_grid g0, cgrid
   TRY("writing VTK", cgrid_write_vtk_geometry(row, 0, p));
   snprintf(p, sizeof p, "%s/rotor37_grid0.vtk", out);
   TRY("writing VTK", cgrid_write_vtk_grid(g0, p));
-  cli_plot_opts o = {1200, 0, 90, "cgrid demo rotor37: the deformed row along the axis", 0};
+  /* along the axis (z): azimuth 0, elevation 0 */
+  cli_plot_opts o = {1200, 0, 0, "cgrid demo rotor37: the deformed row along the axis", 0, NULL};
   snprintf(p, sizeof p, "%s/rotor37_row.png", out);
-  if (cli_plot_model(m, p, &o) != CLI_OK)
-    printf("  note          no picture %s (3-D plots not available in this build)\n", p);
-  o = (cli_plot_opts){1200, 30, 20, "cgrid demo rotor37: blade 0 and its control grid", 1};
+  if (cli_plot_model(m, p, &o) != CLI_OK) rc = CLI_FAIL;
+  o = (cli_plot_opts){1200, 30, 20, "cgrid demo rotor37: blade 0 and its control grid", 1, "@0"};
   snprintf(p, sizeof p, "%s/rotor37_blade.png", out);
-  cgrid_model bm = NULL;
-  cgrid_grid bg;
-  cgrid_geometry bgeom;
-  const double *x, *gx;
-  cgrid_grid_info gi;
-  cgrid_geometry_coords(geom[0], 1, &x, NULL);
-  cgrid_grid_coords(g0, &gx);
-  cgrid_grid_get_info(g0, &gi);
-  if (cgrid_model_create(ctx, &bm) ||
-      cgrid_grid_create_coords(bm, "grid", 3, gi.n, gx, gi.nnodes * 3, &bg) ||
-      cgrid_geometry_create(bm, "blade", 3, np, x, np * 3, &bgeom) ||
-      cgrid_geometry_set_cells(bgeom, 3, nc, cells) || cgrid_model_build(bm) ||
-      cli_plot_model(bm, p, &o) != CLI_OK)
-    printf("  note          no picture %s (3-D plots not available in this build)\n", p);
-  cgrid_model_destroy(&bm);
+  if (!rc && cli_plot_model(m, p, &o) != CLI_OK) rc = CLI_FAIL;
 done:
   cgrid_model_destroy(&pm);
   free(all);
@@ -415,8 +401,10 @@ int cli_demo_rotor37(const char *device, const char *out) {
          t2 - t1, t3 - t2);
   printf("  blades agree  %.2e relative after turning back; %zu points outside their grid\n", rel,
          outside);
-  printf("  wrote         %s/rotor37.json, rotor37_row.vtk, rotor37_grid0.vtk, rotor37.yaml\n",
-         out);
+  printf(
+      "  wrote         %s/rotor37.json, rotor37_row.vtk, rotor37_grid0.vtk, rotor37.yaml,\n        "
+      "        rotor37_row.png, rotor37_blade.png\n",
+      out);
   fputs(json, stdout);
 done:
   cgrid_model_destroy(&m);

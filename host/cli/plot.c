@@ -65,7 +65,7 @@ static int model_dim(cgrid_model m) {
 }
 
 int cli_plot_model(cgrid_model m, const char *png, const cli_plot_opts *opts) {
-  cli_plot_opts o = {0, CLI_PLOT_AZIMUTH, CLI_PLOT_ELEVATION, NULL, 0};
+  cli_plot_opts o = {0, CLI_PLOT_AZIMUTH, CLI_PLOT_ELEVATION, NULL, 0, NULL};
   if (opts) o = *opts;
   if (o.width <= 0) o.width = 1200;
   return model_dim(m) == 3 ? cli_picture_3d(png, m, &o) : plot_2d(m, png, &o);

@@ -80,7 +80,13 @@ static int oom(void) {
 
 /* Step 1: every 3-D geometry (with |x - x0|) and, when asked for or when
  * there is no geometry, every 3-D grid. */
-static int gather(cgrid_model m, int grids, scene *sc) {
+/* A name kept by the options' `only` suffix. */
+static int wanted(const char *name, const char *only) {
+  size_t n = name ? strlen(name) : 0, k = only ? strlen(only) : 0;
+  return !only || (n >= k && !strcmp(name + n - k, only));
+}
+
+static int gather(cgrid_model m, int grids, const char *only, scene *sc) {
   int ng = 0, ngr = 0;
   cgrid_model_num_geometries(m, &ng);
   cgrid_model_num_grids(m, &ngr);
@@ -91,7 +97,7 @@ static int gather(cgrid_model m, int grids, scene *sc) {
     const double *x0;
     source *s = &sc->s[sc->ns];
     if (cgrid_model_geometry_at(m, k, &g) || cgrid_geometry_get_info(g, &in)) goto bad;
-    if (in.dim != 3) continue;
+    if (in.dim != 3 || !wanted(in.name, only)) continue;
     if (cgrid_geometry_coords(g, 0, &x0, NULL) || cgrid_geometry_coords(g, 1, &s->x, &s->n))
       goto bad;
     cgrid_geometry_get_cells(g, &s->nper, &s->ncells, &s->conn);
@@ -109,7 +115,7 @@ static int gather(cgrid_model m, int grids, scene *sc) {
     cgrid_grid g;
     source *s = &sc->s[sc->ns];
     if (cgrid_model_grid_at(m, i, &g) || cgrid_grid_get_info(g, &s->gi)) goto bad;
-    if (s->gi.dim != 3) continue;
+    if (s->gi.dim != 3 || !wanted(s->gi.name, only)) continue;
     if (cgrid_grid_coords(g, &s->x)) goto bad;
     s->n = s->gi.nnodes;
     s->is_grid = 1;
@@ -411,7 +417,7 @@ int cli_picture_3d(const char *path, cgrid_model m, const cli_plot_opts *o) {
   scene sc = {0};
   layout L;
   camera k = make_camera(o->azimuth, o->elevation);
-  int rc = gather(m, o->grids, &sc);
+  int rc = gather(m, o->grids, o->only, &sc);
   if (!rc) rc = project(&sc, &k);
   if (!rc) rc = collect(&sc);
   if (rc) {
