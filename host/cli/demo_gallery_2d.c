@@ -178,7 +178,7 @@ static int demo_lower(const char *device, const char *out, int held) {
   lower_target(af, target);
   GTRY("device", cgrid_context_create(device, &ctx));
   /* half-heights 0.1 .. 0.5 (paper: "very little effect"); 0.3 is the one shown */
-  lower_result main_r;
+  lower_result main_r = {0}; /* set at k = 3, which every successful run reaches */
   double worst_held = 0;
   heights = json_array();
   for (int k = 1; k <= 5; k++) {

@@ -202,7 +202,7 @@ static int deform(cgrid_model m, const char *dv) {
 }
 
 int cli_plot(int argc, char **argv) {
-  pargs a = {.o = {1200, CLI_PLOT_AZIMUTH, CLI_PLOT_ELEVATION, NULL, 0}};
+  pargs a = {.o = {1200, CLI_PLOT_AZIMUTH, CLI_PLOT_ELEVATION, NULL, 0, NULL}};
   int rc = parse(argc, argv, &a);
   if (rc) return rc < 0 ? CLI_OK : rc;
   char title[1024];
