@@ -8,16 +8,7 @@
 #include <jansson.h>
 
 #include "cli.h"
-
-/* A failed library call: message, exit code, jump to done. */
-#define GTRY(what, call)                \
-  do {                                  \
-    cgrid_status st_ = (call);          \
-    if (st_) {                          \
-      rc = cli_fail("demo", what, st_); \
-      goto done;                        \
-    }                                   \
-  } while (0)
+#include "demo_util.h" /* TRY: a failed library call, its message, exit code, done */
 
 typedef struct {
   const char *name;

@@ -59,26 +59,26 @@ int demo_rae2822(const char *device, const char *out) {
   if ((rc = gal_parse_points(gal_naca0012_dat, &af, &naf)) ||
       (rc = gal_parse_points(gal_rae2822_dat, &rae, &nrae)))
     goto done;
-  GTRY("device", cgrid_context_create(device, &ctx));
-  GTRY("model", cgrid_model_create(ctx, &m));
+  TRY("device", cgrid_context_create(device, &ctx));
+  TRY("model", cgrid_model_create(ctx, &m));
   cgrid_geometry geom;
-  GTRY("geometry", cgrid_geometry_create(m, "naca0012", 2, naf, af, 2 * naf, &geom));
+  TRY("geometry", cgrid_geometry_create(m, "naca0012", 2, naf, af, 2 * naf, &geom));
   cgrid_grid g;
   /* a grid hugging the airfoil: 23 stations 0.05 apart over the chord */
   const double lo[2] = {-0.1, -0.1}, hi[2] = {1.1, 0.1};
-  GTRY("control grid", vertical_box(m, "box", 81, 21, lo, hi, 23, 23, &g));
-  GTRY("associate", cgrid_model_associate(m, g, geom, 1));
-  GTRY("solver", tight_solve(m));
-  GTRY("build", cgrid_model_build(m));
+  TRY("control grid", vertical_box(m, "box", 81, 21, lo, hi, 23, 23, &g));
+  TRY("associate", cgrid_model_associate(m, g, geom, 1));
+  TRY("solver", tight_solve(m));
+  TRY("build", cgrid_model_build(m));
   int ndv;
-  GTRY("design variables", cgrid_model_num_dvs(m, &ndv));
+  TRY("design variables", cgrid_model_num_dvs(m, &ndv));
   D = calloc(ndv, sizeof(double));
   cgrid_fit_opts fo;
   cgrid_fit_opts_default(&fo);
   fo.curve = 1; /* 160 points against 129: distance to the target curve */
   cgrid_fit_info fi;
-  GTRY("fit", cgrid_model_fit(m, geom, rae, 2 * nrae, &fo, D, ndv, &fi));
-  GTRY("deform", cgrid_model_deform(m, D, ndv));
+  TRY("fit", cgrid_model_fit(m, geom, rae, 2 * nrae, &fo, D, ndv, &fi));
+  TRY("deform", cgrid_model_deform(m, D, ndv));
   char dvp[4096];
   const char *dvt;
   if ((rc = gal_begin(&o, "rae2822", out)) ||
@@ -174,17 +174,17 @@ static int demo_lower(const char *device, const char *out, int held) {
   gal_out o = {0};
   double af[2 * NAF], target[2 * NAF], *D = NULL;
   json_t *heights = NULL;
-  GTRY("airfoil", cgrid_naca4("0012", NAF, af));
+  TRY("airfoil", cgrid_naca4("0012", NAF, af));
   lower_target(af, target);
-  GTRY("device", cgrid_context_create(device, &ctx));
+  TRY("device", cgrid_context_create(device, &ctx));
   /* half-heights 0.1 .. 0.5 (paper: "very little effect"); 0.3 is the one shown */
   lower_result main_r = {0}; /* set at k = 3, which every successful run reaches */
   double worst_held = 0;
   heights = json_array();
   for (int k = 1; k <= 5; k++) {
     lower_result r;
-    GTRY("inverse design",
-         lower_design(ctx, 0.1 * k, held, af, target, &r, k == 3 ? &m : NULL, k == 3 ? &D : NULL));
+    TRY("inverse design",
+        lower_design(ctx, 0.1 * k, held, af, target, &r, k == 3 ? &m : NULL, k == 3 ? &D : NULL));
     if (k == 3) main_r = r;
     worst_held = fmax(worst_held, r.held_moved);
     json_array_append_new(
@@ -193,8 +193,8 @@ static int demo_lower(const char *device, const char *out, int held) {
   }
   cgrid_grid g;
   cgrid_geometry geom;
-  GTRY("grid", cgrid_model_grid_at(m, 0, &g));
-  GTRY("geometry", cgrid_model_geometry_at(m, 0, &geom));
+  TRY("grid", cgrid_model_grid_at(m, 0, &g));
+  TRY("geometry", cgrid_model_geometry_at(m, 0, &geom));
   char tp[4096], dp[4096], title[160];
   const char *tt, *dt;
   char tname[64], dname[64];
@@ -310,18 +310,18 @@ int demo_fig6(const char *device, const char *out) {
   cgrid_context ctx = NULL;
   cgrid_model m = NULL;
   gal_out o = {0};
-  GTRY("device", cgrid_context_create(device, &ctx));
+  TRY("device", cgrid_context_create(device, &ctx));
   channel_result one, two;
-  GTRY("one grid", channel(ctx, 0, &one, NULL));
-  GTRY("a grid per airfoil", channel(ctx, 1, &two, &m));
+  TRY("one grid", channel(ctx, 0, &one, NULL));
+  TRY("a grid per airfoil", channel(ctx, 1, &two, &m));
   if ((rc = gal_begin(&o, "fig6", out))) goto done;
   gal_curve c[2];
   for (int a = 0; a < 2; a++) {
     cgrid_geometry geom;
-    GTRY("geometry", cgrid_model_geometry_at(m, a, &geom));
+    TRY("geometry", cgrid_model_geometry_at(m, a, &geom));
     c[a] = (gal_curve){.dim = 2, .a = 0, .b = 1, .line = 1, .n = NCH};
-    GTRY("coordinates", cgrid_geometry_coords(geom, 0, &c[a].x0, NULL));
-    GTRY("coordinates", cgrid_geometry_coords(geom, 1, &c[a].x1, NULL));
+    TRY("coordinates", cgrid_geometry_coords(geom, 0, &c[a].x0, NULL));
+    TRY("coordinates", cgrid_geometry_coords(geom, 1, &c[a].x1, NULL));
     if ((rc = gal_points(&o, out, a ? "fig6_bottom.dat" : "fig6_top.dat", c[a].x0, NCH, 2,
                          "cgrid demo fig6: NACA 0012 in a channel")))
       goto done;

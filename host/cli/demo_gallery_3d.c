@@ -82,7 +82,7 @@ int demo_wing(const char *device, const char *out) {
   gal_out o = {0};
   double af[2 * NS], *skin = calloc(3 * NS * NZ, sizeof(double)), *st = NULL, *D = NULL;
   int *skin_at = NULL, *sec = NULL;
-  GTRY("airfoil", cgrid_naca4("0012", NS, af));
+  TRY("airfoil", cgrid_naca4("0012", NS, af));
   size_t nst = structure(af, NULL, NULL, NULL);
   st = calloc(3 * nst, sizeof(double));
   skin_at = calloc(nst, sizeof(int));
@@ -97,49 +97,49 @@ int demo_wing(const char *device, const char *out) {
       double *x = skin + 3 * (p + NS * k);
       x[0] = af[2 * p], x[1] = af[2 * p + 1], x[2] = SPAN * k / (NZ - 1);
     }
-  GTRY("device", cgrid_context_create(device, &ctx));
-  GTRY("model", cgrid_model_create(ctx, &m));
+  TRY("device", cgrid_context_create(device, &ctx));
+  TRY("model", cgrid_model_create(ctx, &m));
   cgrid_geometry gs, gt;
-  GTRY("skin", cgrid_geometry_create(m, "skin", 3, NS * NZ, skin, 3 * NS * NZ, &gs));
-  GTRY("structure", cgrid_geometry_create(m, "structure", 3, nst, st, 3 * nst, &gt));
+  TRY("skin", cgrid_geometry_create(m, "skin", 3, NS * NZ, skin, 3 * NS * NZ, &gs));
+  TRY("structure", cgrid_geometry_create(m, "structure", 3, nst, st, 3 * nst, &gt));
   /* 21x11x11 control grid, 6x6x2 design grid, root fixed, face smoothing
    * on the tip plane */
   int n[3] = {21, 11, 11};
   const double lo[3] = {-0.25, -0.3, 0}, hi[3] = {1.25, 0.3, SPAN}, up[3] = {0, 1, 0};
   const double s6[6] = {0, 0.2, 0.4, 0.6, 0.8, 1}, s2[2] = {0, 1};
   cgrid_grid g;
-  GTRY("grid", cgrid_grid_create_box(m, "wing_box", 3, n, lo, hi, NULL, &g));
-  GTRY("stations", cgrid_grid_set_axis_stations(g, 0, 6, s6));
-  GTRY("stations", cgrid_grid_set_axis_stations(g, 1, 6, s6));
-  GTRY("stations", cgrid_grid_set_axis_stations(g, 2, 2, s2));
+  TRY("grid", cgrid_grid_create_box(m, "wing_box", 3, n, lo, hi, NULL, &g));
+  TRY("stations", cgrid_grid_set_axis_stations(g, 0, 6, s6));
+  TRY("stations", cgrid_grid_set_axis_stations(g, 1, 6, s6));
+  TRY("stations", cgrid_grid_set_axis_stations(g, 2, 2, s2));
   const cgrid_face design[3] = {CGRID_JMIN, CGRID_JMAX, CGRID_KMAX};
   for (int f = 0; f < 3; f++) {
-    GTRY("faces", cgrid_grid_set_face(g, design[f], CGRID_FACE_DESIGN));
-    GTRY("faces", cgrid_grid_set_direction(g, design[f], CGRID_DIR_VECTOR, up, NULL));
+    TRY("faces", cgrid_grid_set_face(g, design[f], CGRID_FACE_DESIGN));
+    TRY("faces", cgrid_grid_set_direction(g, design[f], CGRID_DIR_VECTOR, up, NULL));
   }
-  GTRY("face smoothing", cgrid_grid_set_face_smoothing(g, CGRID_KMAX, 1));
-  GTRY("associate", cgrid_model_associate(m, g, gs, 1));
-  GTRY("associate", cgrid_model_associate(m, g, gt, 1));
+  TRY("face smoothing", cgrid_grid_set_face_smoothing(g, CGRID_KMAX, 1));
+  TRY("associate", cgrid_model_associate(m, g, gs, 1));
+  TRY("associate", cgrid_model_associate(m, g, gt, 1));
   cgrid_solve_opts so;
   cgrid_solve_opts_default(&so);
   so.rtol = 1e-12;
-  GTRY("solver", cgrid_model_set_solve_opts(m, &so));
-  GTRY("build", cgrid_model_build(m));
+  TRY("solver", cgrid_model_set_solve_opts(m, &so));
+  TRY("build", cgrid_model_build(m));
   int ndv;
-  GTRY("design variables", cgrid_model_num_dvs(m, &ndv));
+  TRY("design variables", cgrid_model_num_dvs(m, &ndv));
   /* camber: upper and lower tip lines lifted alike, aft-loaded (the paper's
    * optimum was aft-cambered), up to 0.06 */
   D = calloc(ndv, sizeof(double));
   for (int k = 0; k < ndv && D; k++) {
     cgrid_grid gk;
     double s[3];
-    GTRY("design variables", cgrid_model_dv_location(m, k, &gk, s));
+    TRY("design variables", cgrid_model_dv_location(m, k, &gk, s));
     D[k] = 0.06 * sin(M_PI * s[0]) * (0.5 + s[0]) / 1.2;
   }
-  GTRY("deform", cgrid_model_deform(m, D, ndv));
+  TRY("deform", cgrid_model_deform(m, D, ndv));
   const double *xs, *xt;
-  GTRY("coordinates", cgrid_geometry_coords(gs, 1, &xs, NULL));
-  GTRY("coordinates", cgrid_geometry_coords(gt, 1, &xt, NULL));
+  TRY("coordinates", cgrid_geometry_coords(gs, 1, &xs, NULL));
+  TRY("coordinates", cgrid_geometry_coords(gt, 1, &xt, NULL));
   /* inside the skin: each structure point between the deformed upper and
    * lower skin points of its column (same x and z: the design moves y only) */
   double excursion = -INFINITY, xmove = 0;
@@ -345,14 +345,14 @@ int demo_manifold(const char *device, const char *out) {
   gal_out o = {0};
   static double x0[3 * (2 * WX * WZ + 2 * NBLK * BLK)];
   size_t np = manifold_points(x0);
-  GTRY("device", cgrid_context_create(device, &ctx));
+  TRY("device", cgrid_context_create(device, &ctx));
   manifold_result fixed, smooth;
-  GTRY("without face smoothing", manifold(ctx, 0, x0, np, &fixed, NULL));
-  GTRY("face smoothing", manifold(ctx, 1, x0, np, &smooth, &m));
+  TRY("without face smoothing", manifold(ctx, 0, x0, np, &fixed, NULL));
+  TRY("face smoothing", manifold(ctx, 1, x0, np, &smooth, &m));
   cgrid_geometry geom;
   const double *x1;
-  GTRY("geometry", cgrid_model_geometry_at(m, 0, &geom));
-  GTRY("coordinates", cgrid_geometry_coords(geom, 1, &x1, NULL));
+  TRY("geometry", cgrid_model_geometry_at(m, 0, &geom));
+  TRY("coordinates", cgrid_geometry_coords(geom, 1, &x1, NULL));
   if ((rc = gal_begin(&o, "manifold", out)) ||
       (rc = gal_points(&o, out, "manifold.pts", x0, np, 3,
                        "cgrid demo manifold: lower and upper walls, channel blocks")))

@@ -68,44 +68,44 @@ int demo_ffd_vs_cgrid(const char *device, const char *out) {
   gal_out o = {0};
   double *J = NULL, *A = NULL, *Df = NULL;
   static double af[2 * NAF], slab[6 * NAF], m2[2 * MI * MJ], m3[6 * MI * MJ];
-  GTRY("airfoil", cgrid_naca4("0012", NAF, af));
-  GTRY("device", cgrid_context_create(device, &ctx));
+  TRY("airfoil", cgrid_naca4("0012", NAF, af));
+  TRY("device", cgrid_context_create(device, &ctx));
   /* the control grid: demo naca0012's grid and design, four times larger */
-  GTRY("model", cgrid_model_create(ctx, &mc));
+  TRY("model", cgrid_model_create(ctx, &mc));
   cgrid_geometry ga, gm;
   mesh_points(2, m2);
-  GTRY("geometry", cgrid_geometry_create(mc, "airfoil", 2, NAF, af, 2 * NAF, &ga));
-  GTRY("mesh", cgrid_geometry_create(mc, "mesh", 2, MI * MJ, m2, 2 * MI * MJ, &gm));
+  TRY("geometry", cgrid_geometry_create(mc, "airfoil", 2, NAF, af, 2 * NAF, &ga));
+  TRY("mesh", cgrid_geometry_create(mc, "mesh", 2, MI * MJ, m2, 2 * MI * MJ, &gm));
   int n[2] = {21, 11};
   const double up[3] = {0, 1, 0};
   cgrid_grid g;
-  GTRY("grid", cgrid_grid_create_box(mc, "box", 2, n, BOX_LO, BOX_HI, NULL, &g));
-  GTRY("grid", cgrid_grid_set_face_even(g, CGRID_JMIN, NVAR));
-  GTRY("grid", cgrid_grid_set_face_even(g, CGRID_JMAX, NVAR));
-  GTRY("grid", cgrid_grid_set_direction(g, CGRID_JMIN, CGRID_DIR_VECTOR, up, NULL));
-  GTRY("grid", cgrid_grid_set_direction(g, CGRID_JMAX, CGRID_DIR_VECTOR, up, NULL));
-  GTRY("associate", cgrid_model_associate(mc, g, ga, 1));
-  GTRY("associate", cgrid_model_associate(mc, g, gm, 1));
-  GTRY("build", cgrid_model_build(mc));
+  TRY("grid", cgrid_grid_create_box(mc, "box", 2, n, BOX_LO, BOX_HI, NULL, &g));
+  TRY("grid", cgrid_grid_set_face_even(g, CGRID_JMIN, NVAR));
+  TRY("grid", cgrid_grid_set_face_even(g, CGRID_JMAX, NVAR));
+  TRY("grid", cgrid_grid_set_direction(g, CGRID_JMIN, CGRID_DIR_VECTOR, up, NULL));
+  TRY("grid", cgrid_grid_set_direction(g, CGRID_JMAX, CGRID_DIR_VECTOR, up, NULL));
+  TRY("associate", cgrid_model_associate(mc, g, ga, 1));
+  TRY("associate", cgrid_model_associate(mc, g, gm, 1));
+  TRY("build", cgrid_model_build(mc));
   double Dc[2 * NVAR];
   const double scale = 4;
   for (int k = 0; k < 2 * NVAR; k++) {
     double s = (k % NVAR + 1.0) / (NVAR + 1);
     Dc[k] = scale * (k < NVAR ? 0.03 : 0.06) * sin(M_PI * s) * (1 - 0.5 * s);
   }
-  GTRY("deform", cgrid_model_deform(mc, Dc, 2 * NVAR));
+  TRY("deform", cgrid_model_deform(mc, Dc, 2 * NVAR));
   const double *xa1, *xm1;
-  GTRY("coordinates", cgrid_geometry_coords(ga, 1, &xa1, NULL));
-  GTRY("coordinates", cgrid_geometry_coords(gm, 1, &xm1, NULL));
+  TRY("coordinates", cgrid_geometry_coords(ga, 1, &xa1, NULL));
+  TRY("coordinates", cgrid_geometry_coords(gm, 1, &xm1, NULL));
   rating rc_mesh;
   rc_mesh.worst = rate_mesh(m2, xm1, 2, &rc_mesh.ninv);
   double gq0, gq1;
   size_t gcell;
-  GTRY("grid quality", cgrid_grid_quality(g, &gq0, &gcell));
+  TRY("grid quality", cgrid_grid_quality(g, &gq0, &gcell));
 
   /* the lattice: 4x4x2 control points in the same box (z 0..1), as many
    * variables: the vertical displacement of each (i, j), both layers */
-  GTRY("model", cgrid_model_create(ctx, &mf));
+  TRY("model", cgrid_model_create(ctx, &mf));
   for (int l = 0; l < 2; l++)
     for (int p = 0; p < NAF; p++) {
       double *x = slab + 3 * (p + NAF * l);
@@ -113,19 +113,19 @@ int demo_ffd_vs_cgrid(const char *device, const char *out) {
     }
   mesh_points(3, m3);
   cgrid_geometry fa, fm;
-  GTRY("geometry", cgrid_geometry_create(mf, "airfoil", 3, 2 * NAF, slab, 6 * NAF, &fa));
-  GTRY("mesh", cgrid_geometry_create(mf, "mesh", 3, 2 * MI * MJ, m3, 6 * MI * MJ, &fm));
+  TRY("geometry", cgrid_geometry_create(mf, "airfoil", 3, 2 * NAF, slab, 6 * NAF, &fa));
+  TRY("mesh", cgrid_geometry_create(mf, "mesh", 3, 2 * MI * MJ, m3, 6 * MI * MJ, &fm));
   const int ln[3] = {LI, LJ, LK};
   const double org[3] = {BOX_LO[0], BOX_LO[1], 0},
                len[3] = {BOX_HI[0] - BOX_LO[0], BOX_HI[1] - BOX_LO[1], 1}, rot[3] = {0, 0, 0};
   cgrid_ffd f;
-  GTRY("lattice", cgrid_ffd_create(mf, "ffd", ln, org, len, rot, &f));
-  GTRY("associate", cgrid_model_associate_ffd(mf, f, fa));
-  GTRY("associate", cgrid_model_associate_ffd(mf, f, fm));
-  GTRY("build", cgrid_model_build(mf));
+  TRY("lattice", cgrid_ffd_create(mf, "ffd", ln, org, len, rot, &f));
+  TRY("associate", cgrid_model_associate_ffd(mf, f, fa));
+  TRY("associate", cgrid_model_associate_ffd(mf, f, fm));
+  TRY("build", cgrid_model_build(mf));
   int ndvf, k0, nf;
-  GTRY("design variables", cgrid_model_num_dvs(mf, &ndvf));
-  GTRY("design variables", cgrid_ffd_first_dv(f, &k0, &nf));
+  TRY("design variables", cgrid_model_num_dvs(mf, &ndvf));
+  TRY("design variables", cgrid_ffd_first_dv(f, &k0, &nf));
   const int ncp = LI * LJ * LK, nv = LI * LJ, rows = 6 * NAF;
   J = malloc((size_t)rows * ndvf * sizeof(double));
   A = calloc((size_t)rows * nv, sizeof(double));
@@ -135,7 +135,7 @@ int demo_ffd_vs_cgrid(const char *device, const char *out) {
     rc = cli_fail("demo", "memory", CGRID_ERR_OUT_OF_MEMORY);
     goto done;
   }
-  GTRY("jacobian", cgrid_model_jacobian(mf, fa, J, (size_t)rows * ndvf));
+  TRY("jacobian", cgrid_model_jacobian(mf, fa, J, (size_t)rows * ndvf));
   /* y of control point (i,j,k): k0 + ncp + (i LJ + j) LK + k (component-major, k fastest);
    * the y displacement is in unit-box coordinates */
   for (int r = 0; r < rows; r++)
@@ -157,21 +157,21 @@ int demo_ffd_vs_cgrid(const char *device, const char *out) {
   }
   for (int v = 0; v < nv; v++)
     for (int k = 0; k < LK; k++) Df[k0 + ncp + v * LK + k] = b[v];
-  GTRY("deform", cgrid_model_deform(mf, Df, ndvf));
+  TRY("deform", cgrid_model_deform(mf, Df, ndvf));
   const double *fa1, *fm1;
-  GTRY("coordinates", cgrid_geometry_coords(fa, 1, &fa1, NULL));
-  GTRY("coordinates", cgrid_geometry_coords(fm, 1, &fm1, NULL));
+  TRY("coordinates", cgrid_geometry_coords(fa, 1, &fa1, NULL));
+  TRY("coordinates", cgrid_geometry_coords(fm, 1, &fm1, NULL));
   rating rf_mesh;
   rf_mesh.worst = rate_mesh(m3, fm1, 3, &rf_mesh.ninv);
   size_t lneg;
   double lloc[3], ldet;
-  GTRY("folding", cgrid_ffd_folding(f, Df, ndvf, &lneg, lloc, &ldet));
+  TRY("folding", cgrid_ffd_folding(f, Df, ndvf, &lneg, lloc, &ldet));
   double fit2 = 0, dmax = 0;
   for (int p = 0; p < NAF; p++) {
     fit2 += pow(fa1[3 * p] - xa1[2 * p], 2) + pow(fa1[3 * p + 1] - xa1[2 * p + 1], 2);
     dmax = fmax(dmax, fabs(xa1[2 * p + 1] - af[2 * p + 1]));
   }
-  GTRY("grid quality", cgrid_grid_quality(g, &gq1, &gcell)); /* the grid after the deform */
+  TRY("grid quality", cgrid_grid_quality(g, &gq1, &gcell)); /* the grid after the deform */
 
   if ((rc = gal_begin(&o, "ffd-vs-cgrid", out))) goto done;
   static size_t row_idx[MJ][MI];
