@@ -30,7 +30,11 @@ void cgrid_cell_weights(int dim, const double *xi, double *w) {
 /* loops over axes and corners unrolled: GCC's -O2 leaves the short inner
  * loops rolled, which made Newton twice as slow; unrolling keeps the
  * operations and their order */
+#ifdef __OPTIMIZE__
 #define UNROLL _Pragma("GCC unroll 8")
+#else /* an unoptimized build has no unrolling (GCC warns that it ignores it) */
+#define UNROLL
+#endif
 
 INLINE void cell_map(int dim, const double *cx, const double *xi, double *x, double *J) {
   int nk = 1 << dim;
