@@ -175,6 +175,10 @@ if(CGRID_HAVE_MPI)
              -n ${n} $<TARGET_FILE:test_mpi>)
     set_tests_properties(test_mpi_${n} PROPERTIES LABELS "mpi" TIMEOUT 180 SKIP_RETURN_CODE 77
       ENVIRONMENT "${mpi_env}")
+    add_test(NAME test_mpi_cols_${n} COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe
+             --allow-run-as-root -n ${n} $<TARGET_FILE:test_mpi>) # keep-columns mode
+    set_tests_properties(test_mpi_cols_${n} PROPERTIES LABELS "mpi" TIMEOUT 180
+      SKIP_RETURN_CODE 77 ENVIRONMENT "${mpi_env};CGRID_MPI_TABLE_REPLICATE_BYTES=0")
   endforeach()
   add_test(NAME cli_mpi_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_mpi_test.sh
            $<TARGET_FILE:cgrid_cli> ${CMAKE_SOURCE_DIR} ${CGRID_DATA_DIR} ${MPIEXEC_EXECUTABLE})

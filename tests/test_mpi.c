@@ -6,7 +6,10 @@
  * tests/mpi/naca2d.yaml (2-D, fixed points) and tests/mpi/sphere3d.yaml
  * (3-D, two grids). Tolerance: 1e-12 relative to the largest value
  * compared (the tables and deformations are in fact bit-equal: the column
- * split runs every share for as many cycles as the serial solve). */
+ * split runs every share for as many cycles as the serial solve). Run
+ * again as test_mpi_cols_N with CGRID_MPI_TABLE_REPLICATE_BYTES=0: every
+ * table stays split by columns, the fields and node gradients are summed
+ * over the ranks, and the same results are held to the same tolerance. */
 #include <mpi.h>
 
 #include "cgrid_mpi.h"
@@ -15,6 +18,7 @@
 #define TOL 1e-12
 
 static int rank, size;
+static int keep_cols; /* CGRID_MPI_TABLE_REPLICATE_BYTES=0 with several ranks */
 
 static void cmp(const char *what, const char *cs, const double *a, const double *b, size_t n) {
   double d = t_max_rel_diff(a, b, n);
@@ -47,6 +51,11 @@ static void run_case(const char *file) {
     T_OK(cgrid_model_grid_at(ms, i, &gs));
     T_OK(cgrid_model_grid_at(md, i, &gd));
     T_OK(cgrid_grid_table(gs, &Ts, &nn, &nc));
+    if (keep_cols) { /* split by columns: no rank holds the whole table */
+      T_CHECK(cgrid_grid_table(gd, &Td, NULL, NULL) == CGRID_ERR_STATE,
+              "%s: grid %d: a whole table in keep-columns mode", file, i);
+      continue;
+    }
     T_OK(cgrid_grid_table(gd, &Td, NULL, NULL));
     cgrid_grid_info gi;
     T_OK(cgrid_grid_get_info(gs, &gi));
@@ -127,6 +136,8 @@ int main(int argc, char **argv) {
   MPI_Init(&argc, &argv);
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
+  const char *rb = getenv("CGRID_MPI_TABLE_REPLICATE_BYTES");
+  keep_cols = size > 1 && rb && !strcmp(rb, "0");
   run_case("naca2d.yaml");
   run_case("sphere3d.yaml");
   int bad = t_failures;

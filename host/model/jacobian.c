@@ -36,7 +36,8 @@ cgrid_status cgrid_model_jacobian(cgrid_model m, cgrid_geometry geom, double *J,
               geom->npts * dim, ndv, geom->npts * dim * (size_t)ndv, n);
   memset(J, 0, n * sizeof(double));
   for (int a = 0; a < m->nassoc; a++)
-    if (m->assoc[a].geom == geom && m->assoc[a].moves && m->assoc[a].g->table_free)
+    if (m->assoc[a].geom == geom && m->assoc[a].moves &&
+        (m->assoc[a].g->table_free || m->assoc[a].g->keep)) /* keep: collective JVPs */
       return jacobian_by_jvp(m, geom, J);
   double *row;
   CGRID_CALL(cgrid_calloc(m->ndp_total ? m->ndp_total : 1, sizeof(double), &row));

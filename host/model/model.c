@@ -50,6 +50,7 @@ static void free_grid(cgrid_context ctx, struct cgrid_grid_s *g) {
   free(g->bd_col);
   free(g->bd_val);
   free(g->tf_u);
+  free(g->keep);
   cgrid_smoother_destroy(&g->sm);
   free(g->field);
   free(g->x);
@@ -231,7 +232,11 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   double t1 = cgrid_wtime();
   const cgrid_solve_opts *opts = cgrid_grid_opts(g);
   uint64_t key[2] = {0, 0};
-  int cache = cgrid_table_cache_enabled(m);
+  int lead = 0; /* a row's lead: row.c reads its whole table */
+  for (int i = 0; i < m->ngrids; i++) lead |= m->grids[i]->lead == g;
+  /* with MPI: a large table stays split by columns, uncached (docs/mpi.md) */
+  const int keep = !lead && cgrid_par_keep_cols(m, nn * ncol * sizeof(double));
+  int cache = !keep && cgrid_table_cache_enabled(m);
   if (cache) cgrid_table_key(g, opts, g->table, ncol, key);
   int hit = cache && cgrid_table_cache_load(m, key, nn, ncol, g->table), all_hit = hit;
   CGRID_CALL(cgrid_par_all(m, CGRID_SUCCESS, &all_hit));
@@ -302,7 +307,8 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
     st = cgrid_smoother_solve_cols(s, hi - lo, &t, &o, NULL);
   }
 share: /* with MPI: every rank's columns to every rank */
-  st = cgrid_par_table_share(m, st, g->table, nn, ncol, cols, nnz);
+  st = keep ? cgrid_par_table_keep(m, st, g, cols, nnz)
+            : cgrid_par_table_share(m, st, g->table, nn, ncol, cols, nnz);
   if (!st) st = cgrid_par_all(m, st, &exact);
   if (!st && cache && exact)
     cgrid_table_cache_store(m, key, nn, ncol, g->table); /* no inexact reuse */
@@ -592,7 +598,7 @@ static cgrid_status build_grid_buffers(cgrid_model m, struct cgrid_grid_s *g) {
   size_t nn = g->nnodes, ncol = (size_t)g->ndp * g->dim;
   CGRID_CALL(cgrid_calloc(nn * g->dim, sizeof(double), &g->field));
   size_t nt = g->table_free ? 1 : nn * (ncol ? ncol : 1);
-  if (g->table_free)
+  if (g->table_free || g->keep) /* keep-columns: the host's columns (host/mpi/mpi.c) */
     CGRID_CALL(b->buf_alloc(m->ctx, &g->dtable, sizeof(double), NULL));
   else if (m->table_f32) { /* half the bytes on the device */
     float *tf;
@@ -860,6 +866,11 @@ static cgrid_status grid_fields(cgrid_model m, const double *D, int deform) {
       CGRID_CALL(field_free(m, g, m->vdp + g->dv0));
       continue;
     }
+    if (g->keep) { /* with MPI: the ranks' columns' parts summed */
+      CGRID_CALL(cgrid_par_cols_field(m, g, m->vdp + g->dv0));
+      CGRID_CALL(write_field(m->ctx, g, g->tf_u));
+      continue;
+    }
     if (g->ndp)
       CGRID_CALL(b->buf_write(m->ctx, &g->dv, m->vdp + g->dv0));
     else {
@@ -942,6 +953,10 @@ cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes, in
   CGRID_CHECK(!g->table_free, CGRID_ERR_STATE,
               "grid '%s' runs table-free (its table would exceed the memory cap): it has no table",
               g->name);
+  CGRID_CHECK(!g->keep, CGRID_ERR_STATE,
+              "grid '%s' keeps its table split over the MPI ranks (keep-columns mode, "
+              "docs/mpi.md): no rank holds all of it",
+              g->name);
   CGRID_CALL(cgrid_row_table(g, T)); /* a copy's: the lead's, turned */
   if (nnodes) *nnodes = g->nnodes;
   if (ncol) *ncol = g->ndp;
@@ -1011,7 +1026,7 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
         st = cgrid_row_copy_vjp(m, g, out);
         continue;
       }
-      if (!st && g->table_free) {
+      if (!st && (g->table_free || g->keep)) { /* summed over geometries first */
         int gi = 0;
         while (m->grids[gi] != g) gi++;
         size_t n = g->nnodes * g->dim;
@@ -1032,9 +1047,10 @@ cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geo
   if (!st) st = cgrid_rows_vjp(m, ngeom, geoms, u, out); /* one interp_t per row */
   for (int gi = 0; gi < m->ngrids && !st; gi++) { /* one adjoint solve per table-free grid */
     struct cgrid_grid_s *g = m->grids[gi];
-    if (!gfree[gi]) continue;
+    /* keep-columns: a collective on every rank */
+    if (!gfree[gi] && !g->keep) continue;
     memset(gcol, 0, g->ndp * sizeof(double));
-    st = vjp_free(m, g, gfree[gi], gcol);
+    st = g->keep ? cgrid_par_cols_vjp(m, st, g, gfree[gi], gcol) : vjp_free(m, g, gfree[gi], gcol);
     if (!st) cgrid_link_transpose(m, g->dv0, g->ndp, gcol, out);
   }
   for (int gi = 0; gi < m->ngrids && gfree; gi++) free(gfree[gi]);

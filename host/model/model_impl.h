@@ -55,6 +55,8 @@ struct cgrid_grid_s {
   double *bd_val;
   cgrid_smoother sm;        /* kept for the solves of table-free mode */
   double *tf_u;             /* nnodes*dim scratch */
+  int nkeep;                /* with MPI, keep-columns mode (docs/mpi.md): table is */
+  int *keep;                /* nnodes x nkeep, the columns keep[0..nkeep) of this rank */
   double *field;            /* nnodes*dim, last deform (read back on demand) */
   int field_stale;          /* the device holds a newer field than `field` */
   cgrid_buf dtable, dfield, dv, dgnode, dgcol, dgpart;

@@ -252,6 +252,78 @@ cgrid_status cgrid_par_table_share(struct cgrid_model_s *m, cgrid_status st, dou
   return s2;
 }
 
+/* Tables below this many bytes are replicated on every rank, larger ones
+ * stay split by columns (docs/mpi.md). */
+#define REPLICATE_BYTES ((size_t)64 << 20)
+
+int cgrid_par_keep_cols(struct cgrid_model_s *m, size_t table_bytes) {
+  if (!PAR(m)) return 0;
+  const char *e = getenv("CGRID_MPI_TABLE_REPLICATE_BYTES");
+  char *end;
+  unsigned long long lim = e && *e ? strtoull(e, &end, 10) : REPLICATE_BYTES;
+  if (e && *e && *end) lim = REPLICATE_BYTES; /* not a number: the default */
+  return table_bytes >= lim;
+}
+
+cgrid_status cgrid_par_table_keep(struct cgrid_model_s *m, cgrid_status st, struct cgrid_grid_s *g,
+                                  const int *cols, int nnz) {
+  struct cgrid_par_s *p = PAR(m);
+  if ((st = par_agree(p, st))) return st;
+  int lo, hi;
+  chunk(p, p->rank, nnz, &lo, &hi);
+  p->rot = (p->rot + nnz % p->size) % p->size; /* as cgrid_par_table_share */
+  const size_t nn = g->nnodes, ncol = (size_t)g->ndp * g->dim, k = (size_t)(hi - lo);
+  double *t = NULL;
+  st = cgrid_calloc(k ? k : 1, sizeof(int), &g->keep);
+  if (!st) st = cgrid_calloc_aligned(nn * (k ? k : 1), sizeof(double), &t);
+  if (!st) st = cgrid_calloc(nn * g->dim, sizeof(double), &g->tf_u);
+  if (!st) {
+    for (size_t j = 0; j < k; j++) g->keep[j] = cols[lo + (int)j];
+    for (size_t node = 0; node < nn; node++) /* node-major, as the whole table */
+      for (size_t j = 0; j < k; j++) t[node * k + j] = g->table[node * ncol + (size_t)g->keep[j]];
+    free(g->table);
+    g->table = t;
+    g->nkeep = (int)k;
+  } else
+    free(t);
+  return par_agree(p, st);
+}
+
+cgrid_status cgrid_par_cols_field(struct cgrid_model_s *m, struct cgrid_grid_s *g,
+                                  const double *v) {
+  const int dim = g->dim;
+  const size_t nn = g->nnodes, k = (size_t)g->nkeep;
+  double *u = g->tf_u;
+  for (size_t node = 0; node < nn; node++) {
+    double f[3] = {0, 0, 0};
+    const double *row = g->table + node * k;
+    for (size_t j = 0; j < k; j++) f[g->keep[j] % dim] += row[j] * v[g->keep[j] / dim];
+    memcpy(u + node * dim, f, (size_t)dim * sizeof(double));
+  }
+  return cgrid_par_sum(m, CGRID_SUCCESS, u, nn * (size_t)dim); /* the ranks' parts in order */
+}
+
+cgrid_status cgrid_par_cols_vjp(struct cgrid_model_s *m, cgrid_status st, struct cgrid_grid_s *g,
+                                double *gnode, double *gcol) {
+  const int dim = g->dim;
+  const size_t nn = g->nnodes, k = (size_t)g->nkeep;
+  double *u = g->tf_u;
+  if (!st) {
+    if (gnode)
+      memcpy(u, gnode, nn * (size_t)dim * sizeof(double));
+    else
+      memset(u, 0, nn * (size_t)dim * sizeof(double));
+  }
+  CGRID_CALL(cgrid_par_sum(m, st, u, nn * (size_t)dim)); /* every rank's points */
+  for (size_t j = 0; j < k; j++) {
+    const int c = g->keep[j];
+    double s = 0;
+    for (size_t node = 0; node < nn; node++) s += g->table[node * k + j] * u[node * dim + c % dim];
+    gcol[c / dim] += s;
+  }
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_mpi_device(const char *spec, MPI_Comm comm, char *out, size_t n) {
   CGRID_CHECK(out && n > 0, CGRID_ERR_INVALID_ARG, "output is NULL");
   if (!spec) spec = getenv("CGRID_DEVICE");

@@ -29,6 +29,23 @@ void cgrid_par_cols(struct cgrid_model_s *m, int nnz, int *lo, int *hi);
  * every rank's columns to every rank; agrees on st first. */
 cgrid_status cgrid_par_table_share(struct cgrid_model_s *m, cgrid_status st, double *table,
                                    size_t nn, size_t ncol, const int *cols, int nnz);
+/* Keep-columns mode (docs/mpi.md): 1 when a table of this many bytes stays
+ * split over the ranks (CGRID_MPI_TABLE_REPLICATE_BYTES), the same on
+ * every rank; 0 without several ranks. */
+int cgrid_par_keep_cols(struct cgrid_model_s *m, size_t table_bytes);
+/* In place of cgrid_par_table_share in that mode: g->table (nn x ncol)
+ * shrunk to this rank's solved columns cols[lo..hi) (g->keep, g->nkeep),
+ * g->tf_u allocated; agrees on st first. */
+cgrid_status cgrid_par_table_keep(struct cgrid_model_s *m, cgrid_status st, struct cgrid_grid_s *g,
+                                  const int *cols, int nnz);
+/* The full field T v of a keep-columns grid into g->tf_u: each rank's
+ * columns' part, summed in rank order. */
+cgrid_status cgrid_par_cols_field(struct cgrid_model_s *m, struct cgrid_grid_s *g, const double *v);
+/* gcol[p] += (T^T gnode)[p] over this rank's columns, after summing
+ * gnode (nnodes*dim, NULL: zero; overwritten) over the ranks in rank order;
+ * agrees on st first. Every rank calls it for every keep-columns grid. */
+cgrid_status cgrid_par_cols_vjp(struct cgrid_model_s *m, cgrid_status st, struct cgrid_grid_s *g,
+                                double *gnode, double *gcol);
 /* the largest *n over the ranks, after agreeing on st */
 cgrid_status cgrid_par_max_int(struct cgrid_model_s *m, cgrid_status st, int *n);
 /* host/model/fit.c for host/mpi/mpi_fit.c: how many singular values the unbounded

@@ -37,6 +37,21 @@ cgrid_status cgrid_par_table_share(struct cgrid_model_s *m, cgrid_status st, dou
                                    size_t nn, size_t ncol, const int *cols, int nnz) {
   return st;
 }
+int cgrid_par_keep_cols(struct cgrid_model_s *m, size_t table_bytes) {
+  return 0;
+}
+cgrid_status cgrid_par_table_keep(struct cgrid_model_s *m, cgrid_status st, struct cgrid_grid_s *g,
+                                  const int *cols, int nnz) {
+  return st ? st : CGRID_ERR(CGRID_ERR_STATE, "built without MPI");
+}
+cgrid_status cgrid_par_cols_field(struct cgrid_model_s *m, struct cgrid_grid_s *g,
+                                  const double *v) {
+  return CGRID_ERR(CGRID_ERR_STATE, "built without MPI");
+}
+cgrid_status cgrid_par_cols_vjp(struct cgrid_model_s *m, cgrid_status st, struct cgrid_grid_s *g,
+                                double *gnode, double *gcol) {
+  return st ? st : CGRID_ERR(CGRID_ERR_STATE, "built without MPI");
+}
 cgrid_status cgrid_par_fit(struct cgrid_model_s *m, struct cgrid_geometry_s *geom,
                            const double *target, size_t ntarget, const cgrid_fit_opts *opts,
                            double *D, size_t ndv, cgrid_fit_info *info) {
