@@ -8,9 +8,13 @@
  * control grid and its table. Deformation, JVP and the Jacobian are local
  * (a rank gets its own points, its own rows); the VJP sums the ranks'
  * partial gradients in rank order; the tables are solved column-split over
- * the ranks and shared. Calls that communicate (build, VJP, fit, the MPI
- * case load) are collective: every rank of the communicator makes them, in
- * the same order. An error on one rank inside such a call is returned on
+ * the ranks and shared. A table of at least CGRID_MPI_TABLE_REPLICATE_BYTES
+ * (default 64 MiB; 0: every table) is not shared but kept by columns: then
+ * deformation, JVP and the Jacobian also communicate (the ranks' partial
+ * fields summed in rank order) and cgrid_grid_table refuses. Calls that
+ * communicate (build, VJP, fit, the MPI case load; deformation, JVP and
+ * Jacobian in that mode) are collective: every rank of the communicator
+ * makes them, in the same order. An error on one rank inside such a call is returned on
  * every rank, with the failing rank and its message. */
 #ifndef CGRID_MPI_H
 #define CGRID_MPI_H
