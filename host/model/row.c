@@ -9,7 +9,8 @@
 
 #include "model_impl.h"
 
-#define ROW_TOL 1e-12 /* relative: nodes to the grid diagonal, directions to 1 */
+#define ROW_TOL 1e-12    /* relative: nodes to the grid diagonal, directions to 1 */
+#define ROW_PAR_MIN 2048 /* points of a geometry worth the host threads */
 
 /* ---- small linear algebra (R row-major 3x3, 2-D grids use the top-left) */
 static void rot_apply(const double *R, const double *x, double *y) {
@@ -598,7 +599,7 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
       struct cgrid_grid_s *g = row->g[k];
       double *fk = row->hfield + (size_t)k * blk;
       const double *src = f0;
-      if (row->shared && !loose) { /* turned per point in cgrid_rows_add */
+      if (row->shared && !loose) {      /* turned per point in cgrid_rows_add */
         if (deform) g->field_stale = 1; /* its field: cgrid_row_copy_field when asked */
         continue;
       }
@@ -627,6 +628,25 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
   return CGRID_SUCCESS;
 }
 
+/* x = base + (R_k) d over a geometry's points: one pass, each point alone
+ * (the same bits whatever the threads) */
+static void turn_add(const double *R, int dim, size_t n, const double *d, const double *base,
+                     double *x) {
+#pragma omp parallel for schedule(static) if (n >= ROW_PAR_MIN)
+  for (size_t p = 0; p < n; p++) {
+    const double *u = d + p * dim, *b = base + p * dim;
+    double *o = x + p * dim;
+    if (!R)
+      for (int c = 0; c < dim; c++) o[c] = b[c] + u[c];
+    else {
+      double v[3], w[3];
+      vec_of(u, dim, v);
+      rot_apply(R, v, w);
+      for (int c = 0; c < dim; c++) o[c] = b[c] + w[c];
+    }
+  }
+}
+
 int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s *geom,
                    const double *base, double *x) {
   int any = 0;
@@ -636,17 +656,8 @@ int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s 
     if (a->geom != geom || a->row < 0) continue;
     const cgrid_row *row = &m->rows[a->row];
     const double *d = row->hout + a->slot0 * dim, *b = any || !base ? x : base;
-    int k = 0;
-    row_of(m, a->g, &k);
-    if (row->shared && k > 0) /* the lead's field at the copy's points, turned */
-      for (size_t p = 0; p < geom->npts; p++) {
-        double u[3], o[3];
-        vec_of(d + p * dim, dim, u);
-        rot_apply(a->g->R, u, o);
-        for (int c = 0; c < dim; c++) x[p * dim + c] = b[p * dim + c] + o[c];
-      }
-    else
-      for (size_t q = 0; q < geom->npts * dim; q++) x[q] = b[q] + d[q];
+    /* a copy of a shared row: the lead's field at its points, turned */
+    turn_add(row->shared && a->g != row->g[0] ? a->g->R : NULL, dim, geom->npts, d, b, x);
     any = 1;
   }
   return any;
@@ -715,16 +726,16 @@ cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geom
       if (a->row != r) continue;
       for (int j = 0; j < ngeom; j++)
         if (geoms[j] == a->geom) {
-          int k = 0;
-          row_of(m, a->g, &k);
-          if (row->shared && k > 0) /* turned back per point: W^T then sums into the lead */
-            for (size_t p = 0; p < a->geom->npts; p++) {
+          const size_t np = a->geom->npts;
+          if (row->shared && a->g != row->g[0]) { /* turned back: W^T sums into the lead */
+#pragma omp parallel for schedule(static) if (np >= ROW_PAR_MIN)
+            for (size_t p = 0; p < np; p++) {
               double v[3], o[3];
               vec_of(u[j] + p * dim, dim, v);
               rot_apply_t(a->g->R, v, o);
               memcpy(seed + (a->slot0 + p) * dim, o, dim * sizeof(double));
             }
-          else
+          } else
             memcpy(seed + a->slot0 * dim, u[j], a->geom->npts * dim * sizeof(double));
           any = 1;
           break;
