@@ -146,7 +146,8 @@ int cli_demo(int argc, char **argv) {
       printf(
           "usage: cgrid demo [NAME] [-o DIR] [--device D]\n\n"
           "Built-in demos (default naca0012):\n");
-      for (size_t k = 0; k < NDEMOS; k++) printf("  %-9s %s\n", demos[k].name, demos[k].help);
+      for (size_t k = 0; k < NDEMOS; k++) /* a long name: its help from the next line */
+        printf("  %-9s%s%s\n", demos[k].name, demos[k].help[0] == '\n' ? "" : " ", demos[k].help);
       return CLI_OK;
     }
     if ((v = cli_opt(argc, argv, &i, "-o")) || (v = cli_opt(argc, argv, &i, "--output")))
