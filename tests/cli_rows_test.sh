@@ -64,5 +64,13 @@ has "first is 0" "angles message" err
 sed 's/geometries: \[blade\]/geometries: [wing]/' "$src/examples/rotor37.yaml" > "$work/geo.yaml"
 run 2 "copies unknown geometry" -- "$cgrid" check "$work/geo.yaml"
 has "copies.geometries[0]" "geometry names its key" err
+# 4. all files or none: a file-size limit (EFBIG: SIGXFSZ ignored) fails the
+# first file; nothing appears, no temporaries stay
+( trap '' XFSZ; ulimit -f 64; exec "$cgrid" demo rotor37 -o "$work/small" ) \
+  >"$work/out" 2>"$work/err"; rc=$?
+[ "$rc" = 1 ] || { fail "demo rotor37 under a file-size limit: exit $rc, expected 1"; cat "$work/err"; }
+has "cannot write $work/small/rotor37_blade.dat: File too large" "the failed file and why" err
+left=$(ls -A "$work/small" 2>/dev/null)
+[ -z "$left" ] || fail "demo rotor37 left files behind: $left"
 rm -rf "$work"
 [ "$fails" = 0 ] || { echo "$fails failure(s)"; exit 1; }

@@ -9,7 +9,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <time.h>
 
 #include "cli.h"
@@ -193,36 +192,67 @@ static const char *const yaml_text =
     "      jmax: {type: design, direction: normal}\n"
     "    copies: {count: 36, axis: [0, 0, 1], shared: true, geometries: [blade]}\n";
 
-static int write_inputs(const char *out, const double *bx, const double *gx) {
+/* The demo's files, declared in one output set before any work and
+ * written to its temporaries: they appear together or not at all
+ * (docs/output-safety.md). */
+enum { R_BLADE, R_GRID, R_YAML, R_ROW_VTK, R_GRID_VTK, R_ROW_PNG, R_BLADE_PNG, R_JSON, R_NFILES };
+static const char *const r_files[R_NFILES] = {
+    "rotor37_blade.dat", "rotor37_grid.x",  "rotor37.yaml",      "rotor37_row.vtk",
+    "rotor37_grid0.vtk", "rotor37_row.png", "rotor37_blade.png", "rotor37.json"};
+typedef struct {
+  cgrid_outset os;
+  const char *tmp[R_NFILES];
+} r37_out;
+
+static int out_begin(r37_out *o, const char *dir) {
   char p[4200];
-  snprintf(p, sizeof p, "%s/rotor37_blade.dat", out);
-  FILE *f = fopen(p, "w");
-  for (int q = 0; f && q < NSEC * NLOOP; q++)
-    fprintf(f, "%.17g %.17g %.17g\n", bx[3 * q], bx[3 * q + 1], bx[3 * q + 2]);
-  if (!f || fclose(f)) goto fail;
-  snprintf(p, sizeof p, "%s/rotor37_grid.x", out);
-  f = fopen(p, "w");
-  if (f) fprintf(f, "%d %d %d\n", GI, GJ, GK);
-  for (int c = 0; c < 3 && f; c++)
-    for (int q = 0; q < GI * GJ * GK; q++) fprintf(f, "%.17g\n", gx[3 * q + c]);
-  if (!f || fclose(f)) goto fail;
-  snprintf(p, sizeof p, "%s/rotor37.yaml", out);
-  f = fopen(p, "w");
-  if (!f || fputs(yaml_text, f) < 0 || fclose(f)) goto fail;
-  return CLI_OK;
-fail:
-  fprintf(stderr, "cgrid demo: cannot write %s\n", p);
-  return CLI_FAIL;
+  int rc = cli_outset_new("demo", NULL, 0, &o->os);
+  for (int f = 0; !rc && f < R_NFILES; f++) {
+    snprintf(p, sizeof p, "%s/%s", dir, r_files[f]);
+    cgrid_status st = cgrid_outset_add(o->os, p);
+    rc = st ? cli_fail("demo", p, st) : cli_temp("demo", o->os, p, &o->tmp[f]);
+  }
+  return rc;
 }
 
-/* Largest |R_k^T u_k - u_0| over blades and points, u the displacements. */
+/* Closes f (if open) and reports a failed write of file `which`. */
+static int out_close(FILE *f, int bad, const char *dir, int which) {
+  int err = f ? 0 : errno;
+  if (f && (ferror(f) | fclose(f))) bad = 1, err = errno;
+  if (!f || bad) {
+    fprintf(stderr, "cgrid demo: cannot write %s/%s: %s\n", dir, r_files[which],
+            strerror(err ? err : EIO));
+    return CLI_FAIL;
+  }
+  return CLI_OK;
+}
+
+static int write_inputs(const r37_out *o, const char *dir, const double *bx, const double *gx) {
+  FILE *f = fopen(o->tmp[R_BLADE], "w");
+  int bad = 0, rc;
+  for (int q = 0; f && !bad && q < NSEC * NLOOP; q++)
+    bad = fprintf(f, "%.17g %.17g %.17g\n", bx[3 * q], bx[3 * q + 1], bx[3 * q + 2]) < 0;
+  if ((rc = out_close(f, bad, dir, R_BLADE))) return rc;
+  f = fopen(o->tmp[R_GRID], "w");
+  bad = f && fprintf(f, "%d %d %d\n", GI, GJ, GK) < 0;
+  for (int c = 0; c < 3 && f && !bad; c++)
+    for (int q = 0; q < GI * GJ * GK && !bad; q++) bad = fprintf(f, "%.17g\n", gx[3 * q + c]) < 0;
+  if ((rc = out_close(f, bad, dir, R_GRID))) return rc;
+  f = fopen(o->tmp[R_YAML], "w");
+  return out_close(f, f && fputs(yaml_text, f) < 0, dir, R_YAML);
+}
+
+/* Largest |R_k^T u_k - u_0| component over blades and points, u the
+ * displacements; *umax the largest |u_0|. */
 static double blade_difference(cgrid_geometry *geom, size_t np, double *umax) {
   const double *a0, *a1;
   cgrid_geometry_coords(geom[0], 0, &a0, NULL);
   cgrid_geometry_coords(geom[0], 1, &a1, NULL);
   double d = 0;
   *umax = 0;
-  for (size_t q = 0; q < 3 * np; q++) *umax = fmax(*umax, fabs(a1[q] - a0[q]));
+  for (size_t p = 0; p < np; p++) /* |u|, as the pictures' colour bars */
+    *umax = fmax(*umax, hypot(hypot(a1[3 * p] - a0[3 * p], a1[3 * p + 1] - a0[3 * p + 1]),
+                              a1[3 * p + 2] - a0[3 * p + 2]));
   for (int k = 1; k < NBLADE; k++) {
     const double *b0, *b1;
     cgrid_geometry_coords(geom[k], 0, &b0, NULL);
@@ -241,13 +271,12 @@ static double blade_difference(cgrid_geometry *geom, size_t np, double *umax) {
 /* The deformed row as one surface (VTK) and blade 0 with its grid: a
  * picture model each, drawn by cli_plot_model. */
 static int write_pictures(cgrid_context ctx, cgrid_model m, cgrid_grid g0, cgrid_geometry *geom,
-                          const int64_t *cells, size_t np, const char *out) {
+                          const int64_t *cells, size_t np, const r37_out *out) {
   int rc = CLI_OK;
   cgrid_model pm = NULL;
   double *all = NULL;
   int64_t *conn = NULL;
   const size_t nc = 2 * (NSEC - 1) * NLOOP;
-  char p[4200];
   TRY("picture", cgrid_model_create(ctx, &pm));
   all = malloc(NBLADE * np * 3 * sizeof *all);
   conn = malloc(NBLADE * nc * 3 * sizeof *conn);
@@ -265,17 +294,13 @@ static int write_pictures(cgrid_context ctx, cgrid_model m, cgrid_grid g0, cgrid
   cgrid_geometry row;
   TRY("picture", cgrid_geometry_create(pm, "row", 3, NBLADE * np, all, NBLADE * np * 3, &row));
   TRY("picture", cgrid_geometry_set_cells(row, 3, NBLADE * nc, conn));
-  snprintf(p, sizeof p, "%s/rotor37_row.vtk", out);
-  TRY("writing VTK", cgrid_write_vtk_geometry(row, 0, p));
-  snprintf(p, sizeof p, "%s/rotor37_grid0.vtk", out);
-  TRY("writing VTK", cgrid_write_vtk_grid(g0, p));
+  TRY("writing rotor37_row.vtk", cgrid_write_vtk_geometry(row, 0, out->tmp[R_ROW_VTK]));
+  TRY("writing rotor37_grid0.vtk", cgrid_write_vtk_grid(g0, out->tmp[R_GRID_VTK]));
   /* along the axis (z): azimuth 0, elevation 0 */
   cli_plot_opts o = {1200, 0, 0, "cgrid demo rotor37: the deformed row along the axis", 0, NULL};
-  snprintf(p, sizeof p, "%s/rotor37_row.png", out);
-  if (cli_plot_model(m, p, &o) != CLI_OK) rc = CLI_FAIL;
+  if (cli_plot_model(m, out->tmp[R_ROW_PNG], &o) != CLI_OK) rc = CLI_FAIL;
   o = (cli_plot_opts){1200, 30, 20, "cgrid demo rotor37: blade 0 and its control grid", 1, "@0"};
-  snprintf(p, sizeof p, "%s/rotor37_blade.png", out);
-  if (!rc && cli_plot_model(m, p, &o) != CLI_OK) rc = CLI_FAIL;
+  if (!rc && cli_plot_model(m, out->tmp[R_BLADE_PNG], &o) != CLI_OK) rc = CLI_FAIL;
 done:
   cgrid_model_destroy(&pm);
   free(all);
@@ -283,22 +308,11 @@ done:
   return rc;
 }
 
-/* One JSON object: the numbers the test and the bench read. */
-static int write_summary(const char *out, const char *json) {
-  char p[4200];
-  snprintf(p, sizeof p, "%s/rotor37.json", out);
-  FILE *f = fopen(p, "w");
-  if (!f || fputs(json, f) < 0 || fclose(f)) {
-    fprintf(stderr, "cgrid demo: cannot write %s\n", p);
-    return CLI_FAIL;
-  }
-  return CLI_OK;
-}
-
 int cli_demo_rotor37(const char *device, const char *out) {
   int rc = CLI_OK;
   cgrid_context ctx = NULL;
   cgrid_model m = NULL;
+  r37_out o = {0};
   r37_data *d = calloc(1, sizeof *d);
   const size_t np = NSEC * NLOOP, nc = 2 * (NSEC - 1) * NLOOP;
   double *bx = malloc(np * 3 * sizeof *bx), *gx = malloc(GI * GJ * GK * 3 * sizeof *gx), *D = NULL;
@@ -312,12 +326,7 @@ int cli_demo_rotor37(const char *device, const char *out) {
   blade_points(d, bx);
   blade_cells(cells);
   blade_grid(d, gx);
-  if (mkdir(out, 0755) && errno != EEXIST) {
-    fprintf(stderr, "cgrid demo: cannot create %s: %s\n", out, strerror(errno));
-    rc = CLI_FAIL;
-    goto done;
-  }
-  if ((rc = write_inputs(out, bx, gx))) goto done;
+  if ((rc = out_begin(&o, out)) || (rc = write_inputs(&o, out, bx, gx))) goto done;
   double t0 = now();
   TRY("device", cgrid_context_create(device, &ctx));
   TRY("model", cgrid_model_create(ctx, &m));
@@ -380,7 +389,7 @@ int cli_demo_rotor37(const char *device, const char *out) {
     outside += rep.outside;
   }
   double umax, diff = blade_difference(geom, np, &umax), rel = umax > 0 ? diff / umax : diff;
-  if ((rc = write_pictures(ctx, m, grid[0], geom, cells, np, out))) goto done;
+  if ((rc = write_pictures(ctx, m, grid[0], geom, cells, np, &o))) goto done;
   char json[1024];
   snprintf(json, sizeof json,
            "{\"demo\": \"rotor37\", \"device\": \"%s\", \"blades\": %d, \"points_per_blade\": %zu, "
@@ -390,7 +399,8 @@ int cli_demo_rotor37(const char *device, const char *out) {
            "\"points_outside\": %zu, \"all_inside\": %s}\n",
            cgrid_context_device_name(ctx), NBLADE, np, GI * GJ * GK, ndv, solved, shared, t1 - t0,
            t2 - t1, t3 - t2, umax, rel, outside, outside ? "false" : "true");
-  if ((rc = write_summary(out, json))) goto done;
+  FILE *f = fopen(o.tmp[R_JSON], "w");
+  if ((rc = out_close(f, f && fputs(json, f) < 0, out, R_JSON))) goto done;
   printf("cgrid demo rotor37 (NASA Rotor 37, %d blades; a row: docs/rows.md)\n", NBLADE);
   printf(
       "  blades        %d x %zu points, %d sections hub to shroud; grids %dx%dx%d along the "
@@ -401,12 +411,10 @@ int cli_demo_rotor37(const char *device, const char *out) {
          t2 - t1, t3 - t2);
   printf("  blades agree  %.2e relative after turning back; %zu points outside their grid\n", rel,
          outside);
-  printf(
-      "  wrote         %s/rotor37.json, rotor37_row.vtk, rotor37_grid0.vtk, rotor37.yaml,\n        "
-      "        rotor37_row.png, rotor37_blade.png\n",
-      out);
+  if ((rc = cli_commit("demo", &o.os, 1))) goto done; /* lists the files */
   fputs(json, stdout);
 done:
+  cgrid_outset_destroy(&o.os); /* uncommitted: the temporaries go */
   cgrid_model_destroy(&m);
   cgrid_context_destroy(&ctx);
   free(d);
