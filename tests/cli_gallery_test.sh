@@ -29,7 +29,7 @@ $3" "$work/$2/$2.json" || fail "$2: $1"
 if [ "$set" = fast ]; then
   "$cgrid" demo --help >"$work/help" || fail "demo --help exits $?"
   for d in rae2822 fig4 fig5 fig6 ffd-vs-cgrid wing manifold; do
-    grep -q "^  $d " "$work/help" || fail "demo --help does not list $d"
+    grep -qE "^  $d( |$)" "$work/help" || fail "demo --help does not list $d"
   done
   # NACA 0012 -> RAE 2822, 23 + 23 variables: RMS distance down at least 50x
   if demo rae2822; then

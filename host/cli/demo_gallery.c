@@ -8,6 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "picture.h"
+
 int gal_begin(gal_out *o, const char *name, const char *dir) {
   memset(o, 0, sizeof *o);
   o->name = name;
@@ -147,20 +149,25 @@ int gal_picture_curves(const char *path, const char *title, const char *legend, 
         lo[0] = fmin(lo[0], u), hi[0] = fmax(hi[0], u);
         lo[1] = fmin(lo[1], v), hi[1] = fmax(hi[1], v);
       }
-  const int W = 1000, margin = 40;
-  double sx = (W - 2 * margin) / fmax(hi[0] - lo[0], 1e-12);
-  int plot_h = (int)ceil(sx * (hi[1] - lo[1]));
-  if (plot_h > 700) { /* keep tall sections on the page */
-    sx *= 700.0 / plot_h;
-    plot_h = 700;
+  for (int d = 0; d < 2; d++) { /* a margin of 3 % of the larger extent */
+    double pad = 0.03 * fmax(fmax(hi[0] - lo[0], hi[1] - lo[1]), 1e-12);
+    lo[d] -= pad, hi[d] += pad;
   }
-  int H = plot_h + 2 * margin + 50;
-  double ox = margin - sx * lo[0], oy = margin + 30 + sx * hi[1];
-  cairo_surface_t *surf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-  cairo_t *cr = cairo_create(surf);
-  cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_paint(cr);
-  double dash[2] = {6, 4};
+  /* equal axes in a frame at most 1090 x 700 pixels, numbers left and below */
+  const int W = 1200;
+  const double fs = 15, left = 90, top = 50;
+  double sx = (W - left - 20) / (hi[0] - lo[0]);
+  if (sx * (hi[1] - lo[1]) > 700) sx = 700 / (hi[1] - lo[1]);
+  cli_rect r = {left, top, sx * (hi[0] - lo[0]), sx * (hi[1] - lo[1])};
+  int H = (int)ceil(r.y + r.h + 4.2 * fs + 30);
+  cairo_surface_t *surf;
+  cairo_t *cr = cli_canvas(W, H, fs, &surf);
+  if (!cr) return CLI_FAIL;
+  const double ox = r.x - sx * lo[0], oy = r.y + sx * hi[1];
+  const double dash[2] = {6, 4};
+  cairo_save(cr);
+  cairo_rectangle(cr, r.x, r.y, r.w, r.h);
+  cairo_clip(cr);
   for (int i = 0; i < ncurves; i++) {
     if (!c[i].no_original) {
       cairo_set_line_width(cr, 1.5);
@@ -181,20 +188,12 @@ int gal_picture_curves(const char *path, const char *title, const char *legend, 
       cairo_set_source_rgb(cr, 0.1, 0.3, 0.85);
     stroke_curve(cr, &c[i], 1, sx, ox, oy);
   }
-  cairo_set_source_rgb(cr, 0, 0, 0);
-  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_restore(cr);
+  static const char *const axis[3] = {"x", "y", "z"};
+  cli_draw_axes(cr, r, lo, hi, axis[c[0].a], axis[c[0].b], fs);
   cairo_set_font_size(cr, 17);
-  cairo_move_to(cr, margin, 28);
-  cairo_show_text(cr, title);
-  cairo_set_font_size(cr, 14);
-  cairo_move_to(cr, margin, H - 18);
-  cairo_show_text(cr, legend);
-  cairo_destroy(cr);
-  cairo_status_t cs = cairo_surface_write_to_png(surf, path);
-  cairo_surface_destroy(surf);
-  if (cs != CAIRO_STATUS_SUCCESS) {
-    fprintf(stderr, "cgrid demo: cannot write %s: %s\n", path, cairo_status_to_string(cs));
-    return CLI_FAIL;
-  }
-  return CLI_OK;
+  cli_text(cr, left, 16, 0, 0, title);
+  cairo_set_font_size(cr, fs);
+  cli_text(cr, left, H - 12, 0, 1, legend);
+  return cli_canvas_finish(cr, surf, path);
 }

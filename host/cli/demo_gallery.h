@@ -49,8 +49,9 @@ typedef struct {
   int no_original;   /* 1: only the deformed one is drawn */
   double width;      /* line width of the deformed one (0: 2) */
 } gal_curve;
-/* PNG of curves, the original dashed black (dots grey), the deformed red
- * (dots blue), on equal axes; title on top, legend below. */
+/* PNG of curves, 1200 pixels wide, the original dashed black (dots grey),
+ * the deformed red (dots blue), on equal axes with ticks, numbers and the
+ * components' names (c[0].a, c[0].b); title on top, legend below. */
 int gal_picture_curves(const char *path, const char *title, const char *legend, int ncurves,
                        const gal_curve *c);
 

@@ -184,6 +184,7 @@ int demo_wing(const char *device, const char *out) {
   }
   /* the section picture: root, mid-span and tip sections with the ribs */
   gal_curve c[6];
+  static const double section_rgb[3][3] = {{0.85, 0.1, 0.1}, {0.1, 0.6, 0.2}, {0.15, 0.3, 0.9}};
   static size_t idx[3][NS], ribs[3][400];
   size_t nrib[3] = {0, 0, 0};
   for (int s = 0; s < 3; s++) {
@@ -191,8 +192,15 @@ int demo_wing(const char *device, const char *out) {
     for (int p = 0; p < NS; p++) idx[s][p] = p + (size_t)NS * k;
     for (size_t q = 0; q < nst && nrib[s] < 400; q++)
       if (sec[q] == k) ribs[s][nrib[s]++] = q;
-    c[2 * s] = (gal_curve){
-        .x0 = skin, .x1 = xs, .dim = 3, .a = 0, .b = 1, .line = 1, .n = NS, .idx = idx[s]};
+    c[2 * s] = (gal_curve){.x0 = skin,
+                           .x1 = xs,
+                           .dim = 3,
+                           .a = 0,
+                           .b = 1,
+                           .line = 1,
+                           .n = NS,
+                           .idx = idx[s],
+                           .rgb = section_rgb[s]};
     c[2 * s + 1] =
         (gal_curve){.x0 = st, .x1 = xt, .dim = 3, .a = 0, .b = 1, .n = nrib[s], .idx = ribs[s]};
   }
@@ -201,8 +209,9 @@ int demo_wing(const char *device, const char *out) {
            "cgrid demo wing: root, mid-span and tip sections; %zu structure points, %zu outside",
            nst, outside);
   if ((rc = gal_picture_curves(o.png_tmp, title,
-                               "dashed: original; red: deformed skin (camber grows linearly to "
-                               "the tip); dots: ribs and spars",
+                               "dashed: original; deformed skin at the root (red), mid-span "
+                               "(green), tip (blue): camber grows linearly to the tip; dots: "
+                               "ribs and spars",
                                6, c)))
     goto done;
   if ((rc = plot_3d(&o, m, out, "wing_3d.png", "cgrid demo wing"))) goto done;
