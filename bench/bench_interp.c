@@ -2,7 +2,8 @@
  * the copy bounds of bench_copy.h measured beside it (the STREAM copy and
  * the best C and OpenCL copies), 10^6 and 10^7 random points in a 3-D
  * grid. $CGRID_BENCH_SMALL_ONLY: the 21x11x11 grid only.
- * Side by side in each run: on OpenCL CPU devices the default launch (runs
+ * Side by side in each run: x_out by non-temporal (streaming) stores, the
+ * default, and by ordinary stores, in turns; on OpenCL CPU devices the default launch (runs
  * of points per work-item) against a work-item per point; on a 101^3 grid
  * (a 24 MB field, larger than the caches) points in the user's random order
  * against points sorted by cell. JSON lines. */
@@ -20,28 +21,31 @@ static void die(const char *what) {
   if ((call) != CGRID_SUCCESS) die(#call)
 
 /* Median seconds of the interpolation kernel on model m's first
- * association, a sample of the copy bounds cp beside each of its samples. */
-static double time_kernel(cgrid_model m, int samples, b_copy *cp) {
+ * association, x_out streamed (nt, the default) and by ordinary stores
+ * (ip.plain_stores), the two in turns, and a sample of the copy bounds cp
+ * beside each pair. */
+static void time_kernel(cgrid_model m, int samples, b_copy *cp, double *tk_nt, double *tk_plain) {
   cgrid_context ctx = m->ctx;
   const cgrid_backend *b = ctx->backend;
   cgrid_assoc *a = &m->assoc[0];
   cgrid_grid g = a->g;
   cgrid_geometry geom = a->geom;
-  double *t = malloc(samples * sizeof(double));
+  double *t = malloc(2 * samples * sizeof(double));
   void *probe = malloc(g->dv.bytes);
   const cgrid_buf *x_in = cgrid_assoc_base(a, &geom->dx0); /* as cgrid_model_deform */
-  OK(b->interp(ctx, &a->ip, &g->dfield, x_in, &geom->dx)); /* warm-up */
-  for (int k = 0; k < samples; k++) {
+  for (int k = 0; k < 2 * samples + 2; k++) { /* two warm-ups */
+    a->ip.plain_stores = k % 2;
     double t0 = b_now();
     OK(b->interp(ctx, &a->ip, &g->dfield, x_in, &geom->dx));
     OK(b->buf_read(ctx, &g->dv, probe)); /* a blocking read: the queue has finished */
-    t[k] = b_now() - t0;
-    b_copy_sample(cp);
+    if (k >= 2) t[(k % 2) * samples + (k - 2) / 2] = b_now() - t0;
+    if (k >= 2 && k % 2) b_copy_sample(cp);
   }
-  double tk = b_median(t, samples);
+  a->ip.plain_stores = 0;
+  *tk_nt = b_median(t, samples);
+  *tk_plain = b_median(t + samples, samples);
   free(probe);
   free(t);
-  return tk;
 }
 
 /* The byte model: a slot reads its cell (4 bytes), xi and x_in (24 each)
@@ -52,15 +56,15 @@ static double bytes_per_point(int sorted) {
 }
 
 static void report(cgrid_context ctx, const int *n, size_t np, int sorted, int run, int samples,
-                   double tk, b_copy *cp) {
-  b_copy_bw bw = b_copy_result(cp);
+                   int plain, double tk, const b_copy_bw *bw) {
   printf(
       "{\"bench\":\"interp_kernel\",\"grid\":\"%dx%dx%d\",\"points\":%zu,\"backend\":\"%s\","
-      "\"device\":\"%s\",\"sorted\":%d,\"points_per_workitem\":\"%s\",\"samples\":%d,"
+      "\"device\":\"%s\",\"sorted\":%d,\"points_per_workitem\":\"%s\",\"stores\":\"%s\","
+      "\"samples\":%d,"
       "\"median_s\":%.6e,\"points_per_s\":%.4e,",
       n[0], n[1], n[2], np, cgrid_context_backend(ctx), cgrid_context_device_name(ctx), sorted,
-      run ? "1" : "default", samples, tk, np / tk);
-  b_copy_print(stdout, &bw, bytes_per_point(sorted), np / tk);
+      run ? "1" : "default", plain ? "plain" : "stream", samples, tk, np / tk);
+  b_copy_print(stdout, bw, bytes_per_point(sorted), np / tk);
   printf("}\n");
   fflush(stdout);
 }
@@ -93,13 +97,14 @@ static void run(cgrid_context ctx, const int *n, size_t np, int sort, int launch
   OK(cgrid_model_num_dvs(m, &ndv));
   double *D = calloc(ndv, sizeof(double));
   OK(cgrid_model_deform(m, D, ndv)); /* fields on the device */
-  double tk = time_kernel(m, samples, cp);
-  report(ctx, n, np, m->assoc[0].ip.sorted, 0, samples, tk, cp);
-  if (launch) {
-    ctx->interp_run = 1;
-    tk = time_kernel(m, samples, cp);
+  for (int l = 0; l <= launch; l++) {
+    double tk[2];
+    ctx->interp_run = l;
+    time_kernel(m, samples, cp, &tk[0], &tk[1]);
     ctx->interp_run = 0;
-    report(ctx, n, np, m->assoc[0].ip.sorted, 1, samples, tk, cp);
+    b_copy_bw bw = b_copy_result(cp);
+    for (int plain = 0; plain < 2; plain++)
+      report(ctx, n, np, m->assoc[0].ip.sorted, l, samples, plain, tk[plain], &bw);
   }
   free(D);
   free(x);

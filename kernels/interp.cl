@@ -177,6 +177,51 @@ __kernel void interp3_base(SLOT_ARGS, const int n0, const int n1,
   }
 }
 
+/* interp3_base for slots that are points (unsorted), x_out streamed: the
+ * output is written in order and not read again soon, so whole 64-byte
+ * lines go out by non-temporal stores (no read for ownership of each
+ * line). Eight points are three lines: computed into a private buffer,
+ * then stored as three double8 (a store of a whole line; element-wise
+ * non-temporal stores were 17x slower on PoCL). The partial lines at a
+ * run's ends take ordinary stores; the host launches this only where x_out
+ * starts on a 64-byte boundary. Same arithmetic as interp3_base. */
+#define INTERP3_BASE_POINT(q)                                                          \
+  do {                                                                                 \
+    int c_ = cell[q];                                                                  \
+    double3 acc_ = (double3)(0.0);                                                     \
+    if (c_ >= 0) acc_ = trilinear3(vload3(q, xi), f, c_, c_ + 1, 0, n0, 0, (uint)n0 * n1); \
+    res_ = vload3(q, x_in) + acc_;                                                     \
+  } while (0)
+__kernel void interp3_base_nt(const uint npts, const uint run, const int n0, const int n1,
+                              __global const int *cell, __global const double *xi,
+                              __global const double *f, __global const double *x_in,
+                              __global double *x_out) {
+  uint q = get_global_id(0) * run, end = min(npts, q + run);
+  double3 res_;
+  _Pragma("clang loop vectorize(disable) interleave(disable)")
+  for (; q < end && (q % 8 || end - q < 8); q++) { /* to a line's start */
+    INTERP3_BASE_POINT(q);
+    vstore3(res_, q, x_out);
+  }
+  _Pragma("clang loop vectorize(disable) interleave(disable)")
+  for (; q + 8 <= end; q += 8) {
+    double buf[24];
+    for (uint k = 0; k < 8; k++) {
+      INTERP3_BASE_POINT(q + k);
+      vstore3(res_, k, buf);
+    }
+    __global double8 *o = (__global double8 *)(x_out + 3 * (size_t)q);
+    __builtin_nontemporal_store(vload8(0, buf), o);
+    __builtin_nontemporal_store(vload8(1, buf), o + 1);
+    __builtin_nontemporal_store(vload8(2, buf), o + 2);
+  }
+  _Pragma("clang loop vectorize(disable) interleave(disable)")
+  for (; q < end; q++) { /* the last partial line */
+    INTERP3_BASE_POINT(q);
+    vstore3(res_, q, x_out);
+  }
+}
+
 /* The 2-D twin of interp3_base. */
 __kernel void interp2_base(SLOT_ARGS, const int n0, __global const int *cell,
                            __global const double *xi, __global const double *f,

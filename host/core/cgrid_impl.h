@@ -92,6 +92,8 @@ typedef struct {
   int base;                 /* 1: cell holds each cell's first corner node (no
                                periodic axis: corners at fixed offsets, no division) */
   int sorted;               /* 1: slots in cell order, slot q holds point order[q] */
+  int plain_stores;         /* 1: x_out by ordinary stores, not streamed (benchmarks:
+                               the two side by side; 0 from setup) */
   size_t npts, nnodes;
   cgrid_buf order;          /* uint32 point of each slot (sorted only) */
   cgrid_buf x0;             /* sorted only: the points' coordinates by slot;

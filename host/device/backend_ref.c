@@ -5,10 +5,14 @@
  * thread count. */
 #include <math.h>
 #include <omp.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 /* Loops below this many value updates run on one thread: a fork-join costs
  * more than they do, and with other processes on the cores (ctest -j) the
@@ -479,7 +483,8 @@ static void interp_slot(const cgrid_interp *ip, size_t q, const int32_t *cell, c
  * values as one vector (the pad lane 0, dropped). Separate multiplies and
  * adds, lane by lane: the scalar loop's bits on any vector width. */
 typedef double ref_v4d __attribute__((vector_size(32)));
-static inline void tri3(const double *t, const double *f, size_t i0, size_t i1, size_t j0,
+#define REF_INLINE static inline __attribute__((always_inline))
+REF_INLINE void tri3(const double *t, const double *f, size_t i0, size_t i1, size_t j0,
                         size_t j1, size_t k0, size_t k1, double *acc) {
   const double a0 = 1.0 - t[0], b0 = 1.0 - t[1], e0 = 1.0 - t[2];
   const double w[8] = {a0 * b0 * e0,   t[0] * b0 * e0,   a0 * t[1] * e0,   t[0] * t[1] * e0,
@@ -499,26 +504,118 @@ static inline void tri3(const double *t, const double *f, size_t i0, size_t i1, 
   acc[2] = s[2];
 }
 
+/* The trilinear sum of slot q of a 3-D association into acc (zeros
+ * outside the grid). */
+REF_INLINE void interp3_acc(const cgrid_interp *ip, size_t q, const int32_t *cell,
+                               const double *xi, const double *f, double *acc) {
+  const size_t n0 = (size_t)ip->n[0], n01 = n0 * ip->n[1];
+  int c = cell[q];
+  if (c >= 0 && ip->base)
+    tri3(xi + 3 * q, f, (size_t)c, (size_t)c + 1, 0, n0, 0, n01, acc);
+  else if (c >= 0)
+    interp_slot(ip, q, cell, xi, f, acc); /* periodic axes: wrapped corners */
+}
+
 /* The slots lo..hi-1 of a 3-D association. (An AVX clone of this loop
  * measured no faster: the loop waits on memory.) */
 static void interp3_slots(const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell,
                           const double *xi, const double *f, const double *xin, int in_slots,
                           double *xout) {
   const uint32_t *order = ip->sorted ? ip->order.p : NULL;
-  const size_t n0 = (size_t)ip->n[0], n01 = n0 * ip->n[1];
   for (size_t q = lo; q < hi; q++) {
     size_t p = order ? order[q] : q, pin = in_slots ? q : p;
     double acc[3] = {0.0, 0.0, 0.0};
-    int c = cell[q];
-    if (c >= 0 && ip->base)
-      tri3(xi + 3 * q, f, (size_t)c, (size_t)c + 1, 0, n0, 0, n01, acc);
-    else if (c >= 0)
-      interp_slot(ip, q, cell, xi, f, acc); /* periodic axes: wrapped corners */
+    interp3_acc(ip, q, cell, xi, f, acc);
     xout[3 * p] = xin[3 * pin] + acc[0];
     xout[3 * p + 1] = xin[3 * pin + 1] + acc[1];
     xout[3 * p + 2] = xin[3 * pin + 2] + acc[2];
   }
 }
+
+#if defined(__SSE2__)
+#define REF_STREAM 1
+#define REF_STREAM_SLOTS interp3_slots_stream
+/* interp3_slots for slots that are points (unsorted): x_out is written in
+ * order and not read again soon, so whole 64-byte lines of it go out by
+ * non-temporal stores (SSE2, in every x86-64), which skip the read for
+ * ownership an ordinary store makes of each line (24 of a point's 100
+ * bytes of traffic). Eight points are three lines: they are computed into
+ * a buffer, then streamed; the partial lines at the block's ends take
+ * ordinary stores, so no line mixes the two. Same arithmetic: same bits. */
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+/* Three 64-byte lines from buf to o (both 64-byte aligned) by AVX-512
+ * non-temporal stores, a whole line per store (the SSE2 stores, 16 bytes
+ * each, were slower than ordinary stores here). A function of its own, so
+ * that no arithmetic is compiled for AVX-512 (whose FMA would change the
+ * bits of contracted expressions). */
+__attribute__((target("avx512f"), noinline)) static void ref_stream3_512(double *o,
+                                                                          const double *buf) {
+  _mm512_stream_pd(o, _mm512_load_pd(buf));
+  _mm512_stream_pd(o + 8, _mm512_load_pd(buf + 8));
+  _mm512_stream_pd(o + 16, _mm512_load_pd(buf + 16));
+}
+#define REF_HAVE_512() __builtin_cpu_supports("avx512f")
+#else
+#define ref_stream3_512(o, buf) ((void)(o), (void)(buf))
+#define REF_HAVE_512() 0
+#endif
+
+REF_INLINE void stream_slots(const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell,
+                             const double *xi, const double *f, const double *xin, double *xout,
+                             int lines512) {
+  size_t q = lo;
+  while (q < hi && ((uintptr_t)(xout + 3 * q) % 64 || hi - q < 8)) /* to a line's start */
+    interp3_slots(ip, q, q + 1, cell, xi, f, xin, 1, xout), q++;
+  for (; q + 8 <= hi; q += 8) {
+    double buf[24] __attribute__((aligned(64)));
+    for (int k = 0; k < 8; k++) {
+      double acc[3] = {0.0, 0.0, 0.0};
+      interp3_acc(ip, q + k, cell, xi, f, acc);
+      for (int d = 0; d < 3; d++) buf[3 * k + d] = xin[3 * (q + k) + d] + acc[d];
+    }
+    if (lines512)
+      ref_stream3_512(xout + 3 * q, buf);
+    else
+      for (int k = 0; k < 24; k += 2) _mm_stream_pd(xout + 3 * q + k, _mm_load_pd(buf + k));
+  }
+  interp3_slots(ip, q, hi, cell, xi, f, xin, 1, xout); /* the last partial line */
+  _mm_sfence(); /* the streamed lines visible before the block counts as done */
+}
+
+static void stream_slots_sse2(const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell,
+                              const double *xi, const double *f, const double *xin,
+                              double *xout) {
+  stream_slots(ip, lo, hi, cell, xi, f, xin, xout, 0);
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+/* The same loop with the corners' 4-vectors as one AVX register (half the
+ * vector instructions: the loop is as much compute as memory here). AVX2
+ * without FMA, so multiplies and adds stay separate: same bits. */
+__attribute__((target("avx2"))) static void stream_slots_avx2(
+    const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell, const double *xi,
+    const double *f, const double *xin, double *xout) {
+  stream_slots(ip, lo, hi, cell, xi, f, xin, xout, REF_HAVE_512());
+}
+#define REF_HAVE_AVX2() __builtin_cpu_supports("avx2")
+#else
+#define stream_slots_avx2 stream_slots_sse2
+#define REF_HAVE_AVX2() 0
+#endif
+
+static void interp3_slots_stream(const cgrid_interp *ip, size_t lo, size_t hi,
+                                 const int32_t *cell, const double *xi, const double *f,
+                                 const double *xin, double *xout) {
+  if (REF_HAVE_AVX2())
+    stream_slots_avx2(ip, lo, hi, cell, xi, f, xin, xout);
+  else
+    stream_slots_sse2(ip, lo, hi, cell, xi, f, xin, xout);
+}
+#else
+#define REF_STREAM 0
+#define REF_STREAM_SLOTS(ip, lo, hi, cell, xi, f, xin, xout) \
+  interp3_slots(ip, lo, hi, cell, xi, f, xin, 1, xout)
+#endif
 
 /* The slots lo..hi-1 of a 2-D (or any) association. */
 static void interp_slots(const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell,
@@ -555,7 +652,9 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
 #pragma omp parallel for schedule(dynamic, 1) if (np >= REF_PAR_MIN / 8)
   for (size_t lo = 0; lo < np; lo += blk) {
     size_t hi = np - lo < blk ? np : lo + blk;
-    if (ip->dim == 3)
+    if (ip->dim == 3 && !ip->sorted && !ip->plain_stores && REF_STREAM)
+      REF_STREAM_SLOTS(ip, lo, hi, cell, xi, f, xin, xout);
+    else if (ip->dim == 3)
       interp3_slots(ip, lo, hi, cell, xi, f, xin, in_slots, xout);
     else
       interp_slots(ip, lo, hi, cell, xi, f, xin, in_slots, xout);

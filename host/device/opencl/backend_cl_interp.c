@@ -188,11 +188,25 @@ static cgrid_status launch_runs(cgrid_context ctx, const char *name, size_t n, c
   return cgrid_cl_enqueue_wg(ctx, k, (n + run - 1) / run, run > 1 ? 1 : 256, name);
 }
 
+/* interp3_base_nt (x_out by non-temporal whole-line stores): 3-D, no
+ * periodic axis, slots that are points, runs of points on a CPU device, and
+ * buffers on 64-byte boundaries (so that 8 points are 3 whole lines). */
+static int interp_streams(cgrid_context ctx, const cgrid_interp *ip, cl_uint run) {
+  return ip->dim == 3 && ip->base && !ip->sorted && !ip->plain_stores && cgrid_cl(ctx)->cpu &&
+         run >= 64 && cgrid_cl(ctx)->align >= 64 && cgrid_cl(ctx)->align % 64 == 0;
+}
+
 cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
                               const cgrid_buf *x_in, cgrid_buf *x_out) {
   cl_uint np = (cl_uint)ip->npts, run = interp_run(ctx, ip->npts);
   cl_int srt = ip->sorted, slots = x_in == &ip->x0, d = ip->dim, n0 = ip->n[0], n1 = ip->n[1],
          n2 = ip->n[2], per = ip->periodic;
+  if (interp_streams(ctx, ip, run)) {
+    karg s[] = {{sizeof np, &np},  {sizeof run, &run}, {sizeof n0, &n0},
+                {sizeof n1, &n1},  MEM(&ip->cell),     MEM(&ip->xi),
+                MEM(field),        MEM(x_in),          MEM(x_out)};
+    return launch_runs(ctx, "interp3_base_nt", ip->npts, run, s, 9);
+  }
   const cgrid_buf *order = ip->sorted ? &ip->order : &ip->cell; /* never read unsorted */
   karg a[15] = {
       {sizeof np, &np}, {sizeof run, &run}, {sizeof srt, &srt}, {sizeof slots, &slots}, MEM(order)};
