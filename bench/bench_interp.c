@@ -3,8 +3,10 @@
  * the best C and OpenCL copies), 10^6 and 10^7 random points in a 3-D
  * grid. $CGRID_BENCH_SMALL_ONLY: the 21x11x11 grid only.
  * Side by side in each run: x_out by non-temporal (streaming) stores, the
- * default, and by ordinary stores, in turns; on OpenCL CPU devices the default launch (runs
- * of points per work-item) against a work-item per point; on a 101^3 grid
+ * default, and by ordinary stores, in turns; on OpenCL CPU devices the
+ * default launch (runs of points per work-item) against a work-item per
+ * point; on the host, the layout bound (the kernel's streams without its
+ * arithmetic); on a 101^3 grid
  * (a 24 MB field, larger than the caches) points in the user's random order
  * against points sorted by cell. JSON lines. */
 #include <string.h>
@@ -46,6 +48,53 @@ static void time_kernel(cgrid_model m, int samples, b_copy *cp, double *tk_nt, d
   *tk_plain = b_median(t + samples, samples);
   free(probe);
   free(t);
+}
+
+/* The layout bound: the kernel's streams without its arithmetic, a C loop
+ * on the host (all cores, blocks of 4096 points to whichever thread is
+ * free, x_out by non-temporal stores of whole lines as in the reference
+ * path): x_out = x_in + xi where cell >= 0. What the per-point format
+ * allows, apart from the trilinear sum. */
+static void layout_pass(const int32_t *cell, const double *xi, const double *xin, double *xout,
+                        size_t np) {
+#pragma omp parallel for schedule(dynamic, 1)
+  for (size_t lo = 0; lo < np; lo += 4096) {
+    size_t hi = np - lo < 4096 ? np : lo + 4096;
+    for (size_t q = lo; q < hi; q += 8) {
+      double buf[24] __attribute__((aligned(16)));
+      size_t e = hi - q < 8 ? hi - q : 8;
+      for (size_t k = 0; k < e; k++)
+        for (int d = 0; d < 3; d++)
+          buf[3 * k + d] = xin[3 * (q + k) + d] + (cell[q + k] >= 0 ? xi[3 * (q + k) + d] : 0.0);
+#if defined(__SSE2__)
+      if (e == 8 && (uintptr_t)(xout + 3 * q) % 16 == 0) {
+        for (int k = 0; k < 24; k += 2) _mm_stream_pd(xout + 3 * q + k, _mm_load_pd(buf + k));
+        continue;
+      }
+#endif
+      memcpy(xout + 3 * q, buf, 3 * e * sizeof(double));
+    }
+#if defined(__SSE2__)
+    _mm_sfence();
+#endif
+  }
+}
+
+/* Median seconds of layout_pass on the reference model m's arrays, a
+ * sample of the copy bounds cp beside each. */
+static double time_layout(cgrid_model m, int samples, b_copy *cp) {
+  cgrid_assoc *a = &m->assoc[0];
+  const cgrid_buf *x_in = cgrid_assoc_base(a, &a->geom->dx0);
+  double *t = malloc(samples * sizeof(double));
+  for (int k = -1; k < samples; k++) {
+    double t0 = b_now();
+    layout_pass(a->ip.cell.p, a->ip.xi.p, x_in->p, a->geom->dx.p, a->ip.npts);
+    if (k >= 0) t[k] = b_now() - t0;
+    if (k >= 0) b_copy_sample(cp);
+  }
+  double tk = b_median(t, samples);
+  free(t);
+  return tk;
 }
 
 /* The byte model: a slot reads its cell (4 bytes), xi and x_in (24 each)
@@ -106,6 +155,16 @@ static void run(cgrid_context ctx, const int *n, size_t np, int sort, int launch
     for (int plain = 0; plain < 2; plain++)
       report(ctx, n, np, m->assoc[0].ip.sorted, l, samples, plain, tk[plain], &bw);
   }
+  if (!strcmp(cgrid_context_backend(ctx), "ref") && !m->assoc[0].ip.sorted) {
+    double tl = time_layout(m, samples, cp);
+    b_copy_bw bw = b_copy_result(cp);
+    printf("{\"bench\":\"interp_layout_bound\",\"grid\":\"%dx%dx%d\",\"points\":%zu,"
+           "\"samples\":%d,\"median_s\":%.6e,",
+           n[0], n[1], n[2], np, samples, tl);
+    b_copy_print(stdout, &bw, bytes_per_point(0), np / tl);
+    printf("}\n");
+  }
+
   free(D);
   free(x);
   cgrid_model_destroy(&m);

@@ -590,7 +590,7 @@ static void stream_slots_sse2(const cgrid_interp *ip, size_t lo, size_t hi, cons
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 /* The same loop with the corners' 4-vectors as one AVX register (half the
- * vector instructions: the loop is as much compute as memory here). AVX2
+ * vector instructions; not timed apart from the streamed stores). AVX2
  * without FMA, so multiplies and adds stay separate: same bits. */
 __attribute__((target("avx2"))) static void stream_slots_avx2(
     const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell, const double *xi,
