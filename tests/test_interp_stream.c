@@ -1,6 +1,7 @@
 /* The interpolation's x_out by non-temporal (streaming) stores, the
- * default for points in the user's order, gives the bits of ordinary stores
- * (cgrid_interp.plain_stores): 3-D box and tube (periodic axis) grids,
+ * default for large outputs of points in the user's order (here forced at
+ * every size: cgrid_interp.plain_stores = -1), gives the bits of ordinary
+ * stores (plain_stores = 1): 3-D box and tube (periodic axis) grids,
  * point counts around the 8-point groups, the runs and the threads'
  * blocks, points outside the grid included; also written in place
  * (x_out = x_in) and, on the reference path, into an array that does not
@@ -8,7 +9,8 @@
 #include "model_fixtures.h"
 #include "model_impl.h"
 
-/* x_out of the interpolation of m's first association, streamed or not */
+/* x_out of the interpolation of m's first association, stores as plain
+ * says (cgrid_interp.plain_stores) */
 static void interp(cgrid_model m, int plain, const cgrid_buf *in, cgrid_buf *out, double *host) {
   const cgrid_backend *b = m->ctx->backend;
   cgrid_assoc *a = &m->assoc[0];
@@ -52,7 +54,7 @@ static void check(cgrid_context ctx, int tube, size_t np) {
   double *plain = malloc(bytes), *nt = malloc(bytes), *inplace = malloc(bytes);
   const cgrid_buf *x_in = cgrid_assoc_base(a, &geom->dx0);
   interp(m, 1, x_in, &geom->dx, plain);
-  interp(m, 0, x_in, &geom->dx, nt);
+  interp(m, -1, x_in, &geom->dx, nt);
   size_t moved = 0;
   for (size_t i = 0; i < 3 * np; i++) moved += plain[i] != x[i];
   T_CHECK(np < 100 || moved > np, "tube %d, %zu points: %zu coordinates moved: not a real case", tube, np,
@@ -62,7 +64,7 @@ static void check(cgrid_context ctx, int tube, size_t np) {
   const cgrid_backend *b = ctx->backend;
   cgrid_buf io = {0};
   T_OK(b->buf_alloc(ctx, &io, bytes, x));
-  interp(m, 0, &io, &io, inplace);
+  interp(m, -1, &io, &io, inplace);
   T_CHECK(!memcmp(plain, inplace, bytes), "tube %d, %zu points: in place x_out differs (%.3e)",
           tube, np, t_max_rel_diff(plain, inplace, 3 * np));
   b->buf_free(ctx, &io);
@@ -70,7 +72,7 @@ static void check(cgrid_context ctx, int tube, size_t np) {
     double *room = NULL;
     T_CHECK(!posix_memalign((void **)&room, 64, bytes + 64), "posix_memalign");
     cgrid_buf off = {.bytes = bytes, .p = room + 1};
-    interp(m, 0, x_in, &off, nt);
+    interp(m, -1, x_in, &off, nt);
     T_CHECK(!memcmp(plain, nt, bytes), "tube %d, %zu points: x_out off a line differs (%.3e)",
             tube, np, t_max_rel_diff(plain, nt, 3 * np));
     free(room);

@@ -92,8 +92,9 @@ typedef struct {
   int base;                 /* 1: cell holds each cell's first corner node (no
                                periodic axis: corners at fixed offsets, no division) */
   int sorted;               /* 1: slots in cell order, slot q holds point order[q] */
-  int plain_stores;         /* 1: x_out by ordinary stores, not streamed (benchmarks:
-                               the two side by side; 0 from setup) */
+  int plain_stores;         /* x_out's stores: 0 (from setup) streamed where
+                               cgrid_interp_streams says, 1 ordinary (benchmarks:
+                               the two side by side), -1 streamed at any size (tests) */
   size_t npts, nnodes;
   cgrid_buf order;          /* uint32 point of each slot (sorted only) */
   cgrid_buf x0;             /* sorted only: the points' coordinates by slot;
@@ -104,6 +105,17 @@ typedef struct {
   cgrid_buf tpt;            /* uint32 point indices, ascending per node */
   cgrid_buf tw;             /* double corner weights */
 } cgrid_interp;
+
+/* Whether interpolation writes x_out by non-temporal stores (whole lines,
+ * no read for ownership, past the caches): 3-D slots that are points (the
+ * output in order) and an output larger than the cores' L2 caches; a
+ * smaller one stays in cache for whoever reads it next (the finite check,
+ * a row's gather). */
+#define CGRID_STREAM_MIN_BYTES ((size_t)4 << 20)
+static inline int cgrid_interp_streams(const cgrid_interp *ip) {
+  if (ip->dim != 3 || ip->sorted || ip->plain_stores > 0) return 0;
+  return ip->plain_stores < 0 || ip->npts * 3 * sizeof(double) >= CGRID_STREAM_MIN_BYTES;
+}
 
 /* Free-form deformation of located points: local box coordinates u and an
  * inside flag per point; P holds physical control-point displacements. */

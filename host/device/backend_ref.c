@@ -646,13 +646,14 @@ static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const 
   const double *xi = ip->xi.p, *f = field->p, *xin = x_in->p;
   double *xout = x_out->p;
   const int in_slots = !ip->sorted || x_in == &ip->x0; /* slot q holds point order[q] */
+  const int streams = cgrid_interp_streams(ip);
   /* blocks of slots taken by whichever thread is free (a busy core does
    * not hold the others up); every slot is computed alone: same bits */
   const size_t np = ip->npts, blk = 4096;
 #pragma omp parallel for schedule(dynamic, 1) if (np >= REF_PAR_MIN / 8)
   for (size_t lo = 0; lo < np; lo += blk) {
     size_t hi = np - lo < blk ? np : lo + blk;
-    if (ip->dim == 3 && !ip->sorted && !ip->plain_stores && REF_STREAM)
+    if (REF_STREAM && streams)
       REF_STREAM_SLOTS(ip, lo, hi, cell, xi, f, xin, xout);
     else if (ip->dim == 3)
       interp3_slots(ip, lo, hi, cell, xi, f, xin, in_slots, xout);

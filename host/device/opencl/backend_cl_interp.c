@@ -188,11 +188,12 @@ static cgrid_status launch_runs(cgrid_context ctx, const char *name, size_t n, c
   return cgrid_cl_enqueue_wg(ctx, k, (n + run - 1) / run, run > 1 ? 1 : 256, name);
 }
 
-/* interp3_base_nt (x_out by non-temporal whole-line stores): 3-D, no
- * periodic axis, slots that are points, runs of points on a CPU device, and
+/* interp3_base_nt (x_out by non-temporal whole-line stores): where
+ * cgrid_interp_streams says, no periodic axis, runs of points on a CPU
+ * device, and
  * buffers on 64-byte boundaries (so that 8 points are 3 whole lines). */
 static int interp_streams(cgrid_context ctx, const cgrid_interp *ip, cl_uint run) {
-  return ip->dim == 3 && ip->base && !ip->sorted && !ip->plain_stores && cgrid_cl(ctx)->cpu &&
+  return cgrid_interp_streams(ip) && ip->base && cgrid_cl(ctx)->cpu &&
          run >= 64 && cgrid_cl(ctx)->align >= 64 && cgrid_cl(ctx)->align % 64 == 0;
 }
 
