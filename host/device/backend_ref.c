@@ -535,19 +535,13 @@ static void interp3_slots(const cgrid_interp *ip, size_t lo, size_t hi, const in
 #if defined(__SSE2__)
 #define REF_STREAM 1
 #define REF_STREAM_SLOTS interp3_slots_stream
-/* interp3_slots for slots that are points (unsorted): x_out is written in
- * order and not read again soon, so whole 64-byte lines of it go out by
- * non-temporal stores (SSE2, in every x86-64), which skip the read for
- * ownership an ordinary store makes of each line (24 of a point's 100
- * bytes of traffic). Eight points are three lines: they are computed into
- * a buffer, then streamed; the partial lines at the block's ends take
- * ordinary stores, so no line mixes the two. Same arithmetic: same bits. */
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 /* Three 64-byte lines from buf to o (both 64-byte aligned) by AVX-512
- * non-temporal stores, a whole line per store (the SSE2 stores, 16 bytes
- * each, were slower than ordinary stores here). A function of its own, so
- * that no arithmetic is compiled for AVX-512 (whose FMA would change the
- * bits of contracted expressions). */
+ * non-temporal stores, a whole line per store (the SSE2 ones, 16 bytes a
+ * store, timed slower than ordinary stores in three early runs at 10^7
+ * points on a loaded machine; the two were not timed against each other).
+ * A function of its own, so that no arithmetic is compiled for AVX-512
+ * (whose FMA would change the bits of contracted expressions). */
 __attribute__((target("avx512f"), noinline)) static void ref_stream3_512(double *o,
                                                                           const double *buf) {
   _mm512_stream_pd(o, _mm512_load_pd(buf));
@@ -560,6 +554,14 @@ __attribute__((target("avx512f"), noinline)) static void ref_stream3_512(double 
 #define REF_HAVE_512() 0
 #endif
 
+/* interp3_slots for slots that are points (unsorted): x_out is written in
+ * order and not read again soon, so whole 64-byte lines of it go out by
+ * non-temporal stores (SSE2, in every x86-64; AVX-512 where the CPU has
+ * it), which skip the read for ownership an ordinary store makes of each
+ * line (24 of a point's 100 bytes of traffic). Eight points are three
+ * lines: they are computed into a buffer, then streamed; the partial lines
+ * at the block's ends take ordinary stores, so no line mixes the two. Same
+ * arithmetic: same bits. */
 REF_INLINE void stream_slots(const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell,
                              const double *xi, const double *f, const double *xin, double *xout,
                              int lines512) {
