@@ -2,8 +2,11 @@
  * the copy bounds of bench_copy.h measured beside it (the STREAM copy and
  * the best C and OpenCL copies), 10^6 and 10^7 random points in a 3-D
  * grid. $CGRID_BENCH_SMALL_ONLY: the 21x11x11 grid only.
- * Side by side in each run: on OpenCL CPU devices the default launch (runs
- * of points per work-item) against a work-item per point; on a 101^3 grid
+ * Side by side in each run: x_out by non-temporal (streaming) stores, the
+ * default, and by ordinary stores, in turns; on OpenCL CPU devices the
+ * default launch (runs of points per work-item) against a work-item per
+ * point; on the host, the layout bound (the kernel's streams without its
+ * arithmetic); on a 101^3 grid
  * (a 24 MB field, larger than the caches) points in the user's random order
  * against points sorted by cell. JSON lines. */
 #include <string.h>
@@ -20,26 +23,76 @@ static void die(const char *what) {
   if ((call) != CGRID_SUCCESS) die(#call)
 
 /* Median seconds of the interpolation kernel on model m's first
- * association, a sample of the copy bounds cp beside each of its samples. */
-static double time_kernel(cgrid_model m, int samples, b_copy *cp) {
+ * association, x_out streamed (nt, the default) and by ordinary stores
+ * (ip.plain_stores), the two in turns, and a sample of the copy bounds cp
+ * beside each pair. */
+static void time_kernel(cgrid_model m, int samples, b_copy *cp, double *tk_nt, double *tk_plain) {
   cgrid_context ctx = m->ctx;
   const cgrid_backend *b = ctx->backend;
   cgrid_assoc *a = &m->assoc[0];
   cgrid_grid g = a->g;
   cgrid_geometry geom = a->geom;
-  double *t = malloc(samples * sizeof(double));
+  double *t = malloc(2 * samples * sizeof(double));
   void *probe = malloc(g->dv.bytes);
   const cgrid_buf *x_in = cgrid_assoc_base(a, &geom->dx0); /* as cgrid_model_deform */
-  OK(b->interp(ctx, &a->ip, &g->dfield, x_in, &geom->dx)); /* warm-up */
-  for (int k = 0; k < samples; k++) {
+  for (int k = 0; k < 2 * samples + 2; k++) { /* two warm-ups */
+    a->ip.plain_stores = k % 2;
     double t0 = b_now();
     OK(b->interp(ctx, &a->ip, &g->dfield, x_in, &geom->dx));
     OK(b->buf_read(ctx, &g->dv, probe)); /* a blocking read: the queue has finished */
-    t[k] = b_now() - t0;
-    b_copy_sample(cp);
+    if (k >= 2) t[(k % 2) * samples + (k - 2) / 2] = b_now() - t0;
+    if (k >= 2 && k % 2) b_copy_sample(cp);
+  }
+  a->ip.plain_stores = 0;
+  *tk_nt = b_median(t, samples);
+  *tk_plain = b_median(t + samples, samples);
+  free(probe);
+  free(t);
+}
+
+/* The layout bound: the kernel's streams without its arithmetic, a C loop
+ * on the host (all cores, blocks of 4096 points to whichever thread is
+ * free, x_out by non-temporal stores of whole lines as in the reference
+ * path): x_out = x_in + xi where cell >= 0. What the per-point format
+ * allows, apart from the trilinear sum. */
+static void layout_pass(const int32_t *cell, const double *xi, const double *xin, double *xout,
+                        size_t np) {
+#pragma omp parallel for schedule(dynamic, 1)
+  for (size_t lo = 0; lo < np; lo += 4096) {
+    size_t hi = np - lo < 4096 ? np : lo + 4096;
+    for (size_t q = lo; q < hi; q += 8) {
+      double buf[24] __attribute__((aligned(16)));
+      size_t e = hi - q < 8 ? hi - q : 8;
+      for (size_t k = 0; k < e; k++)
+        for (int d = 0; d < 3; d++)
+          buf[3 * k + d] = xin[3 * (q + k) + d] + (cell[q + k] >= 0 ? xi[3 * (q + k) + d] : 0.0);
+#if defined(__SSE2__)
+      if (e == 8 && (uintptr_t)(xout + 3 * q) % 16 == 0) {
+        for (int k = 0; k < 24; k += 2) _mm_stream_pd(xout + 3 * q + k, _mm_load_pd(buf + k));
+        continue;
+      }
+#endif
+      memcpy(xout + 3 * q, buf, 3 * e * sizeof(double));
+    }
+#if defined(__SSE2__)
+    _mm_sfence();
+#endif
+  }
+}
+
+/* Median seconds of layout_pass on the reference model m's arrays, a
+ * sample of the copy bounds cp beside each. */
+static double time_layout(cgrid_model m, int samples, b_copy *cp) {
+  cgrid_assoc *a = &m->assoc[0];
+  const cgrid_buf *x_in = cgrid_assoc_base(a, &a->geom->dx0);
+  double *t = malloc(samples * sizeof(double));
+  for (int k = -1; k < samples; k++) {
+    double t0 = b_now();
+    layout_pass(a->ip.cell.p, a->ip.xi.p, x_in->p, a->geom->dx.p, a->ip.npts);
+    if (k >= 0) t[k] = b_now() - t0;
+    if (k >= 0) b_copy_sample(cp);
   }
   double tk = b_median(t, samples);
-  free(probe);
   free(t);
   return tk;
 }
@@ -52,15 +105,15 @@ static double bytes_per_point(int sorted) {
 }
 
 static void report(cgrid_context ctx, const int *n, size_t np, int sorted, int run, int samples,
-                   double tk, b_copy *cp) {
-  b_copy_bw bw = b_copy_result(cp);
+                   int plain, double tk, const b_copy_bw *bw) {
   printf(
       "{\"bench\":\"interp_kernel\",\"grid\":\"%dx%dx%d\",\"points\":%zu,\"backend\":\"%s\","
-      "\"device\":\"%s\",\"sorted\":%d,\"points_per_workitem\":\"%s\",\"samples\":%d,"
+      "\"device\":\"%s\",\"sorted\":%d,\"points_per_workitem\":\"%s\",\"stores\":\"%s\","
+      "\"samples\":%d,"
       "\"median_s\":%.6e,\"points_per_s\":%.4e,",
       n[0], n[1], n[2], np, cgrid_context_backend(ctx), cgrid_context_device_name(ctx), sorted,
-      run ? "1" : "default", samples, tk, np / tk);
-  b_copy_print(stdout, &bw, bytes_per_point(sorted), np / tk);
+      run ? "1" : "default", plain ? "plain" : "stream", samples, tk, np / tk);
+  b_copy_print(stdout, bw, bytes_per_point(sorted), np / tk);
   printf("}\n");
   fflush(stdout);
 }
@@ -93,14 +146,25 @@ static void run(cgrid_context ctx, const int *n, size_t np, int sort, int launch
   OK(cgrid_model_num_dvs(m, &ndv));
   double *D = calloc(ndv, sizeof(double));
   OK(cgrid_model_deform(m, D, ndv)); /* fields on the device */
-  double tk = time_kernel(m, samples, cp);
-  report(ctx, n, np, m->assoc[0].ip.sorted, 0, samples, tk, cp);
-  if (launch) {
-    ctx->interp_run = 1;
-    tk = time_kernel(m, samples, cp);
+  for (int l = 0; l <= launch; l++) {
+    double tk[2];
+    ctx->interp_run = l;
+    time_kernel(m, samples, cp, &tk[0], &tk[1]);
     ctx->interp_run = 0;
-    report(ctx, n, np, m->assoc[0].ip.sorted, 1, samples, tk, cp);
+    b_copy_bw bw = b_copy_result(cp);
+    for (int plain = 0; plain < 2; plain++)
+      report(ctx, n, np, m->assoc[0].ip.sorted, l, samples, plain, tk[plain], &bw);
   }
+  if (!strcmp(cgrid_context_backend(ctx), "ref") && !m->assoc[0].ip.sorted) {
+    double tl = time_layout(m, samples, cp);
+    b_copy_bw bw = b_copy_result(cp);
+    printf("{\"bench\":\"interp_layout_bound\",\"grid\":\"%dx%dx%d\",\"points\":%zu,"
+           "\"samples\":%d,\"median_s\":%.6e,",
+           n[0], n[1], n[2], np, samples, tl);
+    b_copy_print(stdout, &bw, bytes_per_point(0), np / tl);
+    printf("}\n");
+  }
+
   free(D);
   free(x);
   cgrid_model_destroy(&m);
