@@ -250,21 +250,34 @@ static const double deformed_rgb[4][3] = {
     {0.85, 0.1, 0.1}, {0.95, 0.45, 0.0}, {0.85, 0.2, 0.85}, {0.1, 0.75, 0.95}};
 #define LEGEND_MAX 6
 
+/* One legend entry and colour per geometry when there are at most this
+ * many, else one for all of them. */
+static int each_geometry(const cli_scene_2d *s) {
+  return s->ngeoms > 1 && s->ngeoms <= LEGEND_MAX - 2;
+}
+static const double *geometry_rgb(const cli_scene_2d *s, int k) {
+  return deformed_rgb[each_geometry(s) ? k % 4 : 0];
+}
+
 /* Step 6: title, and the legend: original, deformed (one entry per
- * geometry when there are several), control grid. */
-static void draw_labels(cairo_t *cr, const cli_scene_2d *s, const layout *L) {
+ * geometry when there are several), control grid. Nothing moved (a case
+ * drawn as built): the geometries once, solid, named as they are. */
+static void draw_labels(cairo_t *cr, const cli_scene_2d *s, const layout *L, int moved) {
   cli_legend_entry e[LEGEND_MAX + 2];
   char names[LEGEND_MAX][64];
-  int n = 0, each = s->ngeoms > 1 && s->ngeoms <= LEGEND_MAX - 2;
-  if (s->ngeoms) e[n++] = (cli_legend_entry){"original", {0, 0, 0, 1}, 2.0, 1, 0};
+  int n = 0, each = each_geometry(s);
+  const char *what = moved ? "deformed" : "geometry";
+  if (s->ngeoms && moved) e[n++] = (cli_legend_entry){"original", {0, 0, 0, 1}, 2.0, 1, 0};
   for (int k = 0; k < (each ? s->ngeoms : s->ngeoms > 0); k++) {
-    const double *c = deformed_rgb[k % 4];
+    const double *c = geometry_rgb(s, k);
     cgrid_geometry_info in;
     cgrid_geometry_get_info(s->geoms[k], &in);
     if (each)
-      snprintf(names[k], sizeof names[k], "deformed %s", in.name);
+      snprintf(names[k], sizeof names[k], "%s %s", what, in.name);
+    else if (s->ngeoms > 1)
+      snprintf(names[k], sizeof names[k], "%s (%d geometries)", what, s->ngeoms);
     else
-      snprintf(names[k], sizeof names[k], "deformed");
+      snprintf(names[k], sizeof names[k], "%s", what);
     e[n++] = (cli_legend_entry){names[k], {c[0], c[1], c[2], 1}, 2.5, 0, 0};
   }
   if (s->ngrids) e[n++] = (cli_legend_entry){"control grid", {1, 1, 1, 0.8}, 1.0, 0, 1};
@@ -291,17 +304,18 @@ int cli_picture_scene_2d(const char *path, const cli_scene_2d *s) {
   for (int i = 0; i < s->ngrids; i++) draw_contours(cr, &L.v, s->grids[i], e.fmax);
   for (int i = 0; i < s->ngrids; i++) draw_grid_lines(cr, &L.v, s->grids[i]);
   double diag = hypot(e.hi[0] - e.lo[0], e.hi[1] - e.lo[1]);
-  for (int deformed = 0; deformed < 2; deformed++)
+  const int moved = e.fmax > 0; /* no perturbation anywhere: as built */
+  for (int deformed = !moved; deformed < 2; deformed++)
     for (int k = 0; k < s->ngeoms; k++) {
       const double *x;
       cgrid_geometry_coords(s->geoms[k], deformed, &x, NULL);
-      const double *c = deformed_rgb[k % 4];
+      const double *c = geometry_rgb(s, k);
       style st = deformed ? (style){{c[0], c[1], c[2]}, 2.5, 0} : (style){{0, 0, 0}, 2.0, 1};
       draw_geometry(cr, &L.v, s->geoms[k], x, &st, diag, L.fs);
     }
   cairo_restore(cr);
   cli_draw_axes(cr, L.plot, L.lo, L.hi, "x", "y", L.fs);
-  draw_labels(cr, s, &L);
+  draw_labels(cr, s, &L, moved);
   cli_draw_colorbar(cr, L.bar, e.fmax, "|perturbation|", L.fs);
   return cli_canvas_finish(cr, surf, path);
 }
