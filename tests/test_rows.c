@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "model_impl.h" /* which associations took a copied location */
 #include "test_util.h"
 
 #define NB 6
@@ -144,7 +145,9 @@ typedef struct {
   int ndv;
   double *x, *jv, *vj; /* NB*NP*3, NB*NP*3, ndv */
   double *pert;        /* the last grid's perturbation after the deformation */
+  double *disp;        /* NB*NP*3: the deformed points less the given ones */
   int solved, shared;
+  int took;            /* associations that took a source's point location */
 } result;
 
 /* deform, JVP of every blade and one VJP with every blade seeded */
@@ -158,11 +161,16 @@ static result run(cgrid_model m, cgrid_geometry *geoms) {
   r.jv = calloc(NB * NP * 3, sizeof(double));
   r.vj = calloc(r.ndv, sizeof(double));
   for (int k = 0; k < r.ndv; k++) D[k] = 0.01 * sin(1.0 + 0.7 * k);
+  r.disp = calloc(NB * NP * 3, sizeof(double));
+  r.took = 0;
+  for (int i = 0; i < m->nassoc; i++) r.took += m->assoc[i].loc_src >= 0;
   T_OK(cgrid_model_deform(m, D, r.ndv));
   for (int b = 0; b < NB; b++) {
-    const double *x;
+    const double *x, *x0;
     T_OK(cgrid_geometry_coords(geoms[b], 1, &x, NULL));
+    T_OK(cgrid_geometry_coords(geoms[b], 0, &x0, NULL));
     memcpy(r.x + b * NP * 3, x, NP * 3 * sizeof(double));
+    for (int q = 0; q < NP * 3; q++) r.disp[b * NP * 3 + q] = x[q] - x0[q];
   }
   cgrid_grid last;
   const double *f;
@@ -198,6 +206,7 @@ static void compare(const char *what, const result *a, const result *b) {
 }
 
 static void release(result *r) {
+  free(r->disp);
   free(r->x);
   free(r->jv);
   free(r->vj);
@@ -241,6 +250,62 @@ static int count_entries(const char *folder) {
   return n;
 }
 
+/* Copies by the API (cgrid_grid_copy, cgrid_geometry_copy), copy `bump`'s
+ * points moved off the rotation after copying (-1: none): every copy but
+ * that one takes the lead's location, and each association's cells and
+ * local coordinates are those a search of its own points gives. */
+static void copies_locate(cgrid_context ctx, int bump) {
+  cgrid_model m;
+  T_OK(cgrid_model_create(ctx, &m));
+  const int n[3] = {9, 5, 6};
+  double x0[NP * 3], gx[9 * 5 * 6 * 3];
+  blade(x0);
+  for (int c = 0; c < 9 * 5 * 6; c++) {
+    double a[3] = {1.0 + (c % 9) / 8.0, -0.2 + 0.4 * ((c / 9) % 5) / 4.0, (c / 45) / 5.0};
+    memcpy(gx + 3 * c, a, sizeof a);
+  }
+  cgrid_grid g[NB];
+  cgrid_geometry b[NB];
+  T_OK(cgrid_grid_create_coords(m, "row@0", 3, n, gx, sizeof gx / sizeof gx[0], &g[0]));
+  const double si[3] = {0.25, 0.5, 0.75}, sk[2] = {0.3, 0.7};
+  T_OK(cgrid_grid_set_axis_stations(g[0], 0, 3, si));
+  T_OK(cgrid_grid_set_axis_stations(g[0], 2, 2, sk));
+  T_OK(cgrid_grid_set_face(g[0], CGRID_JMIN, CGRID_FACE_DESIGN));
+  T_OK(cgrid_geometry_create(m, "blade@0", 3, NP, x0, NP * 3, &b[0]));
+  T_OK(cgrid_model_associate(m, g[0], b[0], 1));
+  const double z[3] = {0, 0, 0.25};
+  for (int k = 1; k < NB; k++) {
+    double R[9];
+    char name[32];
+    rot_z(360.0 * k / NB, R);
+    snprintf(name, sizeof name, "row@%d", k);
+    T_OK(cgrid_grid_copy(g[0], name, R, z, &g[k]));
+    snprintf(name, sizeof name, "blade@%d", k);
+    T_OK(cgrid_geometry_copy(b[0], name, R, z, &b[k]));
+    T_OK(cgrid_model_associate(m, g[k], b[k], 1));
+  }
+  if (bump > 0) b[bump]->x0[3 * 7 + 2] += 1e-3; /* a per-blade change (internal) */
+  T_OK(cgrid_model_prepare(m));
+  for (int k = 0; k < NB; k++) {
+    const cgrid_assoc *a = &m->assoc[k];
+    int want = k == 0 || k == bump ? -1 : 0;
+    T_CHECK(a->loc_src == want, "copy %d (bump %d): location taken from %d, expected %d", k, bump,
+            a->loc_src, want);
+    int64_t cell[NP];
+    double xi[NP * 3];
+    T_OK(cgrid_grid_locate(g[k], NP, b[k]->x0, cell, xi));
+    double dx = 0;
+    int same = 1;
+    for (int p = 0; p < NP; p++) {
+      same &= cell[p] == a->cell[p];
+      for (int c = 0; c < 3; c++) dx = fmax(dx, fabs(xi[3 * p + c] - a->xi[3 * p + c]));
+    }
+    T_CHECK(same && dx <= 1e-12, "copy %d (bump %d): cells %s, local coordinates %.3e apart", k,
+            bump, same ? "equal" : "differ", dx);
+  }
+  cgrid_model_destroy(&m);
+}
+
 int main(void) {
   snprintf(dir, sizeof dir, "/tmp/cgrid_rows_%d", (int)getpid());
   mkdir(dir, 0755);
@@ -269,6 +334,25 @@ int main(void) {
     release(&a);
     release(&on);
     release(&off);
+  }
+  /* copies take the lead's point location: the deformation of a search of
+   * every copy's own points to 1e-13 of the displacement */
+  {
+    result took = from_case(1, 0);
+    setenv("CGRID_LOCATE_COPIES", "0", 1);
+    result own = from_case(1, 0);
+    unsetenv("CGRID_LOCATE_COPIES");
+    T_CHECK(took.took == NB - 1 && own.took == 0, "locations taken: %d and %d (expected %d, 0)",
+            took.took, own.took, NB - 1);
+    double d = t_max_rel_diff(took.disp, own.disp, NB * NP * 3);
+    T_CHECK(d <= 1e-13, "taken vs searched location: displacements %.3e apart (relative)", d);
+    release(&took);
+    release(&own);
+    result sep = from_api(ctx, 1, 1); /* grids and points of their own: each searched */
+    T_CHECK(sep.took == 0, "separate grids: %d locations taken, expected 0", sep.took);
+    release(&sep);
+    copies_locate(ctx, -1);
+    copies_locate(ctx, 2);
   }
   /* the table cache: the whole row is one entry */
   char cache[300];

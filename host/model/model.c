@@ -134,6 +134,7 @@ cgrid_status cgrid_assoc_add(struct cgrid_model_s *m, cgrid_grid g, cgrid_geomet
   a[m->nassoc].geom = geom;
   a[m->nassoc].moves = moves != 0;
   a[m->nassoc].row = -1; /* not in a row's stack (row.c) */
+  a[m->nassoc].loc_src = -1; /* located itself (row_locate.c) */
   m->nassoc++;
   return CGRID_SUCCESS;
 }
@@ -685,10 +686,13 @@ static cgrid_status prepare(cgrid_model m) {
     a->xi = NULL;
     st = cgrid_calloc(np ? np : 1, sizeof(int64_t), &a->cell);
     if (!st) st = cgrid_calloc(np * a->g->dim + 1, sizeof(double), &a->xi);
-    if (!st) st = cgrid_locate_points(a->g, np, a->geom->x0, a->cell, a->xi, &a->report);
+    if (!st) st = cgrid_locate_assoc(m, i); /* a rigid copy's: its source's */
     held[2 * i] = a->report.inside + a->report.on_face;
     held[2 * i + 1] = np;
   }
+  int taken = 0;
+  for (int i = 0; i < m->nassoc && !st; i++) taken += m->assoc[i].loc_src >= 0;
+  if (taken) cgrid_debug("%d rigid copies took their source's point location", taken);
   st = cgrid_par_sum_sizes(m, st, held, 2 * (size_t)m->nassoc);
   for (int i = 0; i < m->nassoc && !st; i++) {
     cgrid_assoc *a = &m->assoc[i];

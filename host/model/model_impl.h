@@ -82,6 +82,8 @@ struct cgrid_geometry_s {
   unsigned char *fixed; /* npts flags, NULL if none */
   cgrid_buf dx0, dx, du;
   int copy_set, copy_k; /* case copies: block tag (> 0) and copy index */
+  const struct cgrid_geometry_s *copy_src; /* cgrid_geometry_copy: the first source */
+  double copy_R[9], copy_t[3];             /* the motion from copy_src */
 };
 
 typedef struct {
@@ -95,6 +97,7 @@ typedef struct {
   cgrid_interp ip;
   int row;      /* row.c: the row whose one interpolation covers it, -1 none */
   size_t slot0; /* its first slot in that row's stack */
+  int loc_src;  /* row_locate.c: the association whose location it took, -1 its own */
 } cgrid_assoc;
 
 /* A row: grids g[0] (the lead, which has the table) .. g[n-1], each a
@@ -248,6 +251,9 @@ void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_
  * a lead (before the tables); then the rows' stacked interpolation (after
  * the associations' own set-up). */
 cgrid_status cgrid_rows_find(struct cgrid_model_s *m);
+/* row_locate.c: locate association i's points, or take the location of an
+ * earlier association that it is a rigid copy of (cell and xi allocated). */
+cgrid_status cgrid_locate_assoc(struct cgrid_model_s *m, int i);
 cgrid_status cgrid_rows_group(struct cgrid_model_s *m); /* rows, stacked associations */
 cgrid_status cgrid_rows_setup(struct cgrid_model_s *m);
 void cgrid_rows_free(struct cgrid_model_s *m);

@@ -64,6 +64,23 @@ static void move_alg(const double *R, const double *t, const cgrid_algebraic_dv 
   b->s1 = a->s1 + st;
 }
 
+/* The motion from the first source, composed: x_c = R (Rs x_s + ts) + t
+ * (Rs NULL: the source is the first, Rs = I and ts = 0, and the product is
+ * R and t to the bit). */
+static void compose(const double *R, const double *t, const double *Rs, const double *ts,
+                    double *Rc, double *tc) {
+  const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, z[3] = {0, 0, 0};
+  if (!Rs) {
+    Rs = I;
+    ts = z;
+  }
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++)
+      Rc[3 * i + j] = R[3 * i] * Rs[j] + R[3 * i + 1] * Rs[3 + j] + R[3 * i + 2] * Rs[6 + j];
+    tc[i] = R[3 * i] * ts[0] + R[3 * i + 1] * ts[1] + R[3 * i + 2] * ts[2] + t[i];
+  }
+}
+
 cgrid_status cgrid_grid_copy(cgrid_grid g, const char *name, const double *R, const double *t,
                              cgrid_grid *out) {
   CGRID_CHECK(g && R && t && out, CGRID_ERR_INVALID_ARG, "grid, motion or output is NULL");
@@ -109,19 +126,8 @@ cgrid_status cgrid_grid_copy(cgrid_grid g, const char *name, const double *R, co
     CGRID_CALL(cgrid_grid_add_interior_dv(c, g->int_name[k], g->int_ptr[k + 1] - e0,
                                           g->int_nodes + e0, d));
   }
-  /* the motion from the first source, composed: x_c = R (Rs x_s + ts) + t */
-  const struct cgrid_grid_s *src = g->copy_src ? g->copy_src : g;
-  double Rs[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, ts[3] = {0, 0, 0};
-  if (g->copy_src) {
-    memcpy(Rs, g->copy_R, sizeof Rs);
-    memcpy(ts, g->copy_t, sizeof ts);
-  }
-  c->copy_src = (struct cgrid_grid_s *)src;
-  for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < 3; j++)
-      c->copy_R[3 * i + j] = R[3 * i] * Rs[j] + R[3 * i + 1] * Rs[3 + j] + R[3 * i + 2] * Rs[6 + j];
-    c->copy_t[i] = R[3 * i] * ts[0] + R[3 * i + 1] * ts[1] + R[3 * i + 2] * ts[2] + t[i];
-  }
+  c->copy_src = (struct cgrid_grid_s *)(g->copy_src ? g->copy_src : g);
+  compose(R, t, g->copy_src ? g->copy_R : NULL, g->copy_t, c->copy_R, c->copy_t);
   *out = c;
   return CGRID_SUCCESS;
 }
@@ -149,6 +155,9 @@ cgrid_status cgrid_geometry_copy(cgrid_geometry geom, const char *name, const do
   free(x);
   CGRID_CALL(st);
   if (geom->conn) CGRID_CALL(cgrid_geometry_set_cells(*out, geom->nper, geom->ncells, geom->conn));
+  (*out)->copy_src = geom->copy_src ? geom->copy_src : geom; /* row_locate.c */
+  compose(R, t, geom->copy_src ? geom->copy_R : NULL, geom->copy_t, (*out)->copy_R,
+          (*out)->copy_t);
   return CGRID_SUCCESS;
 }
 
@@ -411,6 +420,42 @@ static int same_links(const struct cgrid_model_s *m, const struct cgrid_grid_s *
   return 1;
 }
 
+/* Corner nodes and trilinear weights of an association's points, nk a
+ * point (corner -1: outside); a copy that took its location from another
+ * association of the row (row_locate.c) has that one's, so they are made
+ * once per located association, not once per copy. */
+typedef struct {
+  int32_t *corner;
+  double *w;
+} cell_terms;
+
+static cgrid_status terms_of(const struct cgrid_model_s *m, int i, cell_terms *t) {
+  const cgrid_assoc *a = &m->assoc[i];
+  const int dim = a->g->dim, nk = 1 << dim;
+  const size_t np = a->geom->npts;
+  CGRID_CALL(cgrid_calloc(np * nk + 1, sizeof(int32_t), &t->corner));
+  CGRID_CALL(cgrid_calloc(np * nk + 1, sizeof(double), &t->w));
+  for (size_t p = 0; p < np; p++) {
+    size_t corner[8];
+    if (a->cell[p] < 0) {
+      t->corner[p * nk] = -1;
+      continue;
+    }
+    cgrid_grid_cell_corners(a->g, (size_t)a->cell[p], corner);
+    for (int c = 0; c < nk; c++) t->corner[p * nk + c] = (int32_t)corner[c];
+    cgrid_cell_weights(dim, a->xi + p * dim, t->w + p * nk);
+  }
+  return CGRID_SUCCESS;
+}
+
+static void terms_free(cell_terms *t, int n) {
+  for (int i = 0; t && i < n; i++) {
+    free(t[i].corner);
+    free(t[i].w);
+  }
+  free(t);
+}
+
 /* The stacked interpolation of row r: slot s of association a (in model
  * order) is its point s - slot0; cell = its first corner node, plus
  * k nnodes (copy k's block of the stacked field) with own variables. */
@@ -433,36 +478,43 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
   int32_t *cell = NULL;
   uint32_t *ptr = NULL, *pt = NULL, *fill = NULL;
   double *xi = NULL, *tw = NULL;
+  cell_terms *terms = NULL;
   cgrid_status st = cgrid_calloc(ns ? ns : 1, sizeof(int32_t), &cell);
   if (!st) st = cgrid_calloc((ns ? ns : 1) * dim, sizeof(double), &xi);
   if (!st) st = cgrid_calloc(nt + 1, sizeof(uint32_t), &ptr);
   if (!st) st = cgrid_calloc(nt, sizeof(uint32_t), &fill);
+  if (!st) st = cgrid_calloc(m->nassoc, sizeof *terms, &terms);
+  for (int i = 0; i < m->nassoc && !st; i++) { /* the row's terms, once per location */
+    const cgrid_assoc *a = &m->assoc[i];
+    if (a->row != row - m->rows) continue;
+    int j = a->loc_src >= 0 && m->assoc[a->loc_src].row == a->row ? a->loc_src : i;
+    if (!terms[j].corner) st = terms_of(m, j, &terms[j]);
+  }
   for (int pass = 0; pass < 2 && !st; pass++) {
     for (int i = 0; i < m->nassoc; i++) {
       const cgrid_assoc *a = &m->assoc[i];
       int k;
       if (a->row != row - m->rows || row_of(m, a->g, &k) < 0) continue;
+      const int j = a->loc_src >= 0 && m->assoc[a->loc_src].row == a->row ? a->loc_src : i;
+      const int32_t *co = terms[j].corner;
+      const double *w = terms[j].w;
+      const size_t off = row->shared ? 0 : (size_t)k * nn;
       for (size_t p = 0; p < a->geom->npts; p++) {
-        size_t s = a->slot0 + p, corner[8];
+        const size_t s = a->slot0 + p;
         if (pass == 0) {
           cell[s] = -1;
           memcpy(xi + s * dim, a->xi + p * dim, dim * sizeof(double));
         }
-        if (a->cell[p] < 0) continue;
-        cgrid_grid_cell_corners(a->g, (size_t)a->cell[p], corner);
-        double w[8];
-        cgrid_cell_weights(dim, a->xi + p * dim, w);
-        for (int c = 0; c < nk; c++) {
-          size_t node = corner[c] + (row->shared ? 0 : (size_t)k * nn);
-          if (pass == 0) {
-            cell[s] = (int32_t)(corner[0] + (row->shared ? 0 : (size_t)k * nn));
-            ptr[node + 1]++;
-          } else {
-            size_t e = ptr[node] + fill[node]++;
+        if (co[p * nk] < 0) continue;
+        if (pass == 0) {
+          cell[s] = (int32_t)(co[p * nk] + off);
+          for (int c = 0; c < nk; c++) ptr[co[p * nk + c] + off + 1]++;
+        } else
+          for (int c = 0; c < nk; c++) {
+            size_t node = co[p * nk + c] + off, e = ptr[node] + fill[node]++;
             pt[e] = (uint32_t)s;
-            tw[e] = w[c];
+            tw[e] = w[p * nk + c];
           }
-        }
       }
     }
     if (pass == 0) {
@@ -471,6 +523,7 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
       if (!st) st = cgrid_calloc(ptr[nt] ? ptr[nt] : 1, sizeof(double), &tw);
     }
   }
+  terms_free(terms, m->nassoc);
   size_t ne = st ? 0 : ptr[nt], fs = cgrid_field_stride(dim);
   if (!st) st = b->buf_alloc(m->ctx, &ip->cell, (ns ? ns : 1) * sizeof(int32_t), cell);
   if (!st) st = b->buf_alloc(m->ctx, &ip->xi, (ns ? ns : 1) * dim * sizeof(double), xi);
