@@ -440,6 +440,10 @@ CGRID_EXPORT cgrid_status cgrid_geometry_copy(cgrid_geometry geom, const char *n
  *  shared (grids of a row that use another grid's table). */
 CGRID_EXPORT cgrid_status cgrid_model_table_counts(cgrid_model m, int *solved, int *loaded,
                                                    int *shared);
+/** The grid whose table g uses: g itself, or the first grid of g's row
+ *  (rows: cgrid_grid_copy) when g shares that grid's table. After
+ *  cgrid_model_prepare (the rows the build will find) or the build. */
+CGRID_EXPORT cgrid_status cgrid_grid_table_source(cgrid_grid g, cgrid_grid *source);
 
 typedef struct {
   int dim, n[3], periodic[3];

@@ -53,6 +53,10 @@ cmp -s "$work/r37/rotor37.yaml" "$src/examples/rotor37.yaml" ||
 run 0 "check rotor37.yaml" -- "$cgrid" check "$work/r37/rotor37.yaml"
 has "36 control grid(s), 36 geometries, 24 design variables" "check rotor37" out
 has "geometry blade@35: 2574 inside, 0 on a face, 0 outside" "check rotor37" out
+# one table a row: reported and counted once (33x9x17 nodes, 24 points, 3 doubles)
+has "row passage@0: 36 grids (35 copies), one shared table of 2908224 bytes" "check rotor37" out
+has "grid passage@35: 33x9x17 nodes, 24 design points, table shared with passage@0" "check rotor37" out
+has "tables: 2908224 bytes in all" "check rotor37" out
 # 3. bad copies: input
 cp "$work/r37/rotor37_blade.dat" "$work/r37/rotor37_grid.x" "$work/"
 sed 's/count: 36/count: 1/' "$src/examples/rotor37.yaml" > "$work/one.yaml"

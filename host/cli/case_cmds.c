@@ -117,16 +117,33 @@ int cli_check(int argc, char **argv) {
     cgrid_model_grid_at(m, i, &g);
     cgrid_grid_get_info(g, &gi);
     size_t bytes = gi.nnodes * (size_t)gi.ndesign * gi.dim * sizeof(double);
-    table_bytes += bytes;
     double q;
     size_t worst;
     cgrid_grid_quality(g, &q, &worst);
-    int tfree = 0;
+    int tfree = 0, copies = 0;
     cgrid_grid_table_free(g, &tfree);
-    printf("  grid %s: %dx%d%s%.0d nodes, %d design points, table %zu bytes%s, worst cell %zu "
+    cgrid_grid src = g;
+    cgrid_grid_table_source(g, &src);
+    for (int j = i + 1; j < ngrids && src == g; j++) { /* a row's first grid: its copies */
+      cgrid_grid o, os;
+      cgrid_model_grid_at(m, j, &o);
+      copies += cgrid_grid_table_source(o, &os) == CGRID_SUCCESS && os == g;
+    }
+    char table[160];
+    if (src != g) { /* one table a row, counted once */
+      cgrid_grid_info si;
+      cgrid_grid_get_info(src, &si);
+      snprintf(table, sizeof table, "table shared with %s", si.name);
+    } else {
+      table_bytes += bytes;
+      snprintf(table, sizeof table, "table %zu bytes%s", bytes, tfree ? " (runs table-free)" : "");
+    }
+    printf("  grid %s: %dx%d%s%.0d nodes, %d design points, %s, worst cell %zu "
            "(Jacobian ratio %.3f)\n", gi.name, gi.n[0], gi.n[1], gi.dim == 3 ? "x" : "",
-           gi.dim == 3 ? gi.n[2] : 0, gi.ndesign, bytes,
-           tfree ? " (runs table-free)" : "", worst, q);
+           gi.dim == 3 ? gi.n[2] : 0, gi.ndesign, table, worst, q);
+    if (copies)
+      printf("  row %s: %d grids (%d copies), one shared table of %zu bytes\n", gi.name,
+             copies + 1, copies, bytes);
     if (q < 0.05) {
       printf("  warning: grid %s: cell %zu is nearly degenerate (smallest/largest corner "
              "Jacobian %.3g < 0.05)\n", gi.name, worst, q);

@@ -182,6 +182,7 @@ struct cgrid_model_s {
   cgrid_row *rows;
   int tables_solved, tables_loaded, tables_shared; /* last build: solves, cache hits, copies */
   int ncopy_sets;
+  int rows_known; /* row.c: cgrid_rows_find ran after the preparation (cgrid check) */
 };
 
 /* The solver settings of grid g: its own, else the model's. */

@@ -367,6 +367,21 @@ cgrid_status cgrid_rows_find(struct cgrid_model_s *m) {
   return CGRID_SUCCESS;
 }
 
+cgrid_status cgrid_grid_table_source(cgrid_grid g, cgrid_grid *source) {
+  CGRID_CHECK(g && source, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
+  struct cgrid_model_s *m = g->model;
+  CGRID_CHECK(m->prepared, CGRID_ERR_STATE,
+              "model is not prepared (call cgrid_model_prepare or cgrid_model_build first)");
+  if (!m->built && !m->rows_known) { /* the rows the build will find */
+    for (int i = 0; i < m->ngrids; i++) CGRID_CALL(cgrid_grid_table_free(m->grids[i],
+                                                                         &m->grids[i]->table_free));
+    CGRID_CALL(cgrid_rows_find(m));
+    m->rows_known = 1;
+  }
+  *source = g->lead ? g->lead : g;
+  return CGRID_SUCCESS;
+}
+
 /* ---- a copy's data ------------------------------------------------------ */
 cgrid_status cgrid_row_copy_buffers(struct cgrid_model_s *m, struct cgrid_grid_s *g) {
   const cgrid_backend *b = m->ctx->backend;
