@@ -306,6 +306,140 @@ static void copies_locate(cgrid_context ctx, int bump) {
   cgrid_model_destroy(&m);
 }
 
+/* The row moved as a whole, x -> M x + u (M a proper rotation about a
+ * tilted axis): each copy's motion is conjugated, R M R^T and its shift,
+ * so the moved row is the rigid motion of the row at M = I. `nb` grids,
+ * node 157 (interior) moved by bump along x; the deformation's
+ * displacements turned back by M^T into back[nb*NP*3]. */
+static cgrid_kernel_cache_stats moved_row(cgrid_context ctx, const double *M, const double *u,
+                                          int nb, double bump, double *back) {
+  cgrid_model m;
+  T_OK(cgrid_model_create(ctx, &m));
+  T_OK(cgrid_model_set_table_cache(m, 1));
+  cgrid_solve_opts o;
+  cgrid_solve_opts_default(&o);
+  o.rtol = 1e-13;
+  T_OK(cgrid_model_set_solve_opts(m, &o));
+  const int n[3] = {9, 5, 6};
+  double x0[NP * 3], y[NP * 3], gx[9 * 5 * 6 * 3];
+  blade(x0);
+  for (int p = 0; p < NP; p++) {
+    turn(M, x0 + 3 * p, y + 3 * p);
+    for (int c = 0; c < 3; c++) y[3 * p + c] += u[c];
+  }
+  for (int c = 0; c < 9 * 5 * 6; c++) {
+    double a[3] = {1.0 + (c % 9) / 8.0, -0.2 + 0.4 * ((c / 9) % 5) / 4.0, (c / 45) / 5.0};
+    turn(M, a, gx + 3 * c);
+    for (int d = 0; d < 3; d++) gx[3 * c + d] += u[d];
+  }
+  gx[3 * 157] += bump;
+  cgrid_grid g[NB];
+  cgrid_geometry b[NB];
+  const double si[3] = {0.25, 0.5, 0.75}, sj[2] = {0, 1}, sk[2] = {0.3, 0.7}, v0[3] = {0.3, 1, 0.2};
+  double v[3];
+  T_OK(cgrid_grid_create_coords(m, "row@0", 3, n, gx, sizeof gx / sizeof gx[0], &g[0]));
+  T_OK(cgrid_grid_set_weight(g[0], CGRID_WEIGHT_IDW));
+  T_OK(cgrid_grid_set_axis_stations(g[0], 0, 3, si));
+  T_OK(cgrid_grid_set_axis_stations(g[0], 1, 2, sj));
+  T_OK(cgrid_grid_set_axis_stations(g[0], 2, 2, sk));
+  T_OK(cgrid_grid_set_face(g[0], CGRID_JMIN, CGRID_FACE_DESIGN));
+  T_OK(cgrid_grid_set_face(g[0], CGRID_JMAX, CGRID_FACE_DESIGN));
+  turn(M, v0, v);
+  T_OK(cgrid_grid_set_direction(g[0], CGRID_JMAX, CGRID_DIR_VECTOR, v, NULL));
+  T_OK(cgrid_geometry_create(m, "blade@0", 3, NP, y, NP * 3, &b[0]));
+  T_OK(cgrid_model_associate(m, g[0], b[0], 1));
+  for (int k = 1; k < nb; k++) {
+    double Z[9], R[9], t[3], MZ[9];
+    rot_z(360.0 * k / NB, Z);
+    for (int i = 0; i < 3; i++) /* R = M Z M^T, t = u - R u */
+      for (int j = 0; j < 3; j++) {
+        MZ[3 * i + j] = 0;
+        for (int q = 0; q < 3; q++) MZ[3 * i + j] += M[3 * i + q] * Z[3 * q + j];
+      }
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++) {
+        R[3 * i + j] = 0;
+        for (int q = 0; q < 3; q++) R[3 * i + j] += MZ[3 * i + q] * M[3 * j + q];
+      }
+    turn(R, u, t);
+    for (int c = 0; c < 3; c++) t[c] = u[c] - t[c];
+    char name[32];
+    snprintf(name, sizeof name, "row@%d", k);
+    T_OK(cgrid_grid_copy(g[0], name, R, t, &g[k]));
+    snprintf(name, sizeof name, "blade@%d", k);
+    T_OK(cgrid_geometry_copy(b[0], name, R, t, &b[k]));
+    T_OK(cgrid_model_associate(m, g[k], b[k], 1));
+  }
+  T_OK(cgrid_model_build(m));
+  int ndv;
+  T_OK(cgrid_model_num_dvs(m, &ndv));
+  double *D = calloc(ndv, sizeof *D);
+  for (int k = 0; k < ndv; k++) D[k] = 0.01 * sin(1.0 + 0.7 * k);
+  T_OK(cgrid_model_deform(m, D, ndv));
+  free(D);
+  for (int k = 0; k < nb; k++) {
+    const double *x, *xo;
+    T_OK(cgrid_geometry_coords(b[k], 1, &x, NULL));
+    T_OK(cgrid_geometry_coords(b[k], 0, &xo, NULL));
+    for (int p = 0; p < NP; p++) {
+      double d[3] = {x[3 * p] - xo[3 * p], x[3 * p + 1] - xo[3 * p + 1], x[3 * p + 2] - xo[3 * p + 2]};
+      for (int r = 0; r < 3; r++) /* M^T d */
+        back[(k * NP + p) * 3 + r] = M[r] * d[0] + M[3 + r] * d[1] + M[6 + r] * d[2];
+    }
+  }
+  cgrid_kernel_cache_stats st;
+  T_OK(cgrid_model_table_cache_stats(m, &st));
+  cgrid_model_destroy(&m);
+  return st;
+}
+
+/* The table cache keys a row on its grid in its own node frame: the row
+ * moved rigidly as a whole, or one grid alone moved, loads the entry (and
+ * deforms as the row at rest, turned); a real change of the grid misses. */
+static void cache_motion(cgrid_context ctx, const char *cache) {
+  char cmd[400];
+  snprintf(cmd, sizeof cmd, "rm -rf %s/*.tbl", cache);
+  if (system(cmd)) fprintf(stderr, "could not empty %s\n", cache);
+  const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, z[3] = {0, 0, 0};
+  double M[9], M2[9], u[3] = {3.5, -20.25, 7.0}, u2[3] = {-1, 2, 0.5};
+  { /* 40 degrees about (1, 2, 2)/3, and 110 about (0, 1, 0) */
+    const double a[3] = {1 / 3.0, 2 / 3.0, 2 / 3.0}, w = 40 * M_PI / 180, c = cos(w), s = sin(w);
+    const double k = 1 - c;
+    double R[9] = {c + a[0] * a[0] * k,        a[0] * a[1] * k - a[2] * s, a[0] * a[2] * k + a[1] * s,
+                   a[1] * a[0] * k + a[2] * s, c + a[1] * a[1] * k,        a[1] * a[2] * k - a[0] * s,
+                   a[2] * a[0] * k - a[1] * s, a[2] * a[1] * k + a[0] * s, c + a[2] * a[2] * k};
+    memcpy(M, R, sizeof R);
+    const double w2 = 110 * M_PI / 180;
+    double R2[9] = {cos(w2), 0, sin(w2), 0, 1, 0, -sin(w2), 0, cos(w2)};
+    memcpy(M2, R2, sizeof R2);
+  }
+  double *rest = malloc(NB * NP * 3 * sizeof(double)), *moved = malloc(NB * NP * 3 * sizeof(double));
+  cgrid_kernel_cache_stats st = moved_row(ctx, I, z, NB, 0, rest);
+  T_CHECK(st.misses == 1 && st.written == 1 && st.hits == 0, "row at rest: misses %d written %d",
+          st.misses, st.written);
+  st = moved_row(ctx, M, u, NB, 0, moved);
+  T_CHECK(st.hits == 1 && st.misses == 0 && st.written == 0,
+          "the row moved as a whole: hits %d misses %d written %d (expected a load)", st.hits,
+          st.misses, st.written);
+  double d = t_max_rel_diff(moved, rest, NB * NP * 3);
+  T_CHECK(d <= 1e-12, "moved row's displacements turned back differ by %.3e relative", d);
+  st = moved_row(ctx, M2, u2, 1, 0, moved);
+  T_CHECK(st.hits == 1 && st.misses == 0, "one grid moved alone: hits %d misses %d", st.hits,
+          st.misses);
+  d = t_max_rel_diff(moved, rest, NP * 3);
+  T_CHECK(d <= 1e-12, "one moved grid's displacements turned back differ by %.3e relative", d);
+  st = moved_row(ctx, M, u, NB, 1e-14, moved); /* within 1e-12 of the grid: the same grid */
+  T_CHECK(st.hits == 1, "a 1e-14 change: hits %d (expected a load)", st.hits);
+  st = moved_row(ctx, M, u, NB, 1e-9, moved); /* a real change, beyond 1e-12 */
+  T_CHECK(st.hits == 0 && st.written == 1, "a 1e-9 change: hits %d written %d (expected a miss)",
+          st.hits, st.written);
+  st = moved_row(ctx, I, z, NB, 1e-3, moved);
+  T_CHECK(st.hits == 0 && st.written == 1, "a 1e-3 change: hits %d written %d (expected a miss)",
+          st.hits, st.written);
+  free(rest);
+  free(moved);
+}
+
 int main(void) {
   snprintf(dir, sizeof dir, "/tmp/cgrid_rows_%d", (int)getpid());
   mkdir(dir, 0755);
@@ -363,6 +497,7 @@ int main(void) {
   int entries = count_entries(cache);
   T_CHECK(entries == 1, "the row's table cache holds %d entries, expected 1", entries);
   release(&c1);
+  cache_motion(ctx, cache);
   cgrid_context_destroy(&ctx);
   char cmd[400];
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);

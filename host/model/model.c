@@ -232,18 +232,22 @@ static cgrid_status build_table(cgrid_model m, struct cgrid_grid_s *g) {
   CGRID_CALL(cgrid_design_assemble(g, g->dirichlet, g->table));
   double t1 = cgrid_wtime();
   const cgrid_solve_opts *opts = cgrid_grid_opts(g);
-  uint64_t key[2] = {0, 0};
+  cgrid_table_id key = {{0, 0}, {0}, {0}, NULL, 0, 0, 0, 0, 0};
   int lead = 0; /* a row's lead: row.c reads its whole table */
   for (int i = 0; i < m->ngrids; i++) lead |= m->grids[i]->lead == g;
   /* with MPI: a large table stays split by columns, uncached (docs/mpi.md) */
   const int keep = !lead && cgrid_par_keep_cols(m, nn * ncol * sizeof(double));
   int cache = !keep && cgrid_table_cache_enabled(m);
-  if (cache) cgrid_table_key(g, opts, g->table, ncol, key);
-  int hit = cache && cgrid_table_cache_load(m, key, nn, ncol, g->table), all_hit = hit;
-  CGRID_CALL(cgrid_par_all(m, CGRID_SUCCESS, &all_hit));
-  if (all_hit) { /* a hit (on every rank): no solve */
-    m->tables_loaded++;
-    return CGRID_SUCCESS;
+  if (cache && cgrid_table_key(g, opts, g->table, ncol, &key)) { /* no memory: no cache */
+    cgrid_error_clear();
+    cache = 0;
+  }
+  int hit = cache && cgrid_table_cache_load(m, &key, nn, ncol, g->table), all_hit = hit;
+  cgrid_status sp = cgrid_par_all(m, CGRID_SUCCESS, &all_hit);
+  if (sp || all_hit) { /* a hit (on every rank): no solve */
+    cgrid_table_id_free(&key);
+    if (!sp) m->tables_loaded++;
+    return sp;
   }
   m->tables_solved++;
   cgrid_status st = CGRID_SUCCESS;
@@ -312,7 +316,8 @@ share: /* with MPI: every rank's columns to every rank */
             : cgrid_par_table_share(m, st, g->table, nn, ncol, cols, nnz);
   if (!st) st = cgrid_par_all(m, st, &exact);
   if (!st && cache && exact)
-    cgrid_table_cache_store(m, key, nn, ncol, g->table); /* no inexact reuse */
+    cgrid_table_cache_store(m, &key, nn, ncol, g->table); /* no inexact reuse */
+  cgrid_table_id_free(&key);
   if (st) cgrid_error_push(st, "building the table of control grid '%s'", g->name);
   cgrid_smoother_destroy(&s);
   free(cols);

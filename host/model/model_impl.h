@@ -238,16 +238,37 @@ cgrid_status cgrid_ffd_accumulate(struct cgrid_model_s *m, struct cgrid_geometry
 /* out[k] += (J_ffd^T s)_k for geom's seeds s in the buffer seed. */
 cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geom, double *out,
                            const cgrid_buf *seed);
+/* table_key.c: what a table cache entry is filed under and holds to be
+ * matched (docs/numerics.md, "Table cache key"): the grid in a frame of
+ * its own nodes, so that a rigid motion of the grid finds the entry. */
+typedef struct {
+  uint64_t key[2]; /* the file name: exact set-up, coarse frame-free shape */
+  double F[9], o[3]; /* the grid's node frame (columns) and origin */
+  double *desc;      /* nodes, then boundary rows of Dirichlet nodes, in that frame */
+  size_t ndesc, nx;  /* doubles in desc; of them, node coordinates */
+  double tol_x, tol_b; /* match tolerances of nodes and boundary data */
+  int dim;
+} cgrid_table_id;
+cgrid_status cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o,
+                             const double *bdata, size_t ncol, cgrid_table_id *id);
+void cgrid_table_id_free(cgrid_table_id *id);
+/* 1 when the stored description matches id's to its tolerances */
+int cgrid_table_id_match(const cgrid_table_id *id, const double *desc);
+/* the stored table (frame Fs) in id's frame: T = (F Fs^T) Ts per vector;
+ * Ts itself, to the bit, when the frames are the same bits */
+void cgrid_table_id_turn(const cgrid_table_id *id, const double *Fs, const double *os,
+                         const double *Ts, size_t nvec, double *T);
 /* table_cache.c */
-void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, const double *bdata,
-                     size_t ncol, uint64_t *key);
 int cgrid_table_cache_enabled(const struct cgrid_model_s *m);
-/* 1 if the entry exists, is intact and was copied into table. */
-int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
-                           double *table);
-void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
-                             const double *table);
+/* 1 if the entry exists, is intact, matches id and was copied into table. */
+int cgrid_table_cache_load(struct cgrid_model_s *m, const cgrid_table_id *id, size_t nn,
+                           size_t ncol, double *table);
+void cgrid_table_cache_store(struct cgrid_model_s *m, const cgrid_table_id *id, size_t nn,
+                             size_t ncol, const double *table);
 /* row.c */
+/* An orthonormal frame (columns of F) from grid nodes 0, the last node
+ * along i and along j (3-D: their cross product third); 0 when degenerate. */
+int cgrid_grid_node_frame(const struct cgrid_grid_s *g, double *F);
 /* Grids that are rigid copies of an earlier grid with the same set-up get
  * a lead (before the tables); then the rows' stacked interpolation (after
  * the associations' own set-up). */

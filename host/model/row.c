@@ -211,9 +211,7 @@ static double norm3(const double *v) {
   return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-/* An orthonormal frame (columns) from grid nodes 0, the last node along i
- * and along j (3-D: their cross product third); 0 when degenerate. */
-static int node_frame(const struct cgrid_grid_s *g, double *F) {
+int cgrid_grid_node_frame(const struct cgrid_grid_s *g, double *F) {
   const int dim = g->dim;
   double o[3], a[3], b[3], e1[3], e2[3], e3[3];
   vec_of(g->x, dim, o);
@@ -268,7 +266,7 @@ static int motion(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b, do
     return 1;
   }
   double Fa[9], Fb[9];
-  if (!node_frame(a, Fa) || !node_frame(b, Fb)) return 0;
+  if (!cgrid_grid_node_frame(a, Fa) || !cgrid_grid_node_frame(b, Fb)) return 0;
   for (int i = 0; i < 3; i++) /* R = Fb Fa^T */
     for (int j = 0; j < 3; j++)
       R[3 * i + j] =

@@ -1,5 +1,7 @@
 /* The table cache on disk. Entry layout (host byte order):
  *   "CGRIDTB1" | key[2] u64 | nnodes u64 | ncol u64 | checksum u64 | doubles
+ * the doubles: the grid's node frame F (9) and origin (3), its description
+ * in that frame (table_key.c), then the table in the grid's own axes.
  * Written once under its content key (temp + fsync + rename), so processes
  * building the same table at once both succeed and never see a torn file. */
 #include <dirent.h>
@@ -13,7 +15,6 @@
 
 #include "model_impl.h"
 
-#define TC_VERSION 4 /* 3: XXH3 keys and checksums; 4: face smoothing by the grid's weight rule */
 static const char tmagic[8] = {'C', 'G', 'R', 'I', 'D', 'T', 'B', '1'};
 
 cgrid_status cgrid_cache_folder(int kind, char *buf, size_t n) {
@@ -46,30 +47,6 @@ int cgrid_table_cache_enabled(const struct cgrid_model_s *m) {
   return !(e && !strcmp(e, "0"));
 }
 
-void cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opts *o, const double *bdata,
-                     size_t ncol, uint64_t *key) {
-  cgrid_hash h;
-  cgrid_hash_init(&h);
-  int meta[14] = {
-      TC_VERSION,     (int)sizeof(double), g->dim,         g->n[0],        g->n[1],
-      g->n[2],        g->periodic[0],      g->periodic[1], g->periodic[2], (int)g->weight,
-      (int)o->solver, o->max_iters,        o->mg_pre,      o->mg_post};
-  cgrid_hash_bytes(&h, meta, sizeof meta);
-  cgrid_hash_bytes(&h, g->face, sizeof g->face); /* Neumann ends change the solve */
-  cgrid_hash_bytes(&h, &o->rtol, sizeof o->rtol);
-  cgrid_hash_bytes(&h, &o->omega, sizeof o->omega);
-  double mg_omega = cgrid_mg_omega(o); /* 0 and its value are the same solve */
-  cgrid_hash_bytes(&h, &mg_omega, sizeof mg_omega);
-  int mixed = o->mg_f32 >= 0; /* float corrections: the same tolerance, other last digits */
-  cgrid_hash_bytes(&h, &mixed, sizeof mixed);
-  cgrid_hash_bytes(&h, &ncol, sizeof ncol);
-  cgrid_hash_bytes(&h, g->x, g->nnodes * g->dim * sizeof(double));
-  cgrid_hash_bytes(&h, g->dirichlet, g->nnodes);
-  if (g->imask) cgrid_hash_bytes(&h, g->imask, g->nnodes);
-  cgrid_hash_bytes(&h, bdata, g->nnodes * ncol * sizeof(double));
-  cgrid_hash_final(&h, key);
-}
-
 static void entry_path(const uint64_t *key, char *path, size_t n) {
   char dir[4000];
   if (cgrid_cache_folder(1, dir, sizeof dir) != CGRID_SUCCESS) {
@@ -81,16 +58,13 @@ static void entry_path(const uint64_t *key, char *path, size_t n) {
            (unsigned long long)key[1]);
 }
 
-static uint64_t sum(const double *t, size_t n) {
-  return cgrid_checksum(t, n * sizeof(double));
-}
-
 /* An entry is checked on a read-only mapping of the file (no scratch copy)
  * and copied into the caller's table only when every check passes: a
  * damaged entry never touches the caller's data. */
-int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
-                           double *table) {
+int cgrid_table_cache_load(struct cgrid_model_s *m, const cgrid_table_id *id, size_t nn,
+                           size_t ncol, double *table) {
   if (!cgrid_table_cache_enabled(m)) return 0;
+  const uint64_t *key = id->key;
   char path[4200];
   entry_path(key, path, sizeof path);
   if (!path[0]) return 0;
@@ -99,7 +73,8 @@ int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t 
     m->tc.misses++;
     return 0;
   }
-  const size_t head = 8 + 5 * sizeof(uint64_t), count = nn * ncol;
+  const size_t head = 8 + 5 * sizeof(uint64_t), count = 12 + id->ndesc + nn * ncol;
+  int other = 0; /* intact, but another grid's (same coarse shape) */
   const char *why = NULL;
   struct stat sb;
   void *map = MAP_FAILED;
@@ -126,10 +101,27 @@ int cgrid_table_cache_load(struct cgrid_model_s *m, const uint64_t *key, size_t 
       why = "trailing bytes";
     else if (cgrid_checksum(b + head, count * sizeof(double)) != hdr[4])
       why = "checksum mismatch";
-    else
-      memcpy(table, b + head, count * sizeof(double));
+    else {
+      double *d; /* the doubles, aligned */
+      if (cgrid_calloc(count, sizeof(double), &d) != CGRID_SUCCESS) {
+        cgrid_error_clear();
+        why = "out of memory";
+      } else {
+        memcpy(d, b + head, count * sizeof(double));
+        if (!cgrid_table_id_match(id, d + 12))
+          other = 1;
+        else
+          cgrid_table_id_turn(id, d, d + 9, d + 12 + id->ndesc, nn * ncol / id->dim, table);
+        free(d);
+      }
+    }
   }
   if (map != MAP_FAILED) munmap(map, (size_t)sb.st_size);
+  if (other) {
+    m->tc.misses++;
+    cgrid_debug("table cache: %s holds another grid's table; rebuilding", path);
+    return 0;
+  }
   if (why) {
     m->tc.rejected++;
     m->tc.misses++;
@@ -209,9 +201,10 @@ static void evict(const char *dir) {
   free(list);
 }
 
-void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_t nn, size_t ncol,
-                             const double *table) {
+void cgrid_table_cache_store(struct cgrid_model_s *m, const cgrid_table_id *id, size_t nn,
+                             size_t ncol, const double *table) {
   if (!cgrid_table_cache_enabled(m)) return;
+  const uint64_t *key = id->key;
   char path[4200];
   entry_path(key, path, sizeof path);
   if (!path[0]) return;
@@ -229,10 +222,22 @@ void cgrid_table_cache_store(struct cgrid_model_s *m, const uint64_t *key, size_
     cgrid_error_clear();
     return;
   }
-  uint64_t hdr[5] = {key[0], key[1], nn, ncol, sum(table, nn * ncol)};
+  const size_t count = 12 + id->ndesc + nn * ncol; /* frame, description, table */
+  double *d;
+  if (cgrid_calloc(count, sizeof(double), &d) != CGRID_SUCCESS) {
+    cgrid_atomic_close(&af, 0);
+    cgrid_error_clear();
+    return;
+  }
+  memcpy(d, id->F, sizeof id->F);
+  memcpy(d + 9, id->o, sizeof id->o);
+  memcpy(d + 12, id->desc, id->ndesc * sizeof(double));
+  memcpy(d + 12 + id->ndesc, table, nn * ncol * sizeof(double));
+  uint64_t hdr[5] = {key[0], key[1], nn, ncol, cgrid_checksum(d, count * sizeof(double))};
   fwrite(tmagic, 1, 8, af.f);
   fwrite(hdr, 8, 5, af.f);
-  fwrite(table, sizeof(double), nn * ncol, af.f);
+  fwrite(d, sizeof(double), count, af.f);
+  free(d);
   if (cgrid_atomic_close(&af, 1) == CGRID_SUCCESS) {
     m->tc.written++;
     cgrid_debug("table cache: wrote %s", path);
