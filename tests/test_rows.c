@@ -309,10 +309,11 @@ static void copies_locate(cgrid_context ctx, int bump) {
 /* The row moved as a whole, x -> M x + u (M a proper rotation about a
  * tilted axis): each copy's motion is conjugated, R M R^T and its shift,
  * so the moved row is the rigid motion of the row at M = I. `nb` grids,
- * node 157 (interior) moved by bump along x; the deformation's
+ * node 157 (interior) moved by bump along x, the jmax direction's x by
+ * dirt (boundary data alone); the deformation's
  * displacements turned back by M^T into back[nb*NP*3]. */
 static cgrid_kernel_cache_stats moved_row(cgrid_context ctx, const double *M, const double *u,
-                                          int nb, double bump, double *back) {
+                                          int nb, double bump, double dirt, double *back) {
   cgrid_model m;
   T_OK(cgrid_model_create(ctx, &m));
   T_OK(cgrid_model_set_table_cache(m, 1));
@@ -344,7 +345,8 @@ static cgrid_kernel_cache_stats moved_row(cgrid_context ctx, const double *M, co
   T_OK(cgrid_grid_set_axis_stations(g[0], 2, 2, sk));
   T_OK(cgrid_grid_set_face(g[0], CGRID_JMIN, CGRID_FACE_DESIGN));
   T_OK(cgrid_grid_set_face(g[0], CGRID_JMAX, CGRID_FACE_DESIGN));
-  turn(M, v0, v);
+  const double vd[3] = {v0[0] + dirt, v0[1], v0[2]};
+  turn(M, vd, v);
   T_OK(cgrid_grid_set_direction(g[0], CGRID_JMAX, CGRID_DIR_VECTOR, v, NULL));
   T_OK(cgrid_geometry_create(m, "blade@0", 3, NP, y, NP * 3, &b[0]));
   T_OK(cgrid_model_associate(m, g[0], b[0], 1));
@@ -414,26 +416,29 @@ static void cache_motion(cgrid_context ctx, const char *cache) {
     memcpy(M2, R2, sizeof R2);
   }
   double *rest = malloc(NB * NP * 3 * sizeof(double)), *moved = malloc(NB * NP * 3 * sizeof(double));
-  cgrid_kernel_cache_stats st = moved_row(ctx, I, z, NB, 0, rest);
+  cgrid_kernel_cache_stats st = moved_row(ctx, I, z, NB, 0, 0, rest);
   T_CHECK(st.misses == 1 && st.written == 1 && st.hits == 0, "row at rest: misses %d written %d",
           st.misses, st.written);
-  st = moved_row(ctx, M, u, NB, 0, moved);
+  st = moved_row(ctx, M, u, NB, 0, 0, moved);
   T_CHECK(st.hits == 1 && st.misses == 0 && st.written == 0,
           "the row moved as a whole: hits %d misses %d written %d (expected a load)", st.hits,
           st.misses, st.written);
   double d = t_max_rel_diff(moved, rest, NB * NP * 3);
   T_CHECK(d <= 1e-12, "moved row's displacements turned back differ by %.3e relative", d);
-  st = moved_row(ctx, M2, u2, 1, 0, moved);
+  st = moved_row(ctx, M2, u2, 1, 0, 0, moved);
   T_CHECK(st.hits == 1 && st.misses == 0, "one grid moved alone: hits %d misses %d", st.hits,
           st.misses);
   d = t_max_rel_diff(moved, rest, NP * 3);
   T_CHECK(d <= 1e-12, "one moved grid's displacements turned back differ by %.3e relative", d);
-  st = moved_row(ctx, M, u, NB, 1e-14, moved); /* within 1e-12 of the grid: the same grid */
+  st = moved_row(ctx, M, u, NB, 1e-14, 0, moved); /* within 1e-12 of the grid: the same grid */
   T_CHECK(st.hits == 1, "a 1e-14 change: hits %d (expected a load)", st.hits);
-  st = moved_row(ctx, M, u, NB, 1e-9, moved); /* a real change, beyond 1e-12 */
+  st = moved_row(ctx, M, u, NB, 0, 1e-9, moved); /* the boundary data alone */
+  T_CHECK(st.hits == 0 && st.written == 1,
+          "a 1e-9 change of a direction: hits %d written %d (expected a miss)", st.hits, st.written);
+  st = moved_row(ctx, M, u, NB, 1e-9, 0, moved); /* a real change, beyond 1e-12 */
   T_CHECK(st.hits == 0 && st.written == 1, "a 1e-9 change: hits %d written %d (expected a miss)",
           st.hits, st.written);
-  st = moved_row(ctx, I, z, NB, 1e-3, moved);
+  st = moved_row(ctx, I, z, NB, 1e-3, 0, moved);
   T_CHECK(st.hits == 0 && st.written == 1, "a 1e-3 change: hits %d written %d (expected a miss)",
           st.hits, st.written);
   free(rest);

@@ -244,7 +244,7 @@ cgrid_status cgrid_ffd_vjp(struct cgrid_model_s *m, struct cgrid_geometry_s *geo
 typedef struct {
   uint64_t key[2]; /* the file name: exact set-up, coarse frame-free shape */
   double F[9], o[3]; /* the grid's node frame (columns) and origin */
-  double *desc;      /* nodes, then boundary rows of Dirichlet nodes, in that frame */
+  double *desc;      /* nodes, then the nonzero boundary rows, in that frame */
   size_t ndesc, nx;  /* doubles in desc; of them, node coordinates */
   double tol_x, tol_b; /* match tolerances of nodes and boundary data */
   int dim;

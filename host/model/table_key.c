@@ -6,7 +6,8 @@
  * description is written in a frame of the grid's own nodes (origin node
  * 0, axes from the last nodes along i and j): the same numbers, to
  * round-off, after any rigid motion. The file name hashes the exact
- * set-up (sizes, faces, solver options, Dirichlet and interior masks) and
+ * set-up (sizes, faces, solver options, Dirichlet, interior and boundary
+ * data masks) and
  * a coarse shape (corner nodes and boundary-data column sums in that
  * frame, rounded to 2^-20 of their scale); the entry holds the full
  * description, matched to 1e-12 of the scale on load, so different grids
@@ -51,11 +52,22 @@ cgrid_status cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opt
     for (int c = 0; c < dim; c++) id->o[c] = g->x[c];
   else
     memcpy(id->F, I, sizeof I);
-  size_t ndir = 0;
-  for (size_t q = 0; q < nn; q++) ndir += g->dirichlet[q] != 0;
+  unsigned char *held; /* nodes with boundary data (design faces, interior variables) */
+  CGRID_CALL(cgrid_calloc(nn + 1, 1, &held));
+  size_t nheld = 0;
+  for (size_t q = 0; q < nn; q++) {
+    for (size_t c = 0; c < ncol && !held[q]; c++) held[q] = bdata[q * ncol + c] != 0;
+    nheld += held[q]; /* a rigid motion keeps a zero vector zero, a nonzero one nonzero */
+  }
   id->nx = nn * dim;
-  id->ndesc = id->nx + ndir * ncol;
-  CGRID_CALL(cgrid_calloc(id->ndesc + 1, sizeof(double), &id->desc));
+  id->ndesc = id->nx + nheld * ncol;
+  double *colsum = NULL;
+  cgrid_status st = cgrid_calloc(id->ndesc + 1, sizeof(double), &id->desc);
+  if (!st) st = cgrid_calloc(ncol + 1, sizeof(double), &colsum);
+  if (st) {
+    free(held);
+    return st;
+  }
   double *y = id->desc, *b = id->desc + id->nx, lx = 0, lb = 0;
   for (size_t q = 0; q < nn; q++) {
     double d[3] = {0, 0, 0};
@@ -63,10 +75,8 @@ cgrid_status cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opt
     to_frame(id->F, d, dim, y + q * dim);
     lx = fmax(lx, sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
   }
-  double *colsum;
-  CGRID_CALL(cgrid_calloc(ncol + 1, sizeof(double), &colsum));
   for (size_t q = 0, r = 0; q < nn; q++) {
-    if (!g->dirichlet[q]) continue;
+    if (!held[q]) continue;
     for (size_t p = 0; p < nvp; p++, r++) {
       const double *v = bdata + q * ncol + p * dim;
       double *w = b + r * dim, n2 = 0;
@@ -97,6 +107,8 @@ cgrid_status cgrid_table_key(const struct cgrid_grid_s *g, const cgrid_solve_opt
   cgrid_hash_bytes(&h, &ncol, sizeof ncol);
   cgrid_hash_bytes(&h, g->dirichlet, nn);
   if (g->imask) cgrid_hash_bytes(&h, g->imask, nn);
+  cgrid_hash_bytes(&h, held, nn);
+  free(held);
   /* the coarse shape: corner nodes and column sums (frame-free) */
   const double qx = quantum(lx), qb = quantum(lb);
   for (int k = 0; k < (1 << dim); k++) {
