@@ -298,14 +298,90 @@ static int close_vec(const double *R, const double *a, const double *b, double t
   return 1;
 }
 
-/* b = R a + t to ROW_TOL: every node, every design face's direction at
- * every node, the algebraic and interior variables' vectors. Then b's
- * boundary data is R times a's, and so is its table. */
-static int same_under(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b, const double *R,
+/* What same_under reads of a candidate lead, made once for all the grids
+ * compared with it: its diagonal and its design directions (face by face,
+ * node by node in loop order); ok 0 when a direction has no value. */
+typedef struct {
+  const struct cgrid_grid_s *g;
+  double diag, *dir;
+  int ok;
+} lead_terms;
+
+/* calls fn(user, f, ijk, k) for every node of every design face of g, k
+ * counting them in that order; stops at the first nonzero return */
+static int each_face_node(const struct cgrid_grid_s *g, int (*fn)(void *, int, const int *, size_t),
+                          void *user) {
+  size_t k = 0;
+  for (int f = 0; f < 2 * g->dim; f++) {
+    if (g->face[f] != CGRID_FACE_DESIGN) continue;
+    int ax = f / 2, ijk[3] = {0, 0, 0}, lo[3] = {0, 0, 0}, hi[3];
+    for (int d = 0; d < 3; d++) hi[d] = g->n[d] - 1;
+    lo[ax] = hi[ax] = (f % 2) ? g->n[ax] - 1 : 0;
+    for (ijk[2] = lo[2]; ijk[2] <= hi[2]; ijk[2]++)
+      for (ijk[1] = lo[1]; ijk[1] <= hi[1]; ijk[1]++)
+        for (ijk[0] = lo[0]; ijk[0] <= hi[0]; ijk[0]++)
+          if (fn(user, f, ijk, k++)) return 1;
+  }
+  return 0;
+}
+
+static int count_node(void *user, int f, const int *ijk, size_t k) {
+  (void)f;
+  (void)ijk;
+  *(size_t *)user = k + 1;
+  return 0;
+}
+
+static int lead_dir(void *user, int f, const int *ijk, size_t k) {
+  lead_terms *lt = user;
+  double *d = lt->dir + 3 * k;
+  d[0] = d[1] = d[2] = 0;
+  if (cgrid_design_direction(lt->g, f, ijk, d)) {
+    cgrid_error_clear();
+    lt->ok = 0;
+    return 1;
+  }
+  return 0;
+}
+
+static cgrid_status lead_terms_of(const struct cgrid_grid_s *g, lead_terms *lt) {
+  free(lt->dir);
+  lt->dir = NULL;
+  lt->g = g;
+  lt->diag = diagonal(g);
+  lt->ok = 1;
+  size_t n = 0;
+  each_face_node(g, count_node, &n);
+  CGRID_CALL(cgrid_calloc(3 * n + 1, sizeof(double), &lt->dir));
+  each_face_node(g, lead_dir, lt);
+  return CGRID_SUCCESS;
+}
+
+typedef struct {
+  const lead_terms *lt;
+  const struct cgrid_grid_s *b;
+  const double *R;
+} dir_check;
+
+static int copy_dir_differs(void *user, int f, const int *ijk, size_t k) {
+  const dir_check *c = user;
+  double db[3] = {0, 0, 0};
+  if (cgrid_design_direction(c->b, f, ijk, db)) {
+    cgrid_error_clear();
+    return 1;
+  }
+  return !close_vec(c->R, c->lt->dir + 3 * k, db, ROW_TOL);
+}
+
+/* b = R a + t to ROW_TOL (a = lt->g): every node, every design face's
+ * direction at every node, the algebraic and interior variables' vectors.
+ * Then b's boundary data is R times a's, and so is its table. */
+static int same_under(const lead_terms *lt, const struct cgrid_grid_s *b, const double *R,
                       const double *t) {
-  if (!is_rotation(R, a->dim)) return 0;
+  const struct cgrid_grid_s *a = lt->g;
+  if (!lt->ok || !is_rotation(R, a->dim)) return 0;
   const int dim = a->dim;
-  const double tol = ROW_TOL * diagonal(a);
+  const double tol = ROW_TOL * lt->diag;
   for (size_t q = 0; q < a->nnodes; q++) {
     double xa[3], xb[3], ra[3];
     vec_of(a->x + q * dim, dim, xa);
@@ -314,22 +390,8 @@ static int same_under(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b
     for (int c = 0; c < 3; c++)
       if (fabs(ra[c] + t[c] - xb[c]) > tol) return 0;
   }
-  for (int f = 0; f < 2 * dim; f++) {
-    if (a->face[f] != CGRID_FACE_DESIGN) continue;
-    int ax = f / 2, ijk[3] = {0, 0, 0}, lo[3] = {0, 0, 0}, hi[3];
-    for (int d = 0; d < 3; d++) hi[d] = a->n[d] - 1;
-    lo[ax] = hi[ax] = (f % 2) ? a->n[ax] - 1 : 0;
-    for (ijk[2] = lo[2]; ijk[2] <= hi[2]; ijk[2]++)
-      for (ijk[1] = lo[1]; ijk[1] <= hi[1]; ijk[1]++)
-        for (ijk[0] = lo[0]; ijk[0] <= hi[0]; ijk[0]++) {
-          double da[3] = {0, 0, 0}, db[3] = {0, 0, 0};
-          if (cgrid_design_direction(a, f, ijk, da) || cgrid_design_direction(b, f, ijk, db)) {
-            cgrid_error_clear();
-            return 0;
-          }
-          if (!close_vec(R, da, db, ROW_TOL)) return 0;
-        }
-  }
+  dir_check dc = {lt, b, R};
+  if (each_face_node(a, copy_dir_differs, &dc)) return 0;
   for (int k = 0; k < a->nalg; k++) {
     cgrid_algebraic_dv m;
     move_alg(R, t, &a->alg[k], &m);
@@ -348,21 +410,26 @@ static int same_under(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b
 cgrid_status cgrid_rows_find(struct cgrid_model_s *m) {
   const char *e = getenv("CGRID_ROWS"); /* 0: every grid its own table (benchmarks, tests) */
   const int rows_off = e && !strcmp(e, "0");
-  for (int i = 0; i < m->ngrids; i++) {
+  lead_terms lt = {NULL, 0, NULL, 0}; /* the last candidate lead's (most copies: one lead) */
+  cgrid_status st = CGRID_SUCCESS;
+  for (int i = 0; i < m->ngrids && !st; i++) {
     struct cgrid_grid_s *g = m->grids[i];
     g->lead = NULL;
     if (!g->ndp || rows_off) continue;
-    for (int j = 0; j < i && !g->lead; j++) {
+    for (int j = 0; j < i && !g->lead && !st; j++) {
       struct cgrid_grid_s *l = m->grids[j];
       double R[9], t[3];
-      if (l->lead || !same_setup(l, g) || !motion(l, g, R, t) || !same_under(l, g, R, t)) continue;
+      if (l->lead || !same_setup(l, g) || !motion(l, g, R, t)) continue;
+      if (lt.g != l && (st = lead_terms_of(l, &lt))) break;
+      if (!same_under(&lt, g, R, t)) continue;
       g->lead = l;
       memcpy(g->R, R, sizeof R);
       memcpy(g->t, t, sizeof t);
       cgrid_debug("grid %s: a rigid copy of grid %s, its table shared", g->name, l->name);
     }
   }
-  return CGRID_SUCCESS;
+  free(lt.dir);
+  return st;
 }
 
 cgrid_status cgrid_grid_table_source(cgrid_grid g, cgrid_grid *source) {
