@@ -373,12 +373,21 @@ int cli_demo_rotor37(const char *device, const char *out) {
   }
   TRY("deform", cgrid_model_deform(m, D, ndv));
   double t3 = now();
+  /* every blade's own points searched in its own grid (the build's copies
+   * take blade 0's location by construction: this checks it) */
   size_t outside = 0;
-  for (int k = 0; k < NBLADE; k++) {
-    cgrid_location_report rep;
-    TRY("report", cgrid_model_location_report(m, grid[k], geom[k], &rep));
-    outside += rep.outside;
+  int64_t *cell = calloc(np ? np : 1, sizeof *cell);
+  double *xi = calloc(np ? 3 * np : 1, sizeof *xi);
+  cgrid_status sl = cell && xi ? CGRID_SUCCESS : CGRID_ERR_OUT_OF_MEMORY;
+  for (int k = 0; k < NBLADE && !sl; k++) {
+    const double *x0;
+    sl = cgrid_geometry_coords(geom[k], 0, &x0, NULL);
+    if (!sl) sl = cgrid_grid_locate(grid[k], np, x0, cell, xi);
+    for (size_t p = 0; p < np && !sl; p++) outside += cell[p] < 0;
   }
+  free(cell);
+  free(xi);
+  TRY("locating the blades", sl);
   double umax, diff = blade_difference(geom, np, &umax), rel = umax > 0 ? diff / umax : diff;
   if ((rc = write_pictures(ctx, m, grid[0], geom, cells, np, out))) goto done;
   char json[1024];
