@@ -64,6 +64,23 @@ static void move_alg(const double *R, const double *t, const cgrid_algebraic_dv 
   b->s1 = a->s1 + st;
 }
 
+/* The motion from the first source, composed: x_c = R (Rs x_s + ts) + t
+ * (Rs NULL: the source is the first, Rs = I and ts = 0, and the product is
+ * R and t to the bit). */
+static void compose(const double *R, const double *t, const double *Rs, const double *ts,
+                    double *Rc, double *tc) {
+  const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, z[3] = {0, 0, 0};
+  if (!Rs) {
+    Rs = I;
+    ts = z;
+  }
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++)
+      Rc[3 * i + j] = R[3 * i] * Rs[j] + R[3 * i + 1] * Rs[3 + j] + R[3 * i + 2] * Rs[6 + j];
+    tc[i] = R[3 * i] * ts[0] + R[3 * i + 1] * ts[1] + R[3 * i + 2] * ts[2] + t[i];
+  }
+}
+
 cgrid_status cgrid_grid_copy(cgrid_grid g, const char *name, const double *R, const double *t,
                              cgrid_grid *out) {
   CGRID_CHECK(g && R && t && out, CGRID_ERR_INVALID_ARG, "grid, motion or output is NULL");
@@ -109,19 +126,8 @@ cgrid_status cgrid_grid_copy(cgrid_grid g, const char *name, const double *R, co
     CGRID_CALL(cgrid_grid_add_interior_dv(c, g->int_name[k], g->int_ptr[k + 1] - e0,
                                           g->int_nodes + e0, d));
   }
-  /* the motion from the first source, composed: x_c = R (Rs x_s + ts) + t */
-  const struct cgrid_grid_s *src = g->copy_src ? g->copy_src : g;
-  double Rs[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, ts[3] = {0, 0, 0};
-  if (g->copy_src) {
-    memcpy(Rs, g->copy_R, sizeof Rs);
-    memcpy(ts, g->copy_t, sizeof ts);
-  }
-  c->copy_src = (struct cgrid_grid_s *)src;
-  for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < 3; j++)
-      c->copy_R[3 * i + j] = R[3 * i] * Rs[j] + R[3 * i + 1] * Rs[3 + j] + R[3 * i + 2] * Rs[6 + j];
-    c->copy_t[i] = R[3 * i] * ts[0] + R[3 * i + 1] * ts[1] + R[3 * i + 2] * ts[2] + t[i];
-  }
+  c->copy_src = (struct cgrid_grid_s *)(g->copy_src ? g->copy_src : g);
+  compose(R, t, g->copy_src ? g->copy_R : NULL, g->copy_t, c->copy_R, c->copy_t);
   *out = c;
   return CGRID_SUCCESS;
 }
@@ -149,6 +155,9 @@ cgrid_status cgrid_geometry_copy(cgrid_geometry geom, const char *name, const do
   free(x);
   CGRID_CALL(st);
   if (geom->conn) CGRID_CALL(cgrid_geometry_set_cells(*out, geom->nper, geom->ncells, geom->conn));
+  (*out)->copy_src = geom->copy_src ? geom->copy_src : geom; /* row_locate.c */
+  compose(R, t, geom->copy_src ? geom->copy_R : NULL, geom->copy_t, (*out)->copy_R,
+          (*out)->copy_t);
   return CGRID_SUCCESS;
 }
 
@@ -202,9 +211,7 @@ static double norm3(const double *v) {
   return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-/* An orthonormal frame (columns) from grid nodes 0, the last node along i
- * and along j (3-D: their cross product third); 0 when degenerate. */
-static int node_frame(const struct cgrid_grid_s *g, double *F) {
+int cgrid_grid_node_frame(const struct cgrid_grid_s *g, double *F) {
   const int dim = g->dim;
   double o[3], a[3], b[3], e1[3], e2[3], e3[3];
   vec_of(g->x, dim, o);
@@ -259,7 +266,7 @@ static int motion(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b, do
     return 1;
   }
   double Fa[9], Fb[9];
-  if (!node_frame(a, Fa) || !node_frame(b, Fb)) return 0;
+  if (!cgrid_grid_node_frame(a, Fa) || !cgrid_grid_node_frame(b, Fb)) return 0;
   for (int i = 0; i < 3; i++) /* R = Fb Fa^T */
     for (int j = 0; j < 3; j++)
       R[3 * i + j] =
@@ -291,14 +298,90 @@ static int close_vec(const double *R, const double *a, const double *b, double t
   return 1;
 }
 
-/* b = R a + t to ROW_TOL: every node, every design face's direction at
- * every node, the algebraic and interior variables' vectors. Then b's
- * boundary data is R times a's, and so is its table. */
-static int same_under(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b, const double *R,
+/* What same_under reads of a candidate lead, made once for all the grids
+ * compared with it: its diagonal and its design directions (face by face,
+ * node by node in loop order); ok 0 when a direction has no value. */
+typedef struct {
+  const struct cgrid_grid_s *g;
+  double diag, *dir;
+  int ok;
+} lead_terms;
+
+/* calls fn(user, f, ijk, k) for every node of every design face of g, k
+ * counting them in that order; stops at the first nonzero return */
+static int each_face_node(const struct cgrid_grid_s *g, int (*fn)(void *, int, const int *, size_t),
+                          void *user) {
+  size_t k = 0;
+  for (int f = 0; f < 2 * g->dim; f++) {
+    if (g->face[f] != CGRID_FACE_DESIGN) continue;
+    int ax = f / 2, ijk[3] = {0, 0, 0}, lo[3] = {0, 0, 0}, hi[3];
+    for (int d = 0; d < 3; d++) hi[d] = g->n[d] - 1;
+    lo[ax] = hi[ax] = (f % 2) ? g->n[ax] - 1 : 0;
+    for (ijk[2] = lo[2]; ijk[2] <= hi[2]; ijk[2]++)
+      for (ijk[1] = lo[1]; ijk[1] <= hi[1]; ijk[1]++)
+        for (ijk[0] = lo[0]; ijk[0] <= hi[0]; ijk[0]++)
+          if (fn(user, f, ijk, k++)) return 1;
+  }
+  return 0;
+}
+
+static int count_node(void *user, int f, const int *ijk, size_t k) {
+  (void)f;
+  (void)ijk;
+  *(size_t *)user = k + 1;
+  return 0;
+}
+
+static int lead_dir(void *user, int f, const int *ijk, size_t k) {
+  lead_terms *lt = user;
+  double *d = lt->dir + 3 * k;
+  d[0] = d[1] = d[2] = 0;
+  if (cgrid_design_direction(lt->g, f, ijk, d)) {
+    cgrid_error_clear();
+    lt->ok = 0;
+    return 1;
+  }
+  return 0;
+}
+
+static cgrid_status lead_terms_of(const struct cgrid_grid_s *g, lead_terms *lt) {
+  free(lt->dir);
+  lt->dir = NULL;
+  lt->g = g;
+  lt->diag = diagonal(g);
+  lt->ok = 1;
+  size_t n = 0;
+  each_face_node(g, count_node, &n);
+  CGRID_CALL(cgrid_calloc(3 * n + 1, sizeof(double), &lt->dir));
+  each_face_node(g, lead_dir, lt);
+  return CGRID_SUCCESS;
+}
+
+typedef struct {
+  const lead_terms *lt;
+  const struct cgrid_grid_s *b;
+  const double *R;
+} dir_check;
+
+static int copy_dir_differs(void *user, int f, const int *ijk, size_t k) {
+  const dir_check *c = user;
+  double db[3] = {0, 0, 0};
+  if (cgrid_design_direction(c->b, f, ijk, db)) {
+    cgrid_error_clear();
+    return 1;
+  }
+  return !close_vec(c->R, c->lt->dir + 3 * k, db, ROW_TOL);
+}
+
+/* b = R a + t to ROW_TOL (a = lt->g): every node, every design face's
+ * direction at every node, the algebraic and interior variables' vectors.
+ * Then b's boundary data is R times a's, and so is its table. */
+static int same_under(const lead_terms *lt, const struct cgrid_grid_s *b, const double *R,
                       const double *t) {
-  if (!is_rotation(R, a->dim)) return 0;
+  const struct cgrid_grid_s *a = lt->g;
+  if (!lt->ok || !is_rotation(R, a->dim)) return 0;
   const int dim = a->dim;
-  const double tol = ROW_TOL * diagonal(a);
+  const double tol = ROW_TOL * lt->diag;
   for (size_t q = 0; q < a->nnodes; q++) {
     double xa[3], xb[3], ra[3];
     vec_of(a->x + q * dim, dim, xa);
@@ -307,22 +390,8 @@ static int same_under(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b
     for (int c = 0; c < 3; c++)
       if (fabs(ra[c] + t[c] - xb[c]) > tol) return 0;
   }
-  for (int f = 0; f < 2 * dim; f++) {
-    if (a->face[f] != CGRID_FACE_DESIGN) continue;
-    int ax = f / 2, ijk[3] = {0, 0, 0}, lo[3] = {0, 0, 0}, hi[3];
-    for (int d = 0; d < 3; d++) hi[d] = a->n[d] - 1;
-    lo[ax] = hi[ax] = (f % 2) ? a->n[ax] - 1 : 0;
-    for (ijk[2] = lo[2]; ijk[2] <= hi[2]; ijk[2]++)
-      for (ijk[1] = lo[1]; ijk[1] <= hi[1]; ijk[1]++)
-        for (ijk[0] = lo[0]; ijk[0] <= hi[0]; ijk[0]++) {
-          double da[3] = {0, 0, 0}, db[3] = {0, 0, 0};
-          if (cgrid_design_direction(a, f, ijk, da) || cgrid_design_direction(b, f, ijk, db)) {
-            cgrid_error_clear();
-            return 0;
-          }
-          if (!close_vec(R, da, db, ROW_TOL)) return 0;
-        }
-  }
+  dir_check dc = {lt, b, R};
+  if (each_face_node(a, copy_dir_differs, &dc)) return 0;
   for (int k = 0; k < a->nalg; k++) {
     cgrid_algebraic_dv m;
     move_alg(R, t, &a->alg[k], &m);
@@ -341,20 +410,40 @@ static int same_under(const struct cgrid_grid_s *a, const struct cgrid_grid_s *b
 cgrid_status cgrid_rows_find(struct cgrid_model_s *m) {
   const char *e = getenv("CGRID_ROWS"); /* 0: every grid its own table (benchmarks, tests) */
   const int rows_off = e && !strcmp(e, "0");
-  for (int i = 0; i < m->ngrids; i++) {
+  lead_terms lt = {NULL, 0, NULL, 0}; /* the last candidate lead's (most copies: one lead) */
+  cgrid_status st = CGRID_SUCCESS;
+  for (int i = 0; i < m->ngrids && !st; i++) {
     struct cgrid_grid_s *g = m->grids[i];
     g->lead = NULL;
     if (!g->ndp || rows_off) continue;
-    for (int j = 0; j < i && !g->lead; j++) {
+    for (int j = 0; j < i && !g->lead && !st; j++) {
       struct cgrid_grid_s *l = m->grids[j];
       double R[9], t[3];
-      if (l->lead || !same_setup(l, g) || !motion(l, g, R, t) || !same_under(l, g, R, t)) continue;
+      if (l->lead || !same_setup(l, g) || !motion(l, g, R, t)) continue;
+      if (lt.g != l && (st = lead_terms_of(l, &lt))) break;
+      if (!same_under(&lt, g, R, t)) continue;
       g->lead = l;
       memcpy(g->R, R, sizeof R);
       memcpy(g->t, t, sizeof t);
       cgrid_debug("grid %s: a rigid copy of grid %s, its table shared", g->name, l->name);
     }
   }
+  free(lt.dir);
+  return st;
+}
+
+cgrid_status cgrid_grid_table_source(cgrid_grid g, cgrid_grid *source) {
+  CGRID_CHECK(g && source, CGRID_ERR_INVALID_ARG, "grid or output is NULL");
+  struct cgrid_model_s *m = g->model;
+  CGRID_CHECK(m->prepared, CGRID_ERR_STATE,
+              "model is not prepared (call cgrid_model_prepare or cgrid_model_build first)");
+  if (!m->built && !m->rows_known) { /* the rows the build will find */
+    for (int i = 0; i < m->ngrids; i++) CGRID_CALL(cgrid_grid_table_free(m->grids[i],
+                                                                         &m->grids[i]->table_free));
+    CGRID_CALL(cgrid_rows_find(m));
+    m->rows_known = 1;
+  }
+  *source = g->lead ? g->lead : g;
   return CGRID_SUCCESS;
 }
 
@@ -411,6 +500,42 @@ static int same_links(const struct cgrid_model_s *m, const struct cgrid_grid_s *
   return 1;
 }
 
+/* Corner nodes and trilinear weights of an association's points, nk a
+ * point (corner -1: outside); a copy that took its location from another
+ * association of the row (row_locate.c) has that one's, so they are made
+ * once per located association, not once per copy. */
+typedef struct {
+  int32_t *corner;
+  double *w;
+} cell_terms;
+
+static cgrid_status terms_of(const struct cgrid_model_s *m, int i, cell_terms *t) {
+  const cgrid_assoc *a = &m->assoc[i];
+  const int dim = a->g->dim, nk = 1 << dim;
+  const size_t np = a->geom->npts;
+  CGRID_CALL(cgrid_calloc(np * nk + 1, sizeof(int32_t), &t->corner));
+  CGRID_CALL(cgrid_calloc(np * nk + 1, sizeof(double), &t->w));
+  for (size_t p = 0; p < np; p++) {
+    size_t corner[8];
+    if (a->cell[p] < 0) {
+      t->corner[p * nk] = -1;
+      continue;
+    }
+    cgrid_grid_cell_corners(a->g, (size_t)a->cell[p], corner);
+    for (int c = 0; c < nk; c++) t->corner[p * nk + c] = (int32_t)corner[c];
+    cgrid_cell_weights(dim, a->xi + p * dim, t->w + p * nk);
+  }
+  return CGRID_SUCCESS;
+}
+
+static void terms_free(cell_terms *t, int n) {
+  for (int i = 0; t && i < n; i++) {
+    free(t[i].corner);
+    free(t[i].w);
+  }
+  free(t);
+}
+
 /* The stacked interpolation of row r: slot s of association a (in model
  * order) is its point s - slot0; cell = its first corner node, plus
  * k nnodes (copy k's block of the stacked field) with own variables. */
@@ -433,36 +558,43 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
   int32_t *cell = NULL;
   uint32_t *ptr = NULL, *pt = NULL, *fill = NULL;
   double *xi = NULL, *tw = NULL;
+  cell_terms *terms = NULL;
   cgrid_status st = cgrid_calloc(ns ? ns : 1, sizeof(int32_t), &cell);
   if (!st) st = cgrid_calloc((ns ? ns : 1) * dim, sizeof(double), &xi);
   if (!st) st = cgrid_calloc(nt + 1, sizeof(uint32_t), &ptr);
   if (!st) st = cgrid_calloc(nt, sizeof(uint32_t), &fill);
+  if (!st) st = cgrid_calloc(m->nassoc, sizeof *terms, &terms);
+  for (int i = 0; i < m->nassoc && !st; i++) { /* the row's terms, once per location */
+    const cgrid_assoc *a = &m->assoc[i];
+    if (a->row != row - m->rows) continue;
+    int j = a->loc_src >= 0 && m->assoc[a->loc_src].row == a->row ? a->loc_src : i;
+    if (!terms[j].corner) st = terms_of(m, j, &terms[j]);
+  }
   for (int pass = 0; pass < 2 && !st; pass++) {
     for (int i = 0; i < m->nassoc; i++) {
       const cgrid_assoc *a = &m->assoc[i];
       int k;
       if (a->row != row - m->rows || row_of(m, a->g, &k) < 0) continue;
+      const int j = a->loc_src >= 0 && m->assoc[a->loc_src].row == a->row ? a->loc_src : i;
+      const int32_t *co = terms[j].corner;
+      const double *w = terms[j].w;
+      const size_t off = row->shared ? 0 : (size_t)k * nn;
       for (size_t p = 0; p < a->geom->npts; p++) {
-        size_t s = a->slot0 + p, corner[8];
+        const size_t s = a->slot0 + p;
         if (pass == 0) {
           cell[s] = -1;
           memcpy(xi + s * dim, a->xi + p * dim, dim * sizeof(double));
         }
-        if (a->cell[p] < 0) continue;
-        cgrid_grid_cell_corners(a->g, (size_t)a->cell[p], corner);
-        double w[8];
-        cgrid_cell_weights(dim, a->xi + p * dim, w);
-        for (int c = 0; c < nk; c++) {
-          size_t node = corner[c] + (row->shared ? 0 : (size_t)k * nn);
-          if (pass == 0) {
-            cell[s] = (int32_t)(corner[0] + (row->shared ? 0 : (size_t)k * nn));
-            ptr[node + 1]++;
-          } else {
-            size_t e = ptr[node] + fill[node]++;
+        if (co[p * nk] < 0) continue;
+        if (pass == 0) {
+          cell[s] = (int32_t)(co[p * nk] + off);
+          for (int c = 0; c < nk; c++) ptr[co[p * nk + c] + off + 1]++;
+        } else
+          for (int c = 0; c < nk; c++) {
+            size_t node = co[p * nk + c] + off, e = ptr[node] + fill[node]++;
             pt[e] = (uint32_t)s;
-            tw[e] = w[c];
+            tw[e] = w[p * nk + c];
           }
-        }
       }
     }
     if (pass == 0) {
@@ -471,6 +603,7 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
       if (!st) st = cgrid_calloc(ptr[nt] ? ptr[nt] : 1, sizeof(double), &tw);
     }
   }
+  terms_free(terms, m->nassoc);
   size_t ne = st ? 0 : ptr[nt], fs = cgrid_field_stride(dim);
   if (!st) st = b->buf_alloc(m->ctx, &ip->cell, (ns ? ns : 1) * sizeof(int32_t), cell);
   if (!st) st = b->buf_alloc(m->ctx, &ip->xi, (ns ? ns : 1) * dim * sizeof(double), xi);
