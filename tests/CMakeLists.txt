@@ -99,6 +99,7 @@ endforeach()
 set_tests_properties(cli_output_safety_kill PROPERTIES LABELS "ref;slow") # ~2-3 min
 cgrid_cli_test(cli_mesh_quality_test)
 cgrid_cli_test(cli_small_test)
+cgrid_cli_test(cli_errors_test)
 add_executable(png_measure png_measure.c) # measures the pictures of cgrid plot
 target_link_libraries(png_measure PRIVATE PkgConfig::CAIRO)
 target_compile_options(png_measure PRIVATE ${warn})

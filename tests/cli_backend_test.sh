@@ -35,7 +35,7 @@ opencl)
   grep -q "libcgrid-no-such-icd" "$work/err" && fail "CGRID_DEVICE=ref reached the OpenCL loader"
   # a backend's name without devices: an environment failure (exit 1)
   run 1 "opencl without a platform" -- env CGRID_DEVICE=opencl "$cgrid" info
-  has "backend 'opencl' (from CGRID_DEVICE) has no device: no OpenCL platform found" "why" err
+  has "CGRID_DEVICE: backend 'opencl' has no device: no OpenCL platform found" "why" err
   unset OCL_ICD_VENDORS
   # with the machine's platforms: the backend's default device
   if [ "$("$cgrid" info | grep -c '^\[[0-9]')" -gt 0 ]; then
@@ -49,9 +49,9 @@ none)
   has "OpenCL is not built in" "info says why there are no devices" out
   has "[ref] (default) plain C reference path" "ref is the default" out
   run 1 "opencl" -- env CGRID_DEVICE=opencl "$cgrid" info
-  has "backend 'opencl' (from CGRID_DEVICE) has no device: OpenCL is not built in" "opencl" err
+  has "CGRID_DEVICE: backend 'opencl' has no device: OpenCL is not built in" "opencl" err
   run 2 "gpu" -- env CGRID_DEVICE=gpu "$cgrid" info
-  has "unknown device 'gpu' (from CGRID_DEVICE); available: ref (plain C reference path); opencl: OpenCL is not built in" "gpu" err
+  has "CGRID_DEVICE: unknown device 'gpu'; available: ref (plain C reference path); opencl: OpenCL is not built in" "gpu" err
   run 0 "ref" -- env CGRID_DEVICE=ref "$cgrid" info
   has "CGRID_DEVICE=ref selects: ref (plain C reference path)" "ref selected" out
   run 0 "a case on the default device" -- env CGRID_DEVICE= "$cgrid" check "$src/examples/naca0012.yaml"

@@ -1106,8 +1106,11 @@ static cgrid_status load_settings(cgrid_case c, const cy_node *root, const char 
   }
   const char *dev = device;
   v = cy_get(root, "device", &f);
-  if (f && !(dev && *dev)) CGRID_CALL(cy_string(&v, &dev));
-  CTX(root, cgrid_context_create(dev, &c->ctx));
+  if (f && !(dev && *dev)) { /* the file's key, blamed at its line */
+    CGRID_CALL(cy_string(&v, &dev));
+    CTX(&v, cgrid_context_create(dev, &c->ctx));
+  } else /* the caller's argument or CGRID_DEVICE: the message says which */
+    CGRID_CALL(cgrid_context_create(dev, &c->ctx));
   CGRID_CALL(cgrid_model_create(c->ctx, &c->model));
   cgrid_solve_opts o;
   cgrid_solve_opts_default(&o);

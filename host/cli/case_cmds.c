@@ -304,32 +304,41 @@ int cli_deform(int argc, char **argv) {
     fprintf(stderr, "cgrid deform: needs --dv FILE and -o DIR (see cgrid deform --help)\n");
     return CLI_USAGE;
   }
-  double tb;
+  double tb = 0, td = 0;
   cgrid_outset os = NULL;
   cgrid_case c = load(&a, &rc);
   if (!c) return rc;
-  if ((rc = declare_outputs(&a, c, &os)) || (rc = build(&a, &c, &tb))) {
+  double *D = NULL;
+  cgrid_model m = cgrid_case_model(c);
+  int ndv = 0;
+  if (!(rc = declare_outputs(&a, c, &os))) { /* names and bounds need no table */
+    cgrid_status st = cgrid_model_prepare(m);
+    if (st) rc = cli_fail("deform", a.case_path, st);
+  }
+  if (!rc) {
+    cgrid_model_num_dvs(m, &ndv);
+    D = calloc(ndv ? ndv : 1, sizeof(double));
+    cgrid_status st = D ? cgrid_model_read_dv(m, a.dv, D, ndv) : CGRID_ERR_OUT_OF_MEMORY;
+    if (!st) st = cgrid_model_check_bounds(m, D, ndv);
+    if (st) rc = cli_fail("deform", a.dv, st);
+  }
+  if (!rc && (rc = build(&a, &c, &tb))) { /* c destroyed */
     cgrid_outset_destroy(&os);
-    cgrid_case_destroy(&c);
+    free(D);
     return rc;
   }
-  cgrid_model m = cgrid_case_model(c);
-  int ndv;
-  cgrid_model_num_dvs(m, &ndv);
-  double *D = calloc(ndv ? ndv : 1, sizeof(double));
-  cgrid_status st = D ? cgrid_model_read_dv(m, a.dv, D, ndv) : CGRID_ERR_OUT_OF_MEMORY;
-  if (!st) st = cgrid_model_check_bounds(m, D, ndv);
-  if (!st) st = cgrid_case_check(c, D, ndv);
-  double t0 = now();
-  if (!st) st = cgrid_model_deform(m, D, ndv);
-  double td = now() - t0;
-  if (st) rc = cli_fail("deform", a.dv, st);
-  else {
+  if (!rc) {
+    cgrid_status st = cgrid_case_check(c, D, ndv);
+    double t0 = now();
+    if (!st) st = cgrid_model_deform(m, D, ndv);
+    td = now() - t0;
+    if (st) rc = cli_fail("deform", a.dv, st);
+  }
+  if (!rc) rc = cli_mesh_quality(c, "deform", a.allow_inverted); /* before any file is written */
+  if (!rc) rc = write_outputs(&a, c, &os);
+  if (!rc) /* only once every file is in place */
     printf("deformed %s with %s: %d design variables; build %.3f s, deform %.4f s\n",
            a.case_path, a.dv, ndv, tb, td);
-    rc = cli_mesh_quality(c, "deform", a.allow_inverted); /* before any file is written */
-    if (!rc) rc = write_outputs(&a, c, &os);
-  }
   cgrid_outset_destroy(&os);
   free(D);
   cgrid_case_destroy(&c);

@@ -57,8 +57,23 @@ static void usage(FILE *f) {
           "                       residual reached) instead of failing with exit 2\n");
 }
 
+/* A device error without an origin ("unknown device 'x'", "backend 'x'
+ * has no device") is the caller's own device string: in this program the
+ * --device option (the case file's key and CGRID_DEVICE name themselves).
+ * The message past its code name, or NULL for any other error. */
+static const char *device_option_error(cgrid_status st) {
+  if (st != CGRID_ERR_NO_DEVICE && st != CGRID_ERR_NO_OPENCL) return NULL;
+  const char *m = cgrid_last_error(), *name = cgrid_status_name(st);
+  size_t n = strlen(name);
+  if (!strncmp(m, name, n) && !strncmp(m + n, ": ", 2)) m += n + 2;
+  return !strncmp(m, "unknown device '", 16) || !strncmp(m, "backend '", 9) ? m : NULL;
+}
+
 int cli_fail(const char *cmd, const char *what, cgrid_status st) {
-  if (what)
+  const char *dev = device_option_error(st);
+  if (dev)
+    fprintf(stderr, "cgrid %s: --device: %s\n", cmd, dev);
+  else if (what)
     fprintf(stderr, "cgrid %s: %s: %s\n", cmd, what, cgrid_last_error());
   else
     fprintf(stderr, "cgrid %s: %s\n", cmd, cgrid_last_error());

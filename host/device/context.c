@@ -158,7 +158,10 @@ cgrid_status cgrid_require_fp64(const cgrid_device_info *info) {
 
 /* The backend and device a device string picks: a backend's name (its
  * default device, or itself where it has no list), an index, cpu/gpu, or
- * a substring of a device or platform name; NULL or "" the default. */
+ * a substring of a device or platform name; NULL or "" the default.
+ * source: where want came from, the prefix of an error ("CGRID_DEVICE: "),
+ * or "" for the caller's own argument (the caller knows its origin: a case
+ * file's line, a command-line option, a Python keyword). */
 static cgrid_status pick_device(const char *want, const char *source, const cgrid_backend **be,
                                 int *local) {
   const cgrid_backend *named = NULL;
@@ -182,14 +185,14 @@ static cgrid_status pick_device(const char *want, const char *source, const cgri
     char avail[2048];
     if (named) { /* the named backend's reason; then what else there is */
       devices_why(&set, 0, avail, sizeof avail);
-      st = CGRID_ERR(CGRID_ERR_NO_OPENCL, "backend '%s' (from %s) has no device: %s", want, source,
+      st = CGRID_ERR(CGRID_ERR_NO_OPENCL, "%sbackend '%s' has no device: %s", source, want,
                      *avail ? avail : "none listed");
       free(set.d);
       return st;
     }
     list_devices(avail, sizeof avail, &set);
-    st = CGRID_ERR(CGRID_ERR_NO_DEVICE, "unknown device '%s' (from %s); available: %s", want,
-                   source, avail);
+    st = CGRID_ERR(CGRID_ERR_NO_DEVICE, "%sunknown device '%s'; available: %s", source, want,
+                   avail);
   }
   free(set.d);
   return st;
@@ -207,7 +210,7 @@ cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
   CGRID_CHECK(out != NULL, CGRID_ERR_INVALID_ARG, "context output handle is NULL");
   *out = NULL;
   const char *want = device && *device ? device : getenv("CGRID_DEVICE");
-  const char *source = device && *device ? "device option" : "CGRID_DEVICE";
+  const char *source = device && *device ? "" : "CGRID_DEVICE: ";
   const cgrid_backend *be;
   int local;
   CGRID_CALL(pick_device(want, source, &be, &local));

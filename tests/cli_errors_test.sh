@@ -1,0 +1,91 @@
+#!/bin/sh
+# The cgrid command's errors for everyday mistakes: each names where the bad
+# value came from (a case file's line and key, --device, CGRID_DEVICE, an
+# option), is found before any long work, and a failed command prints no
+# success summary. Exit 2 for bad input, 1 for a failure of the machine.
+set -u
+cgrid="$1"; src=$(cd "$2" && pwd); data=$(cd "$3" && pwd)
+work=$(mktemp -d /tmp/cgrid-cli-errors-XXXXXX)
+export CGRID_DEVICE=ref
+unset CGRID_DEBUG
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+run() { # run RC DESCRIPTION -- command...: output in $work/out, $work/err
+  want="$1"; what="$2"; shift 3
+  "$@" >"$work/out" 2>"$work/err"; rc=$?
+  [ "$rc" = "$want" ] || { fail "$what: exit $rc, expected $want"; cat "$work/out" "$work/err"; }
+}
+has() { # has TEXT DESCRIPTION [out|err]
+  grep -qF -- "$1" "$work/${3:-err}" || { fail "$2: ${3:-err} lacks '$1'"; cat "$work/${3:-err}"; }
+}
+lacks() {
+  ! grep -qF -- "$1" "$work/${3:-err}" || { fail "$2: ${3:-err} has '$1'"; cat "$work/${3:-err}"; }
+}
+# a small 2-D case: an airfoil file in a 21x11 grid, 8 + 8 design variables
+cp "$data/naca0012.dat" "$work/foil.dat"
+cat > "$work/foil.yaml" <<'Y'
+geometries:
+  - {name: foil, file: foil.dat}
+control_grids:
+  - name: box
+    dims: [21, 11]
+    box: {lo: [-0.25, -0.3], hi: [1.25, 0.3]}
+    faces:
+      imin: fixed
+      imax: fixed
+      jmin: {type: design, even: 8, direction: [0, 1]}
+      jmax: {type: design, even: 8, direction: [0, 1]}
+Y
+awk 'BEGIN { for (k = 0; k < 16; k++) print 0.001 }' > "$work/ok.dv"
+case="$work/foil.yaml"
+
+# 1. an unknown device: blamed on the case file's key, --device or CGRID_DEVICE
+{ printf 'solver: {rtol: 1.0e-10}\ndevice: nosuch\n'; cat "$case"; } > "$work/dev.yaml"
+run 2 "device key" -- "$cgrid" check "$work/dev.yaml"
+has "$work/dev.yaml:2: device: unknown device 'nosuch'; available:" "device key"
+lacks "from device option" "device key"
+run 2 "--device" -- "$cgrid" check "$case" --device nosuch
+has "cgrid check: --device: unknown device 'nosuch'; available:" "--device"
+lacks "foil.yaml" "--device blames the case file"
+run 2 "--device over the key" -- "$cgrid" check "$work/dev.yaml" --device nosuch2
+has "cgrid check: --device: unknown device 'nosuch2'" "--device over the key"
+run 2 "CGRID_DEVICE" -- env CGRID_DEVICE=nosuch "$cgrid" check "$case"
+has "CGRID_DEVICE: unknown device 'nosuch'; available:" "CGRID_DEVICE"
+lacks "foil.yaml" "CGRID_DEVICE blames the case file"
+run 2 "demo --device" -- "$cgrid" demo -o "$work/d" --device nosuch
+has "cgrid demo: --device: unknown device 'nosuch'" "demo --device"
+
+# 2-3. deform: the design vector is read and checked before the tables are
+# built; a failure prints no summary
+for bad in missing length names numbers; do
+  dv="$work/$bad.dv"
+  case $bad in
+  missing) dv="$work/nothere.dv" ;;
+  length) head -n 5 "$work/ok.dv" > "$dv" ;;
+  names) printf 'box.jmin.0 0.1\nnosuch.var 0.2\n' > "$dv" ;;
+  numbers) sed '3s/.*/zero/' "$work/ok.dv" > "$dv" ;;
+  esac
+  run 2 "deform --dv $bad" -- "$cgrid" deform "$case" --dv "$dv" -o "$work/o-$bad"
+  [ $bad = missing ] && has "nothere.dv" "deform --dv missing names the file"
+  lacks "table" "deform --dv $bad built the tables first"
+  lacks "deformed " "deform --dv $bad: a summary" out
+done
+run 0 "deform" -- "$cgrid" deform "$case" --dv "$work/ok.dv" -o "$work/o-ok"
+has "deformed $case with $work/ok.dv: 16 design variables" "deform summary" out
+[ "$(tail -n 1 "$work/out" | cut -c1-9)" = "deformed " ] || fail "deform: the summary is not the last line"
+# inverted elements (20 times the SU2 example's vector): exit 2, no summary
+awk '/^#/ { next } NF == 2 { printf "%s %.17g\n", $1, $2 * 20 }' "$src/examples/su2_naca0012.dv" > "$work/big.dv"
+run 2 "deform inverting" -- "$cgrid" deform "$src/examples/su2_naca0012.yaml" --dv "$work/big.dv" -o "$work/o-big"
+has "invert" "deform inverting"
+lacks "deformed " "deform inverting: a summary" out
+# a read-only output folder (as a user that may not write there): exit 1, no summary
+if command -v setpriv >/dev/null && [ "$(id -u)" = 0 ]; then
+  chmod 755 "$work"; mkdir -p "$work/ro" "$work/cache"; chmod 777 "$work/cache"
+  nobody() { setpriv --reuid=nobody --regid=nogroup --clear-groups env XDG_CACHE_HOME="$work/cache" "$@"; }
+  run 1 "deform into a read-only folder" -- nobody "$cgrid" deform "$case" --dv "$work/ok.dv" -o "$work/ro"
+  lacks "deformed " "deform into a read-only folder: a summary" out
+fi
+
+rm -rf "$work"
+[ $fails = 0 ] && echo "cli_errors_test: ok" || echo "cli_errors_test: $fails failure(s)"
+[ $fails = 0 ]
