@@ -86,6 +86,30 @@ if command -v setpriv >/dev/null && [ "$(id -u)" = 0 ]; then
   lacks "deformed " "deform into a read-only folder: a summary" out
 fi
 
+# 8. the command line: a missing value, an extra argument, an option twice
+run 2 "--dv without a value" -- "$cgrid" check "$case" --dv
+has "cgrid check: --dv: missing value (a design-vector file)" "--dv without a value"
+run 2 "--dv before another option" -- "$cgrid" check "$case" --dv --device ref
+has "cgrid check: --dv: missing value" "--dv before another option"
+run 2 "demo -o without a value" -- "$cgrid" demo -o
+has "cgrid demo: -o: missing value" "demo -o without a value"
+lacks "unknown option" "demo -o without a value"
+run 2 "two demos" -- "$cgrid" demo wing fig6 -o "$work/two"
+has "cgrid demo: one demo at a time: got 'wing' and 'fig6'" "two demos"
+[ -e "$work/two" ] && fail "two demos: ran one"
+run 2 "--dv twice" -- "$cgrid" check "$case" --dv "$work/ok.dv" --dv="$work/ok.dv"
+has "cgrid check: --dv given twice" "--dv twice"
+run 2 "-o and --output" -- "$cgrid" deform "$case" --dv "$work/ok.dv" -o "$work/a" --output "$work/b"
+has "cgrid deform: --output given twice" "-o and --output"
+run 2 "--max-nodes twice" -- "$cgrid" check "$case" --max-nodes 5000 --max-nodes=6000
+has "--max-nodes given twice" "--max-nodes twice"
+run 0 "a negative number as a value" -- "$cgrid" plot "$case" --azimuth -30 -o "$work/p.png"
+
+# 9. the top-level help: check's --dv, and what a bare cgrid does
+run 0 "help" -- "$cgrid" --help
+has "check CASE [--dv FILE]" "help lists check --dv" out
+has "no command: the default demo, naca0012, into ./demo-out" "help says what a bare cgrid does" out
+
 rm -rf "$work"
 [ $fails = 0 ] && echo "cli_errors_test: ok" || echo "cli_errors_test: $fails failure(s)"
 [ $fails = 0 ]

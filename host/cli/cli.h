@@ -84,7 +84,10 @@ int cli_commit(const char *cmd, cgrid_outset *os, int list);
  * group of more than CLI_DV_GROUP_MAX names as "first .. last (count)". */
 #define CLI_DV_GROUP_MAX 12
 void cli_print_dv_names(FILE *out, cgrid_model m, int width);
-/* Value of "--name VALUE" / "--name=VALUE" at argv[*i]; advances *i. */
+/* Value of "--name VALUE" / "--name=VALUE" at argv[*i]; advances *i.
+ * argv[0] is the command's name. A missing value (the end of the line or
+ * another "--" option next) or an option given twice (-o and --output are
+ * one) prints "cgrid <argv[0]>: <name>: ..." and exits with CLI_USAGE. */
 const char *cli_opt(int argc, char **argv, int *i, const char *name);
 
 #endif

@@ -141,6 +141,7 @@ static const cli_demo_entry demos[] = {
 
 int cli_demo(int argc, char **argv) {
   const char *name = "naca0012", *out = "demo-out", *device = NULL, *v;
+  int named = 0;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
       printf(
@@ -157,8 +158,12 @@ int cli_demo(int argc, char **argv) {
     else if (argv[i][0] == '-') {
       fprintf(stderr, "cgrid demo: unknown option '%s' (see cgrid demo --help)\n", argv[i]);
       return CLI_USAGE;
+    } else if (named) {
+      fprintf(stderr, "cgrid demo: one demo at a time: got '%s' and '%s' (see cgrid demo --help)\n",
+              name, argv[i]);
+      return CLI_USAGE;
     } else
-      name = argv[i];
+      name = argv[i], named = 1;
   }
   for (size_t k = 0; k < NDEMOS; k++)
     if (!strcmp(name, demos[k].name)) return demos[k].run(device, out);

@@ -16,7 +16,7 @@ static const struct {
   int (*run)(int argc, char **argv);
 } commands[] = {
     {"demo", "[NAME] [-o DIR] [--device D]", "run a built-in demo (default: naca0012)", cli_demo},
-    {"check", "CASE", "validate a case, locate points, report", cli_check},
+    {"check", "CASE [--dv FILE]", "validate a case, locate points, report", cli_check},
     {"build", "CASE", "build the sensitivity tables", cli_build},
     {"deform", "CASE --dv FILE -o DIR", "deform and write every geometry and grid", cli_deform},
     {"ffd", "PRM POINTS -o OUT", "apply a PyGeM FFD parameter file", cli_ffd},
@@ -33,7 +33,9 @@ static const struct {
 #define NCOMMANDS (sizeof commands / sizeof commands[0])
 
 static void usage(FILE *f) {
-  fprintf(f, "usage: cgrid <command> [options]\n\ncommands:\n");
+  fprintf(f, "usage: cgrid <command> [options]\n"
+             "       cgrid                 (no command: the default demo, naca0012, into ./demo-out)\n"
+             "\ncommands:\n");
   for (size_t i = 0; i < NCOMMANDS; i++) {
     char left[64];
     snprintf(left, sizeof left, "%s%s%s", commands[i].name, commands[i].args[0] ? " " : "",
@@ -125,13 +127,57 @@ int cli_commit(const char *cmd, cgrid_outset *os, int list) {
   return st ? cli_fail(cmd, NULL, st) : CLI_OK;
 }
 
-const char *cli_opt(int argc, char **argv, int *i, const char *name) {
+/* What each option's value is, for "missing value" errors. */
+static const char *opt_value_what(const char *name) {
+  static const char *const what[][2] = {
+      {"--dv", "a design-vector file"}, {"-o", "an output file or folder"},
+      {"--output", "an output file or folder"}, {"--device", "a device: index, cpu, gpu, ref or a name"},
+      {"--seed", "a seed file"}, {"--target", "GEOM=FILE"}, {"--geometry", "a geometry name"},
+      {"--format", "a format name"}, {"--title", "a title"}, {"--port", "a port number"},
+      {"--tikhonov", "a number"}, {"--rcond", "a number"}, {"--azimuth", "degrees"},
+      {"--elevation", "degrees"}, {"--width", "pixels"}, {"--max-nodes", "a positive integer"},
+      {"--max-points", "a positive integer"}};
+  for (size_t k = 0; k < sizeof what / sizeof what[0]; k++)
+    if (!strcmp(name, what[k][0])) return what[k][1];
+  return "a value";
+}
+
+static int is_name(const char *arg, const char *name) {
   size_t n = strlen(name);
-  if (!strncmp(argv[*i], name, n)) {
-    if (argv[*i][n] == '=') return argv[*i] + n + 1;
-    if (argv[*i][n] == '\0' && *i + 1 < argc) return argv[++*i];
+  return !strncmp(arg, name, n) && (arg[n] == '\0' || arg[n] == '=');
+}
+
+/* arg is the option name or "name=value" (-o and --output are one option). */
+static int is_opt(const char *arg, const char *name) {
+  if (!strcmp(name, "-o") || !strcmp(name, "--output"))
+    return is_name(arg, "-o") || is_name(arg, "--output");
+  return is_name(arg, name);
+}
+
+const char *cli_opt(int argc, char **argv, int *i, const char *name) {
+  const char *arg = argv[*i];
+  if (!is_name(arg, name)) return NULL;
+  const char *eq = arg[strlen(name)] ? arg + strlen(name) : NULL;
+  /* usage errors at parse time, before anything is open: exit at once */
+  if (!eq && (*i + 1 >= argc || !strncmp(argv[*i + 1], "--", 2))) {
+    fprintf(stderr, "cgrid %s: %s: missing value (%s)\n", argv[0], name, opt_value_what(name));
+    exit(CLI_USAGE);
   }
-  return NULL;
+  for (int j = 1; j < *i; j++)
+    if (is_opt(argv[j], name)) {
+      fprintf(stderr, "cgrid %s: %s given twice ('%s' and '%s'): give it once\n", argv[0], name,
+              argv[j], arg);
+      exit(CLI_USAGE);
+    }
+  return eq ? eq + 1 : argv[++*i];
+}
+
+/* cli_opt over the whole command line (argv[1] the command's name). */
+static const char *cmd_opt(int argc, char **argv, int *i, const char *name) {
+  int j = *i - 1;
+  const char *v = cli_opt(argc - 1, argv + 1, &j, name);
+  *i = j + 1;
+  return v;
 }
 
 /* The options every command takes, taken out of argv (after the command
@@ -145,9 +191,9 @@ static int global_opts(int *argc, char **argv) {
     uint64_t *dst = NULL;
     if (!strcmp(argv[i], "--allow-unconverged"))
       l.allow_unconverged = 1;
-    else if ((v = cli_opt(*argc, argv, &i, "--max-nodes")))
+    else if ((v = cmd_opt(*argc, argv, &i, "--max-nodes")))
       dst = &l.max_nodes;
-    else if ((v = cli_opt(*argc, argv, &i, "--max-points")))
+    else if ((v = cmd_opt(*argc, argv, &i, "--max-points")))
       dst = &l.max_points;
     else {
       argv[out++] = argv[i];
