@@ -86,6 +86,18 @@ if command -v setpriv >/dev/null && [ "$(id -u)" = 0 ]; then
   lacks "deformed " "deform into a read-only folder: a summary" out
 fi
 
+# 4. jacobian: an unknown extension is refused before any work, not
+# written as NumPy binary; --format still names any file
+for o in J.txt J.dv J; do
+  run 2 "jacobian -o $o" -- "$cgrid" jacobian "$case" -o "$work/$o"
+  has "expected a name ending in .npy, .csv or .coo (or --format npy, csv or sparse)" "jacobian -o $o"
+  [ -e "$work/$o" ] && fail "jacobian -o $o wrote the file"
+done
+run 2 "jacobian --format" -- "$cgrid" jacobian "$case" -o "$work/J.npy" --format npz
+has "cgrid jacobian: --format: expected npy, csv or sparse, got 'npz'" "jacobian --format"
+run 0 "jacobian --format csv -o J.txt" -- "$cgrid" jacobian "$case" -o "$work/J.txt" --format csv
+head -c 17 "$work/J.txt" | grep -q "^row,point,compon" || fail "jacobian --format csv: not a CSV file"
+
 # 8. the command line: a missing value, an extra argument, an option twice
 run 2 "--dv without a value" -- "$cgrid" check "$case" --dv
 has "cgrid check: --dv: missing value (a design-vector file)" "--dv without a value"

@@ -43,9 +43,34 @@ static int parse(int argc, char **argv, sargs *a, const char *help) {
   return 0;
 }
 
+/* The Jacobian's format: --format, else by -o's extension; 0 or the exit
+ * code of an unknown one (printed). */
+static int jacobian_format(const sargs *a, const char **out) {
+  const char *fmt = a->format;
+  if (!fmt) {
+    const char *dot = strrchr(a->out, '.'), *slash = strrchr(a->out, '/');
+    if (dot && slash > dot) dot = NULL;
+    fmt = !dot ? "" : !strcmp(dot, ".npy") ? "npy" : !strcmp(dot, ".csv") ? "csv"
+          : !strcmp(dot, ".coo") ? "sparse" : "";
+    if (!*fmt) {
+      fprintf(stderr, "cgrid jacobian: -o %s: expected a name ending in .npy, .csv or .coo (or "
+              "--format npy, csv or sparse), got %s%s%s\n", a->out, dot ? "'" : "no extension",
+              dot ? dot : "", dot ? "'" : "");
+      return CLI_USAGE;
+    }
+  } else if (strcmp(fmt, "npy") && strcmp(fmt, "csv") && strcmp(fmt, "sparse")) {
+    fprintf(stderr, "cgrid jacobian: --format: expected npy, csv or sparse, got '%s'\n", fmt);
+    return CLI_USAGE;
+  }
+  *out = fmt;
+  return CLI_OK;
+}
+
 /* Load; declare the output against the case's inputs (and the seed) before
- * any work; build; pick the geometry (the only one, or --geometry). */
-static int setup(const sargs *a, cgrid_case *c, cgrid_outset *os, cgrid_geometry *geom) {
+ * any work; the Jacobian's format (fmt not NULL); build; pick the geometry
+ * (the only one, or --geometry). */
+static int setup(const sargs *a, cgrid_case *c, cgrid_outset *os, cgrid_geometry *geom,
+                 const char **fmt) {
   cgrid_status st = cgrid_case_load(a->case_path, a->device, c);
   if (st) return cli_fail(a->cmd, NULL, st);
   int rc = cli_outset_new(a->cmd, *c, a->in_place, os);
@@ -53,6 +78,7 @@ static int setup(const sargs *a, cgrid_case *c, cgrid_outset *os, cgrid_geometry
   if (a->seed) st = cgrid_outset_add_input(*os, a->seed);
   if (!st) st = cgrid_outset_add(*os, a->out);
   if (st) return cli_fail(a->cmd, a->out, st);
+  if (fmt && (rc = jacobian_format(a, fmt))) return rc;
   if ((st = cgrid_model_build(cgrid_case_model(*c)))) return cli_fail(a->cmd, NULL, st);
   cgrid_model m = cgrid_case_model(*c);
   int ng;
@@ -74,15 +100,17 @@ int cli_jacobian(int argc, char **argv) {
                  "usage: cgrid jacobian CASE -o FILE [--geometry NAME] [--format F]\n\n"
                  "Writes dx/dD of a geometry, one row per point coordinate (point-major), one\n"
                  "column per design variable. Formats (by --format or the extension): npy\n"
-                 "(NumPy float64 matrix), csv (with DV names), sparse (.coo: 'row col value'\n"
-                 "for the nonzeros only, for points few variables touch). Written to a\n"
+                 "(.npy, NumPy float64 matrix), csv (.csv, with DV names), sparse (.coo: 'row\n"
+                 "col value' for the nonzeros only, for points few variables touch); any other\n"
+                 "extension without --format is refused (exit 2) before any work. Written to a\n"
                  "temporary and renamed (docs/output-safety.md); an input file as FILE is\n"
                  "refused (exit 2) unless --in-place.\n");
   if (rc) return rc < 0 ? CLI_OK : rc;
   cgrid_case c = NULL;
   cgrid_outset os = NULL;
   cgrid_geometry geom;
-  if ((rc = setup(&a, &c, &os, &geom))) {
+  const char *fmt = NULL;
+  if ((rc = setup(&a, &c, &os, &geom, &fmt))) {
     cgrid_outset_destroy(&os);
     cgrid_case_destroy(&c);
     return rc;
@@ -95,11 +123,6 @@ int cli_jacobian(int argc, char **argv) {
   size_t rows = in.npts * in.dim, n = rows * (size_t)ndv;
   double *J = calloc(n ? n : 1, sizeof(double));
   cgrid_status st = J ? cgrid_model_jacobian(m, geom, J, n) : CGRID_ERR_OUT_OF_MEMORY;
-  const char *fmt = a.format;
-  if (!fmt) {
-    const char *dot = strrchr(a.out, '.');
-    fmt = dot && !strcmp(dot, ".csv") ? "csv" : dot && !strcmp(dot, ".coo") ? "sparse" : "npy";
-  }
   size_t nnz = 0;
   for (size_t i = 0; i < n; i++) nnz += J[i] != 0;
   const char *tmp = NULL;
@@ -138,9 +161,6 @@ int cli_jacobian(int argc, char **argv) {
       fprintf(stderr, "cgrid jacobian: cannot write %s: %s\n", a.out, strerror(errno));
       rc = CLI_FAIL;
     }
-  } else if (!st) {
-    fprintf(stderr, "cgrid jacobian: unknown format '%s' (npy, csv, sparse)\n", fmt);
-    rc = CLI_USAGE;
   }
   if (!st && !rc) rc = cli_commit("jacobian", &os, 0);
   if (st && !rc) rc = cli_fail("jacobian", a.out, st);
@@ -170,7 +190,7 @@ int cli_vjp(int argc, char **argv) {
   cgrid_case c = NULL;
   cgrid_outset os = NULL;
   cgrid_geometry geom;
-  if ((rc = setup(&a, &c, &os, &geom))) {
+  if ((rc = setup(&a, &c, &os, &geom, NULL))) {
     cgrid_outset_destroy(&os);
     cgrid_case_destroy(&c);
     return rc;
