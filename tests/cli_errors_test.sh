@@ -98,6 +98,19 @@ has "cgrid jacobian: --format: expected npy, csv or sparse, got 'npz'" "jacobian
 run 0 "jacobian --format csv -o J.txt" -- "$cgrid" jacobian "$case" -o "$work/J.txt" --format csv
 head -c 17 "$work/J.txt" | grep -q "^row,point,compon" || fail "jacobian --format csv: not a CSV file"
 
+# 6. a folder as the case file
+run 2 "a folder as the case" -- "$cgrid" check "$work"
+has "$work: is a directory, expected a case file (.yaml)" "a folder as the case"
+lacks "YAML syntax error" "a folder as the case"
+
+# 7. a design face without stations: at its line, with the way out
+sed 's/jmax: {type: design, even: 8, direction: \[0, 1\]}/jmax: design/' "$case" > "$work/nost.yaml"
+sed 's/jmax: {type: design, even: 8, direction: \[0, 1\]}/jmax: {type: design, direction: [0, 1]}/' "$case" > "$work/nost2.yaml"
+for y in nost nost2; do
+  run 2 "design face without stations ($y)" -- "$cgrid" check "$work/$y.yaml"
+  has "$work/$y.yaml:11: control_grids[0].faces.jmax: a design face needs design points: add 'even: N' or 'stations: [...]'" "$y"
+done
+
 # 8. the command line: a missing value, an extra argument, an option twice
 run 2 "--dv without a value" -- "$cgrid" check "$case" --dv
 has "cgrid check: --dv: missing value (a design-vector file)" "--dv without a value"

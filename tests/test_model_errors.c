@@ -24,6 +24,11 @@ int main(void) {
   T_OK(cgrid_grid_create_box(m, "box", 2, n, lo, hi, NULL, &g));
   T_OK(cgrid_grid_set_face(g, CGRID_JMAX, CGRID_FACE_DESIGN));
   T_FAILS(cgrid_model_build(m), CGRID_ERR_INVALID_ARG, "'box': design face jmax has zero stations");
+  {
+    const char *e = cgrid_last_error();
+    size_t len = strlen(e);
+    T_CHECK(len > 0 && e[len - 1] != ' ', "a trailing blank in: '%s'", e);
+  }
   cgrid_model_destroy(&m);
 
   /* degenerate and folded cells */

@@ -342,11 +342,24 @@ static cgrid_status load_geometry(cgrid_case c, const cy_node *n, case_geom *g) 
 
 static const char *const face_words[] = {"imin", "imax", "jmin", "jmax", "kmin", "kmax", NULL};
 
-static cgrid_status load_face(cgrid_grid g, int dim, int face, const cy_node *n) {
+/* A design face without design points (no 'even', no or empty 'stations',
+ * no grid stations in 3-D): an error here, at the face's line, unless the
+ * grid's algebraic variables move it (stations_elsewhere). */
+static cgrid_status need_stations(const cy_node *n, int stations_elsewhere) {
+  if (stations_elsewhere) return CGRID_SUCCESS;
+  return CGRID_ERR(CGRID_ERR_INVALID_ARG,
+                   "%s:%d: %s: a design face needs design points: add 'even: N' or 'stations: "
+                   "[...]' (e.g. {type: design, even: 8, direction: [0, 1]}), got none",
+                   n->d->file, cy_line(n), n->path);
+}
+
+static cgrid_status load_face(cgrid_grid g, int dim, int face, const cy_node *n,
+                              int stations_elsewhere) {
   static const char *const types[] = {"fixed", "design", "neumann", NULL};
   int t, f;
   if (cy_is_scalar(n)) {
     CGRID_CALL(cy_enum(n, types, &t));
+    if (t == CGRID_FACE_DESIGN) CGRID_CALL(need_stations(n, stations_elsewhere));
     CTX(n, cgrid_grid_set_face(g, (cgrid_face)face, (cgrid_face_type)t));
     return CGRID_SUCCESS;
   }
@@ -370,6 +383,8 @@ static cgrid_status load_face(cgrid_grid g, int dim, int face, const cy_node *n)
   cy_get(n, "stations", &has_st);
   cy_node ev = cy_get(n, "even", &f);
   if (f && has_st) return cy_expect(&ev, "either 'stations' or 'even' on a face, not both");
+  if (t == CGRID_FACE_DESIGN && !f && !(has_st && cy_len(&st) > 0))
+    CGRID_CALL(need_stations(n, stations_elsewhere));
   if (f) {
     long k;
     CGRID_CALL(cy_int_range(&ev, 1, INT_MAX, &k));
@@ -667,13 +682,17 @@ static cgrid_status load_grid_design(const cy_node *n, cgrid_grid g, int dim) {
       CGRID_CALL(load_interior(g, dim, &it));
     }
   }
+  int alg, gst;
+  cy_node av = cy_get(n, "algebraic", &alg);
+  cy_get(n, "stations", &gst); /* 3-D: the grid's stations serve every face */
+  int elsewhere = (alg && cy_len(&av) > 0) || (dim == 3 && gst);
   v = cy_get(n, "faces", &f);
   if (f) {
     CGRID_CALL(cy_keys(&v, face_words));
     for (int face = 0; face < 6; face++) {
       int fa;
       cy_node fn = cy_get(&v, face_words[face], &fa);
-      if (fa) CGRID_CALL(load_face(g, dim, face, &fn));
+      if (fa) CGRID_CALL(load_face(g, dim, face, &fn, elsewhere));
     }
   }
   return CGRID_SUCCESS;

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 /* The first document of the stream, composed from libyaml's events here
  * rather than by yaml_parser_load: the nesting depth is capped as the
@@ -141,6 +142,11 @@ cgrid_status cy_load(cy_doc *d, const char *file) {
   d->file = file;
   FILE *f = fopen(file, "rb");
   CGRID_CHECK(f != NULL, CGRID_ERR_IO, "cannot open case file '%s': %s", file, strerror(errno));
+  struct stat sb; /* a folder opens on Linux, and reads as an "input error" */
+  if (fstat(fileno(f), &sb) == 0 && S_ISDIR(sb.st_mode)) {
+    fclose(f);
+    return CGRID_ERR(CGRID_ERR_INVALID_ARG, "%s: is a directory, expected a case file (.yaml)", file);
+  }
   yaml_parser_t p;
   yaml_parser_initialize(&p);
   yaml_parser_set_input_file(&p, f);

@@ -53,9 +53,9 @@ cgrid_status cgrid_design_number(struct cgrid_grid_s *g) {
       face_list(g, f, i, t[i], &m[i], &L[i]);
       if (m[i] == 0 && g->nalg > 0) empty = 1; /* carries algebraic values only */
       CGRID_CHECK(m[i] > 0 || empty, CGRID_ERR_INVALID_ARG,
-                  "control grid '%s': design face %s has zero stations%s%c", g->name,
+                  "control grid '%s': design face %s has zero stations%s%.1s", g->name,
                   cgrid_face_name(f), g->dim == 3 ? " along axis " : "",
-                  g->dim == 3 ? "ijk"[t[i]] : ' ');
+                  g->dim == 3 ? &"ijk"[t[i]] : "");
     }
     if (empty) continue;
     CGRID_CALL(cgrid_calloc((size_t)m[0] * m[1], sizeof(int), &g->face_dp[f]));
