@@ -84,7 +84,29 @@ if command -v setpriv >/dev/null && [ "$(id -u)" = 0 ]; then
   nobody() { setpriv --reuid=nobody --regid=nogroup --clear-groups env XDG_CACHE_HOME="$work/cache" "$@"; }
   run 1 "deform into a read-only folder" -- nobody "$cgrid" deform "$case" --dv "$work/ok.dv" -o "$work/ro"
   lacks "deformed " "deform into a read-only folder: a summary" out
+  # 5. write errors name the target, not its temporary, and the OS reason
+  has "cannot write '$work/ro/foil.dat': Permission denied" "deform into a read-only folder"
+  lacks ".cgrid-tmp" "deform into a read-only folder names a temporary"
+  run 1 "plot into a read-only folder" -- nobody "$cgrid" plot "$case" -o "$work/ro/x.png"
+  has "cgrid plot: cannot write $work/ro/x.png: Permission denied" "plot into a read-only folder"
+  lacks ".cgrid-tmp" "plot into a read-only folder names a temporary"
+  run 1 "demo into a read-only folder" -- nobody "$cgrid" demo fig6 -o "$work/ro"
+  has "Permission denied" "demo into a read-only folder"
+  lacks ".cgrid-tmp" "demo into a read-only folder names a temporary"
 fi
+# a full disk (a 64 KiB tmpfs, where this user may mount one): the reason
+full="$work/full"; mkdir -p "$full"
+if mount -t tmpfs -o size=64k tmpfs "$full" 2>/dev/null; then
+  trap 'umount "$full" 2>/dev/null' EXIT
+  for d in wing naca0012; do
+    run 1 "demo $d on a full disk" -- "$cgrid" demo $d -o "$full"
+    has "No space left on device" "demo $d on a full disk"
+    rm -rf "$full"/*
+  done
+  umount "$full"; trap - EXIT
+fi
+run 2 "deform -o a file" -- "$cgrid" deform "$case" --dv "$work/ok.dv" -o "$case"
+has "cgrid deform: -o $case: not a folder" "deform -o a file"
 
 # 4. jacobian: an unknown extension is refused before any work, not
 # written as NumPy binary; --format still names any file

@@ -100,7 +100,7 @@ if [ "$mode" = clash ]; then
     "$cgrid" deform "$in/case.yaml" --dv "$work/o2/rae.dat" -o "$work/o2"
   cmp -s "$work/o2/rae.dat" "$work/o2.keep" || fail "deform replaced its DV file"
   [ ! -e "$work/o2/rae.vtk" ] || fail "a refused deform wrote other files"
-  expect 2 "deform -o a file" "is not a folder" -- "$cgrid" deform "$in/case.yaml" --dv "$in/up.dv" -o "$in/case.yaml"
+  expect 2 "deform -o a file" "-o $in/case.yaml: not a folder" -- "$cgrid" deform "$in/case.yaml" --dv "$in/up.dv" -o "$in/case.yaml"
   # one file under other names: a hard link, a symbolic link, other spellings
   ln "$in/rae.dat" "$work/hard.dat"; ln -s "$in/grid.x" "$work/soft.x"
   for o in "$in/case.yaml" "$in/rae.dat" "$in/grid.x" "$work/hard.dat" "$work/soft.x" \

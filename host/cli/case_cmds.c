@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -302,6 +303,11 @@ int cli_deform(int argc, char **argv) {
   if (rc) return rc < 0 ? CLI_OK : rc;
   if (!a.dv || !a.out) {
     fprintf(stderr, "cgrid deform: needs --dv FILE and -o DIR (see cgrid deform --help)\n");
+    return CLI_USAGE;
+  }
+  struct stat sb;
+  if (stat(a.out, &sb) == 0 && !S_ISDIR(sb.st_mode)) {
+    fprintf(stderr, "cgrid deform: -o %s: not a folder (deform writes a folder of files)\n", a.out);
     return CLI_USAGE;
   }
   double tb = 0, td = 0;

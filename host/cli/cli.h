@@ -66,6 +66,11 @@ int cli_mesh_quality(cgrid_case c, const char *cmd, int allow_inverted);
  * the largest step t D before the first inversion; counts warnings. */
 int cli_check_dv(cgrid_case c, const char *dv, int *warnings);
 
+/* The running command's name ("plot"), for messages from shared helpers. */
+extern const char *cli_command;
+/* The file an output set's temporary (DIR/.cgrid-tmp.PID.NAME) stands for
+ * (DIR/NAME), for messages; any other path as it is. Static storage. */
+const char *cli_target(const char *path);
 /* Print "cgrid <cmd>: <what>: <last error>" and map the status to an exit
  * code (2 for bad input, 1 otherwise). */
 int cli_fail(const char *cmd, const char *what, cgrid_status st);

@@ -3,10 +3,13 @@
 #include "demo_gallery.h"
 
 #include <cairo.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "picture.h"
 
 int gal_begin(gal_out *o, const char *name, const char *dir) {
   memset(o, 0, sizeof *o);
@@ -42,7 +45,7 @@ int gal_points(gal_out *o, const char *dir, const char *file, const double *x, s
     for (int c = 0; c < dim && !bad; c++)
       bad = fprintf(f, c + 1 < dim ? "%.17g " : "%.17g\n", x[(size_t)dim * p + c]) < 0;
   if (f && fclose(f)) bad = 1;
-  if (bad) fprintf(stderr, "cgrid demo: cannot write %s\n", path);
+  if (bad) fprintf(stderr, "cgrid demo: cannot write %s: %s\n", path, strerror(errno));
   return bad ? CLI_FAIL : CLI_OK;
 }
 
@@ -57,7 +60,7 @@ int gal_finish(gal_out *o, json_t *summary) {
   int bad = !f || fputs(text, f) < 0 || fputc('\n', f) < 0;
   if (f && fclose(f)) bad = 1;
   if (bad) {
-    fprintf(stderr, "cgrid demo: cannot write %s\n", o->json);
+    fprintf(stderr, "cgrid demo: cannot write %s: %s\n", o->json, strerror(errno));
     free(text);
     return CLI_FAIL;
   }
@@ -190,11 +193,8 @@ int gal_picture_curves(const char *path, const char *title, const char *legend, 
   cairo_move_to(cr, margin, H - 18);
   cairo_show_text(cr, legend);
   cairo_destroy(cr);
-  cairo_status_t cs = cairo_surface_write_to_png(surf, path);
+  int rc = cli_write_png(surf, path);
   cairo_surface_destroy(surf);
-  if (cs != CAIRO_STATUS_SUCCESS) {
-    fprintf(stderr, "cgrid demo: cannot write %s: %s\n", path, cairo_status_to_string(cs));
-    return CLI_FAIL;
-  }
+  if (rc) return rc;
   return CLI_OK;
 }

@@ -2,6 +2,7 @@
  * inverse design of a lower surface with the upper surface held by the cost
  * function (Fig. 4) or by internal boundary conditions (Fig. 5), and
  * blocking with its remedy (Fig. 6a and section II). */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -85,6 +86,7 @@ int demo_rae2822(const char *device, const char *out) {
       (rc = gal_extra(&o, out, "rae2822.dv", dvp, sizeof dvp, &dvt)))
     goto done;
   if (cli_write_dv(dvt, m, D, "cgrid demo rae2822: NACA 0012 fitted to RAE 2822")) {
+    fprintf(stderr, "cgrid demo: cannot write %s: %s\n", dvp, strerror(errno));
     rc = CLI_FAIL;
     goto done;
   }
@@ -209,7 +211,7 @@ static int demo_lower(const char *device, const char *out, int held) {
     for (int p = 0; p < NAF; p++) fprintf(f, "%.17g %.17g\n", target[2 * p], target[2 * p + 1]);
   }
   if (!f || fclose(f) || cli_write_dv(dt, m, D, "cgrid demo: the fitted design vector")) {
-    fprintf(stderr, "cgrid demo: cannot write %s or %s\n", tp, dp);
+    fprintf(stderr, "cgrid demo: cannot write %s or %s: %s\n", tp, dp, strerror(errno));
     rc = CLI_FAIL;
     goto done;
   }

@@ -2,6 +2,7 @@
  * its own (paper Figs. 15/16) and a manifold whose walls stay planar across
  * the depth (Fig. 17). No flow solver here: each design vector is a set
  * value of the kind the paper's optimizations reached, not an optimum. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -37,7 +38,7 @@ static int plot_3d(gal_out *o, cgrid_model m, const char *dir, const char *file,
   if (in) fclose(in);
   if (out && fclose(out)) rc = CLI_FAIL;
   unlink(tmpl);
-  if (rc) fprintf(stderr, "cgrid demo: cannot write %s\n", path);
+  if (rc) fprintf(stderr, "cgrid demo: cannot write %s: %s\n", path, strerror(errno));
   return rc;
 }
 
@@ -179,6 +180,7 @@ int demo_wing(const char *device, const char *out) {
   const char *dvt;
   if ((rc = gal_extra(&o, out, "wing.dv", dvp, sizeof dvp, &dvt))) goto done;
   if (cli_write_dv(dvt, m, D, "cgrid demo wing: camber on the tip's upper and lower lines")) {
+    fprintf(stderr, "cgrid demo: cannot write %s: %s\n", dvp, strerror(errno));
     rc = CLI_FAIL;
     goto done;
   }
@@ -361,6 +363,7 @@ int demo_manifold(const char *device, const char *out) {
   const char *dvt;
   if ((rc = gal_extra(&o, out, "manifold.dv", dvp, sizeof dvp, &dvt))) goto done;
   if (cli_write_dv(dvt, m, smooth.D, "cgrid demo manifold: the walls' design")) {
+    fprintf(stderr, "cgrid demo: cannot write %s: %s\n", dvp, strerror(errno));
     rc = CLI_FAIL;
     goto done;
   }

@@ -1,5 +1,6 @@
 /* Drawing helpers shared by the pictures (picture.h): colour map, ticks,
  * text, axes, colour bar, legend, canvas and PNG output. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -55,7 +56,8 @@ cairo_t *cli_canvas(int w, int h, double fs, cairo_surface_t **surf) {
   *surf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
   cairo_status_t cs = cairo_surface_status(*surf);
   if (cs != CAIRO_STATUS_SUCCESS) {
-    fprintf(stderr, "cgrid: picture of %dx%d pixels: %s\n", w, h, cairo_status_to_string(cs));
+    fprintf(stderr, "cgrid %s: picture of %dx%d pixels: %s\n", cli_command, w, h,
+            cairo_status_to_string(cs));
     cairo_surface_destroy(*surf);
     *surf = NULL;
     return NULL;
@@ -68,14 +70,28 @@ cairo_t *cli_canvas(int w, int h, double fs, cairo_surface_t **surf) {
   return cr;
 }
 
+int cli_write_png(cairo_surface_t *surf, const char *path) {
+  errno = 0;
+  cairo_status_t cs = cairo_surface_write_to_png(surf, path);
+  if (cs == CAIRO_STATUS_SUCCESS) return CLI_OK;
+  /* cairo's "error while writing to output stream" hides the reason: errno has it */
+  fprintf(stderr, "cgrid %s: cannot write %s: %s\n", cli_command, cli_target(path),
+          cs == CAIRO_STATUS_WRITE_ERROR && errno ? strerror(errno) : cairo_status_to_string(cs));
+  return CLI_FAIL;
+}
+
 int cli_canvas_finish(cairo_t *cr, cairo_surface_t *surf, const char *path) {
   cairo_status_t cs = cairo_status(cr);
   cairo_destroy(cr);
-  if (cs == CAIRO_STATUS_SUCCESS) cs = cairo_surface_write_to_png(surf, path);
+  int rc = CLI_OK;
+  if (cs == CAIRO_STATUS_SUCCESS) rc = cli_write_png(surf, path);
+  else {
+    fprintf(stderr, "cgrid %s: picture %s: %s\n", cli_command, cli_target(path),
+            cairo_status_to_string(cs));
+    rc = CLI_FAIL;
+  }
   cairo_surface_destroy(surf);
-  if (cs == CAIRO_STATUS_SUCCESS) return CLI_OK;
-  fprintf(stderr, "cgrid: cannot write %s: %s\n", path, cairo_status_to_string(cs));
-  return CLI_FAIL;
+  return rc;
 }
 
 /* One axis's ticks and numbers: along the bottom (vertical 0) or the left

@@ -59,6 +59,20 @@ static void usage(FILE *f) {
           "                       residual reached) instead of failing with exit 2\n");
 }
 
+const char *cli_command = "demo";
+
+const char *cli_target(const char *path) {
+  static char buf[4096];
+  const char *slash = strrchr(path, '/'), *base = slash ? slash + 1 : path;
+  static const char prefix[] = ".cgrid-tmp."; /* docs/output-safety.md */
+  if (strncmp(base, prefix, sizeof prefix - 1)) return path;
+  const char *p = base + sizeof prefix - 1, *d = p;
+  while (*d >= '0' && *d <= '9') d++;
+  if (d == p || *d != '.') return path;
+  snprintf(buf, sizeof buf, "%.*s%s", (int)(base - path), path, d + 1);
+  return buf;
+}
+
 /* A device error without an origin ("unknown device 'x'", "backend 'x'
  * has no device") is the caller's own device string: in this program the
  * --device option (the case file's key and CGRID_DEVICE name themselves).
@@ -232,6 +246,7 @@ int main(int argc, char **argv) {
     int rc = global_opts(&argc, argv);
     if (rc) return rc;
   }
+  cli_command = argc > 1 ? argv[1] : "demo";
 #ifdef CGRID_HAVE_MPI
   if (cli_mpi_launched()) return cli_mpi_main(argc, argv); /* under mpirun: docs/mpi.md */
 #endif

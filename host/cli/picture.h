@@ -33,6 +33,9 @@ double cli_text(cairo_t *cr, double x, double y, double ax, double ay, const cha
 cairo_t *cli_canvas(int w, int h, double fs, cairo_surface_t **surf);
 /* Write and destroy the picture: CLI_OK, or CLI_FAIL with a message. */
 int cli_canvas_finish(cairo_t *cr, cairo_surface_t *surf, const char *path);
+/* surf as a PNG at path (an output set's temporary); a failure says
+ * "cgrid <command>: cannot write <target>: <strerror>". 0 or CLI_FAIL. */
+int cli_write_png(cairo_surface_t *surf, const char *path);
 
 /* Frame around r with outward ticks and numbers at the bottom (x from lo[0]
  * to hi[0]) and left (y from lo[1] to hi[1], up), and the axis labels. */

@@ -11,13 +11,29 @@
 
 #include "cgrid_impl.h"
 
+#define OUTSET_PREFIX ".cgrid-tmp."
+
+/* The file path stands for in messages: an output set's temporary
+ * DIR/.cgrid-tmp.PID.NAME is DIR/NAME to the user; other paths as they are. */
+static const char *target_of(const char *path, char *buf, size_t n) {
+  const char *slash = strrchr(path, '/'), *base = slash ? slash + 1 : path;
+  size_t k = strlen(OUTSET_PREFIX);
+  if (strncmp(base, OUTSET_PREFIX, k)) return path;
+  const char *d = base + k;
+  while (*d >= '0' && *d <= '9') d++;
+  if (d == base + k || *d != '.') return path;
+  snprintf(buf, n, "%.*s%s", (int)(base - path), path, d + 1);
+  return buf;
+}
+
 cgrid_status cgrid_atomic_open(cgrid_atomic_file *af, const char *path) {
   CGRID_CHECK(path && *path && strlen(path) < sizeof af->path, CGRID_ERR_INVALID_ARG,
               "output path is empty or too long");
   snprintf(af->path, sizeof af->path, "%s", path);
   snprintf(af->tmp, sizeof af->tmp, "%s.tmpXXXXXX", path);
   int fd = mkstemp(af->tmp);
-  CGRID_CHECK(fd >= 0, CGRID_ERR_WRITE, "cannot create a temporary file beside '%s': %s", path,
+  char t[sizeof af->path];
+  CGRID_CHECK(fd >= 0, CGRID_ERR_WRITE, "cannot write '%s': %s", target_of(path, t, sizeof t),
               strerror(errno));
   mode_t mask = umask(0); /* mkstemp makes 0600: give the file the usual mode */
   umask(mask);
@@ -26,7 +42,8 @@ cgrid_status cgrid_atomic_open(cgrid_atomic_file *af, const char *path) {
   if (!af->f) {
     close(fd);
     unlink(af->tmp);
-    return CGRID_ERR(CGRID_ERR_WRITE, "cannot open '%s': %s", af->tmp, strerror(errno));
+    return CGRID_ERR(CGRID_ERR_WRITE, "cannot write '%s': %s", target_of(path, t, sizeof t),
+                     strerror(errno));
   }
   return CGRID_SUCCESS;
 }
@@ -40,16 +57,18 @@ cgrid_status cgrid_atomic_close(cgrid_atomic_file *af, int ok) {
   int saved = errno;
   err |= fclose(af->f) != 0;
   af->f = NULL;
+  char t[sizeof af->path];
   if (!ok || err) {
     unlink(af->tmp);
     if (!ok) return CGRID_SUCCESS; /* the caller reports its own error */
-    return CGRID_ERR(CGRID_ERR_WRITE, "writing '%s' failed: %s", af->path, strerror(saved));
+    return CGRID_ERR(CGRID_ERR_WRITE, "cannot write '%s': %s",
+                     target_of(af->path, t, sizeof t), strerror(saved));
   }
   if (rename(af->tmp, af->path) != 0) {
     saved = errno;
     unlink(af->tmp);
-    return CGRID_ERR(CGRID_ERR_WRITE, "cannot rename '%s' to '%s': %s", af->tmp, af->path,
-                     strerror(saved));
+    return CGRID_ERR(CGRID_ERR_WRITE, "cannot write '%s' (renaming its temporary): %s",
+                     target_of(af->path, t, sizeof t), strerror(saved));
   }
   return CGRID_SUCCESS;
 }
@@ -73,7 +92,6 @@ cgrid_status cgrid_make_folder(const char *dir) {
 }
 
 /* ---- output sets: a command's files appear together or not at all ---- */
-#define OUTSET_PREFIX ".cgrid-tmp."
 
 typedef struct {
   char *path, *tmp; /* tmp: set once the temporary's name was handed out */
