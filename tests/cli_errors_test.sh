@@ -133,6 +133,51 @@ for y in nost nost2; do
   has "$work/$y.yaml:11: control_grids[0].faces.jmax: a design face needs design points: add 'even: N' or 'stations: [...]'" "$y"
 done
 
+# 10. copies: wrong lengths, one place twice, the renamed original, a copy
+# that carries nothing
+awk 'BEGIN { for (i = 0; i < 40; i++) { a = 6.283185307179586 * i / 40
+             printf "%.17g %.17g\n", 1.25 + 0.3 * cos(a), 0.05 * sin(a) } }' > "$work/vane.dat"
+copies() { # copies COPIES [EXTRA]: a 2-D grid with copies, line 12 the copies
+  cat <<Y
+geometries:
+  - {name: vane, file: vane.dat}
+control_grids:
+  - name: cell
+    dims: [11, 7]
+    box: {lo: [0.5, -0.3], hi: [2.0, 0.3]}
+    faces:
+      imin: fixed
+      imax: fixed
+      jmin: {type: design, even: 3, direction: [0, 1]}
+      jmax: {type: design, even: 3, direction: [0, 1]}
+    copies: $1
+${2:-}
+Y
+}
+copies "{count: 4, geometries: [vane]}" > "$work/cp.yaml"
+run 0 "copies" -- "$cgrid" check "$work/cp.yaml"
+has "; 0 warning(s)" "copies with a geometry warn" out
+copies "{count: 4, angles: [0, 90, 180], geometries: [vane]}" > "$work/cp.yaml"
+run 2 "copies: 3 angles of 4" -- "$cgrid" check "$work/cp.yaml"
+has "cp.yaml:12: control_grids[0].copies.angles: expected a list of 4 numbers, got 3 numbers" "3 angles"
+copies "{count: 4, origin: [0, 0, 0], geometries: [vane]}" > "$work/cp.yaml"
+run 2 "copies: a 3-D origin in 2-D" -- "$cgrid" check "$work/cp.yaml"
+has "copies.origin: expected a list of 2 numbers, got 3 numbers" "origin"
+copies "{count: 4, angles: [0, 0, 180, 270], geometries: [vane]}" > "$work/cp.yaml"
+run 2 "copies: two at one angle" -- "$cgrid" check "$work/cp.yaml"
+has "copies.angles: expected angles apart modulo 360, got 0 for copies @0 and @1" "same angle"
+copies "{count: 4, angles: [0, 90, 180, 360], geometries: [vane]}" > "$work/cp.yaml"
+run 2 "copies: 360 is 0" -- "$cgrid" check "$work/cp.yaml"
+has "got 360 for copies @0 and @3" "360 is 0"
+copies "{count: 4, geometries: [vane]}" "associations:
+  - {grid: cell@1, geometry: vane}" > "$work/cp.yaml"
+run 2 "copies: the original's name" -- "$cgrid" check "$work/cp.yaml"
+has "got 'vane', which the copies of grid 'cell' renamed vane@0..vane@3" "renamed"
+copies "{count: 4}" > "$work/cp.yaml"
+run 0 "copies without geometries" -- "$cgrid" check "$work/cp.yaml"
+has "warning: copy 'cell@1' carries no geometry, so it moves nothing" "a copy carries nothing" out
+lacks "; 0 warning(s)" "a copy carries nothing" out
+
 # 8. the command line: a missing value, an extra argument, an option twice
 run 2 "--dv without a value" -- "$cgrid" check "$case" --dv
 has "cgrid check: --dv: missing value (a design-vector file)" "--dv without a value"

@@ -878,6 +878,17 @@ static cgrid_status find_geom(cgrid_case c, const cy_node *n, case_geom **out) {
       *out = &c->geoms[i];
       return CGRID_SUCCESS;
     }
+  char at0[80], grid[64];
+  snprintf(at0, sizeof at0, "%.60s@0", name);
+  for (int i = 0; i < c->ngeoms; i++) { /* the original of copied geometries: say so */
+    int count = strcmp(c->geoms[i].name, at0) ? 0
+                : cgrid_case_copies_of(c->model, c->geoms[i].geom, grid, sizeof grid);
+    if (count > 1)
+      return CGRID_ERR(CGRID_ERR_PARSE,
+                       "%s:%d: %s: expected the name of a geometry defined under 'geometries', "
+                       "got '%s', which the copies of grid '%s' renamed %s@0..%s@%d",
+                       n->d->file, cy_line(n), n->path, name, grid, name, name, count - 1);
+  }
   return cy_expect(n, "the name of a geometry defined under 'geometries'");
 }
 

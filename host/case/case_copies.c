@@ -26,6 +26,20 @@ int cgrid_case_pair_apart(cgrid_grid g, cgrid_geometry geom) {
   return cgrid_copies_apart(g, geom);
 }
 
+int cgrid_case_copies_of(cgrid_model m, cgrid_geometry geom, char *grid, size_t cap) {
+  int count = 0;
+  grid[0] = '\0';
+  for (int i = 0; i < m->ngrids && geom->copy_set; i++)
+    if (m->grids[i]->copy_set == geom->copy_set) {
+      count++;
+      if (m->grids[i]->copy_k == 0) {
+        const char *nm = m->grids[i]->name, *at = strrchr(nm, '@');
+        snprintf(grid, cap, "%.*s", at ? (int)(at - nm) : (int)strlen(nm), nm);
+      }
+    }
+  return count;
+}
+
 /* R x + t turns x by angle (radians) about the unit axis through o. */
 static void rotation(const double *a, const double *o, double angle, double *R, double *t) {
   double c = cos(angle), s = sin(angle), k = 1 - c;
@@ -76,6 +90,16 @@ static cgrid_status parse_motions(const cy_node *n, int dim, copies_spec *cp) {
     st = cy_doubles(&an, ang, (int)cp->count, (int)cp->count, &na2);
     if (!st && ang[0] != 0)
       st = cy_expect(&an, "angles in degrees whose first is 0 (copy @0 is the grid as given)");
+    for (long k = 1; k < cp->count && !st; k++) /* two copies in one place: modulo 360 */
+      for (long j = 0; j < k && !st; j++) {
+        double d = fmod(fabs(ang[k] - ang[j]), 360.0);
+        if (d < 1e-9 || 360.0 - d < 1e-9) {
+          cy_node ak = cy_at(&an, (size_t)k);
+          st = CGRID_ERR(CGRID_ERR_PARSE,
+                         "%s:%d: %s: expected angles apart modulo 360, got %g for copies @%ld "
+                         "and @%ld (one place)", ak.d->file, cy_line(&ak), an.path, ang[k], j, k);
+        }
+      }
   }
   for (long k = 0; k < cp->count && !st; k++)
     rotation(axis, origin, ang[k] * M_PI / 180.0, cp->R + 9 * k, cp->t + 3 * k);

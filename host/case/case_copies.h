@@ -20,5 +20,8 @@ void cgrid_case_geometry_rename(cgrid_geometry geom, const char *name);
 /* 1 when the default association should skip this pair: copies of one
  * block with other indices. */
 int cgrid_case_pair_apart(cgrid_grid g, cgrid_geometry geom);
+/* A geometry copied by a grid's copies: the number of copies and the grid's
+ * name as the case file gives it (without "@0"); 0 if it is no copy. */
+int cgrid_case_copies_of(cgrid_model m, cgrid_geometry geom, char *grid, size_t cap);
 
 #endif

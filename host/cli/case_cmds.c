@@ -161,6 +161,25 @@ int cli_check(int argc, char **argv) {
       warnings++;
     }
   }
+  for (int i = 0; i < ngrids; i++) { /* a copy (grid@k) that holds no point moves nothing */
+    cgrid_grid g;
+    cgrid_grid_info gi;
+    cgrid_model_grid_at(m, i, &g);
+    cgrid_grid_get_info(g, &gi);
+    const char *at = strrchr(gi.name, '@');
+    size_t held = 0;
+    for (int k = 0; k < ngeoms && at; k++) {
+      cgrid_geometry geom;
+      cgrid_location_report r;
+      cgrid_model_geometry_at(m, k, &geom);
+      if (cgrid_model_location_report(m, g, geom, &r) == CGRID_SUCCESS) held += r.inside + r.on_face;
+    }
+    if (at && !held) {
+      printf("  warning: copy '%s' carries no geometry, so it moves nothing (turn geometries with "
+             "it by 'copies: {geometries: [...]}')\n", gi.name);
+      warnings++;
+    }
+  }
   unsigned char *blocked = calloc(ndv ? ndv : 1, 1);
   size_t nblocked = 0;
   if (blocked && cgrid_model_blocked_dvs(m, blocked, ndv, &nblocked) == CGRID_SUCCESS && nblocked) {

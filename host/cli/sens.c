@@ -78,7 +78,9 @@ static int setup(const sargs *a, cgrid_case *c, cgrid_outset *os, cgrid_geometry
   if (a->seed) st = cgrid_outset_add_input(*os, a->seed);
   if (!st) st = cgrid_outset_add(*os, a->out);
   if (st) return cli_fail(a->cmd, a->out, st);
-  if (fmt && (rc = jacobian_format(a, fmt))) return rc;
+  const char *tmp; /* a clash found only by the temporary (new/../input) comes first */
+  if (fmt && ((rc = cli_temp(a->cmd, *os, a->out, &tmp)) || (rc = jacobian_format(a, fmt))))
+    return rc;
   if ((st = cgrid_model_build(cgrid_case_model(*c)))) return cli_fail(a->cmd, NULL, st);
   cgrid_model m = cgrid_case_model(*c);
   int ng;

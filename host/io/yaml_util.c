@@ -217,7 +217,12 @@ cy_node cy_at(const cy_node *seq, size_t i) {
 static const char *describe(const cy_node *n, char *buf, size_t cap) {
   if (!n->node) return "nothing";
   if (n->node->type == YAML_MAPPING_NODE) return "a mapping";
-  if (n->node->type == YAML_SEQUENCE_NODE) return "a list";
+  if (n->node->type == YAML_SEQUENCE_NODE) {
+    size_t len = (size_t)(n->node->data.sequence.items.top - n->node->data.sequence.items.start);
+    if (!len) return "an empty list";
+    snprintf(buf, cap, "a list of %zu", len);
+    return buf;
+  }
   snprintf(buf, cap, "'%.60s'", (const char *)n->node->data.scalar.value);
   return buf;
 }
@@ -299,7 +304,10 @@ cgrid_status cy_doubles(const cy_node *seq, double *v, int nmin, int nmax, int *
   snprintf(what, sizeof what, nmin == nmax ? "a list of %d numbers" : "a list of %d to %d numbers",
            nmin, nmax);
   size_t len = cy_len(seq);
-  if (!cy_is_seq(seq) || (int)len < nmin || (int)len > nmax) return cy_expect(seq, what);
+  if (cy_is_seq(seq) && ((int)len < nmin || (int)len > nmax)) /* "got 3 numbers" */
+    return CGRID_ERR(CGRID_ERR_PARSE, "%s:%d: %s: expected %s, got %zu number%s", seq->d->file,
+                     cy_line(seq), seq->path, what, len, len == 1 ? "" : "s");
+  if (!cy_is_seq(seq)) return cy_expect(seq, what);
   for (size_t i = 0; i < len; i++) {
     cy_node it = cy_at(seq, i);
     CGRID_CALL(cy_double(&it, &v[i]));
