@@ -103,6 +103,8 @@ if mount -t tmpfs -o size=64k tmpfs "$full" 2>/dev/null; then
     has "No space left on device" "demo $d on a full disk"
     rm -rf "$full"/*
   done
+  run 1 "demo into a new folder on a full disk" -- "$cgrid" demo wing -o "$full/a/b"
+  [ -e "$full/a" ] && fail "a failed demo left the empty folders it made"
   umount "$full"; trap - EXIT
 fi
 run 2 "deform -o a file" -- "$cgrid" deform "$case" --dv "$work/ok.dv" -o "$case"
@@ -115,6 +117,8 @@ for o in J.txt J.dv J; do
   has "expected a name ending in .npy, .csv or .coo (or --format npy, csv or sparse)" "jacobian -o $o"
   [ -e "$work/$o" ] && fail "jacobian -o $o wrote the file"
 done
+run 2 "jacobian -o new/sub/J.txt" -- "$cgrid" jacobian "$case" -o "$work/new/sub/J.txt"
+[ -e "$work/new" ] && fail "a refused jacobian left the folders it made"
 run 2 "jacobian --format" -- "$cgrid" jacobian "$case" -o "$work/J.npy" --format npz
 has "cgrid jacobian: --format: expected npy, csv or sparse, got 'npz'" "jacobian --format"
 run 0 "jacobian --format csv -o J.txt" -- "$cgrid" jacobian "$case" -o "$work/J.txt" --format csv

@@ -112,6 +112,8 @@ struct cgrid_outset_s {
   size_t nout;
   char **swept; /* folders already cleared of stale temporaries */
   size_t nswept;
+  char **made; /* folders this set created, outer first: removed again if empty on abort */
+  size_t nmade;
   int in_place, done;
 };
 
@@ -146,6 +148,8 @@ cgrid_status cgrid_outset_destroy(cgrid_outset *os) {
     free(s->out[i].dir);
   }
   for (size_t i = 0; i < s->nswept; i++) free(s->swept[i]);
+  for (size_t i = 0; i < s->nmade; i++) free(s->made[i]);
+  free(s->made);
   free(s->in);
   free(s->out);
   free(s->swept);
@@ -298,6 +302,28 @@ static void sweep(const char *dir) {
   closedir(d);
 }
 
+/* Every folder on the way to dir that does not exist yet (cgrid_make_folder
+ * is about to create it), outer first. */
+static cgrid_status note_missing(cgrid_outset os, const char *dir) {
+  char buf[4096];
+  snprintf(buf, sizeof buf, "%s", dir);
+  size_t len = strlen(buf);
+  for (size_t i = 1; i <= len; i++) {
+    if (buf[i] != '/' && buf[i] != '\0') continue;
+    char c = buf[i];
+    buf[i] = '\0';
+    struct stat st;
+    if (stat(buf, &st) != 0 && errno == ENOENT) {
+      CGRID_CALL(grow(&os->made, os->nmade, sizeof *os->made));
+      CGRID_CHECK((os->made[os->nmade] = dup_str(buf)) != NULL, CGRID_ERR_OUT_OF_MEMORY,
+                  "output set");
+      os->nmade++;
+    }
+    buf[i] = c;
+  }
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_outset_temp(cgrid_outset os, const char *path, const char **tmp) {
   CGRID_CHECK(os && path && tmp && !os->done, CGRID_ERR_INVALID_ARG,
               "output set, path or result is NULL");
@@ -309,6 +335,7 @@ cgrid_status cgrid_outset_temp(cgrid_outset os, const char *path, const char **t
     size_t k = 0;
     while (k < os->nswept && strcmp(os->swept[k], f->dir)) k++;
     if (k == os->nswept) { /* first file in this folder */
+      CGRID_CALL(note_missing(os, f->dir));
       CGRID_CALL(cgrid_make_folder(f->dir));
       sweep(f->dir);
       CGRID_CALL(grow(&os->swept, os->nswept, sizeof *os->swept));
@@ -330,6 +357,7 @@ cgrid_status cgrid_outset_abort(cgrid_outset os) {
   CGRID_CHECK(os != NULL, CGRID_ERR_INVALID_ARG, "output set is NULL");
   for (size_t i = 0; i < os->nout; i++)
     if (os->out[i].tmp) unlink(os->out[i].tmp);
+  for (size_t i = os->nmade; i-- > 0;) rmdir(os->made[i]); /* only if left empty */
   os->done = 1;
   return CGRID_SUCCESS;
 }
