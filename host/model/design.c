@@ -52,10 +52,11 @@ cgrid_status cgrid_design_number(struct cgrid_grid_s *g) {
     for (int i = 0; i < nt; i++) {
       face_list(g, f, i, t[i], &m[i], &L[i]);
       if (m[i] == 0 && g->nalg > 0) empty = 1; /* carries algebraic values only */
+      char axis[16] = ""; /* 3-D: which tangential axis */
+      if (g->dim == 3) snprintf(axis, sizeof axis, " along axis %c", "ijk"[t[i]]);
       CGRID_CHECK(m[i] > 0 || empty, CGRID_ERR_INVALID_ARG,
-                  "control grid '%s': design face %s has zero stations%s%.1s", g->name,
-                  cgrid_face_name(f), g->dim == 3 ? " along axis " : "",
-                  g->dim == 3 ? &"ijk"[t[i]] : "");
+                  "control grid '%s': design face %s has zero stations%s", g->name,
+                  cgrid_face_name(f), axis);
     }
     if (empty) continue;
     CGRID_CALL(cgrid_calloc((size_t)m[0] * m[1], sizeof(int), &g->face_dp[f]));
