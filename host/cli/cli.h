@@ -66,6 +66,11 @@ int cli_mesh_quality(cgrid_case c, const char *cmd, int allow_inverted);
  * the largest step t D before the first inversion; counts warnings. */
 int cli_check_dv(cgrid_case c, const char *dv, int *warnings);
 
+/* The running command's name ("plot"), for messages from shared helpers. */
+extern const char *cli_command;
+/* The file an output set's temporary (DIR/.cgrid-tmp.PID.NAME) stands for
+ * (DIR/NAME), for messages; any other path as it is. Static storage. */
+const char *cli_target(const char *path);
 /* Print "cgrid <cmd>: <what>: <last error>" and map the status to an exit
  * code (2 for bad input, 1 otherwise). */
 int cli_fail(const char *cmd, const char *what, cgrid_status st);
@@ -84,7 +89,10 @@ int cli_commit(const char *cmd, cgrid_outset *os, int list);
  * group of more than CLI_DV_GROUP_MAX names as "first .. last (count)". */
 #define CLI_DV_GROUP_MAX 12
 void cli_print_dv_names(FILE *out, cgrid_model m, int width);
-/* Value of "--name VALUE" / "--name=VALUE" at argv[*i]; advances *i. */
+/* Value of "--name VALUE" / "--name=VALUE" at argv[*i]; advances *i.
+ * argv[0] is the command's name. A missing value (the end of the line or
+ * another "--" option next) or an option given twice (-o and --output are
+ * one) prints "cgrid <argv[0]>: <name>: ..." and exits with CLI_USAGE. */
 const char *cli_opt(int argc, char **argv, int *i, const char *name);
 
 #endif

@@ -3,6 +3,7 @@
 #include "demo_gallery.h"
 
 #include <cairo.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,7 +45,7 @@ int gal_points(gal_out *o, const char *dir, const char *file, const double *x, s
     for (int c = 0; c < dim && !bad; c++)
       bad = fprintf(f, c + 1 < dim ? "%.17g " : "%.17g\n", x[(size_t)dim * p + c]) < 0;
   if (f && fclose(f)) bad = 1;
-  if (bad) fprintf(stderr, "cgrid demo: cannot write %s\n", path);
+  if (bad) fprintf(stderr, "cgrid demo: cannot write %s: %s\n", path, strerror(errno));
   return bad ? CLI_FAIL : CLI_OK;
 }
 
@@ -59,7 +60,7 @@ int gal_finish(gal_out *o, json_t *summary) {
   int bad = !f || fputs(text, f) < 0 || fputc('\n', f) < 0;
   if (f && fclose(f)) bad = 1;
   if (bad) {
-    fprintf(stderr, "cgrid demo: cannot write %s\n", o->json);
+    fprintf(stderr, "cgrid demo: cannot write %s: %s\n", o->json, strerror(errno));
     free(text);
     return CLI_FAIL;
   }

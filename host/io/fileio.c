@@ -11,13 +11,29 @@
 
 #include "cgrid_impl.h"
 
+#define OUTSET_PREFIX ".cgrid-tmp."
+
+/* The file path stands for in messages: an output set's temporary
+ * DIR/.cgrid-tmp.PID.NAME is DIR/NAME to the user; other paths as they are. */
+static const char *target_of(const char *path, char *buf, size_t n) {
+  const char *slash = strrchr(path, '/'), *base = slash ? slash + 1 : path;
+  size_t k = strlen(OUTSET_PREFIX);
+  if (strncmp(base, OUTSET_PREFIX, k)) return path;
+  const char *d = base + k;
+  while (*d >= '0' && *d <= '9') d++;
+  if (d == base + k || *d != '.') return path;
+  snprintf(buf, n, "%.*s%s", (int)(base - path), path, d + 1);
+  return buf;
+}
+
 cgrid_status cgrid_atomic_open(cgrid_atomic_file *af, const char *path) {
   CGRID_CHECK(path && *path && strlen(path) < sizeof af->path, CGRID_ERR_INVALID_ARG,
               "output path is empty or too long");
   snprintf(af->path, sizeof af->path, "%s", path);
   snprintf(af->tmp, sizeof af->tmp, "%s.tmpXXXXXX", path);
   int fd = mkstemp(af->tmp);
-  CGRID_CHECK(fd >= 0, CGRID_ERR_WRITE, "cannot create a temporary file beside '%s': %s", path,
+  char t[sizeof af->path];
+  CGRID_CHECK(fd >= 0, CGRID_ERR_WRITE, "cannot write '%s': %s", target_of(path, t, sizeof t),
               strerror(errno));
   mode_t mask = umask(0); /* mkstemp makes 0600: give the file the usual mode */
   umask(mask);
@@ -26,7 +42,8 @@ cgrid_status cgrid_atomic_open(cgrid_atomic_file *af, const char *path) {
   if (!af->f) {
     close(fd);
     unlink(af->tmp);
-    return CGRID_ERR(CGRID_ERR_WRITE, "cannot open '%s': %s", af->tmp, strerror(errno));
+    return CGRID_ERR(CGRID_ERR_WRITE, "cannot write '%s': %s", target_of(path, t, sizeof t),
+                     strerror(errno));
   }
   return CGRID_SUCCESS;
 }
@@ -40,16 +57,18 @@ cgrid_status cgrid_atomic_close(cgrid_atomic_file *af, int ok) {
   int saved = errno;
   err |= fclose(af->f) != 0;
   af->f = NULL;
+  char t[sizeof af->path];
   if (!ok || err) {
     unlink(af->tmp);
     if (!ok) return CGRID_SUCCESS; /* the caller reports its own error */
-    return CGRID_ERR(CGRID_ERR_WRITE, "writing '%s' failed: %s", af->path, strerror(saved));
+    return CGRID_ERR(CGRID_ERR_WRITE, "cannot write '%s': %s",
+                     target_of(af->path, t, sizeof t), strerror(saved));
   }
   if (rename(af->tmp, af->path) != 0) {
     saved = errno;
     unlink(af->tmp);
-    return CGRID_ERR(CGRID_ERR_WRITE, "cannot rename '%s' to '%s': %s", af->tmp, af->path,
-                     strerror(saved));
+    return CGRID_ERR(CGRID_ERR_WRITE, "cannot write '%s' (renaming its temporary): %s",
+                     target_of(af->path, t, sizeof t), strerror(saved));
   }
   return CGRID_SUCCESS;
 }
@@ -73,7 +92,6 @@ cgrid_status cgrid_make_folder(const char *dir) {
 }
 
 /* ---- output sets: a command's files appear together or not at all ---- */
-#define OUTSET_PREFIX ".cgrid-tmp."
 
 typedef struct {
   char *path, *tmp; /* tmp: set once the temporary's name was handed out */
@@ -94,6 +112,8 @@ struct cgrid_outset_s {
   size_t nout;
   char **swept; /* folders already cleared of stale temporaries */
   size_t nswept;
+  char **made; /* folders this set created, outer first: removed again if empty on abort */
+  size_t nmade;
   int in_place, done;
 };
 
@@ -128,6 +148,8 @@ cgrid_status cgrid_outset_destroy(cgrid_outset *os) {
     free(s->out[i].dir);
   }
   for (size_t i = 0; i < s->nswept; i++) free(s->swept[i]);
+  for (size_t i = 0; i < s->nmade; i++) free(s->made[i]);
+  free(s->made);
   free(s->in);
   free(s->out);
   free(s->swept);
@@ -280,6 +302,28 @@ static void sweep(const char *dir) {
   closedir(d);
 }
 
+/* Every folder on the way to dir that does not exist yet (cgrid_make_folder
+ * is about to create it), outer first. */
+static cgrid_status note_missing(cgrid_outset os, const char *dir) {
+  char buf[4096];
+  snprintf(buf, sizeof buf, "%s", dir);
+  size_t len = strlen(buf);
+  for (size_t i = 1; i <= len; i++) {
+    if (buf[i] != '/' && buf[i] != '\0') continue;
+    char c = buf[i];
+    buf[i] = '\0';
+    struct stat st;
+    if (stat(buf, &st) != 0 && errno == ENOENT) {
+      CGRID_CALL(grow(&os->made, os->nmade, sizeof *os->made));
+      CGRID_CHECK((os->made[os->nmade] = dup_str(buf)) != NULL, CGRID_ERR_OUT_OF_MEMORY,
+                  "output set");
+      os->nmade++;
+    }
+    buf[i] = c;
+  }
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_outset_temp(cgrid_outset os, const char *path, const char **tmp) {
   CGRID_CHECK(os && path && tmp && !os->done, CGRID_ERR_INVALID_ARG,
               "output set, path or result is NULL");
@@ -291,6 +335,7 @@ cgrid_status cgrid_outset_temp(cgrid_outset os, const char *path, const char **t
     size_t k = 0;
     while (k < os->nswept && strcmp(os->swept[k], f->dir)) k++;
     if (k == os->nswept) { /* first file in this folder */
+      CGRID_CALL(note_missing(os, f->dir));
       CGRID_CALL(cgrid_make_folder(f->dir));
       sweep(f->dir);
       CGRID_CALL(grow(&os->swept, os->nswept, sizeof *os->swept));
@@ -312,6 +357,7 @@ cgrid_status cgrid_outset_abort(cgrid_outset os) {
   CGRID_CHECK(os != NULL, CGRID_ERR_INVALID_ARG, "output set is NULL");
   for (size_t i = 0; i < os->nout; i++)
     if (os->out[i].tmp) unlink(os->out[i].tmp);
+  for (size_t i = os->nmade; i-- > 0;) rmdir(os->made[i]); /* only if left empty */
   os->done = 1;
   return CGRID_SUCCESS;
 }
