@@ -901,28 +901,63 @@ static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, con
   return CGRID_SUCCESS;
 }
 
+/* The deformed coordinates of geoms[0..n-1] into x[i] (npts*dim each)
+ * from the fields grid_fields made. Each interpolation writes x[i]
+ * itself where the device can use the array as its storage (the geometry's
+ * own x; a caller's array wrapped for the call on the reference path),
+ * else a device buffer that is read straight into x[i] (a caller's array
+ * never goes through the geometry's x); then the rows' part and the
+ * finite check. */
+static cgrid_status deform_to(cgrid_model m, int n, struct cgrid_geometry_s *const *geoms,
+                              double *const *x) {
+  const cgrid_backend *b = m->ctx->backend;
+  int *moved;
+  size_t *bad;
+  CGRID_CALL(cgrid_calloc(n ? n : 1, sizeof(int) + sizeof(size_t), &bad));
+  moved = (int *)(bad + (n ? n : 1));
+  cgrid_status st = CGRID_SUCCESS;
+  for (int i = 0; i < n && !st; i++) {
+    struct cgrid_geometry_s *g = geoms[i];
+    const size_t bytes = g->npts * g->dim * sizeof(double);
+    cgrid_buf wrap = {0}, *out = x[i] == g->x ? &g->dx : &g->du;
+    if (out == &g->du && bytes && cgrid_host_memory(m->ctx, x[i])) {
+      st = b->buf_alloc_host(m->ctx, &wrap, bytes, x[i]);
+      out = &wrap;
+    }
+    if (!st) st = accumulate(m, g, &g->dx0, out, &moved[i]);
+    if (!st && moved[i]) st = b->buf_read(m->ctx, out, x[i]);
+    if (wrap.p) b->buf_free(m->ctx, &wrap);
+  }
+  if (!st) st = cgrid_rows_deform(m, n, geoms, x, moved, bad); /* x0 + the rows' part */
+  for (int i = 0; i < n && !st; i++) {
+    struct cgrid_geometry_s *g = geoms[i];
+    const size_t size = g->npts * g->dim;
+    if (!moved[i]) { /* in no moving grid */
+      memcpy(x[i], g->x0, size * sizeof(double));
+      continue;
+    }
+    if (bad[i] == SIZE_MAX && cgrid_all_finite(x[i], size, &bad[i])) bad[i] = size;
+    if (bad[i] < size)
+      st = CGRID_ERR(CGRID_ERR_NOT_FINITE,
+                     "the design vector moves point %zu of geometry '%s' to a NaN or infinite "
+                     "coordinate (design values too large?)",
+                     bad[i] / g->dim, g->name);
+  }
+  free(bad);
+  return st;
+}
+
 cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
   CGRID_CALL(check_built(m));
   CGRID_CALL(check_dv(m, D, ndv));
   cgrid_host_threads_pause(m->ctx); /* idle host OpenMP workers spin on the device's cores */
-  const cgrid_backend *b = m->ctx->backend;
   CGRID_CALL(grid_fields(m, D, 1));
-  for (int i = 0; i < m->ngeoms; i++) {
-    struct cgrid_geometry_s *g = m->geoms[i];
-    int moved;
-    CGRID_CALL(accumulate(m, g, &g->dx0, &g->dx, &moved));
-    if (moved) CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
-    if (cgrid_rows_add(m, g, moved ? NULL : g->x0, g->x)) /* x0 + the rows' part */
-      moved = 1;
-    else if (!moved)
-      memcpy(g->x, g->x0, g->npts * g->dim * sizeof(double)); /* in no moving grid */
-    size_t bad;
-    CGRID_CHECK(!moved || cgrid_all_finite(g->x, g->npts * g->dim, &bad), CGRID_ERR_NOT_FINITE,
-                "the design vector moves point %zu of geometry '%s' to a NaN or infinite "
-                "coordinate (design values too large?)",
-                bad / g->dim, g->name);
-  }
-  return CGRID_SUCCESS;
+  double **x;
+  CGRID_CALL(cgrid_calloc(m->ngeoms ? m->ngeoms : 1, sizeof *x, &x));
+  for (int i = 0; i < m->ngeoms; i++) x[i] = m->geoms[i]->x;
+  cgrid_status st = deform_to(m, m->ngeoms, m->geoms, x);
+  free(x);
+  return st;
 }
 
 /* Copy a grid's perturbation of the last deform to the host if it is not

@@ -110,6 +110,7 @@ typedef struct {
   double *hfield; /* n*nnodes*fs: the stacked field */
   double *hout;   /* nslots*dim: the last stacked W field */
   double *hg;     /* n*nnodes*dim: the last stacked W^T u */
+  double *hseed;  /* nslots*dim, aligned: the last stacked VJP seed (made on first use) */
 } cgrid_row;
 
 struct cgrid_ffd_s {
@@ -262,6 +263,14 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform);
  * (one pass); 1 if any row moved it, else x is untouched. */
 int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s *geom,
                    const double *base, double *x);
+/* The rows' part of a deformation of geoms[0..n-1] into x[i] (npts*dim
+ * each): x[i] = (moved[i] ? x[i] : x0) + the rows' W field, moved[i] set
+ * where a row moves geometry i, and bad[i] the index of the first
+ * non-finite value of x[i] (npts*dim: none) where a row wrote it, else
+ * SIZE_MAX: one pass over every row point, checked while in cache. */
+cgrid_status cgrid_rows_deform(const struct cgrid_model_s *m, int n,
+                               struct cgrid_geometry_s *const *geoms, double *const *x,
+                               int *moved, size_t *bad);
 /* out += the rows' part of the VJP: one transposed interpolation per row. */
 cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geometry *geoms,
                             const double *const *u, double *out);

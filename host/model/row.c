@@ -552,6 +552,7 @@ void cgrid_rows_free(struct cgrid_model_s *m) {
     free(row->hfield);
     free(row->hout);
     free(row->hg);
+    free(row->hseed);
     for (int k = 0; k < row->n; k++) row->g[k]->in_row = 0;
     free(row->g);
   }
@@ -628,23 +629,70 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
   return CGRID_SUCCESS;
 }
 
+/* x = base + (R) d for the points lo..hi-1, each point alone: rot_apply's
+ * arithmetic (vec_of's 0 as the third component of a 2-D vector, the same
+ * products and sums in the same order: the same bits) written out, R's
+ * entries held in registers (the call per point was a third of a row's
+ * deformation). x may be base. Returns 1 if a value written is not finite,
+ * so that a finite block needs no second pass: v - v is +0 for finite v
+ * and NaN else, and sums of those are 0 unless one is NaN (no compare or
+ * branch per value). */
+static int turn_block(const double *R, int dim, size_t lo, size_t hi, const double *d,
+                      const double *base, double *x) {
+  double c0 = 0, c1 = 0, c2 = 0;
+  if (!R)
+    for (size_t q = lo * dim; q < hi * dim; q++) {
+      const double o = base[q] + d[q];
+      x[q] = o;
+      c0 += o - o;
+    }
+  else if (dim == 3) {
+    const double r0 = R[0], r1 = R[1], r2 = R[2], r3 = R[3], r4 = R[4], r5 = R[5], r6 = R[6],
+                 r7 = R[7], r8 = R[8];
+    for (size_t p = lo; p < hi; p++) {
+      const double u0 = d[3 * p], u1 = d[3 * p + 1], u2 = d[3 * p + 2];
+      const double o0 = base[3 * p] + (r0 * u0 + r1 * u1 + r2 * u2),
+                   o1 = base[3 * p + 1] + (r3 * u0 + r4 * u1 + r5 * u2),
+                   o2 = base[3 * p + 2] + (r6 * u0 + r7 * u1 + r8 * u2);
+      x[3 * p] = o0;
+      x[3 * p + 1] = o1;
+      x[3 * p + 2] = o2;
+      c0 += o0 - o0;
+      c1 += o1 - o1;
+      c2 += o2 - o2;
+    }
+  } else {
+    const double r0 = R[0], r1 = R[1], r2 = R[2], r3 = R[3], r4 = R[4], r5 = R[5];
+    for (size_t p = lo; p < hi; p++) {
+      const double u0 = d[2 * p], u1 = d[2 * p + 1], u2 = 0;
+      const double o0 = base[2 * p] + (r0 * u0 + r1 * u1 + r2 * u2),
+                   o1 = base[2 * p + 1] + (r3 * u0 + r4 * u1 + r5 * u2);
+      x[2 * p] = o0;
+      x[2 * p + 1] = o1;
+      c0 += o0 - o0;
+      c1 += o1 - o1;
+    }
+  }
+  return c0 + c1 + c2 != 0;
+}
+
+/* The turn of association a's row part for its points lo..hi-1 (NULL: the
+ * lead's frame, no turn) and that part (its first point's). */
+static const double *row_part(const struct cgrid_model_s *m, const cgrid_assoc *a,
+                              const double **R) {
+  const cgrid_row *row = &m->rows[a->row];
+  *R = row->shared && a->g != row->g[0] ? a->g->R : NULL; /* the lead's field, turned */
+  return row->hout + a->slot0 * a->geom->dim;
+}
+
 /* x = base + (R_k) d over a geometry's points: one pass, each point alone
  * (the same bits whatever the threads) */
 static void turn_add(const double *R, int dim, size_t n, const double *d, const double *base,
                      double *x) {
+  const size_t blk = ROW_PAR_MIN;
 #pragma omp parallel for schedule(static) if (n >= ROW_PAR_MIN)
-  for (size_t p = 0; p < n; p++) {
-    const double *u = d + p * dim, *b = base + p * dim;
-    double *o = x + p * dim;
-    if (!R)
-      for (int c = 0; c < dim; c++) o[c] = b[c] + u[c];
-    else {
-      double v[3], w[3];
-      vec_of(u, dim, v);
-      rot_apply(R, v, w);
-      for (int c = 0; c < dim; c++) o[c] = b[c] + w[c];
-    }
-  }
+  for (size_t lo = 0; lo < n; lo += blk)
+    (void)turn_block(R, dim, lo, n - lo < blk ? n : lo + blk, d, base, x);
 }
 
 int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s *geom,
@@ -654,13 +702,78 @@ int cgrid_rows_add(const struct cgrid_model_s *m, const struct cgrid_geometry_s 
   for (int i = 0; i < m->nassoc; i++) {
     const cgrid_assoc *a = &m->assoc[i];
     if (a->geom != geom || a->row < 0) continue;
-    const cgrid_row *row = &m->rows[a->row];
-    const double *d = row->hout + a->slot0 * dim, *b = any || !base ? x : base;
-    /* a copy of a shared row: the lead's field at its points, turned */
-    turn_add(row->shared && a->g != row->g[0] ? a->g->R : NULL, dim, geom->npts, d, b, x);
+    const double *R, *d = row_part(m, a, &R), *b = any || !base ? x : base;
+    turn_add(R, dim, geom->npts, d, b, x);
     any = 1;
   }
   return any;
+}
+
+/* A block of a geometry's points for cgrid_rows_deform: geometry i of the
+ * list, points lo..hi-1, the first of its row associations at a0. */
+typedef struct {
+  int i, a0;
+  size_t lo, hi, bad; /* bad: first non-finite value of the block (offset in x[i]) */
+} row_block;
+
+/* Room for `need` blocks in *blk (freed on failure). */
+static cgrid_status grow_blocks(row_block **blk, size_t *cap, size_t need) {
+  if (need <= *cap) return CGRID_SUCCESS;
+  *cap = 2 * need;
+  row_block *t = realloc(*blk, *cap * sizeof *t);
+  if (!t) free(*blk);
+  *blk = t;
+  CGRID_CHECK(t != NULL, CGRID_ERR_OUT_OF_MEMORY, "out of memory for %zu point blocks", *cap);
+  return CGRID_SUCCESS;
+}
+
+cgrid_status cgrid_rows_deform(const struct cgrid_model_s *m, int n,
+                               struct cgrid_geometry_s *const *geoms, double *const *x,
+                               int *moved, size_t *bad) {
+  for (int i = 0; i < n; i++) bad[i] = SIZE_MAX;
+  if (!m->nrows) return CGRID_SUCCESS;
+  size_t nb = 0, cap = 0, points = 0;
+  row_block *blk = NULL;
+  for (int i = 0; i < n; i++) { /* blocks of about ROW_PAR_MIN points */
+    const struct cgrid_geometry_s *g = geoms[i];
+    int a0 = 0;
+    while (a0 < m->nassoc && (m->assoc[a0].geom != g || m->assoc[a0].row < 0)) a0++;
+    if (a0 == m->nassoc || !g->npts) continue;
+    size_t k = (g->npts + ROW_PAR_MIN - 1) / ROW_PAR_MIN, len = (g->npts + k - 1) / k;
+    CGRID_CALL(grow_blocks(&blk, &cap, nb + k));
+    for (size_t lo = 0; lo < g->npts; lo += len)
+      blk[nb++] = (row_block){i, a0, lo, g->npts - lo < len ? g->npts : lo + len, SIZE_MAX};
+    points += g->npts;
+  }
+  /* one pass over every row point: each block takes its geometry's row
+   * associations in order and checks what it wrote while it is in cache */
+#pragma omp parallel for schedule(dynamic, 1) if (points >= 2 * ROW_PAR_MIN)
+  for (size_t b = 0; b < nb; b++) {
+    row_block *k = &blk[b];
+    const struct cgrid_geometry_s *g = geoms[k->i];
+    const int dim = g->dim;
+    double *xi = x[k->i];
+    int first = 1, any = 0;
+    for (int i = k->a0; i < m->nassoc; i++) {
+      const cgrid_assoc *a = &m->assoc[i];
+      if (a->geom != g || a->row < 0) continue;
+      const double *R, *d = row_part(m, a, &R), *base = first && !moved[k->i] ? g->x0 : xi;
+      any |= turn_block(R, dim, k->lo, k->hi, d, base, xi);
+      first = 0;
+    }
+    size_t j; /* where: the index the scan of the whole array would give */
+    if (any && !cgrid_all_finite(xi + k->lo * dim, (k->hi - k->lo) * dim, &j))
+      k->bad = k->lo * dim + j;
+  }
+  for (size_t b = 0; b < nb; b++) { /* a geometry's blocks in order: the first bad value */
+    const row_block *k = &blk[b];
+    const size_t size = geoms[k->i]->npts * geoms[k->i]->dim;
+    if (bad[k->i] == SIZE_MAX) bad[k->i] = size;
+    if (bad[k->i] == size && k->bad != SIZE_MAX) bad[k->i] = k->bad;
+    moved[k->i] = 1;
+  }
+  free(blk);
+  return CGRID_SUCCESS;
 }
 
 /* out += L_k^T T_lead^T R_k^T g for copy k's node gradient g (host). */
@@ -710,6 +823,62 @@ cgrid_status cgrid_row_copy_vjp(struct cgrid_model_s *m, struct cgrid_grid_s *g,
   return st;
 }
 
+/* The stacked seed of a row's VJP in seed: u of the geometries given at
+ * their slots, a shared row's copies' turned back (rot_apply_t's
+ * arithmetic written out) so that W^T sums into the lead; slots of
+ * geometries not given are 0. One pass over blocks of points. */
+static cgrid_status stack_seed(const struct cgrid_model_s *m, int r, int ngeom,
+                               const cgrid_geometry *geoms, const double *const *u, double *seed,
+                               int *any) {
+  const cgrid_row *row = &m->rows[r];
+  const int dim = row->g[0]->dim;
+  size_t nb = 0, cap = 0, covered = 0;
+  row_block *blk = NULL;
+  for (int i = 0; i < m->nassoc; i++) {
+    const cgrid_assoc *a = &m->assoc[i];
+    if (a->row != r) continue;
+    int j = 0;
+    while (j < ngeom && geoms[j] != a->geom) j++;
+    if (j == ngeom || !a->geom->npts) continue;
+    const size_t np = a->geom->npts, k = (np + ROW_PAR_MIN - 1) / ROW_PAR_MIN, len = (np + k - 1) / k;
+    CGRID_CALL(grow_blocks(&blk, &cap, nb + k));
+    for (size_t lo = 0; lo < np; lo += len) /* i: the association, a0: the seed */
+      blk[nb++] = (row_block){i, j, lo, np - lo < len ? np : lo + len, 0};
+    covered += np;
+  }
+  *any = nb > 0;
+  if (covered < row->nslots) memset(seed, 0, row->nslots * dim * sizeof(double));
+#pragma omp parallel for schedule(dynamic, 1) if (covered >= 2 * ROW_PAR_MIN)
+  for (size_t b = 0; b < nb; b++) {
+    const row_block *k = &blk[b];
+    const cgrid_assoc *a = &m->assoc[k->i];
+    const double *up = u[k->a0];
+    double *sp = seed + a->slot0 * dim;
+    if (!row->shared || a->g == row->g[0]) {
+      memcpy(sp + k->lo * dim, up + k->lo * dim, (k->hi - k->lo) * dim * sizeof(double));
+      continue;
+    }
+    const double *R = a->g->R;
+    const double r0 = R[0], r1 = R[1], r2 = R[2], r3 = R[3], r4 = R[4], r5 = R[5], r6 = R[6],
+                 r7 = R[7], r8 = R[8];
+    if (dim == 3)
+      for (size_t p = k->lo; p < k->hi; p++) {
+        const double v0 = up[3 * p], v1 = up[3 * p + 1], v2 = up[3 * p + 2];
+        sp[3 * p] = r0 * v0 + r3 * v1 + r6 * v2;
+        sp[3 * p + 1] = r1 * v0 + r4 * v1 + r7 * v2;
+        sp[3 * p + 2] = r2 * v0 + r5 * v1 + r8 * v2;
+      }
+    else
+      for (size_t p = k->lo; p < k->hi; p++) {
+        const double v0 = up[2 * p], v1 = up[2 * p + 1], v2 = 0;
+        sp[2 * p] = r0 * v0 + r3 * v1 + r6 * v2;
+        sp[2 * p + 1] = r1 * v0 + r4 * v1 + r7 * v2;
+      }
+  }
+  free(blk);
+  return CGRID_SUCCESS;
+}
+
 cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geometry *geoms,
                             const double *const *u, double *out) {
   const cgrid_backend *b = m->ctx->backend;
@@ -717,36 +886,24 @@ cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geom
     cgrid_row *row = &m->rows[r];
     struct cgrid_grid_s *l = row->g[0];
     const int dim = l->dim;
-    const size_t nn = l->nnodes;
+    const size_t nn = l->nnodes, bytes = (row->nslots ? row->nslots : 1) * dim * sizeof(double);
     int any = 0;
-    double *seed;
-    CGRID_CALL(cgrid_calloc((row->nslots ? row->nslots : 1) * dim, sizeof(double), &seed));
-    for (int i = 0; i < m->nassoc; i++) { /* the stacked seed */
-      const cgrid_assoc *a = &m->assoc[i];
-      if (a->row != r) continue;
-      for (int j = 0; j < ngeom; j++)
-        if (geoms[j] == a->geom) {
-          const size_t np = a->geom->npts;
-          if (row->shared && a->g != row->g[0]) { /* turned back: W^T sums into the lead */
-#pragma omp parallel for schedule(static) if (np >= ROW_PAR_MIN)
-            for (size_t p = 0; p < np; p++) {
-              double v[3], o[3];
-              vec_of(u[j] + p * dim, dim, v);
-              rot_apply_t(a->g->R, v, o);
-              memcpy(seed + (a->slot0 + p) * dim, o, dim * sizeof(double));
-            }
-          } else
-            memcpy(seed + a->slot0 * dim, u[j], a->geom->npts * dim * sizeof(double));
-          any = 1;
-          break;
-        }
-    }
-    cgrid_status st = any ? b->buf_write(m->ctx, &row->dseed, seed) : CGRID_SUCCESS;
-    free(seed);
+    if (!row->hseed) /* kept: a fresh array each call cost its page faults */
+      CGRID_CALL(cgrid_calloc_aligned(bytes / sizeof(double), sizeof(double), &row->hseed));
+    CGRID_CALL(stack_seed(m, r, ngeom, geoms, u, row->hseed, &any));
     if (!any) continue;
+    /* read in place where the device can (the reference path: no copy) */
+    cgrid_buf wrap = {0}, *seed = &row->dseed;
+    cgrid_status st;
+    if (cgrid_host_readable(m->ctx, row->hseed)) {
+      st = b->buf_wrap_read(m->ctx, &wrap, bytes, row->hseed);
+      seed = &wrap;
+    } else
+      st = b->buf_write(m->ctx, &row->dseed, row->hseed);
+    if (!st) st = b->interp_t(m->ctx, &row->ip, seed, &row->dgnode);
+    if (!st) st = b->buf_read(m->ctx, &row->dgnode, row->hg);
+    if (wrap.p) b->buf_free(m->ctx, &wrap); /* read back: the queue has finished */
     CGRID_CALL(st);
-    CGRID_CALL(b->interp_t(m->ctx, &row->ip, &row->dseed, &row->dgnode));
-    CGRID_CALL(b->buf_read(m->ctx, &row->dgnode, row->hg));
     double *gl;
     CGRID_CALL(cgrid_calloc(nn * dim, sizeof(double), &gl));
     if (row->shared) /* one product: hg is already the lead's sum */
