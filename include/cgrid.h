@@ -593,6 +593,22 @@ CGRID_EXPORT cgrid_status cgrid_model_dv_location(cgrid_model m, int k, cgrid_gr
 /** Deform every geometry: x = x_orig + sum_g W_g T_g L D, from the
  *  original coordinates, on the context's device. */
 CGRID_EXPORT cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv);
+/** Deform the geometries geoms[0..ngeom-1] by D into caller memory:
+ *  out[i] (nout[i] = npts*dim values of geoms[i], point-major, owned by
+ *  the caller) receives the coordinates cgrid_model_deform would give
+ *  geoms[i], bit for bit; geometries not listed are not computed. Each
+ *  result is written straight into out[i] (the reference path interpolates
+ *  into it; a device's result is read into it), never through the model's
+ *  arrays. The model's own state is left as the last cgrid_model_deform
+ *  made it: cgrid_geometry_coords (deformed = 1), cgrid_grid_perturbation
+ *  and what reads them (outputs, mesh quality) still give that
+ *  deformation. CGRID_ERR_INVALID_ARG for a NULL array, a geometry of
+ *  another model or listed twice, a wrong nout[i], or an out[i] that
+ *  overlaps another out, D or the model's coordinate arrays; on any error
+ *  the out arrays hold no defined values. */
+CGRID_EXPORT cgrid_status cgrid_model_deform_into(cgrid_model m, const double *D, size_t ndv,
+                                                  int ngeom, const cgrid_geometry *geoms,
+                                                  double *const *out, const size_t *nout);
 /** Perturbation field of grid g from the last deform (nnodes*dim). */
 CGRID_EXPORT cgrid_status cgrid_grid_perturbation(cgrid_grid g, const double **field);
 /** Table of grid g: T[(node*ncol + p)*dim + c] for its ncol design points

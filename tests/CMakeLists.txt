@@ -74,6 +74,7 @@ target_sources(test_format_example PRIVATE ${CMAKE_SOURCE_DIR}/docs/examples/for
 target_include_directories(test_formats PRIVATE ${CGNS_INCLUDE_DIR})
 cgrid_test(test_case BOTH)
 cgrid_test(test_rows BOTH)
+cgrid_test(test_deform_into BOTH)
 # A CLI script: the cgrid binary, the source and data folders (then ARGS),
 # on the reference path with the build's own cache folder.
 function(cgrid_cli_test name)

@@ -998,6 +998,113 @@ cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes, in
   return CGRID_SUCCESS;
 }
 
+/* ---- deformation into caller memory ------------------------------------ */
+/* An address range of the arguments of cgrid_model_deform_into: who >= 0
+ * out[who], -1 the design vector, else the coordinates of model geometry
+ * (-2 - who) / 2, original where (-2 - who) is even. */
+typedef struct {
+  uintptr_t lo, hi;
+  int who;
+} span;
+
+static int span_cmp(const void *a, const void *b) {
+  const span *x = a, *y = b;
+  return (x->lo > y->lo) - (x->lo < y->lo);
+}
+
+static int ptr_cmp(const void *a, const void *b) {
+  uintptr_t x = (uintptr_t) * (void *const *)a, y = (uintptr_t) * (void *const *)b;
+  return (x > y) - (x < y);
+}
+
+static void add_span(span *s, size_t *n, const void *p, size_t values, int who) {
+  if (!values) return; /* an empty array overlaps nothing */
+  s[*n] = (span){(uintptr_t)p, (uintptr_t)p + values * sizeof(double), who};
+  (*n)++;
+}
+
+/* What an overlapping pair of spans is, for the message. */
+static cgrid_status overlap_error(cgrid_model m, const cgrid_geometry *geoms, const span *a,
+                                  const span *b) {
+  if (a->who < 0) { /* the out first */
+    const span *t = a;
+    a = b;
+    b = t;
+  }
+  if (b->who >= 0)
+    return CGRID_ERR(CGRID_ERR_INVALID_ARG, "out[%d] and out[%d] (geometries '%s' and '%s') overlap",
+                     a->who < b->who ? a->who : b->who, a->who < b->who ? b->who : a->who,
+                     geoms[a->who < b->who ? a->who : b->who]->name,
+                     geoms[a->who < b->who ? b->who : a->who]->name);
+  if (b->who == -1)
+    return CGRID_ERR(CGRID_ERR_INVALID_ARG, "out[%d] (geometry '%s') overlaps the design vector",
+                     a->who, geoms[a->who]->name);
+  int k = (-2 - b->who) / 2;
+  return CGRID_ERR(CGRID_ERR_INVALID_ARG,
+                   "out[%d] (geometry '%s') overlaps the model's %s coordinates of geometry '%s' "
+                   "(the output must be the caller's own memory)",
+                   a->who, geoms[a->who]->name, (-2 - b->who) % 2 ? "deformed" : "original",
+                   m->geoms[k]->name);
+}
+
+/* The outputs of cgrid_model_deform_into: sizes, distinct geometries of m,
+ * and no out that overlaps another, D or the model's coordinates. */
+static cgrid_status check_outputs(cgrid_model m, const double *D, size_t ndv, int n,
+                                  const cgrid_geometry *geoms, double *const *out,
+                                  const size_t *nout) {
+  CGRID_CHECK(n >= 0 && (n == 0 || (geoms && out && nout)), CGRID_ERR_INVALID_ARG,
+              "geometries, output arrays or their sizes are NULL (or ngeom %d < 0)", n);
+  for (int i = 0; i < n; i++) {
+    const struct cgrid_geometry_s *g = geoms[i];
+    CGRID_CHECK(g && g->model == m, CGRID_ERR_INVALID_ARG,
+                "geometry %d is NULL or of another model", i);
+    CGRID_CHECK(nout[i] == g->npts * g->dim, CGRID_ERR_INVALID_ARG,
+                "out[%d] has %zu values; geometry '%s' needs %zu (npts*dim)", i, nout[i], g->name,
+                g->npts * g->dim);
+    CGRID_CHECK(out[i] || !nout[i], CGRID_ERR_INVALID_ARG, "out[%d] (geometry '%s') is NULL", i,
+                g->name);
+  }
+  size_t ns = 0, cap = (size_t)n + 1 + 2 * (size_t)m->ngeoms;
+  span *s;
+  CGRID_CALL(cgrid_calloc(cap, sizeof *s + sizeof(void *), &s));
+  const void **sorted = (const void **)(s + cap);
+  memcpy(sorted, geoms, n * sizeof *sorted);
+  qsort(sorted, n, sizeof *sorted, ptr_cmp);
+  cgrid_status st = CGRID_SUCCESS;
+  for (int i = 1; i < n && !st; i++)
+    if (sorted[i] == sorted[i - 1])
+      st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "geometry '%s' is listed twice",
+                     ((const struct cgrid_geometry_s *)sorted[i])->name);
+  for (int i = 0; i < n; i++) add_span(s, &ns, out[i], nout[i], i);
+  add_span(s, &ns, D, ndv, -1);
+  for (int k = 0; k < m->ngeoms; k++) {
+    const struct cgrid_geometry_s *g = m->geoms[k];
+    add_span(s, &ns, g->x0, g->npts * g->dim, -2 - 2 * k);
+    add_span(s, &ns, g->x, g->npts * g->dim, -3 - 2 * k);
+  }
+  qsort(s, ns, sizeof *s, span_cmp);
+  /* every pair that overlaps: b after a in start order with b.lo < a.hi */
+  for (size_t a = 0; a < ns && !st; a++)
+    for (size_t b = a + 1; b < ns && s[b].lo < s[a].hi && !st; b++)
+      if (s[a].who >= 0 || s[b].who >= 0) st = overlap_error(m, geoms, &s[a], &s[b]);
+  free(s);
+  return st;
+}
+
+cgrid_status cgrid_model_deform_into(cgrid_model m, const double *D, size_t ndv, int ngeom,
+                                     const cgrid_geometry *geoms, double *const *out,
+                                     const size_t *nout) {
+  CGRID_CALL(check_built(m));
+  CGRID_CALL(check_dv(m, D, ndv));
+  CGRID_CALL(check_outputs(m, D, ndv, ngeom, geoms, out, nout));
+  cgrid_host_threads_pause(m->ctx);
+  /* the last deformation's perturbations to the host first: the fields
+   * below overwrite the device's (as a JVP does) */
+  for (int i = 0; i < m->ngrids; i++) CGRID_CALL(fetch_field(m->grids[i]));
+  CGRID_CALL(grid_fields(m, D, 0));
+  return deform_to(m, ngeom, geoms, out);
+}
+
 cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v, size_t ndv,
                              double *out, size_t nout) {
   CGRID_CALL(check_built(m));
