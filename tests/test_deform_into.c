@@ -99,6 +99,18 @@ static double *copy_of(const double *x, size_t n) {
   return c;
 }
 
+/* grid i's perturbation of the last deformation (*n values) */
+static const double *perturbation(cgrid_model m, int i, size_t *n) {
+  cgrid_grid g;
+  cgrid_grid_info info;
+  const double *p;
+  T_OK(cgrid_model_grid_at(m, i, &g));
+  T_OK(cgrid_grid_get_info(g, &info));
+  T_OK(cgrid_grid_perturbation(g, &p));
+  *n = info.nnodes * info.dim;
+  return p;
+}
+
 static void check_model(const char *what, fixture *f) {
   double *D1 = calloc(f->ndv, sizeof(double)), *D2 = calloc(f->ndv, sizeof(double));
   for (int k = 0; k < f->ndv; k++) {
@@ -114,14 +126,10 @@ static void check_model(const char *what, fixture *f) {
     T_OK(cgrid_geometry_coords(f->g[i], 1, &x, NULL));
     x1[i] = copy_of(x, f->n[i]);
   }
+  size_t np[NB + 1];
   for (int i = 0; i < ngr; i++) {
-    cgrid_grid g;
-    cgrid_grid_info info;
-    const double *p;
-    T_OK(cgrid_model_grid_at(f->m, i, &g));
-    T_OK(cgrid_grid_get_info(g, &info));
-    T_OK(cgrid_grid_perturbation(g, &p));
-    pert1[i] = copy_of(p, info.nnodes * info.dim);
+    const double *p = perturbation(f->m, i, &np[i]);
+    pert1[i] = copy_of(p, np[i]);
   }
   T_OK(cgrid_model_deform(f->m, D1, f->ndv)); /* the fields on the device only, again */
   /* outputs at page-aligned and at odd addresses (a device reads into
@@ -141,13 +149,7 @@ static void check_model(const char *what, fixture *f) {
             "%s: deform_into changed the last deformed coordinates of geometry %d", what, i);
   }
   for (int i = 0; i < ngr; i++) {
-    cgrid_grid g;
-    cgrid_grid_info info;
-    const double *p;
-    T_OK(cgrid_model_grid_at(f->m, i, &g));
-    T_OK(cgrid_grid_get_info(g, &info));
-    T_OK(cgrid_grid_perturbation(g, &p));
-    T_CHECK(!memcmp(p, pert1[i], info.nnodes * info.dim * sizeof(double)),
+    T_CHECK(!memcmp(perturbation(f->m, i, &np[i]), pert1[i], np[i] * sizeof(double)),
             "%s: deform_into changed the perturbation of grid %d", what, i);
     free(pert1[i]);
   }
