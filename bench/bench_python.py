@@ -1,12 +1,15 @@
 """Per-call overhead of the Python package against the bare C calls.
 
 For a point set of 1e2, 1e4 and 1e6 points in the paper's Fig. 3 grid
-(21x11, 16 design variables), times Case.deform (copy and view), Case.vjp
-and the same C functions called through cffi with nothing around them
-(cgrid_model_deform; cgrid_model_vjp), medians of calls made in turn. One JSON
-line per size, with each Python call's time over its C call's (*_ratio)
-and the time of the copies deform returns by default alone (np_copy_s; the
-copy variant's ratio without them: deform_copy_less_copy_ratio):
+(21x11, 16 design variables), times Case.deform (default: new arrays the
+library writes into; out=: given arrays; copy=False: views), Case.vjp and
+the C functions called through cffi with nothing around them
+(cgrid_model_deform; cgrid_model_deform_into into kept arrays;
+cgrid_model_vjp), medians of calls made in turn. One JSON line per size,
+with each Python call's time over cgrid_model_deform's or
+cgrid_model_vjp's (*_ratio) and the time of NumPy copies of the
+coordinates alone (np_copy_s: what the default deform cost when it
+copied the library's arrays; deform_copy_less_copy_ratio subtracts it):
 
     build-py/venv/bin/python bench/bench_python.py [--device ref] [REPO]
 """
@@ -60,9 +63,17 @@ def main():
         model, geom = c._model, c._geoms["cloud"][0]
         pD, pu, pg = ffi.from_buffer("double[]", D), ffi.from_buffer("double[]", u), ffi.from_buffer("double[]", g)
         geoms, seeds = ffi.new("cgrid_geometry[]", [geom]), ffi.new("double *[]", [pu])
+        names = list(c.geometries)
+        kept = {k: np.empty(s) for k, s in c.geometries.items()}  # deform_into's and out='s arrays
+        hs = ffi.new("cgrid_geometry[]", [c._geoms[k].handle for k in names])
+        bufs = [ffi.from_buffer("double[]", kept[k]) for k in names]  # alive while ps is used
+        ps = ffi.new("double *[]", bufs)
+        ns = ffi.new("size_t[]", [kept[k].size for k in names])
         t = times({
             "c_deform": lambda: lib.cgrid_model_deform(model, pD, D.size),
+            "c_deform_into": lambda: lib.cgrid_model_deform_into(model, pD, D.size, len(names), hs, ps, ns),
             "py_deform_copy": lambda: c.deform(D),
+            "py_deform_out": lambda: c.deform(D, out=kept),
             "py_deform_view": lambda: c.deform(D, copy=False),
             "c_vjp": lambda: lib.cgrid_model_vjp(model, 1, geoms, seeds, pg, g.size),
             "py_vjp": lambda: c.vjp({"cloud": u}, out=g),
@@ -76,6 +87,8 @@ def main():
                           "deform_overhead_us": 1e6 * (t["py_deform_view"] - t["c_deform"]),
                           "vjp_overhead_us": 1e6 * (t["py_vjp"] - t["c_vjp"]),
                           "deform_copy_ratio": t["py_deform_copy"] / t["c_deform"],
+                          "deform_out_ratio": t["py_deform_out"] / t["c_deform"],
+                          "c_deform_into_ratio": t["c_deform_into"] / t["c_deform"],
                           "deform_view_ratio": t["py_deform_view"] / t["c_deform"],
                           "vjp_ratio": t["py_vjp"] / t["c_vjp"],
                           "np_copy_s": t_copy,

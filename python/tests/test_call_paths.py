@@ -90,3 +90,48 @@ def test_views_are_new_arrays_and_hold_the_memory_not_the_case(src):
     assert case() is None and owner() is not None and np.array_equal(b, x)
     del a, b, o
     assert owner() is None  # the last view gone: the C case is destroyed, without a collection
+
+
+def test_deform_writes_into_new_or_given_arrays_the_bits_of_the_views(twin):
+    D, E = np.linspace(0, 0.01, 16), np.linspace(0.01, -0.01, 16)
+    views = twin.deform(D, copy=False)
+    before = {k: v.copy() for k, v in views.items()}
+    x = twin.deform(E)  # into new arrays: the library's own ones keep D's
+    for k in x:
+        assert x[k].flags.writeable and not np.shares_memory(x[k], views[k])
+        assert np.array_equal(views[k], before[k])
+    out = {"twin": np.full((201, 2), np.nan)}
+    y = twin.deform(E, out=out)
+    assert y["twin"] is out["twin"] and not np.isnan(out["twin"]).any()  # written in place
+    view = twin.deformed("airfoil")  # brings the library's arrays to E
+    assert np.shares_memory(view, views["airfoil"])
+    e = twin.deform(E, copy=False)
+    for k in x:  # bit for bit the old path's copy of the views
+        assert np.array_equal(x[k], e[k]) and np.array_equal(y[k], e[k])
+        assert not np.array_equal(x[k], before[k])
+    assert np.array_equal(view, e["airfoil"])
+
+
+def test_quality_and_write_follow_a_default_deform(twin, tmp_path):
+    D = np.linspace(0, 0.02, 16)
+    twin.deform(np.zeros(16), copy=False)
+    x = twin.deform(D)
+    twin.write(tmp_path / "out")
+    assert np.array_equal(twin.deformed("airfoil"), x["airfoil"])  # what write() wrote: D's
+    fresh = cgrid.Case(twin._path, device="ref")
+    fresh.deform(D, copy=False)
+    assert twin.quality("airfoil") == fresh.quality("airfoil")
+
+
+def test_deform_refuses_wrong_outputs(twin):
+    D = np.zeros(16)
+    for bad in (np.empty((201, 2), dtype=np.float32), np.empty(401), np.empty((402, 2))[::2]):
+        with pytest.raises(cgrid.InputError, match="out must be"):
+            twin.deform(D, out={"twin": bad})
+    with pytest.raises(cgrid.InputError, match="CGRID_ERR_NOT_FOUND: no geometry 'wing'"):
+        twin.deform(D, out={"wing": np.empty((201, 2))})
+    with pytest.raises(cgrid.InputError, match="copy=True"):
+        twin.deform(D, copy=False, out={"twin": np.empty((201, 2))})
+    one = np.empty((201, 2))
+    with pytest.raises(cgrid.InputError, match="overlap"):
+        twin.deform(D, out={"twin": one, "airfoil": one})  # one array for two geometries

@@ -97,7 +97,9 @@ def test_outputs_are_written_in_place_and_views_share_library_memory(src):
     assert np.shares_memory(view, c.deformed("airfoil"))  # the library's one array
     assert not view.flags.writeable
     assert np.array_equal(view, copied)
-    x2 = c.deform(2 * D)["airfoil"]
+    x2 = c.deform(2 * D)["airfoil"]  # written by the library into a new array
+    assert not np.shares_memory(x2, view) and np.array_equal(view, copied)
+    c.deformed("airfoil")  # brings the library's array to 2 D
     assert np.array_equal(view, x2) and not np.array_equal(view, copied)  # overwritten in place
     out = np.empty((201, 2))
     assert c.jvp("airfoil", D, out=out) is out

@@ -142,11 +142,15 @@ class Case:
     Memory: input arrays that are C-contiguous float64 are passed to the
     library as they are (no copy); others are converted once. Outputs of
     jvp, vjp and jacobian are written by the library straight into the
-    NumPy array returned (or into ``out=``). deform returns copies by
-    default; ``deform(D, copy=False)`` and ``deformed()`` return read-only
-    views of the library's own deformed coordinates, which keep that
-    memory alive (after the Case is gone, until close()) and are
-    overwritten in place by the next deform. Per call, the Python side adds
+    NumPy array returned (or into ``out=``). deform by default returns new
+    arrays (or fills ``out=``) that the library writes straight into
+    (cgrid_model_deform_into: no copy of its own coordinates);
+    ``deform(D, copy=False)`` and ``deformed()`` return read-only views of
+    the library's own deformed coordinates, which keep that memory alive
+    (after the Case is gone, until close()) and are overwritten in place
+    by the next deform(copy=False), or by the first deformed(), quality()
+    or write() after a default deform (which bring the library's arrays
+    to that D). Per call, the Python side adds
     a lock, attribute checks of the arrays and ffi.from_buffer: a
     geometry's handle, size and coordinate addresses are read once, at
     build.
@@ -167,6 +171,7 @@ class Case:
         self._model = lib.cgrid_case_model(self._case)
         self._built = False
         self._deformed = False
+        self._pending = None  # D of the last deform_into, not yet in the library's own arrays
         if build:
             self.build()
 
@@ -215,6 +220,10 @@ class Case:
             # vjp's argument arrays, filled per call (under the lock)
             self._vjp_handles = ffi.new("cgrid_geometry[]", max(1, len(self._geoms)))
             self._vjp_seeds = ffi.new("double *[]", max(1, len(self._geoms)))
+            # deform's: every geometry, its size, and the output pointers
+            self._all_handles = ffi.new("cgrid_geometry[]", [g.handle for g in self._geoms.values()] or 1)
+            self._all_sizes = ffi.new("size_t[]", [g.size for g in self._geoms.values()] or 1)
+            self._outs = ffi.new("double *[]", max(1, len(self._geoms)))
 
     def _list_geometries(self) -> Dict[str, _Geom]:
         n = ffi.new("int *")
@@ -316,14 +325,24 @@ class Case:
         return D
 
     # ---- deformation ------------------------------------------------------
-    def deform(self, D: ArrayLike, *, check_bounds: bool = True, copy: bool = True) -> Dict[str, np.ndarray]:
+    def deform(
+        self,
+        D: ArrayLike,
+        *,
+        check_bounds: bool = True,
+        copy: bool = True,
+        out: Optional[Mapping[str, np.ndarray]] = None,
+    ) -> Dict[str, np.ndarray]:
         """Deform every geometry by design vector D (ndv values) and return
         {name: coordinates (npts, dim)}.
 
         As `cgrid deform`: D is checked against the bounds and the case's
         `checks:` first (InputError naming the first violation;
-        check_bounds=False skips both). copy=False returns read-only views
-        of the library's arrays (see the class docstring)."""
+        check_bounds=False skips both). By default the library writes
+        each geometry's coordinates straight into a new array, or into
+        out[name] where given (writable C-contiguous float64 of npts*dim
+        values; the same array is returned). copy=False returns read-only
+        views of the library's arrays instead (see the class docstring)."""
         with self._lock:
             model = self._need_built()
             Dv = _f64(D, "design vector", self._ndv)
@@ -331,18 +350,44 @@ class Case:
             if check_bounds:
                 check(lib.cgrid_model_check_bounds(model, pD, Dv.size))
                 check(lib.cgrid_case_check(self._case, pD, Dv.size))
-            check(lib.cgrid_model_deform(model, pD, Dv.size))
+            if not copy:
+                if out is not None:
+                    raise fail("CGRID_ERR_INVALID_ARG", "out= is for copy=True (copy=False returns views)")
+                check(lib.cgrid_model_deform(model, pD, Dv.size))
+                self._deformed, self._pending = True, None
+                return {name: g.x.view() for name, g in self._geoms.items()}
+            if out is not None:
+                for name in out:
+                    self._geom(name)  # an unknown name: the error
+            res, outs, keep = {}, self._outs, []
+            for i, (name, g) in enumerate(self._geoms.items()):
+                a = _out(out.get(name) if out is not None else None, (g.npts, g.dim), g.size, name)
+                p = ffi.from_buffer(_DOUBLES, a)
+                outs[i] = p
+                keep.append(p)  # the buffers live until the call returns
+                res[name] = a
+            check(lib.cgrid_model_deform_into(model, pD, Dv.size, len(keep), self._all_handles, outs,
+                                              self._all_sizes))
             self._deformed = True
-            if copy:
-                return {name: g.x.copy() for name, g in self._geoms.items()}
-            return {name: g.x.view() for name, g in self._geoms.items()}
+            self._pending = Dv.copy()  # the library's own arrays still hold an earlier D
+            return res
+
+    def _sync(self) -> None:
+        """Bring the library's own deformed coordinates (views, quality,
+        write) to the last deform's D (under the lock)."""
+        if self._pending is not None:
+            D, self._pending = self._pending, None
+            check(lib.cgrid_model_deform(self._model, ffi.from_buffer(_DOUBLES, D), D.size))
 
     def deformed(self, name: str) -> np.ndarray:
         """Read-only view (npts, dim) of geometry `name`'s coordinates after
         the last deform, without a copy: the library's array, kept at one
-        address for the case's life and overwritten by every deform."""
+        address for the case's life and overwritten by every deform
+        (copy=False; after a default deform, by this call)."""
         with self._lock:
-            return self._geom(name).x.view()
+            g = self._geom(name)
+            self._sync()
+            return g.x.view()
 
     def original(self, name: str) -> np.ndarray:
         """Read-only view (npts, dim) of geometry `name`'s original coordinates."""
@@ -417,6 +462,7 @@ class Case:
             opts.tikhonov, opts.bounds, opts.curve = tikhonov, int(bounds), int(curve)
             D = np.zeros(self._ndv)
             info = ffi.new("cgrid_fit_info *")
+            self._pending = None  # the fit's deformations are the library's last
             check(lib.cgrid_model_fit(self._model, g.handle, ffi.from_buffer("double[]", tv), tv.size, opts,
                                       ffi.from_buffer("double[]", D), D.size, info))
         return FitResult(D, info.obj0, info.obj, info.rms0, info.rms, info.rms_grad, info.iterations,
@@ -429,6 +475,7 @@ class Case:
         (nelem 0 for a geometry without elements)."""
         with self._lock:
             g = self._geom(name)
+            self._sync()
             q = ffi.new("cgrid_mesh_quality_info *")
             check(lib.cgrid_case_mesh_quality(self._case, g.handle, 0.0, q))
             return Quality(int(q.nelem), int(q.ninverted), float(q.worst), int(q.worst_elem),
@@ -445,6 +492,7 @@ class Case:
             self._need_built()
             if not self._deformed:
                 raise fail("CGRID_ERR_STATE", "nothing deformed yet (call deform first)")
+            self._sync()
             if not allow_inverted:
                 for name in self._geoms:
                     q = self.quality(name)

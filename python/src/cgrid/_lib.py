@@ -65,6 +65,9 @@ cgrid_status cgrid_model_dv_bounds(cgrid_model m, int k, double *lo, double *hi)
 cgrid_status cgrid_model_read_dv(cgrid_model m, const char *path, double *D, size_t ndv);
 cgrid_status cgrid_model_check_bounds(cgrid_model m, const double *D, size_t ndv);
 cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv);
+cgrid_status cgrid_model_deform_into(cgrid_model m, const double *D, size_t ndv,
+                                     int ngeom, const cgrid_geometry *geoms,
+                                     double *const *out, const size_t *nout);
 cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom,
                              const double *v, size_t ndv, double *out, size_t nout);
 cgrid_status cgrid_model_vjp(cgrid_model m, int ngeom, const cgrid_geometry *geoms,
