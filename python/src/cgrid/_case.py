@@ -224,6 +224,7 @@ class Case:
             self._all_handles = ffi.new("cgrid_geometry[]", [g.handle for g in self._geoms.values()] or 1)
             self._all_sizes = ffi.new("size_t[]", [g.size for g in self._geoms.values()] or 1)
             self._outs = ffi.new("double *[]", max(1, len(self._geoms)))
+            self._slots = [(i, k, (g.npts, g.dim), g.size) for i, (k, g) in enumerate(self._geoms.items())]
 
     def _list_geometries(self) -> Dict[str, _Geom]:
         n = ffi.new("int *")
@@ -359,11 +360,11 @@ class Case:
             if out is not None:
                 for name in out:
                     self._geom(name)  # an unknown name: the error
-            res, outs, keep = {}, self._outs, []
-            for i, (name, g) in enumerate(self._geoms.items()):
-                a = _out(out.get(name) if out is not None else None, (g.npts, g.dim), g.size, name)
-                p = ffi.from_buffer(_DOUBLES, a)
-                outs[i] = p
+            res, outs, keep, given = {}, self._outs, [], out or {}
+            for i, name, shape, size in self._slots:
+                b = given.get(name)
+                a = np.empty(shape) if b is None else _out(b, shape, size, name)
+                outs[i] = p = ffi.from_buffer(_DOUBLES, a)
                 keep.append(p)  # the buffers live until the call returns
                 res[name] = a
             check(lib.cgrid_model_deform_into(model, pD, Dv.size, len(keep), self._all_handles, outs,
