@@ -1068,7 +1068,7 @@ static cgrid_status check_outputs(cgrid_model m, const double *D, size_t ndv, in
   span *s;
   CGRID_CALL(cgrid_calloc(cap, sizeof *s + sizeof(void *), &s));
   const void **sorted = (const void **)(s + cap);
-  memcpy(sorted, geoms, n * sizeof *sorted);
+  if (n) memcpy(sorted, geoms, n * sizeof *sorted);
   qsort(sorted, n, sizeof *sorted, ptr_cmp);
   cgrid_status st = CGRID_SUCCESS;
   for (int i = 1; i < n && !st; i++)
