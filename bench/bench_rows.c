@@ -6,7 +6,11 @@
  *            independent grids with links (CGRID_ROWS=0); the point
  *            location (cgrid_model_prepare) is timed apart;
  *   deform   points/s of the row, of one grid holding the same points, of
- *            the 36 independent grids (taken in turns, medians).
+ *            the 36 independent grids (taken in turns, medians); the same
+ *            for a VJP with every geometry seeded;
+ * $CGRID_BENCH_CPU_TIME=1 times the deformations and VJPs by the calling
+ * thread's CPU time (with OMP_NUM_THREADS=1: the time not descheduled on a
+ * loaded machine).
  * Usage: bench_rows [blades] (default 36); $CGRID_DEVICE picks the device. */
 #include <math.h>
 
@@ -118,7 +122,7 @@ static cgrid_model make(cgrid_context ctx, int blades, int merged) {
 }
 
 typedef struct {
-  double prepare, build, deform;
+  double prepare, build, deform, vjp;
   int solved, ndv;
   size_t points;
   cgrid_model m; /* the last build, kept for the deformation timings */
@@ -157,11 +161,38 @@ static void measure(cgrid_context ctx, const spec *sp, sample **c, int nc) {
   free(tb);
 }
 
-/* Deformation timings taken in turns, so that every case sees the same
- * load: 8 rounds per sample, the median per case. */
+/* The clock of the deformation timings: wall, or the thread's CPU time. */
+static double t_now(void) {
+  static int cpu = -1;
+  if (cpu < 0) cpu = getenv("CGRID_BENCH_CPU_TIME") && atoi(getenv("CGRID_BENCH_CPU_TIME"));
+  if (!cpu) return b_now();
+  struct timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+/* One VJP of m with every geometry seeded by its original coordinates. */
+static void vjp_all(cgrid_model m, int ndv) {
+  int ng;
+  check(cgrid_model_num_geometries(m, &ng), "geometries");
+  cgrid_geometry *g = malloc(ng * sizeof *g);
+  const double **u = malloc(ng * sizeof *u);
+  double *out = malloc(ndv * sizeof *out);
+  for (int i = 0; i < ng; i++) {
+    check(cgrid_model_geometry_at(m, i, &g[i]), "geometry");
+    check(cgrid_geometry_coords(g[i], 0, &u[i], NULL), "coords");
+  }
+  check(cgrid_model_vjp(m, ng, g, u, out, ndv), "vjp");
+  free(g);
+  free(u);
+  free(out);
+}
+
+/* Deformation (and VJP) timings taken in turns, so that every case sees
+ * the same load: 8 rounds per sample, the median per case. */
 static void time_deforms(sample **c, int nc) {
   int nr = 8 * b_samples();
-  double *t = calloc((size_t)nr * nc, sizeof *t);
+  double *t = calloc((size_t)nr * nc, sizeof *t), *tv = calloc((size_t)nr * nc, sizeof *tv);
   for (int i = 0; i < nc; i++) {
     double *D = calloc(c[i]->ndv, sizeof *D);
     for (int k = 0; k < c[i]->ndv; k++) D[k] = 0.01 * sin(1.0 + k);
@@ -172,20 +203,27 @@ static void time_deforms(sample **c, int nc) {
     for (int i = 0; i < nc; i++) {
       double *D = calloc(c[i]->ndv, sizeof *D);
       for (int k = 0; k < c[i]->ndv; k++) D[k] = 0.01 * sin(1.0 + k + r);
-      double a = b_now();
+      double a = t_now();
       check(cgrid_model_deform(c[i]->m, D, c[i]->ndv), "deform");
-      t[(size_t)i * nr + r] = b_now() - a;
+      double b = t_now();
+      vjp_all(c[i]->m, c[i]->ndv);
+      t[(size_t)i * nr + r] = b - a;
+      tv[(size_t)i * nr + r] = t_now() - b;
       free(D);
     }
-  for (int i = 0; i < nc; i++) c[i]->deform = b_median(t + (size_t)i * nr, nr);
+  for (int i = 0; i < nc; i++) {
+    c[i]->deform = b_median(t + (size_t)i * nr, nr);
+    c[i]->vjp = b_median(tv + (size_t)i * nr, nr);
+  }
   free(t);
+  free(tv);
 }
 
 static void line(const char *what, const sample *s) {
   printf(
       "{\"bench\":\"rows\",\"case\":\"%s\",\"points\":%zu,\"table_solves\":%d,\"prepare_s\":%.5f,"
-      "\"build_s\":%.5f,\"deform_s\":%.6f,\"points_per_s\":%.4g}\n",
-      what, s->points, s->solved, s->prepare, s->build, s->deform, s->points / s->deform);
+      "\"build_s\":%.5f,\"deform_s\":%.6f,\"points_per_s\":%.4g,\"vjp_s\":%.6f}\n",
+      what, s->points, s->solved, s->prepare, s->build, s->deform, s->points / s->deform, s->vjp);
   fflush(stdout);
 }
 
@@ -206,10 +244,10 @@ int main(int argc, char **argv) {
   line("one grid, same points", &merged);
   printf(
       "{\"bench\":\"rows\",\"blades\":%d,\"build_row_over_one\":%.3f,"
-      "\"deform_rate_row_over_one_grid\":%.3f,\"build_speedup_over_independent\":%.2f,"
-      "\"deform_speedup_over_independent\":%.2f}\n",
+      "\"deform_rate_row_over_one_grid\":%.3f,\"vjp_rate_row_over_one_grid\":%.3f,"
+      "\"build_speedup_over_independent\":%.2f,\"deform_speedup_over_independent\":%.2f}\n",
       nblades, row.build / one.build, (row.points / row.deform) / (merged.points / merged.deform),
-      sep.build / row.build, sep.deform / row.deform);
+      merged.vjp / row.vjp, sep.build / row.build, sep.deform / row.deform);
   for (int i = 0; i < 4; i++) cgrid_model_destroy(&all[i]->m);
   cgrid_context_destroy(&ctx);
   return 0;
