@@ -910,28 +910,63 @@ static cgrid_status accumulate(cgrid_model m, struct cgrid_geometry_s *geom, con
   return CGRID_SUCCESS;
 }
 
+/* The deformed coordinates of geoms[0..n-1] into x[i] (npts*dim each)
+ * from the fields grid_fields made. Each interpolation writes x[i]
+ * itself where the device can use the array as its storage (the geometry's
+ * own x; a caller's array wrapped for the call on the reference path),
+ * else a device buffer that is read straight into x[i] (a caller's array
+ * never goes through the geometry's x); then the rows' part and the
+ * finite check. */
+static cgrid_status deform_to(cgrid_model m, int n, struct cgrid_geometry_s *const *geoms,
+                              double *const *x) {
+  const cgrid_backend *b = m->ctx->backend;
+  int *moved;
+  size_t *bad;
+  CGRID_CALL(cgrid_calloc(n ? n : 1, sizeof(int) + sizeof(size_t), &bad));
+  moved = (int *)(bad + (n ? n : 1));
+  cgrid_status st = CGRID_SUCCESS;
+  for (int i = 0; i < n && !st; i++) {
+    struct cgrid_geometry_s *g = geoms[i];
+    const size_t bytes = g->npts * g->dim * sizeof(double);
+    cgrid_buf wrap = {0}, *out = x[i] == g->x ? &g->dx : &g->du;
+    if (out == &g->du && bytes && cgrid_host_memory(m->ctx, x[i])) {
+      st = b->buf_alloc_host(m->ctx, &wrap, bytes, x[i]);
+      out = &wrap;
+    }
+    if (!st) st = accumulate(m, g, &g->dx0, out, &moved[i]);
+    if (!st && moved[i]) st = b->buf_read(m->ctx, out, x[i]);
+    if (wrap.p) b->buf_free(m->ctx, &wrap);
+  }
+  if (!st) st = cgrid_rows_deform(m, n, geoms, x, moved, bad); /* x0 + the rows' part */
+  for (int i = 0; i < n && !st; i++) {
+    struct cgrid_geometry_s *g = geoms[i];
+    const size_t size = g->npts * g->dim;
+    if (!moved[i]) { /* in no moving grid */
+      memcpy(x[i], g->x0, size * sizeof(double));
+      continue;
+    }
+    if (bad[i] == SIZE_MAX && cgrid_all_finite(x[i], size, &bad[i])) bad[i] = size;
+    if (bad[i] < size)
+      st = CGRID_ERR(CGRID_ERR_NOT_FINITE,
+                     "the design vector moves point %zu of geometry '%s' to a NaN or infinite "
+                     "coordinate (design values too large?)",
+                     bad[i] / g->dim, g->name);
+  }
+  free(bad);
+  return st;
+}
+
 cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
   CGRID_CALL(check_built(m));
   CGRID_CALL(check_dv(m, D, ndv));
   cgrid_host_threads_pause(m->ctx); /* idle host OpenMP workers spin on the device's cores */
-  const cgrid_backend *b = m->ctx->backend;
   CGRID_CALL(grid_fields(m, D, 1));
-  for (int i = 0; i < m->ngeoms; i++) {
-    struct cgrid_geometry_s *g = m->geoms[i];
-    int moved;
-    CGRID_CALL(accumulate(m, g, &g->dx0, &g->dx, &moved));
-    if (moved) CGRID_CALL(b->buf_read(m->ctx, &g->dx, g->x));
-    if (cgrid_rows_add(m, g, moved ? NULL : g->x0, g->x)) /* x0 + the rows' part */
-      moved = 1;
-    else if (!moved)
-      memcpy(g->x, g->x0, g->npts * g->dim * sizeof(double)); /* in no moving grid */
-    size_t bad;
-    CGRID_CHECK(!moved || cgrid_all_finite(g->x, g->npts * g->dim, &bad), CGRID_ERR_NOT_FINITE,
-                "the design vector moves point %zu of geometry '%s' to a NaN or infinite "
-                "coordinate (design values too large?)",
-                bad / g->dim, g->name);
-  }
-  return CGRID_SUCCESS;
+  double **x;
+  CGRID_CALL(cgrid_calloc(m->ngeoms ? m->ngeoms : 1, sizeof *x, &x));
+  for (int i = 0; i < m->ngeoms; i++) x[i] = m->geoms[i]->x;
+  cgrid_status st = deform_to(m, m->ngeoms, m->geoms, x);
+  free(x);
+  return st;
 }
 
 /* Copy a grid's perturbation of the last deform to the host if it is not
@@ -970,6 +1005,113 @@ cgrid_status cgrid_grid_table(cgrid_grid g, const double **T, size_t *nnodes, in
   if (nnodes) *nnodes = g->nnodes;
   if (ncol) *ncol = g->ndp;
   return CGRID_SUCCESS;
+}
+
+/* ---- deformation into caller memory ------------------------------------ */
+/* An address range of the arguments of cgrid_model_deform_into: who >= 0
+ * out[who], -1 the design vector, else the coordinates of model geometry
+ * (-2 - who) / 2, original where (-2 - who) is even. */
+typedef struct {
+  uintptr_t lo, hi;
+  int who;
+} span;
+
+static int span_cmp(const void *a, const void *b) {
+  const span *x = a, *y = b;
+  return (x->lo > y->lo) - (x->lo < y->lo);
+}
+
+static int ptr_cmp(const void *a, const void *b) {
+  uintptr_t x = (uintptr_t) * (void *const *)a, y = (uintptr_t) * (void *const *)b;
+  return (x > y) - (x < y);
+}
+
+static void add_span(span *s, size_t *n, const void *p, size_t values, int who) {
+  if (!values) return; /* an empty array overlaps nothing */
+  s[*n] = (span){(uintptr_t)p, (uintptr_t)p + values * sizeof(double), who};
+  (*n)++;
+}
+
+/* What an overlapping pair of spans is, for the message. */
+static cgrid_status overlap_error(cgrid_model m, const cgrid_geometry *geoms, const span *a,
+                                  const span *b) {
+  if (a->who < 0) { /* the out first */
+    const span *t = a;
+    a = b;
+    b = t;
+  }
+  if (b->who >= 0)
+    return CGRID_ERR(CGRID_ERR_INVALID_ARG, "out[%d] and out[%d] (geometries '%s' and '%s') overlap",
+                     a->who < b->who ? a->who : b->who, a->who < b->who ? b->who : a->who,
+                     geoms[a->who < b->who ? a->who : b->who]->name,
+                     geoms[a->who < b->who ? b->who : a->who]->name);
+  if (b->who == -1)
+    return CGRID_ERR(CGRID_ERR_INVALID_ARG, "out[%d] (geometry '%s') overlaps the design vector",
+                     a->who, geoms[a->who]->name);
+  int k = (-2 - b->who) / 2;
+  return CGRID_ERR(CGRID_ERR_INVALID_ARG,
+                   "out[%d] (geometry '%s') overlaps the model's %s coordinates of geometry '%s' "
+                   "(the output must be the caller's own memory)",
+                   a->who, geoms[a->who]->name, (-2 - b->who) % 2 ? "deformed" : "original",
+                   m->geoms[k]->name);
+}
+
+/* The outputs of cgrid_model_deform_into: sizes, distinct geometries of m,
+ * and no out that overlaps another, D or the model's coordinates. */
+static cgrid_status check_outputs(cgrid_model m, const double *D, size_t ndv, int n,
+                                  const cgrid_geometry *geoms, double *const *out,
+                                  const size_t *nout) {
+  CGRID_CHECK(n >= 0 && (n == 0 || (geoms && out && nout)), CGRID_ERR_INVALID_ARG,
+              "geometries, output arrays or their sizes are NULL (or ngeom %d < 0)", n);
+  for (int i = 0; i < n; i++) {
+    const struct cgrid_geometry_s *g = geoms[i];
+    CGRID_CHECK(g && g->model == m, CGRID_ERR_INVALID_ARG,
+                "geometry %d is NULL or of another model", i);
+    CGRID_CHECK(nout[i] == g->npts * g->dim, CGRID_ERR_INVALID_ARG,
+                "out[%d] has %zu values; geometry '%s' needs %zu (npts*dim)", i, nout[i], g->name,
+                g->npts * g->dim);
+    CGRID_CHECK(out[i] || !nout[i], CGRID_ERR_INVALID_ARG, "out[%d] (geometry '%s') is NULL", i,
+                g->name);
+  }
+  size_t ns = 0, cap = (size_t)n + 1 + 2 * (size_t)m->ngeoms;
+  span *s;
+  CGRID_CALL(cgrid_calloc(cap, sizeof *s + sizeof(void *), &s));
+  const void **sorted = (const void **)(s + cap);
+  if (n) memcpy(sorted, geoms, n * sizeof *sorted);
+  qsort(sorted, n, sizeof *sorted, ptr_cmp);
+  cgrid_status st = CGRID_SUCCESS;
+  for (int i = 1; i < n && !st; i++)
+    if (sorted[i] == sorted[i - 1])
+      st = CGRID_ERR(CGRID_ERR_INVALID_ARG, "geometry '%s' is listed twice",
+                     ((const struct cgrid_geometry_s *)sorted[i])->name);
+  for (int i = 0; i < n; i++) add_span(s, &ns, out[i], nout[i], i);
+  add_span(s, &ns, D, ndv, -1);
+  for (int k = 0; k < m->ngeoms; k++) {
+    const struct cgrid_geometry_s *g = m->geoms[k];
+    add_span(s, &ns, g->x0, g->npts * g->dim, -2 - 2 * k);
+    add_span(s, &ns, g->x, g->npts * g->dim, -3 - 2 * k);
+  }
+  qsort(s, ns, sizeof *s, span_cmp);
+  /* every pair that overlaps: b after a in start order with b.lo < a.hi */
+  for (size_t a = 0; a < ns && !st; a++)
+    for (size_t b = a + 1; b < ns && s[b].lo < s[a].hi && !st; b++)
+      if (s[a].who >= 0 || s[b].who >= 0) st = overlap_error(m, geoms, &s[a], &s[b]);
+  free(s);
+  return st;
+}
+
+cgrid_status cgrid_model_deform_into(cgrid_model m, const double *D, size_t ndv, int ngeom,
+                                     const cgrid_geometry *geoms, double *const *out,
+                                     const size_t *nout) {
+  CGRID_CALL(check_built(m));
+  CGRID_CALL(check_dv(m, D, ndv));
+  CGRID_CALL(check_outputs(m, D, ndv, ngeom, geoms, out, nout));
+  cgrid_host_threads_pause(m->ctx);
+  /* the last deformation's perturbations to the host first: the fields
+   * below overwrite the device's (as a JVP does) */
+  for (int i = 0; i < m->ngrids; i++) CGRID_CALL(fetch_field(m->grids[i]));
+  CGRID_CALL(grid_fields(m, D, 0));
+  return deform_to(m, ngeom, geoms, out);
 }
 
 cgrid_status cgrid_model_jvp(cgrid_model m, cgrid_geometry geom, const double *v, size_t ndv,
