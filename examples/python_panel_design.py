@@ -17,9 +17,11 @@ the design variables move points vertically only) at least the original.
 
 import pathlib
 import sys
+import warnings
 
 import numpy as np
 import openmdao.api as om
+from openmdao.utils.om_warnings import DerivativesWarning
 
 from cgrid.openmdao import GeometryComp
 
@@ -142,6 +144,11 @@ def main(repo: pathlib.Path):
     m.add_constraint("aero.cl", equals=CL_TARGET)
     m.add_constraint("thick.t", lower=t0 - 1e-12)
     prob.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", tol=1e-10, maxiter=50, disp=False)
+    # The objective's gradient 2 D is exactly zero at the start D = 0, which
+    # OpenMDAO's first total-derivative check reports as "cannot be impacted
+    # by the design variables"; it is, from the first step on.
+    warnings.filterwarnings("ignore", message=".*cannot be impacted by the design variables",
+                            category=DerivativesWarning)
     prob.setup(mode="fwd")
     prob.run_model()
     cl0 = float(prob.get_val("aero.cl")[0])

@@ -170,8 +170,8 @@ static cgrid_status clash(const cgrid_outset os, const outset_input *in, const c
   if (os->in_place || stat(out, &so) != 0 || so.st_dev != in->dev || so.st_ino != in->ino)
     return CGRID_SUCCESS;
   return CGRID_ERR(CGRID_ERR_INVALID_ARG,
-                   "output '%s' is the input file '%s'; choose another output, or replace the "
-                   "input on purpose (--in-place)",
+                   "output '%s' is the input file '%s'; choose another output, or allow "
+                   "replacing the input (the CLI's --in-place)",
                    out, in->path);
 }
 

@@ -46,6 +46,10 @@ def test_missing_file_unknown_device_wrong_length_and_name(src, tmp_path):
     c = cgrid.Case(src / "examples" / "naca0012.yaml", device="ref")
     with pytest.raises(cgrid.InputError, match="CGRID_ERR_INVALID_ARG: design vector has 3 values, expected 16"):
         c.deform([0.0] * 3)
+    with pytest.raises(cgrid.InputError, match=r"design vector must be one-dimensional .*shape \(4, 4\)"):
+        c.deform(np.zeros((4, 4)))  # 16 values, but not a vector
+    with pytest.raises(cgrid.InputError, match="one-dimensional"):
+        c.jvp("airfoil", np.zeros((16, 1)))
     with pytest.raises(cgrid.InputError, match="CGRID_ERR_NOT_FOUND: no geometry 'wing'"):
         c.jvp("wing", np.zeros(16))
     with pytest.raises(cgrid.InputError, match="CGRID_ERR_INVALID_ARG: design variable box.jmin.0 = nan"):

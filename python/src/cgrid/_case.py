@@ -18,14 +18,17 @@ _F64 = np.dtype(np.float64)
 _DOUBLES = ffi.typeof("double[]")  # ffi.from_buffer with a type object skips parsing a string
 
 
-def _f64(a, what: str, size: Optional[int] = None) -> np.ndarray:
+def _f64(a, what: str, size: Optional[int] = None, flat: bool = False) -> np.ndarray:
     """a as a C-contiguous float64 array: the same array (no copy) when it is
     one already (checked by attributes, the common case), else one
-    conversion copy."""
+    conversion copy. flat: a vector (one dimension) and nothing else."""
     if type(a) is np.ndarray and a.dtype is _F64 and a.flags.c_contiguous:
         arr = a
     else:
         arr = np.ascontiguousarray(a, dtype=np.float64)
+    if flat and arr.ndim != 1:
+        raise fail("CGRID_ERR_INVALID_ARG", f"{what} must be one-dimensional ({size} values), "
+                   f"got an array of shape {arr.shape}")
     if size is not None and arr.size != size:
         raise fail("CGRID_ERR_INVALID_ARG", f"{what} has {arr.size} values, expected {size}")
     return arr
@@ -346,7 +349,7 @@ class Case:
         views of the library's arrays instead (see the class docstring)."""
         with self._lock:
             model = self._need_built()
-            Dv = _f64(D, "design vector", self._ndv)
+            Dv = _f64(D, "design vector", self._ndv, flat=True)
             pD = ffi.from_buffer(_DOUBLES, Dv)
             if check_bounds:
                 check(lib.cgrid_model_check_bounds(model, pD, Dv.size))
@@ -401,7 +404,7 @@ class Case:
         the library into `out` when given (no copy)."""
         with self._lock:
             g = self._geom(name)
-            vv = _f64(v, "design vector", self._ndv)
+            vv = _f64(v, "design vector", self._ndv, flat=True)
             res = _out(out, (g.npts, g.dim), g.size, name)
             check(lib.cgrid_model_jvp(self._model, g.handle, ffi.from_buffer(_DOUBLES, vv), vv.size,
                                       ffi.from_buffer(_DOUBLES, res), res.size))

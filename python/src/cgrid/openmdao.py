@@ -44,6 +44,11 @@ class GeometryComp(om.ExplicitComponent):
         return super().__new__(cls)
 
     def __init__(self, *, matrix_free: bool = False, **kwargs):
+        """GeometryComp(case=..., geometries=None, device=None,
+        check_bounds=False, matrix_free=False): the options of the class
+        docstring as keywords. matrix_free=True makes a component whose
+        partials are Jacobian-vector products (compute_jacvec_product, the
+        case's JVP and VJP) instead of dense partials from the Jacobian."""
         super().__init__(**kwargs)
 
     def initialize(self):
