@@ -114,6 +114,7 @@ typedef struct {
   double *hout;   /* nslots*dim: the last stacked W field */
   double *hg;     /* n*nnodes*dim: the last stacked W^T u */
   double *hseed;  /* nslots*dim, aligned: the last stacked VJP seed (made on first use) */
+  int transposed; /* ip's node lists, dseed, dgnode and hg made (by the first VJP) */
 } cgrid_row;
 
 struct cgrid_ffd_s {

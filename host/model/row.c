@@ -536,9 +536,30 @@ static void terms_free(cell_terms *t, int n) {
   free(t);
 }
 
+/* The association whose cell terms association i uses: the one it took
+ * its location from when that one is in the same row. */
+static int term_src(const struct cgrid_model_s *m, int i) {
+  const cgrid_assoc *a = &m->assoc[i];
+  return a->loc_src >= 0 && m->assoc[a->loc_src].row == a->row ? a->loc_src : i;
+}
+
+/* The cell terms of row r's associations, once per location. */
+static cgrid_status row_terms(const struct cgrid_model_s *m, const cgrid_row *row,
+                              cell_terms **terms) {
+  cgrid_status st = cgrid_calloc(m->nassoc, sizeof **terms, terms);
+  for (int i = 0; i < m->nassoc && !st; i++) {
+    const int j = term_src(m, i);
+    if (m->assoc[i].row == row - m->rows && !(*terms)[j].corner) st = terms_of(m, j, &(*terms)[j]);
+  }
+  return st;
+}
+
 /* The stacked interpolation of row r: slot s of association a (in model
  * order) is its point s - slot0; cell = its first corner node, plus
- * k nnodes (copy k's block of the stacked field) with own variables. */
+ * k nnodes (copy k's block of the stacked field) with own variables. The
+ * transpose's node -> (slot, weight) lists and buffers come with the
+ * row's first VJP (row_transpose): a row that is only deformed never
+ * makes them (for 36 blades, 9 MB of lists and 9 MB of buffers). */
 static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
   const cgrid_backend *b = m->ctx->backend;
   const struct cgrid_grid_s *l = row->g[0];
@@ -556,43 +577,71 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
   ip->npts = ns;
   ip->nnodes = nt;
   int32_t *cell = NULL;
-  uint32_t *ptr = NULL, *pt = NULL, *fill = NULL;
-  double *xi = NULL, *tw = NULL;
+  double *xi = NULL;
   cell_terms *terms = NULL;
   cgrid_status st = cgrid_calloc(ns ? ns : 1, sizeof(int32_t), &cell);
   if (!st) st = cgrid_calloc((ns ? ns : 1) * dim, sizeof(double), &xi);
-  if (!st) st = cgrid_calloc(nt + 1, sizeof(uint32_t), &ptr);
-  if (!st) st = cgrid_calloc(nt, sizeof(uint32_t), &fill);
-  if (!st) st = cgrid_calloc(m->nassoc, sizeof *terms, &terms);
-  for (int i = 0; i < m->nassoc && !st; i++) { /* the row's terms, once per location */
+  if (!st) st = row_terms(m, row, &terms);
+  for (int i = 0; i < m->nassoc && !st; i++) {
     const cgrid_assoc *a = &m->assoc[i];
-    if (a->row != row - m->rows) continue;
-    int j = a->loc_src >= 0 && m->assoc[a->loc_src].row == a->row ? a->loc_src : i;
-    if (!terms[j].corner) st = terms_of(m, j, &terms[j]);
+    int k;
+    if (a->row != row - m->rows || row_of(m, a->g, &k) < 0) continue;
+    const int32_t *co = terms[term_src(m, i)].corner;
+    const size_t off = row->shared ? 0 : (size_t)k * nn;
+    memcpy(xi + a->slot0 * dim, a->xi, a->geom->npts * dim * sizeof(double));
+    for (size_t p = 0; p < a->geom->npts; p++)
+      cell[a->slot0 + p] = co[p * nk] < 0 ? -1 : (int32_t)(co[p * nk] + off);
   }
+  terms_free(terms, m->nassoc);
+  size_t fs = cgrid_field_stride(dim);
+  if (!st) st = b->buf_alloc(m->ctx, &ip->cell, (ns ? ns : 1) * sizeof(int32_t), cell);
+  if (!st) st = b->buf_alloc(m->ctx, &ip->xi, (ns ? ns : 1) * dim * sizeof(double), xi);
+  if (!st) st = cgrid_calloc(nall * fs, sizeof(double), &row->hfield);
+  if (!st) st = cgrid_calloc((ns ? ns : 1) * dim, sizeof(double), &row->hout);
+  if (!st) st = b->buf_alloc(m->ctx, &row->dfield, nt * fs * sizeof(double), NULL);
+  if (!st) st = b->buf_alloc(m->ctx, &row->dzero, (ns ? ns : 1) * dim * sizeof(double), row->hout);
+  if (!st)
+    st = b->buf_alloc_host(m->ctx, &row->dout, (ns ? ns : 1) * dim * sizeof(double), row->hout);
+  if (!st) st = b->buf_alloc(m->ctx, &row->dtmp, nn * fs * sizeof(double), NULL);
+  if (!st) st = b->buf_alloc(m->ctx, &row->dv, (l->ndp ? l->ndp : 1) * sizeof(double), NULL);
+  free(cell);
+  free(xi);
+  return st;
+}
+
+/* The transpose of row r's stacked interpolation: node -> (slot, weight)
+ * lists in ascending slot order (a counting sort over the slots), the
+ * seed and node-sum buffers. Made once, by the row's first VJP. */
+static cgrid_status row_transpose(struct cgrid_model_s *m, cgrid_row *row) {
+  if (row->transposed) return CGRID_SUCCESS;
+  const cgrid_backend *b = m->ctx->backend;
+  const struct cgrid_grid_s *l = row->g[0];
+  const int dim = l->dim, nk = 1 << dim;
+  const size_t nn = l->nnodes, nt = row->ip.nnodes, ns = row->nslots, nall = nn * row->n;
+  cgrid_interp *ip = &row->ip;
+  uint32_t *ptr = NULL, *pt = NULL, *fill = NULL;
+  double *tw = NULL;
+  cell_terms *terms = NULL;
+  cgrid_status st = cgrid_calloc(nt + 1, sizeof(uint32_t), &ptr);
+  if (!st) st = cgrid_calloc(nt ? nt : 1, sizeof(uint32_t), &fill);
+  if (!st) st = row_terms(m, row, &terms);
   for (int pass = 0; pass < 2 && !st; pass++) {
     for (int i = 0; i < m->nassoc; i++) {
       const cgrid_assoc *a = &m->assoc[i];
       int k;
       if (a->row != row - m->rows || row_of(m, a->g, &k) < 0) continue;
-      const int j = a->loc_src >= 0 && m->assoc[a->loc_src].row == a->row ? a->loc_src : i;
+      const int j = term_src(m, i);
       const int32_t *co = terms[j].corner;
       const double *w = terms[j].w;
       const size_t off = row->shared ? 0 : (size_t)k * nn;
       for (size_t p = 0; p < a->geom->npts; p++) {
-        const size_t s = a->slot0 + p;
-        if (pass == 0) {
-          cell[s] = -1;
-          memcpy(xi + s * dim, a->xi + p * dim, dim * sizeof(double));
-        }
         if (co[p * nk] < 0) continue;
-        if (pass == 0) {
-          cell[s] = (int32_t)(co[p * nk] + off);
+        if (pass == 0)
           for (int c = 0; c < nk; c++) ptr[co[p * nk + c] + off + 1]++;
-        } else
+        else
           for (int c = 0; c < nk; c++) {
             size_t node = co[p * nk + c] + off, e = ptr[node] + fill[node]++;
-            pt[e] = (uint32_t)s;
+            pt[e] = (uint32_t)(a->slot0 + p);
             tw[e] = w[p * nk + c];
           }
       }
@@ -604,30 +653,29 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
     }
   }
   terms_free(terms, m->nassoc);
-  size_t ne = st ? 0 : ptr[nt], fs = cgrid_field_stride(dim);
-  if (!st) st = b->buf_alloc(m->ctx, &ip->cell, (ns ? ns : 1) * sizeof(int32_t), cell);
-  if (!st) st = b->buf_alloc(m->ctx, &ip->xi, (ns ? ns : 1) * dim * sizeof(double), xi);
+  size_t ne = st ? 0 : ptr[nt];
   if (!st) st = b->buf_alloc(m->ctx, &ip->tptr, (nt + 1) * sizeof(uint32_t), ptr);
   if (!st) st = b->buf_alloc(m->ctx, &ip->tpt, (ne ? ne : 1) * sizeof(uint32_t), pt);
   if (!st) st = b->buf_alloc(m->ctx, &ip->tw, (ne ? ne : 1) * sizeof(double), tw);
-  if (!st) st = cgrid_calloc(nall * fs, sizeof(double), &row->hfield);
-  if (!st) st = cgrid_calloc((ns ? ns : 1) * dim, sizeof(double), &row->hout);
   if (!st) st = cgrid_calloc(nall * dim, sizeof(double), &row->hg);
-  if (!st) st = b->buf_alloc(m->ctx, &row->dfield, nt * fs * sizeof(double), NULL);
   if (!st) st = b->buf_alloc(m->ctx, &row->dseed, (ns ? ns : 1) * dim * sizeof(double), NULL);
-  if (!st) st = b->buf_alloc(m->ctx, &row->dzero, (ns ? ns : 1) * dim * sizeof(double), row->hout);
-  if (!st)
-    st = b->buf_alloc_host(m->ctx, &row->dout, (ns ? ns : 1) * dim * sizeof(double), row->hout);
   if (!st) st = b->buf_alloc_host(m->ctx, &row->dgnode, nt * dim * sizeof(double), row->hg);
-  if (!st) st = b->buf_alloc(m->ctx, &row->dtmp, nn * fs * sizeof(double), NULL);
-  if (!st) st = b->buf_alloc(m->ctx, &row->dv, (l->ndp ? l->ndp : 1) * sizeof(double), NULL);
-  free(cell);
-  free(xi);
   free(ptr);
   free(pt);
   free(tw);
   free(fill);
-  return st;
+  if (st) { /* all or nothing: the next VJP tries again */
+    b->buf_free(m->ctx, &ip->tptr);
+    b->buf_free(m->ctx, &ip->tpt);
+    b->buf_free(m->ctx, &ip->tw);
+    b->buf_free(m->ctx, &row->dseed);
+    b->buf_free(m->ctx, &row->dgnode);
+    free(row->hg);
+    row->hg = NULL;
+    return st;
+  }
+  row->transposed = 1;
+  return CGRID_SUCCESS;
 }
 
 cgrid_status cgrid_rows_group(struct cgrid_model_s *m) {
@@ -1025,6 +1073,7 @@ cgrid_status cgrid_rows_vjp(struct cgrid_model_s *m, int ngeom, const cgrid_geom
       CGRID_CALL(cgrid_calloc_aligned(bytes / sizeof(double), sizeof(double), &row->hseed));
     CGRID_CALL(stack_seed(m, r, ngeom, geoms, u, row->hseed, &any));
     if (!any) continue;
+    CGRID_CALL(row_transpose(m, row));
     /* read in place where the device can (the reference path: no copy) */
     cgrid_buf wrap = {0}, *seed = &row->dseed;
     cgrid_status st;
