@@ -11,13 +11,7 @@ mode="$4"
 work=$(mktemp -d /tmp/cgrid-cli-backend-XXXXXX)
 trap 'rm -rf "$work"' EXIT
 unset CGRID_DEBUG
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-run() { # run RC DESCRIPTION -- command...: output in $work/out, $work/err
-  want="$1"; what="$2"; shift 3
-  "$@" >"$work/out" 2>"$work/err"; rc=$?
-  [ "$rc" = "$want" ] || { fail "$what: exit $rc, expected $want"; cat "$work/out" "$work/err"; }
-}
+. "$(dirname "$0")/cli_lib.sh" # fail, run
 has() { grep -qF -- "$1" "$work/$3" || { fail "$2: $3 lacks '$1'"; cat "$work/$3"; }; }
 
 mkdir "$work/icd"

@@ -8,13 +8,7 @@ cgrid="$1"; src=$(cd "$2" && pwd); data=$(cd "$3" && pwd)
 work=$(mktemp -d /tmp/cgrid-cli-errors-XXXXXX)
 export CGRID_DEVICE=ref
 unset CGRID_DEBUG
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-run() { # run RC DESCRIPTION -- command...: output in $work/out, $work/err
-  want="$1"; what="$2"; shift 3
-  "$@" >"$work/out" 2>"$work/err"; rc=$?
-  [ "$rc" = "$want" ] || { fail "$what: exit $rc, expected $want"; cat "$work/out" "$work/err"; }
-}
+. "$(dirname "$0")/cli_lib.sh" # fail, run
 has() { # has TEXT DESCRIPTION [out|err]
   grep -qF -- "$1" "$work/${3:-err}" || { fail "$2: ${3:-err} lacks '$1'"; cat "$work/${3:-err}"; }
 }

@@ -12,13 +12,7 @@ set -u
 cgrid="$1"; src=$(cd "$2" && pwd); measure="$4"
 work=$(mktemp -d /tmp/cgrid-cli-plot-XXXXXX)
 export CGRID_DEVICE=ref
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-run() { # run RC DESCRIPTION -- command...: output in $work/out, $work/err
-  want="$1"; what="$2"; shift 3
-  "$@" >"$work/out" 2>"$work/err"; rc=$?
-  [ "$rc" = "$want" ] || { fail "$what: exit $rc, expected $want"; cat "$work/out" "$work/err"; }
-}
+. "$(dirname "$0")/cli_lib.sh" # fail, run
 has() { grep -qF -- "$1" "$2" || { fail "$3: $2 lacks '$1'"; cat "$2"; }; }
 # png FILE WIDTH WHAT: a PNG signature and width WIDTH; sets W H NONWHITE BAR DARK
 png() {

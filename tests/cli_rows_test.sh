@@ -9,13 +9,7 @@ cgrid="$1"; src=$(cd "$2" && pwd); data=$(cd "$3" && pwd)
 work=$(mktemp -d /tmp/cgrid-cli-rows-XXXXXX)
 export CGRID_DEVICE=ref CGRID_DATA_DIR="$data" CGRID_TABLE_CACHE=0
 unset CGRID_DEBUG
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-run() { # run RC DESCRIPTION -- command...: output in $work/out, $work/err
-  want="$1"; what="$2"; shift 3
-  "$@" >"$work/out" 2>"$work/err"; rc=$?
-  [ "$rc" = "$want" ] || { fail "$what: exit $rc, expected $want"; cat "$work/out" "$work/err"; }
-}
+. "$(dirname "$0")/cli_lib.sh" # fail, run
 has() { grep -qF -- "$1" "$work/$3" || { fail "$2: output lacks '$1'"; cat "$work/$3"; }; }
 
 # 1. the demo and its JSON summary (tolerance: 1e-12 of the largest displacement)
