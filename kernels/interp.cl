@@ -86,6 +86,10 @@ __kernel void field_t_sum(const int ncol, const int nblk, __global const double 
 #define SLOT_ARGS const uint npts, const uint run, const int sorted, const int in_slots, \
                   __global const uint *order
 
+/* A slot's base: x_in, or 0.0 where x_in is NULL (0.0 + acc: the bits of
+ * a zero x_in, without reading one). */
+#define BASE3(i) (x_in ? vload3((i), x_in) : (double3)(0.0))
+
 /* x_out = x_in + sum_corners w_k field[corner_k]; x_out may alias x_in.
  * The cell's two node indices per axis (wrapped on periodic axes) and
  * weights are found once; corners in bit order, weights multiplied in axis
@@ -115,7 +119,7 @@ __kernel void interp(SLOT_ARGS,
         for (int d = 0; d < dim; d++) acc[d] += w * f[node * FSTRIDE(dim) + d];
       }
     }
-    for (int d = 0; d < dim; d++) x_out[p * dim + d] = x_in[pin * dim + d] + acc[d];
+    for (int d = 0; d < dim; d++) x_out[p * dim + d] = (x_in ? x_in[pin * dim + d] : 0.0) + acc[d];
   }
 }
 
@@ -158,7 +162,7 @@ __kernel void interp3(SLOT_ARGS,
       uint k0 = (uint)n0 * n1 * ck, k1 = (uint)n0 * n1 * (ck + 1 == n2 ? 0 : ck + 1);
       acc = trilinear3(vload3(q, xi), f, ci, i1, j0, j1, k0, k1);
     }
-    vstore3(vload3(pin, x_in) + acc, p, x_out);
+    vstore3(BASE3(pin) + acc, p, x_out);
   }
 }
 
@@ -173,7 +177,7 @@ __kernel void interp3_base(SLOT_ARGS, const int n0, const int n1,
     int c = cell[q];
     double3 acc = (double3)(0.0);
     if (c >= 0) acc = trilinear3(vload3(q, xi), f, c, c + 1, 0, n0, 0, (uint)n0 * n1);
-    vstore3(vload3(pin, x_in) + acc, p, x_out);
+    vstore3(BASE3(pin) + acc, p, x_out);
   }
 }
 
@@ -190,7 +194,7 @@ __kernel void interp3_base(SLOT_ARGS, const int n0, const int n1,
     int c_ = cell[q];                                                                  \
     double3 acc_ = (double3)(0.0);                                                     \
     if (c_ >= 0) acc_ = trilinear3(vload3(q, xi), f, c_, c_ + 1, 0, n0, 0, (uint)n0 * n1); \
-    res_ = vload3(q, x_in) + acc_;                                                     \
+    res_ = BASE3(q) + acc_;                                                            \
   } while (0)
 __kernel void interp3_base_nt(const uint npts, const uint run, const int n0, const int n1,
                               __global const int *cell, __global const double *xi,
@@ -239,7 +243,7 @@ __kernel void interp2_base(SLOT_ARGS, const int n0, __global const int *cell,
       acc += a0 * t.y * vload2(b + s1, f);
       acc += t.x * t.y * vload2(b + s1 + 1, f);
     }
-    vstore2(vload2(pin, x_in) + acc, p, x_out);
+    vstore2((x_in ? vload2(pin, x_in) : (double2)(0.0)) + acc, p, x_out);
   }
 }
 

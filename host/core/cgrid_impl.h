@@ -246,7 +246,8 @@ typedef struct cgrid_backend {
                           const cgrid_buf *g, cgrid_buf *part, cgrid_buf *gcol);
   /* x_out = x_in + W field (x_out may be x_in; field by cgrid_field_stride) */
   cgrid_status (*interp)(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
-                         const cgrid_buf *x_in, cgrid_buf *x_out); /* x_in by point, or &ip->x0 */
+                         const cgrid_buf *x_in, cgrid_buf *x_out); /* x_in by point, &ip->x0, or
+                                                           NULL: a zero base (0.0 + W f) */
   /* g = W^T u, by node, summing in ascending point order */
   cgrid_status (*interp_t)(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *u,
                            cgrid_buf *g);

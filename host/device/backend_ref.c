@@ -516,6 +516,9 @@ REF_INLINE void interp3_acc(const cgrid_interp *ip, size_t q, const int32_t *cel
     interp_slot(ip, q, cell, xi, f, acc); /* periodic axes: wrapped corners */
 }
 
+/* The base of a slot given no x_in: 0.0 + acc, the bits of a zero x_in. */
+static const double ref_zero3[3] = {0.0, 0.0, 0.0};
+
 /* The slots lo..hi-1 of a 3-D association. (An AVX clone of this loop
  * measured no faster: the loop waits on memory.) */
 static void interp3_slots(const cgrid_interp *ip, size_t lo, size_t hi, const int32_t *cell,
@@ -526,9 +529,10 @@ static void interp3_slots(const cgrid_interp *ip, size_t lo, size_t hi, const in
     size_t p = order ? order[q] : q, pin = in_slots ? q : p;
     double acc[3] = {0.0, 0.0, 0.0};
     interp3_acc(ip, q, cell, xi, f, acc);
-    xout[3 * p] = xin[3 * pin] + acc[0];
-    xout[3 * p + 1] = xin[3 * pin + 1] + acc[1];
-    xout[3 * p + 2] = xin[3 * pin + 2] + acc[2];
+    const double *b = xin ? xin + 3 * pin : ref_zero3;
+    xout[3 * p] = b[0] + acc[0];
+    xout[3 * p + 1] = b[1] + acc[1];
+    xout[3 * p + 2] = b[2] + acc[2];
   }
 }
 
@@ -573,7 +577,8 @@ REF_INLINE void stream_slots(const cgrid_interp *ip, size_t lo, size_t hi, const
     for (int k = 0; k < 8; k++) {
       double acc[3] = {0.0, 0.0, 0.0};
       interp3_acc(ip, q + k, cell, xi, f, acc);
-      for (int d = 0; d < 3; d++) buf[3 * k + d] = xin[3 * (q + k) + d] + acc[d];
+      const double *b = xin ? xin + 3 * (q + k) : ref_zero3;
+      for (int d = 0; d < 3; d++) buf[3 * k + d] = b[d] + acc[d];
     }
     if (lines512)
       ref_stream3_512(xout + 3 * q, buf);
@@ -638,14 +643,15 @@ static void interp_slots(const cgrid_interp *ip, size_t lo, size_t hi, const int
       acc[1] = (((acc[1] + w[0] * fb[1]) + w[1] * fb[3]) + w[2] * fa[1]) + w[3] * fa[3];
     } else if (c >= 0)
       interp_slot(ip, q, cell, xi, f, acc);
-    for (int d = 0; d < dim; d++) xout[p * dim + d] = xin[pin * dim + d] + acc[d];
+    const double *b = xin ? xin + pin * dim : ref_zero3;
+    for (int d = 0; d < dim; d++) xout[p * dim + d] = b[d] + acc[d];
   }
 }
 
 static cgrid_status ref_interp(cgrid_context ctx, const cgrid_interp *ip, const cgrid_buf *field,
                                const cgrid_buf *x_in, cgrid_buf *x_out) {
   const int32_t *cell = ip->cell.p;
-  const double *xi = ip->xi.p, *f = field->p, *xin = x_in->p;
+  const double *xi = ip->xi.p, *f = field->p, *xin = x_in ? x_in->p : NULL;
   double *xout = x_out->p;
   const int in_slots = !ip->sorted || x_in == &ip->x0; /* slot q holds point order[q] */
   const int streams = cgrid_interp_streams(ip);

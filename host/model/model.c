@@ -974,6 +974,7 @@ cgrid_status cgrid_model_deform(cgrid_model m, const double *D, size_t ndv) {
 static cgrid_status fetch_field(struct cgrid_grid_s *g) {
   if (!g->field_stale) return CGRID_SUCCESS;
   if (g->lead && g->in_row) { /* a row's copy: the lead's field, turned */
+    CGRID_CALL(fetch_field(g->lead));
     cgrid_row_copy_field(g);
     return CGRID_SUCCESS;
   }

@@ -109,7 +109,7 @@ typedef struct {
   int shared;    /* every copy's design points have the lead's link rows */
   size_t nslots; /* stacked points */
   cgrid_interp ip;
-  cgrid_buf dfield, dzero, dout, dseed, dgnode, dtmp, dv;
+  cgrid_buf dfield, dout, dseed, dgnode, dtmp, dv;
   double *hfield; /* n*nnodes*fs: the stacked field */
   double *hout;   /* nslots*dim: the last stacked W field */
   double *hg;     /* n*nnodes*dim: the last stacked W^T u */

@@ -599,7 +599,6 @@ static cgrid_status row_interp(struct cgrid_model_s *m, cgrid_row *row) {
   if (!st) st = cgrid_calloc(nall * fs, sizeof(double), &row->hfield);
   if (!st) st = cgrid_calloc((ns ? ns : 1) * dim, sizeof(double), &row->hout);
   if (!st) st = b->buf_alloc(m->ctx, &row->dfield, nt * fs * sizeof(double), NULL);
-  if (!st) st = b->buf_alloc(m->ctx, &row->dzero, (ns ? ns : 1) * dim * sizeof(double), row->hout);
   if (!st)
     st = b->buf_alloc_host(m->ctx, &row->dout, (ns ? ns : 1) * dim * sizeof(double), row->hout);
   if (!st) st = b->buf_alloc(m->ctx, &row->dtmp, nn * fs * sizeof(double), NULL);
@@ -727,7 +726,7 @@ void cgrid_rows_free(struct cgrid_model_s *m) {
   for (int r = 0; r < m->nrows; r++) {
     cgrid_row *row = &m->rows[r];
     cgrid_interp_free(m->ctx, &row->ip);
-    cgrid_buf *bufs[] = {&row->dfield, &row->dzero, &row->dout, &row->dseed,
+    cgrid_buf *bufs[] = {&row->dfield, &row->dout, &row->dseed,
                          &row->dgnode, &row->dtmp,  &row->dv};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) b->buf_free(m->ctx, bufs[i]);
     free(row->hfield);
@@ -762,6 +761,15 @@ static int has_loose(const struct cgrid_model_s *m, const cgrid_row *row) {
   return 0;
 }
 
+/* The row's stacked displacements W field into hout: one launch for
+ * every copy's points (no base read: cgrid_rows_deform adds x0). */
+static cgrid_status row_displace(struct cgrid_model_s *m, cgrid_row *row, const cgrid_buf *field) {
+  const cgrid_backend *b = m->ctx->backend;
+  if (!row->nslots) return CGRID_SUCCESS;
+  CGRID_CALL(b->interp(m->ctx, &row->ip, field, NULL, &row->dout));
+  return b->buf_read(m->ctx, &row->dout, row->hout);
+}
+
 cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
   const cgrid_backend *b = m->ctx->backend;
   for (int r = 0; r < m->nrows; r++) {
@@ -769,6 +777,15 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
     const struct cgrid_grid_s *l = row->g[0];
     const int dim = l->dim, fs = cgrid_field_stride(dim);
     const size_t nn = l->nnodes, blk = nn * fs;
+    const int loose = has_loose(m, row);
+    if (row->shared && !loose) { /* every copy reads the lead's field where it is made */
+      CGRID_CALL(b->buf_write(m->ctx, &row->dv, m->vdp + l->dv0));
+      CGRID_CALL(b->field(m->ctx, nn, l->ndp, dim, &l->dtable, &row->dv, &row->g[0]->dfield));
+      for (int k = 0; k < row->n && deform; k++) /* read when asked for (fetch_field) */
+        row->g[k]->field_stale = 1;
+      CGRID_CALL(row_displace(m, row, &row->g[0]->dfield));
+      continue;
+    }
     double *f0 = row->hfield; /* copy 0's block: the lead's own field */
     CGRID_CALL(lead_field(m, row, m->vdp + l->dv0, f0));
     if (deform) {
@@ -776,15 +793,10 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
         memcpy(row->g[0]->field + q * dim, f0 + q * fs, dim * sizeof(double));
       row->g[0]->field_stale = 0;
     }
-    const int loose = has_loose(m, row);
     for (int k = 1; k < row->n; k++) {
       struct cgrid_grid_s *g = row->g[k];
       double *fk = row->hfield + (size_t)k * blk;
       const double *src = f0;
-      if (row->shared && !loose) {      /* turned per point in cgrid_rows_add */
-        if (deform) g->field_stale = 1; /* its field: cgrid_row_copy_field when asked */
-        continue;
-      }
       if (!row->shared) { /* its own values: T_lead v_k, then turned */
         CGRID_CALL(lead_field(m, row, m->vdp + g->dv0, fk));
         src = fk;
@@ -802,10 +814,7 @@ cgrid_status cgrid_rows_fields(struct cgrid_model_s *m, int deform) {
     if (loose)
       for (int k = 0; k < row->n; k++)
         CGRID_CALL(b->buf_write(m->ctx, &row->g[k]->dfield, row->hfield + (size_t)k * blk));
-    if (row->nslots) {
-      CGRID_CALL(b->interp(m->ctx, &row->ip, &row->dfield, &row->dzero, &row->dout));
-      CGRID_CALL(b->buf_read(m->ctx, &row->dout, row->hout));
-    }
+    CGRID_CALL(row_displace(m, row, &row->dfield));
   }
   return CGRID_SUCCESS;
 }

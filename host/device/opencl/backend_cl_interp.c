@@ -202,10 +202,11 @@ cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cg
   cl_uint np = (cl_uint)ip->npts, run = interp_run(ctx, ip->npts);
   cl_int srt = ip->sorted, slots = x_in == &ip->x0, d = ip->dim, n0 = ip->n[0], n1 = ip->n[1],
          n2 = ip->n[2], per = ip->periodic;
+  cl_mem in = x_in ? (cl_mem)x_in->p : NULL; /* NULL: a zero base (the kernels' BASE3) */
   if (interp_streams(ctx, ip, run)) {
     karg s[] = {{sizeof np, &np},  {sizeof run, &run}, {sizeof n0, &n0},
                 {sizeof n1, &n1},  MEM(&ip->cell),     MEM(&ip->xi),
-                MEM(field),        MEM(x_in),          MEM(x_out)};
+                MEM(field),        MEM_CL(in),         MEM(x_out)};
     return launch_runs(ctx, "interp3_base_nt", ip->npts, run, s, 9);
   }
   const cgrid_buf *order = ip->sorted ? &ip->order : &ip->cell; /* never read unsorted */
@@ -228,7 +229,7 @@ cgrid_status cgrid_cl_interp(cgrid_context ctx, const cgrid_interp *ip, const cg
   a[na++] = (karg)MEM(&ip->cell);
   a[na++] = (karg)MEM(&ip->xi);
   a[na++] = (karg)MEM(field);
-  a[na++] = (karg)MEM(x_in);
+  a[na++] = (karg)MEM_CL(in);
   a[na++] = (karg)MEM(x_out);
   return launch_runs(ctx, name, ip->npts, run, a, na);
 }
