@@ -101,6 +101,19 @@ static void axis_offsets(const int *n, size_t *off) {
   off[2] = (size_t)n[0] + n[1];
 }
 
+/* The hot multigrid loops compiled for the host's vector width too, the
+ * widest the CPU has picked at load time. The sums keep their order and
+ * nothing is contracted into FMAs (ISO C mode: -ffp-contract=off; clang
+ * told so below), so every version gives the same bits. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+#define REF_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define REF_CLONES
+#endif
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+
 #define RT double
 #define RV ref_view
 #define RF(name) name

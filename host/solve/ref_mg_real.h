@@ -16,36 +16,80 @@ static int RF(par_loop)(const struct cgrid_smoother_s *s, const RV *a) {
   return a->par && s->nnodes * (size_t)a->nrhs >= REF_PAR_MIN;
 }
 
+/* acc[q] = sum over the neighbours d, ascending, of w[d] times the value
+ * (nb[d], q0 + q), plus the source's, for q < m: from 0, one value's order
+ * (vector loops over the right-hand sides, the same bits). */
+static inline __attribute__((always_inline)) void RF(stencil_sum)(
+    RT *acc, const RT *u, const RT *srcn, const long *nb, const double *w, int nd, size_t sn,
+    size_t sr, int q0, int m) {
+#pragma omp simd
+  for (int q = 0; q < m; q++) acc[q] = 0;
+  for (int d = 0; d < nd; d++) {
+    const RT wd = (RT)w[d], *ud = u + (size_t)nb[d] * sn + (size_t)q0 * sr;
+#pragma omp simd
+    for (int q = 0; q < m; q++) acc[q] += wd * ud[q * sr];
+  }
+  if (srcn) {
+    const RT *sq = srcn + (size_t)q0 * sr;
+#pragma omp simd
+    for (int q = 0; q < m; q++) acc[q] += sq[q * sr];
+  }
+}
+
 /* One pass over the nodes from a->u into v (v may be a->u where no two
  * nodes of one color are neighbours): color -1 updates every node
- * (Jacobi), 0/1 only nodes with (i+j+k)%2 == color, relaxed by omega. */
-static void RF(pass)(const struct cgrid_smoother_s *s, const RV *a, RT *v, int color,
-                     double omega) {
+ * (Jacobi), 0/1 only nodes with (i+j+k)%2 == color, relaxed by omega.
+ * A node's right-hand sides go in chunks of REF_CHUNK, neighbour by
+ * neighbour over the chunk (vector loops over the right-hand sides); each
+ * value still sums its neighbours in ascending order from 0: the bits of
+ * one value at a time. */
+#ifndef REF_CHUNK
+#define REF_CHUNK 64     /* right-hand sides a vector loop takes at a time */
+#define REF_NODE_BLK 256 /* nodes a call of a cloned loop takes */
+#endif
+REF_CLONES static void RF(pass_nodes)(const struct cgrid_smoother_s *s, const RV *a, RT *v,
+                                     int color, double omega, size_t lo, size_t hi) {
   ref_smoother *r = s->impl;
   const int nd = 2 * s->dim, nrhs = a->nrhs;
   const size_t sn = a->sn, sr = a->sr;
   const RT *u = a->u, *src = a->src, om = (RT)omega;
-#pragma omp parallel for schedule(static) if (RF(par_loop)(s, a))
-  for (size_t node = 0; node < s->nnodes; node++) {
+  for (size_t node = lo; node < hi; node++) {
     const long *nb = r->nb + node * nd;
     const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
     int par =
         (int)((node % s->n[0] + (node / s->n[0]) % s->n[1] + node / ((size_t)s->n[0] * s->n[1])) &
               1);
     int update = !s->mask[node] && (color < 0 || par == color);
-    for (int q = 0; q < nrhs; q++) {
-      RT old = u[node * sn + q * sr], acc;
-      if (!update) {
-        acc = old;
+    const RT *un = u + node * sn;
+    RT *vn = v + node * sn;
+    if (!update) {
+      if (vn != un)
+        for (int q = 0; q < nrhs; q++) vn[q * sr] = un[q * sr];
+      continue;
+    }
+    for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
+      const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
+      RT acc[REF_CHUNK];
+      RF(stencil_sum)(acc, u, src ? src + node * sn : NULL, nb, w, nd, sn, sr, q0, m);
+      const RT *oq = un + (size_t)q0 * sr;
+      RT *vq = vn + (size_t)q0 * sr;
+      if (color >= 0) {
+#pragma omp simd
+        for (int q = 0; q < m; q++) vq[q * sr] = oq[q * sr] + om * (acc[q] - oq[q * sr]);
       } else {
-        acc = 0;
-        for (int d = 0; d < nd; d++) acc += (RT)w[d] * u[(size_t)nb[d] * sn + q * sr];
-        if (src) acc += src[node * sn + q * sr];
-        if (color >= 0) acc = old + om * (acc - old);
+#pragma omp simd
+        for (int q = 0; q < m; q++) vq[q * sr] = acc[q];
       }
-      v[node * sn + q * sr] = acc;
     }
   }
+}
+
+static void RF(pass)(const struct cgrid_smoother_s *s, const RV *a, RT *v, int color,
+                     double omega) {
+  const size_t nn = s->nnodes, blk = REF_NODE_BLK;
+#pragma omp parallel for schedule(static) if (RF(par_loop)(s, a))
+  for (size_t lo = 0; lo < nn; lo += blk)
+    RF(pass_nodes)(s, a, v, color, omega, lo, nn - lo < blk ? nn : lo + blk);
 }
 
 /* Red-black sweeps of the blocked cycle: in place, or (a periodic axis of
@@ -60,6 +104,32 @@ static void RF(blk_sweeps)(const struct cgrid_smoother_s *s, const RV *a, int it
   }
 }
 
+/* The fine residual of nodes lo..hi-1 into fa->res (restrict_to), in
+ * pass_nodes' chunks: each value's sum in the order of one at a time. */
+REF_CLONES static void RF(residual_nodes)(const struct cgrid_smoother_s *f, const ref_smoother *rf,
+                                         const RV *fa, int nd, int nrhs, size_t sn, size_t sr,
+                                         size_t lo, size_t hi) {
+  for (size_t node = lo; node < hi; node++) {
+    const long *nb = rf->nb + node * nd;
+    const double *w = (f->transpose ? f->wadj : f->w) + node * nd;
+    RT *res = fa->res + node * sn;
+    if (f->mask[node]) {
+      for (int q = 0; q < nrhs; q++) res[q * sr] = 0;
+      continue;
+    }
+    const RT dg = (RT)f->diag[node], *un = fa->u + node * sn;
+    for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
+      const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
+      RT acc[REF_CHUNK];
+      RF(stencil_sum)(acc, fa->u, fa->src ? fa->src + node * sn : NULL, nb, w, nd, sn, sr, q0, m);
+      const RT *oq = un + (size_t)q0 * sr;
+      RT *rq = res + (size_t)q0 * sr;
+#pragma omp simd
+      for (int q = 0; q < m; q++) rq[q * sr] = dg * (acc[q] - oq[q * sr]);
+    }
+  }
+}
+
 /* The fine residual (unnormalized) into fa->res, its restriction into the
  * coarse source; the coarse state set to 0. */
 static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
@@ -70,19 +140,9 @@ static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
   const size_t sn = fa->sn, sr = fa->sr, csn = ca->sn, csr = ca->sr;
   size_t oc[3];
 #pragma omp parallel for schedule(static) if (RF(par_loop)(f, fa))
-  for (size_t node = 0; node < f->nnodes; node++) {
-    const long *nb = rf->nb + node * nd;
-    const double *w = (f->transpose ? f->wadj : f->w) + node * nd;
-    for (int q = 0; q < nrhs; q++) {
-      RT acc = 0;
-      if (!f->mask[node]) {
-        for (int d = 0; d < nd; d++) acc += (RT)w[d] * fa->u[(size_t)nb[d] * sn + q * sr];
-        if (fa->src) acc += fa->src[node * sn + q * sr];
-        acc = (RT)f->diag[node] * (acc - fa->u[node * sn + q * sr]);
-      }
-      fa->res[node * sn + q * sr] = acc;
-    }
-  }
+  for (size_t lo = 0; lo < f->nnodes; lo += REF_NODE_BLK)
+    RF(residual_nodes)(f, rf, fa, nd, nrhs, sn, sr, lo,
+                       f->nnodes - lo < REF_NODE_BLK ? f->nnodes : lo + REF_NODE_BLK);
   axis_offsets(x->nc, oc);
   const int32_t *ri = x->hr_idx;
   const double *rw = x->hr_w;
@@ -115,6 +175,28 @@ static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
   }
 }
 
+/* u[q*sr] += the sum over the corners k with wt[k] != 0, ascending, of
+ * wt[k] times coarse value (cn[k], q): chunks of right-hand sides, each
+ * value summed in the order of one at a time. */
+REF_CLONES static void RF(prolong_add)(RT *u, size_t sr, const RT *cu, size_t csn, size_t csr,
+                                      const size_t *cn, const double *wt, int nrhs) {
+  for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
+    const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
+    RT acc[REF_CHUNK];
+#pragma omp simd
+    for (int q = 0; q < m; q++) acc[q] = 0;
+    for (int k = 0; k < 8; k++) {
+      if (wt[k] == 0) continue;
+      const RT wk = (RT)wt[k], *ck = cu + cn[k] * csn + (size_t)q0 * csr;
+#pragma omp simd
+      for (int q = 0; q < m; q++) acc[q] += wk * ck[q * csr];
+    }
+    RT *uq = u + (size_t)q0 * sr;
+#pragma omp simd
+    for (int q = 0; q < m; q++) uq[q * sr] += acc[q];
+  }
+}
+
 /* Fine unknowns += multilinear interpolation of the coarse state. */
 static void RF(prolong_from)(const struct cgrid_smoother_s *f, const RV *fa,
                              const struct cgrid_smoother_s *c, const RV *ca,
@@ -142,12 +224,7 @@ static void RF(prolong_from)(const struct cgrid_smoother_s *f, const RV *fa,
       }
       cn[k] = (size_t)I[0] + (size_t)c->n[0] * ((size_t)I[1] + (size_t)c->n[1] * I[2]);
     }
-    for (int q = 0; q < fa->nrhs; q++) {
-      RT acc = 0;
-      for (int k = 0; k < 8; k++)
-        if (wt[k] != 0) acc += (RT)wt[k] * ca->u[cn[k] * csn + q * csr];
-      fa->u[node * sn + q * sr] += acc;
-    }
+    RF(prolong_add)(fa->u + node * sn, sr, ca->u, csn, csr, cn, wt, fa->nrhs);
   }
 }
 
