@@ -160,8 +160,8 @@ static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters, double omeg
  * residual also becomes the float correction's source sf and the
  * correction ef starts at 0 (both 0 at Dirichlet nodes; the device's float
  * cycle zeroes ef itself, row by row ahead of its first half-sweep). */
-static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *rn, double *r0,
-                  float *ef, float *sf) {
+REF_CLONES static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *rn,
+                             double *r0, float *ef, float *sf) {
   ref_smoother *r = s->impl;
   const int nd = 2 * s->dim, nrhs = a->nrhs;
   const size_t sn = a->sn, sr = a->sr;
@@ -171,21 +171,44 @@ static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *r
     if (s->mask[node]) continue;
     const long *nb = r->nb + node * nd;
     const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
-    for (int q = 0; q < nrhs; q++) {
-      double acc = 0, acc0 = 0;
+    /* chunks of right-hand sides, neighbour by neighbour: each value and
+     * each norm summed in the order of one at a time */
+    for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
+      const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
+      double acc[REF_CHUNK], acc0[REF_CHUNK];
+#pragma omp simd
+      for (int q = 0; q < m; q++) acc[q] = acc0[q] = 0;
       for (int d = 0; d < nd; d++) {
-        double un = a->u[(size_t)nb[d] * sn + q * sr];
-        acc += w[d] * un;
-        if (s->mask[nb[d]]) acc0 += w[d] * un;
+        const double wd = w[d], *ud = a->u + (size_t)nb[d] * sn + (size_t)q0 * sr;
+        const int fixed = s->mask[nb[d]];
+#pragma omp simd
+        for (int q = 0; q < m; q++) {
+          const double un = ud[q * sr];
+          acc[q] += wd * un;
+          if (fixed) acc0[q] += wd * un;
+        }
       }
       if (a->src) {
-        acc += a->src[node * sn + q * sr];
-        acc0 += a->src[node * sn + q * sr];
+        const double *sq = a->src + node * sn + (size_t)q0 * sr;
+#pragma omp simd
+        for (int q = 0; q < m; q++) {
+          acc[q] += sq[q * sr];
+          acc0[q] += sq[q * sr];
+        }
       }
-      double res = acc - a->u[node * sn + q * sr];
-      rn[q] += res * res;
-      if (sf) sf[node * sn + q * sr] = (float)res;
-      r0[q] += acc0 * acc0;
+      const double *uq = a->u + node * sn + (size_t)q0 * sr;
+      double *rq = rn + q0, *zq = r0 + q0;
+#pragma omp simd
+      for (int q = 0; q < m; q++) {
+        const double res = acc[q] - uq[q * sr];
+        rq[q] += res * res;
+        zq[q] += acc0[q] * acc0[q];
+      }
+      if (sf) {
+        float *fq = sf + node * sn + (size_t)q0 * sr;
+#pragma omp simd
+        for (int q = 0; q < m; q++) fq[q * sr] = (float)(acc[q] - uq[q * sr]);
+      }
     }
   }
   for (int q = 0; q < nrhs; q++) {

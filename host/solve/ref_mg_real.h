@@ -130,6 +130,31 @@ REF_CLONES static void RF(residual_nodes)(const struct cgrid_smoother_s *f, cons
   }
 }
 
+/* A coarse node's source, src[q*csr] = (sum over e < ne, ascending, of
+ * wt[e] times the fine residual (fn[e], q)) * inv_diag, and its state 0:
+ * chunks of right-hand sides, each value in the order of one at a time. */
+REF_CLONES static void RF(restrict_node)(RT *src, RT *u, size_t csr, const RT *res, size_t sn,
+                                        size_t sr, const size_t *fn, const RT *wt, int ne,
+                                        RT inv_diag, int nrhs) {
+  for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
+    const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
+    RT acc[REF_CHUNK];
+#pragma omp simd
+    for (int q = 0; q < m; q++) acc[q] = 0;
+    for (int e = 0; e < ne; e++) {
+      const RT we = wt[e], *re = res + fn[e] * sn + (size_t)q0 * sr;
+#pragma omp simd
+      for (int q = 0; q < m; q++) acc[q] += we * re[q * sr];
+    }
+    RT *sq = src + (size_t)q0 * csr, *uq = u + (size_t)q0 * csr;
+#pragma omp simd
+    for (int q = 0; q < m; q++) {
+      sq[q * csr] = acc[q] * inv_diag;
+      uq[q * csr] = 0;
+    }
+  }
+}
+
 /* The fine residual (unnormalized) into fa->res, its restriction into the
  * coarse source; the coarse state set to 0. */
 static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
@@ -150,28 +175,27 @@ static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
   for (size_t cn = 0; cn < c->nnodes; cn++) {
     int I[3] = {(int)(cn % c->n[0]), (int)((cn / c->n[0]) % c->n[1]),
                 (int)(cn / ((size_t)c->n[0] * c->n[1]))};
-    for (int q = 0; q < nrhs; q++) {
-      RT acc = 0;
-      if (!c->mask[cn])
-        for (int kk = 0; kk < 3; kk++) {
-          int k = ri[3 * (oc[2] + I[2]) + kk];
-          if (k < 0) continue;
-          for (int jj = 0; jj < 3; jj++) {
-            int j = ri[3 * (oc[1] + I[1]) + jj];
-            if (j < 0) continue;
-            for (int ii = 0; ii < 3; ii++) {
-              int i = ri[3 * (oc[0] + I[0]) + ii];
-              if (i < 0) continue;
-              RT wt = (RT)(rw[3 * (oc[0] + I[0]) + ii] * rw[3 * (oc[1] + I[1]) + jj] *
-                           rw[3 * (oc[2] + I[2]) + kk]);
-              size_t fn = (size_t)i + (size_t)f->n[0] * ((size_t)j + (size_t)f->n[1] * k);
-              acc += wt * fa->res[fn * sn + q * sr];
-            }
+    size_t fn[27];
+    RT wt[27];
+    int ne = 0; /* the fine nodes and weights, in the order of the sum */
+    if (!c->mask[cn])
+      for (int kk = 0; kk < 3; kk++) {
+        int k = ri[3 * (oc[2] + I[2]) + kk];
+        if (k < 0) continue;
+        for (int jj = 0; jj < 3; jj++) {
+          int j = ri[3 * (oc[1] + I[1]) + jj];
+          if (j < 0) continue;
+          for (int ii = 0; ii < 3; ii++) {
+            int i = ri[3 * (oc[0] + I[0]) + ii];
+            if (i < 0) continue;
+            wt[ne] = (RT)(rw[3 * (oc[0] + I[0]) + ii] * rw[3 * (oc[1] + I[1]) + jj] *
+                          rw[3 * (oc[2] + I[2]) + kk]);
+            fn[ne++] = (size_t)i + (size_t)f->n[0] * ((size_t)j + (size_t)f->n[1] * k);
           }
         }
-      ca->src[cn * csn + q * csr] = acc * (RT)(1.0 / c->diag[cn]);
-      ca->u[cn * csn + q * csr] = 0;
-    }
+      }
+    RF(restrict_node)(ca->src + cn * csn, ca->u + cn * csn, csr, fa->res, sn, sr, fn, wt, ne,
+                      (RT)(1.0 / c->diag[cn]), nrhs);
   }
 }
 
