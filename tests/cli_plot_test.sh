@@ -14,12 +14,12 @@ work=$(mktemp -d /tmp/cgrid-cli-plot-XXXXXX)
 export CGRID_DEVICE=ref
 . "$(dirname "$0")/cli_lib.sh" # fail, run
 has() { grep -qF -- "$1" "$2" || { fail "$3: $2 lacks '$1'"; cat "$2"; }; }
-# png FILE WIDTH WHAT: a PNG signature and width WIDTH; sets W H NONWHITE BAR DARK
+# png FILE WIDTH WHAT: a PNG signature and width WIDTH; sets W H NONWHITE BAR DARK RED
 png() {
   sig=$(od -An -tx1 -N8 "$1" 2>/dev/null | tr -d ' \n')
   [ "$sig" = "89504e470d0a1a0a" ] || fail "$3: $1 is not a PNG (signature '$sig')"
   set -- "$1" "$2" "$3" $("$measure" "$1" 2>&1)
-  W=${4:-0} H=${5:-0} NONWHITE=${6:-0} BAR=${7:-0} DARK=${8:-0}
+  W=${4:-0} H=${5:-0} NONWHITE=${6:-0} BAR=${7:-0} DARK=${8:-0} RED=${9:-0}
   [ "$W" = "$2" ] || fail "$3: width $W, expected $2"
 }
 # above A B: A > B for decimals
@@ -97,6 +97,15 @@ run 0 "plot 2-D titled" -- "$cgrid" plot "$case2" --dv "$dv2" -o "$work/o/t1.png
 run 0 "plot 2-D titled, as built" -- "$cgrid" plot "$case2" -o "$work/o/t0.png" --width 800 --title T
 d=$("$measure" "$work/o/t1.png" "$work/o/t0.png")
 above "$d" 0.02 || fail "plot 2-D: --dv changed only $d of the pixels"
+# a volume mesh (examples/su2_naca0012.yaml): its cell edges thin and grey
+# over the contours, only its boundary (the airfoil) in the deformed colour:
+# under 0.6 % of the pixels red (the airfoil has 0.2 %; red cell edges 2 %)
+run 0 "plot SU2 mesh" -- "$cgrid" plot "$src/examples/su2_naca0012.yaml" \
+  --dv "$src/examples/su2_naca0012.dv" -o "$work/o/su2.png"
+png "$work/o/su2.png" 1200 "plot SU2 mesh"
+above 0.006 "$RED" || fail "plot SU2 mesh: $RED of the pixels red (the mesh hides the contours)"
+above "$RED" 0.0005 || fail "plot SU2 mesh: $RED of the pixels red (no deformed airfoil)"
+[ "$BAR" -ge 100 ] || fail "plot SU2 mesh: no colour bar ($BAR colours in a column of the right 11 %)"
 
 # 3. 3-D: the width, the wing and the cloud (bound 0.06; the picture has
 # 0.11), the colour bar; --grids adds lines (at least 0.01 more non-white);

@@ -1,13 +1,15 @@
 /* Measures the PNG pictures of tests/cli_plot_test.sh, read with cairo.
  *
  * usage: png_measure FILE
- * prints: width height nonwhite bar_colours left_dark
+ * prints: width height nonwhite bar_colours left_dark red
  *   nonwhite     fraction of pixels that are not white (the background)
  *   bar_colours  most distinct colours in one column of the right 11 % of
  *                the picture: where cgrid's colour bar is in pictures 800
  *                pixels wide or wider (the plot ends before 0.89 W)
  *   left_dark    dark pixels (every channel below 100) in the left 6 %:
  *                the numbers and label of the y axis in 2-D pictures
+ *   red          fraction of reddish pixels (red above green and blue by
+ *                more than 60): the colour of deformed geometries
  * usage: png_measure FILE OTHER
  * prints: the fraction of pixels that differ between the two pictures in
  *   their common width and height less the bottom 7 % of the width (the
@@ -61,12 +63,14 @@ static int compare(const picture *a, const picture *b) {
 static int measure(const picture *p) {
   uint32_t *col = malloc((size_t)(p->h > 0 ? p->h : 1) * sizeof *col);
   if (!col) return 2;
-  size_t nonwhite = 0, dark = 0;
+  size_t nonwhite = 0, dark = 0, red = 0;
   int bar = 0;
   for (int y = 0; y < p->h; y++)
     for (int x = 0; x < p->w; x++) {
       uint32_t c = px(p, x, y);
       nonwhite += c != 0xffffffu;
+      int r = c >> 16 & 255, g = c >> 8 & 255, b = c & 255;
+      red += r > g + 60 && r > b + 60;
       dark += x < 0.06 * p->w && (c >> 16 & 255) < 100 && (c >> 8 & 255) < 100 && (c & 255) < 100;
     }
   for (int x = (int)(0.89 * p->w); x < p->w; x++) {
@@ -76,7 +80,8 @@ static int measure(const picture *p) {
     for (int y = 1; y < p->h; y++) distinct += col[y] != col[y - 1];
     if (distinct > bar) bar = distinct;
   }
-  printf("%d %d %.4f %d %zu\n", p->w, p->h, (double)nonwhite / ((double)p->w * p->h), bar, dark);
+  double area = (double)p->w * p->h;
+  printf("%d %d %.4f %d %zu %.4f\n", p->w, p->h, nonwhite / area, bar, dark, red / area);
   free(col);
   return 0;
 }

@@ -5,7 +5,9 @@
 #include "picture.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 typedef struct {
@@ -200,7 +202,71 @@ typedef struct {
   int dashed;
 } style;
 
-/* Step 5: one geometry's coordinates x as its cells' edges, a curve or dots. */
+typedef struct {
+  int64_t lo, hi, a, b; /* the edge's ends sorted, and as its cell runs */
+} edge;
+
+static int cmp_edge(const void *p, const void *q) {
+  const edge *e = p, *f = q;
+  return e->lo != f->lo ? (e->lo > f->lo) - (e->lo < f->lo) : (e->hi > f->hi) - (e->hi < f->hi);
+}
+
+/* The boundary of a mesh of ncells cells of nper points: the edges of one
+ * cell only (an airfoil, a far field), on the path as chains joined where
+ * they meet, so that a dash runs on along them. Nothing when out of memory. */
+static void path_boundary(cairo_t *cr, const view *v, const double *x, size_t npts,
+                          const int64_t *conn, size_t ncells, int nper) {
+  size_t ne = ncells * (size_t)nper, nb = 0;
+  edge *E = malloc((ne ? ne : 1) * sizeof *E);
+  int64_t *next = malloc((npts ? npts : 1) * sizeof *next);
+  char *start = calloc(npts ? npts : 1, 1);
+  for (size_t e = 0; E && e < ne; e++) {
+    int64_t a = conn[e], b = conn[e % nper == (size_t)nper - 1 ? e + 1 - nper : e + 1];
+    E[e] = (edge){a < b ? a : b, a < b ? b : a, a, b};
+  }
+  if (E && next && start) {
+    qsort(E, ne, sizeof *E, cmp_edge);
+    for (size_t p = 0; p < npts; p++) next[p] = -1;
+    for (size_t e = 0; e < ne; e++) {
+      int twin = (e && !cmp_edge(&E[e], &E[e - 1])) || (e + 1 < ne && !cmp_edge(&E[e], &E[e + 1]));
+      if (twin || (size_t)E[e].a >= npts || (size_t)E[e].b >= npts) continue;
+      next[E[e].a] = E[e].b;
+      E[nb++] = E[e];
+    }
+    for (size_t e = 0; e < nb; e++) start[E[e].a] = 1;
+    for (size_t e = 0; e < nb; e++) start[E[e].b] = 0; /* an open chain starts where none ends */
+    for (int pass = 0; pass < 2; pass++) /* open chains, then closed loops */
+      for (size_t e = 0; e < nb; e++) {
+        int64_t p = E[e].a;
+        if (next[p] < 0 || (!pass && !start[p])) continue;
+        path_to(cr, v, x, (size_t)p, 1);
+        for (int64_t q; (q = next[p]) >= 0; p = q) {
+          next[p] = -1;
+          path_to(cr, v, x, (size_t)q, 0);
+        }
+      }
+  }
+  free(E);
+  free(next);
+  free(start);
+}
+
+/* A 2-D mesh's cell edges: thin, grey and translucent in one stroke (where
+ * cells crowd the colour map still shows through), under its boundary. */
+static void draw_mesh_edges(cairo_t *cr, const view *v, const double *x, const int64_t *conn,
+                            size_t ncells, int nper) {
+  for (size_t e = 0; e < ncells; e++) {
+    for (int q = 0; q < nper; q++) path_to(cr, v, x, (size_t)conn[e * nper + q], q == 0);
+    cairo_close_path(cr);
+  }
+  cairo_set_source_rgba(cr, 0.25, 0.25, 0.25, 0.3);
+  cairo_set_line_width(cr, 0.4);
+  cairo_stroke(cr);
+}
+
+/* Step 5: one geometry's coordinates x as its cells' edges, a curve or dots;
+ * a 2-D mesh (triangles, quads) as its boundary in the geometry's style,
+ * over its cell edges when deformed. */
 static void draw_geometry(cairo_t *cr, const view *v, cgrid_geometry g, const double *x,
                           const style *st, double diag, double fs) {
   cgrid_geometry_info in;
@@ -208,19 +274,15 @@ static void draw_geometry(cairo_t *cr, const view *v, cgrid_geometry g, const do
   cgrid_geometry_get_info(g, &in);
   if (in.nper) cgrid_geometry_get_cells(g, &in.nper, &in.ncells, &conn);
   double px, py, w = st->width;
-  int halo = 1, dots = 0;
+  int dots = 0;
   if (conn && in.nper == 2) { /* segments, joined where they meet */
     for (size_t e = 0; e < in.ncells; e++) {
       if (!e || conn[2 * e - 1] != conn[2 * e]) path_to(cr, v, x, (size_t)conn[2 * e], 1);
       path_to(cr, v, x, (size_t)conn[2 * e + 1], 0);
     }
-  } else if (conn && in.nper > 2) { /* a 2-D mesh: thin cell edges */
-    halo = 0;
-    w = fmin(w, 0.5);
-    for (size_t e = 0; e < in.ncells; e++) {
-      for (int q = 0; q < in.nper; q++) path_to(cr, v, x, (size_t)conn[e * in.nper + q], q == 0);
-      cairo_close_path(cr);
-    }
+  } else if (conn && in.nper > 2) {
+    if (!st->dashed) draw_mesh_edges(cr, v, x, conn, in.ncells, in.nper);
+    path_boundary(cr, v, x, in.npts, conn, in.ncells, in.nper);
   } else if ((dots = is_cloud(x, in.npts, diag))) {
     for (size_t p = 0; p < in.npts; p++) {
       to_px(v, x[2 * p], x[2 * p + 1], &px, &py);
@@ -229,12 +291,10 @@ static void draw_geometry(cairo_t *cr, const view *v, cgrid_geometry g, const do
     }
   } else
     for (size_t p = 0; p < in.npts; p++) path_to(cr, v, x, p, p == 0);
-  if (halo) {
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_set_line_width(cr, w + 3);
-    cairo_stroke_preserve(cr);
-  }
-  cairo_set_source_rgba(cr, st->rgb[0], st->rgb[1], st->rgb[2], halo ? 1 : 0.6);
+  cairo_set_source_rgb(cr, 1, 1, 1); /* a white halo */
+  cairo_set_line_width(cr, w + 3);
+  cairo_stroke_preserve(cr);
+  cairo_set_source_rgb(cr, st->rgb[0], st->rgb[1], st->rgb[2]);
   cairo_set_line_width(cr, w);
   if (dots && !st->dashed)
     cairo_fill(cr); /* original dots hollow, deformed ones filled */
