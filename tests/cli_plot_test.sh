@@ -14,12 +14,12 @@ work=$(mktemp -d /tmp/cgrid-cli-plot-XXXXXX)
 export CGRID_DEVICE=ref
 . "$(dirname "$0")/cli_lib.sh" # fail, run
 has() { grep -qF -- "$1" "$2" || { fail "$3: $2 lacks '$1'"; cat "$2"; }; }
-# png FILE WIDTH WHAT: a PNG signature and width WIDTH; sets W H NONWHITE BAR DARK RED
+# png FILE WIDTH WHAT: a PNG signature and width WIDTH; sets W H NONWHITE BAR DARK RED EDGE
 png() {
   sig=$(od -An -tx1 -N8 "$1" 2>/dev/null | tr -d ' \n')
   [ "$sig" = "89504e470d0a1a0a" ] || fail "$3: $1 is not a PNG (signature '$sig')"
   set -- "$1" "$2" "$3" $("$measure" "$1" 2>&1)
-  W=${4:-0} H=${5:-0} NONWHITE=${6:-0} BAR=${7:-0} DARK=${8:-0} RED=${9:-0}
+  W=${4:-0} H=${5:-0} NONWHITE=${6:-0} BAR=${7:-0} DARK=${8:-0} RED=${9:-0} EDGE=${10:-0}
   [ "$W" = "$2" ] || fail "$3: width $W, expected $2"
 }
 # above A B: A > B for decimals
@@ -128,6 +128,15 @@ turned "$work/o/wa.png" "plot 3-D: --azimuth 120"
 run 0 "plot 3-D elevation" -- "$cgrid" plot "$case3" --dv "$work/in/wing.dv" \
   -o "$work/o/we.png" --width 800 --elevation=-60
 turned "$work/o/we.png" "plot 3-D: --elevation -60"
+# the axis triad's labels inside the picture from straight above and below
+# (an axis then points straight down or left): nothing drawn on its edge
+for view in "0 90" "90 90" "180 90" "270 90" "0 -90" "90 -90" "180 -90" "270 -90" "35 25"; do
+  set -- $view
+  run 0 "plot 3-D azimuth $1 elevation $2" -- "$cgrid" plot "$case3" -o "$work/o/v.png" \
+    --width 800 --azimuth "$1" --elevation="$2"
+  png "$work/o/v.png" 800 "plot 3-D azimuth $1 elevation $2"
+  [ "$EDGE" = 0 ] || fail "plot 3-D azimuth $1 elevation $2: $EDGE pixels drawn on the picture's edge"
+done
 run 0 "plot 3-D as built" -- "$cgrid" plot "$case3" -o "$work/o/w0.png" --width 800
 png "$work/o/w0.png" 800 "plot 3-D as built"
 

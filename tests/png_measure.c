@@ -1,7 +1,7 @@
 /* Measures the PNG pictures of tests/cli_plot_test.sh, read with cairo.
  *
  * usage: png_measure FILE
- * prints: width height nonwhite bar_colours left_dark red
+ * prints: width height nonwhite bar_colours left_dark red edge
  *   nonwhite     fraction of pixels that are not white (the background)
  *   bar_colours  most distinct colours in one column of the right 11 % of
  *                the picture: where cgrid's colour bar is in pictures 800
@@ -10,6 +10,8 @@
  *                the numbers and label of the y axis in 2-D pictures
  *   red          fraction of reddish pixels (red above green and blue by
  *                more than 60): the colour of deformed geometries
+ *   edge         non-white pixels in the outermost two rows and columns:
+ *                a label cut by the picture's edge
  * usage: png_measure FILE OTHER
  * prints: the fraction of pixels that differ between the two pictures in
  *   their common width and height less the bottom 7 % of the width (the
@@ -63,7 +65,7 @@ static int compare(const picture *a, const picture *b) {
 static int measure(const picture *p) {
   uint32_t *col = malloc((size_t)(p->h > 0 ? p->h : 1) * sizeof *col);
   if (!col) return 2;
-  size_t nonwhite = 0, dark = 0, red = 0;
+  size_t nonwhite = 0, dark = 0, red = 0, edge = 0;
   int bar = 0;
   for (int y = 0; y < p->h; y++)
     for (int x = 0; x < p->w; x++) {
@@ -71,6 +73,7 @@ static int measure(const picture *p) {
       nonwhite += c != 0xffffffu;
       int r = c >> 16 & 255, g = c >> 8 & 255, b = c & 255;
       red += r > g + 60 && r > b + 60;
+      edge += c != 0xffffffu && (x < 2 || y < 2 || x >= p->w - 2 || y >= p->h - 2);
       dark += x < 0.06 * p->w && (c >> 16 & 255) < 100 && (c >> 8 & 255) < 100 && (c & 255) < 100;
     }
   for (int x = (int)(0.89 * p->w); x < p->w; x++) {
@@ -81,7 +84,7 @@ static int measure(const picture *p) {
     if (distinct > bar) bar = distinct;
   }
   double area = (double)p->w * p->h;
-  printf("%d %d %.4f %d %zu %.4f\n", p->w, p->h, nonwhite / area, bar, dark, red / area);
+  printf("%d %d %.4f %d %zu %.4f %zu\n", p->w, p->h, nonwhite / area, bar, dark, red / area, edge);
   free(col);
   return 0;
 }

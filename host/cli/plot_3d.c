@@ -362,10 +362,45 @@ static void draw_prims(cairo_t *cr, const scene *sc, const layout *L, const came
   }
 }
 
-/* Step 6: x, y, z as the view turns them, the farthest first. */
+/* Where axis a's label goes from the triad's centre: 1.3 times its arrow;
+ * an arrow shorter than 0.4 of its length (the axis towards the viewer)
+ * has its label 1.1 fs away, opposite the other two arrows. */
+static void label_offset(const camera *k, int a, double len, double fs, double *ox, double *oy) {
+  double dx = k->r[a] * len, dy = -k->u[a] * len;
+  if (hypot(dx, dy) >= 0.4 * len) {
+    *ox = 1.3 * dx;
+    *oy = 1.3 * dy;
+    return;
+  }
+  double sx = 0, sy = 0;
+  for (int b = 0; b < 3; b++)
+    if (b != a) {
+      sx -= k->r[b];
+      sy += k->u[b];
+    }
+  double n = hypot(sx, sy);
+  *ox = n > 1e-9 ? 1.1 * fs * sx / n : -0.8 * fs;
+  *oy = n > 1e-9 ? 1.1 * fs * sy / n : -0.8 * fs;
+}
+
+/* Step 6: x, y, z as the view turns them, the farthest first, moved up
+ * and right as far as its arrows and labels need to stay 0.3 fs inside the
+ * picture (an axis pointing straight down or left: from above or below). */
 static void draw_triad(cairo_t *cr, const layout *L, const camera *k) {
   static const double rgb[3][3] = {{0.8, 0.1, 0.1}, {0.1, 0.55, 0.1}, {0.1, 0.2, 0.85}};
-  double cx = L->plot.x + 2.5 * L->fs, cy = L->H - 2.6 * L->fs, len = 2.0 * L->fs;
+  double len = 2.0 * L->fs, down = 0, left = 0, lx[3], ly[3];
+  cairo_font_extents_t fe;
+  cairo_font_extents(cr, &fe);
+  for (int a = 0; a < 3; a++) {
+    char name[2] = {(char)('x' + a), 0};
+    cairo_text_extents_t te;
+    cairo_text_extents(cr, name, &te);
+    label_offset(k, a, len, L->fs, &lx[a], &ly[a]);
+    down = fmax(down, fmax(-k->u[a] * len, ly[a] + 0.5 * (fe.ascent + fe.descent)));
+    left = fmax(left, fmax(-k->r[a] * len, -lx[a] + 0.5 * te.x_advance));
+  }
+  double cx = fmax(L->plot.x + 2.5 * L->fs, 0.3 * L->fs + left);
+  double cy = fmin(L->H - 2.6 * L->fs, L->H - 0.3 * L->fs - down);
   int order[3] = {0, 1, 2};
   for (int a = 0; a < 3; a++)
     for (int b = a + 1; b < 3; b++)
@@ -377,13 +412,12 @@ static void draw_triad(cairo_t *cr, const layout *L, const camera *k) {
   cairo_set_line_width(cr, 2);
   for (int q = 0; q < 3; q++) {
     int a = order[q];
-    double dx = k->r[a] * len, dy = -k->u[a] * len;
     cairo_set_source_rgb(cr, rgb[a][0], rgb[a][1], rgb[a][2]);
     cairo_move_to(cr, cx, cy);
-    cairo_line_to(cr, cx + dx, cy + dy);
+    cairo_line_to(cr, cx + k->r[a] * len, cy - k->u[a] * len);
     cairo_stroke(cr);
     char name[2] = {(char)('x' + a), 0};
-    cli_text(cr, cx + 1.3 * dx, cy + 1.3 * dy, 0.5, 0.5, name);
+    cli_text(cr, cx + lx[a], cy + ly[a], 0.5, 0.5, name);
   }
 }
 
