@@ -72,7 +72,7 @@ dv2="$src/examples/naca0012.dv"
 # 1. --help says everything
 run 0 "plot --help" -- "$cgrid" plot --help
 for w in "--dv FILE" "-o, --output FILE.png" "--azimuth DEG" "--elevation DEG" "--width PX" \
-  "--grids" "--title TEXT" "--device D" "|perturbation|" "|displacement|" "Lambert" \
+  "--grids" "--title TEXT" "--device D" "ignores --azimuth and --elevation" "|perturbation|" "|displacement|" "Lambert" \
   "legend" "colour bar" "painter" "refused with exit 2" "docs/plot.md"; do
   has "$w" "$work/out" "plot --help"
 done
@@ -90,6 +90,14 @@ above "$NONWHITE" 0.35 || fail "plot 2-D: non-white fraction $NONWHITE <= 0.35"
 [ "$DARK" -ge 20 ] || fail "plot 2-D: no y axis numbers ($DARK dark pixels in the left 6 %)"
 [ "$H" -ge 200 ] && [ "$H" -le 800 ] || fail "plot 2-D: height $H outside [200, 800]"
 # without --dv: the case as built, the default width 1200
+# a 2-D case ignores --azimuth and --elevation, with one warning naming them
+run 0 "plot 2-D turned" -- "$cgrid" plot "$case2" -o "$work/o/n1.png" --width 800 --azimuth 30 --elevation=10
+has "warning: --azimuth and --elevation ignored: $case2 is a 2-D case" "$work/err" "plot 2-D turned"
+[ "$(grep -c warning "$work/err")" = 1 ] || fail "plot 2-D turned: not one warning"
+run 0 "plot 2-D elevation" -- "$cgrid" plot "$case2" -o "$work/o/n1.png" --width 800 --elevation 10
+has "warning: --elevation ignored: $case2 is a 2-D case" "$work/err" "plot 2-D elevation"
+run 0 "plot 3-D elevation" -- "$cgrid" plot "$case3" -o "$work/o/w1.png" --width 800 --elevation 10
+grep -q warning "$work/err" && fail "plot 3-D elevation: a warning: $(cat "$work/err")"
 run 0 "plot 2-D as built" -- "$cgrid" plot "$case2" -o "$work/o/n0.png"
 png "$work/o/n0.png" 1200 "plot 2-D as built"
 # the design vector moves the picture: same title and width, > 2 % of the pixels differ

@@ -105,10 +105,13 @@ static const char help[] =
     "                       or not at all, docs/output-safety.md)\n"
     "  --dv FILE            design vector (default: none, the case as built)\n"
     "  --azimuth DEG        3-D: viewer turned about y from +z towards +x\n"
+
     "                       (default " STR(CLI_PLOT_AZIMUTH) "; 0 with elevation 0 looks along -z,\n"
     "                       x right, y up, as 2-D pictures do)\n"
     "  --elevation DEG      3-D: viewer raised above the x-z plane, -90..90\n"
     "                       (default " STR(CLI_PLOT_ELEVATION) "; 90 looks straight down)\n"
+    "                       A 2-D case ignores --azimuth and --elevation, with a\n"
+    "                       warning on stderr.\n"
     "  --width PX           picture width, 200..8000 (default 1200); the height\n"
     "                       follows the drawing's shape, text scales with it\n"
     "  --grids              3-D: also the lines on every control grid's faces\n"
@@ -123,6 +126,7 @@ static const char help[] =
 typedef struct {
   const char *case_path, *dv, *out, *device, *title;
   cli_plot_opts o;
+  int view_set[2]; /* --azimuth, --elevation given */
 } pargs;
 
 /* A number in [lo, hi] for option opt; 0 or CLI_USAGE with a message. */
@@ -154,10 +158,13 @@ static int parse(int argc, char **argv, pargs *a) {
       a->out = v;
     else if ((v = cli_opt(argc, argv, &i, "--title")))
       a->title = v;
-    else if ((v = cli_opt(argc, argv, &i, "--azimuth")))
+    else if ((v = cli_opt(argc, argv, &i, "--azimuth"))) {
       rc = number("--azimuth", v, -3600, 3600, &a->o.azimuth);
-    else if ((v = cli_opt(argc, argv, &i, "--elevation")))
+      a->view_set[0] = 1;
+    } else if ((v = cli_opt(argc, argv, &i, "--elevation"))) {
       rc = number("--elevation", v, -90, 90, &a->o.elevation);
+      a->view_set[1] = 1;
+    }
     else if ((v = cli_opt(argc, argv, &i, "--width"))) {
       if (!(rc = number("--width", v, 200, 8000, &w)) && w != floor(w)) {
         fprintf(stderr, "cgrid plot: --width: expected a whole number of pixels, got '%s'\n", v);
@@ -225,6 +232,10 @@ int cli_plot(int argc, char **argv) {
   if (!rc && (st = cgrid_model_build(m))) rc = cli_fail("plot", a.case_path, st);
   if (!rc) rc = deform(m, a.dv);
   double t1 = now();
+  if (!rc && (a.view_set[0] || a.view_set[1]) && model_dim(m) == 2)
+    fprintf(stderr, "cgrid plot: warning: %s%s%s ignored: %s is a 2-D case, drawn in the x-y plane\n",
+            a.view_set[0] ? "--azimuth" : "", a.view_set[0] && a.view_set[1] ? " and " : "",
+            a.view_set[1] ? "--elevation" : "", a.case_path);
   if (!rc) rc = cli_temp("plot", os, a.out, &tmp);
   if (!rc) rc = cli_plot_model(m, tmp, &a.o);
   if (!rc)
