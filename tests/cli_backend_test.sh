@@ -34,6 +34,9 @@ opencl)
   # with the machine's platforms: the backend's default device
   if [ "$("$cgrid" info | grep -c '^\[[0-9]')" -gt 0 ]; then
     run 0 "opencl" -- env CGRID_DEVICE=opencl "$cgrid" info
+    # a string the driver does not give (PoCL's 65-byte device version) is
+    # left out, not shown as '?'
+    grep -E '(^| )\?(,|$)' "$work/out" && fail "info shows an unknown field as '?'"
     grep "CGRID_DEVICE=opencl selects:" "$work/out" | grep -q "reference" &&
       fail "CGRID_DEVICE=opencl selected the reference path"
   fi

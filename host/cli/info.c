@@ -5,12 +5,17 @@
 
 #include "cli.h"
 
+/* A device string the driver gave: "?" is what the device layer stores for
+ * one it could not read (a driver's string longer than the field). */
+static int known(const char *s) { return s[0] && strcmp(s, "?"); }
+
 int cli_info(int argc, char **argv) {
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
       printf(
           "usage: cgrid info\n\nLists every device (index, name, type, platform,\n"
-          "driver, compute units, memory, fp64) and marks the default. The plain C\n"
+          "driver and OpenCL version (left out when the driver does not give it),\n"
+          "compute units, memory, fp64) and marks the default. The plain C\n"
           "reference path 'ref' is always available.\n");
       return CLI_OK;
     }
@@ -28,7 +33,9 @@ int cli_info(int argc, char **argv) {
     if (d.is_default) def = i;
     printf("[%d]%s %s\n", i, d.is_default ? " (default)" : "", d.name);
     printf("     type %s, platform %s, vendor %s\n", d.type, d.platform, d.vendor);
-    printf("     driver %s, %s\n", d.driver, d.version);
+    if (known(d.driver) || known(d.version)) /* the OpenCL version only when known */
+      printf("     driver %s%s%s\n", known(d.driver) ? d.driver : "unknown",
+             known(d.version) ? ", " : "", known(d.version) ? d.version : "");
     printf("     compute units %u, global memory %.1f GiB (max allocation %.1f GiB), fp64 %s\n",
            d.compute_units, d.global_mem / 1073741824.0, d.max_alloc / 1073741824.0,
            d.fp64 ? "yes" : "NO (cannot run cgrid's float64 kernels)");
