@@ -53,6 +53,30 @@ has "grid passage@35: 33x9x17 nodes, 24 design points, table shared with passage
 has "tables: 2908224 bytes in all" "check rotor37" out
 # 3. bad copies: input
 cp "$work/r37/rotor37_blade.dat" "$work/r37/rotor37_grid.x" "$work/"
+# deformed: every copy's file in the format of copy @0's (its source file's:
+# no name line here), copy k's points copy @0's turned by k 120 degrees
+sed 's/count: 36/count: 3/' "$src/examples/rotor37.yaml" > "$work/three.yaml"
+awk 'BEGIN { for (i = 0; i < 24; i++) print 0.01 * (i % 5) }' > "$work/three.dv"
+run 0 "deform three copies" -- "$cgrid" deform "$work/three.yaml" --dv "$work/three.dv" -o "$work/d3"
+python3 - "$work/d3" <<'PY' || fail "the copies' files differ in format or points"
+import math, sys
+d = sys.argv[1]
+rows = [open("%s/blade@%d.dat" % (d, k)).read().splitlines() for k in range(3)]
+bad = []
+for k, r in enumerate(rows):
+    if len(r) != len(rows[0]): bad.append("blade@%d.dat: %d lines, blade@0.dat %d" % (k, len(r), len(rows[0])))
+    if any(len(l.split()) != 3 for l in r): bad.append("blade@%d.dat: a line that is not 3 numbers: %r" % (k, r[0]))
+p0 = [[float(v) for v in l.split()] for l in rows[0]]
+for k in (1, 2):
+    c, s = math.cos(2 * math.pi * k / 3), math.sin(2 * math.pi * k / 3)
+    for l, (x, y, z) in zip(rows[k], p0):
+        q = [float(v) for v in l.split()] if len(l.split()) == 3 else [math.nan] * 3
+        e = max(abs(q[0] - (c * x - s * y)), abs(q[1] - (s * x + c * y)), abs(q[2] - z))
+        if not e < 1e-9:
+            bad.append("blade@%d.dat: %r is not blade@0's (%g %g %g) turned" % (k, l, x, y, z)); break
+for b in bad: print(b)
+sys.exit(1 if bad else 0)
+PY
 sed 's/count: 36/count: 1/' "$src/examples/rotor37.yaml" > "$work/one.yaml"
 run 2 "copies count 1" -- "$cgrid" check "$work/one.yaml"
 has "one.yaml:14: control_grids[0].copies.count" "count names its key" err

@@ -22,6 +22,8 @@ typedef struct {
   int part;         /* with several ranks: 1 a block of the points, 2 a file per rank */
   int64_t first;    /* block: the index of this rank's first point among all */
   size_t total;     /* block: the point count of the whole geometry */
+  int copy_of;      /* a row copy: 1 + the index of the geometry it turns, else 0 */
+  double copy_R[9], copy_t[3]; /* a row copy: x' = R x + t of that geometry's points */
 } case_geom;
 
 typedef struct {
@@ -742,11 +744,14 @@ cgrid_status cgrid_case_geometry_copies(cgrid_case c, const char *name, int coun
   snprintf(c->geoms[gi].name, sizeof c->geoms[gi].name, "%s@0", name);
   cgrid_case_geometry_rename(c->geoms[gi].geom, c->geoms[gi].name);
   out[0] = c->geoms[gi].geom;
-  for (int k = 1; k < count; k++) { /* written as points and VTK (no source file of their own) */
+  for (int k = 1; k < count; k++) { /* written as copy @0 is (each_output) */
     case_geom *g = &c->geoms[c->ngeoms];
     memset(g, 0, sizeof *g);
     snprintf(g->name, sizeof g->name, "%s@%d", name, k);
-    snprintf(g->ext, sizeof g->ext, "dat");
+    snprintf(g->ext, sizeof g->ext, "%s", c->geoms[gi].mesh ? c->geoms[gi].ext : "dat");
+    g->copy_of = gi + 1;
+    memcpy(g->copy_R, R + 9 * k, sizeof g->copy_R);
+    memcpy(g->copy_t, t + 3 * k, sizeof g->copy_t);
     CGRID_CALL(cgrid_geometry_copy(out[0], g->name, R + 9 * k, t + 3 * k, &g->geom));
     out[k] = g->geom;
     c->ngeoms++;
@@ -1335,20 +1340,37 @@ cgrid_status cgrid_case_input(cgrid_case c, int i, const char **path) {
   return CGRID_SUCCESS;
 }
 
-/* The whole mesh of g with the deformed geometry points put back (a
- * marker subset leaves every other point where the file has it). */
-static cgrid_status mesh_coords_of(const case_geom *g, double **full, size_t *n) {
+/* The mesh file a geometry is written as: its own, or for a row copy of a
+ * geometry read whole from one, the source's, turned; NULL: none. */
+static const case_geom *mesh_source(const cgrid_case c, const case_geom *g) {
+  if (!g->copy_of) return g->mesh ? g : NULL;
+  const case_geom *s = &c->geoms[g->copy_of - 1];
+  return s->mesh && !s->part ? s : NULL;
+}
+
+/* The whole mesh of g (its source's, turned, for a row copy) with the
+ * deformed geometry points put back (a marker subset leaves every other
+ * point where the file has it). */
+static cgrid_status mesh_coords_of(const case_geom *g, const case_geom *src, double **full,
+                                   size_t *n) {
   cgrid_mesh_info mi;
-  cgrid_mesh_get_info(g->mesh, &mi);
+  cgrid_mesh_get_info(src->mesh, &mi);
   cgrid_geometry_info in;
   cgrid_geometry_get_info(g->geom, &in);
   const double *x0, *x;
-  cgrid_mesh_coords(g->mesh, &x0);
+  cgrid_mesh_coords(src->mesh, &x0);
   cgrid_geometry_coords(g->geom, 1, &x, NULL);
   CGRID_CALL(cgrid_calloc(mi.npts * mi.dim, sizeof(double), full));
   memcpy(*full, x0, mi.npts * mi.dim * sizeof(double));
+  for (size_t p = 0; g->copy_of && p < mi.npts; p++) { /* as cgrid_geometry_copy turns them */
+    double a[3] = {0, 0, 0}, *y = *full + p * mi.dim;
+    memcpy(a, y, mi.dim * sizeof(double));
+    for (int d = 0; d < mi.dim; d++)
+      y[d] = g->copy_R[3 * d] * a[0] + g->copy_R[3 * d + 1] * a[1] + g->copy_R[3 * d + 2] * a[2] +
+             g->copy_t[d];
+  }
   for (size_t p = 0; p < in.npts; p++)
-    memcpy(*full + (g->map ? (size_t)g->map[p] : p) * mi.dim, x + p * mi.dim,
+    memcpy(*full + (src->map ? (size_t)src->map[p] : p) * mi.dim, x + p * mi.dim,
            mi.dim * sizeof(double));
   if (n) *n = mi.npts * mi.dim;
   return CGRID_SUCCESS;
@@ -1378,6 +1400,7 @@ static cgrid_status each_output(cgrid_case c, const char *dir, cgrid_outset os, 
   CGRID_CALL(cgrid_model_num_grids(c->model, &ngrids));
   char path[4400];
   const char *tmp;
+  const case_geom *src;
   for (int i = 0; i < c->ngeoms + ngrids; i++) {
     case_geom *g = i < c->ngeoms ? &c->geoms[i] : NULL;
     cgrid_grid grid = NULL;
@@ -1408,15 +1431,15 @@ static cgrid_status each_output(cgrid_case c, const char *dir, cgrid_outset os, 
         cgrid_geometry_get_info(g->geom, &in);
         cgrid_geometry_coords(g->geom, 1, &x, NULL);
         CGRID_CALL(cgrid_write_npy(tmp, in.npts, (size_t)in.dim, x));
-      } else if (!g->mesh && vtk)
+      } else if (!(src = mesh_source(c, g)) && vtk)
         CGRID_CALL(cgrid_write_vtk_geometry(g->geom, 1, tmp));
-      else if (!g->mesh)
+      else if (!src)
         CGRID_CALL(write_generated(g, tmp));
       else {
         double *full;
-        CGRID_CALL(mesh_coords_of(g, &full, NULL));
-        cgrid_status st = vtk ? cgrid_mesh_write_as(g->mesh, full, CGRID_FMT_VTK, -1, tmp)
-                              : cgrid_mesh_write(g->mesh, full, tmp);
+        CGRID_CALL(mesh_coords_of(g, src, &full, NULL));
+        cgrid_status st = vtk ? cgrid_mesh_write_as(src->mesh, full, CGRID_FMT_VTK, -1, tmp)
+                              : cgrid_mesh_write(src->mesh, full, tmp);
         free(full);
         CGRID_CALL(st);
       }
@@ -1447,7 +1470,7 @@ cgrid_status cgrid_case_mesh_quality(cgrid_case c, cgrid_geometry geom, double m
   }
   double *full;
   size_t n;
-  CGRID_CALL(mesh_coords_of(g, &full, &n));
+  CGRID_CALL(mesh_coords_of(g, g, &full, &n));
   cgrid_status st = cgrid_mesh_quality(g->mesh, full, n, max_step, q);
   free(full);
   return st;
