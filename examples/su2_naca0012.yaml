@@ -2,7 +2,9 @@
 # it, through one control grid. Every mesh point inside the grid moves with
 # the smooth perturbation (move: all), so the elements keep their shape.
 # The grid's outer faces are fixed: the perturbation fades to zero at its
-# edge and meets the points outside, which stay put, without a jump. The
+# edge and meets the points outside, which stay put, without a jump; so
+# `cgrid check` warns, as it should, that the 1829 far-field points of the
+# 5233 lie outside every grid and do not move. The
 # design variables are interior control nodes (DESIGN.md, interior design
 # variables) one row above (upper.0..5) and one row below (lower.0..5) the
 # chord line, at x = 0.15, 0.30, ..., 0.90, moving along y.

@@ -52,7 +52,7 @@ Y
 run 0 "check FFD-only" -- "$cgrid" check "$work/ffd.yaml"
 has "; 0 warning(s)" "FFD-only case warns"
 has "lat.0.0.0.x" "FFD names listed"
-lacks "will not move" "FFD-only case"
+lacks "do not move" "FFD-only case"
 # PyGeM's box holds 3932 of the 7200 points (data/README.md): the rest stay
 cat > "$work/ffdpart.yaml" <<Y
 geometries:
@@ -70,6 +70,9 @@ ffd:
 Y
 run 0 "check FFD beside the geometry" -- "$cgrid" check "$work/ffdmiss.yaml"
 has "geometry sphere: 7200 of 7200 points lie outside every grid and FFD box" "FFD that misses"
+# a volume mesh whose far field stays put: the warning says that is right
+run 0 "check SU2 example" -- "$cgrid" check "$src/examples/su2_naca0012.yaml"
+has "geometry mesh: 1829 of 5233 points lie outside every grid and FFD box that moves it and do not move (right for a far field beyond a grid's fixed faces" "SU2 far field"
 
 # 3. moves: false is on purpose: no warning; a moved geometry partly outside: warning
 cat > "$work/held.yaml" <<'Y'

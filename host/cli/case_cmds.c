@@ -173,7 +173,8 @@ int cli_check(int argc, char **argv) {
     if (un && !held) {
       printf(
           "  warning: geometry %s: %zu of %zu points lie outside every grid and FFD box "
-          "that moves it and will not move\n",
+          "that moves it and do not move (right for a far field beyond a grid's fixed faces; "
+          "else let a grid or box hold them)\n",
           in.name, un, in.npts);
       warnings++;
     }
