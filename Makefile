@@ -7,6 +7,9 @@ DEMO_OUT ?= demo-out
 CHECK_FUZZ_SECONDS ?= 8
 # -Werror is for the project's own checks (make check, CI), never a default.
 WERROR ?= OFF
+# No "Entering/Leaving directory" lines from the makes below this one (the
+# ones CMake's Makefiles run for `cmake --build` included): they inherit it.
+MAKEFLAGS += --no-print-directory
 
 .PHONY: all deps build demo check release-check test-asan test-python fuzz bench install clean
 

@@ -202,6 +202,10 @@ endif()
 add_test(NAME exports_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/exports_test.sh
          $<TARGET_FILE:cgrid> ${public_headers})
 set_tests_properties(exports_test PROPERTIES LABELS "ref")
+# `make demo` prints no "Entering/Leaving directory" lines (stand-in tools).
+add_test(NAME make_quiet_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/make_quiet_test.sh
+         ${CMAKE_SOURCE_DIR})
+set_tests_properties(make_quiet_test PROPERTIES LABELS "ref")
 # Which backend a device string picks, with and without the OpenCL backend.
 if(CGRID_WITH_OPENCL)
   cgrid_cli_test(cli_backend_test ARGS opencl)
