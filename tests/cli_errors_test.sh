@@ -193,6 +193,16 @@ run 2 "-o and --output" -- "$cgrid" deform "$case" --dv "$work/ok.dv" -o "$work/
 has "cgrid deform: --output given twice" "-o and --output"
 run 2 "--max-nodes twice" -- "$cgrid" check "$case" --max-nodes 5000 --max-nodes=6000
 has "--max-nodes given twice" "--max-nodes twice"
+# apart (other arguments between the copies, before or after the case): the same error
+run 2 "--max-nodes twice, apart" -- "$cgrid" check --max-nodes 5000 "$case" --max-nodes 6000
+has "cgrid check: --max-nodes given twice ('--max-nodes' and '--max-nodes'): give it once" \
+  "--max-nodes twice, apart"
+run 2 "--max-points twice, apart" -- "$cgrid" check --max-points=5000 "$case" --dv "$work/ok.dv" \
+  --max-points 6000
+has "cgrid check: --max-points given twice ('--max-points=5000' and '--max-points'): give it once" \
+  "--max-points twice, apart"
+run 0 "--max-nodes and --max-points apart" -- "$cgrid" check --max-nodes 100000 "$case" \
+  --max-points 100000
 run 0 "a negative number as a value" -- "$cgrid" plot "$case" --azimuth -30 -o "$work/p.png"
 
 # 9. the top-level help: check's --dv, and what a bare cgrid does

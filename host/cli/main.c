@@ -195,11 +195,18 @@ static const char *cmd_opt(int argc, char **argv, int *i, const char *name) {
 }
 
 /* The options every command takes, taken out of argv (after the command
- * name) into the library's limits; 0, or the exit code of a bad value. */
+ * name) into the library's limits; 0, or the exit code of a bad value.
+ * argv is compacted only after the scan, so that cli_opt sees every
+ * earlier copy of an option given twice. */
 static int global_opts(int *argc, char **argv) {
   cgrid_limits l;
   cgrid_limits_get(&l);
   int out = 2;
+  char **kept = malloc((size_t)*argc * sizeof *kept);
+  if (!kept) {
+    fprintf(stderr, "cgrid: out of memory\n");
+    return CLI_FAIL;
+  }
   for (int i = 2; i < *argc; i++) {
     const char *v = NULL, *name = argv[i];
     uint64_t *dst = NULL;
@@ -210,7 +217,7 @@ static int global_opts(int *argc, char **argv) {
     else if ((v = cmd_opt(*argc, argv, &i, "--max-points")))
       dst = &l.max_points;
     else {
-      argv[out++] = argv[i];
+      kept[out++] = argv[i];
       continue;
     }
     if (dst) {
@@ -218,11 +225,14 @@ static int global_opts(int *argc, char **argv) {
       unsigned long long n = strtoull(v, &end, 10);
       if (end == v || *end || !n || v[0] == '-' || n == ULLONG_MAX) {
         fprintf(stderr, "cgrid: %.40s: expected a positive integer, got '%s'\n", name, v);
+        free(kept);
         return CLI_USAGE;
       }
       *dst = n;
     }
   }
+  for (int i = 2; i < out; i++) argv[i] = kept[i];
+  free(kept);
   *argc = out;
   argv[out] = NULL;
   cgrid_limits_set(&l);
