@@ -14,12 +14,12 @@ work=$(mktemp -d /tmp/cgrid-cli-plot-XXXXXX)
 export CGRID_DEVICE=ref
 . "$(dirname "$0")/cli_lib.sh" # fail, run
 has() { grep -qF -- "$1" "$2" || { fail "$3: $2 lacks '$1'"; cat "$2"; }; }
-# png FILE WIDTH WHAT: a PNG signature and width WIDTH; sets W H NONWHITE BAR DARK
+# png FILE WIDTH WHAT: a PNG signature and width WIDTH; sets W H NONWHITE BAR DARK RED EDGE
 png() {
   sig=$(od -An -tx1 -N8 "$1" 2>/dev/null | tr -d ' \n')
   [ "$sig" = "89504e470d0a1a0a" ] || fail "$3: $1 is not a PNG (signature '$sig')"
   set -- "$1" "$2" "$3" $("$measure" "$1" 2>&1)
-  W=${4:-0} H=${5:-0} NONWHITE=${6:-0} BAR=${7:-0} DARK=${8:-0}
+  W=${4:-0} H=${5:-0} NONWHITE=${6:-0} BAR=${7:-0} DARK=${8:-0} RED=${9:-0} EDGE=${10:-0}
   [ "$W" = "$2" ] || fail "$3: width $W, expected $2"
 }
 # above A B: A > B for decimals
@@ -72,7 +72,7 @@ dv2="$src/examples/naca0012.dv"
 # 1. --help says everything
 run 0 "plot --help" -- "$cgrid" plot --help
 for w in "--dv FILE" "-o, --output FILE.png" "--azimuth DEG" "--elevation DEG" "--width PX" \
-  "--grids" "--title TEXT" "--device D" "|perturbation|" "|displacement|" "Lambert" \
+  "--grids" "--title TEXT" "--device D" "ignores --azimuth and --elevation" "|perturbation|" "|displacement|" "Lambert" \
   "legend" "colour bar" "painter" "refused with exit 2" "docs/plot.md"; do
   has "$w" "$work/out" "plot --help"
 done
@@ -90,6 +90,14 @@ above "$NONWHITE" 0.35 || fail "plot 2-D: non-white fraction $NONWHITE <= 0.35"
 [ "$DARK" -ge 20 ] || fail "plot 2-D: no y axis numbers ($DARK dark pixels in the left 6 %)"
 [ "$H" -ge 200 ] && [ "$H" -le 800 ] || fail "plot 2-D: height $H outside [200, 800]"
 # without --dv: the case as built, the default width 1200
+# a 2-D case ignores --azimuth and --elevation, with one warning naming them
+run 0 "plot 2-D turned" -- "$cgrid" plot "$case2" -o "$work/o/n1.png" --width 800 --azimuth 30 --elevation=10
+has "warning: --azimuth and --elevation ignored: $case2 is a 2-D case" "$work/err" "plot 2-D turned"
+[ "$(grep -c warning "$work/err")" = 1 ] || fail "plot 2-D turned: not one warning"
+run 0 "plot 2-D elevation" -- "$cgrid" plot "$case2" -o "$work/o/n1.png" --width 800 --elevation 10
+has "warning: --elevation ignored: $case2 is a 2-D case" "$work/err" "plot 2-D elevation"
+run 0 "plot 3-D elevation" -- "$cgrid" plot "$case3" -o "$work/o/w1.png" --width 800 --elevation 10
+grep -q warning "$work/err" && fail "plot 3-D elevation: a warning: $(cat "$work/err")"
 run 0 "plot 2-D as built" -- "$cgrid" plot "$case2" -o "$work/o/n0.png"
 png "$work/o/n0.png" 1200 "plot 2-D as built"
 # the design vector moves the picture: same title and width, > 2 % of the pixels differ
@@ -97,6 +105,15 @@ run 0 "plot 2-D titled" -- "$cgrid" plot "$case2" --dv "$dv2" -o "$work/o/t1.png
 run 0 "plot 2-D titled, as built" -- "$cgrid" plot "$case2" -o "$work/o/t0.png" --width 800 --title T
 d=$("$measure" "$work/o/t1.png" "$work/o/t0.png")
 above "$d" 0.02 || fail "plot 2-D: --dv changed only $d of the pixels"
+# a volume mesh (examples/su2_naca0012.yaml): its cell edges thin and grey
+# over the contours, only its boundary (the airfoil) in the deformed colour:
+# under 0.6 % of the pixels red (the airfoil has 0.2 %; red cell edges 2 %)
+run 0 "plot SU2 mesh" -- "$cgrid" plot "$src/examples/su2_naca0012.yaml" \
+  --dv "$src/examples/su2_naca0012.dv" -o "$work/o/su2.png"
+png "$work/o/su2.png" 1200 "plot SU2 mesh"
+above 0.006 "$RED" || fail "plot SU2 mesh: $RED of the pixels red (the mesh hides the contours)"
+above "$RED" 0.0005 || fail "plot SU2 mesh: $RED of the pixels red (no deformed airfoil)"
+[ "$BAR" -ge 100 ] || fail "plot SU2 mesh: no colour bar ($BAR colours in a column of the right 11 %)"
 
 # 3. 3-D: the width, the wing and the cloud (bound 0.06; the picture has
 # 0.11), the colour bar; --grids adds lines (at least 0.01 more non-white);
@@ -119,6 +136,15 @@ turned "$work/o/wa.png" "plot 3-D: --azimuth 120"
 run 0 "plot 3-D elevation" -- "$cgrid" plot "$case3" --dv "$work/in/wing.dv" \
   -o "$work/o/we.png" --width 800 --elevation=-60
 turned "$work/o/we.png" "plot 3-D: --elevation -60"
+# the axis triad's labels inside the picture from straight above and below
+# (an axis then points straight down or left): nothing drawn on its edge
+for view in "0 90" "90 90" "180 90" "270 90" "0 -90" "90 -90" "180 -90" "270 -90" "35 25"; do
+  set -- $view
+  run 0 "plot 3-D azimuth $1 elevation $2" -- "$cgrid" plot "$case3" -o "$work/o/v.png" \
+    --width 800 --azimuth "$1" --elevation="$2"
+  png "$work/o/v.png" 800 "plot 3-D azimuth $1 elevation $2"
+  [ "$EDGE" = 0 ] || fail "plot 3-D azimuth $1 elevation $2: $EDGE pixels drawn on the picture's edge"
+done
 run 0 "plot 3-D as built" -- "$cgrid" plot "$case3" -o "$work/o/w0.png" --width 800
 png "$work/o/w0.png" 800 "plot 3-D as built"
 
