@@ -65,6 +65,8 @@ void cgrid_cl_close(cgrid_context ctx);
 cgrid_status cgrid_cl_build_all(cgrid_context ctx, int *nprograms);
 
 const char *cgrid_cl_error_name(cl_int err);
+/* The whole of a device info string (malloc'd; NULL if the driver has none). */
+char *cgrid_cl_device_str(cl_device_id d, cl_device_info what);
 
 /* CL_* error → cgrid status with "CL_X in call(what): detail". */
 #define CGRID_CL_CHECK(err, call, what)                                                   \

@@ -120,7 +120,9 @@ static uint64_t cache_key(const struct cgrid_cl_state *cl, const char *name, con
   cgrid_hash_str(&h, build_options);
   cgrid_hash_str(&h, cl->dev.info.platform);
   cgrid_hash_str(&h, cl->dev.info.name);
-  cgrid_hash_str(&h, cl->dev.info.version);
+  char *version = cgrid_cl_device_str(cl->dev.device, CL_DEVICE_VERSION); /* whole, not cut */
+  cgrid_hash_str(&h, version ? version : cl->dev.info.version);
+  free(version);
   cgrid_hash_str(&h, cl->dev.info.driver);
   uint64_t key[2];
   cgrid_hash_final(&h, key);

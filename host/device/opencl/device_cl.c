@@ -43,10 +43,24 @@ const char *cgrid_cl_error_name(cl_int err) {
   }
 }
 
+char *cgrid_cl_device_str(cl_device_id d, cl_device_info what) {
+  size_t len = 0;
+  if (clGetDeviceInfo(d, what, 0, NULL, &len) != CL_SUCCESS) return NULL;
+  char *s = malloc(len + 1);
+  if (s && clGetDeviceInfo(d, what, len, s, NULL) != CL_SUCCESS) {
+    free(s);
+    return NULL;
+  }
+  if (s) s[len] = '\0';
+  return s;
+}
+
+/* A device string into a fixed field: cut to fit (PoCL's version string
+ * is longer than 64 bytes), "?" where the driver gives none. */
 static void get_str(cl_device_id d, cl_device_info what, char *buf, size_t n) {
-  buf[0] = '\0';
-  if (clGetDeviceInfo(d, what, n, buf, NULL) != CL_SUCCESS) snprintf(buf, n, "?");
-  buf[n - 1] = '\0';
+  char *s = cgrid_cl_device_str(d, what);
+  snprintf(buf, n, "%s", s ? s : "?");
+  free(s);
 }
 
 static char reason_buf[512];
