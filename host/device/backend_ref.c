@@ -113,6 +113,14 @@ static void axis_offsets(const int *n, size_t *off) {
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #endif
+/* The chunk loops as vector loops: forced for GCC (whose -O2 cost model
+ * leaves them scalar); clang vectorizes them where it can on its own and
+ * warns where a forced one cannot be (sanitizer builds). */
+#if defined(__clang__)
+#define REF_SIMD
+#else
+#define REF_SIMD _Pragma("omp simd")
+#endif
 
 #define RT double
 #define RV ref_view
@@ -176,12 +184,12 @@ REF_CLONES static void norms(const struct cgrid_smoother_s *s, const ref_view *a
     for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
       const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
       double acc[REF_CHUNK], acc0[REF_CHUNK];
-#pragma omp simd
+REF_SIMD
       for (int q = 0; q < m; q++) acc[q] = acc0[q] = 0;
       for (int d = 0; d < nd; d++) {
         const double wd = w[d], *ud = a->u + (size_t)nb[d] * sn + (size_t)q0 * sr;
         const int fixed = s->mask[nb[d]];
-#pragma omp simd
+REF_SIMD
         for (int q = 0; q < m; q++) {
           const double un = ud[q * sr];
           acc[q] += wd * un;
@@ -190,7 +198,7 @@ REF_CLONES static void norms(const struct cgrid_smoother_s *s, const ref_view *a
       }
       if (a->src) {
         const double *sq = a->src + node * sn + (size_t)q0 * sr;
-#pragma omp simd
+REF_SIMD
         for (int q = 0; q < m; q++) {
           acc[q] += sq[q * sr];
           acc0[q] += sq[q * sr];
@@ -198,7 +206,7 @@ REF_CLONES static void norms(const struct cgrid_smoother_s *s, const ref_view *a
       }
       const double *uq = a->u + node * sn + (size_t)q0 * sr;
       double *rq = rn + q0, *zq = r0 + q0;
-#pragma omp simd
+REF_SIMD
       for (int q = 0; q < m; q++) {
         const double res = acc[q] - uq[q * sr];
         rq[q] += res * res;
@@ -206,7 +214,7 @@ REF_CLONES static void norms(const struct cgrid_smoother_s *s, const ref_view *a
       }
       if (sf) {
         float *fq = sf + node * sn + (size_t)q0 * sr;
-#pragma omp simd
+REF_SIMD
         for (int q = 0; q < m; q++) fq[q * sr] = (float)(acc[q] - uq[q * sr]);
       }
     }

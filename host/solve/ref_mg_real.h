@@ -22,16 +22,16 @@ static int RF(par_loop)(const struct cgrid_smoother_s *s, const RV *a) {
 static inline __attribute__((always_inline)) void RF(stencil_sum)(
     RT *acc, const RT *u, const RT *srcn, const long *nb, const double *w, int nd, size_t sn,
     size_t sr, int q0, int m) {
-#pragma omp simd
+REF_SIMD
   for (int q = 0; q < m; q++) acc[q] = 0;
   for (int d = 0; d < nd; d++) {
     const RT wd = (RT)w[d], *ud = u + (size_t)nb[d] * sn + (size_t)q0 * sr;
-#pragma omp simd
+REF_SIMD
     for (int q = 0; q < m; q++) acc[q] += wd * ud[q * sr];
   }
   if (srcn) {
     const RT *sq = srcn + (size_t)q0 * sr;
-#pragma omp simd
+REF_SIMD
     for (int q = 0; q < m; q++) acc[q] += sq[q * sr];
   }
 }
@@ -74,10 +74,10 @@ REF_CLONES static void RF(pass_nodes)(const struct cgrid_smoother_s *s, const RV
       const RT *oq = un + (size_t)q0 * sr;
       RT *vq = vn + (size_t)q0 * sr;
       if (color >= 0) {
-#pragma omp simd
+REF_SIMD
         for (int q = 0; q < m; q++) vq[q * sr] = oq[q * sr] + om * (acc[q] - oq[q * sr]);
       } else {
-#pragma omp simd
+REF_SIMD
         for (int q = 0; q < m; q++) vq[q * sr] = acc[q];
       }
     }
@@ -124,7 +124,7 @@ REF_CLONES static void RF(residual_nodes)(const struct cgrid_smoother_s *f, cons
       RF(stencil_sum)(acc, fa->u, fa->src ? fa->src + node * sn : NULL, nb, w, nd, sn, sr, q0, m);
       const RT *oq = un + (size_t)q0 * sr;
       RT *rq = res + (size_t)q0 * sr;
-#pragma omp simd
+REF_SIMD
       for (int q = 0; q < m; q++) rq[q * sr] = dg * (acc[q] - oq[q * sr]);
     }
   }
@@ -139,15 +139,15 @@ REF_CLONES static void RF(restrict_node)(RT *src, RT *u, size_t csr, const RT *r
   for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
     const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
     RT acc[REF_CHUNK];
-#pragma omp simd
+REF_SIMD
     for (int q = 0; q < m; q++) acc[q] = 0;
     for (int e = 0; e < ne; e++) {
       const RT we = wt[e], *re = res + fn[e] * sn + (size_t)q0 * sr;
-#pragma omp simd
+REF_SIMD
       for (int q = 0; q < m; q++) acc[q] += we * re[q * sr];
     }
     RT *sq = src + (size_t)q0 * csr, *uq = u + (size_t)q0 * csr;
-#pragma omp simd
+REF_SIMD
     for (int q = 0; q < m; q++) {
       sq[q * csr] = acc[q] * inv_diag;
       uq[q * csr] = 0;
@@ -207,16 +207,16 @@ REF_CLONES static void RF(prolong_add)(RT *u, size_t sr, const RT *cu, size_t cs
   for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
     const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
     RT acc[REF_CHUNK];
-#pragma omp simd
+REF_SIMD
     for (int q = 0; q < m; q++) acc[q] = 0;
     for (int k = 0; k < 8; k++) {
       if (wt[k] == 0) continue;
       const RT wk = (RT)wt[k], *ck = cu + cn[k] * csn + (size_t)q0 * csr;
-#pragma omp simd
+REF_SIMD
       for (int q = 0; q < m; q++) acc[q] += wk * ck[q * csr];
     }
     RT *uq = u + (size_t)q0 * sr;
-#pragma omp simd
+REF_SIMD
     for (int q = 0; q < m; q++) uq[q * sr] += acc[q];
   }
 }
