@@ -113,10 +113,10 @@ def test_outputs_are_written_in_place_and_views_share_library_memory(src):
 
 
 def test_gil_is_released_during_library_calls(src, tmp_path):
-    # A build long enough to see: while one thread is inside
+    # A build long enough to see (about 0.5-1 s on 2 cores): while one thread is inside
     # cgrid_model_build the main thread keeps running Python. Were the GIL
     # held, the main thread would stall for the whole call.
-    yaml = (src / "examples" / "naca0012.yaml").read_text().replace("dims: [21, 11]", "dims: [161, 81]")
+    yaml = (src / "examples" / "naca0012.yaml").read_text().replace("dims: [21, 11]", "dims: [321, 161]")
     yaml = yaml.replace("even: 8", "even: 24")
     (tmp_path / "big.yaml").write_text(yaml)
     c = cgrid.Case(tmp_path / "big.yaml", device="ref", build=False)
