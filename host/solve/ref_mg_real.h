@@ -130,6 +130,21 @@ REF_SIMD
   }
 }
 
+/* acc[q] = sum over e < n, ascending, of w[e] times the value (row[e],
+ * q0 + q) of a state with strides sn, sr, for q < m: from 0, one value's
+ * order (restriction and prolongation). */
+static inline __attribute__((always_inline)) void RF(rows_sum)(RT *acc, const RT *a, size_t sn,
+                                                               size_t sr, const size_t *row,
+                                                               const RT *w, int n, int q0, int m) {
+REF_SIMD
+  for (int q = 0; q < m; q++) acc[q] = 0;
+  for (int e = 0; e < n; e++) {
+    const RT we = w[e], *ae = a + row[e] * sn + (size_t)q0 * sr;
+REF_SIMD
+    for (int q = 0; q < m; q++) acc[q] += we * ae[q * sr];
+  }
+}
+
 /* A coarse node's source, src[q*csr] = (sum over e < ne, ascending, of
  * wt[e] times the fine residual (fn[e], q)) * inv_diag, and its state 0:
  * chunks of right-hand sides, each value in the order of one at a time. */
@@ -139,13 +154,7 @@ REF_CLONES static void RF(restrict_node)(RT *src, RT *u, size_t csr, const RT *r
   for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
     const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
     RT acc[REF_CHUNK];
-REF_SIMD
-    for (int q = 0; q < m; q++) acc[q] = 0;
-    for (int e = 0; e < ne; e++) {
-      const RT we = wt[e], *re = res + fn[e] * sn + (size_t)q0 * sr;
-REF_SIMD
-      for (int q = 0; q < m; q++) acc[q] += we * re[q * sr];
-    }
+    RF(rows_sum)(acc, res, sn, sr, fn, wt, ne, q0, m);
     RT *sq = src + (size_t)q0 * csr, *uq = u + (size_t)q0 * csr;
 REF_SIMD
     for (int q = 0; q < m; q++) {
@@ -199,22 +208,15 @@ static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
   }
 }
 
-/* u[q*sr] += the sum over the corners k with wt[k] != 0, ascending, of
- * wt[k] times coarse value (cn[k], q): chunks of right-hand sides, each
- * value summed in the order of one at a time. */
+/* u[q*sr] += the sum over k < n, ascending, of wt[k] times coarse value
+ * (cn[k], q): chunks of right-hand sides, each value summed in the order
+ * of one at a time. */
 REF_CLONES static void RF(prolong_add)(RT *u, size_t sr, const RT *cu, size_t csn, size_t csr,
-                                      const size_t *cn, const double *wt, int nrhs) {
+                                      const size_t *cn, const RT *wt, int n, int nrhs) {
   for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
     const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
     RT acc[REF_CHUNK];
-REF_SIMD
-    for (int q = 0; q < m; q++) acc[q] = 0;
-    for (int k = 0; k < 8; k++) {
-      if (wt[k] == 0) continue;
-      const RT wk = (RT)wt[k], *ck = cu + cn[k] * csn + (size_t)q0 * csr;
-REF_SIMD
-      for (int q = 0; q < m; q++) acc[q] += wk * ck[q * csr];
-    }
+    RF(rows_sum)(acc, cu, csn, csr, cn, wt, n, q0, m);
     RT *uq = u + (size_t)q0 * sr;
 REF_SIMD
     for (int q = 0; q < m; q++) uq[q * sr] += acc[q];
@@ -248,7 +250,15 @@ static void RF(prolong_from)(const struct cgrid_smoother_s *f, const RV *fa,
       }
       cn[k] = (size_t)I[0] + (size_t)c->n[0] * ((size_t)I[1] + (size_t)c->n[1] * I[2]);
     }
-    RF(prolong_add)(fa->u + node * sn, sr, ca->u, csn, csr, cn, wt, fa->nrhs);
+    size_t cz[8];
+    RT wz[8];
+    int nz = 0; /* the corners that weigh, in bit order */
+    for (int k = 0; k < 8; k++)
+      if (wt[k] != 0) {
+        cz[nz] = cn[k];
+        wz[nz++] = (RT)wt[k];
+      }
+    RF(prolong_add)(fa->u + node * sn, sr, ca->u, csn, csr, cz, wz, nz, fa->nrhs);
   }
 }
 
