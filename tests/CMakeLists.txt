@@ -52,6 +52,7 @@ if(TASKSET AND CGRID_NCPU GREATER 1) # confined to CPU 1: not pinned
 endif()
 endif()
 cgrid_test(test_smooth_parity)
+cgrid_test(test_mg_wave HOST)
 cgrid_test(test_kernel_cache)
 cgrid_test(test_errors BOTH)
 cgrid_test(test_model BOTH)

@@ -148,9 +148,9 @@ typedef struct {
   int compute_units;   /* the device's, else the host's cores */
   uint64_t global_mem; /* device global memory (the host's for the reference path) */
   int fp64;            /* computes in double precision */
-  int mg_blocks;       /* preferred solver path: blocked multigrid cycles (a few cores,
-                          each with its cache; GPUs want every node of a level in one
-                          launch) */
+  size_t mg_blocks;    /* preferred solver path: blocked multigrid cycles from this many
+                          values (nodes x rhs) up, 0 never (a few cores, each with its
+                          cache; GPUs want every node of a level in one launch) */
   int host_tables;     /* small tables are solved on the reference path beside the
                           device (cgrid_host_context) */
 } cgrid_device_caps;
@@ -270,7 +270,8 @@ struct cgrid_context_s {
   int kernel_cache;               /* 1 enabled */
   cgrid_kernel_cache_stats cache_stats;
   int debug;
-  int mg_blocks;                  /* multigrid by blocks of rhs (CGRID_MG_BLOCKS=0/1) */
+  size_t mg_blocks;               /* multigrid by blocks of rhs from this many values up,
+                                     0 never (caps; CGRID_MG_BLOCKS=0/1: never/always) */
   int mg_wave;                    /* blocked cycles' stages as one pass over the rows
                                      (CGRID_MG_WAVE=0: stage by stage, for tests) */
   int sort_points;                /* points by cell: -1 when it pays, 0 never, 1 always

@@ -10,6 +10,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 #if defined(__SSE2__)
 #include <immintrin.h>
 #endif
@@ -163,74 +166,110 @@ static cgrid_status ref_sweep(struct cgrid_smoother_s *s, int iters, double omeg
   return CGRID_SUCCESS;
 }
 
-/* 2-norms of the residual and of the residual at a zero interior start.
- * ef/sf not NULL (mixed-precision blocked cycles, bw values a node): the
- * residual also becomes the float correction's source sf and the
- * correction ef starts at 0 (both 0 at Dirichlet nodes; the device's float
- * cycle zeroes ef itself, row by row ahead of its first half-sweep). */
-REF_CLONES static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *rn,
-                             double *r0, float *ef, float *sf) {
+/* The squared residuals of nodes lo..hi-1 added to rn and (r0 not NULL)
+ * the squared residuals at a zero interior start to r0. ef/sf not NULL
+ * (mixed-precision blocked cycles, bw values a node): the residual also
+ * becomes the float correction's source sf and the correction ef starts at
+ * 0 (both 0 at Dirichlet nodes; the device's float cycle zeroes ef itself,
+ * row by row ahead of its first half-sweep). zs: the unknowns are 0 and
+ * there is no source, so an unknown without a Dirichlet neighbour adds
+ * exact zeros and is skipped. Each value and each norm is summed in the
+ * order of one at a time; contiguous values (sr == 1) a vector at a time. */
+REF_INLINE void norms_nodes(const struct cgrid_smoother_s *s, const ref_view *a, double *rn,
+                            double *r0, float *ef, float *sf, int zs, size_t lo, size_t hi,
+                            size_t sr) {
   ref_smoother *r = s->impl;
   const int nd = 2 * s->dim, nrhs = a->nrhs;
-  const size_t sn = a->sn, sr = a->sr;
-  for (int q = 0; q < nrhs; q++) rn[q] = r0[q] = 0;
-  for (size_t node = 0; node < s->nnodes; node++) {
+  const size_t sn = a->sn;
+  for (size_t node = lo; node < hi; node++) {
     for (int q = 0; sf && q < nrhs; q++) sf[node * sn + q * sr] = ef[node * sn + q * sr] = 0;
     if (s->mask[node]) continue;
     const long *nb = r->nb + node * nd;
     const double *w = (s->transpose ? s->wadj : s->w) + node * nd;
-    /* chunks of right-hand sides, neighbour by neighbour: each value and
-     * each norm summed in the order of one at a time */
-    for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
-      const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
-      double acc[REF_CHUNK], acc0[REF_CHUNK];
-REF_SIMD
-      for (int q = 0; q < m; q++) acc[q] = acc0[q] = 0;
-      for (int d = 0; d < nd; d++) {
-        const double wd = w[d], *ud = a->u + (size_t)nb[d] * sn + (size_t)q0 * sr;
-        const int fixed = s->mask[nb[d]];
-REF_SIMD
-        for (int q = 0; q < m; q++) {
-          const double un = ud[q * sr];
-          acc[q] += wd * un;
-          if (fixed) acc0[q] += wd * un;
-        }
-      }
-      if (a->src) {
-        const double *sq = a->src + node * sn + (size_t)q0 * sr;
-REF_SIMD
-        for (int q = 0; q < m; q++) {
-          acc[q] += sq[q * sr];
-          acc0[q] += sq[q * sr];
-        }
-      }
-      const double *uq = a->u + node * sn + (size_t)q0 * sr;
-      double *rq = rn + q0, *zq = r0 + q0;
-REF_SIMD
-      for (int q = 0; q < m; q++) {
-        const double res = acc[q] - uq[q * sr];
-        rq[q] += res * res;
-        zq[q] += acc0[q] * acc0[q];
-      }
-      if (sf) {
-        float *fq = sf + node * sn + (size_t)q0 * sr;
-REF_SIMD
-        for (int q = 0; q < m; q++) fq[q * sr] = (float)(acc[q] - uq[q * sr]);
-      }
+    if (zs) {
+      int fixed = 0;
+      for (int d = 0; d < nd; d++) fixed |= s->mask[nb[d]];
+      if (!fixed) continue;
     }
-  }
-  for (int q = 0; q < nrhs; q++) {
-    rn[q] = sqrt(rn[q]);
-    r0[q] = sqrt(r0[q]);
+    const double *un = a->u + node * sn, *srcn = a->src ? a->src + node * sn : NULL;
+    const int vw = (int)(sizeof(vec) / sizeof(double));
+    int q1 = 0;
+    if (sr == 1)
+      for (; q1 + vw <= nrhs; q1 += vw) {
+        vec acc = {0}, acc0 = {0}, x, y;
+        for (int d = 0; d < nd; d++) {
+          memcpy(&x, a->u + (size_t)nb[d] * sn + q1, sizeof x);
+          acc += w[d] * x;
+          if (r0 && s->mask[nb[d]]) acc0 += w[d] * x;
+        }
+        if (srcn) {
+          memcpy(&x, srcn + q1, sizeof x);
+          acc += x;
+          acc0 += x;
+        }
+        memcpy(&x, un + q1, sizeof x);
+        x = acc - x;
+        memcpy(&y, rn + q1, sizeof y);
+        y += x * x;
+        memcpy(rn + q1, &y, sizeof y);
+        if (r0) {
+          memcpy(&y, r0 + q1, sizeof y);
+          y += acc0 * acc0;
+          memcpy(r0 + q1, &y, sizeof y);
+        }
+        if (sf) {
+          double res[sizeof(vec) / sizeof(double)];
+          memcpy(res, &x, sizeof res);
+          for (int q = 0; q < vw; q++) sf[node * sn + q1 + q] = (float)res[q];
+        }
+      }
+    for (int q = q1; q < nrhs; q++) { /* what whole vectors left, one value at a time */
+      double acc = 0, acc0 = 0;
+      for (int d = 0; d < nd; d++) {
+        const double x = a->u[(size_t)nb[d] * sn + q * sr];
+        acc += w[d] * x;
+        if (s->mask[nb[d]]) acc0 += w[d] * x;
+      }
+      if (srcn) {
+        acc += srcn[q * sr];
+        acc0 += srcn[q * sr];
+      }
+      const double res = acc - un[q * sr];
+      rn[q] += res * res;
+      if (r0) r0[q] += acc0 * acc0;
+      if (sf) sf[node * sn + q * sr] = (float)res;
+    }
   }
 }
 
+REF_CLONES static void norms_sum(const struct cgrid_smoother_s *s, const ref_view *a, double *rn,
+                                 double *r0, float *ef, float *sf, int zs, size_t lo, size_t hi) {
+  REF_BY_SR(a->sr, norms_nodes, s, a, rn, r0, ef, sf, zs, lo, hi);
+}
+
+static void norms_root(int nrhs, double *rn, double *r0) {
+  for (int q = 0; q < nrhs; q++) {
+    rn[q] = sqrt(rn[q]);
+    if (r0) r0[q] = sqrt(r0[q]);
+  }
+}
+
+/* 2-norms of the residual into rn and (r0 not NULL) of the residual at a
+ * zero interior start into r0 (norms_nodes). */
+static void norms(const struct cgrid_smoother_s *s, const ref_view *a, double *rn, double *r0,
+                  float *ef, float *sf, int zs) {
+  for (int q = 0; q < a->nrhs; q++) {
+    rn[q] = 0;
+    if (r0) r0[q] = 0;
+  }
+  norms_sum(s, a, rn, r0, ef, sf, zs, 0, s->nnodes);
+  norms_root(a->nrhs, rn, r0);
+}
+
+
 static cgrid_status ref_residual(struct cgrid_smoother_s *s, double *rn, double *r0) {
-  double *want = r0; /* the loop is the same either way: a scratch when not wanted */
-  if (!want) CGRID_CALL(cgrid_calloc((size_t)s->nrhs, sizeof(double), &r0));
   ref_view a = loaded(s);
-  norms(s, &a, rn, r0, NULL, NULL);
-  if (!want) free(r0);
+  norms(s, &a, rn, r0, NULL, NULL, 0);
   return CGRID_SUCCESS;
 }
 
@@ -255,8 +294,57 @@ static cgrid_status ref_mg_prolong(struct cgrid_smoother_s *f, struct cgrid_smoo
 typedef struct {
   double *st; /* nblk * bstride */
   float *fst; /* the same for the float corrections (mixed precision) */
-  size_t cap, fcap;
+  size_t cap, fcap; /* their bytes (blk_map) */
+  int zs; /* loaded from columns: zero at unknowns, no source (norms_nodes) */
 } ref_blk;
+
+/* Zeroed memory for the blocked states (tens of MB, every page touched in
+ * each cycle): on Linux fresh anonymous pages (zero without a memset; the
+ * pages a solve never touches, such as the double state's coarse levels
+ * in mixed precision, cost nothing), 2 MiB aligned and in transparent huge
+ * pages where the system allows them on request, so that the first touch
+ * faults once per 2 MiB, not per 4 KiB, and the cycles' passes miss the
+ * TLB less. *bytes is rounded up to what blk_unmap takes back. */
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+#define BLK_HUGE ((size_t)2 << 20)
+static cgrid_status blk_map(size_t *bytes, void **out) {
+  const size_t len = (*bytes + BLK_HUGE - 1) / BLK_HUGE * BLK_HUGE;
+  char *p = mmap(NULL, len + BLK_HUGE, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED)
+    return CGRID_ERR(CGRID_ERR_OUT_OF_MEMORY, "cannot map %zu bytes for the blocked cycle", len);
+  char *al = (char *)(((uintptr_t)p + BLK_HUGE - 1) & ~(uintptr_t)(BLK_HUGE - 1));
+  if (al > p) munmap(p, (size_t)(al - p)); /* the 2 MiB-aligned part only */
+  if (p + BLK_HUGE > al) munmap(al + len, (size_t)(p + BLK_HUGE - al));
+  madvise(al, len, MADV_HUGEPAGE); /* advice: without it, ordinary pages */
+  *bytes = len;
+  *out = al;
+  return CGRID_SUCCESS;
+}
+
+static void blk_unmap(void *p, size_t bytes) {
+  if (p) munmap(p, bytes);
+}
+#else
+static cgrid_status blk_map(size_t *bytes, void **out) {
+  return cgrid_calloc(*bytes, 1, out);
+}
+
+static void blk_unmap(void *p, size_t bytes) {
+  (void)bytes;
+  free(p);
+}
+#endif
+
+/* A blocked state of at least `bytes` in *p (its size in *cap). */
+static cgrid_status blk_reserve(size_t bytes, void **p, size_t *cap) {
+  if (bytes <= *cap) return CGRID_SUCCESS;
+  blk_unmap(*p, *cap);
+  *p = NULL;
+  *cap = 0;
+  CGRID_CALL(blk_map(&bytes, p));
+  *cap = bytes;
+  return CGRID_SUCCESS;
+}
 
 /* Level l of block k. */
 static ref_view blk_view(const struct cgrid_mg *mg, int k, int l) {
@@ -284,57 +372,69 @@ static ref_fview blk_fview(const struct cgrid_mg *mg, int k, int l) {
 static void ref_blk_free(struct cgrid_mg *mg) {
   ref_blk *b = mg->blk;
   if (b) {
-    free(b->st);
-    free(b->fst);
+    blk_unmap(b->st, b->cap);
+    blk_unmap(b->fst, b->fcap);
   }
   free(b);
   mg->blk = NULL;
 }
 
-/* Between the loaded state (and source), or the columns of t, and the
- * blocks' level 0. */
-static void blk_copy(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
+/* Between the loaded state a (and source), or the columns of t, and the
+ * blocks' level 0, nodes lo..hi-1 (t: zero at unknowns, no source; padding
+ * rhs 0). */
+static void blk_copy_nodes(struct cgrid_mg *mg, int unpack, const cgrid_cols *t, const ref_view *av,
+                           size_t lo, size_t hi) {
   const struct cgrid_smoother_s *s = mg->lev[0];
   ref_smoother *r = s->impl;
-  ref_view a = t ? (ref_view){0} : loaded(s);
+  const ref_view a = *av;
+  const int bw = mg->bw;
   for (int k = 0; k < mg->nblk; k++) {
     ref_view b = blk_view(mg, k, 0);
-    for (size_t node = 0; node < s->nnodes; node++)
-      for (int j = 0; j < mg->bw; j++) {
-        int q = k * mg->bw + j;
-        double *bu = b.u + node * mg->bw + j;
-        double *at = q >= s->nrhs ? NULL
-                     : t          ? t->a + node * t->stride + t->cols[q]
-                                  : a.u + node * a.sn + q * a.sr;
-        if (unpack) {
-          if (at) *at = *bu;
-          continue;
-        }
-        *bu = at && (!t || s->mask[node]) ? *at : 0; /* t: zero at unknowns */
-        if (b.src) b.src[node * mg->bw + j] = q < s->nrhs ? r->src[node * a.sn + q * a.sr] : 0;
+    const int q0 = k * bw, nq = s->nrhs - q0 < bw ? s->nrhs - q0 : bw;
+    for (size_t node = lo; node < hi; node++) {
+      double *bu = b.u + node * bw;
+      if (t) {
+        double *row = t->a + node * t->stride;
+        const int *cols = t->cols + q0;
+        if (unpack)
+          for (int j = 0; j < nq; j++) row[cols[j]] = bu[j];
+        else if (s->mask[node])
+          for (int j = 0; j < bw; j++) bu[j] = j < nq ? row[cols[j]] : 0;
+        else
+          memset(bu, 0, bw * sizeof *bu);
+        continue;
       }
+      double *au = a.u + node * a.sn + q0 * a.sr;
+      if (unpack) {
+        for (int j = 0; j < nq; j++) au[j * a.sr] = bu[j];
+        continue;
+      }
+      for (int j = 0; j < bw; j++) bu[j] = j < nq ? au[j * a.sr] : 0;
+      if (b.src) {
+        const double *as = r->src + node * a.sn + q0 * a.sr;
+        for (int j = 0; j < bw; j++) b.src[node * bw + j] = j < nq ? as[j * a.sr] : 0;
+      }
+    }
   }
+}
+
+static void blk_copy(struct cgrid_mg *mg, int unpack, const cgrid_cols *t) {
+  const struct cgrid_smoother_s *s = mg->lev[0];
+  const ref_view a = t ? (ref_view){0} : loaded(s);
+  const size_t nn = s->nnodes, blk = 1024;
+#pragma omp parallel for schedule(static) if (nn * (size_t)s->nrhs >= REF_PAR_MIN)
+  for (size_t lo = 0; lo < nn; lo += blk)
+    blk_copy_nodes(mg, unpack, t, &a, lo, nn - lo < blk ? nn : lo + blk);
 }
 
 static cgrid_status ref_blk_load(struct cgrid_mg *mg, const cgrid_cols *t) {
   size_t n = (size_t)mg->nblk * mg->bstride;
   if (!mg->blk) CGRID_CALL(cgrid_calloc(1, sizeof(ref_blk), &mg->blk));
   ref_blk *b = mg->blk;
-  if (n > b->cap) {
-    free(b->st);
-    b->st = NULL;
-    b->cap = 0;
-    CGRID_CALL(cgrid_calloc(n, sizeof(double), &b->st));
-    b->cap = n;
-  }
-  if (mg->mixed && n > b->fcap) {
-    free(b->fst);
-    b->fst = NULL;
-    b->fcap = 0;
-    CGRID_CALL(cgrid_calloc(n, sizeof(float), &b->fst));
-    b->fcap = n;
-  }
+  CGRID_CALL(blk_reserve(n * sizeof(double), (void **)&b->st, &b->cap));
+  if (mg->mixed) CGRID_CALL(blk_reserve(n * sizeof(float), (void **)&b->fst, &b->fcap));
   blk_copy(mg, 0, t);
+  b->zs = t != NULL && !mg->lev[0]->has_src;
   return CGRID_SUCCESS;
 }
 
@@ -356,38 +456,55 @@ static void blk_vcycle_f(struct cgrid_mg *mg, int k) {
   blk_vcycle_on_f(mg, v);
 }
 
+/* u += e (the float correction) at the unknowns of nodes lo..hi-1. */
+static void blk_update(const struct cgrid_smoother_s *s, const ref_view *v, const float *e, int bw,
+                       size_t lo, size_t hi) {
+  for (size_t node = lo; node < hi; node++)
+    for (int j = 0; j < bw && !s->mask[node]; j++)
+      v->u[node * bw + j] += (double)e[node * bw + j];
+}
+
 /* Mixed precision, after the float cycle (update): u += the correction at
- * the unknowns, then the norms of the double residual, the next source. */
-static void blk_defect(struct cgrid_mg *mg, int k, int update, double *rn, double *rn0) {
+ * the unknowns, then the norms of the double residual, the next source.
+ * The update of row r (of the last axis) runs before the norms of row
+ * r - 1, which read rows r - 2 to r: one pass over level 0 unless that
+ * axis is periodic (the device's mg_blk_defect). */
+static void blk_defect(struct cgrid_mg *mg, int k, int update, double *rn, double *rn0, int zs) {
   const struct cgrid_smoother_s *s = mg->lev[0];
   ref_view v = blk_view(mg, k, 0);
   ref_fview e = blk_fview(mg, k, 0);
-  for (size_t node = 0; update && node < s->nnodes; node++)
-    for (int j = 0; j < mg->bw && !s->mask[node]; j++)
-      v.u[node * mg->bw + j] += (double)e.u[node * mg->bw + j];
-  norms(s, &v, rn, rn0, e.u, e.src);
+  const int ax = s->dim - 1, bw = mg->bw;
+  const int wave = s->ctx->mg_wave && s->dim >= 2 && s->ends[2 * ax] != CGRID_END_PERIODIC;
+  const int nrow = wave ? s->n[ax] : 1;
+  const size_t rs = s->nnodes / nrow;
+  for (int q = 0; q < bw; q++) {
+    rn[q] = 0;
+    if (rn0) rn0[q] = 0;
+  }
+  for (int t = 0; t <= nrow; t++) {
+    if (update && t < nrow) blk_update(s, &v, e.u, bw, t * rs, (t + 1) * rs);
+    if (t > 0) norms_sum(s, &v, rn, rn0, e.u, e.src, zs, (t - 1) * rs, t * rs);
+  }
+  norms_root(bw, rn, rn0);
 }
 
 static cgrid_status ref_blk_cycle(struct cgrid_mg *mg, int cycle, const int *active, double *rn,
                                   double *rn0) {
-  const int bw = mg->bw;
-  double *scratch;
-  CGRID_CALL(cgrid_calloc((size_t)mg->nblk * bw, sizeof(double), &scratch));
+  const int bw = mg->bw, zs = !cycle && ((ref_blk *)mg->blk)->zs;
   int fork = mg->nblk > 1 && mg->lev[0]->nnodes * (size_t)bw * mg->nblk >= REF_PAR_MIN;
 #pragma omp parallel for schedule(dynamic, 1) if (fork)
   for (int k = 0; k < mg->nblk; k++) {
     if (cycle && !active[k]) continue;
-    double *r0 = (rn0 ? rn0 : scratch) + k * bw;
+    double *r0 = rn0 ? rn0 + k * bw : NULL;
     if (mg->mixed) {
       if (cycle) blk_vcycle_f(mg, k);
-      blk_defect(mg, k, cycle, rn + k * bw, r0);
+      blk_defect(mg, k, cycle, rn + k * bw, r0, zs);
       continue;
     }
     if (cycle) blk_vcycle(mg, k);
     ref_view v = blk_view(mg, k, 0);
-    norms(mg->lev[0], &v, rn + k * bw, r0, NULL, NULL);
+    norms(mg->lev[0], &v, rn + k * bw, r0, NULL, NULL, zs);
   }
-  free(scratch);
   return CGRID_SUCCESS;
 }
 
@@ -814,7 +931,11 @@ static cgrid_status ref_open(cgrid_context ctx, int index, cgrid_device_caps *ca
       .compute_units = omp_get_num_procs(),
       .global_mem = pages > 0 && psz > 0 ? (uint64_t)pages * (uint64_t)psz : 0,
       .fp64 = 1,
-      .mg_blocks = 0, /* the loops are faster level by level */
+      /* blocked cycles from 2^17 values up (2 cores, bench_solvers: 201x81
+       * with 64 rhs 42 ms blocked, 96-124 level by level; 21x11x11 with 72,
+       * 6-9 vs 9 ms; below, level by level is faster: 81x21 with 46 rhs,
+       * 15 vs 19 ms) */
+      .mg_blocks = (size_t)1 << 17,
       .host_tables = 0,
   };
   return CGRID_SUCCESS;

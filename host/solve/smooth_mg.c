@@ -373,10 +373,11 @@ int cgrid_mg_inplace(const struct cgrid_smoother_s *s) {
   return 1;
 }
 
-/* With fewer than 8 rhs one launch per level over all nodes uses the
- * cores better. */
+/* With fewer than 8 rhs (or fewer values than the context's threshold)
+ * one pass per level over all nodes uses the cores better. */
 int cgrid_mg_blocked(const struct cgrid_smoother_s *s, int nrhs) {
-  return s->ctx->mg_blocks && s->ctx->backend->mg_blk_cycle && nrhs >= 8;
+  size_t from = s->ctx->mg_blocks;
+  return from && s->ctx->backend->mg_blk_cycle && nrhs >= 8 && s->nnodes * (size_t)nrhs >= from;
 }
 
 cgrid_status cgrid_mg_solve(struct cgrid_smoother_s *s, const cgrid_solve_opts *o,
