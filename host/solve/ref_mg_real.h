@@ -56,6 +56,42 @@ REF_INLINE void RF(stencil_vec)(RF(vec) * out, const RT *u, const RT *srcn, cons
   }
   *out = a;
 }
+
+/* The same for the two vectors at q and q + REF_VW, their sums side by
+ * side (two independent chains of additions in flight). */
+REF_INLINE void RF(stencil_vec2)(RF(vec) * out, const RT *u, const RT *srcn, const long *nb,
+                                 const RT *wr, int nd, size_t sn, int q) {
+  RF(vec) a = {0}, b = {0}, x, y;
+  for (int d = 0; d < nd; d++) {
+    const RT *p = u + (size_t)nb[d] * sn + q;
+    memcpy(&x, p, sizeof x);
+    memcpy(&y, p + REF_VW, sizeof y);
+    a += wr[d] * x;
+    b += wr[d] * y;
+  }
+  if (srcn) {
+    memcpy(&x, srcn + q, sizeof x);
+    memcpy(&y, srcn + q + REF_VW, sizeof y);
+    a += x;
+    b += y;
+  }
+  out[0] = a;
+  out[1] = b;
+}
+
+/* A relaxed (color >= 0) or Jacobi update of the contiguous values q.. of
+ * a node from their stencil sum acc; res: also the residual dg (acc - new). */
+REF_INLINE void RF(relax_vec)(const RF(vec) * acc, const RT *un, RT *vn, RT *rn, int q, int color,
+                              RT om, RT dg) {
+  RF(vec) old, nw;
+  memcpy(&old, un + q, sizeof old);
+  nw = color >= 0 ? old + om * (*acc - old) : *acc;
+  memcpy(vn + q, &nw, sizeof nw);
+  if (rn) {
+    RF(vec) r = dg * (*acc - nw);
+    memcpy(rn + q, &r, sizeof r);
+  }
+}
 /* acc[q] = sum over the neighbours d, ascending, of w[d] times the value
  * (nb[d], q0 + q), plus the source's, for q < m: from 0, one value's order
  * (vector loops over the right-hand sides, the same bits). */
@@ -109,16 +145,17 @@ REF_INLINE void RF(relax_at)(
   if (sr == 1) { /* whole vectors, in registers from the loads to the stores */
     RT wr[6];
     for (int d = 0; d < nd; d++) wr[d] = (RT)w[d];
+    RT *rn = res ? res + node * sn : NULL;
+    for (; q1 + 2 * REF_VW <= nrhs; q1 += 2 * REF_VW) {
+      RF(vec) acc[2];
+      RF(stencil_vec2)(acc, a->u, srcn, nb, wr, nd, sn, q1);
+      RF(relax_vec)(acc, un, vn, rn, q1, color, om, dg);
+      RF(relax_vec)(acc + 1, un, vn, rn, q1 + REF_VW, color, om, dg);
+    }
     for (; q1 + REF_VW <= nrhs; q1 += REF_VW) {
-      RF(vec) acc, old, nw;
+      RF(vec) acc;
       RF(stencil_vec)(&acc, a->u, srcn, nb, wr, nd, sn, q1);
-      memcpy(&old, un + q1, sizeof old);
-      nw = color >= 0 ? old + om * (acc - old) : acc;
-      memcpy(vn + q1, &nw, sizeof nw);
-      if (res) {
-        RF(vec) rq = dg * (acc - nw);
-        memcpy(res + node * sn + q1, &rq, sizeof rq);
-      }
+      RF(relax_vec)(&acc, un, vn, rn, q1, color, om, dg);
     }
   }
   for (int q0 = q1; q0 < nrhs; q0 += REF_CHUNK) { /* the rest, chunk by chunk */
@@ -333,8 +370,20 @@ static void RF(restrict_to)(const struct cgrid_smoother_s *f, const RV *fa,
  * (cn[k], q): chunks of right-hand sides, each value summed in the order
  * of one at a time. */
 REF_INLINE void RF(prolong_add)(RT *u, size_t sr, const RT *cu, size_t csn, size_t csr,
-                                      const size_t *cn, const RT *wt, int n, int nrhs) {
-  for (int q0 = 0; q0 < nrhs; q0 += REF_CHUNK) {
+                                const size_t *cn, const RT *wt, int n, int nrhs) {
+  int q1 = 0;
+  if (sr == 1 && csr == 1) /* whole vectors, in registers */
+    for (; q1 + REF_VW <= nrhs; q1 += REF_VW) {
+      RF(vec) acc = {0}, x;
+      for (int e = 0; e < n; e++) {
+        memcpy(&x, cu + cn[e] * csn + q1, sizeof x);
+        acc += wt[e] * x;
+      }
+      memcpy(&x, u + q1, sizeof x);
+      x += acc;
+      memcpy(u + q1, &x, sizeof x);
+    }
+  for (int q0 = q1; q0 < nrhs; q0 += REF_CHUNK) {
     const int m = nrhs - q0 < REF_CHUNK ? nrhs - q0 : REF_CHUNK;
     RT acc[REF_CHUNK];
     RF(rows_sum)(acc, cu, csn, csr, cn, wt, n, q0, m);
@@ -354,31 +403,39 @@ REF_INLINE void RF(prolong_nodes_sr)(const struct cgrid_smoother_s *f, const RV 
   axis_offsets(x->nf, of);
   const int32_t *pi = x->hp_idx;
   const double *pt = x->hp_t;
+  int ijk[3] = {(int)(lo % f->n[0]), (int)((lo / f->n[0]) % f->n[1]),
+                (int)(lo / ((size_t)f->n[0] * f->n[1]))};
   for (size_t node = lo; node < hi; node++) {
-    if (f->mask[node]) continue;
-    int ijk[3] = {(int)(node % f->n[0]), (int)((node / f->n[0]) % f->n[1]),
-                  (int)(node / ((size_t)f->n[0] * f->n[1]))};
-    size_t cn[8];
-    double wt[8];
-    for (int k = 0; k < 8; k++) { /* corners in bit order, weights by axis */
-      int I[3];
-      wt[k] = 1;
-      for (int a = 0; a < 3; a++) {
-        int bit = (k >> a) & 1;
-        size_t e = of[a] + ijk[a];
-        I[a] = pi[2 * e + bit];
-        wt[k] *= bit ? pt[e] : 1 - pt[e];
+    if (node > lo && ++ijk[0] == f->n[0]) { /* the next node's indices, no division */
+      ijk[0] = 0;
+      if (++ijk[1] == f->n[1]) {
+        ijk[1] = 0;
+        ijk[2]++;
       }
-      cn[k] = (size_t)I[0] + (size_t)c->n[0] * ((size_t)I[1] + (size_t)c->n[1] * I[2]);
+    }
+    if (f->mask[node]) continue;
+    double w1[3][2]; /* by axis: the 1-D weights and coarse indices of both ends */
+    size_t i1[3][2];
+    for (int a = 0; a < 3; a++) {
+      size_t e = of[a] + ijk[a];
+      w1[a][0] = 1 - pt[e];
+      w1[a][1] = pt[e];
+      i1[a][0] = (size_t)pi[2 * e];
+      i1[a][1] = (size_t)pi[2 * e + 1];
     }
     size_t cz[8];
     RT wz[8];
-    int nz = 0; /* the corners that weigh, in bit order */
-    for (int k = 0; k < 8; k++)
-      if (wt[k] != 0) {
-        cz[nz] = cn[k];
-        wz[nz++] = (RT)wt[k];
-      }
+    int nz = 0; /* the corners that weigh, in bit order, weights ((1 w_i) w_j) w_k */
+    for (int k = 0; k < 8; k++) {
+      const int b0 = k & 1, b1 = (k >> 1) & 1, b2 = k >> 2;
+      double wt = 1;
+      wt *= w1[0][b0];
+      wt *= w1[1][b1];
+      wt *= w1[2][b2];
+      if (wt == 0) continue;
+      cz[nz] = i1[0][b0] + (size_t)c->n[0] * (i1[1][b1] + (size_t)c->n[1] * i1[2][b2]);
+      wz[nz++] = (RT)wt;
+    }
     RF(prolong_add)(fa->u + node * fa->sn, sr, ca->u, ca->sn, csr, cz, wz, nz, fa->nrhs);
   }
 }
