@@ -200,10 +200,10 @@ static cgrid_status pick_device(const char *want, const char *source, const cgri
 
 /* Node values (nodes x columns) of a table solved on the host of a CPU
  * device by default. There the reference path's blocked cycles are as
- * fast as PoCL's (bench_solvers, multigrid, CGRID_MG_BLOCKS=1 on both, 2
- * cores: 21x11x11 with 72 design variables, 0.55M values, 47 ms host, 56
- * ms device; 201x81 with 64, 2.1M values, 131 vs 140 ms), and a first run
- * then compiles no smoothing kernels (seconds). */
+ * fast as PoCL's (bench_solvers, multigrid, 2 cores, medians in the same
+ * rounds: 21x11x11 with 72 design variables 9-10 ms host, 9-26 ms device;
+ * 201x81 with 64, 27-42 vs 34-44 ms), and a first run then compiles no
+ * smoothing kernels (seconds). */
 #define CGRID_HOST_TABLES_DEFAULT ((size_t)1 << 20)
 
 cgrid_status cgrid_context_create(const char *device, cgrid_context *out) {
