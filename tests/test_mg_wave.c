@@ -4,8 +4,10 @@
  * same cycle stage by stage (CGRID_MG_WAVE=0): every dimension, weight
  * rule, axis ends (waves on some levels, not on others), scattered
  * Dirichlet nodes and an internal wall, both layouts, double and mixed
- * precision (9 to 70 rhs), forward and adjoint, a fixed cycle count and
- * tolerance mode. */
+ * precision (9 to 70 rhs), forward and adjoint, a fixed cycle count,
+ * tolerance mode, no pre- or no post-smoothing, and columns of a table
+ * solved in place (the table build's path, from a zero start). The
+ * wavefront is seen to run (the context's count of its passes). */
 #include "cgrid_impl.h"
 #include "test_util.h"
 
@@ -44,19 +46,40 @@ static void run(cgrid_context wave, cgrid_context flat, const config *c, cgrid_w
     mask[n] = t_rand(seed) < 0.03 || (i == c->n[0] / 2 && j > 1 && j < c->n[1] - 2);
   }
   for (size_t q = 0; q < nn * nrhs; q++) u0[q] = 2.0 * t_rand(seed) - 1.0;
-  for (int mode = 0; mode < 3; mode++) { /* 3 cycles, tolerance mode, the adjoint */
+  /* 3 cycles, tolerance mode, the adjoint, no pre-smoothing, no
+   * post-smoothing, table columns from a zero start */
+  for (int mode = 0; mode < 6; mode++) {
     cgrid_solve_opts o;
     cgrid_solve_opts_default(&o);
     o.solver = CGRID_SOLVER_MG;
     o.layout = layout;
     o.mg_f32 = mg_f32;
-    o.rtol = mode == 1 ? 1e-7 : 0;
-    o.max_iters = mode == 1 ? 1000 : 3;
+    o.rtol = mode == 1 || mode == 5 ? 1e-7 : 0;
+    o.max_iters = mode == 1 || mode == 5 ? 1000 : 3;
+    o.mg_pre = mode == 3 ? 0 : mode == 4 ? 1 : 0;
+    o.mg_post = mode == 3 ? 3 : 0; /* both 0: the default 2 and 2 */
     cgrid_solve_info ia, ib;
     memcpy(a, u0, nn * nrhs * sizeof(double));
-    memcpy(b, u0, nn * nrhs * sizeof(double));
-    solve(wave, c, x, mask, nn, w, a, nrhs, &o, mode == 2, &ia);
-    solve(flat, c, x, mask, nn, w, b, nrhs, &o, mode == 2, &ib);
+    if (mode == 5) /* the boundary data, zeros at unknowns: a table's columns */
+      for (size_t n = 0; n < nn; n++)
+        for (int q = 0; q < nrhs && !mask[n]; q++) a[n * nrhs + q] = 0;
+    memcpy(b, a, nn * nrhs * sizeof(double));
+    if (mode == 5) {
+      int *cols = malloc(nrhs * sizeof(int));
+      for (int q = 0; q < nrhs; q++) cols[q] = q;
+      cgrid_cols ta = {a, (size_t)nrhs, cols}, tb = {b, (size_t)nrhs, cols};
+      cgrid_smoother sa, sb;
+      T_OK(cgrid_smoother_create(wave, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &sa));
+      T_OK(cgrid_smoother_create(flat, c->dim, c->n, x, nn * c->dim, w, c->ends, mask, nn, &sb));
+      T_OK(cgrid_smoother_solve_cols(sa, nrhs, &ta, &o, &ia));
+      T_OK(cgrid_smoother_solve_cols(sb, nrhs, &tb, &o, &ib));
+      cgrid_smoother_destroy(&sa);
+      cgrid_smoother_destroy(&sb);
+      free(cols);
+    } else {
+      solve(wave, c, x, mask, nn, w, a, nrhs, &o, mode == 2, &ia);
+      solve(flat, c, x, mask, nn, w, b, nrhs, &o, mode == 2, &ib);
+    }
     T_CHECK(!memcmp(a, b, nn * nrhs * sizeof(double)) && ia.iterations == ib.iterations &&
                 ia.rel_residual == ib.rel_residual,
             "dim %d n %dx%dx%d weight %d layout %d nrhs %d f32 %d mode %d: wavefront vs stage by "
@@ -66,7 +89,8 @@ static void run(cgrid_context wave, cgrid_context flat, const config *c, cgrid_w
     T_CHECK(t_max_rel_diff(a, u0, nn * nrhs) > 1e-3, "the cycles changed nothing: an empty test");
     T_CHECK(ia.mixed == (nrhs >= 32 && mg_f32 >= 0), "nrhs %d f32 %d: mixed %d", nrhs, mg_f32,
             ia.mixed);
-    T_CHECK(mode != 1 || ia.rel_residual <= 1e-7, "tolerance mode: %.3e", ia.rel_residual);
+    T_CHECK((mode != 1 && mode != 5) || ia.rel_residual <= 1e-7, "tolerance mode %d: %.3e", mode,
+            ia.rel_residual);
     compared++;
   }
   free(x);
@@ -102,7 +126,11 @@ int main(void) {
         if (k >= 2) /* 40 and 70 rhs again in double */
           run(wave, flat, &cfg[c], (cgrid_weight)w, (cgrid_layout)l, nrhs[k], -1, &seed);
       }
-  printf("test_mg_wave: %d solves compared bit for bit\n", compared);
+  T_CHECK(wave->mg_waves > 0 && flat->mg_waves == 0,
+          "wavefront passes: %zu with CGRID_MG_WAVE, %zu without (want some, none)",
+          wave->mg_waves, flat->mg_waves);
+  printf("test_mg_wave: %d solves compared bit for bit, %zu wavefront passes\n", compared,
+         wave->mg_waves);
   cgrid_context_destroy(&wave);
   cgrid_context_destroy(&flat);
   return t_finish("test_mg_wave");

@@ -272,6 +272,7 @@ struct cgrid_context_s {
   int debug;
   size_t mg_blocks;               /* multigrid by blocks of rhs from this many values up,
                                      0 never (caps; CGRID_MG_BLOCKS=0/1: never/always) */
+  size_t mg_waves;                /* reference path: the wavefront passes run (tests) */
   int mg_wave;                    /* blocked cycles' stages as one pass over the rows
                                      (CGRID_MG_WAVE=0: stage by stage, for tests) */
   int sort_points;                /* points by cell: -1 when it pays, 0 never, 1 always

@@ -278,7 +278,8 @@ cgrid_context cgrid_host_context(cgrid_context ctx) {
       cgrid_error_clear();
       return ctx;
     }
-    h->mg_blocks = ctx->mg_blocks;
+    /* its own preference for blocked cycles (2^17 values and up, or
+     * CGRID_MG_BLOCKS): below, level by level is faster on the host */
     h->mg_wave = ctx->mg_wave;
     h->units = cgrid_compute_units(ctx); /* the same blocks as on the device */
     ctx->host = h;

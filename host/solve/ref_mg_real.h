@@ -534,6 +534,8 @@ static void RF(wave)(struct cgrid_mg *mg, RV *v, int l, int iters, double omega,
   const int ns = head + 2 * iters + down, done = iters ? 1 : -1;
   const size_t rs = f->nnodes / nrow, crs = c->nnodes / crow;
   int R = 0; /* coarse rows restricted */
+#pragma omp atomic
+  f->ctx->mg_waves++;
   for (int t = 0; t < nrow + ns - 1; t++)
     for (int st = 0; st < ns; st++) {
       int r = t - st, h = st - head;
