@@ -266,17 +266,24 @@ REF_CLONES static void RF(residual_nodes)(const struct cgrid_smoother_s *f, cons
 /* acc[q] = sum over e < n, ascending, of w[e] times the value (row[e],
  * q0 + q) of a state with strides sn, sr, for q < m: from 0, one value's
  * order (restriction and prolongation). */
+/* *out = the same sum for the contiguous values q.. of the rows. */
+REF_INLINE void RF(rows_vec)(RF(vec) * out, const RT *a, size_t sn, const size_t *row,
+                             const RT *w, int n, int q) {
+  RF(vec) s = {0}, x;
+  for (int e = 0; e < n; e++) {
+    memcpy(&x, a + row[e] * sn + q, sizeof x);
+    s += w[e] * x;
+  }
+  *out = s;
+}
+
 REF_INLINE void RF(rows_sum)(RT *acc, const RT *a, size_t sn, size_t sr, const size_t *row,
                              const RT *w, int n, int q0, int m) {
   int q1 = 0;
   if (sr == 1)
     for (; q1 + REF_VW <= m; q1 += REF_VW) {
-      RF(vec) s = {0};
-      for (int e = 0; e < n; e++) {
-        RF(vec) x;
-        memcpy(&x, a + row[e] * sn + q0 + q1, sizeof x);
-        s += w[e] * x;
-      }
+      RF(vec) s;
+      RF(rows_vec)(&s, a, sn, row, w, n, q0 + q1);
       memcpy(acc + q1, &s, sizeof s);
     }
   if (q1 == m) return;
@@ -374,11 +381,8 @@ REF_INLINE void RF(prolong_add)(RT *u, size_t sr, const RT *cu, size_t csn, size
   int q1 = 0;
   if (sr == 1 && csr == 1) /* whole vectors, in registers */
     for (; q1 + REF_VW <= nrhs; q1 += REF_VW) {
-      RF(vec) acc = {0}, x;
-      for (int e = 0; e < n; e++) {
-        memcpy(&x, cu + cn[e] * csn + q1, sizeof x);
-        acc += wt[e] * x;
-      }
+      RF(vec) acc, x;
+      RF(rows_vec)(&acc, cu, csn, cn, wt, n, q1);
       memcpy(&x, u + q1, sizeof x);
       x += acc;
       memcpy(u + q1, &x, sizeof x);
